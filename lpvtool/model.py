@@ -1,0 +1,325 @@
+"""The LPV model: symbolic matrices, how they depend on θ, fast numeric evaluation.
+
+Dependence classes (reported per matrix):
+
+- ``constant``: no θ at all;
+- ``affine``: polynomial of total degree ≤ 1;
+- ``multi_affine``: polynomial of degree ≤ 1 in each parameter (Theorem 2.1 i);
+- ``rational_multi_affine``: N(θ)/d(θ) with N multi-affine and one scalar
+  multi-affine d (Remark 2.1.1), reported with the sign of d at every vertex;
+- ``other``: anything else (θ², sin θ, 1/(θ_1 θ_2 + θ_1²) …).
+
+Numeric evaluation goes through one ``sympy.lambdify`` per matrix, compiled once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Literal
+
+import numpy as np
+import sympy
+
+from .errors import ModelError
+from .polytope import Polytope
+from .spec.types import MATRIX_NAMES, Spec
+
+__all__ = [
+    "Dependence",
+    "LPVModel",
+    "PlantCoordinates",
+    "build_model",
+    "classify_matrix",
+    "common_coordinates",
+]
+
+DependenceKind = Literal["constant", "affine", "multi_affine", "rational_multi_affine", "other"]
+
+
+@dataclass(frozen=True)
+class Dependence:
+    """How one matrix (or a set of matrices) depends on θ.
+
+    ``denominator`` is the common scalar d(θ) (``1`` unless rational) and
+    ``denominator_at_vertices`` its values d(θ_i), whose signs decide whether
+    Remark 2.1.1 applies.  ``reason`` explains an ``other`` classification.
+    """
+
+    kind: DependenceKind
+    parameters: tuple[str, ...]  # the parameters the matrix actually depends on
+    denominator: sympy.Expr = sympy.Integer(1)
+    denominator_at_vertices: tuple[float, ...] = ()
+    reason: str | None = None
+
+    @property
+    def is_rational(self) -> bool:
+        """True for ``rational_multi_affine``."""
+        return self.kind == "rational_multi_affine"
+
+    @property
+    def denominator_sign(self) -> int:
+        """+1 or −1 when d has one strict sign at every vertex, else 0."""
+        d = np.asarray(self.denominator_at_vertices, dtype=float)
+        if d.size == 0:
+            return 1
+        scale = float(np.max(np.abs(d))) if d.size else 1.0
+        tol = 1e-12 * max(scale, 1e-300)
+        if np.all(d > tol):
+            return 1
+        if np.all(d < -tol):
+            return -1
+        return 0
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        out: dict[str, object] = {"kind": self.kind, "parameters": list(self.parameters)}
+        if self.is_rational:
+            out["denominator"] = str(self.denominator)
+            out["denominator_at_vertices"] = [float(v) for v in self.denominator_at_vertices]
+            out["denominator_sign"] = {1: "positive", -1: "negative", 0: "changes sign"}[
+                self.denominator_sign
+            ]
+        if self.reason:
+            out["reason"] = self.reason
+        return out
+
+
+def _is_multi_affine_poly(expr: sympy.Expr, symbols: Sequence[sympy.Symbol]) -> tuple[bool, int]:
+    """(multi-affine?, total degree) of a polynomial expression; raises if not polynomial."""
+    if not symbols:
+        return True, 0
+    poly = sympy.Poly(expr, *symbols)
+    degrees = [poly.degree(s) for s in symbols]
+    return all(d <= 1 for d in degrees), max(0, poly.total_degree())
+
+
+def _polynomial_parts(
+    entries: Sequence[sympy.Expr], symbols: Sequence[sympy.Symbol]
+) -> tuple[list[sympy.Expr], list[sympy.Expr]] | None:
+    """Numerators and denominators of entries, or None if some entry is not rational."""
+    nums, dens = [], []
+    for e in entries:
+        num, den = sympy.fraction(sympy.cancel(sympy.together(e)))
+        for part in (num, den):
+            if symbols and not part.is_polynomial(*symbols):
+                return None
+        nums.append(sympy.expand(num))
+        dens.append(sympy.expand(den))
+    return nums, dens
+
+
+def _normalise(d: sympy.Expr, symbols: Sequence[sympy.Symbol]) -> sympy.Expr:
+    """Scale a polynomial so that its leading coefficient is 1 (sign and size are arbitrary)."""
+    if not symbols or not d.free_symbols:
+        return sympy.Integer(1)
+    poly = sympy.Poly(d, *symbols)
+    return sympy.expand(d / poly.LC())
+
+
+def classify_entries(
+    entries: Sequence[sympy.Expr],
+    symbols: Sequence[sympy.Symbol],
+    vertices: np.ndarray,
+) -> Dependence:
+    """Classify a collection of scalar expressions jointly (one common denominator)."""
+    used = sorted(
+        {s for e in entries for s in e.free_symbols if s in set(symbols)},
+        key=lambda s: list(symbols).index(s),
+    )
+    names = tuple(str(s) for s in used)
+    if not used:
+        return Dependence("constant", names)
+    parts = _polynomial_parts(entries, symbols)
+    if parts is None:
+        return Dependence("other", names, reason="an entry is not a rational function of θ")
+    nums, dens = parts
+    if all(not d.free_symbols for d in dens):
+        degrees = [_is_multi_affine_poly(e, symbols) for e in entries]
+        if all(ok for ok, _ in degrees):
+            total = max(deg for _, deg in degrees)
+            return Dependence("affine" if total <= 1 else "multi_affine", names)
+        bad = next(str(e) for e, (ok, _) in zip(entries, degrees, strict=True) if not ok)
+        return Dependence("other", names, reason=f"{bad} has degree > 1 in a parameter")
+    d = _normalise(sympy.lcm_list(dens), symbols)
+    d_ok, _ = _is_multi_affine_poly(d, symbols)
+    if not d_ok:
+        return Dependence(
+            "other", names, reason=f"the common denominator {d} is not multi-affine"
+        )
+    for e in entries:
+        n_e = sympy.expand(sympy.cancel(e * d))
+        if not n_e.is_polynomial(*symbols) or not _is_multi_affine_poly(n_e, symbols)[0]:
+            return Dependence(
+                "other",
+                names,
+                reason=f"{e} · ({d}) = {n_e} is not multi-affine, so no single "
+                "multi-affine denominator works (Remark 2.1.1)",
+            )
+    f = sympy.lambdify(list(symbols), d, modules="numpy")
+    at_vertices = tuple(float(f(*v)) for v in vertices)
+    return Dependence("rational_multi_affine", names, d, at_vertices)
+
+
+def classify_matrix(
+    matrix: sympy.MatrixBase, symbols: Sequence[sympy.Symbol], vertices: np.ndarray
+) -> Dependence:
+    """Classify how one matrix depends on θ (one common denominator per matrix)."""
+    return classify_entries(list(matrix), symbols, vertices)
+
+
+@dataclass(frozen=True)
+class PlantCoordinates:
+    """Exact convex coordinates of a set of plant matrices over the vertices.
+
+    ``kind == "alpha"``: the matrices are multi-affine, so M(θ) = Σ α_i(θ) M_i
+    with the controller's own α of eq. (8).  ``kind == "beta"``: they share one
+    multi-affine denominator d of one sign on the box (Remark 2.1.1), so
+    M(θ) = Σ β_i(θ) M_i with β_i = α_i d_i / Σ_j α_j d_j, which differ from α.
+    ``kind == "none"``: neither holds; ``reason`` says why.
+    """
+
+    kind: Literal["alpha", "beta", "none"]
+    matrices: tuple[str, ...]
+    dependence: Dependence
+    reason: str | None = None
+
+    def hypothesis(self) -> str:
+        """One sentence for reports."""
+        mats = ", ".join(self.matrices)
+        if self.kind == "alpha":
+            return f"{mats} are multi-affine in θ, so they are the α-convex combination of their vertex values (eq. 7, Theorem 2.1 i)"
+        if self.kind == "beta":
+            sign = "positive" if self.dependence.denominator_sign > 0 else "negative"
+            return (
+                f"{mats} are N(θ)/d(θ) with d = {self.dependence.denominator} multi-affine and "
+                f"{sign} at every vertex (Remark 2.1.1): exact coordinates are β_i = α_i d_i / Σ α_j d_j, not α"
+            )
+        return f"{mats}: {self.reason}"
+
+
+def common_coordinates(
+    model: LPVModel, names: Sequence[str]
+) -> PlantCoordinates:
+    """Find the exact convex coordinates shared by the matrices ``names``."""
+    entries = [e for n in names for e in model.matrices[n]]
+    dep = classify_entries(entries, model.symbols, model.polytope.vertices)
+    names_t = tuple(names)
+    if dep.kind in ("constant", "affine", "multi_affine"):
+        return PlantCoordinates("alpha", names_t, dep)
+    if dep.kind == "rational_multi_affine":
+        if dep.denominator_sign != 0:
+            return PlantCoordinates("beta", names_t, dep)
+        return PlantCoordinates(
+            "none",
+            names_t,
+            dep,
+            reason=f"the common denominator {dep.denominator} does not keep one sign over the "
+            f"vertices (values {[f'{v:g}' for v in dep.denominator_at_vertices]}), so the "
+            "matrices are unbounded inside the box",
+        )
+    return PlantCoordinates(
+        "none",
+        names_t,
+        dep,
+        reason=f"not multi-affine or rational multi-affine in θ ({dep.reason}); "
+        "fictitious parameters (Remark 2.1.1) are needed",
+    )
+
+
+@dataclass(frozen=True)
+class LPVModel:
+    """Symbolic plant matrices over the parameter box, with compiled evaluators."""
+
+    name: str
+    polytope: Polytope
+    symbols: tuple[sympy.Symbol, ...]
+    matrices: Mapping[str, sympy.ImmutableMatrix]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    disturbances: tuple[str, ...]
+    _compiled: dict[str, Callable[..., object]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Parameter names in spec order."""
+        return self.polytope.names
+
+    @cached_property
+    def dependence(self) -> dict[str, Dependence]:
+        """Dependence class of each matrix."""
+        return {
+            n: classify_matrix(m, self.symbols, self.polytope.vertices)
+            for n, m in self.matrices.items()
+        }
+
+    def depends_on_theta(self, name: str) -> bool:
+        """Whether matrix ``name`` depends on θ at all."""
+        return bool(self.matrices[name].free_symbols & set(self.symbols))
+
+    def _evaluator(self, name: str) -> Callable[..., object]:
+        if name not in self._compiled:
+            entries = list(self.matrices[name])
+            self._compiled[name] = sympy.lambdify(list(self.symbols), entries, modules="numpy")
+        return self._compiled[name]
+
+    def evaluate(self, name: str, theta: np.ndarray, *, check_box: bool = True) -> np.ndarray:
+        """Evaluate matrix ``name`` at θ of shape (q,) or (M, q).
+
+        Returns shape (r, c) or (M, r, c).  θ outside the box is an error unless
+        ``check_box`` is false; a non-finite value (a pole of the model) is an
+        error that names the matrix and the point.
+        """
+        th = np.asarray(theta, dtype=float)
+        single = th.ndim == 1
+        th = np.atleast_2d(th)
+        if check_box:
+            self.polytope.alpha(th)  # raises outside the box
+        mat = self.matrices[name]
+        rows, cols = mat.shape
+        m_points = th.shape[0]
+        values = self._evaluator(name)(*th.T)
+        with np.errstate(all="ignore"):
+            flat = np.stack(
+                [np.broadcast_to(np.asarray(v, dtype=float), (m_points,)) for v in values], axis=-1
+            ) if rows * cols else np.zeros((m_points, 0))
+        out = flat.reshape(m_points, rows, cols)
+        if not np.all(np.isfinite(out)):
+            bad = int(np.argwhere(~np.isfinite(out))[0][0])
+            point = ", ".join(
+                f"{n}={v:g}" for n, v in zip(self.parameter_names, th[bad], strict=True)
+            )
+            raise ModelError(
+                f"{name} is not finite at ({point}): the model is singular there "
+                f"(entries {[str(e) for e in mat if not e.is_finite]})"
+            )
+        return out[0] if single else out
+
+    def at_vertices(self, name: str) -> np.ndarray:
+        """Matrix ``name`` at every vertex, shape (N, r, c)."""
+        return self.evaluate(name, self.polytope.vertices)
+
+
+def build_model(spec: Spec) -> LPVModel:
+    """Build the :class:`LPVModel` of a validated spec."""
+    names = tuple(p.name for p in spec.parameters)
+    polytope = Polytope(
+        names,
+        np.array([p.lower for p in spec.parameters], dtype=float),
+        np.array([p.upper for p in spec.parameters], dtype=float),
+    )
+    matrices = {n: sympy.ImmutableMatrix(spec.matrices[n]) for n in MATRIX_NAMES}
+    return LPVModel(
+        name=spec.name,
+        polytope=polytope,
+        symbols=tuple(p.symbol for p in spec.parameters),
+        matrices=matrices,
+        states=spec.states,
+        inputs=spec.inputs,
+        outputs=spec.outputs,
+        disturbances=spec.disturbances,
+    )

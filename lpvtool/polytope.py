@@ -1,0 +1,135 @@
+"""The parameter box, its 2^q vertices in the order of eq. (8), and α(θ).
+
+Eq. (8) of the paper (after Pellanda, Apkarian and Tuan) gives the
+multilinear interpolation weights
+
+    α_i(θ) = (1/Γ) Π_j  w_ij(θ_j),    Γ = Π_j (θ̄_j − θ_j_lower),
+
+with w_ij = θ_j − θ_j_lower when bit j−1 of (i−1) is set and θ̄_j − θ_j
+otherwise.  So θ_1 varies fastest, vertex 1 is the all-lower corner and vertex
+2^q the all-upper corner.  α_i ≥ 0 and Σ α_i = 1 on the box, α at vertex k is
+the unit vector e_k, and Σ α_i(θ) θ_i = θ (the weights reproduce every
+multi-affine function exactly).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .errors import ModelError
+
+__all__ = ["Polytope", "alpha_from_theta", "vertex_coordinates"]
+
+#: Relative tolerance (of each parameter's width) within which a θ on the
+#: boundary counts as inside the box; it is then clipped onto the box.
+BOX_TOLERANCE = 1e-12
+
+
+def vertex_coordinates(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Return the 2^q corners of the box, shape (2^q, q), in eq. (8) order."""
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    q = lower.size
+    index = np.arange(2**q)[:, None]
+    bits = (index >> np.arange(q)[None, :]) & 1
+    return np.where(bits == 1, upper[None, :], lower[None, :])
+
+
+def alpha_from_theta(
+    theta: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    *,
+    names: Sequence[str] | None = None,
+) -> np.ndarray:
+    """Interpolation weights α(θ) of eq. (8), vectorised over many θ.
+
+    Parameters
+    ----------
+    theta
+        Shape (q,) or (M, q).
+    lower, upper
+        The box bounds, shape (q,).
+    names
+        Parameter names, used in the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (2^q,) or (M, 2^q); every row is ≥ 0 and sums to 1.
+
+    Raises
+    ------
+    ModelError
+        If some θ lies outside the box (no silent extrapolation).
+    """
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    th = np.asarray(theta, dtype=float)
+    single = th.ndim == 1
+    th = np.atleast_2d(th)
+    q = lower.size
+    if th.shape[1] != q:
+        raise ModelError(f"θ has {th.shape[1]} components, expected {q}")
+    width = upper - lower
+    tol = BOX_TOLERANCE * width
+    outside = (th < lower - tol) | (th > upper + tol) | ~np.isfinite(th)
+    if outside.any():
+        row, col = np.argwhere(outside)[0]
+        label = names[col] if names is not None else f"θ_{col + 1}"
+        raise ModelError(
+            f"{label} = {th[row, col]:g} is outside the parameter box "
+            f"[{lower[col]:g}, {upper[col]:g}]; α(θ) of eq. (8) is only defined inside it"
+        )
+    s = (np.clip(th, lower, upper) - lower) / width  # in [0, 1], shape (M, q)
+    n_vertices = 2**q
+    bits = (np.arange(n_vertices)[:, None] >> np.arange(q)[None, :]) & 1  # (N, q)
+    factors = np.where(bits[None, :, :] == 1, s[:, None, :], 1.0 - s[:, None, :])
+    alpha = np.prod(factors, axis=2)
+    return alpha[0] if single else alpha
+
+
+@dataclass(frozen=True)
+class Polytope:
+    """The parameter box with its vertices in eq. (8) order."""
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @cached_property
+    def vertices(self) -> np.ndarray:
+        """Vertex coordinates, shape (2^q, q)."""
+        return vertex_coordinates(self.lower, self.upper)
+
+    @property
+    def n_vertices(self) -> int:
+        """N = 2^q."""
+        return 2 ** len(self.names)
+
+    @property
+    def center(self) -> np.ndarray:
+        """The central point, where α_1 = … = α_N = 1/N."""
+        return (np.asarray(self.lower) + np.asarray(self.upper)) / 2
+
+    def alpha(self, theta: np.ndarray) -> np.ndarray:
+        """α(θ) of eq. (8); see :func:`alpha_from_theta`."""
+        return alpha_from_theta(theta, self.lower, self.upper, names=self.names)
+
+    def vertex_theta(self, index: int) -> dict[str, float]:
+        """Coordinates of vertex ``index`` (0-based) as {name: value}."""
+        return {n: float(v) for n, v in zip(self.names, self.vertices[index], strict=True)}
+
+    def vertex_label(self, index: int) -> str:
+        """Human label, 1-based as in the paper: ``vertex 2 (E=40, R=0.1)``."""
+        coords = ", ".join(f"{n}={v:g}" for n, v in self.vertex_theta(index).items())
+        return f"vertex {index + 1} ({coords})"
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """Labels of all vertices."""
+        return tuple(self.vertex_label(i) for i in range(self.n_vertices))

@@ -1,0 +1,100 @@
+"""Frozen data of a parsed plant spec (the output of :func:`lpvtool.spec.load_spec`).
+
+Everything here is already validated: matrices have consistent shapes, numbers
+are finite, bounds satisfy min < max. Symbolic entries are sympy expressions in
+the parameter symbols only (constants are substituted as exact rationals).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import sympy
+
+__all__ = [
+    "MATRIX_NAMES",
+    "AnalysisSpec",
+    "DesignSpec",
+    "Parameter",
+    "Spec",
+]
+
+#: The plant matrices of a spec, in report order.
+MATRIX_NAMES: tuple[str, ...] = ("A", "B", "C", "D", "Bw", "Dw")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A scheduling parameter θ_j with its box bounds ``lower < upper``."""
+
+    name: str
+    lower: float
+    upper: float
+    symbol: sympy.Symbol
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """How the vertex gains K_i are obtained.
+
+    ``Q`` (n×n) and ``R`` (m×m) are set for ``lqr``; ``poles`` (n values) for
+    ``place``; ``gains`` (2^q matrices m×n, in vertex order) for ``gains``.
+    """
+
+    method: Literal["lqr", "place", "gains"]
+    Q: np.ndarray | None = None
+    R: np.ndarray | None = None
+    poles: tuple[complex, ...] | None = None
+    gains: tuple[np.ndarray, ...] | None = None
+
+
+@dataclass(frozen=True)
+class AnalysisSpec:
+    """What the LMI tests use: γ to test (None: only γ_min) and the LQ weight Π."""
+
+    gamma: float | None = None
+    Pi: np.ndarray | None = None  # n×n, symmetric positive definite; None means identity
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A validated plant spec.
+
+    ``matrices`` maps each name of :data:`MATRIX_NAMES` to an immutable sympy
+    matrix, defaults already filled in (C = I, D = 0, Bw = B, Dw = D).
+    ``locations`` maps key paths such as ``model.A[1][0]`` to 1-based
+    ``(line, column)`` so that later stages can point back into the file.
+    """
+
+    file: str
+    name: str
+    description: str
+    constants: Mapping[str, sympy.Expr]
+    parameters: tuple[Parameter, ...]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    disturbances: tuple[str, ...]
+    matrices: Mapping[str, sympy.ImmutableMatrix]
+    design: DesignSpec
+    analysis: AnalysisSpec
+    locations: Mapping[str, tuple[int, int]] = field(default_factory=dict)
+    raw: Mapping[str, object] = field(default_factory=dict)  # the plain YAML data, for extensions
+
+    @property
+    def n_states(self) -> int:
+        """n, the number of states."""
+        return len(self.states)
+
+    @property
+    def n_inputs(self) -> int:
+        """m, the number of control inputs."""
+        return len(self.inputs)
+
+    def where(self, path: str) -> tuple[int | None, int | None]:
+        """(line, column) of a key path, or (None, None)."""
+        loc = self.locations.get(path)
+        return (loc[0], loc[1]) if loc else (None, None)
