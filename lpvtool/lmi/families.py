@@ -1,0 +1,111 @@
+"""The LMI families of the paper, written once for PICOS and for numpy.
+
+Each builder returns the matrix F(Q; data) whose negative definiteness is the
+condition; the same code runs on PICOS expressions (to solve, on scaled data)
+and on float64 arrays (to verify, on the original data), so that what is
+verified is exactly what was solved.
+
+- :func:`lyapunov` — Theorem 2.1, eq. (3): A_i Q + Q A_iᵀ ≺ 0; closed loop,
+  Lemma 3.1, eq. (11), with A_cl,i = A_i − B_i K_i.
+- :func:`lq_criterion` — eq. (4) and Theorem 3.2, eq. (22):
+  A_cl,i Q + Q A_cl,iᵀ + Π ≺ 0.
+- :func:`bounded_real` — eq. (6) and Theorem 3.2, eq. (23):
+  [[A Q + Q Aᵀ, B_w, Q Cᵀ], [B_wᵀ, −γ² I, D_wᵀ], [C Q, D_w, −I]] ≺ 0.
+
+Every builder is affine in the data (A, B_w, C, D_w) for fixed Q and γ², with
+constant blocks (Π, −γ² I, −I).  Hence for weights w_ij ≥ 0 with Σ w_ij = 1,
+Σ w_ij F(Q; data_ij) = F(Q; Σ w_ij data_ij): this is what makes the vertex,
+pairwise and all-pairs conditions of :mod:`lpvtool.lmi.conditions` proofs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import picos
+
+__all__ = [
+    "FAMILIES",
+    "Family",
+    "LoopData",
+    "NUMPY",
+    "PICOS",
+    "bounded_real",
+    "lq_criterion",
+    "lyapunov",
+]
+
+Family = Literal["lyapunov", "lq", "brl"]
+
+
+@dataclass(frozen=True)
+class LoopData:
+    """Closed-loop data of one term G_ij: A = A_i − B_i K_j, C = C_i − D_i K_j."""
+
+    A: np.ndarray
+    Bw: np.ndarray
+    C: np.ndarray
+    Dw: np.ndarray
+
+    def transformed(self, T: np.ndarray, time_scale: float) -> LoopData:
+        """Data after x = T x̃ and τ = c t: (T⁻¹AT/c, T⁻¹B_w/c, C T, D_w)."""
+        Tinv = np.linalg.inv(T)
+        return LoopData(
+            Tinv @ self.A @ T / time_scale, Tinv @ self.Bw / time_scale, self.C @ T, self.Dw
+        )
+
+
+class _Ops:
+    """Linear-algebra primitives shared by numpy and PICOS builders."""
+
+    def __init__(
+        self,
+        const: Callable[[Any], Any],
+        mm: Callable[[Any, Any], Any],
+        block: Callable[[Any], Any],
+    ) -> None:
+        self.const = const
+        self.mm = mm
+        self.block = block
+
+
+NUMPY = _Ops(lambda x: np.asarray(x, dtype=float), lambda a, b: a @ b, np.block)
+PICOS = _Ops(picos.Constant, lambda a, b: a * b, picos.block)
+
+
+def lyapunov(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
+    """A Q + Q Aᵀ (Theorem 2.1 eq. 3; Lemma 3.1 eq. 11)."""
+    A = ops.const(d.A)
+    AQ = ops.mm(A, Q)
+    return AQ + AQ.T
+
+
+def lq_criterion(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
+    """A Q + Q Aᵀ + Π (eq. 4; Theorem 3.2 eq. 22)."""
+    return lyapunov(ops, Q, d) + ops.const(Pi)
+
+
+def bounded_real(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
+    """Bounded-real block matrix of eq. (6) / Theorem 3.2 eq. (23), with g = γ²."""
+    A, Bw, C, Dw = (ops.const(x) for x in (d.A, d.Bw, d.C, d.Dw))
+    nw = d.Bw.shape[1]
+    nz = d.C.shape[0]
+    AQ = ops.mm(A, Q)
+    CQ = ops.mm(C, Q)
+    return ops.block(
+        [
+            [AQ + AQ.T, Bw, CQ.T],
+            [Bw.T, -g * ops.const(np.eye(nw)), Dw.T],
+            [CQ, Dw, ops.const(-np.eye(nz))],
+        ]
+    )
+
+
+FAMILIES: dict[str, Callable[..., Any]] = {
+    "lyapunov": lyapunov,
+    "lq": lq_criterion,
+    "brl": bounded_real,
+}

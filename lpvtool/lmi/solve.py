@@ -1,0 +1,238 @@
+"""Solve one LMI test with PICOS (Clarabel by default) and verify the answer.
+
+Strict LMIs are solved with a margin: maximise t subject to
+Σ F(Q̃; data_ij) ⪯ −t I for every term and Q̃ ⪰ t I, under a normalisation
+that keeps t bounded (trace Q̃ ≤ n for the homogeneous Lyapunov test,
+trace Q̃ ≤ 10⁶ n for the LQ test; the −γ² I block bounds t in the L2 test).
+The smallest γ is one SDP with g = γ² as a decision variable: minimise g with
+every LMI ⪯ −η I and Q̃ ⪰ η I, so the optimum is strictly feasible and can be
+verified.  The solver's claim and our float64 verification are kept apart.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import picos
+
+from ..errors import UsageError
+from .families import FAMILIES, PICOS, LoopData
+from .scaling import choose_scaling
+from .verify import Verification, verify_certificate
+
+__all__ = ["LmiResult", "SolverClaim", "SolverOptions", "solve_lmi"]
+
+Status = Literal["certified", "infeasible", "inconclusive", "not_applicable"]
+
+#: Margin η imposed when γ is minimised (scaled units).
+GAMMA_MARGIN = 1e-7
+#: A margin t* below −INFEASIBLE_T (scaled units) is reported infeasible.
+INFEASIBLE_T = 1e-8
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Solver choice and tolerances; travels explicitly, no global settings."""
+
+    solver: str = "clarabel"
+    scale: bool = True
+    max_iterations: int | None = None
+
+
+@dataclass(frozen=True)
+class SolverClaim:
+    """What the solver said, verbatim where possible."""
+
+    solver: str
+    status: str
+    problem_status: str
+    vendor_status: str | None
+    objective: float | None
+    seconds: float
+    message: str | None = None
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "solver": self.solver,
+            "status": self.status,
+            "problem_status": self.problem_status,
+            "vendor_status": self.vendor_status,
+            "objective": self.objective,
+            "seconds": round(self.seconds, 4),
+            "message": self.message,
+        }
+
+
+@dataclass(frozen=True)
+class LmiResult:
+    """Outcome of one LMI problem: the solver's claim and our verification, apart."""
+
+    status: Status
+    message: str
+    margin: float | None = None
+    Q: np.ndarray | None = None
+    gamma: float | None = None
+    claim: SolverClaim | None = None
+    verification: Verification | None = None
+
+
+def _solver_options(name: str) -> dict[str, object]:
+    from .clarabel_solver import picos_solver_options
+
+    return picos_solver_options(name)
+
+
+def _vendor_status(solution: object) -> str | None:
+    info = getattr(solution, "info", None) or {}
+    for key in ("vendor_status", "vendorStatus", "status", "clarabel_status"):
+        if key in info:
+            return str(info[key])
+    return None
+
+
+def solve_lmi(
+    family: Literal["lyapunov", "lq", "brl"],
+    terms: Sequence[Sequence[tuple[int, int]]],
+    data: dict[tuple[int, int], LoopData],
+    *,
+    Pi: np.ndarray | None = None,
+    gamma: float | None = None,
+    minimise_gamma: bool = False,
+    options: SolverOptions,
+) -> LmiResult:
+    """Solve and verify Σ_{(i,j)∈term} F(Q; data_ij) ≺ 0 for every term.
+
+    For ``brl`` give either ``gamma`` (feasibility with margin at that γ) or
+    ``minimise_gamma=True`` (smallest certified γ).
+    """
+    if not terms:
+        return LmiResult("not_applicable", "no LMI to solve")
+    builder = FAMILIES[family]
+    used = sorted({p for term in terms for p in term})
+    scaling = choose_scaling((data[p] for p in used), enabled=options.scale)
+    sdata = {p: scaling.data(data[p]) for p in used}
+    n = next(iter(sdata.values())).A.shape[0]
+    Pi_s, pi = (scaling.lq_weight(Pi) if family == "lq" and Pi is not None else (None, 1.0))
+
+    problem = picos.Problem()
+    Qs = picos.SymmetricVariable("Q", n)
+    eye_n = picos.Constant(np.eye(n))
+    g_var: picos.RealVariable | None = None
+    g_arg: object = None
+    if family == "brl":
+        if minimise_gamma:
+            g_var = picos.RealVariable("g")
+            g_arg = g_var
+        else:
+            if gamma is None or gamma <= 0:
+                raise UsageError("the L2 test at a fixed γ needs γ > 0")
+            g_arg = float(gamma) ** 2
+    t = picos.RealVariable("t") if not minimise_gamma else None
+    for term in terms:
+        F = None
+        for p in term:
+            Fp = builder(PICOS, Qs, sdata[p], Pi=Pi_s, g=g_arg)
+            F = Fp if F is None else F + Fp
+        assert F is not None
+        size = F.shape[0]
+        eye = picos.Constant(np.eye(size))
+        if t is not None:
+            problem.add_constraint(F << -t * eye)
+        else:
+            problem.add_constraint(F << -GAMMA_MARGIN * eye)
+    if t is not None:
+        problem.add_constraint(Qs >> t * eye_n)
+        if family == "lyapunov":
+            problem.add_constraint(picos.trace(Qs) <= n)
+        elif family == "lq":
+            problem.add_constraint(picos.trace(Qs) <= 1e6 * n)
+        problem.set_objective("max", t)
+    else:
+        assert g_var is not None
+        problem.add_constraint(Qs >> GAMMA_MARGIN * eye_n)
+        problem.set_objective("min", g_var)
+
+    extra = _solver_options(options.solver)
+    if options.max_iterations is not None:
+        extra["max_iterations"] = options.max_iterations
+    start = time.perf_counter()
+    try:
+        solution = problem.solve(primals=None, duals=False, verbosity=0, **extra)
+    except Exception as exc:  # solver trouble is an answer: inconclusive
+        claim = SolverClaim(
+            options.solver, "failure", "unknown", None, None, time.perf_counter() - start,
+            f"{type(exc).__name__}: {exc}",
+        )
+        return LmiResult("inconclusive", f"the solver failed: {exc}", claim=claim)
+    seconds = time.perf_counter() - start
+    value = problem.value
+    claim = SolverClaim(
+        options.solver,
+        str(solution.claimedStatus),
+        str(solution.problemStatus),
+        _vendor_status(solution),
+        float(value) if value is not None and np.isfinite(value) else None,
+        seconds,
+    )
+    if solution.problemStatus in ("infeasible", "infeasible or unbounded"):
+        what = "no γ gives a common Q" if minimise_gamma else "the LMIs are infeasible"
+        return LmiResult("infeasible", f"the solver reports {what}", claim=claim)
+    if Qs.value is None:
+        return LmiResult("inconclusive", "the solver returned no primal solution", claim=claim)
+
+    Q = scaling.unscale_Q(np.array(Qs.value, dtype=float), family, pi)
+    g_val = float(g_var.value) if g_var is not None else (float(gamma) ** 2 if gamma else None)
+    margin = float(t.value) if t is not None else None
+    optimal = claim.status == "optimal"
+    if margin is not None and margin < -INFEASIBLE_T * (min(g_val, 1.0) if g_val else 1.0):
+        if optimal:
+            return LmiResult(
+                "infeasible",
+                f"no strict solution: the best margin is t* = {margin:.3e} < 0",
+                margin=margin,
+                claim=claim,
+            )
+        return LmiResult(
+            "inconclusive",
+            f"the solver stopped with status {claim.status} and margin {margin:.3e}",
+            margin=margin,
+            claim=claim,
+        )
+    verification = verify_certificate(builder, Q, terms, data, Pi=Pi, g=g_val)
+    gamma_out = float(np.sqrt(g_val)) if g_val is not None and g_val > 0 else None
+    if not verification.verified:
+        return LmiResult(
+            "inconclusive",
+            f"the solver's answer ({claim.status}) does not verify: {verification.message}",
+            margin=margin,
+            Q=Q,
+            gamma=gamma_out,
+            claim=claim,
+            verification=verification,
+        )
+    if not optimal:
+        return LmiResult(
+            "inconclusive",
+            f"Q verifies in float64, but the solver reported {claim.status}"
+            + (f" ({claim.vendor_status})" if claim.vendor_status else "")
+            + "; rerun with another --solver to confirm",
+            margin=margin,
+            Q=Q,
+            gamma=gamma_out,
+            claim=claim,
+            verification=verification,
+        )
+    return LmiResult(
+        "certified",
+        verification.message,
+        margin=margin,
+        Q=Q,
+        gamma=gamma_out,
+        claim=claim,
+        verification=verification,
+    )
