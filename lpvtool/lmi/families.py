@@ -34,6 +34,7 @@ __all__ = [
     "NUMPY",
     "PICOS",
     "bounded_real",
+    "bounded_real_symmetric",
     "lq_criterion",
     "lyapunov",
 ]
@@ -104,8 +105,33 @@ def bounded_real(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = Non
     )
 
 
+def bounded_real_symmetric(
+    ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None
+) -> Any:
+    """The same condition as (23) in the form linear in γ (here ``g`` = γ).
+
+    [[A Q̂ + Q̂ Aᵀ, B_w, Q̂ Cᵀ], [B_wᵀ, −γ I, D_wᵀ], [C Q̂, D_w, −γ I]] ≺ 0 is the
+    congruence diag(√γ I, I/√γ, √γ I) of (23) with Q̂ = γ Q, so the two are
+    equivalent.  It is what the solver sees (γ is O(1) where γ² may be 10³);
+    certificates are verified on (23) itself with Q = Q̂/γ.
+    """
+    A, Bw, C, Dw = (ops.const(x) for x in (d.A, d.Bw, d.C, d.Dw))
+    nw = d.Bw.shape[1]
+    nz = d.C.shape[0]
+    AQ = ops.mm(A, Q)
+    CQ = ops.mm(C, Q)
+    return ops.block(
+        [
+            [AQ + AQ.T, Bw, CQ.T],
+            [Bw.T, -g * ops.const(np.eye(nw)), Dw.T],
+            [CQ, Dw, -g * ops.const(np.eye(nz))],
+        ]
+    )
+
+
 FAMILIES: dict[str, Callable[..., Any]] = {
     "lyapunov": lyapunov,
     "lq": lq_criterion,
     "brl": bounded_real,
+    "brl_symmetric": bounded_real_symmetric,
 }

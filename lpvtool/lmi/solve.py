@@ -4,9 +4,13 @@ Strict LMIs are solved with a margin: maximise t subject to
 Σ F(Q̃; data_ij) ⪯ −t I for every term and Q̃ ⪰ t I, under a normalisation
 that keeps t bounded (trace Q̃ ≤ n for the homogeneous Lyapunov test,
 trace Q̃ ≤ 10⁶ n for the LQ test; the −γ² I block bounds t in the L2 test).
-The smallest γ is one SDP with g = γ² as a decision variable: minimise g with
-every LMI ⪯ −η I and Q̃ ⪰ η I, so the optimum is strictly feasible and can be
-verified.  The solver's claim and our float64 verification are kept apart.
+The smallest γ is one SDP, no bisection: γ is a decision variable of the
+equivalent form of (23) that is linear in γ (:func:`bounded_real_symmetric`,
+a congruence of (23) with Q̂ = γ Q; with γ² as the variable the buck converter's
+problem, γ² ≈ 480 against unit blocks, stalls Clarabel).  Every LMI is imposed
+⪯ −η I and Q̃ ⪰ η I, so the optimum is strictly feasible and can be verified,
+on (23) itself at γ² with Q = Q̂/γ.  The solver's claim and our float64
+verification are kept apart.
 """
 
 from __future__ import annotations
@@ -30,8 +34,9 @@ Status = Literal["certified", "infeasible", "inconclusive", "not_applicable"]
 
 #: Margin η imposed when γ is minimised (scaled units).
 GAMMA_MARGIN = 1e-7
-#: A margin t* below −INFEASIBLE_T (scaled units) is reported infeasible.
-INFEASIBLE_T = 1e-8
+#: A best margin t* ≤ INFEASIBLE_T (normalised units; t ≤ 1 for the Lyapunov test,
+#: t ≤ γ² for the L2 test) means no strict solution: reported infeasible.
+INFEASIBLE_T = 1e-7
 
 
 @dataclass(frozen=True)
@@ -113,6 +118,7 @@ def solve_lmi(
     if not terms:
         return LmiResult("not_applicable", "no LMI to solve")
     builder = FAMILIES[family]
+    solve_builder = FAMILIES["brl_symmetric"] if family == "brl" else builder
     used = sorted({p for term in terms for p in term})
     scaling = choose_scaling((data[p] for p in used), enabled=options.scale)
     sdata = {p: scaling.data(data[p]) for p in used}
@@ -131,12 +137,12 @@ def solve_lmi(
         else:
             if gamma is None or gamma <= 0:
                 raise UsageError("the L2 test at a fixed γ needs γ > 0")
-            g_arg = float(gamma) ** 2
+            g_arg = float(gamma)
     t = picos.RealVariable("t") if not minimise_gamma else None
     for term in terms:
         F = None
         for p in term:
-            Fp = builder(PICOS, Qs, sdata[p], Pi=Pi_s, g=g_arg)
+            Fp = solve_builder(PICOS, Qs, sdata[p], Pi=Pi_s, g=g_arg)
             F = Fp if F is None else F + Fp
         assert F is not None
         size = F.shape[0]
@@ -186,14 +192,20 @@ def solve_lmi(
         return LmiResult("inconclusive", "the solver returned no primal solution", claim=claim)
 
     Q = scaling.unscale_Q(np.array(Qs.value, dtype=float), family, pi)
-    g_val = float(g_var.value) if g_var is not None else (float(gamma) ** 2 if gamma else None)
+    gamma_val = float(g_var.value) if g_var is not None else gamma
+    if family == "brl":
+        if gamma_val is None or not gamma_val > 0:
+            return LmiResult("inconclusive", f"the solver returned γ = {gamma_val}", claim=claim)
+        Q = Q / gamma_val  # Q̂ = γ Q in the symmetric form
+    g_val = gamma_val**2 if family == "brl" and gamma_val is not None else None
     margin = float(t.value) if t is not None else None
     optimal = claim.status == "optimal"
-    if margin is not None and margin < -INFEASIBLE_T * (min(g_val, 1.0) if g_val else 1.0):
+    if margin is not None and margin <= INFEASIBLE_T * (min(gamma_val, 1.0) if gamma_val else 1.0):
         if optimal:
             return LmiResult(
                 "infeasible",
-                f"no strict solution: the best margin is t* = {margin:.3e} < 0",
+                f"no strict solution (solver's word): the best margin is t* = {margin:.3e}, "
+                "not above the threshold",
                 margin=margin,
                 claim=claim,
             )

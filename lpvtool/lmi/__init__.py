@@ -1,0 +1,24 @@
+"""LMI formulations (one module per theorem family), the Clarabel bridge, and verification."""
+
+from .conditions import ConditionChoice, Hypothesis, choose_conditions, terms_for
+from .families import LoopData, bounded_real, bounded_real_symmetric, lq_criterion, lyapunov
+from .solve import LmiResult, SolverClaim, SolverOptions, solve_lmi
+from .verify import Verification, verify_certificate
+
+__all__ = [
+    "ConditionChoice",
+    "Hypothesis",
+    "LmiResult",
+    "LoopData",
+    "SolverClaim",
+    "SolverOptions",
+    "Verification",
+    "bounded_real",
+    "bounded_real_symmetric",
+    "choose_conditions",
+    "lq_criterion",
+    "lyapunov",
+    "solve_lmi",
+    "terms_for",
+    "verify_certificate",
+]
