@@ -1,0 +1,340 @@
+"""Run the LMI tests of the paper on a designed LPV controller → :class:`CheckResult`.
+
+Tests, with the names used in reports:
+
+- ``open_loop_qs`` — Theorem 2.1, eq. (3) (Remark 2.1.1 in the rational case).
+- ``closed_loop_qs`` — Lemma 3.1, eq. (11), under the conditions of
+  :mod:`lpvtool.lmi.conditions` (vertex, pairwise or all pairs).
+- ``lq_cost`` — Theorem 3.2, eq. (22), with Π, same choice of conditions.
+- ``l2_gain`` — Theorem 3.2, eq. (23): feasibility at the requested γ, and
+  always the smallest certified γ (γ² a decision variable, one SDP).
+- ``*.paper_vertex`` — the paper's own vertex test of each, labelled as such;
+  it is a proof only when the chosen conditions are ``vertex``.
+- ``central_point`` — Lemma 3.1 eq. (12) and Theorem 3.2 eqs. (24)–(25), each
+  under the hypotheses the paper states (B, D θ-free, plant multi-affine); it
+  concerns θ frozen at the centre of the box only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from .design import VertexGains
+from .lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
+from .lmi.families import LoopData
+from .lmi.solve import LmiResult, SolverOptions, solve_lmi
+from .model import LPVModel, common_coordinates
+
+__all__ = ["CheckOptions", "CheckResult", "TestResult", "closed_loop_data", "run_check"]
+
+Role = Literal["plant", "closed_loop", "paper", "central"]
+
+ALL_MATRICES = ("A", "B", "C", "D", "Bw", "Dw")
+
+
+@dataclass(frozen=True)
+class CheckOptions:
+    """What ``check`` runs: γ to test (None: only γ_min), Π, solver options."""
+
+    gamma: float | None = None
+    Pi: np.ndarray | None = None
+    solver: SolverOptions = field(default_factory=SolverOptions)
+
+
+@dataclass(frozen=True)
+class TestResult:
+    """One test: what was claimed (theorem, conditions, hypotheses) and what was found."""
+
+    name: str
+    theorem: str
+    role: Role
+    conditions: str
+    proof: bool
+    status: str
+    message: str
+    hypotheses: tuple[Hypothesis, ...] = ()
+    coordinates: str = ""
+    n_lmis: int = 0
+    lmi: LmiResult | None = None
+    gamma: float | None = None
+    gamma_min: LmiResult | None = None
+    extra: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def worst_eigenvalue(self) -> float | None:
+        """Largest eigenvalue over the verified LMIs (negative when they hold)."""
+        if self.lmi is not None and self.lmi.verification is not None:
+            return self.lmi.verification.worst_eigenvalue
+        return None
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """All tests of ``check`` and the overall verdict."""
+
+    tests: tuple[TestResult, ...]
+    verdict: Literal["certified", "not_certified", "inconclusive"]
+    summary: str
+
+
+def closed_loop_data(model: LPVModel, K: np.ndarray | None) -> dict[tuple[int, int], LoopData]:
+    mats = {n: model.at_vertices(n) for n in ALL_MATRICES}
+    N = model.polytope.n_vertices
+    data = {}
+    for i in range(N):
+        for j in range(N):
+            Kj = K[j] if K is not None else np.zeros((mats["B"].shape[2], mats["A"].shape[1]))
+            data[(i, j)] = LoopData(
+                mats["A"][i] - mats["B"][i] @ Kj,
+                mats["Bw"][i],
+                mats["C"][i] - mats["D"][i] @ Kj,
+                mats["Dw"][i],
+            )
+    return data
+
+
+def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> str:
+    names = ", ".join(model.parameter_names)
+    if choice.coordinates.kind == "beta":
+        return f"controller: α({names}) of eq. (8); plant: β (Remark 2.1.1)"
+    return f"controller and plant: α({names}) of eq. (8)"
+
+
+def _status_of(result: LmiResult, proof: bool) -> str:
+    if result.status == "certified" and not proof:
+        return "vertex_only"
+    return result.status
+
+
+def _hurwitz_hypothesis(data: dict[tuple[int, int], LoopData], N: int, labels: Sequence[str]) -> Hypothesis:
+    bad = [
+        labels[i]
+        for i in range(N)
+        if np.max(np.linalg.eigvals(data[(i, i)].A).real) >= 0
+    ]
+    return Hypothesis(
+        "A_cl,i = A_i − B_i K_i is Hurwitz at every vertex"
+        + (f" (fails at {', '.join(bad)})" if bad else ""),
+        not bad,
+    )
+
+
+def _implied_by_lyapunov(
+    res: LmiResult,
+    terms: Sequence[Sequence[tuple[int, int]]],
+    data: dict[tuple[int, int], LoopData],
+    options: CheckOptions,
+) -> LmiResult:
+    """Settle an unresolved (22)/(23) problem by its necessary part.
+
+    The (1,1) block of (23) is the Lyapunov inequality of the same terms, and
+    (22) with Π ≻ 0 implies it too; if that is infeasible, so is the test.
+    """
+    if res.status != "inconclusive":
+        return res
+    qs = solve_lmi("lyapunov", terms, data, options=options.solver)
+    if qs.status != "infeasible":
+        return res
+    return LmiResult(
+        "infeasible",
+        "the Lyapunov inequality of the same terms, which this test implies, is "
+        f"infeasible ({qs.message}); the solver on this test said: {res.message}",
+        claim=res.claim,
+    )
+
+
+def _lmi_test(
+    *,
+    name: str,
+    theorem: str,
+    family: Literal["lyapunov", "lq", "brl"],
+    choice: ConditionChoice,
+    data: dict[tuple[int, int], LoopData],
+    model: LPVModel,
+    options: CheckOptions,
+    Pi: np.ndarray,
+    extra_hyps: Sequence[Hypothesis] = (),
+    role: Role = "closed_loop",
+    proof: bool = True,
+) -> TestResult:
+    hyps = tuple(choice.hypotheses) + tuple(extra_hyps)
+    coords = _coordinates_text(model, choice)
+    if choice.kind == "not_applicable":
+        return TestResult(
+            name, theorem, role, "not_applicable", False, "not_applicable",
+            f"no finite LMI test applies: {choice.reason}", hyps, coords,
+        )
+    terms = choice.terms
+    common = dict(data=data, options=options.solver)
+    if family != "brl":
+        res = solve_lmi(family, terms, Pi=Pi if family == "lq" else None, **common)  # type: ignore[arg-type]
+        if family == "lq":
+            res = _implied_by_lyapunov(res, terms, data, options)
+        return TestResult(
+            name, theorem, role, choice.kind, proof, _status_of(res, proof),
+            res.message, hyps, coords, len(terms), res,
+        )
+    gmin = solve_lmi("brl", terms, minimise_gamma=True, **common)  # type: ignore[arg-type]
+    gmin = _implied_by_lyapunov(gmin, terms, data, options)
+    if options.gamma is not None:
+        res = solve_lmi("brl", terms, gamma=options.gamma, **common)  # type: ignore[arg-type]
+        res = _implied_by_lyapunov(res, terms, data, options)
+        msg = f"at γ = {options.gamma:g}: {res.message}"
+    else:
+        res = gmin
+        msg = (
+            f"smallest certified γ = {gmin.gamma:.6g}: {gmin.message}"
+            if gmin.gamma is not None and gmin.status == "certified"
+            else gmin.message
+        )
+    return TestResult(
+        name, theorem, role, choice.kind, proof, _status_of(res, proof), msg, hyps, coords,
+        len(terms), res, options.gamma if options.gamma is not None else gmin.gamma, gmin,
+    )
+
+
+def _central_point(
+    model: LPVModel, gains: VertexGains, options: CheckOptions, Pi: np.ndarray
+) -> TestResult:
+    """Lemma 3.1 eq. (12), Theorem 3.2 eqs. (24)–(25) at the central point."""
+    N = model.polytope.n_vertices
+    K = gains.K
+    mats = {n: model.at_vertices(n) for n in ALL_MATRICES}
+    b_free = not model.depends_on_theta("B")
+    d_free = not model.depends_on_theta("D")
+    coords_a = common_coordinates(model, ("A",))
+    coords_all = common_coordinates(model, ("A", "C", "Bw", "Dw"))
+    hyps = (
+        Hypothesis("B does not depend on θ (Lemma 3.1, Theorem 3.2)", b_free),
+        Hypothesis("D does not depend on θ (eq. 25)", d_free),
+        Hypothesis("A is multi-affine, so A(θ_c) = (1/2^q) Σ A_i", coords_a.kind == "alpha"),
+        Hypothesis(
+            "C, Bw, Dw are multi-affine (eq. 25)", coords_all.kind == "alpha"
+        ),
+    )
+    A_s = sum(mats["A"][i] - mats["B"][i] @ K[i] for i in range(N))
+    C_s = sum(mats["C"][i] - mats["D"][i] @ K[i] for i in range(N))
+    eig = np.linalg.eigvals(A_s)
+    extra: dict[str, object] = {
+        "A_s": np.asarray(A_s).tolist(),
+        "A_s_eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
+        "A_s_hurwitz": bool(np.max(eig.real) < 0),
+        "note": "concerns θ frozen at the centre of the box (α_1 = … = α_N); "
+        "it says nothing about time-varying θ",
+    }
+    if not (b_free and coords_a.kind == "alpha"):
+        failed = "; ".join(h.statement for h in (hyps[0], hyps[2]) if not h.holds)
+        return TestResult(
+            "central_point", "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)", "central",
+            "vertex", False, "not_applicable",
+            f"the paper's central-point results need: {failed}", hyps, "", 0, extra=extra,
+        )
+    parts: list[str] = []
+    status = "certified" if extra["A_s_hurwitz"] else "infeasible"
+    parts.append(f"A_s is {'' if extra['A_s_hurwitz'] else 'not '}Hurwitz (eq. 12)")
+    center_data = {(0, 0): LoopData(A_s, mats["B"][0], C_s, mats["D"][0])}
+    lq = solve_lmi("lq", [((0, 0),)], center_data, Pi=N * Pi, options=options.solver)
+    lq = _implied_by_lyapunov(lq, [((0, 0),)], center_data, options)
+    extra["eq_24"] = {"status": lq.status, "message": lq.message}
+    parts.append(f"eq. (24): {lq.status}")
+    statuses = [status, lq.status]
+    if d_free and coords_all.kind == "alpha":
+        # (25) is 2^q times eq. (23) for (A_s/2^q, B, C_s/2^q, D): same sign.
+        center = LoopData(
+            A_s / N, np.mean(mats["Bw"], axis=0), C_s / N, np.mean(mats["Dw"], axis=0)
+        )
+        if options.gamma is not None:
+            l2 = solve_lmi(
+                "brl", [((0, 0),)], {(0, 0): center}, gamma=options.gamma, options=options.solver
+            )
+        else:
+            l2 = solve_lmi(
+                "brl", [((0, 0),)], {(0, 0): center}, minimise_gamma=True, options=options.solver
+            )
+        l2 = _implied_by_lyapunov(l2, [((0, 0),)], {(0, 0): center}, options)
+        extra["eq_25"] = {"status": l2.status, "gamma": l2.gamma, "message": l2.message}
+        parts.append(f"eq. (25): {l2.status}" + (f", γ = {l2.gamma:.4g}" if l2.gamma else ""))
+        statuses.append(l2.status)
+    else:
+        extra["eq_25"] = {"status": "not_applicable", "message": "needs D, C, Bw, Dw as stated"}
+        parts.append("eq. (25): not applicable")
+    if "inconclusive" in statuses:
+        status = "inconclusive"
+    elif "infeasible" in statuses:
+        status = "infeasible"
+    return TestResult(
+        "central_point", "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)", "central", "vertex",
+        True, status, "; ".join(parts), hyps, "", 1, lq, extra=extra,
+    )
+
+
+def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> CheckResult:
+    """Run every test and combine the closed-loop ones into a verdict."""
+    N = model.polytope.n_vertices
+    n = len(model.states)
+    K = gains.K
+    Pi = options.Pi if options.Pi is not None else np.eye(n)
+    labels = model.polytope.labels
+    tests: list[TestResult] = []
+
+    ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
+    ol = _lmi_test(
+        name="open_loop_qs", theorem="Theorem 2.1, eq. (3)"
+        + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
+        family="lyapunov", choice=ol_choice, data=closed_loop_data(model, None), model=model,
+        options=options, Pi=Pi, role="plant",
+    )
+    tests.append(ol)
+
+    data = closed_loop_data(model, K)
+    hurwitz = _hurwitz_hypothesis(data, N, labels)
+    qs_choice = choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",))
+    l2_choice = choose_conditions(model, K, matrices=ALL_MATRICES, gain_matrices=("B", "D"))
+    pi_ok = Hypothesis("Π is symmetric positive definite", bool(np.all(np.linalg.eigvalsh(Pi) > 0)))
+    paper = ConditionChoice(
+        "vertex",
+        qs_choice.coordinates,
+        (Hypothesis("the paper's vertex test (A_cl,i only)", True),),
+        "the paper's own test",
+        N,
+    )
+    specs = [
+        ("closed_loop_qs", "Lemma 3.1, eq. (11)", "lyapunov", qs_choice, (hurwitz,)),
+        ("lq_cost", "Theorem 3.2, eq. (22)", "lq", qs_choice, (hurwitz, pi_ok)),
+        ("l2_gain", "Theorem 3.2, eq. (23)", "brl", l2_choice, (hurwitz,)),
+    ]
+    for name, theorem, family, choice, hyps in specs:
+        tests.append(
+            _lmi_test(
+                name=name, theorem=theorem, family=family, choice=choice,  # type: ignore[arg-type]
+                data=data, model=model, options=options, Pi=Pi, extra_hyps=hyps,
+            )
+        )
+    for name, theorem, family, choice, hyps in specs:
+        proof = choice.kind == "vertex"
+        note = Hypothesis(
+            "the vertex test is a proof here" if proof
+            else f"the vertex test is NOT a proof here: the proof needs {choice.kind} conditions",
+            proof,
+        )
+        res = _lmi_test(
+            name=f"{name}.paper_vertex", theorem=f"{theorem}, as stated (vertices only)",
+            family=family, choice=paper, data=data, model=model,  # type: ignore[arg-type]
+            options=options, Pi=Pi, extra_hyps=(*hyps, note), role="paper", proof=proof,
+        )
+        tests.append(res)
+    tests.append(_central_point(model, gains, options, Pi))
+
+    main = [t for t in tests if t.role == "closed_loop"]
+    if all(t.status == "certified" for t in main):
+        verdict: Literal["certified", "not_certified", "inconclusive"] = "certified"
+    elif any(t.status == "infeasible" for t in main):
+        verdict = "not_certified"
+    else:
+        verdict = "inconclusive"
+    summary = ", ".join(f"{t.name}: {t.status}" for t in main)
+    return CheckResult(tuple(tests), verdict, summary)

@@ -1,0 +1,239 @@
+"""The command line: parse options, call one core function, render, map errors to exit codes.
+
+Exit codes: 0 certified, 1 not certified, 2 bad input or usage,
+3 inconclusive or solver failure.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+from rich.console import Console
+
+from . import __version__
+from .errors import DesignError, LpvError, ModelError, SolverError, SpecError, UsageError
+
+__all__ = ["app", "main"]
+
+EXIT_CERTIFIED, EXIT_NOT_CERTIFIED, EXIT_BAD_INPUT, EXIT_INCONCLUSIVE = 0, 1, 2, 3
+VERDICT_EXIT = {
+    "certified": EXIT_CERTIFIED,
+    "not_certified": EXIT_NOT_CERTIFIED,
+    "inconclusive": EXIT_INCONCLUSIVE,
+}
+
+app = typer.Typer(
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    no_args_is_help=True,
+    help="Gain-scheduled (LPV) state feedback from a YAML plant spec, with verified LMI certificates.",
+)
+out = Console(highlight=False)
+err = Console(stderr=True, highlight=False)
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"lpvtool {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+) -> None:
+    """Gain-scheduled (LPV) state feedback from a YAML plant spec."""
+
+
+def find_spec(spec: Path | None, cwd: Path | None = None) -> Path:
+    """The SPEC argument, or ``lpvtool.yaml`` in the folder, or its only ``*.yaml``."""
+    if spec is not None:
+        return spec
+    here = cwd or Path.cwd()
+    default = here / "lpvtool.yaml"
+    if default.is_file():
+        return default
+    found = sorted(p for p in here.iterdir() if p.suffix in (".yaml", ".yml") and p.is_file())
+    if len(found) == 1:
+        return found[0]
+    if not found:
+        raise UsageError(
+            f"no SPEC given and no lpvtool.yaml or *.yaml in {here}; "
+            "pass a spec file, e.g. `lpvtool check specs/buck.yaml`"
+        )
+    names = "\n  ".join(p.name for p in found)
+    raise UsageError(f"no SPEC given and {len(found)} specs in {here}; choose one:\n  {names}")
+
+
+def _run(body: Callable[[], int]) -> None:
+    """Run a command body; map lpvtool errors to messages and exit codes, never a traceback."""
+    try:
+        code = body()
+    except SpecError as exc:
+        err.print(f"[bold red]error:[/bold red] {exc}", markup=True, highlight=False)
+        code = EXIT_BAD_INPUT
+    except (UsageError, DesignError, ModelError) as exc:
+        err.print(f"[bold red]error:[/bold red] {exc}", highlight=False)
+        code = EXIT_BAD_INPUT
+    except SolverError as exc:
+        err.print(f"[bold red]solver failure:[/bold red] {exc}", highlight=False)
+        code = EXIT_INCONCLUSIVE
+    except LpvError as exc:
+        err.print(f"[bold red]error:[/bold red] {exc}", highlight=False)
+        code = EXIT_BAD_INPUT
+    except OSError as exc:
+        err.print(f"[bold red]error:[/bold red] {exc}", highlight=False)
+        code = EXIT_BAD_INPUT
+    except Exception as exc:  # a bug: say so plainly, claim nothing
+        if os.environ.get("LPVTOOL_DEBUG"):
+            raise
+        err.print(
+            f"[bold red]internal error:[/bold red] {type(exc).__name__}: {exc}\n"
+            "Nothing was certified. Rerun with LPVTOOL_DEBUG=1 for a traceback and report it.",
+            highlight=False,
+        )
+        code = EXIT_INCONCLUSIVE
+    raise typer.Exit(code)
+
+
+def _emit(report: dict[str, Any], *, as_json: bool, output: Path | None, render: Callable[..., None]) -> None:
+    from .files import write_json_atomic
+
+    if output is not None:
+        write_json_atomic(output, report)
+        err.print(f"wrote {output}")
+    if as_json:
+        sys.stdout.write(json.dumps(report, indent=2, allow_nan=False) + "\n")
+    else:
+        render(report, out)
+
+
+SpecArg = Annotated[
+    Path | None,
+    typer.Argument(
+        help="Plant spec (YAML). Default: lpvtool.yaml here, or the folder's only *.yaml.",
+        show_default=False,
+    ),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print only JSON on stdout.")]
+OutOpt = Annotated[
+    Path | None, typer.Option("-o", "--output", help="Also write the JSON report to FILE, atomically.")
+]
+
+
+def _load(spec: Path | None) -> tuple[str, Any]:
+    from .model import build_model
+    from .spec import load_spec
+
+    path = find_spec(spec)
+    s = load_spec(path)
+    return str(path), (s, build_model(s))
+
+
+def _design(s: Any, model: Any) -> Any:
+    from .design import design_gains
+
+    return design_gains(
+        model.at_vertices("A"), model.at_vertices("B"), s.design, vertex_labels=model.polytope.labels
+    )
+
+
+@app.command()
+def vertices(spec: SpecArg = None, as_json: JsonOpt = False, output: OutOpt = None) -> None:
+    """List the 2^q vertices in eq. (8) order and how each matrix depends on θ."""
+
+    def body() -> int:
+        from .render import render_vertices
+        from .report import vertices_report
+
+        path, (_, model) = _load(spec)
+        _emit(vertices_report(model, path), as_json=as_json, output=output, render=render_vertices)
+        return 0
+
+    _run(body)
+
+
+@app.command()
+def design(spec: SpecArg = None, as_json: JsonOpt = False, output: OutOpt = None) -> None:
+    """Design K_i at every vertex: vertices, gains and closed-loop poles."""
+
+    def body() -> int:
+        from .render import render_design
+        from .report import design_report
+
+        path, (s, model) = _load(spec)
+        gains = _design(s, model)
+        _emit(design_report(model, gains, path), as_json=as_json, output=output, render=render_design)
+        return 0
+
+    _run(body)
+
+
+@app.command()
+def check(
+    spec: SpecArg = None,
+    gamma: Annotated[
+        float | None, typer.Option("--gamma", help="L2 bound γ to test (overrides analysis.gamma).")
+    ] = None,
+    solver: Annotated[
+        str, typer.Option("--solver", help="PICOS solver: clarabel (default), cvxopt, …")
+    ] = "clarabel",
+    no_scale: Annotated[
+        bool, typer.Option("--no-scale", help="Do not rescale states and time before solving.")
+    ] = False,
+    as_json: JsonOpt = False,
+    output: OutOpt = None,
+) -> None:
+    """Run every LMI test; exit 0 certified, 1 not certified, 3 inconclusive."""
+
+    def body() -> int:
+        from .analysis import CheckOptions, run_check
+        from .lmi.solve import SolverOptions
+        from .render import render_check
+        from .report import check_report
+
+        if gamma is not None and not (np.isfinite(gamma) and gamma > 0):
+            raise UsageError(f"--gamma must be a positive number, got {gamma}")
+        path, (s, model) = _load(spec)
+        from .lmi.clarabel_solver import picos_solver_options
+
+        picos_solver_options(solver)  # validates the name before any work
+        gains = _design(s, model)
+        options = CheckOptions(
+            gamma=gamma if gamma is not None else s.analysis.gamma,
+            Pi=s.analysis.Pi,
+            solver=SolverOptions(solver=solver, scale=not no_scale),
+        )
+        result = run_check(model, gains, options)
+        report = check_report(model, gains, result, path)
+        _emit(report, as_json=as_json, output=output, render=render_check)
+        return VERDICT_EXIT[result.verdict]
+
+    _run(body)
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of the spec format."""
+    from .spec import SPEC_SCHEMA
+
+    sys.stdout.write(json.dumps(SPEC_SCHEMA, indent=2) + "\n")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,118 @@
+"""Rich tables for people.  The only module that imports rich (besides the CLI's console)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.console import Console, Group
+from rich.table import Table
+from rich.text import Text
+
+__all__ = ["render_check", "render_design", "render_vertices"]
+
+STATUS_STYLE = {
+    "certified": "bold green",
+    "infeasible": "bold red",
+    "inconclusive": "bold yellow",
+    "not_applicable": "dim",
+    "vertex_only": "yellow",
+}
+VERDICT_STYLE = {"certified": "bold green", "not_certified": "bold red", "inconclusive": "bold yellow"}
+
+
+def _num(x: Any, fmt: str = ".4g") -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, dict) and "re" in x:
+        re, im = x["re"], x["im"]
+        if im is None or abs(im) < 1e-12 * max(1.0, abs(re or 0)):
+            return format(re, fmt)
+        return f"{re:{fmt}}{im:+{fmt}}j"
+    return format(x, fmt)
+
+
+def _matrix(m: Any) -> str:
+    if m is None:
+        return "–"
+    return "\n".join("[" + ", ".join(_num(v) for v in row) + "]" for row in m)
+
+
+def _theta(theta: dict[str, float]) -> str:
+    return ", ".join(f"{k}={v:g}" for k, v in theta.items())
+
+
+def _vertices_table(report: dict[str, Any]) -> Table:
+    t = Table(title="Vertices (eq. 8 order: θ_1 varies fastest)", title_justify="left")
+    t.add_column("#", justify="right")
+    for p in report["parameters"]:
+        t.add_column(p["name"], justify="right")
+    for v in report["vertices"]:
+        t.add_row(str(v["index"]), *(f"{x:g}" for x in v["theta"].values()))
+    return t
+
+
+def _dependence_table(report: dict[str, Any]) -> Table:
+    t = Table(title="Dependence on θ", title_justify="left")
+    for c in ("matrix", "class", "parameters", "denominator d(θ)", "sign of d at vertices"):
+        t.add_column(c)
+    for name, d in report["dependence"].items():
+        t.add_row(
+            name,
+            d["kind"],
+            ", ".join(d["parameters"]) or "–",
+            d.get("denominator", "–"),
+            d.get("denominator_sign", "–"),
+        )
+    return t
+
+
+def render_vertices(report: dict[str, Any], console: Console) -> None:
+    """Vertices and dependence classes."""
+    console.print(Group(_vertices_table(report), _dependence_table(report)))
+
+
+def render_design(report: dict[str, Any], console: Console) -> None:
+    """Vertices, dependence and the vertex gains with their closed-loop poles."""
+    render_vertices(report, console)
+    d = report["design"]
+    t = Table(title=f"Vertex gains ({d['method']}); {d['law']}", title_justify="left")
+    for c in ("#", "θ", "K_i", "poles of A_i − B_i K_i", "note"):
+        t.add_column(c)
+    for v in d["vertices"]:
+        t.add_row(
+            str(v["index"]),
+            _theta(v["theta"]),
+            _matrix(v["K"]),
+            ", ".join(_num(p) for p in v["closed_loop_poles"]),
+            v["note"] or "",
+        )
+    console.print(t)
+
+
+def render_check(report: dict[str, Any], console: Console) -> None:
+    """The design, every test, and the verdict."""
+    render_design(report, console)
+    t = Table(title="LMI tests", title_justify="left", show_lines=True)
+    for c in ("test", "theorem", "conditions", "status", "margin", "γ", "γ_min", "worst eig", "cond Q"):
+        t.add_column(c)
+    for x in report["tests"]:
+        status = Text(x["status"], style=STATUS_STYLE.get(x["status"], ""))
+        t.add_row(
+            x["name"],
+            x["theorem"],
+            f"{x['conditions']} ({x['n_lmis']})" if x["n_lmis"] else x["conditions"],
+            status,
+            _num(x.get("margin"), ".3g"),
+            _num(x.get("gamma")),
+            _num(x.get("gamma_min")),
+            _num(x.get("worst_eigenvalue"), ".3g"),
+            _num(x.get("Q_condition"), ".3g"),
+        )
+    console.print(t)
+    for x in report["tests"]:
+        console.print(f"[bold]{x['name']}[/bold]: {x['message']}", highlight=False)
+        for h in x["hypotheses"]:
+            mark = "[green]✓[/green]" if h["holds"] else "[red]✗[/red]"
+            console.print(f"   {mark} {h['statement']}", highlight=False)
+    v = report["verdict"]
+    console.print(Text(f"verdict: {v}", style=VERDICT_STYLE.get(v, "")), f"({report['summary']})")

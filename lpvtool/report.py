@@ -1,0 +1,152 @@
+"""Results → JSON-ready dicts (versioned).  No I/O here; see :mod:`lpvtool.files`."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .analysis import CheckResult, TestResult
+from .design import VertexGains
+from .model import LPVModel
+
+__all__ = ["REPORT_VERSION", "check_report", "design_report", "jsonable", "vertices_report"]
+
+#: Bumped whenever a key changes meaning.
+REPORT_VERSION = 1
+
+
+def jsonable(x: Any) -> Any:
+    """Convert numpy values, complex numbers and non-finite floats for strict JSON."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, (complex, np.complexfloating)):
+        return {"re": jsonable(float(x.real)), "im": jsonable(float(x.imag))}
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _header(model: LPVModel, spec_file: str | None) -> dict[str, Any]:
+    p = model.polytope
+    return {
+        "report_version": REPORT_VERSION,
+        "name": model.name,
+        "version": __version__,
+        "spec": spec_file,
+        "parameters": [
+            {"name": n, "min": float(lo), "max": float(hi)}
+            for n, lo, hi in zip(p.names, p.lower, p.upper, strict=True)
+        ],
+        "states": list(model.states),
+        "inputs": list(model.inputs),
+        "vertex_order": "eq. (8): θ_1 varies fastest; vertex 1 is the all-lower corner",
+        "vertices": [
+            {"index": i + 1, "theta": p.vertex_theta(i)} for i in range(p.n_vertices)
+        ],
+    }
+
+
+def vertices_report(model: LPVModel, spec_file: str | None) -> dict[str, Any]:
+    """Vertices and the dependence class of each matrix."""
+    out = _header(model, spec_file)
+    out["dependence"] = {n: d.as_dict() for n, d in model.dependence.items()}
+    return jsonable(out)
+
+
+def _gains_part(model: LPVModel, gains: VertexGains) -> dict[str, Any]:
+    p = model.polytope
+    return {
+        "method": gains.method,
+        "law": "u = −K(θ) x + r, K(θ) = Σ α_i(θ) K_i (eqs. 9–10)",
+        "vertices": [
+            {
+                "index": i + 1,
+                "theta": p.vertex_theta(i),
+                "K": g.K,
+                "closed_loop_poles": list(g.poles_achieved),
+                "poles_requested": list(g.poles_requested) if g.poles_requested else None,
+                "note": g.note,
+            }
+            for i, g in enumerate(gains.gains)
+        ],
+    }
+
+
+def design_report(model: LPVModel, gains: VertexGains, spec_file: str | None) -> dict[str, Any]:
+    """Vertices, dependence, gains and closed-loop poles."""
+    out = _header(model, spec_file)
+    out["dependence"] = {n: d.as_dict() for n, d in model.dependence.items()}
+    out["design"] = _gains_part(model, gains)
+    out["gains"] = [g.K for g in gains.gains]
+    return jsonable(out)
+
+
+def _lmi_part(res: Any) -> dict[str, Any] | None:
+    if res is None:
+        return None
+    return {
+        "status": res.status,
+        "message": res.message,
+        "margin": res.margin,
+        "gamma": res.gamma,
+        "Q": res.Q,
+        "solver": res.claim.as_dict() if res.claim else None,
+        "verification": res.verification.as_dict() if res.verification else None,
+    }
+
+
+def _test_part(t: TestResult) -> dict[str, Any]:
+    lmi = t.lmi
+    ver = lmi.verification if lmi is not None else None
+    out: dict[str, Any] = {
+        "name": t.name,
+        "theorem": t.theorem,
+        "role": t.role,
+        "conditions": t.conditions,
+        "proof": t.proof,
+        "status": t.status,
+        "message": t.message,
+        "n_lmis": t.n_lmis,
+        "coordinates": t.coordinates,
+        "hypotheses": [h.as_dict() for h in t.hypotheses],
+        "margin": lmi.margin if lmi else None,
+        "gamma": t.gamma,
+        "Q": lmi.Q if lmi else None,
+        "worst_eigenvalue": ver.worst_eigenvalue if ver else None,
+        "Q_condition": ver.q_condition if ver else None,
+        "solver": lmi.claim.as_dict() if lmi and lmi.claim else None,
+        "verification": ver.as_dict() if ver else None,
+    }
+    if t.name.startswith("l2_gain"):
+        g = t.gamma_min
+        out["gamma_min"] = g.gamma if g is not None and g.status == "certified" else None
+        out["gamma_min_result"] = _lmi_part(g)
+    out.update(t.extra)
+    return out
+
+
+def check_report(
+    model: LPVModel, gains: VertexGains, result: CheckResult, spec_file: str | None
+) -> dict[str, Any]:
+    """The full ``check`` report."""
+    out = design_report(model, gains, spec_file)
+    out["tests"] = [_test_part(t) for t in result.tests]
+    out["verdict"] = result.verdict
+    out["summary"] = result.summary
+    out["verdict_rule"] = (
+        "certified when closed_loop_qs, lq_cost and l2_gain are all certified (proofs); "
+        "the *.paper_vertex and central_point entries are reported, not counted"
+    )
+    return jsonable(out)
