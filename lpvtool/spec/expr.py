@@ -1,0 +1,486 @@
+"""Safe arithmetic expressions for spec entries, read with :mod:`ast` into sympy.
+
+A spec entry such as ``"-1/(R*C)"`` is parsed with ``ast.parse(text, mode="eval")``
+and the tree is walked node by node; each allowed node is turned into the sympy
+object it denotes. The text is never executed and never handed to sympy's own
+string parser, so nothing but the constructs listed below can be reached:
+
+* int and float literals, read as *exact* sympy numbers from their decimal text
+  (``47e-6`` is ``Rational(47, 10**6)``), so that later symbolic classification
+  (polynomial degree, denominators) is exact;
+* names from the caller's table and the constant ``pi``;
+* ``+ - * / **``, unary ``-`` and ``+``, parentheses;
+* calls of the functions in ``functions`` (by default ``sin cos tan exp log sqrt
+  abs``) with exactly one positional argument.
+
+Resources are bounded: the text length (:data:`MAX_EXPRESSION_LENGTH`), the
+nesting depth (:data:`MAX_NESTING_DEPTH`), the exponent of a power
+(:data:`MAX_EXPONENT`, which must be a number) and the size of exact rationals
+(:data:`MAX_RATIONAL_BITS`). A numeric (sub)expression must stay finite, real and
+within float64 range, so ``1/0``, ``log(0)`` and ``sqrt(-1)`` are rejected.
+
+Every rejection is an :class:`ExpressionError` carrying a message that names the
+construct and the 1-based character position inside the text.
+"""
+
+from __future__ import annotations
+
+import ast
+import difflib
+import math
+import sys
+from collections.abc import Callable, Iterable, Mapping
+from fractions import Fraction
+from types import MappingProxyType
+
+import sympy
+
+from lpvtool.errors import LpvError
+
+__all__ = [
+    "BUILTIN_CONSTANTS",
+    "DEFAULT_FUNCTIONS",
+    "MAX_EXPONENT",
+    "MAX_EXPRESSION_LENGTH",
+    "MAX_NESTING_DEPTH",
+    "MAX_RATIONAL_BITS",
+    "ExpressionError",
+    "did_you_mean",
+    "parse_expression",
+]
+
+#: Longest expression text accepted, in characters.
+MAX_EXPRESSION_LENGTH = 1000
+#: Deepest nesting accepted: brackets in the text, and operators/calls in the tree
+#: (a flat chain such as ``a + b - c + d`` counts as one level).
+MAX_NESTING_DEPTH = 50
+#: Largest |p| accepted in a power ``x**p``; p must be a numeric constant.
+MAX_EXPONENT = 64
+#: Largest bit length of the numerator or denominator of an exact rational.
+MAX_RATIONAL_BITS = 16384
+
+#: Constants every expression may use.
+BUILTIN_CONSTANTS: Mapping[str, sympy.Expr] = MappingProxyType({"pi": sympy.pi})
+
+#: The functions an expression may call by default, name → sympy function of one argument.
+DEFAULT_FUNCTIONS: Mapping[str, Callable[[sympy.Expr], sympy.Expr]] = MappingProxyType(
+    {
+        "abs": sympy.Abs,
+        "cos": sympy.cos,
+        "exp": sympy.exp,
+        "log": sympy.log,
+        "sin": sympy.sin,
+        "sqrt": sympy.sqrt,
+        "tan": sympy.tan,
+    }
+)
+
+_FLOAT_MAX = sys.float_info.max
+
+# What a rejected node is called in messages.
+_CONSTRUCT_NAMES: dict[type[ast.AST], str] = {
+    ast.Attribute: "attribute access ('.')",
+    ast.Subscript: "subscript ('[...]')",
+    ast.Slice: "slice (':')",
+    ast.Lambda: "lambda",
+    ast.List: "list ('[...]')",
+    ast.Tuple: "tuple (',')",
+    ast.Set: "set ('{...}')",
+    ast.Dict: "dict ('{...}')",
+    ast.ListComp: "list comprehension",
+    ast.SetComp: "set comprehension",
+    ast.DictComp: "dict comprehension",
+    ast.GeneratorExp: "generator expression",
+    ast.IfExp: "conditional expression ('... if ... else ...')",
+    ast.Compare: "comparison",
+    ast.BoolOp: "boolean operator ('and'/'or')",
+    ast.NamedExpr: "assignment expression (':=')",
+    ast.Starred: "starred expression ('*')",
+    ast.JoinedStr: "f-string",
+    ast.FormattedValue: "f-string",
+    ast.Await: "await",
+    ast.Yield: "yield",
+    ast.YieldFrom: "yield from",
+}
+
+_OPERATOR_SYMBOLS: dict[type[ast.operator], str] = {
+    ast.Add: "+",
+    ast.Sub: "-",
+    ast.Mult: "*",
+    ast.Div: "/",
+    ast.Pow: "**",
+    ast.FloorDiv: "//",
+    ast.Mod: "%",
+    ast.MatMult: "@",
+    ast.BitXor: "^",
+    ast.BitOr: "|",
+    ast.BitAnd: "&",
+    ast.LShift: "<<",
+    ast.RShift: ">>",
+}
+
+_REJECTED_OPERATORS: dict[type[ast.operator], str] = {
+    ast.FloorDiv: "floor division '//'",
+    ast.Mod: "modulo '%'",
+    ast.MatMult: "matrix product '@'",
+    ast.BitXor: "bitwise xor '^' (write a power as '**')",
+    ast.BitOr: "bitwise or '|'",
+    ast.BitAnd: "bitwise and '&'",
+    ast.LShift: "shift '<<'",
+    ast.RShift: "shift '>>'",
+}
+
+# Operators whose left-nested chains count as one nesting level.
+_ADDITIVE = (ast.Add, ast.Sub)
+_MULTIPLICATIVE = (ast.Mult, ast.Div)
+
+
+class ExpressionError(LpvError):
+    """An expression text was rejected.
+
+    Parameters
+    ----------
+    message
+        What is wrong, naming the construct (e.g. ``unknown name 'Rr'; did you
+        mean 'R'?``).
+    column
+        1-based character position of the offending construct inside ``text``.
+    text
+        The expression text.
+    name
+        The unknown name, when the error is an unknown name (callers use it to
+        explain why a known name is not allowed in their context).
+    """
+
+    def __init__(self, message: str, column: int, *, text: str, name: str | None = None) -> None:
+        self.message = message
+        self.column = column
+        self.text = text
+        self.name = name
+        super().__init__(f"{message} (character {column} of {_shorten(text, 60)!r})")
+
+
+def did_you_mean(word: str, candidates: Iterable[str]) -> str:
+    """Return ``"; did you mean 'x'?"`` for the closest candidate, or ``""``.
+
+    Matching ignores case first (``r`` → ``R``), then uses :mod:`difflib`.
+    """
+    pool = sorted(set(candidates))
+    same_case = [c for c in pool if c.lower() == word.lower() and c != word]
+    close = same_case or difflib.get_close_matches(word, pool, n=2, cutoff=0.6)
+    if not close:
+        return ""
+    return "; did you mean " + " or ".join(repr(c) for c in close) + "?"
+
+
+def parse_expression(
+    text: str,
+    names: Mapping[str, sympy.Expr],
+    *,
+    functions: Mapping[str, Callable[[sympy.Expr], sympy.Expr]] = DEFAULT_FUNCTIONS,
+) -> sympy.Expr:
+    """Parse an arithmetic expression into a sympy expression, without evaluating code.
+
+    Parameters
+    ----------
+    text
+        The expression, e.g. ``"-1/(R*C)"`` or ``"47e-6"``.
+    names
+        The names the expression may use and what they stand for: sympy numbers
+        for constants, sympy symbols for parameters. ``pi`` is always known.
+    functions
+        The functions the expression may call, name → sympy function of one
+        argument. Extend :data:`DEFAULT_FUNCTIONS` to allow more.
+
+    Returns
+    -------
+    sympy.Expr
+        The expression; numbers are exact (``Integer``/``Rational``).
+
+    Raises
+    ------
+    ExpressionError
+        When the text is not a valid expression, uses a construct that is not
+        allowed, an unknown name or function, exceeds a bound, or is not finite
+        and real.
+    """
+    if len(text) > MAX_EXPRESSION_LENGTH:
+        raise ExpressionError(
+            f"expression has {len(text)} characters, at most {MAX_EXPRESSION_LENGTH} are allowed",
+            MAX_EXPRESSION_LENGTH + 1,
+            text=text,
+        )
+    # Line breaks (from YAML block scalars) are plain whitespace here; replacing
+    # them one-for-one keeps every character offset.
+    flat = text.replace("\r", " ").replace("\n", " ")
+    lead = len(flat) - len(flat.lstrip())
+    source = flat[lead:]
+    if not source.strip():
+        raise ExpressionError("expected an expression, found an empty text", 1, text=text)
+    _check_bracket_depth(text)
+    try:
+        tree = ast.parse(source, mode="eval")
+    except SyntaxError as exc:
+        offset = exc.offset if exc.offset and exc.offset > 0 else len(source) + 1
+        column = lead + min(offset, len(source) + 1)
+        raise ExpressionError(f"invalid syntax: {exc.msg}", column, text=text) from None
+    except (ValueError, RecursionError, MemoryError) as exc:
+        raise ExpressionError(f"cannot be parsed: {exc}", lead + 1, text=text) from None
+    walker = _Walker(text, source, lead, names, functions)
+    return walker.build(tree.body, 1)
+
+
+def _check_bracket_depth(text: str) -> None:
+    depth = 0
+    for index, char in enumerate(text):
+        if char in "([{":
+            depth += 1
+            if depth > MAX_NESTING_DEPTH:
+                raise ExpressionError(
+                    f"brackets are nested more than {MAX_NESTING_DEPTH} deep",
+                    index + 1,
+                    text=text,
+                )
+        elif char in ")]}":
+            depth -= 1
+
+
+class _Walker:
+    """Build sympy objects from an ``ast`` tree, rejecting everything not allowed."""
+
+    def __init__(
+        self,
+        text: str,
+        source: str,
+        lead: int,
+        names: Mapping[str, sympy.Expr],
+        functions: Mapping[str, Callable[[sympy.Expr], sympy.Expr]],
+    ) -> None:
+        self.text = text
+        self.source = source
+        self.lead = lead
+        self.names = names
+        self.functions = functions
+
+    # -- positions ---------------------------------------------------------
+
+    def _char_index(self, col_offset: int) -> int:
+        """0-based index in ``source`` of an ast column (a UTF-8 byte offset)."""
+        prefix = self.source.encode("utf-8")[:col_offset]
+        return len(prefix.decode("utf-8", errors="ignore"))
+
+    def column(self, node: ast.AST) -> int:
+        """1-based character column of a node inside the original text."""
+        return self.lead + self._char_index(getattr(node, "col_offset", 0)) + 1
+
+    def operator_column(self, node: ast.BinOp) -> int:
+        """1-based column of a binary operator symbol (falls back to the node start)."""
+        end = node.left.end_col_offset
+        start = self._char_index(end if end is not None else node.left.col_offset)
+        symbol = _OPERATOR_SYMBOLS.get(type(node.op), "")
+        found = self.source.find(symbol, start) if symbol else -1
+        return self.lead + found + 1 if found >= 0 else self.column(node)
+
+    def segment(self, node: ast.AST) -> str:
+        """Return the source text of a node, shortened for messages."""
+        return _shorten(ast.get_source_segment(self.source, node) or "")
+
+    def fail(self, message: str, column: int, *, name: str | None = None) -> ExpressionError:
+        return ExpressionError(message, column, text=self.text, name=name)
+
+    # -- building ----------------------------------------------------------
+
+    def build(self, node: ast.expr, depth: int) -> sympy.Expr:
+        if depth > MAX_NESTING_DEPTH:
+            raise self.fail(
+                f"expression is nested more than {MAX_NESTING_DEPTH} levels deep",
+                self.column(node),
+            )
+        if isinstance(node, ast.Constant):
+            return self._constant(node)
+        if isinstance(node, ast.Name):
+            return self._name(node)
+        if isinstance(node, ast.UnaryOp):
+            return self._unary(node, depth)
+        if isinstance(node, ast.BinOp):
+            return self._binary(node, depth)
+        if isinstance(node, ast.Call):
+            return self._call(node, depth)
+        construct = _CONSTRUCT_NAMES.get(type(node), type(node).__name__)
+        raise self.fail(f"{construct} is not allowed", self.column(node))
+
+    def _constant(self, node: ast.Constant) -> sympy.Expr:
+        value = node.value
+        column = self.column(node)
+        if isinstance(value, bool):
+            raise self.fail(f"boolean {value} is not allowed; expected a number", column)
+        if isinstance(value, int):
+            return self._checked(sympy.Integer(value), node, column)
+        if isinstance(value, float):
+            segment = ast.get_source_segment(self.source, node) or repr(value)
+            if not math.isfinite(value):
+                raise self.fail(f"number {segment} is outside the float64 range", column)
+            return self._checked(_exact_rational(segment, value), node, column)
+        if isinstance(value, complex):
+            raise self.fail(f"complex number {value!r} is not allowed", column)
+        if isinstance(value, str | bytes):
+            raise self.fail(f"string {value!r} is not allowed; expected a number", column)
+        raise self.fail(f"constant {value!r} is not allowed", column)
+
+    def _name(self, node: ast.Name) -> sympy.Expr:
+        ident = node.id
+        if ident in self.names:
+            return self.names[ident]
+        if ident in BUILTIN_CONSTANTS:
+            return BUILTIN_CONSTANTS[ident]
+        column = self.column(node)
+        if ident in self.functions:
+            raise self.fail(f"function '{ident}' must be called, e.g. '{ident}(x)'", column)
+        known = [*self.names, *BUILTIN_CONSTANTS]
+        listed = ", ".join(sorted(known)[:12]) + (", ..." if len(known) > 12 else "")
+        raise self.fail(
+            f"unknown name '{ident}' (known: {listed})" + did_you_mean(ident, known),
+            column,
+            name=ident,
+        )
+
+    def _unary(self, node: ast.UnaryOp, depth: int) -> sympy.Expr:
+        column = self.column(node)
+        if isinstance(node.op, ast.USub):
+            return self._checked(-self.build(node.operand, depth + 1), node, column)
+        if isinstance(node.op, ast.UAdd):
+            return self.build(node.operand, depth + 1)
+        symbol = "not" if isinstance(node.op, ast.Not) else "~"
+        raise self.fail(f"unary operator '{symbol}' is not allowed", column)
+
+    def _binary(self, node: ast.BinOp, depth: int) -> sympy.Expr:
+        op = node.op
+        column = self.operator_column(node)
+        if type(op) in _REJECTED_OPERATORS:
+            raise self.fail(f"{_REJECTED_OPERATORS[type(op)]} is not allowed", column)
+        left_depth = depth if _same_chain(op, node.left) else depth + 1
+        left = self.build(node.left, left_depth)
+        right = self.build(node.right, depth + 1)
+        if isinstance(op, ast.Add):
+            result = left + right
+        elif isinstance(op, ast.Sub):
+            result = left - right
+        elif isinstance(op, ast.Mult):
+            result = left * right
+        elif isinstance(op, ast.Div):
+            if right == 0:
+                raise self.fail("division by zero", column)
+            result = left / right
+        elif isinstance(op, ast.Pow):
+            result = self._power(left, right, column)
+        else:  # pragma: no cover - every ast.operator is listed above
+            raise self.fail(f"operator {type(op).__name__} is not allowed", column)
+        return self._checked(result, node, column)
+
+    def _power(self, base: sympy.Expr, exponent: sympy.Expr, column: int) -> sympy.Expr:
+        if not exponent.is_number:
+            raise self.fail(
+                "the exponent of '**' must be a numeric constant, "
+                f"found '{_shorten(str(exponent))}'",
+                column,
+            )
+        size = abs(float(exponent.evalf(30)))
+        if size > MAX_EXPONENT:
+            raise self.fail(
+                f"exponent {_shorten(str(exponent))} is too large: |exponent| must be at most "
+                f"{MAX_EXPONENT}",
+                column,
+            )
+        if base.is_Rational and exponent.is_Rational:
+            bits = max(_bits(base), 1) * size
+            if bits > MAX_RATIONAL_BITS:
+                raise self.fail(
+                    f"power {_shorten(str(base))}**{exponent} is too large to hold exactly "
+                    f"(more than {MAX_RATIONAL_BITS} bits)",
+                    column,
+                )
+            if base == 0 and exponent.is_negative:
+                raise self.fail("division by zero (0 to a negative power)", column)
+        return sympy.Pow(base, exponent)
+
+    def _call(self, node: ast.Call, depth: int) -> sympy.Expr:
+        column = self.column(node)
+        allowed = ", ".join(sorted(self.functions))
+        if not isinstance(node.func, ast.Name):
+            construct = _CONSTRUCT_NAMES.get(type(node.func), type(node.func).__name__)
+            raise self.fail(
+                f"only the functions {allowed} may be called, by name; found a call of an "
+                f"expression ({construct})",
+                column,
+            )
+        ident = node.func.id
+        if ident not in self.functions:
+            if ident in self.names or ident in BUILTIN_CONSTANTS:
+                raise self.fail(f"'{ident}' is not a function (functions: {allowed})", column)
+            raise self.fail(
+                f"unknown function '{ident}' (functions: {allowed})"
+                + did_you_mean(ident, self.functions),
+                column,
+                name=ident,
+            )
+        if node.keywords:
+            keyword = node.keywords[0]
+            label = f"'{keyword.arg}='" if keyword.arg else "'**'"
+            raise self.fail(
+                f"keyword argument {label} is not allowed in '{ident}(...)'",
+                self.column(keyword),
+            )
+        if len(node.args) != 1:
+            raise self.fail(f"'{ident}' takes exactly one argument, found {len(node.args)}", column)
+        argument = self.build(node.args[0], depth + 1)
+        return self._checked(self.functions[ident](argument), node, column)
+
+    def _checked(self, value: sympy.Expr, node: ast.AST, column: int) -> sympy.Expr:
+        """Reject results that are not finite and real, or too large to hold."""
+        if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+            raise self.fail(f"'{self.segment(node)}' is not finite", column)
+        if value.has(sympy.I):
+            raise self.fail(f"'{self.segment(node)}' is not real", column)
+        if value.is_Rational:
+            if _bits(value) > MAX_RATIONAL_BITS:
+                raise self.fail(
+                    f"'{self.segment(node)}' is too large to hold exactly "
+                    f"(more than {MAX_RATIONAL_BITS} bits)",
+                    column,
+                )
+            if abs(value) > _FLOAT_MAX:
+                raise self.fail(f"'{self.segment(node)}' is outside the float64 range", column)
+        elif value.is_number:
+            real, imag = value.evalf(30).as_real_imag()
+            if imag != 0:
+                raise self.fail(f"'{self.segment(node)}' is not real", column)
+            if not real.is_finite or abs(float(real)) > _FLOAT_MAX:
+                raise self.fail(f"'{self.segment(node)}' is outside the float64 range", column)
+        return value
+
+
+def _same_chain(op: ast.operator, left: ast.expr) -> bool:
+    """Whether ``left`` continues a flat ``+ -`` or ``* /`` chain of ``op``."""
+    if not isinstance(left, ast.BinOp):
+        return False
+    return (isinstance(op, _ADDITIVE) and isinstance(left.op, _ADDITIVE)) or (
+        isinstance(op, _MULTIPLICATIVE) and isinstance(left.op, _MULTIPLICATIVE)
+    )
+
+
+def _bits(value: sympy.Expr) -> int:
+    """Bit length of the larger of numerator and denominator of a rational."""
+    return max(abs(int(value.p)).bit_length(), int(value.q).bit_length())
+
+
+def _exact_rational(segment: str, value: float) -> sympy.Rational:
+    """Return the exact rational a float literal writes (``47e-6`` → 47/10**6)."""
+    try:
+        exact = Fraction(segment.replace("_", ""))
+    except ValueError:
+        exact = Fraction(repr(value))
+    return sympy.Rational(exact.numerator, exact.denominator)
+
+
+def _shorten(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -1,0 +1,275 @@
+"""JSON Schema (draft 2020-12) of a plant spec, printed by ``lpvtool schema``.
+
+The schema describes the *shape* of a spec: keys, types, which keys are required.
+The loader (:func:`lpvtool.spec.load_spec`) checks more than a schema can say
+(matrix sizes against n, m, p; expressions; min < max; definiteness) and is the
+authority; the schema is for editors and for documentation. The loader takes
+its key sets from this schema so that the two cannot drift apart.
+
+Conventions used below:
+
+* a *number* is a YAML number or an expression string in the constants (and,
+  inside ``model``, the parameters), e.g. ``"1/(R*C)"``. Note that YAML 1.1
+  reads ``47e-6`` (no dot) as a string: that is fine, it is parsed as an
+  expression and stays exact;
+* a *matrix* is a list of rows, each a list of numbers;
+* a *weight* is ``identity``, a number c (meaning c·I) or a matrix.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["DESIGN_METHODS", "SPEC_SCHEMA"]
+
+#: The design methods a spec may ask for.
+DESIGN_METHODS: tuple[str, ...] = ("lqr", "place", "gains")
+
+_NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+
+_DEFS: dict[str, Any] = {
+    "name": {
+        "type": "string",
+        "pattern": _NAME_PATTERN,
+        "description": (
+            "An ASCII Python identifier, not a keyword, not 'pi' and not a function "
+            "name (abs, cos, exp, log, sin, sqrt, tan). All names of a spec "
+            "(constants, parameters, states, inputs, outputs, disturbances) are distinct."
+        ),
+    },
+    "names": {
+        "type": "array",
+        "items": {"$ref": "#/$defs/name"},
+        "minItems": 1,
+        "description": "A list of distinct names.",
+    },
+    "number": {
+        "description": (
+            "A finite real number, or a string holding an arithmetic expression: "
+            "numbers, names, pi, + - * / ** (numeric exponent, |p| <= 64), parentheses "
+            "and sin cos tan exp log sqrt abs of one argument. Numbers are read exactly "
+            "from their decimal text."
+        ),
+        "anyOf": [{"type": "number"}, {"type": "string", "minLength": 1, "maxLength": 1000}],
+    },
+    "matrix": {
+        "type": "array",
+        "description": "A matrix as a list of rows; every row is a list of the same length.",
+        "minItems": 1,
+        "items": {
+            "type": "array",
+            "minItems": 1,
+            "items": {"$ref": "#/$defs/number"},
+        },
+    },
+    "weight": {
+        "description": (
+            "'identity' (the identity matrix), a number c (c times the identity) or a "
+            "square matrix of numbers of constants."
+        ),
+        "anyOf": [
+            {"const": "identity"},
+            {"$ref": "#/$defs/number"},
+            {"$ref": "#/$defs/matrix"},
+        ],
+    },
+    "pole": {
+        "description": (
+            "A closed-loop pole: a real number, or a complex pole as a pair [re, im]. "
+            "Complex poles come in conjugate pairs."
+        ),
+        "anyOf": [
+            {"$ref": "#/$defs/number"},
+            {
+                "type": "array",
+                "prefixItems": [{"$ref": "#/$defs/number"}, {"$ref": "#/$defs/number"}],
+                "minItems": 2,
+                "maxItems": 2,
+            },
+        ],
+    },
+}
+
+_MODEL: dict[str, Any] = {
+    "type": "object",
+    "description": (
+        "The LPV plant dx/dt = A(θ) x + B(θ) u + Bw(θ) w, z = C(θ) x + D(θ) u + Dw(θ) w. "
+        "Entries are numbers or expressions in the constants and parameters."
+    ),
+    "required": ["A", "B"],
+    "additionalProperties": False,
+    "properties": {
+        "A": {"$ref": "#/$defs/matrix", "description": "State matrix A(θ), n×n."},
+        "B": {"$ref": "#/$defs/matrix", "description": "Input matrix B(θ), n×m."},
+        "C": {
+            "$ref": "#/$defs/matrix",
+            "description": (
+                "Regulated-output matrix C(θ), p×n; p is its row count. Default: I (n×n)."
+            ),
+        },
+        "D": {
+            "$ref": "#/$defs/matrix",
+            "description": "Feedthrough from u to z, p×m. Default: 0.",
+        },
+        "Bw": {
+            "$ref": "#/$defs/matrix",
+            "description": (
+                "Disturbance input matrix, n×l; its column count l fixes the number of "
+                "disturbances. Default: B (the disturbance enters like u)."
+            ),
+        },
+        "Dw": {
+            "$ref": "#/$defs/matrix",
+            "description": (
+                "Feedthrough from w to z, p×l. Default: D when l = m, otherwise 0 (p×l)."
+            ),
+        },
+    },
+}
+
+_DESIGN: dict[str, Any] = {
+    "type": "object",
+    "description": "How the vertex gains K_i (u = -K_i x at vertex i) are obtained.",
+    "required": ["method"],
+    "additionalProperties": False,
+    "properties": {
+        "method": {
+            "enum": list(DESIGN_METHODS),
+            "description": (
+                "lqr: an LQR design at each vertex with weights Q and R; place: pole "
+                "placement at each vertex; gains: the K_i are given."
+            ),
+        },
+        "Q": {
+            "$ref": "#/$defs/weight",
+            "description": (
+                "lqr only: state weight, n×n symmetric positive semidefinite. Default: identity."
+            ),
+        },
+        "R": {
+            "$ref": "#/$defs/weight",
+            "description": (
+                "lqr only: input weight, m×m symmetric positive definite. Default: identity."
+            ),
+        },
+        "poles": {
+            "type": "array",
+            "items": {"$ref": "#/$defs/pole"},
+            "minItems": 1,
+            "description": "place only (required): the n closed-loop poles wanted at every vertex.",
+        },
+        "gains": {
+            "type": "array",
+            "items": {"$ref": "#/$defs/matrix"},
+            "minItems": 1,
+            "description": (
+                "gains only (required): one K_i (m×n) per vertex, 2^q in all, in the vertex "
+                "order of the paper's eq. (8). Entries are numbers or expressions of constants."
+            ),
+        },
+    },
+    "allOf": [
+        {
+            "if": {"properties": {"method": {"const": "lqr"}}},
+            "then": {"properties": {"poles": False, "gains": False}},
+        },
+        {
+            "if": {"properties": {"method": {"const": "place"}}},
+            "then": {"required": ["poles"], "properties": {"Q": False, "R": False, "gains": False}},
+        },
+        {
+            "if": {"properties": {"method": {"const": "gains"}}},
+            "then": {"required": ["gains"], "properties": {"Q": False, "R": False, "poles": False}},
+        },
+    ],
+}
+
+_ANALYSIS: dict[str, Any] = {
+    "type": "object",
+    "description": "Settings of the LMI tests.",
+    "additionalProperties": False,
+    "properties": {
+        "gamma": {
+            "$ref": "#/$defs/number",
+            "description": (
+                "The L2-gain bound γ > 0 to test (Theorem 3.2, inequality (23)). "
+                "Absent: only γ_min is computed."
+            ),
+        },
+        "Pi": {
+            "$ref": "#/$defs/weight",
+            "description": (
+                "The weight Π of the LQ criterion J = ∫ xᵀ Π x dt, n×n symmetric positive "
+                "definite (inequality (22)). Default: identity."
+            ),
+        },
+    },
+}
+
+#: The JSON Schema of a spec file; a plain JSON-ready dict (treat as read-only).
+SPEC_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "$id": "urn:lpvtool:spec:1",
+    "title": "lpvtool plant spec",
+    "description": (
+        "A polytopic LPV plant with its parameter box, the vertex design and the "
+        "analysis settings (Galindo, 'LPV control for LPV systems: a vertex design "
+        "approach'). Written in YAML; this schema describes the YAML data."
+    ),
+    "type": "object",
+    "required": ["name", "parameters", "states", "inputs", "model", "design"],
+    "additionalProperties": False,
+    "properties": {
+        "name": {"type": "string", "minLength": 1, "description": "Short name of the plant."},
+        "description": {"type": "string", "description": "Free text: source, equation numbers."},
+        "constants": {
+            "type": "object",
+            "propertyNames": {"$ref": "#/$defs/name"},
+            "additionalProperties": {"$ref": "#/$defs/number"},
+            "description": (
+                "Named numeric constants, evaluated in order; each may use the earlier "
+                "ones. They are substituted exactly into the model."
+            ),
+        },
+        "parameters": {
+            "type": "object",
+            "minProperties": 1,
+            "propertyNames": {"$ref": "#/$defs/name"},
+            "additionalProperties": {
+                "type": "array",
+                "prefixItems": [{"$ref": "#/$defs/number"}, {"$ref": "#/$defs/number"}],
+                "minItems": 2,
+                "maxItems": 2,
+                "description": "[min, max] with min < max (numbers or expressions of constants).",
+            },
+            "description": (
+                "The scheduling parameters θ_1..θ_q, in this order, each with its box "
+                "[min, max]. The polytope has 2^q vertices."
+            ),
+        },
+        "states": {
+            "$ref": "#/$defs/names",
+            "description": "Names of the states x; their count is n.",
+        },
+        "inputs": {
+            "$ref": "#/$defs/names",
+            "description": "Names of the control inputs u; their count is m.",
+        },
+        "outputs": {
+            "$ref": "#/$defs/names",
+            "description": "Names of the regulated outputs z (p of them). Default: z1..zp.",
+        },
+        "disturbances": {
+            "$ref": "#/$defs/names",
+            "description": "Names of the disturbance inputs w (l of them). Default: w1..wl.",
+        },
+        "model": _MODEL,
+        "design": _DESIGN,
+        "analysis": _ANALYSIS,
+        "simulations": {
+            "type": "object",
+            "description": "Simulation settings; kept verbatim for a later version to read.",
+        },
+    },
+    "$defs": _DEFS,
+}
