@@ -25,7 +25,7 @@ import numpy as np
 
 from .design import VertexGains
 from .lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
-from .lmi.families import LoopData
+from .lmi.families import Family, LoopData
 from .lmi.solve import LmiResult, SolverOptions, solve_lmi
 from .model import LPVModel, common_coordinates
 
@@ -82,6 +82,7 @@ class CheckResult:
 
 
 def closed_loop_data(model: LPVModel, K: np.ndarray | None) -> dict[tuple[int, int], LoopData]:
+    """Data of every term G_ij: A_i − B_i K_j, B_w,i, C_i − D_i K_j, D_w,i (K None: open loop)."""
     mats = {n: model.at_vertices(n) for n in ALL_MATRICES}
     N = model.polytope.n_vertices
     data = {}
@@ -110,12 +111,10 @@ def _status_of(result: LmiResult, proof: bool) -> str:
     return result.status
 
 
-def _hurwitz_hypothesis(data: dict[tuple[int, int], LoopData], N: int, labels: Sequence[str]) -> Hypothesis:
-    bad = [
-        labels[i]
-        for i in range(N)
-        if np.max(np.linalg.eigvals(data[(i, i)].A).real) >= 0
-    ]
+def _hurwitz_hypothesis(
+    data: dict[tuple[int, int], LoopData], N: int, labels: Sequence[str]
+) -> Hypothesis:
+    bad = [labels[i] for i in range(N) if np.max(np.linalg.eigvals(data[(i, i)].A).real) >= 0]
     return Hypothesis(
         "A_cl,i = A_i − B_i K_i is Hurwitz at every vertex"
         + (f" (fails at {', '.join(bad)})" if bad else ""),
@@ -151,7 +150,7 @@ def _lmi_test(
     *,
     name: str,
     theorem: str,
-    family: Literal["lyapunov", "lq", "brl"],
+    family: Family,
     choice: ConditionChoice,
     data: dict[tuple[int, int], LoopData],
     model: LPVModel,
@@ -165,8 +164,15 @@ def _lmi_test(
     coords = _coordinates_text(model, choice)
     if choice.kind == "not_applicable":
         return TestResult(
-            name, theorem, role, "not_applicable", False, "not_applicable",
-            f"no finite LMI test applies: {choice.reason}", hyps, coords,
+            name,
+            theorem,
+            role,
+            "not_applicable",
+            False,
+            "not_applicable",
+            f"no finite LMI test applies: {choice.reason}",
+            hyps,
+            coords,
         )
     terms = choice.terms
     common = dict(data=data, options=options.solver)
@@ -175,8 +181,17 @@ def _lmi_test(
         if family == "lq":
             res = _implied_by_lyapunov(res, terms, data, options)
         return TestResult(
-            name, theorem, role, choice.kind, proof, _status_of(res, proof),
-            res.message, hyps, coords, len(terms), res,
+            name,
+            theorem,
+            role,
+            choice.kind,
+            proof,
+            _status_of(res, proof),
+            res.message,
+            hyps,
+            coords,
+            len(terms),
+            res,
         )
     gmin = solve_lmi("brl", terms, minimise_gamma=True, **common)  # type: ignore[arg-type]
     gmin = _implied_by_lyapunov(gmin, terms, data, options)
@@ -192,8 +207,19 @@ def _lmi_test(
             else gmin.message
         )
     return TestResult(
-        name, theorem, role, choice.kind, proof, _status_of(res, proof), msg, hyps, coords,
-        len(terms), res, options.gamma if options.gamma is not None else gmin.gamma, gmin,
+        name,
+        theorem,
+        role,
+        choice.kind,
+        proof,
+        _status_of(res, proof),
+        msg,
+        hyps,
+        coords,
+        len(terms),
+        res,
+        options.gamma if options.gamma is not None else gmin.gamma,
+        gmin,
     )
 
 
@@ -212,9 +238,7 @@ def _central_point(
         Hypothesis("B does not depend on θ (Lemma 3.1, Theorem 3.2)", b_free),
         Hypothesis("D does not depend on θ (eq. 25)", d_free),
         Hypothesis("A is multi-affine, so A(θ_c) = (1/2^q) Σ A_i", coords_a.kind == "alpha"),
-        Hypothesis(
-            "C, Bw, Dw are multi-affine (eq. 25)", coords_all.kind == "alpha"
-        ),
+        Hypothesis("C, Bw, Dw are multi-affine (eq. 25)", coords_all.kind == "alpha"),
     )
     A_s = sum(mats["A"][i] - mats["B"][i] @ K[i] for i in range(N))
     C_s = sum(mats["C"][i] - mats["D"][i] @ K[i] for i in range(N))
@@ -229,9 +253,17 @@ def _central_point(
     if not (b_free and coords_a.kind == "alpha"):
         failed = "; ".join(h.statement for h in (hyps[0], hyps[2]) if not h.holds)
         return TestResult(
-            "central_point", "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)", "central",
-            "vertex", False, "not_applicable",
-            f"the paper's central-point results need: {failed}", hyps, "", 0, extra=extra,
+            "central_point",
+            "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)",
+            "central",
+            "vertex",
+            False,
+            "not_applicable",
+            f"the paper's central-point results need: {failed}",
+            hyps,
+            "",
+            0,
+            extra=extra,
         )
     parts: list[str] = []
     status = "certified" if extra["A_s_hurwitz"] else "infeasible"
@@ -267,8 +299,18 @@ def _central_point(
     elif "infeasible" in statuses:
         status = "infeasible"
     return TestResult(
-        "central_point", "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)", "central", "vertex",
-        True, status, "; ".join(parts), hyps, "", 1, lq, extra=extra,
+        "central_point",
+        "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)",
+        "central",
+        "vertex",
+        True,
+        status,
+        "; ".join(parts),
+        hyps,
+        "",
+        1,
+        lq,
+        extra=extra,
     )
 
 
@@ -283,10 +325,16 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
 
     ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
     ol = _lmi_test(
-        name="open_loop_qs", theorem="Theorem 2.1, eq. (3)"
+        name="open_loop_qs",
+        theorem="Theorem 2.1, eq. (3)"
         + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
-        family="lyapunov", choice=ol_choice, data=closed_loop_data(model, None), model=model,
-        options=options, Pi=Pi, role="plant",
+        family="lyapunov",
+        choice=ol_choice,
+        data=closed_loop_data(model, None),
+        model=model,
+        options=options,
+        Pi=Pi,
+        role="plant",
     )
     tests.append(ol)
 
@@ -302,7 +350,7 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
         "the paper's own test",
         N,
     )
-    specs = [
+    specs: list[tuple[str, str, Family, ConditionChoice, tuple[Hypothesis, ...]]] = [
         ("closed_loop_qs", "Lemma 3.1, eq. (11)", "lyapunov", qs_choice, (hurwitz,)),
         ("lq_cost", "Theorem 3.2, eq. (22)", "lq", qs_choice, (hurwitz, pi_ok)),
         ("l2_gain", "Theorem 3.2, eq. (23)", "brl", l2_choice, (hurwitz,)),
@@ -310,21 +358,37 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
     for name, theorem, family, choice, hyps in specs:
         tests.append(
             _lmi_test(
-                name=name, theorem=theorem, family=family, choice=choice,  # type: ignore[arg-type]
-                data=data, model=model, options=options, Pi=Pi, extra_hyps=hyps,
+                name=name,
+                theorem=theorem,
+                family=family,
+                choice=choice,
+                data=data,
+                model=model,
+                options=options,
+                Pi=Pi,
+                extra_hyps=hyps,
             )
         )
     for name, theorem, family, choice, hyps in specs:
         proof = choice.kind == "vertex"
         note = Hypothesis(
-            "the vertex test is a proof here" if proof
+            "the vertex test is a proof here"
+            if proof
             else f"the vertex test is NOT a proof here: the proof needs {choice.kind} conditions",
             proof,
         )
         res = _lmi_test(
-            name=f"{name}.paper_vertex", theorem=f"{theorem}, as stated (vertices only)",
-            family=family, choice=paper, data=data, model=model,  # type: ignore[arg-type]
-            options=options, Pi=Pi, extra_hyps=(*hyps, note), role="paper", proof=proof,
+            name=f"{name}.paper_vertex",
+            theorem=f"{theorem}, as stated (vertices only)",
+            family=family,
+            choice=paper,
+            data=data,
+            model=model,
+            options=options,
+            Pi=Pi,
+            extra_hyps=(*hyps, note),
+            role="paper",
+            proof=proof,
         )
         tests.append(res)
     tests.append(_central_point(model, gains, options, Pi))

@@ -33,7 +33,8 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     no_args_is_help=True,
-    help="Gain-scheduled (LPV) state feedback from a YAML plant spec, with verified LMI certificates.",
+    help="Gain-scheduled (LPV) state feedback from a YAML plant spec, "
+    "with verified LMI certificates.",
 )
 out = Console(highlight=False)
 err = Console(stderr=True, highlight=False)
@@ -106,7 +107,9 @@ def _run(body: Callable[[], int]) -> None:
     raise typer.Exit(code)
 
 
-def _emit(report: dict[str, Any], *, as_json: bool, output: Path | None, render: Callable[..., None]) -> None:
+def _emit(
+    report: dict[str, Any], *, as_json: bool, output: Path | None, render: Callable[..., None]
+) -> None:
     from .files import write_json_atomic
 
     if output is not None:
@@ -127,7 +130,8 @@ SpecArg = Annotated[
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print only JSON on stdout.")]
 OutOpt = Annotated[
-    Path | None, typer.Option("-o", "--output", help="Also write the JSON report to FILE, atomically.")
+    Path | None,
+    typer.Option("-o", "--output", help="Also write the JSON report to FILE, atomically."),
 ]
 
 
@@ -144,7 +148,10 @@ def _design(s: Any, model: Any) -> Any:
     from .design import design_gains
 
     return design_gains(
-        model.at_vertices("A"), model.at_vertices("B"), s.design, vertex_labels=model.polytope.labels
+        model.at_vertices("A"),
+        model.at_vertices("B"),
+        s.design,
+        vertex_labels=model.polytope.labels,
     )
 
 
@@ -173,7 +180,9 @@ def design(spec: SpecArg = None, as_json: JsonOpt = False, output: OutOpt = None
 
         path, (s, model) = _load(spec)
         gains = _design(s, model)
-        _emit(design_report(model, gains, path), as_json=as_json, output=output, render=render_design)
+        _emit(
+            design_report(model, gains, path), as_json=as_json, output=output, render=render_design
+        )
         return 0
 
     _run(body)

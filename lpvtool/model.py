@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 import sympy
@@ -145,9 +145,7 @@ def classify_entries(
     d = _normalise(sympy.lcm_list(dens), symbols)
     d_ok, _ = _is_multi_affine_poly(d, symbols)
     if not d_ok:
-        return Dependence(
-            "other", names, reason=f"the common denominator {d} is not multi-affine"
-        )
+        return Dependence("other", names, reason=f"the common denominator {d} is not multi-affine")
     for e in entries:
         n_e = sympy.expand(sympy.cancel(e * d))
         if not n_e.is_polynomial(*symbols) or not _is_multi_affine_poly(n_e, symbols)[0]:
@@ -189,19 +187,21 @@ class PlantCoordinates:
         """One sentence for reports."""
         mats = ", ".join(self.matrices)
         if self.kind == "alpha":
-            return f"{mats} are multi-affine in θ, so they are the α-convex combination of their vertex values (eq. 7, Theorem 2.1 i)"
+            return (
+                f"{mats} are multi-affine in θ, so they are the α-convex combination "
+                "of their vertex values (eq. 7, Theorem 2.1 i)"
+            )
         if self.kind == "beta":
             sign = "positive" if self.dependence.denominator_sign > 0 else "negative"
             return (
                 f"{mats} are N(θ)/d(θ) with d = {self.dependence.denominator} multi-affine and "
-                f"{sign} at every vertex (Remark 2.1.1): exact coordinates are β_i = α_i d_i / Σ α_j d_j, not α"
+                f"{sign} at every vertex (Remark 2.1.1): exact coordinates are "
+                "β_i = α_i d_i / Σ α_j d_j, not α"
             )
         return f"{mats}: {self.reason}"
 
 
-def common_coordinates(
-    model: LPVModel, names: Sequence[str]
-) -> PlantCoordinates:
+def common_coordinates(model: LPVModel, names: Sequence[str]) -> PlantCoordinates:
     """Find the exact convex coordinates shared by the matrices ``names``."""
     entries = [e for n in names for e in model.matrices[n]]
     dep = classify_entries(entries, model.symbols, model.polytope.vertices)
@@ -282,11 +282,16 @@ class LPVModel:
         mat = self.matrices[name]
         rows, cols = mat.shape
         m_points = th.shape[0]
-        values = self._evaluator(name)(*th.T)
+        values = cast(Sequence[object], self._evaluator(name)(*th.T))
         with np.errstate(all="ignore"):
-            flat = np.stack(
-                [np.broadcast_to(np.asarray(v, dtype=float), (m_points,)) for v in values], axis=-1
-            ) if rows * cols else np.zeros((m_points, 0))
+            flat = (
+                np.stack(
+                    [np.broadcast_to(np.asarray(v, dtype=float), (m_points,)) for v in values],
+                    axis=-1,
+                )
+                if rows * cols
+                else np.zeros((m_points, 0))
+            )
         out = flat.reshape(m_points, rows, cols)
         if not np.all(np.isfinite(out)):
             bad = int(np.argwhere(~np.isfinite(out))[0][0])

@@ -17,7 +17,11 @@ STATUS_STYLE = {
     "not_applicable": "dim",
     "vertex_only": "yellow",
 }
-VERDICT_STYLE = {"certified": "bold green", "not_certified": "bold red", "inconclusive": "bold yellow"}
+VERDICT_STYLE = {
+    "certified": "bold green",
+    "not_certified": "bold red",
+    "inconclusive": "bold yellow",
+}
 
 
 def _num(x: Any, fmt: str = ".4g") -> str:
@@ -93,7 +97,17 @@ def render_check(report: dict[str, Any], console: Console) -> None:
     """The design, every test, and the verdict."""
     render_design(report, console)
     t = Table(title="LMI tests", title_justify="left", show_lines=True)
-    for c in ("test", "theorem", "conditions", "status", "margin", "γ", "γ_min", "worst eig", "cond Q"):
+    for c in (
+        "test",
+        "theorem",
+        "conditions",
+        "status",
+        "margin",
+        "γ",
+        "γ_min",
+        "worst eig",
+        "cond Q",
+    ):
         t.add_column(c)
     for x in report["tests"]:
         status = Text(x["status"], style=STATUS_STYLE.get(x["status"], ""))

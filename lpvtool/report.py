@@ -52,9 +52,7 @@ def _header(model: LPVModel, spec_file: str | None) -> dict[str, Any]:
         "states": list(model.states),
         "inputs": list(model.inputs),
         "vertex_order": "eq. (8): θ_1 varies fastest; vertex 1 is the all-lower corner",
-        "vertices": [
-            {"index": i + 1, "theta": p.vertex_theta(i)} for i in range(p.n_vertices)
-        ],
+        "vertices": [{"index": i + 1, "theta": p.vertex_theta(i)} for i in range(p.n_vertices)],
     }
 
 

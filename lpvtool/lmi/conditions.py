@@ -78,9 +78,7 @@ def terms_for(kind: ConditionKind, n_vertices: int) -> tuple[Term, ...]:
     if kind == "vertex":
         return tuple(((i, i),) for i in r)
     if kind == "pairwise":
-        return tuple(((i, i),) for i in r) + tuple(
-            ((i, j), (j, i)) for i in r for j in r if i < j
-        )
+        return tuple(((i, i),) for i in r) + tuple(((i, j), (j, i)) for i in r for j in r if i < j)
     if kind == "all_pairs":
         return tuple(((i, j),) for i in r for j in r)
     return ()

@@ -105,9 +105,7 @@ def bounded_real(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = Non
     )
 
 
-def bounded_real_symmetric(
-    ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None
-) -> Any:
+def bounded_real_symmetric(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
     """The same condition as (23) in the form linear in γ (here ``g`` = γ).
 
     [[A Q̂ + Q̂ Aᵀ, B_w, Q̂ Cᵀ], [B_wᵀ, −γ I, D_wᵀ], [C Q̂, D_w, −γ I]] ≺ 0 is the

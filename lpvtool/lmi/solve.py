@@ -123,7 +123,7 @@ def solve_lmi(
     scaling = choose_scaling((data[p] for p in used), enabled=options.scale)
     sdata = {p: scaling.data(data[p]) for p in used}
     n = next(iter(sdata.values())).A.shape[0]
-    Pi_s, pi = (scaling.lq_weight(Pi) if family == "lq" and Pi is not None else (None, 1.0))
+    Pi_s, pi = scaling.lq_weight(Pi) if family == "lq" and Pi is not None else (None, 1.0)
 
     problem = picos.Problem()
     Qs = picos.SymmetricVariable("Q", n)
@@ -171,7 +171,12 @@ def solve_lmi(
         solution = problem.solve(primals=None, duals=False, verbosity=0, **extra)
     except Exception as exc:  # solver trouble is an answer: inconclusive
         claim = SolverClaim(
-            options.solver, "failure", "unknown", None, None, time.perf_counter() - start,
+            options.solver,
+            "failure",
+            "unknown",
+            None,
+            None,
+            time.perf_counter() - start,
             f"{type(exc).__name__}: {exc}",
         )
         return LmiResult("inconclusive", f"the solver failed: {exc}", claim=claim)

@@ -101,9 +101,7 @@ def verify_certificate(
         F = sum(builder(NUMPY, Q, data[p], Pi=Pi, g=g) for p in term)
         F = 0.5 * (F + F.T)
         # Entrywise bound on the rounding of the products and of the sum over the term.
-        magnitude = sum(
-            np.abs(builder(NUMPY, absQ, _abs(data[p]), Pi=absPi, g=absg)) for p in term
-        )
+        magnitude = sum(np.abs(builder(NUMPY, absQ, _abs(data[p]), Pi=absPi, g=absg)) for p in term)
         E = (n + len(term) + 2) * EPS * magnitude
         holds, lam_scaled, bound = _strictly_negative(F, E)
         ok = ok and holds
