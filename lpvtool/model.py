@@ -282,8 +282,8 @@ class LPVModel:
         mat = self.matrices[name]
         rows, cols = mat.shape
         m_points = th.shape[0]
-        values = cast(Sequence[object], self._evaluator(name)(*th.T))
         with np.errstate(all="ignore"):
+            values = cast(Sequence[object], self._evaluator(name)(*th.T))
             flat = (
                 np.stack(
                     [np.broadcast_to(np.asarray(v, dtype=float), (m_points,)) for v in values],

@@ -120,6 +120,14 @@ class Polytope:
         """α(θ) of eq. (8); see :func:`alpha_from_theta`."""
         return alpha_from_theta(theta, self.lower, self.upper, names=self.names)
 
+    def interpolate(self, values: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Σ α_i(θ) V_i for vertex values V (N, ...), e.g. K(θ) of eq. (9).
+
+        θ of shape (q,) gives one value; (M, q) gives M values.
+        """
+        alpha = self.alpha(theta)
+        return np.tensordot(alpha, np.asarray(values, dtype=float), axes=(-1, 0))
+
     def vertex_theta(self, index: int) -> dict[str, float]:
         """Coordinates of vertex ``index`` (0-based) as {name: value}."""
         return {n: float(v) for n, v in zip(self.names, self.vertices[index], strict=True)}

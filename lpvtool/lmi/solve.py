@@ -196,7 +196,7 @@ def solve_lmi(
     if Qs.value is None:
         return LmiResult("inconclusive", "the solver returned no primal solution", claim=claim)
 
-    Q = scaling.unscale_Q(np.array(Qs.value, dtype=float), family, pi)
+    Q = scaling.unscale_Q(np.array(Qs.value, dtype=float).reshape(n, n), family, pi)
     gamma_val = float(g_var.value) if g_var is not None else gamma
     if family == "brl":
         if gamma_val is None or not gamma_val > 0:
