@@ -18,7 +18,7 @@ Tests, with the names used in reports:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -34,6 +34,13 @@ __all__ = ["CheckOptions", "CheckResult", "TestResult", "closed_loop_data", "run
 Role = Literal["plant", "closed_loop", "paper", "central"]
 
 ALL_MATRICES = ("A", "B", "C", "D", "Bw", "Dw")
+
+#: What eq. (22) proves, stated precisely (the paper says only "satisfies the LQ criterion").
+LQ_MEANING = (
+    "with P = Q⁻¹, (22) gives d/dt xᵀPx ≤ −xᵀPΠPx along every admissible θ(t), hence "
+    "∫ xᵀ(PΠP)x dt ≤ x0ᵀPx0 and quadratic stability; J = ∫ xᵀΠx dt is then finite. "
+    "(22) is feasible exactly when (11) is (scale Q up), so it bounds J only through Q"
+)
 
 
 @dataclass(frozen=True)
@@ -199,6 +206,8 @@ def _lmi_test(
         res = solve_lmi("brl", terms, gamma=options.gamma, **common)  # type: ignore[arg-type]
         res = _implied_by_lyapunov(res, terms, data, options)
         msg = f"at γ = {options.gamma:g}: {res.message}"
+        if gmin.status == "certified" and gmin.gamma is not None:
+            msg += f"; smallest certified γ = {gmin.gamma:.6g}"
     else:
         res = gmin
         msg = (
@@ -356,19 +365,20 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
         ("l2_gain", "Theorem 3.2, eq. (23)", "brl", l2_choice, (hurwitz,)),
     ]
     for name, theorem, family, choice, hyps in specs:
-        tests.append(
-            _lmi_test(
-                name=name,
-                theorem=theorem,
-                family=family,
-                choice=choice,
-                data=data,
-                model=model,
-                options=options,
-                Pi=Pi,
-                extra_hyps=hyps,
-            )
+        test = _lmi_test(
+            name=name,
+            theorem=theorem,
+            family=family,
+            choice=choice,
+            data=data,
+            model=model,
+            options=options,
+            Pi=Pi,
+            extra_hyps=hyps,
         )
+        if family == "lq":
+            test = replace(test, extra={**test.extra, "meaning": LQ_MEANING})
+        tests.append(test)
     for name, theorem, family, choice, hyps in specs:
         proof = choice.kind == "vertex"
         note = Hypothesis(

@@ -96,24 +96,13 @@ def render_design(report: dict[str, Any], console: Console) -> None:
 def render_check(report: dict[str, Any], console: Console) -> None:
     """The design, every test, and the verdict."""
     render_design(report, console)
-    t = Table(title="LMI tests", title_justify="left", show_lines=True)
-    for c in (
-        "test",
-        "theorem",
-        "conditions",
-        "status",
-        "margin",
-        "γ",
-        "γ_min",
-        "worst eig",
-        "cond Q",
-    ):
-        t.add_column(c)
+    t = Table(title="LMI tests", title_justify="left")
+    for c in ("test", "conditions", "status", "margin", "γ", "γ_min", "worst eig", "cond Q"):
+        t.add_column(c, no_wrap=c == "test")
     for x in report["tests"]:
         status = Text(x["status"], style=STATUS_STYLE.get(x["status"], ""))
         t.add_row(
             x["name"],
-            x["theorem"],
             f"{x['conditions']} ({x['n_lmis']})" if x["n_lmis"] else x["conditions"],
             status,
             _num(x.get("margin"), ".3g"),
@@ -124,7 +113,10 @@ def render_check(report: dict[str, Any], console: Console) -> None:
         )
     console.print(t)
     for x in report["tests"]:
-        console.print(f"[bold]{x['name']}[/bold]: {x['message']}", highlight=False)
+        console.print(
+            f"[bold]{x['name']}[/bold] [dim]({x['theorem']})[/dim]: {x['message']}",
+            highlight=False,
+        )
         for h in x["hypotheses"]:
             mark = "[green]✓[/green]" if h["holds"] else "[red]✗[/red]"
             console.print(f"   {mark} {h['statement']}", highlight=False)

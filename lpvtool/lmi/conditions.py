@@ -122,7 +122,9 @@ def choose_conditions(
     free = [g for g in gain_matrices if not model.depends_on_theta(g)]
     hyps.append(
         Hypothesis(
-            f"{', '.join(gain_matrices)} do not depend on θ",
+            f"{', '.join(gain_matrices)} "
+            + ("does" if len(gain_matrices) == 1 else "do")
+            + " not depend on θ",
             len(free) == len(gain_matrices),
         )
     )

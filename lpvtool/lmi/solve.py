@@ -209,8 +209,8 @@ def solve_lmi(
         if optimal:
             return LmiResult(
                 "infeasible",
-                f"no strict solution (solver's word): the best margin is t* = {margin:.3e}, "
-                "not above the threshold",
+                f"no strict solution (solver's word): the best margin is t* = {margin:.3e} "
+                f"≤ {INFEASIBLE_T:g}",
                 margin=margin,
                 claim=claim,
             )

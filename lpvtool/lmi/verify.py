@@ -112,9 +112,8 @@ def verify_certificate(
     verified = ok and q_ok
     if verified:
         msg = (
-            f"all {len(terms)} LMIs hold in float64 on the original data "
-            f"(worst eigenvalue {worst:.3e}; after exact diagonal scaling "
-            f"{worst_scaled:.3e} < −{worst_bound:.1e}, the rounding bound)"
+            f"verified: all {len(terms)} LMIs hold in float64 on the original data "
+            f"(worst eigenvalue {worst:.3e}; scaled {worst_scaled:.3e} < −{worst_bound:.1e})"
         )
     elif not q_ok:
         msg = f"Q is not positive definite in float64 (λ_min(Q) = {q_eigs[0]:.3e})"
