@@ -1,0 +1,108 @@
+"""Benchmarks: lpvtool's LMI path against peers measured in the same run.
+
+Prints ratios only; nothing here is asserted (tests never assert wall-clock times).
+
+1. The buck converter's all-pairs closed-loop QS problem (16 LMIs) solved with
+   lpvtool's PICOS→Clarabel bridge vs PICOS's CVXOPT interface.
+2. The buck converter's all-pairs γ_min problem, same two.
+3. The same γ_min through an independent CVXPY formulation with Clarabel (the peer),
+   to show what the PICOS layer costs.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from lpvtool.analysis import closed_loop_data
+from lpvtool.design import design_gains
+from lpvtool.lmi import SolverOptions, solve_lmi, terms_for
+from lpvtool.lmi.scaling import choose_scaling
+from lpvtool.model import build_model
+from lpvtool.spec import load_spec
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def timeit(fn: Callable[[], object], repeat: int = 7) -> float:
+    fn()  # warm-up
+    runs = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        runs.append(time.perf_counter() - t0)
+    return statistics.median(runs)
+
+
+def main() -> None:
+    spec = load_spec(ROOT / "specs" / "buck.yaml")
+    model = build_model(spec)
+    gains = design_gains(
+        model.at_vertices("A"),
+        model.at_vertices("B"),
+        spec.design,
+        vertex_labels=model.polytope.labels,
+    )
+    data = closed_loop_data(model, gains.K)
+    terms = terms_for("all_pairs", 4)
+    rows = []
+    for label, kwargs in [
+        ("closed_loop_qs (16 LMIs)", {"family": "lyapunov"}),
+        ("gamma_min (16 LMIs)", {"family": "brl", "minimise_gamma": True}),
+    ]:
+        t_cl = timeit(
+            lambda kw=kwargs: solve_lmi(terms=terms, data=data, options=SolverOptions(), **kw)
+        )
+        t_cv = timeit(
+            lambda kw=kwargs: solve_lmi(
+                terms=terms, data=data, options=SolverOptions(solver="cvxopt"), **kw
+            )
+        )
+        rows.append((label, "PICOS+CVXOPT", t_cl, t_cv))
+
+    try:
+        import cvxpy as cp
+
+        scaling = choose_scaling([data[p] for t in terms for p in t])
+        sdata = {p: scaling.data(data[p]) for t in terms for p in t}
+
+        def peer() -> float:
+            Q = cp.Variable((2, 2), symmetric=True)
+            g = cp.Variable()
+            cons = [Q >> 1e-7 * np.eye(2)]
+            for ((i, j),) in terms:
+                d = sdata[(i, j)]
+                F = cp.bmat(
+                    [
+                        [d.A @ Q + Q @ d.A.T, d.Bw, Q @ d.C.T],
+                        [d.Bw.T, -g * np.eye(1), d.Dw.T],
+                        [d.C @ Q, d.Dw, -g * np.eye(2)],
+                    ]
+                )
+                cons.append((F + F.T) / 2 << -1e-7 * np.eye(5))
+            prob = cp.Problem(cp.Minimize(g), cons)
+            prob.solve(solver="CLARABEL")
+            return float(g.value)
+
+        t_cl = timeit(
+            lambda: solve_lmi("brl", terms, data, minimise_gamma=True, options=SolverOptions())
+        )
+        rows.append(("gamma_min (16 LMIs)", "CVXPY+Clarabel", t_cl, timeit(peer)))
+    except ImportError:  # cvxpy is a test extra
+        pass
+
+    print(f"{'problem':28} {'peer':16} {'lpvtool [ms]':>13} {'peer [ms]':>10} {'speed-up':>9}")
+    for label, peer_name, ours, theirs in rows:
+        print(
+            f"{label:28} {peer_name:16} {ours * 1e3:13.1f} {theirs * 1e3:10.1f} "
+            f"{theirs / ours:8.2f}x"
+        )
+    print("(lpvtool times include scaling and the float64 verification of the certificate)")
+
+
+if __name__ == "__main__":
+    main()
