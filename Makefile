@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SPEC ?= specs/buck.yaml
 
-.PHONY: demo test check bench install install-test clean
+.PHONY: demo test check bench install clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -15,25 +15,32 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	touch $@
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install -q -e '.[test,dev]'
+	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $@ $(VENV)/.installed
+
+$(VENV)/.installed-dev: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e '.[test,dev]'
+	touch $@ $(VENV)/.installed-test $(VENV)/.installed
 
 install: $(VENV)/.installed
 
-install-test: $(VENV)/.installed-test
-
+# The main job on the buck converter. `check` exits 1 there (γ = 0.01 is not
+# certifiable, see the README): an honest answer, so only exit codes 2 and 3 fail.
 demo: install
 	$(BIN)/lpvtool design $(SPEC)
-	$(BIN)/lpvtool check $(SPEC)
+	@mkdir -p build
+	@$(BIN)/lpvtool check $(SPEC) -o build/demo-report.json; code=$$?; \
+	  echo "lpvtool check exited $$code (0 certified, 1 not certified, 2 bad input, 3 inconclusive)"; \
+	  test $$code -le 1
 
-test: install-test
+test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest
 
-check: install-test
+check: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 
-bench: install-test
+bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run.py
 
 clean:
