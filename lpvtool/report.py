@@ -102,6 +102,7 @@ def _lmi_part(res: Any) -> dict[str, Any] | None:
         "Q": res.Q,
         "solver": res.claim.as_dict() if res.claim else None,
         "verification": res.verification.as_dict() if res.verification else None,
+        "infeasibility_certificate": res.dual.as_dict() if res.dual else None,
     }
 
 
@@ -126,6 +127,7 @@ def _test_part(t: TestResult) -> dict[str, Any]:
         "Q_condition": ver.q_condition if ver else None,
         "solver": lmi.claim.as_dict() if lmi and lmi.claim else None,
         "verification": ver.as_dict() if ver else None,
+        "infeasibility_certificate": lmi.dual.as_dict() if lmi and lmi.dual else None,
     }
     if t.name.startswith("l2_gain"):
         g = t.gamma_min

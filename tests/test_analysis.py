@@ -202,3 +202,28 @@ def test_certificate_properties_on_buck():
         G = data[(i, j)].A
         assert np.linalg.eigvalsh(G @ Q + Q @ G.T)[-1] < 0
     assert res.verification.q_condition < 1e6
+
+
+def test_infeasibility_is_proven_by_a_checked_dual_certificate():
+    """Remark 3.1.2's vertex pair has no common Q; the duals prove it in float64."""
+    data = {
+        (0, 0): LoopData(
+            np.array([[0.0, 1], [-1, -2]]), np.zeros((2, 1)), np.eye(2), np.zeros((2, 1))
+        ),
+        (1, 1): LoopData(
+            np.array([[0.0, -2], [0.5, -2]]), np.zeros((2, 1)), np.eye(2), np.zeros((2, 1))
+        ),
+    }
+    res = solve_lmi("lyapunov", terms_for("vertex", 2), data, options=OPTS)
+    assert res.status == "infeasible"
+    assert res.dual is not None and res.dual.proven
+    assert res.dual.m_min_eigenvalue > 0
+
+
+def test_each_lmi_reports_its_worst_eigenvalue():
+    _, model, gains = _setup("specs/buck.yaml")
+    data = closed_loop_data(model, gains.K)
+    res = solve_lmi("lyapunov", terms_for("all_pairs", 4), data, options=OPTS)
+    eigs = res.verification.eigenvalues
+    assert len(eigs) == 16 and max(eigs) < 0
+    assert max(eigs) == pytest.approx(res.verification.worst_eigenvalue)

@@ -26,7 +26,7 @@ import picos
 from ..errors import UsageError
 from .families import FAMILIES, PICOS, LoopData
 from .scaling import choose_scaling
-from .verify import Verification, verify_certificate
+from .verify import DualCertificate, Verification, verify_certificate, verify_lyapunov_dual
 
 __all__ = ["LmiResult", "SolverClaim", "SolverOptions", "solve_lmi"]
 
@@ -84,6 +84,7 @@ class LmiResult:
     gamma: float | None = None
     claim: SolverClaim | None = None
     verification: Verification | None = None
+    dual: DualCertificate | None = None
 
 
 def _solver_options(name: str) -> dict[str, object]:
@@ -98,6 +99,27 @@ def _vendor_status(solution: object) -> str | None:
         if key in info:
             return str(info[key])
     return None
+
+
+def _lyapunov_dual(
+    family: str,
+    constraints: Sequence[object],
+    scaling: object,
+    terms: Sequence[Sequence[tuple[int, int]]],
+    data: dict[tuple[int, int], LoopData],
+) -> DualCertificate | None:
+    """Map the solver's duals Z̃_k back (Z = T⁻ᵀ Z̃ T⁻¹) and check them; None if unavailable."""
+    if family != "lyapunov":
+        return None
+    try:
+        duals = [c.dual for c in constraints]  # type: ignore[attr-defined]
+    except Exception:  # no duals from this solver
+        return None
+    if any(d is None for d in duals):
+        return None
+    Zs = [np.atleast_2d(np.array(d, dtype=float)) for d in duals]
+    Tinv = np.linalg.inv(scaling.T)  # type: ignore[attr-defined]
+    return verify_lyapunov_dual([Tinv.T @ z @ Tinv for z in Zs], terms, data)
 
 
 def solve_lmi(
@@ -139,6 +161,7 @@ def solve_lmi(
                 raise UsageError("the L2 test at a fixed γ needs γ > 0")
             g_arg = float(gamma)
     t = picos.RealVariable("t") if not minimise_gamma else None
+    term_constraints = []
     for term in terms:
         F = None
         for p in term:
@@ -148,7 +171,7 @@ def solve_lmi(
         size = F.shape[0]
         eye = picos.Constant(np.eye(size))
         if t is not None:
-            problem.add_constraint(F << -t * eye)
+            term_constraints.append(problem.add_constraint(F << -t * eye))
         else:
             problem.add_constraint(F << -GAMMA_MARGIN * eye)
     if t is not None:
@@ -168,7 +191,9 @@ def solve_lmi(
         extra["max_iterations"] = options.max_iterations
     start = time.perf_counter()
     try:
-        solution = problem.solve(primals=None, duals=False, verbosity=0, **extra)
+        solution = problem.solve(
+            primals=None, duals=None if family == "lyapunov" else False, verbosity=0, **extra
+        )
     except Exception as exc:  # solver trouble is an answer: inconclusive
         claim = SolverClaim(
             options.solver,
@@ -207,12 +232,14 @@ def solve_lmi(
     optimal = claim.status == "optimal"
     if margin is not None and margin <= INFEASIBLE_T * (min(gamma_val, 1.0) if gamma_val else 1.0):
         if optimal:
+            dual = _lyapunov_dual(family, term_constraints, scaling, terms, data)
             return LmiResult(
                 "infeasible",
                 f"no strict solution (solver's word): the best margin is t* = {margin:.3e} "
-                f"≤ {INFEASIBLE_T:g}",
+                f"≤ {INFEASIBLE_T:g}" + (f"; {dual.message}" if dual else ""),
                 margin=margin,
                 claim=claim,
+                dual=dual,
             )
         return LmiResult(
             "inconclusive",

@@ -19,7 +19,7 @@ import numpy as np
 
 from .families import NUMPY, LoopData
 
-__all__ = ["Verification", "verify_certificate"]
+__all__ = ["DualCertificate", "Verification", "verify_certificate", "verify_lyapunov_dual"]
 
 EPS = float(np.finfo(float).eps)
 
@@ -28,9 +28,10 @@ EPS = float(np.finfo(float).eps)
 class Verification:
     """Result of the float64 check.
 
-    ``worst_eigenvalue`` is the largest eigenvalue over all LMIs (negative when
-    they hold), ``worst_term`` the index of that LMI, ``rounding_bound`` the δ
-    it had to beat, ``q_min_eigenvalue`` and ``q_condition`` describe Q.
+    ``worst_eigenvalue`` is the largest eigenvalue over all LMIs, unscaled
+    (negative when they hold); ``worst_term`` is the LMI closest to failing after
+    the exact diagonal scaling, ``rounding_bound`` the δ it had to beat;
+    ``q_min_eigenvalue`` and ``q_condition`` describe Q.
     """
 
     verified: bool
@@ -40,6 +41,7 @@ class Verification:
     q_min_eigenvalue: float
     q_condition: float
     message: str
+    eigenvalues: tuple[float, ...] = ()  # λ_max of each LMI, unscaled, in term order
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -51,6 +53,7 @@ class Verification:
             "Q_min_eigenvalue": self.q_min_eigenvalue,
             "Q_condition": self.q_condition,
             "message": self.message,
+            "lmi_max_eigenvalues": list(self.eigenvalues),
         }
 
 
@@ -97,6 +100,7 @@ def verify_certificate(
     worst_scaled = -np.inf
     absPi = np.abs(Pi) if Pi is not None else None
     absg = abs(g) if g is not None else None
+    per_lmi: list[float] = []
     for k, term in enumerate(terms):
         F = sum(builder(NUMPY, Q, data[p], Pi=Pi, g=g) for p in term)
         F = 0.5 * (F + F.T)
@@ -106,9 +110,10 @@ def verify_certificate(
         holds, lam_scaled, bound = _strictly_negative(F, E)
         ok = ok and holds
         lam = float(np.linalg.eigvalsh(F)[-1])
+        per_lmi.append(lam)
         if lam_scaled + bound > worst_scaled + worst_bound or worst_k < 0:
             worst_scaled, worst_bound, worst_k = lam_scaled, bound, k
-            worst = lam
+    worst = max(per_lmi) if per_lmi else -np.inf
     verified = ok and q_ok
     if verified:
         msg = (
@@ -122,8 +127,79 @@ def verify_certificate(
             f"LMI {worst_k + 1} fails in float64: after exact diagonal scaling its largest "
             f"eigenvalue {worst_scaled:.3e} is not below −{worst_bound:.1e} (the rounding bound)"
         )
-    return Verification(verified, worst, worst_k, worst_bound, float(q_eigs[0]), q_cond, msg)
+    return Verification(
+        verified, worst, worst_k, worst_bound, float(q_eigs[0]), q_cond, msg, tuple(per_lmi)
+    )
 
 
 def _abs(d: LoopData) -> LoopData:
     return LoopData(np.abs(d.A), np.abs(d.Bw), np.abs(d.C), np.abs(d.Dw))
+
+
+@dataclass(frozen=True)
+class DualCertificate:
+    """A checked certificate that the Lyapunov LMIs have no solution (theorem of alternatives).
+
+    If Z_k ⪰ 0, not all zero, and M = Σ_k Σ_{(i,j) ∈ term k} (G_ijᵀ Z_k + Z_k G_ij) ⪰ 0,
+    then no Q ≻ 0 makes every term ≺ 0: ⟨M, Q⟩ = Σ_k ⟨Z_k, F_k(Q)⟩ would be both ≥ 0 and
+    < 0.  When M is only nearly PSD (λ_min(M) = −ε), the same identity bounds the best
+    margin: no Q with trace Q = 1 has every term ⪯ −s I for s > ε / Σ tr Z_k.
+    """
+
+    proven: bool
+    m_min_eigenvalue: float
+    margin_bound: float
+    message: str
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "proven": self.proven,
+            "M_min_eigenvalue": self.m_min_eigenvalue,
+            "margin_bound": self.margin_bound,
+            "message": self.message,
+        }
+
+
+def verify_lyapunov_dual(
+    Z: Sequence[np.ndarray],
+    terms: Sequence[Sequence[tuple[int, int]]],
+    data: dict[tuple[int, int], LoopData],
+) -> DualCertificate:
+    """Check dual matrices Z_k (original coordinates) as an infeasibility certificate."""
+    n = data[terms[0][0]].A.shape[0]
+    Zp = []
+    for z in Z:
+        z = 0.5 * (z + z.T)
+        w, V = np.linalg.eigh(z)
+        z = (V * np.clip(w, 0.0, None)) @ V.T
+        z = 0.5 * (z + z.T) + 64 * n * EPS * max(
+            float(np.abs(w).max(initial=0.0)), 1e-300
+        ) * np.eye(n)
+        Zp.append(z)
+    z_ok = all(_strictly_negative(-z, np.zeros_like(z))[0] for z in Zp)
+    M = np.zeros((n, n))
+    E = np.zeros((n, n))
+    for z, term in zip(Zp, terms, strict=True):
+        for p in term:
+            A = data[p].A
+            M += A.T @ z + z @ A
+            E += np.abs(A.T) @ np.abs(z) + np.abs(z) @ np.abs(A)
+    M = 0.5 * (M + M.T)
+    E *= (n + 2 * len(terms) + 2) * EPS
+    _, neg_min, bound = _strictly_negative(-M, E)
+    m_min = -neg_min  # smallest eigenvalue of M after the exact diagonal scaling
+    total = sum(float(np.trace(z)) for z in Zp)
+    proven = bool(z_ok and m_min - bound >= 0 and total > 0)  # M ⪰ 0 despite rounding
+    margin_bound = 0.0 if proven else max(0.0, -m_min + bound) / max(total, 1e-300)
+    if proven:
+        msg = (
+            "proven infeasible by a dual certificate checked in float64: Z_k ⪰ 0 and "
+            f"Σ (G_ijᵀ Z_k + Z_k G_ij) ⪰ 0 (smallest scaled eigenvalue {m_min:.3e} ≥ {bound:.1e})"
+        )
+    else:
+        msg = (
+            "dual certificate checked in float64 bounds the best margin: no Q with trace 1 "
+            f"makes every LMI ⪯ −s I for s > {margin_bound:.3e}"
+        )
+    return DualCertificate(proven, float(m_min), float(margin_bound), msg)
