@@ -254,7 +254,7 @@ def _central_point(
     eig = np.linalg.eigvals(A_s)
     extra: dict[str, object] = {
         "A_s": np.asarray(A_s).tolist(),
-        "A_s_eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
+        "A_s_eigenvalues": [complex(e) for e in eig],
         "A_s_hurwitz": bool(np.max(eig.real) < 0),
         "note": "concerns θ frozen at the centre of the box (α_1 = … = α_N); "
         "it says nothing about time-varying θ",

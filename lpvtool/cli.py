@@ -16,6 +16,7 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 from rich.console import Console
+from rich.text import Text
 
 from . import __version__
 from .errors import DesignError, LpvError, ModelError, SolverError, SpecError, UsageError
@@ -76,32 +77,39 @@ def find_spec(spec: Path | None, cwd: Path | None = None) -> Path:
     raise UsageError(f"no SPEC given and {len(found)} specs in {here}; choose one:\n  {names}")
 
 
+def _say(label: str, message: str) -> None:
+    """One message on stderr: the label styled, the text verbatim (no markup, no wrapping)."""
+    line = Text(f"{label} ", style="bold red")
+    line.append(message)
+    err.print(line, soft_wrap=True, highlight=False)
+
+
 def _run(body: Callable[[], int]) -> None:
     """Run a command body; map lpvtool errors to messages and exit codes, never a traceback."""
     try:
         code = body()
     except SpecError as exc:
-        err.print(f"[bold red]error:[/bold red] {exc}", markup=True, highlight=False)
+        _say("error:", str(exc))
         code = EXIT_BAD_INPUT
     except (UsageError, DesignError, ModelError) as exc:
-        err.print(f"[bold red]error:[/bold red] {exc}", highlight=False)
+        _say("error:", str(exc))
         code = EXIT_BAD_INPUT
     except SolverError as exc:
-        err.print(f"[bold red]solver failure:[/bold red] {exc}", highlight=False)
+        _say("solver failure:", str(exc))
         code = EXIT_INCONCLUSIVE
     except LpvError as exc:
-        err.print(f"[bold red]error:[/bold red] {exc}", highlight=False)
+        _say("error:", str(exc))
         code = EXIT_BAD_INPUT
     except OSError as exc:
-        err.print(f"[bold red]error:[/bold red] {exc}", highlight=False)
+        _say("error:", str(exc))
         code = EXIT_BAD_INPUT
     except Exception as exc:  # a bug: say so plainly, claim nothing
         if os.environ.get("LPVTOOL_DEBUG"):
             raise
-        err.print(
-            f"[bold red]internal error:[/bold red] {type(exc).__name__}: {exc}\n"
-            "Nothing was certified. Rerun with LPVTOOL_DEBUG=1 for a traceback and report it.",
-            highlight=False,
+        _say(
+            "internal error:",
+            f"{type(exc).__name__}: {exc}. Nothing was certified. "
+            "Rerun with LPVTOOL_DEBUG=1 for a traceback and report it.",
         )
         code = EXIT_INCONCLUSIVE
     raise typer.Exit(code)
@@ -114,7 +122,7 @@ def _emit(
 
     if output is not None:
         write_json_atomic(output, report)
-        err.print(f"wrote {output}")
+        err.print(Text(f"wrote {output}"), soft_wrap=True, highlight=False)
     if as_json:
         sys.stdout.write(json.dumps(report, indent=2, allow_nan=False) + "\n")
     else:
