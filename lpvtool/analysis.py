@@ -24,6 +24,7 @@ from typing import Literal
 import numpy as np
 
 from .design import VertexGains
+from .grid import FrozenAnalysis, GridData, check_on_grid, frozen_analysis, grid_data
 from .lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
 from .lmi.families import Family, LoopData
 from .lmi.solve import LmiResult, SolverOptions, solve_lmi
@@ -50,6 +51,7 @@ class CheckOptions:
     gamma: float | None = None
     Pi: np.ndarray | None = None
     solver: SolverOptions = field(default_factory=SolverOptions)
+    grid: int = 11  # points per axis of the validation grid; 0 turns it off
 
 
 @dataclass(frozen=True)
@@ -86,6 +88,7 @@ class CheckResult:
     tests: tuple[TestResult, ...]
     verdict: Literal["certified", "not_certified", "inconclusive"]
     summary: str
+    frozen: FrozenAnalysis | None = None
 
 
 def closed_loop_data(model: LPVModel, K: np.ndarray | None) -> dict[tuple[int, int], LoopData]:
@@ -403,6 +406,12 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
         tests.append(res)
     tests.append(_central_point(model, gains, options, Pi))
 
+    frozen = None
+    if options.grid:
+        g = grid_data(model, K, options.grid)
+        frozen = frozen_analysis(model, g)
+        tests = [_validate_on_grid(t, model, g, frozen, Pi) for t in tests]
+
     main = [t for t in tests if t.role == "closed_loop"]
     if all(t.status == "certified" for t in main):
         verdict: Literal["certified", "not_certified", "inconclusive"] = "certified"
@@ -411,4 +420,68 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
     else:
         verdict = "inconclusive"
     summary = ", ".join(f"{t.name}: {t.status}" for t in main)
-    return CheckResult(tuple(tests), verdict, summary)
+    return CheckResult(tuple(tests), verdict, summary, frozen)
+
+
+_GRID_FAMILY = {"closed_loop_qs": "lyapunov", "lq_cost": "lq", "l2_gain": "brl"}
+
+
+def _validate_on_grid(
+    t: TestResult, model: LPVModel, g: GridData, frozen: FrozenAnalysis, Pi: np.ndarray
+) -> TestResult:
+    """Check a returned certificate on the true closed loop; a certified failure is a bug."""
+    family = _GRID_FAMILY.get(t.name.split(".")[0])
+    if family is None:
+        return t
+    extra = dict(t.extra)
+    status, message = t.status, t.message
+    where = ", ".join(f"{k}={v:g}" for k, v in frozen.at.items())
+    if t.role == "closed_loop" and not frozen.stable:
+        note = (
+            f"the frozen closed loop A(θ) − B(θ)K(θ) is unstable at ({where}), max Re λ = "
+            f"{frozen.max_real_part:.4g}: no LPV certificate can exist"
+        )
+        if status == "certified":
+            status, message = "inconclusive", f"BUG: certified, but {note}. {message}"
+        else:
+            # frozen stability is necessary for QS, LQ and L2 bounds: not certifiable
+            status, message = "infeasible", f"{message}; {note}"
+    lmi = t.lmi
+    if lmi is not None and lmi.Q is not None and t.status in ("certified", "vertex_only"):
+        gamma = lmi.gamma if family == "brl" else None
+        check = check_on_grid(model, g, family, lmi.Q, Pi=Pi, gamma=gamma)
+        extra["grid"] = check.as_dict()
+        if not check.passed:
+            at = ", ".join(f"{k}={v:g}" for k, v in check.at.items())
+            if status == "certified":
+                status = "inconclusive"
+                message = (
+                    f"BUG: the certificate fails on the true closed loop at ({at}) "
+                    f"(largest scaled eigenvalue {check.worst_scaled:.3e}); it is withdrawn. "
+                    f"Please report this. {message}"
+                )
+            else:
+                message += (
+                    f"; its Q fails on the true closed loop at ({at}) "
+                    f"(largest scaled eigenvalue {check.worst_scaled:.3e})"
+                )
+    gmin = t.gamma_min
+    if family == "brl" and gmin is not None and gmin.Q is not None and gmin.status == "certified":
+        check = check_on_grid(model, g, "brl", gmin.Q, Pi=Pi, gamma=gmin.gamma)
+        extra["grid_gamma_min"] = check.as_dict()
+        if not check.passed:
+            at = ", ".join(f"{k}={v:g}" for k, v in check.at.items())
+            if t.proof and t.role == "closed_loop":
+                gmin = replace(
+                    gmin,
+                    status="inconclusive",
+                    message=f"BUG: the γ_min certificate fails on the true closed loop at ({at}); "
+                    "it is withdrawn. Please report this.",
+                )
+                status = "inconclusive" if t.gamma is None or status == "certified" else status
+                message = f"{gmin.message} {message}"
+            else:
+                message += (
+                    f"; the Q of γ_min = {gmin.gamma:.4g} fails on the true closed loop at ({at})"
+                )
+    return replace(t, status=status, message=message, extra=extra, gamma_min=gmin)

@@ -205,6 +205,10 @@ def check(
     solver: Annotated[
         str, typer.Option("--solver", help="PICOS solver: clarabel (default), cvxopt, …")
     ] = "clarabel",
+    grid: Annotated[
+        int,
+        typer.Option("--grid", min=0, help="Points per axis of the validation grid (0: off)."),
+    ] = 11,
     no_scale: Annotated[
         bool, typer.Option("--no-scale", help="Do not rescale states and time before solving.")
     ] = False,
@@ -230,6 +234,7 @@ def check(
             gamma=gamma if gamma is not None else s.analysis.gamma,
             Pi=s.analysis.Pi,
             solver=SolverOptions(solver=solver, scale=not no_scale),
+            grid=grid,
         )
         result = run_check(model, gains, options)
         report = check_report(model, gains, result, path)

@@ -70,6 +70,15 @@ def _dependence_table(report: dict[str, Any]) -> Table:
     return t
 
 
+def _grid_cell(x: dict[str, Any]) -> Text:
+    g = x.get("grid") or x.get("grid_gamma_min")
+    if not g:
+        return Text("–")
+    if g["passed"]:
+        return Text(f"✓ {g['points']}", style="green")
+    return Text(f"✗ at {_theta(g['at'])}", style="bold red")
+
+
 def render_vertices(report: dict[str, Any], console: Console) -> None:
     """Vertices and dependence classes."""
     console.print(Group(_vertices_table(report), _dependence_table(report)))
@@ -97,7 +106,17 @@ def render_check(report: dict[str, Any], console: Console) -> None:
     """The design, every test, and the verdict."""
     render_design(report, console)
     t = Table(title="LMI tests", title_justify="left")
-    for c in ("test", "conditions", "status", "margin", "γ", "γ_min", "worst eig", "cond Q"):
+    for c in (
+        "test",
+        "conditions",
+        "status",
+        "margin",
+        "γ",
+        "γ_min",
+        "worst eig",
+        "cond Q",
+        "grid",
+    ):
         t.add_column(c, no_wrap=c == "test")
     for x in report["tests"]:
         status = Text(x["status"], style=STATUS_STYLE.get(x["status"], ""))
@@ -110,8 +129,18 @@ def render_check(report: dict[str, Any], console: Console) -> None:
             _num(x.get("gamma_min")),
             _num(x.get("worst_eigenvalue"), ".3g"),
             _num(x.get("Q_condition"), ".3g"),
+            _grid_cell(x),
         )
     console.print(t)
+    fr = report.get("frozen")
+    if fr:
+        where = _theta(fr["at"])
+        state = "stable" if fr["stable"] else "[bold red]UNSTABLE[/bold red]"
+        console.print(
+            f"frozen θ on the grid ({fr['points']} points): A_cl(θ) is {state}; "
+            f"worst max Re λ = {fr['max_real_part']:.4g} at ({where})",
+            highlight=False,
+        )
     for x in report["tests"]:
         console.print(
             f"[bold]{x['name']}[/bold] [dim]({x['theorem']})[/dim]: {x['message']}",

@@ -143,6 +143,7 @@ def check_report(
     """The full ``check`` report."""
     out = design_report(model, gains, spec_file)
     out["tests"] = [_test_part(t) for t in result.tests]
+    out["frozen"] = result.frozen.as_dict() if result.frozen else None
     out["verdict"] = result.verdict
     out["summary"] = result.summary
     out["verdict_rule"] = (

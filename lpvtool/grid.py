@@ -1,0 +1,198 @@
+"""Grid validation of certificates against the true closed loop, and frozen-θ analysis.
+
+The LMI certificates are proofs over the vertex data; this module checks them
+against what the controller actually does.  On a tensor grid of θ (``N`` points
+per axis, endpoints included, so every vertex, edge, face and interior layer is
+sampled) it forms the true closed loop A(θ) − B(θ) K(θ), with
+K(θ) = Σ α_i(θ) K_i evaluated exactly as the controller would (eq. 8–9), and
+
+- evaluates the certified LMI (Lyapunov, LQ or bounded-real) with the returned
+  Q at every point: a certified test whose LMI fails somewhere on the grid is a
+  bug, never a pass;
+- gives the eigenvalues of the frozen closed loop A_cl(θ): a necessary
+  condition, so a frozen instability means no LPV certificate can exist.
+
+Everything is vectorised over the grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import LPVModel
+
+__all__ = [
+    "FrozenAnalysis",
+    "GridCheck",
+    "GridData",
+    "check_on_grid",
+    "frozen_analysis",
+    "grid_data",
+    "theta_grid",
+]
+
+EPS = float(np.finfo(float).eps)
+
+
+def theta_grid(model: LPVModel, per_axis: int) -> np.ndarray:
+    """The tensor grid, shape (per_axis^q, q), endpoints included."""
+    p = model.polytope
+    axes = [np.linspace(lo, hi, max(per_axis, 2)) for lo, hi in zip(p.lower, p.upper, strict=True)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.stack([m.ravel() for m in mesh], axis=-1)
+
+
+@dataclass(frozen=True)
+class GridData:
+    """The true closed loop on the grid: A_cl = A − B K(θ), C_cl = C − D K(θ), B_w, D_w."""
+
+    theta: np.ndarray
+    per_axis: int
+    A: np.ndarray
+    Bw: np.ndarray
+    C: np.ndarray
+    Dw: np.ndarray
+
+
+def grid_data(model: LPVModel, K: np.ndarray, per_axis: int) -> GridData:
+    """Evaluate the true closed loop on the grid."""
+    th = theta_grid(model, per_axis)
+    Kth = model.polytope.interpolate(K, th)  # (M, m, n), K(θ) = Σ α_i(θ) K_i
+    A = model.evaluate("A", th) - model.evaluate("B", th) @ Kth
+    C = model.evaluate("C", th) - model.evaluate("D", th) @ Kth
+    return GridData(th, per_axis, A, model.evaluate("Bw", th), C, model.evaluate("Dw", th))
+
+
+def _lmi_on_grid(
+    family: str, g: GridData, Q: np.ndarray, Pi: np.ndarray | None, gamma: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """LMI matrices F(θ) and entrywise magnitudes for the rounding bound, (M, k, k)."""
+    AQ = g.A @ Q
+    F11 = AQ + np.swapaxes(AQ, 1, 2)
+    aAQ = np.abs(g.A) @ np.abs(Q)
+    M11 = aAQ + np.swapaxes(aAQ, 1, 2)
+    if family == "lyapunov":
+        return F11, M11
+    if family == "lq":
+        assert Pi is not None
+        return F11 + Pi, M11 + np.abs(Pi)
+    assert gamma is not None
+    m_pts, n, _ = g.A.shape
+    nw, nz = g.Bw.shape[2], g.C.shape[1]
+    k = n + nw + nz
+    F = np.zeros((m_pts, k, k))
+    Mg = np.zeros((m_pts, k, k))
+    CQ = g.C @ Q
+    blocks = {
+        (0, 0): (F11, M11),
+        (0, 1): (g.Bw, np.abs(g.Bw)),
+        (0, 2): (np.swapaxes(CQ, 1, 2), np.swapaxes(np.abs(g.C) @ np.abs(Q), 1, 2)),
+        (1, 2): (np.swapaxes(g.Dw, 1, 2), np.abs(np.swapaxes(g.Dw, 1, 2))),
+    }
+    cuts = [0, n, n + nw, k]
+    for (r, c), (val, mag) in blocks.items():
+        F[:, cuts[r] : cuts[r + 1], cuts[c] : cuts[c + 1]] = val
+        Mg[:, cuts[r] : cuts[r + 1], cuts[c] : cuts[c + 1]] = mag
+        if r != c:
+            F[:, cuts[c] : cuts[c + 1], cuts[r] : cuts[r + 1]] = np.swapaxes(val, 1, 2)
+            Mg[:, cuts[c] : cuts[c + 1], cuts[r] : cuts[r + 1]] = np.swapaxes(mag, 1, 2)
+    idx_w = np.arange(n, n + nw)
+    idx_z = np.arange(n + nw, k)
+    F[:, idx_w, idx_w] = -(gamma**2)
+    F[:, idx_z, idx_z] = -1.0
+    Mg[:, idx_w, idx_w] = gamma**2
+    Mg[:, idx_z, idx_z] = 1.0
+    return F, Mg
+
+
+@dataclass(frozen=True)
+class GridCheck:
+    """The certified LMI evaluated with its Q on the true closed loop over the grid.
+
+    ``worst_scaled`` is the largest eigenvalue after an exact power-of-two
+    diagonal scaling (so it is comparable across points), ``worst_eigenvalue``
+    the unscaled one at the same point, ``bound`` the rounding allowance there.
+    """
+
+    passed: bool
+    points: int
+    per_axis: int
+    worst_eigenvalue: float
+    worst_scaled: float
+    bound: float
+    at: dict[str, float]
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "passed": self.passed,
+            "points": self.points,
+            "per_axis": self.per_axis,
+            "worst_eigenvalue": self.worst_eigenvalue,
+            "worst_scaled_eigenvalue": self.worst_scaled,
+            "rounding_bound": self.bound,
+            "at": self.at,
+        }
+
+
+def check_on_grid(
+    model: LPVModel,
+    g: GridData,
+    family: str,
+    Q: np.ndarray,
+    *,
+    Pi: np.ndarray | None = None,
+    gamma: float | None = None,
+) -> GridCheck:
+    """Evaluate a certificate's LMI at every grid point of the true closed loop."""
+    F, Mg = _lmi_on_grid(family, g, Q, Pi, gamma)
+    F = 0.5 * (F + np.swapaxes(F, 1, 2))
+    diag = np.abs(np.diagonal(F, axis1=1, axis2=2))
+    scale = np.where(diag > 0, diag, 1.0)
+    d = np.exp2(-np.round(np.log2(scale) / 2))
+    Fs = d[:, :, None] * F * d[:, None, :]
+    Ms = d[:, :, None] * Mg * d[:, None, :]
+    k = F.shape[1]
+    eig = np.linalg.eigvalsh(Fs)
+    lam = eig[:, -1]
+    bound = 4 * (k + 4) * EPS * np.linalg.norm(Ms, axis=(1, 2)) + 16 * k * EPS * np.max(
+        np.abs(eig), axis=1
+    )
+    worst = int(np.argmax(lam + bound))
+    raw = float(np.linalg.eigvalsh(F[worst])[-1])
+    at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}
+    passed = bool(np.all(lam < bound))  # a violation must exceed rounding to count
+    return GridCheck(
+        passed, int(len(lam)), g.per_axis, raw, float(lam[worst]), float(bound[worst]), at
+    )
+
+
+@dataclass(frozen=True)
+class FrozenAnalysis:
+    """Eigenvalues of A_cl(θ) for θ frozen at each grid point (a necessary condition)."""
+
+    stable: bool
+    max_real_part: float
+    at: dict[str, float]
+    points: int
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "stable": self.stable,
+            "max_real_part": self.max_real_part,
+            "at": self.at,
+            "points": self.points,
+        }
+
+
+def frozen_analysis(model: LPVModel, g: GridData) -> FrozenAnalysis:
+    """Worst real part of the eigenvalues of the frozen closed loop over the grid."""
+    eig = np.linalg.eigvals(g.A)
+    re = eig.real.max(axis=1)
+    worst = int(np.argmax(re))
+    at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}
+    scale = max(float(np.max(np.abs(eig))), 1e-300)
+    return FrozenAnalysis(bool(re[worst] < -1e-12 * scale), float(re[worst]), at, int(len(re)))

@@ -1,0 +1,112 @@
+"""Grid validation against the true closed loop, and frozen-θ analysis."""
+
+import numpy as np
+import pytest
+
+import lpvtool.analysis as analysis
+from lpvtool.analysis import CheckOptions, run_check
+from lpvtool.design import design_gains
+from lpvtool.grid import check_on_grid, frozen_analysis, grid_data, theta_grid
+from lpvtool.lmi.conditions import ConditionChoice
+from lpvtool.model import build_model
+from lpvtool.spec import load_spec, parse_spec
+
+
+def _setup(spec):
+    model = build_model(spec)
+    gains = design_gains(
+        model.at_vertices("A"),
+        model.at_vertices("B"),
+        spec.design,
+        vertex_labels=model.polytope.labels,
+    )
+    return model, gains
+
+
+def _tests(result):
+    return {t.name: t for t in result.tests}
+
+
+def test_grid_takes_in_vertices_edges_and_interior():
+    model, _ = _setup(load_spec("specs/buck.yaml"))
+    th = theta_grid(model, 5)
+    assert th.shape == (25, 2)
+    for v in model.polytope.vertices:
+        assert np.any(np.all(np.isclose(th, v), axis=1))
+    assert np.any(np.all(np.isclose(th, [20.0, 1.55]), axis=1))  # the centre
+
+
+NON_AFFINE_TRAP = """
+name: trap
+parameters: {theta: [0, 1]}
+states: [x]
+inputs: [u]
+model: {A: [["-1 + 8*theta*(1 - theta)"]], B: [[0]]}
+design: {method: gains, gains: [[[0]], [[0]]]}
+"""
+
+
+def test_non_affine_trap_is_not_certified_and_says_why():
+    """a(θ) = −1 + 8θ(1−θ): −1 at both ends, +1 in the middle."""
+    model, gains = _setup(parse_spec(NON_AFFINE_TRAP, file="trap.yaml"))
+    res = run_check(model, gains, CheckOptions())
+    t = _tests(res)
+    assert res.verdict == "not_certified"
+    assert t["closed_loop_qs"].status == "infeasible"
+    assert "unstable at (theta=0.5)" in t["closed_loop_qs"].message
+    # the paper's vertex test alone would pass: both vertices are −1
+    assert t["closed_loop_qs.paper_vertex"].status == "vertex_only"
+    assert t["closed_loop_qs.paper_vertex"].extra["grid"]["passed"] is False
+    assert res.frozen.at == {"theta": 0.5}
+    assert res.frozen.max_real_part == pytest.approx(1.0)
+
+
+def test_vertex_trap_paper_certificate_is_caught_by_the_grid():
+    model, gains = _setup(load_spec("specs/vertex_trap.yaml"))
+    t = _tests(run_check(model, gains, CheckOptions()))
+    g = t["closed_loop_qs.paper_vertex"].extra["grid"]
+    assert g["passed"] is False and g["at"] == {"theta": 0.5}
+
+
+def test_certified_buck_tests_hold_on_the_grid():
+    model, gains = _setup(load_spec("specs/buck.yaml"))
+    t = _tests(run_check(model, gains, CheckOptions(gamma=500, grid=9)))
+    for name in ("closed_loop_qs", "lq_cost", "l2_gain"):
+        assert t[name].status == "certified"
+        assert t[name].extra["grid"]["passed"] is True
+        assert t[name].extra["grid"]["points"] == 81
+
+
+def test_a_wrong_certificate_is_withdrawn_loudly(monkeypatch):
+    """Pretend lpvtool had the paper's bug (vertex test with θ-dependent B)."""
+    real = analysis.choose_conditions
+
+    def buggy(model, K, **kw):
+        c = real(model, K, **kw)
+        return ConditionChoice("vertex", c.coordinates, c.hypotheses, "buggy", c.n_vertices)
+
+    monkeypatch.setattr(analysis, "choose_conditions", buggy)
+    model, gains = _setup(
+        parse_spec(
+            NON_AFFINE_TRAP.replace('"-1 + 8*theta*(1 - theta)"', "1")
+            .replace("B: [[0]]", 'B: [["1 - 2*theta"]]')
+            .replace("[[[0]], [[0]]]", "[[[2]], [[-2]]]"),
+            file="t.yaml",
+        )
+    )
+    res = run_check(model, gains, CheckOptions())
+    t = _tests(res)
+    assert t["closed_loop_qs"].status == "inconclusive"
+    assert t["closed_loop_qs"].message.startswith("BUG")
+    assert res.verdict == "inconclusive"  # exit 3, never a quiet pass
+
+
+def test_check_on_grid_matches_pointwise_numpy():
+    model, gains = _setup(load_spec("specs/buck.yaml"))
+    g = grid_data(model, gains.K, 4)
+    Q = np.array([[170.79, 2.881], [2.881, 1.144]])  # eq. (32)
+    chk = check_on_grid(model, g, "lyapunov", Q)
+    assert chk.passed is False  # eq. (32) is not a Lyapunov certificate (README)
+    worst = max(np.linalg.eigvalsh(A @ Q + Q @ A.T)[-1] for A in g.A)
+    assert worst > 0
+    assert frozen_analysis(model, g).stable
