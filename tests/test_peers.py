@@ -279,33 +279,19 @@ def near_boundary(seed: int, kind: str) -> Compared:
 
 
 @pytest.mark.parametrize(("seed", "kind"), NEAR_BOUNDARY_GAMMA)
-def test_near_boundary_gamma_min_preconditions(seed: int, kind: str) -> None:
-    """The premises of the xfail below: QS certified, the peer and lpvtool agree on γ."""
+def test_near_boundary_gamma_min_is_certified(seed: int, kind: str) -> None:
+    """Clarabel's optimum sits within solver accuracy of the boundary of (23).
+
+    lpvtool used to call these inconclusive; it now verifies the same Q at a γ larger
+    by at most 1e-4 (relative) and says so, and the γ still matches the peer.
+    """
     c = near_boundary(seed, kind)
     assert c.qs.status == "certified" and c.peer_qs.feasible
     assert c.brl is not None and c.peer_gamma is not None and c.peer_gamma.gamma is not None
-    assert c.brl.claim is not None and c.brl.claim.status == "optimal"
-    assert c.brl.gamma == pytest.approx(c.peer_gamma.gamma, rel=1e-6)
-    # A certificate is within reach: lpvtool's own Q verifies at a γ larger by 1e-5.
-    assert c.brl.Q is not None
-    bumped = LmiResult("certified", "", Q=c.brl.Q, gamma=c.brl.gamma * (1 + 1e-5))
-    assert_sound("brl", bumped, c.terms, c.data, f"seed {seed}, {kind}, γ·(1+1e-5)")
-
-
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="lpvtool bug: γ_min (solve_lmi brl, minimise_gamma=True) is 'inconclusive' "
-    "although Clarabel reports Solved and γ matches the peer to 1e-7: the η = 1e-7 "
-    "margin (solve.GAMMA_MARGIN) is below solver accuracy (the solver's point has λ_max > 0 "
-    "on LMIs imposed ⪯ −1e-7 I), so (Q, γ) sits on the boundary of (23) and fails float64 "
-    "verification at γ (it verifies at γ·(1+1e-5))",
-)
-@pytest.mark.parametrize(("seed", "kind"), NEAR_BOUNDARY_GAMMA)
-def test_near_boundary_gamma_min_is_certified(seed: int, kind: str) -> None:
-    c = near_boundary(seed, kind)
-    assert c.brl is not None
     assert c.brl.status == "certified", c.brl.message
+    assert c.brl.gamma == pytest.approx(c.peer_gamma.gamma, rel=2e-4)
+    assert c.brl.gamma >= c.peer_gamma.gamma * (1 - 1e-6)
+    assert_sound("brl", c.brl, c.terms, c.data, f"seed {seed}, {kind}")
 
 
 def _pair_data(A1: np.ndarray, A2: np.ndarray) -> dict[tuple[int, int], LoopData]:

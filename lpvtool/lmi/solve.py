@@ -34,6 +34,8 @@ Status = Literal["certified", "infeasible", "inconclusive", "not_applicable"]
 
 #: Margin η imposed when γ is minimised (scaled units).
 GAMMA_MARGIN = 1e-7
+#: Relative increases of γ_min tried when the solver's optimum does not verify.
+GAMMA_BUMPS = (1e-6, 1e-5, 1e-4)
 #: A best margin t* ≤ INFEASIBLE_T (normalised units; t ≤ 1 for the Lyapunov test,
 #: t ≤ γ² for the L2 test) means no strict solution: reported infeasible.
 INFEASIBLE_T = 1e-7
@@ -248,6 +250,17 @@ def solve_lmi(
             claim=claim,
         )
     verification = verify_certificate(builder, Q, terms, data, Pi=Pi, g=g_val)
+    note = ""
+    if minimise_gamma and not verification.verified and gamma_val is not None:
+        # The optimum sits within solver accuracy of the boundary of (23); a γ a
+        # hair larger leaves the w-block strictly inside.  Report the γ that verified.
+        for bump in GAMMA_BUMPS:
+            trial = (gamma_val * (1 + bump)) ** 2
+            again = verify_certificate(builder, Q, terms, data, Pi=Pi, g=trial)
+            if again.verified:
+                verification, g_val = again, trial
+                note = f" (verified at γ·(1 + {bump:g}); the solver's γ was {gamma_val:.8g})"
+                break
     gamma_out = float(np.sqrt(g_val)) if g_val is not None and g_val > 0 else None
     if not verification.verified:
         return LmiResult(
@@ -273,7 +286,7 @@ def solve_lmi(
         )
     return LmiResult(
         "certified",
-        verification.message,
+        verification.message + note,
         margin=margin,
         Q=Q,
         gamma=gamma_out,

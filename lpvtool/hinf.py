@@ -1,0 +1,479 @@
+"""H∞ norm of a continuous-time LTI system, G(s) = C(sI − A)⁻¹B + D, z from w.
+
+The norm is computed with the two-step algorithm of Bruinsma & Steinbuch,
+"A fast algorithm to compute the H∞-norm of a transfer function matrix",
+Systems & Control Letters 14 (1990) 287–293, which refines the bisection of
+Boyd, Balakrishnan & Kabamba (1989) and converges quadratically
+(Boyd & Balakrishnan, Systems & Control Letters 15 (1990) 1–7). No frequency
+sweep is involved:
+
+1. γ_lb = max(σ_max(D), σ_max(G(0)), σ_max(G(jω_p))), with ω_p running over the
+   test frequencies of the poles λ_i of G: |λ_i| and, for complex poles,
+   |Im λ_i| (a superset of the single ω_p of the paper's step 1).
+2. γ = (1 + 2 rtol) γ_lb. Because γ > σ_max(D), R = γ²I − DᵀD and
+   S = γ²I − DDᵀ are positive definite, and γ is a singular value of G(jω) if
+   and only if jω is an eigenvalue of the Hamiltonian matrix
+
+       H(γ) = [[ A + BR⁻¹DᵀC,      γ BR⁻¹Bᵀ            ],
+               [ −γ CᵀS⁻¹C,        −(A + BR⁻¹DᵀC)ᵀ     ]].
+
+   If H(γ) has no eigenvalue on the imaginary axis, σ_max(G(jω)) < γ for every ω,
+   so γ is an upper bound: stop.
+3. Otherwise sort the crossing frequencies 0 ≤ ω_1 < … < ω_k (0 prepended),
+   evaluate σ_max at the midpoints of consecutive ones (arithmetic, as in the
+   paper, and geometric, which helps on wide intervals of stiff systems), set
+   γ_lb to the largest value found and go to 2.
+
+Every γ_lb is σ_max(G(jω)) at a frequency we keep, hence certified; the upper
+bound is the γ of the last step. The result reports ``norm = (lower + upper)/2``,
+whose relative error is at most ``rtol``.
+
+Numerical safeguards (float64):
+
+- Before anything else the realization is balanced (``scipy.linalg.matrix_balance``
+  on A), frequency-scaled by ω_s = ρ(A) (s = ω_s s̃: Ã = A/ω_s, B̃ = B/√ω_s,
+  C̃ = C/√ω_s) and B̃, C̃ are brought to equal norm by a scalar state scaling. The
+  transfer function is unchanged (up to ω = ω_s ω̃), and stiff systems (poles from
+  −10 to −2·10⁵) get a Hamiltonian with entries of order one.
+- An eigenvalue λ of H is taken as imaginary when
+  |Re λ| ≤ IMAG_RTOL · max(1, |λ|) + IMAG_EPS_FACTOR · ε · ‖H‖₁ (scaled units).
+  The tolerance is deliberately loose: an extra frequency only adds a midpoint
+  (a midpoint of a sub-interval of {ω : σ_max > γ} still lies inside it), while a
+  missed crossing could stop the iteration early.
+- If H(γ) reports crossings but no midpoint reaches γ, the crossings are
+  tangential or spurious to working precision and γ is returned as the upper
+  bound.
+
+Stability: the L2 gain of a system with an eigenvalue of A in the closed right
+half plane is unbounded (a hidden unstable mode included), so such a system
+gets ``norm = inf`` and ``stable = False``; A is taken as Hurwitz when
+max Re λ(A) < −STABILITY_RTOL · ρ(A).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from lpvtool.errors import ModelError, SolverError
+
+__all__ = [
+    "IMAG_EPS_FACTOR",
+    "IMAG_RTOL",
+    "STABILITY_RTOL",
+    "HinfResult",
+    "hinf_norm",
+    "hinf_norm_batch",
+    "sigma_max",
+]
+
+#: A is Hurwitz when max Re λ(A) < −STABILITY_RTOL · ρ(A).
+STABILITY_RTOL = 1e-10
+#: Relative part of the tolerance on Re λ(H) for "λ is on the imaginary axis".
+IMAG_RTOL = 1e-6
+#: Multiple of ε‖H‖₁ (backward error of the eigenvalues) added to that tolerance.
+IMAG_EPS_FACTOR = 1e3
+
+_EPS = float(np.finfo(np.float64).eps)
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class HinfResult:
+    """‖G‖∞ with its certified bracket.
+
+    Attributes
+    ----------
+    norm
+        ‖G‖∞, the midpoint of ``[lower, upper]`` (``inf`` when A is not Hurwitz).
+    peak_frequency
+        ω (rad/s) with σ_max(G(jω)) = ``lower``: 0.0 for DC, ``inf`` for ω → ∞
+        (the peak is σ_max(D)), ``nan`` when A is not Hurwitz.
+    lower
+        Certified lower bound σ_max(G(j·peak_frequency)).
+    upper
+        Upper bound from the stopping rule: H(upper) has no imaginary eigenvalue.
+        ``lower ≤ norm ≤ upper`` and ``upper ≤ (1 + 2 rtol) lower``.
+    iterations
+        Number of Hamiltonian eigenvalue problems solved.
+    stable
+        Whether A is Hurwitz.
+    """
+
+    norm: float
+    peak_frequency: float
+    lower: float
+    upper: float
+    iterations: int
+    stable: bool
+
+    def __post_init__(self) -> None:
+        if self.iterations < 0:
+            raise ValueError(
+                f"HinfResult.iterations: expected a count ≥ 0, found {self.iterations}."
+            )
+        if not self.stable:
+            if not math.isinf(self.norm):
+                raise ValueError(
+                    f"HinfResult.norm: expected inf for a system whose A is not Hurwitz, "
+                    f"found {self.norm}."
+                )
+            return
+        if not (0.0 <= self.lower <= self.norm <= self.upper < math.inf):
+            raise ValueError(
+                "HinfResult: expected 0 ≤ lower ≤ norm ≤ upper < inf for a stable system, "
+                f"found lower={self.lower}, norm={self.norm}, upper={self.upper}."
+            )
+        if not self.peak_frequency >= 0.0:
+            raise ValueError(
+                f"HinfResult.peak_frequency: expected ω ≥ 0 (or inf) for a stable system, "
+                f"found {self.peak_frequency}."
+            )
+
+
+# --- input checks -----------------------------------------------------------------------
+
+
+def _as_matrix(name: str, value: npt.ArrayLike, where: str) -> FloatArray:
+    try:
+        M = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(
+            f"{where}: expected {name} to be a real matrix, found {type(value).__name__} "
+            f"({exc})."
+        ) from exc
+    if M.ndim != 2:
+        raise ModelError(f"{where}: expected {name} to be 2-D, found shape {M.shape}.")
+    if not np.all(np.isfinite(M)):
+        raise ModelError(f"{where}: expected {name} to be finite, found inf or nan entries.")
+    return M
+
+
+def _check_system(
+    A: npt.ArrayLike, B: npt.ArrayLike, C: npt.ArrayLike, D: npt.ArrayLike, where: str
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    A_ = _as_matrix("A", A, where)
+    B_ = _as_matrix("B", B, where)
+    C_ = _as_matrix("C", C, where)
+    D_ = _as_matrix("D", D, where)
+    n = A_.shape[0]
+    if A_.shape != (n, n) or n == 0:
+        raise ModelError(f"{where}: expected A square n×n with n ≥ 1, found shape {A_.shape}.")
+    if B_.shape[0] != n or B_.shape[1] == 0:
+        raise ModelError(
+            f"{where}: expected B of shape ({n}, m), m ≥ 1 (A is {n}×{n}), "
+            f"found {B_.shape}."
+        )
+    if C_.shape[1] != n or C_.shape[0] == 0:
+        raise ModelError(
+            f"{where}: expected C of shape (p, {n}), p ≥ 1 (A is {n}×{n}), "
+            f"found {C_.shape}."
+        )
+    if D_.shape != (C_.shape[0], B_.shape[1]):
+        raise ModelError(
+            f"{where}: expected D of shape {(C_.shape[0], B_.shape[1])} (rows of C × columns "
+            f"of B), found {D_.shape}."
+        )
+    return A_, B_, C_, D_
+
+
+# --- frequency response -----------------------------------------------------------------
+
+
+def _sigma_max_at(
+    A: FloatArray, B: FloatArray, C: FloatArray, D: FloatArray, omegas: FloatArray
+) -> FloatArray:
+    """σ_max(G(jω)) for a 1-D array of ω (inf allowed, a pole at jω gives inf)."""
+    out = np.empty(omegas.shape, dtype=np.float64)
+    at_infinity = np.isinf(omegas)
+    if at_infinity.any():
+        out[at_infinity] = np.linalg.norm(D, 2)
+    finite = ~at_infinity
+    w = omegas[finite]
+    if w.size == 0:
+        return out
+    n, m = B.shape
+    resolvent = 1j * w[:, None, None] * np.eye(n) - A
+    rhs = np.broadcast_to(B.astype(np.complex128), (w.size, n, m))
+    try:
+        X = np.linalg.solve(resolvent, rhs)
+        values = np.linalg.svd(C @ X + D, compute_uv=False)[:, 0]
+    except np.linalg.LinAlgError:
+        values = np.empty(w.size, dtype=np.float64)
+        for k in range(w.size):
+            try:
+                Xk = np.linalg.solve(resolvent[k], rhs[k])
+            except np.linalg.LinAlgError:
+                values[k] = math.inf
+                continue
+            values[k] = np.linalg.svd(C @ Xk + D, compute_uv=False)[0]
+    out[finite] = values
+    return out
+
+
+def sigma_max(
+    A: npt.ArrayLike,
+    B: npt.ArrayLike,
+    C: npt.ArrayLike,
+    D: npt.ArrayLike,
+    omegas: npt.ArrayLike,
+) -> FloatArray:
+    """Largest singular value of G(jω) = C(jωI − A)⁻¹B + D at many frequencies.
+
+    Parameters
+    ----------
+    A, B, C, D
+        Realization, shapes (n, n), (n, m), (p, n), (p, m).
+    omegas
+        Frequencies ω in rad/s, any shape; ``inf`` gives σ_max(D).
+
+    Returns
+    -------
+    numpy.ndarray
+        σ_max(G(jω)), same shape as ``omegas``; ``inf`` where jω is an eigenvalue
+        of A (to working precision).
+
+    Notes
+    -----
+    One batched solve of (jωI − A)X = B over all ω, after balancing A (a similarity,
+    so G is unchanged), then one batched SVD.
+    """
+    A_, B_, C_, D_ = _check_system(A, B, C, D, "sigma_max")
+    w = np.asarray(omegas, dtype=np.float64)
+    if np.any(np.isnan(w)):
+        raise ModelError("sigma_max: expected real frequencies ω, found nan.")
+    Ab, Bb, Cb = _balance(A_, B_, C_)
+    return _sigma_max_at(Ab, Bb, Cb, D_, w.ravel()).reshape(w.shape)
+
+
+# --- conditioning -----------------------------------------------------------------------
+
+
+def _balance(A: FloatArray, B: FloatArray, C: FloatArray) -> tuple[FloatArray, ...]:
+    """Diagonal similarity T⁻¹AT, T⁻¹B, CT that balances A (Parlett–Reinsch)."""
+    Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    return Ab, B / scale[:, None], C * scale[None, :]
+
+
+def _scaled_realization(
+    A: FloatArray, B: FloatArray, C: FloatArray, rho: float
+) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    """Balanced, frequency-scaled realization (Ã, B̃, C̃) and ω_s, with G̃(s̃) = G(ω_s s̃)."""
+    Ab, Bb, Cb = _balance(A, B, C)
+    omega_s = rho if rho > 0.0 else 1.0
+    root = math.sqrt(omega_s)
+    As, Bs, Cs = Ab / omega_s, Bb / root, Cb / root
+    nb, nc = float(np.linalg.norm(Bs)), float(np.linalg.norm(Cs))
+    if nb > 0.0 and nc > 0.0:
+        c = math.sqrt(nb / nc)
+        Bs, Cs = Bs / c, Cs * c
+    return As, Bs, Cs, omega_s
+
+
+# --- the Hamiltonian step ---------------------------------------------------------------
+
+
+def _hamiltonian(
+    A: FloatArray, B: FloatArray, C: FloatArray, D: FloatArray, gamma: float
+) -> FloatArray:
+    """H(γ) of the module docstring; requires γ > σ_max(D)."""
+    m, p = B.shape[1], C.shape[0]
+    g2 = gamma * gamma
+    R = g2 * np.eye(m) - D.T @ D
+    S = g2 * np.eye(p) - D @ D.T
+    RinvBt = np.linalg.solve(R, B.T)
+    F = A + B @ np.linalg.solve(R, D.T @ C)
+    top = np.hstack([F, gamma * (B @ RinvBt)])
+    bottom = np.hstack([-gamma * (C.T @ np.linalg.solve(S, C)), -F.T])
+    return np.vstack([top, bottom])
+
+
+def _crossing_frequencies(
+    A: FloatArray, B: FloatArray, C: FloatArray, D: FloatArray, gamma: float
+) -> FloatArray:
+    """Sorted ω ≥ 0 at which γ is a singular value of G(jω): imaginary eigenvalues of H(γ)."""
+    H = _hamiltonian(A, B, C, D, gamma)
+    lam = scipy.linalg.eigvals(H, overwrite_a=True, check_finite=False)
+    if not np.all(np.isfinite(lam)):
+        raise SolverError(
+            f"hinf_norm: expected finite eigenvalues of the Hamiltonian H(γ) at γ = {gamma:.6g}, "
+            "found inf or nan; try a looser rtol or check the realization's scaling."
+        )
+    hnorm = float(np.linalg.norm(H, 1)) if H.size else 0.0
+    tol = IMAG_RTOL * np.maximum(1.0, np.abs(lam)) + IMAG_EPS_FACTOR * _EPS * hnorm
+    on_axis = np.abs(lam.real) <= tol
+    return np.unique(np.abs(lam.imag[on_axis]))
+
+
+def _midpoints(crossings: FloatArray) -> FloatArray:
+    """Arithmetic and geometric midpoints of consecutive points of {0} ∪ crossings."""
+    points = np.unique(np.concatenate([[0.0], crossings]))
+    lo, hi = points[:-1], points[1:]
+    arithmetic = 0.5 * (lo + hi)
+    geometric = np.sqrt(lo[lo > 0.0] * hi[lo > 0.0])
+    return np.concatenate([arithmetic, geometric])
+
+
+# --- public entry points ----------------------------------------------------------------
+
+
+def _check_options(rtol: float, max_iterations: int, where: str) -> None:
+    if not (0.0 < rtol < 1.0):
+        raise ModelError(f"{where}: expected 0 < rtol < 1, found rtol={rtol}.")
+    if max_iterations < 1:
+        raise ModelError(
+            f"{where}: expected max_iterations ≥ 1, found max_iterations={max_iterations}."
+        )
+
+
+def hinf_norm(
+    A: npt.ArrayLike,
+    B: npt.ArrayLike,
+    C: npt.ArrayLike,
+    D: npt.ArrayLike,
+    *,
+    rtol: float = 1e-8,
+    max_iterations: int = 100,
+) -> HinfResult:
+    """‖G‖∞ of G(s) = C(sI − A)⁻¹B + D by the Bruinsma–Steinbuch two-step algorithm.
+
+    Parameters
+    ----------
+    A, B, C, D
+        Realization, shapes (n, n), (n, m), (p, n), (p, m) with n, m, p ≥ 1.
+    rtol
+        Relative width of the final bracket: ``upper = (1 + 2 rtol) lower``.
+        Below about 1e-13 rounding dominates.
+    max_iterations
+        Bound on the number of Hamiltonian eigenvalue problems.
+
+    Returns
+    -------
+    HinfResult
+        ``norm = inf`` and ``stable = False`` when A is not Hurwitz (no exception).
+
+    Raises
+    ------
+    ModelError
+        Malformed matrices or options.
+    SolverError
+        The iteration did not stop within ``max_iterations`` (numerical trouble).
+
+    Notes
+    -----
+    See the module docstring for the algorithm, its scaling and its tolerances.
+    """
+    A_, B_, C_, D_ = _check_system(A, B, C, D, "hinf_norm")
+    _check_options(rtol, max_iterations, "hinf_norm")
+
+    poles = scipy.linalg.eigvals(A_)
+    rho = float(np.max(np.abs(poles)))
+    if float(np.max(poles.real)) >= -STABILITY_RTOL * rho:
+        return HinfResult(
+            norm=math.inf,
+            peak_frequency=math.nan,
+            lower=math.inf,
+            upper=math.inf,
+            iterations=0,
+            stable=False,
+        )
+
+    As, Bs, Cs, omega_s = _scaled_realization(A_, B_, C_, rho)
+    scaled_poles = poles / omega_s
+
+    # Step 1: DC, the pole test frequencies, ω → ∞ (ties go to the earliest).
+    candidates = np.concatenate(
+        [
+            [0.0],
+            np.abs(scaled_poles),
+            np.abs(scaled_poles.imag[scaled_poles.imag > 0.0]),
+            [math.inf],
+        ]
+    )
+    values = _sigma_max_at(As, Bs, Cs, D_, candidates)
+    best = int(np.argmax(values))
+    gamma_lb, omega_lb = float(values[best]), float(candidates[best])
+
+    for iteration in range(1, max_iterations + 1):
+        gamma = (1.0 + 2.0 * rtol) * gamma_lb
+        crossings = _crossing_frequencies(As, Bs, Cs, D_, gamma)
+        found = False
+        if crossings.size:
+            mids = _midpoints(crossings)
+            mid_values = _sigma_max_at(As, Bs, Cs, D_, mids)
+            k = int(np.argmax(mid_values))
+            if mid_values[k] > gamma_lb:
+                gamma_lb, omega_lb = float(mid_values[k]), float(mids[k])
+            found = bool(mid_values[k] > gamma)
+        if not found:
+            # No imaginary eigenvalue, or crossings with no interval above γ: γ bounds σ_max.
+            lower = gamma_lb
+            upper = max(gamma, lower)
+            return HinfResult(
+                norm=min(max(0.5 * (lower + upper), lower), upper),
+                peak_frequency=omega_lb * omega_s,
+                lower=lower,
+                upper=upper,
+                iterations=iteration,
+                stable=True,
+            )
+
+    raise SolverError(
+        f"hinf_norm: expected the two-step iteration to stop within max_iterations="
+        f"{max_iterations}, found H(γ) still crossing the imaginary axis at "
+        f"γ_lb = {gamma_lb:.12g} (ω = {omega_lb * omega_s:.6g} rad/s); try a larger "
+        "max_iterations or a looser rtol."
+    )
+
+
+def _stack(name: str, value: npt.ArrayLike, count: int) -> FloatArray:
+    M = np.asarray(value, dtype=np.float64)
+    if M.ndim == 2:
+        return np.broadcast_to(M, (count, *M.shape))
+    if M.ndim != 3 or M.shape[0] != count:
+        raise ModelError(
+            f"hinf_norm_batch: expected {name} of shape ({count}, ·, ·) or one 2-D matrix "
+            f"shared by all {count} systems, found shape {M.shape}."
+        )
+    return M
+
+
+def hinf_norm_batch(
+    A: npt.ArrayLike,
+    B: npt.ArrayLike,
+    C: npt.ArrayLike,
+    D: npt.ArrayLike,
+    *,
+    rtol: float = 1e-8,
+    max_iterations: int = 100,
+) -> list[HinfResult]:
+    """:func:`hinf_norm` of each system of a stack, e.g. frozen-parameter vertices.
+
+    Parameters
+    ----------
+    A
+        Stack of shape (M, n, n).
+    B, C, D
+        Stacks with leading dimension M, or single 2-D matrices shared by all systems.
+    rtol, max_iterations
+        As in :func:`hinf_norm`.
+
+    Returns
+    -------
+    list of HinfResult
+        One per system, in stack order.
+    """
+    A_ = np.asarray(A, dtype=np.float64)
+    if A_.ndim != 3:
+        raise ModelError(f"hinf_norm_batch: expected A of shape (M, n, n), found {A_.shape}.")
+    count = A_.shape[0]
+    B_, C_, D_ = (_stack(name, v, count) for name, v in (("B", B), ("C", C), ("D", D)))
+    return [
+        hinf_norm(A_[i], B_[i], C_[i], D_[i], rtol=rtol, max_iterations=max_iterations)
+        for i in range(count)
+    ]
