@@ -98,7 +98,9 @@ class HinfResult:
         Certified lower bound σ_max(G(j·peak_frequency)).
     upper
         Upper bound from the stopping rule: H(upper) has no imaginary eigenvalue.
-        ``lower ≤ norm ≤ upper`` and ``upper ≤ (1 + 2 rtol) lower``.
+        ``lower ≤ norm ≤ upper`` and ``upper ≤ (1 + 2 rtol) lower`` (except when G
+        vanishes at every test frequency: then ``lower = 0`` and ``upper`` is a tiny
+        probe, ε‖B̃‖‖C̃‖ in scaled units).
     iterations
         Number of Hamiltonian eigenvalue problems solved.
     stable
@@ -144,8 +146,7 @@ def _as_matrix(name: str, value: npt.ArrayLike, where: str) -> FloatArray:
         M = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ModelError(
-            f"{where}: expected {name} to be a real matrix, found {type(value).__name__} "
-            f"({exc})."
+            f"{where}: expected {name} to be a real matrix, found {type(value).__name__} ({exc})."
         ) from exc
     if M.ndim != 2:
         raise ModelError(f"{where}: expected {name} to be 2-D, found shape {M.shape}.")
@@ -166,13 +167,11 @@ def _check_system(
         raise ModelError(f"{where}: expected A square n×n with n ≥ 1, found shape {A_.shape}.")
     if B_.shape[0] != n or B_.shape[1] == 0:
         raise ModelError(
-            f"{where}: expected B of shape ({n}, m), m ≥ 1 (A is {n}×{n}), "
-            f"found {B_.shape}."
+            f"{where}: expected B of shape ({n}, m), m ≥ 1 (A is {n}×{n}), found {B_.shape}."
         )
     if C_.shape[1] != n or C_.shape[0] == 0:
         raise ModelError(
-            f"{where}: expected C of shape (p, {n}), p ≥ 1 (A is {n}×{n}), "
-            f"found {C_.shape}."
+            f"{where}: expected C of shape (p, {n}), p ≥ 1 (A is {n}×{n}), found {C_.shape}."
         )
     if D_.shape != (C_.shape[0], B_.shape[1]):
         raise ModelError(
@@ -304,7 +303,7 @@ def _crossing_frequencies(
             f"hinf_norm: expected finite eigenvalues of the Hamiltonian H(γ) at γ = {gamma:.6g}, "
             "found inf or nan; try a looser rtol or check the realization's scaling."
         )
-    hnorm = float(np.linalg.norm(H, 1)) if H.size else 0.0
+    hnorm = float(np.linalg.norm(H, 1))
     tol = IMAG_RTOL * np.maximum(1.0, np.abs(lam)) + IMAG_EPS_FACTOR * _EPS * hnorm
     on_axis = np.abs(lam.real) <= tol
     return np.unique(np.abs(lam.imag[on_axis]))
@@ -398,13 +397,19 @@ def hinf_norm(
     values = _sigma_max_at(As, Bs, Cs, D_, candidates)
     best = int(np.argmax(values))
     gamma_lb, omega_lb = float(values[best]), float(candidates[best])
+    # γ must be positive for R, S ≻ 0; G vanishing at every test frequency gets a tiny probe.
+    gamma_floor = _EPS * float(np.linalg.norm(Bs, 2) * np.linalg.norm(Cs, 2))
+    if gamma_lb == 0.0 and gamma_floor == 0.0:
+        return HinfResult(
+            norm=0.0, peak_frequency=0.0, lower=0.0, upper=0.0, iterations=0, stable=True
+        )
 
     for iteration in range(1, max_iterations + 1):
-        gamma = (1.0 + 2.0 * rtol) * gamma_lb
+        gamma = max((1.0 + 2.0 * rtol) * gamma_lb, gamma_floor)
         crossings = _crossing_frequencies(As, Bs, Cs, D_, gamma)
         found = False
-        if crossings.size:
-            mids = _midpoints(crossings)
+        mids = _midpoints(crossings)
+        if mids.size:
             mid_values = _sigma_max_at(As, Bs, Cs, D_, mids)
             k = int(np.argmax(mid_values))
             if mid_values[k] > gamma_lb:
