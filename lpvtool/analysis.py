@@ -17,20 +17,36 @@ Tests, with the names used in reports:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
 
+from .cover import Covering
 from .design import VertexGains
-from .grid import FrozenAnalysis, GridData, check_on_grid, frozen_analysis, grid_data
+from .grid import (
+    FrozenAnalysis,
+    FrozenHinf,
+    GridData,
+    check_on_grid,
+    frozen_analysis,
+    frozen_hinf,
+    grid_data,
+)
 from .lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
 from .lmi.families import Family, LoopData
 from .lmi.solve import LmiResult, SolverOptions, solve_lmi
 from .model import LPVModel, common_coordinates
 
-__all__ = ["CheckOptions", "CheckResult", "TestResult", "closed_loop_data", "run_check"]
+__all__ = [
+    "CheckOptions",
+    "CheckResult",
+    "TestResult",
+    "TruePlant",
+    "closed_loop_data",
+    "run_check",
+]
 
 Role = Literal["plant", "closed_loop", "paper", "central"]
 
@@ -89,6 +105,21 @@ class CheckResult:
     verdict: Literal["certified", "not_certified", "inconclusive"]
     summary: str
     frozen: FrozenAnalysis | None = None
+    frozen_hinf: FrozenHinf | None = None
+    covering: Covering | None = None
+
+
+@dataclass(frozen=True)
+class TruePlant:
+    """The plant in its own parameters θ, and how the controller computes ξ from θ.
+
+    Used when the LMIs run on a covering (fictitious parameters): the grid then
+    checks the certificates against this plant, not the covering.
+    """
+
+    model: LPVModel
+    schedule: Callable[[np.ndarray], np.ndarray]
+    covering: Covering
 
 
 def closed_loop_data(model: LPVModel, K: np.ndarray | None) -> dict[tuple[int, int], LoopData]:
@@ -326,8 +357,18 @@ def _central_point(
     )
 
 
-def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> CheckResult:
-    """Run every test and combine the closed-loop ones into a verdict."""
+def run_check(
+    model: LPVModel,
+    gains: VertexGains,
+    options: CheckOptions,
+    *,
+    truth: TruePlant | None = None,
+) -> CheckResult:
+    """Run every test and combine the closed-loop ones into a verdict.
+
+    ``model`` is what the LMIs and the controller use (the plant, or its covering
+    over fictitious parameters); ``truth`` is the real plant for the grid checks.
+    """
     N = model.polytope.n_vertices
     n = len(model.states)
     K = gains.K
@@ -407,10 +448,21 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
     tests.append(_central_point(model, gains, options, Pi))
 
     frozen = None
+    hinf = None
     if options.grid:
-        g = grid_data(model, K, options.grid)
-        frozen = frozen_analysis(model, g)
-        tests = [_validate_on_grid(t, model, g, frozen, Pi) for t in tests]
+        plant = truth.model if truth is not None else model
+        g = grid_data(
+            plant,
+            K,
+            options.grid,
+            controller=model.polytope,
+            schedule=truth.schedule if truth is not None else None,
+        )
+        frozen = frozen_analysis(plant, g)
+        hinf = frozen_hinf(plant, g) if frozen.stable else None
+        tests = [_validate_on_grid(t, plant, g, frozen, Pi) for t in tests]
+        if hinf is not None:
+            tests = [_with_conservatism(t, hinf) for t in tests]
 
     main = [t for t in tests if t.role == "closed_loop"]
     if all(t.status == "certified" for t in main):
@@ -420,7 +472,21 @@ def run_check(model: LPVModel, gains: VertexGains, options: CheckOptions) -> Che
     else:
         verdict = "inconclusive"
     summary = ", ".join(f"{t.name}: {t.status}" for t in main)
-    return CheckResult(tuple(tests), verdict, summary, frozen)
+    return CheckResult(
+        tuple(tests), verdict, summary, frozen, hinf, truth.covering if truth is not None else None
+    )
+
+
+def _with_conservatism(t: TestResult, hinf: FrozenHinf) -> TestResult:
+    """γ certified / γ frozen: the frozen H∞ maximum is a lower bound on any γ."""
+    if not t.name.startswith("l2_gain") or t.gamma_min is None or t.gamma_min.gamma is None:
+        return t
+    if t.gamma_min.status != "certified" or not np.isfinite(hinf.max_norm) or hinf.max_norm <= 0:
+        return t
+    extra = dict(t.extra)
+    extra["gamma_frozen"] = hinf.max_norm
+    extra["conservatism"] = t.gamma_min.gamma / hinf.max_norm
+    return replace(t, extra=extra)
 
 
 _GRID_FAMILY = {"closed_loop_qs": "lyapunov", "lq_cost": "lq", "l2_gain": "brl"}

@@ -10,6 +10,7 @@ import json
 import os
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -137,19 +138,64 @@ SpecArg = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print only JSON on stdout.")]
+CoverOpt = Annotated[
+    bool,
+    typer.Option(
+        "--cover",
+        help="Introduce fictitious parameters for the non-multi-affine terms (lpvtool cover).",
+    ),
+]
 OutOpt = Annotated[
     Path | None,
     typer.Option("-o", "--output", help="Also write the JSON report to FILE, atomically."),
 ]
 
 
-def _load(spec: Path | None) -> tuple[str, Any]:
+@dataclass(frozen=True)
+class _Loaded:
+    """A spec, the model the controller and LMIs use, and the true plant if covered."""
+
+    path: str
+    spec: Any
+    model: Any
+    truth: Any = None
+
+
+def _load(spec: Path | None, *, cover: bool = False) -> _Loaded:
+    """Load SPEC; apply its declared scheduling variables, or --cover's automatic ones."""
+    from .analysis import TruePlant
+    from .cover import auto_cover, schedule_model
     from .model import build_model
     from .spec import load_spec
 
     path = find_spec(spec)
     s = load_spec(path)
-    return str(path), (s, build_model(s))
+    plant = build_model(s)
+    if s.scheduling and cover:
+        raise UsageError(
+            f"{path} declares scheduling variables ({', '.join(s.scheduling)}); --cover would "
+            "add automatic ones on top, which is not supported: drop --cover or the "
+            "scheduling section"
+        )
+    if not (s.scheduling or cover):
+        return _Loaded(str(path), s, plant)
+    if s.scheduling:
+        model, covering = schedule_model(plant, s.scheduling, declared=True)
+    else:
+        model, covering = auto_cover(plant)
+    gains = s.design.gains
+    if gains is not None and len(gains) != model.polytope.n_vertices:
+        line, col = s.where("design.gains")
+        raise SpecError(
+            f"design.gains has {len(gains)} matrices, expected {model.polytope.n_vertices}: "
+            f"one K_i per vertex of the scheduling box ({', '.join(covering.coordinates)})",
+            file=str(path),
+            path="design.gains",
+            line=line,
+            column=col,
+        )
+    truth = TruePlant(plant, covering.schedule(plant.parameter_names), covering)
+    return _Loaded(str(path), s, model, truth)
 
 
 def _design(s: Any, model: Any) -> Any:
@@ -164,32 +210,44 @@ def _design(s: Any, model: Any) -> Any:
 
 
 @app.command()
-def vertices(spec: SpecArg = None, as_json: JsonOpt = False, output: OutOpt = None) -> None:
+def vertices(
+    spec: SpecArg = None, cover: CoverOpt = False, as_json: JsonOpt = False, output: OutOpt = None
+) -> None:
     """List the 2^q vertices in eq. (8) order and how each matrix depends on θ."""
 
     def body() -> int:
         from .render import render_vertices
         from .report import vertices_report
 
-        path, (_, model) = _load(spec)
-        _emit(vertices_report(model, path), as_json=as_json, output=output, render=render_vertices)
+        loaded = _load(spec, cover=cover)
+        _emit(
+            vertices_report(loaded.model, loaded.path),
+            as_json=as_json,
+            output=output,
+            render=render_vertices,
+        )
         return 0
 
     _run(body)
 
 
 @app.command()
-def design(spec: SpecArg = None, as_json: JsonOpt = False, output: OutOpt = None) -> None:
+def design(
+    spec: SpecArg = None, cover: CoverOpt = False, as_json: JsonOpt = False, output: OutOpt = None
+) -> None:
     """Design K_i at every vertex: vertices, gains and closed-loop poles."""
 
     def body() -> int:
         from .render import render_design
         from .report import design_report
 
-        path, (s, model) = _load(spec)
-        gains = _design(s, model)
+        loaded = _load(spec, cover=cover)
+        gains = _design(loaded.spec, loaded.model)
         _emit(
-            design_report(model, gains, path), as_json=as_json, output=output, render=render_design
+            design_report(loaded.model, gains, loaded.path),
+            as_json=as_json,
+            output=output,
+            render=render_design,
         )
         return 0
 
@@ -209,6 +267,7 @@ def check(
         int,
         typer.Option("--grid", min=0, help="Points per axis of the validation grid (0: off)."),
     ] = 11,
+    cover: CoverOpt = False,
     no_scale: Annotated[
         bool, typer.Option("--no-scale", help="Do not rescale states and time before solving.")
     ] = False,
@@ -225,7 +284,8 @@ def check(
 
         if gamma is not None and not (np.isfinite(gamma) and gamma > 0):
             raise UsageError(f"--gamma must be a positive number, got {gamma}")
-        path, (s, model) = _load(spec)
+        loaded = _load(spec, cover=cover)
+        s, model, path = loaded.spec, loaded.model, loaded.path
         from .lmi.clarabel_solver import picos_solver_options
 
         picos_solver_options(solver)  # validates the name before any work
@@ -236,12 +296,36 @@ def check(
             solver=SolverOptions(solver=solver, scale=not no_scale),
             grid=grid,
         )
-        result = run_check(model, gains, options)
+        result = run_check(model, gains, options, truth=loaded.truth)
         report = check_report(model, gains, result, path)
         _emit(report, as_json=as_json, output=output, render=render_check)
         return VERDICT_EXIT[result.verdict]
 
     _run(body)
+
+
+@app.command("cover")
+def cover_command(spec: SpecArg = None, as_json: JsonOpt = False, output: OutOpt = None) -> None:
+    """Find the non-multi-affine terms and cover them with fictitious parameters."""
+
+    def body() -> int:
+        from .render import render_cover
+        from .report import cover_report
+
+        loaded = _load(spec, cover=not _declares_scheduling(spec))
+        if loaded.truth is None:
+            raise UsageError("nothing to cover")
+        report = cover_report(loaded.truth.model, loaded.model, loaded.truth.covering, loaded.path)
+        _emit(report, as_json=as_json, output=output, render=render_cover)
+        return 0
+
+    _run(body)
+
+
+def _declares_scheduling(spec: Path | None) -> bool:
+    from .spec import load_spec
+
+    return bool(load_spec(find_spec(spec)).scheduling)
 
 
 @app.command()

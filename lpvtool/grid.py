@@ -17,18 +17,23 @@ Everything is vectorised over the grid.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from .hinf import hinf_norm
 from .model import LPVModel
+from .polytope import Polytope
 
 __all__ = [
     "FrozenAnalysis",
+    "FrozenHinf",
     "GridCheck",
     "GridData",
     "check_on_grid",
     "frozen_analysis",
+    "frozen_hinf",
     "grid_data",
     "theta_grid",
 ]
@@ -56,10 +61,24 @@ class GridData:
     Dw: np.ndarray
 
 
-def grid_data(model: LPVModel, K: np.ndarray, per_axis: int) -> GridData:
-    """Evaluate the true closed loop on the grid."""
+def grid_data(
+    model: LPVModel,
+    K: np.ndarray,
+    per_axis: int,
+    *,
+    controller: Polytope | None = None,
+    schedule: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> GridData:
+    """Evaluate the true closed loop on a grid of the plant's own parameters θ.
+
+    ``model`` is the true plant.  The controller interpolates K over the
+    ``controller`` polytope (default: the plant's box) at ξ = ``schedule``(θ)
+    (default: ξ = θ), exactly as it would run: K(θ) = Σ α_i(ξ(θ)) K_i.
+    """
     th = theta_grid(model, per_axis)
-    Kth = model.polytope.interpolate(K, th)  # (M, m, n), K(θ) = Σ α_i(θ) K_i
+    poly = controller if controller is not None else model.polytope
+    xi = schedule(th) if schedule is not None else th
+    Kth = poly.interpolate(K, xi)  # (M, m, n), K = Σ α_i(ξ) K_i
     A = model.evaluate("A", th) - model.evaluate("B", th) @ Kth
     C = model.evaluate("C", th) - model.evaluate("D", th) @ Kth
     return GridData(th, per_axis, A, model.evaluate("Bw", th), C, model.evaluate("Dw", th))
@@ -196,3 +215,41 @@ def frozen_analysis(model: LPVModel, g: GridData) -> FrozenAnalysis:
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}
     scale = max(float(np.max(np.abs(eig))), 1e-300)
     return FrozenAnalysis(bool(re[worst] < -1e-12 * scale), float(re[worst]), at, int(len(re)))
+
+
+@dataclass(frozen=True)
+class FrozenHinf:
+    """‖G_zw‖∞ of the frozen closed loop at each grid point.
+
+    Its maximum is a lower bound on every γ that any certificate can give
+    (θ constant is an admissible trajectory), so γ_certified / γ_frozen measures
+    the conservatism of the certificate.
+    """
+
+    max_norm: float
+    at: dict[str, float]
+    peak_frequency: float
+    points: int
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "max_norm": self.max_norm,
+            "at": self.at,
+            "peak_frequency": self.peak_frequency,
+            "points": self.points,
+            "algorithm": "Hamiltonian iteration (Bruinsma–Steinbuch), per grid point",
+        }
+
+
+def frozen_hinf(model: LPVModel, g: GridData) -> FrozenHinf:
+    """Largest H∞ norm z ← w of the frozen closed loop over the grid (inf if unstable)."""
+    best, best_k, best_w = -np.inf, 0, 0.0
+    for k in range(len(g.theta)):
+        r = hinf_norm(g.A[k], g.Bw[k], g.C[k], g.Dw[k], rtol=1e-6)
+        if r.norm > best:
+            best, best_k, best_w = r.norm, k, r.peak_frequency
+        if not np.isfinite(best):
+            break
+    at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[best_k], strict=True)}
+    return FrozenHinf(float(best), at, float(best_w), int(len(g.theta)))

@@ -8,7 +8,7 @@ from rich.console import Console, Group
 from rich.table import Table
 from rich.text import Text
 
-__all__ = ["render_check", "render_design", "render_vertices"]
+__all__ = ["render_check", "render_cover", "render_design", "render_vertices"]
 
 STATUS_STYLE = {
     "certified": "bold green",
@@ -84,6 +84,37 @@ def render_vertices(report: dict[str, Any], console: Console) -> None:
     console.print(Group(_vertices_table(report), _dependence_table(report)))
 
 
+def render_cover(report: dict[str, Any], console: Console) -> None:
+    """The fictitious parameters, the rewritten matrices and the new vertices."""
+    cov = report["covering"]
+    t = Table(title="Fictitious parameters (Remark 2.1.1)", title_justify="left")
+    for c in ("name", "expression", "min", "max", "source"):
+        t.add_column(c)
+    for f in cov["fictitious_parameters"]:
+        t.add_row(
+            f["name"],
+            f["expression"],
+            f"{f['min']:.10g}",
+            f"{f['max']:.10g}",
+            "declared" if f["declared"] else "automatic",
+        )
+    console.print(t)
+    console.print(
+        f"scheduling coordinates: ({', '.join(cov['coordinates'])}); dropped: "
+        f"{', '.join(cov['dropped']) or 'none'}; {cov['n_vertices']} vertices "
+        f"(the original box had {cov['original_vertices']})",
+        highlight=False,
+    )
+    console.print(f"bounds: {cov['bounds']}. Note: {cov['conservative']}.", highlight=False)
+    m = Table(title="Matrices in the scheduling coordinates", title_justify="left")
+    m.add_column("matrix")
+    m.add_column("entries")
+    for name, rows in report["matrices"].items():
+        m.add_row(name, "\n".join("[" + ", ".join(r) + "]" for r in rows))
+    console.print(m)
+    render_vertices(report, console)
+
+
 def render_design(report: dict[str, Any], console: Console) -> None:
     """Vertices, dependence and the vertex gains with their closed-loop poles."""
     render_vertices(report, console)
@@ -104,6 +135,17 @@ def render_design(report: dict[str, Any], console: Console) -> None:
 
 def render_check(report: dict[str, Any], console: Console) -> None:
     """The design, every test, and the verdict."""
+    if report.get("covering"):
+        cov = report["covering"]
+        defs = ", ".join(
+            f"{f['name']} = {f['expression']} ∈ [{f['min']:.6g}, {f['max']:.6g}]"
+            for f in cov["fictitious_parameters"]
+        )
+        console.print(
+            f"scheduled on ({', '.join(cov['coordinates'])}) with {defs or 'no new parameter'}; "
+            f"{cov['conservative']}",
+            highlight=False,
+        )
     render_design(report, console)
     t = Table(title="LMI tests", title_justify="left")
     for c in (
@@ -141,6 +183,16 @@ def render_check(report: dict[str, Any], console: Console) -> None:
             f"worst max Re λ = {fr['max_real_part']:.4g} at ({where})",
             highlight=False,
         )
+        h = fr.get("hinf")
+        if h:
+            line = (
+                f"frozen H∞ (z ← w) max = {h['max_norm']:.4g} at ({_theta(h['at'])}): "
+                "a lower bound on any γ"
+            )
+            for x in report["tests"]:
+                if x["name"] in ("l2_gain", "l2_gain.paper_vertex") and x.get("conservatism"):
+                    line += f"; {x['name']} γ_min / γ_frozen = {x['conservatism']:.3g}"
+            console.print(line, highlight=False)
     for x in report["tests"]:
         console.print(
             f"[bold]{x['name']}[/bold] [dim]({x['theorem']})[/dim]: {x['message']}",

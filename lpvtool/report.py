@@ -9,10 +9,18 @@ import numpy as np
 
 from . import __version__
 from .analysis import CheckResult, TestResult
+from .cover import Covering
 from .design import VertexGains
 from .model import LPVModel
 
-__all__ = ["REPORT_VERSION", "check_report", "design_report", "jsonable", "vertices_report"]
+__all__ = [
+    "REPORT_VERSION",
+    "check_report",
+    "cover_report",
+    "design_report",
+    "jsonable",
+    "vertices_report",
+]
 
 #: Bumped whenever a key changes meaning.
 REPORT_VERSION = 1
@@ -59,6 +67,20 @@ def _header(model: LPVModel, spec_file: str | None) -> dict[str, Any]:
 def vertices_report(model: LPVModel, spec_file: str | None) -> dict[str, Any]:
     """Vertices and the dependence class of each matrix."""
     out = _header(model, spec_file)
+    out["dependence"] = {n: d.as_dict() for n, d in model.dependence.items()}
+    return jsonable(out)
+
+
+def cover_report(
+    plant: LPVModel, model: LPVModel, covering: Covering, spec_file: str | None
+) -> dict[str, Any]:
+    """The covering: new parameters with rigorous bounds, rewritten matrices, new vertices."""
+    out = _header(model, spec_file)
+    out["original_parameters"] = _header(plant, spec_file)["parameters"]
+    out["covering"] = covering.as_dict()
+    out["matrices"] = {
+        n: [[str(e) for e in row] for row in m.tolist()] for n, m in model.matrices.items()
+    }
     out["dependence"] = {n: d.as_dict() for n, d in model.dependence.items()}
     return jsonable(out)
 
@@ -143,7 +165,15 @@ def check_report(
     """The full ``check`` report."""
     out = design_report(model, gains, spec_file)
     out["tests"] = [_test_part(t) for t in result.tests]
-    out["frozen"] = result.frozen.as_dict() if result.frozen else None
+    frozen = result.frozen.as_dict() if result.frozen else None
+    if frozen is not None:
+        frozen["hinf"] = result.frozen_hinf.as_dict() if result.frozen_hinf else None
+        frozen["note"] = (
+            "θ frozen on the grid: necessary conditions. Time-varying θ can do worse; "
+            "rate bounds are not used (the certificates hold for arbitrarily fast θ)"
+        )
+    out["frozen"] = frozen
+    out["covering"] = result.covering.as_dict() if result.covering else None
     out["verdict"] = result.verdict
     out["summary"] = result.summary
     out["verdict_rule"] = (

@@ -573,6 +573,7 @@ class _Reader:
         parameters = self.read_parameters(
             {key: value for key, (_, value) in parameter_nodes.items()}
         )
+        scheduling = self.read_scheduling(top["scheduling"]) if "scheduling" in top else {}
         matrices, given = self.read_model(top["model"], states, inputs)
         p, l_dist = matrices["C"].shape[0], matrices["Bw"].shape[1]
         outputs = self.check_signal_names(
@@ -595,7 +596,11 @@ class _Reader:
             if "Bw" in given
             else f"model.Bw is not given, so Bw = B has {_count(l_dist, 'column')}",
         )
-        design = self.read_design(top["design"], len(states), len(inputs), len(parameters))
+        # With declared scheduling variables the vertex count is known only after the
+        # covering (lpvtool.cover), which checks the number of given gains itself.
+        design = self.read_design(
+            top["design"], len(states), len(inputs), None if scheduling else len(parameters)
+        )
         analysis = (
             self.read_analysis(top["analysis"], len(states))
             if "analysis" in top
@@ -619,6 +624,7 @@ class _Reader:
             analysis=analysis,
             locations=dict(self.locations),
             raw=raw,
+            scheduling=scheduling,
         )
 
     def construct(self, root: Node) -> dict[str, object]:
@@ -750,7 +756,27 @@ class _Reader:
             )
         return given
 
-    def read_design(self, node: Node, n: int, m: int, q: int) -> DesignSpec:
+    def read_scheduling(self, node: Node) -> dict[str, sympy.Expr]:
+        """Read name → expression in the parameters (and constants)."""
+        entries = self.any_mapping(node, "scheduling", what="a mapping name → expression")
+        names: dict[str, sympy.Expr] = {**self.constants, **self.symbols}
+        out: dict[str, sympy.Expr] = {}
+        for key, (key_node, value) in entries.items():
+            path = f"scheduling.{key}"
+            self.declare(key, key_node, path, "scheduling variable")
+            expr = self.expression(
+                value, path, names, context="a scheduling variable is an expression of parameters"
+            )
+            if not (expr.free_symbols & set(self.symbols.values())):
+                raise self.error(
+                    f"scheduling variable '{key}' = {expr} does not depend on any parameter",
+                    path,
+                    value,
+                )
+            out[key] = expr
+        return out
+
+    def read_design(self, node: Node, n: int, m: int, q: int | None) -> DesignSpec:
         entries = self.mapping(
             node, "design", _DESIGN_KEYS, ("method",), what="a mapping with the key method"
         )
@@ -801,8 +827,9 @@ class _Reader:
             return DesignSpec(method=literal, poles=self.read_poles(entries["poles"], n))
         if "gains" not in entries:
             raise self.error(
-                f"missing required key 'gains' for method 'gains' (2^{q} = {2**q} matrices "
-                f"K_i, each {_size(m, n)})",
+                "missing required key 'gains' for method 'gains' ("
+                + (f"2^{q} = {2**q} matrices" if q is not None else "one matrix per vertex")
+                + f" K_i, each {_size(m, n)})",
                 "design.gains",
                 node,
             )
@@ -917,10 +944,11 @@ class _Reader:
                     )
         return tuple(poles)
 
-    def read_gains(self, node: Node, n: int, m: int, q: int) -> tuple[np.ndarray, ...]:
+    def read_gains(self, node: Node, n: int, m: int, q: int | None) -> tuple[np.ndarray, ...]:
         path = "design.gains"
-        items = self.sequence(node, path, what=f"a list of {2**q} gain matrices")
-        if len(items) != 2**q:
+        count = "one gain matrix per vertex" if q is None else f"{2**q} gain matrices"
+        items = self.sequence(node, path, what=f"a list of {count}")
+        if q is not None and len(items) != 2**q:
             raise self.error(
                 f"design.gains has {_count(len(items), 'matrix', 'matrices')}, "
                 f"expected 2^q = {2**q}: one K_i per vertex for q = {_count(q, 'parameter')}",

@@ -266,6 +266,15 @@ SPEC_SCHEMA: dict[str, Any] = {
         "model": _MODEL,
         "design": _DESIGN,
         "analysis": _ANALYSIS,
+        "scheduling": {
+            "type": "object",
+            "description": (
+                "Scheduling variables computed from the parameters (fictitious parameters, "
+                "Remark 2.1.1), name → expression, e.g. {rho: '1/R'}. The controller is "
+                "scheduled on them; their bounds come from interval arithmetic."
+            ),
+            "additionalProperties": {"type": ["string", "number"]},
+        },
         "simulations": {
             "type": "object",
             "description": "Simulation settings; kept verbatim for a later version to read.",

@@ -82,6 +82,8 @@ class Spec:
     design: DesignSpec
     analysis: AnalysisSpec
     locations: Mapping[str, tuple[int, int]] = field(default_factory=dict)
+    #: Declared scheduling variables (fictitious parameters), name → expression in θ.
+    scheduling: Mapping[str, sympy.Expr] = field(default_factory=dict)
     raw: Mapping[str, object] = field(default_factory=dict)  # the plain YAML data, for extensions
 
     @property

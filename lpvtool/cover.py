@@ -1,0 +1,290 @@
+"""Fictitious parameters: a convex polytopic covering of a non-multi-affine plant (Remark 2.1.1).
+
+A plant whose matrices are not multi-affine in θ (1/R, E/R, θ², sin θ, …) is
+rewritten over an extended parameter vector ξ: each offending sub-expression
+s_k(θ) becomes a new parameter ρ_k, so that the matrices are multi-affine in ξ.
+The controller is then scheduled on ξ: α(ξ) of eq. (8) over the extended box.
+
+Soundness rests on two facts, both checked here:
+
+1. **Rigorous bounds.** Each ρ_k ∈ [lo_k, hi_k] for every θ in the original box,
+   with lo_k, hi_k from interval arithmetic (mpmath's ``iv``, outward rounded,
+   then widened by one ulp to float64).  A sampled minimum is not a bound.
+2. **Exact rewriting.** Substituting ρ_k = s_k(θ) back gives the original
+   matrices, so along every true trajectory ξ(t) = (θ(t), s(θ(t))) lies in the
+   extended box and the plant is the multi-affine one evaluated at ξ(t).
+
+The extended box contains more than the true set {(θ, s(θ))}: certificates over
+it are conservative, and the number of vertices grows to 2^(dim ξ).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy
+from mpmath import iv
+
+from .errors import ModelError
+from .model import LPVModel
+from .polytope import Polytope
+
+__all__ = [
+    "Covering",
+    "FictitiousParameter",
+    "auto_cover",
+    "interval_bounds",
+    "nonmultiaffine_factors",
+    "schedule_model",
+]
+
+
+@dataclass(frozen=True)
+class FictitiousParameter:
+    """ρ = expression(θ) ∈ [lower, upper] (rigorous bounds)."""
+
+    name: str
+    expression: sympy.Expr
+    lower: float
+    upper: float
+    declared: bool
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "name": self.name,
+            "expression": str(self.expression),
+            "min": self.lower,
+            "max": self.upper,
+            "declared": self.declared,
+        }
+
+
+@dataclass(frozen=True)
+class Covering:
+    """How the plant was rewritten over the scheduling coordinates ξ."""
+
+    fictitious: tuple[FictitiousParameter, ...]
+    kept: tuple[str, ...]  # original parameters that stay scheduling coordinates
+    dropped: tuple[str, ...]  # original parameters that no longer appear
+    coordinates: tuple[str, ...]  # ξ, in order
+    n_vertices: int
+    original_vertices: int
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form, with the conservatism stated."""
+        return {
+            "fictitious_parameters": [f.as_dict() for f in self.fictitious],
+            "coordinates": list(self.coordinates),
+            "kept": list(self.kept),
+            "dropped": list(self.dropped),
+            "n_vertices": self.n_vertices,
+            "original_vertices": self.original_vertices,
+            "conservative": (
+                "the extended box covers more than the true set {(θ, s(θ))}: certificates "
+                "over it hold for the plant, but may be conservative"
+            ),
+            "bounds": "interval arithmetic (mpmath iv, outward rounded), not sampling",
+        }
+
+    def schedule(self, model_theta_names: Sequence[str]) -> Callable[[np.ndarray], np.ndarray]:
+        """θ (M, q) → ξ (M, dim ξ): what the controller computes from measured θ."""
+        syms = [sympy.Symbol(n, real=True) for n in model_theta_names]
+        exprs: list[sympy.Expr] = [sympy.Symbol(n, real=True) for n in self.kept]
+        exprs += [f.expression for f in self.fictitious]
+        fn = sympy.lambdify(syms, exprs, modules="numpy")
+
+        def xi(theta: np.ndarray) -> np.ndarray:
+            th = np.atleast_2d(np.asarray(theta, dtype=float))
+            cols = fn(*th.T)
+            return np.stack(
+                [np.broadcast_to(np.asarray(c, dtype=float), (th.shape[0],)) for c in cols],
+                axis=-1,
+            )
+
+        return xi
+
+
+def _enclose(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:
+    """Enclose expr over the box with interval arithmetic (no sympify of text)."""
+    if expr in box:
+        return box[expr]
+    if expr.is_Integer or expr.is_Rational:
+        p, q = sympy.fraction(expr)
+        return iv.mpf(int(p)) / iv.mpf(int(q))
+    if expr.is_Float:
+        return iv.mpf(str(expr))
+    if expr == sympy.pi:
+        return iv.pi
+    if expr.is_Add:
+        total = iv.mpf(0)
+        for a in expr.args:
+            total = total + _enclose(a, box)
+        return total
+    if expr.is_Mul:
+        prod = iv.mpf(1)
+        for a in expr.args:
+            prod = prod * _enclose(a, box)
+        return prod
+    if expr.is_Pow:
+        base, exp = expr.args
+        b = _enclose(base, box)
+        if exp.is_Integer:
+            return b ** int(exp)
+        if exp == sympy.Rational(1, 2):
+            return iv.sqrt(b)
+        if exp.is_number:
+            return iv.exp(_enclose(exp, box) * iv.log(b))
+        raise ModelError(f"cannot bound {expr}: a symbolic exponent")
+    funcs: dict[Any, Callable[[Any], Any]] = {
+        sympy.sin: iv.sin,
+        sympy.cos: iv.cos,
+        sympy.tan: iv.tan,
+        sympy.exp: iv.exp,
+        sympy.log: iv.log,
+        sympy.Abs: abs,
+    }
+    for f, g in funcs.items():
+        if isinstance(expr, f):
+            return g(_enclose(expr.args[0], box))
+    raise ModelError(f"cannot bound {expr} with interval arithmetic")
+
+
+def interval_bounds(
+    expr: sympy.Expr, polytope: Polytope, symbols: Sequence[sympy.Symbol]
+) -> tuple[float, float]:
+    """Rigorous float64 bounds of expr(θ) over the box (outward by one ulp).
+
+    Raises
+    ------
+    ModelError
+        If the expression is unbounded (or undefined) somewhere on the box; the
+        message names the expression and the parameters with their ranges.
+    """
+    box = {
+        s: iv.mpf([float(lo), float(hi)])
+        for s, lo, hi in zip(symbols, polytope.lower, polytope.upper, strict=True)
+    }
+    used = [s for s in symbols if s in expr.free_symbols]
+    ranges = ", ".join(
+        f"{s} ∈ [{polytope.lower[list(symbols).index(s)]:g}, "
+        f"{polytope.upper[list(symbols).index(s)]:g}]"
+        for s in used
+    )
+    try:
+        enc = _enclose(expr, box)
+        lo, hi = float(enc.a), float(enc.b)
+    except (ValueError, ZeroDivisionError, ArithmeticError) as exc:
+        raise ModelError(f"{expr} is not defined everywhere on the box ({ranges}): {exc}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise ModelError(
+            f"{expr} is unbounded on the box ({ranges}): interval arithmetic gives "
+            f"[{lo:g}, {hi:g}], so no fictitious parameter can cover it; shrink the range of "
+            f"{', '.join(str(s) for s in used)} away from the singularity"
+        )
+    return float(np.nextafter(lo, -np.inf)), float(np.nextafter(hi, np.inf))
+
+
+def _offending(factor: sympy.Expr, params: set[sympy.Symbol]) -> bool:
+    """A factor of an expanded term that is not a bare parameter (or a constant)."""
+    if not (factor.free_symbols & params):
+        return False
+    return factor not in params
+
+
+def nonmultiaffine_factors(model: LPVModel) -> list[sympy.Expr]:
+    """The factors that keep the matrices from being multi-affine, in first-seen order.
+
+    Each entry is expanded into a sum of products; a factor is offending when it
+    depends on θ and is not a bare parameter: 1/R, θ², sin θ, 1/(E + R), ….
+    """
+    params = set(model.symbols)
+    found: list[sympy.Expr] = []
+    for mat in model.matrices.values():
+        for entry in mat:
+            for term in sympy.Add.make_args(sympy.expand(entry)):
+                for factor in sympy.Mul.make_args(term):
+                    if _offending(factor, params) and factor not in found:
+                        found.append(factor)
+    return found
+
+
+def _fresh_name(base: str, taken: set[str]) -> str:
+    k = 1
+    while f"{base}_{k}" in taken:
+        k += 1
+    return f"{base}_{k}"
+
+
+def schedule_model(
+    model: LPVModel,
+    definitions: Mapping[str, sympy.Expr],
+    *,
+    declared: bool,
+) -> tuple[LPVModel, Covering]:
+    """Rewrite the model over ξ = (kept θ, ρ_1, …): ρ_k = definitions[k](θ)."""
+    fict: list[FictitiousParameter] = []
+    new_syms: dict[str, sympy.Symbol] = {}
+    for name, expr in definitions.items():
+        lo, hi = interval_bounds(expr, model.polytope, model.symbols)
+        if not lo < hi:
+            raise ModelError(f"scheduling variable {name} = {expr} is constant on the box")
+        fict.append(FictitiousParameter(name, expr, lo, hi, declared))
+        new_syms[name] = sympy.Symbol(name, real=True)
+
+    def rewrite(entry: sympy.Expr) -> sympy.Expr:
+        if declared:
+            out = entry
+            for name, expr in definitions.items():
+                out = out.subs(expr, new_syms[name])
+            return sympy.expand(out)
+        mapping = {expr: new_syms[name] for name, expr in definitions.items()}
+        return sympy.expand(entry).xreplace(mapping)
+
+    matrices = {
+        n: sympy.ImmutableMatrix(m.shape[0], m.shape[1], [rewrite(e) for e in m])
+        for n, m in model.matrices.items()
+    }
+    used = set().union(*(m.free_symbols for m in matrices.values()))
+    kept = tuple(s for s in model.symbols if s in used)
+    dropped = tuple(str(s) for s in model.symbols if s not in used)
+    p = model.polytope
+    idx = {s: i for i, s in enumerate(model.symbols)}
+    names = tuple(str(s) for s in kept) + tuple(f.name for f in fict)
+    lower = np.array([p.lower[idx[s]] for s in kept] + [f.lower for f in fict], dtype=float)
+    upper = np.array([p.upper[idx[s]] for s in kept] + [f.upper for f in fict], dtype=float)
+    symbols = tuple(kept) + tuple(new_syms[f.name] for f in fict)
+    new = LPVModel(
+        name=model.name,
+        polytope=Polytope(names, lower, upper),
+        symbols=symbols,
+        matrices=matrices,
+        states=model.states,
+        inputs=model.inputs,
+        outputs=model.outputs,
+        disturbances=model.disturbances,
+    )
+    covering = Covering(
+        tuple(fict),
+        tuple(str(s) for s in kept),
+        dropped,
+        names,
+        2 ** len(names),
+        model.polytope.n_vertices,
+    )
+    return new, covering
+
+
+def auto_cover(model: LPVModel) -> tuple[LPVModel, Covering]:
+    """Introduce one fictitious parameter per non-multi-affine factor (``lpvtool cover``)."""
+    factors = nonmultiaffine_factors(model)
+    taken = {str(s) for s in model.symbols} | set(model.states) | set(model.inputs)
+    definitions: dict[str, sympy.Expr] = {}
+    for f in factors:
+        name = _fresh_name("rho", taken)
+        taken.add(name)
+        definitions[name] = f
+    return schedule_model(model, definitions, declared=False)

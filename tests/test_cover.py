@@ -1,0 +1,147 @@
+"""Fictitious parameters: rigorous bounds, automatic covering, the buck converter three ways."""
+
+import numpy as np
+import pytest
+import sympy
+from typer.testing import CliRunner
+
+from lpvtool.analysis import CheckOptions, TruePlant, run_check
+from lpvtool.cli import app
+from lpvtool.cover import auto_cover, interval_bounds, nonmultiaffine_factors, schedule_model
+from lpvtool.design import design_gains
+from lpvtool.errors import ModelError
+from lpvtool.model import build_model
+from lpvtool.polytope import Polytope
+from lpvtool.spec import load_spec, parse_spec
+
+E, R, TH = sympy.symbols("E R theta", real=True)
+BOX = Polytope(("E", "R", "theta"), np.array([0.0, 0.1, -2.0]), np.array([40.0, 3.0, 2.5]))
+SYMS = (E, R, TH)
+
+
+@pytest.mark.parametrize(
+    "expr",
+    [
+        1 / R,
+        E / R,
+        TH**2,
+        sympy.sin(TH),
+        sympy.cos(3 * TH) * E,
+        1 / (E + R),
+        sympy.exp(TH) / R,
+        sympy.sqrt(R) + TH**3,
+        sympy.Abs(TH - 1),
+        E * R / (1 + TH**2),
+    ],
+)
+def test_interval_bounds_contain_dense_samples(expr):
+    lo, hi = interval_bounds(expr, BOX, SYMS)
+    f = sympy.lambdify(SYMS, expr, modules="numpy")
+    rng = np.random.default_rng(0)
+    pts = BOX.lower + rng.random((20000, 3)) * (BOX.upper - BOX.lower)
+    pts = np.vstack([pts, BOX.vertices])
+    vals = np.broadcast_to(np.asarray(f(*pts.T), dtype=float), (len(pts),))
+    assert vals.min() >= lo and vals.max() <= hi
+
+
+def test_unbounded_expression_names_parameter_and_expression():
+    box = Polytope(("R",), np.array([0.0]), np.array([3.0]))
+    with pytest.raises(ModelError, match=r"1/R is unbounded on the box \(R ∈ \[0, 3\]\)"):
+        interval_bounds(1 / R, box, (R,))
+
+
+def test_unbounded_cover_is_exit_2(tmp_path):
+    text = open("specs/buck.yaml").read().replace("R: [0.1, 3]", "R: [0, 3]")
+    (tmp_path / "b.yaml").write_text(text)
+    res = CliRunner().invoke(app, ["cover", str(tmp_path / "b.yaml")])
+    assert res.exit_code == 2
+    assert "1/R is unbounded" in res.output and "R ∈ [0, 3]" in res.output
+
+
+def test_auto_cover_finds_the_offending_factors():
+    text = """
+name: p
+parameters: {phi: [-1, 1], m: [1, 2]}
+states: [x1, x2]
+inputs: [u]
+model:
+  A: [[0, 1], ["-sin(phi)/m", "-phi**2"]]
+  B: [[0], ["1/m"]]
+design: {method: lqr}
+"""
+    model = build_model(parse_spec(text, file="p.yaml"))
+    factors = nonmultiaffine_factors(model)
+    phi, m = model.symbols
+    assert set(factors) == {sympy.sin(phi), 1 / m, phi**2}
+    new, cov = auto_cover(model)
+    assert all(d.kind in ("constant", "affine", "multi_affine") for d in new.dependence.values())
+    assert cov.n_vertices == 2 ** len(cov.coordinates)
+    assert set(cov.dropped) == {"phi", "m"}  # only appear through the covered factors
+    # the rewrite is exact: substituting back gives the original matrices
+    back = {sympy.Symbol(f.name, real=True): f.expression for f in cov.fictitious}
+    for name in ("A", "B"):
+        diff = (new.matrices[name].xreplace(back) - model.matrices[name]).applyfunc(sympy.simplify)
+        assert diff == sympy.zeros(*diff.shape)
+
+
+def _run(path, *, cover=False, gamma=None):
+    spec = load_spec(path)
+    plant = build_model(spec)
+    truth = None
+    model = plant
+    if spec.scheduling or cover:
+        model, cov = (
+            schedule_model(plant, spec.scheduling, declared=True)
+            if spec.scheduling
+            else auto_cover(plant)
+        )
+        truth = TruePlant(plant, cov.schedule(plant.parameter_names), cov)
+    gains = design_gains(
+        model.at_vertices("A"),
+        model.at_vertices("B"),
+        spec.design,
+        vertex_labels=model.polytope.labels,
+    )
+    res = run_check(model, gains, CheckOptions(gamma=gamma), truth=truth)
+    return {t.name: t for t in res.tests}, res
+
+
+def test_buck_three_ways():
+    """The README's table: (E, R) all pairs; (E, 1/R) pairwise; the paper's vertex test."""
+    on_r, _ = _run("specs/buck.yaml")
+    on_rho, res_rho = _run("specs/buck_inv_r.yaml")
+    assert on_r["closed_loop_qs"].conditions == "all_pairs"
+    assert on_rho["closed_loop_qs"].conditions == "pairwise"
+    for t in (on_r, on_rho):
+        assert t["closed_loop_qs"].status == "certified"
+        assert t["closed_loop_qs"].extra["grid"]["passed"]
+        assert t["l2_gain"].extra["grid_gamma_min"]["passed"]
+    g_r = on_r["l2_gain"].gamma_min.gamma
+    g_rho = on_rho["l2_gain"].gamma_min.gamma
+    g_vertex = on_r["l2_gain.paper_vertex"].gamma_min.gamma
+    assert g_r == pytest.approx(423.34, rel=2e-3)
+    assert g_rho == pytest.approx(212.0, rel=2e-3)
+    assert g_vertex == pytest.approx(21.96, rel=2e-3)
+    gamma_frozen = on_r["l2_gain"].extra["gamma_frozen"]
+    assert gamma_frozen < g_vertex < g_rho < g_r  # the frozen bound is a lower bound
+    assert res_rho.covering is not None and res_rho.covering.coordinates == ("E", "rho")
+
+
+def test_scheduling_changes_the_interpolation_not_the_vertices():
+    """rho = 1/R maps the R-vertices onto rho-vertices: same LQR gains, different K(θ)."""
+    t_r, _ = _run("specs/buck.yaml")
+    t_rho, _ = _run("specs/buck_inv_r.yaml")
+    assert t_r["closed_loop_qs"].status == t_rho["closed_loop_qs"].status == "certified"
+
+
+def test_given_gains_count_is_checked_against_the_scheduling_box(tmp_path):
+    text = open("specs/remark_3_1_2.yaml").read()
+    text = text.replace(
+        "parameters:\n  theta: [0, 1]",
+        "parameters:\n  theta: [0, 1]\n  phi: [1, 2]\nscheduling:\n  s: 'phi**2'",
+    )
+    text = text.replace("A: [[0, 0], [0, 0]]", "A: [[0, 'phi**2'], ['theta/100', 0]]")
+    (tmp_path / "g.yaml").write_text(text)
+    res = CliRunner().invoke(app, ["design", str(tmp_path / "g.yaml")])
+    assert res.exit_code == 2
+    assert "design.gains" in res.output and "expected 4" in res.output
