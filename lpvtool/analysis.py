@@ -139,6 +139,37 @@ def closed_loop_data(model: LPVModel, K: np.ndarray | None) -> dict[tuple[int, i
     return data
 
 
+def closed_loop_enclosures(
+    model: LPVModel, K: np.ndarray | None
+) -> dict[tuple[int, int], LoopData]:
+    """Interval enclosures of the same terms as :func:`closed_loop_data` (for verification)."""
+    from .intervals import IV_OPS
+
+    enc = {n: model.enclose_at_vertices(n) for n in ALL_MATRICES}
+    N = model.polytope.n_vertices
+    n, m = len(model.states), len(model.inputs)
+    out = {}
+    for i in range(N):
+        for j in range(N):
+            Kj = IV_OPS.const(K[j] if K is not None else np.zeros((m, n)))
+            out[(i, j)] = LoopData(
+                enc["A"][i] - np.dot(enc["B"][i], Kj),
+                enc["Bw"][i],
+                enc["C"][i] - np.dot(enc["D"][i], Kj),
+                enc["Dw"][i],
+            )
+    return out
+
+
+def _midpoints(enclosure: dict[tuple[int, int], LoopData]) -> dict[tuple[int, int], LoopData]:
+    """Float data at the midpoints of the enclosures (accurate where float64 cancels)."""
+    from .intervals import mid_rad
+
+    return {
+        p: LoopData(*(mid_rad(x)[0] for x in (d.A, d.Bw, d.C, d.Dw))) for p, d in enclosure.items()
+    }
+
+
 def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> str:
     names = ", ".join(model.parameter_names)
     if choice.coordinates.kind == "beta":
@@ -168,6 +199,7 @@ def _implied_by_lyapunov(
     terms: Sequence[Sequence[tuple[int, int]]],
     data: dict[tuple[int, int], LoopData],
     options: CheckOptions,
+    enclosure: dict[tuple[int, int], LoopData] | None,
 ) -> LmiResult:
     """Settle an unresolved (22)/(23) problem by its necessary part.
 
@@ -176,7 +208,7 @@ def _implied_by_lyapunov(
     """
     if res.status != "inconclusive":
         return res
-    qs = solve_lmi("lyapunov", terms, data, options=options.solver)
+    qs = solve_lmi("lyapunov", terms, data, options=options.solver, enclosure=enclosure)
     if qs.status != "infeasible":
         return res
     return LmiResult(
@@ -194,6 +226,7 @@ def _lmi_test(
     family: Family,
     choice: ConditionChoice,
     data: dict[tuple[int, int], LoopData],
+    enclosure: dict[tuple[int, int], LoopData],
     model: LPVModel,
     options: CheckOptions,
     Pi: np.ndarray,
@@ -216,11 +249,11 @@ def _lmi_test(
             coords,
         )
     terms = choice.terms
-    common = dict(data=data, options=options.solver)
+    common = dict(data=data, options=options.solver, enclosure=enclosure)
     if family != "brl":
         res = solve_lmi(family, terms, Pi=Pi if family == "lq" else None, **common)  # type: ignore[arg-type]
         if family == "lq":
-            res = _implied_by_lyapunov(res, terms, data, options)
+            res = _implied_by_lyapunov(res, terms, data, options, enclosure)
         return TestResult(
             name,
             theorem,
@@ -235,10 +268,10 @@ def _lmi_test(
             res,
         )
     gmin = solve_lmi("brl", terms, minimise_gamma=True, **common)  # type: ignore[arg-type]
-    gmin = _implied_by_lyapunov(gmin, terms, data, options)
+    gmin = _implied_by_lyapunov(gmin, terms, data, options, enclosure)
     if options.gamma is not None:
         res = solve_lmi("brl", terms, gamma=options.gamma, **common)  # type: ignore[arg-type]
-        res = _implied_by_lyapunov(res, terms, data, options)
+        res = _implied_by_lyapunov(res, terms, data, options, enclosure)
         msg = f"at γ = {options.gamma:g}: {res.message}"
         if gmin.status == "certified" and gmin.gamma is not None:
             msg += f"; smallest certified γ = {gmin.gamma:.6g}"
@@ -266,6 +299,11 @@ def _lmi_test(
     )
 
 
+def _total(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """Σ of same-shaped arrays (float or interval object arrays)."""
+    return np.sum(np.stack(list(arrays)), axis=0)
+
+
 def _central_point(
     model: LPVModel, gains: VertexGains, options: CheckOptions, Pi: np.ndarray
 ) -> TestResult:
@@ -283,8 +321,8 @@ def _central_point(
         Hypothesis("A is multi-affine, so A(θ_c) = (1/2^q) Σ A_i", coords_a.kind == "alpha"),
         Hypothesis("C, Bw, Dw are multi-affine (eq. 25)", coords_all.kind == "alpha"),
     )
-    A_s = sum(mats["A"][i] - mats["B"][i] @ K[i] for i in range(N))
-    C_s = sum(mats["C"][i] - mats["D"][i] @ K[i] for i in range(N))
+    A_s = _total([mats["A"][i] - mats["B"][i] @ K[i] for i in range(N)])
+    C_s = _total([mats["C"][i] - mats["D"][i] @ K[i] for i in range(N)])
     eig = np.linalg.eigvals(A_s)
     extra: dict[str, object] = {
         "A_s": np.asarray(A_s).tolist(),
@@ -311,26 +349,44 @@ def _central_point(
     parts: list[str] = []
     status = "certified" if extra["A_s_hurwitz"] else "infeasible"
     parts.append(f"A_s is {'' if extra['A_s_hurwitz'] else 'not '}Hurwitz (eq. 12)")
+    enc = closed_loop_enclosures(model, K)
+    encB, encD = model.enclose_at_vertices("B"), model.enclose_at_vertices("D")
+    A_s_iv = _total([enc[(i, i)].A for i in range(N)])
+    C_s_iv = _total([enc[(i, i)].C for i in range(N)])
+    one = [((0, 0),)]
     center_data = {(0, 0): LoopData(A_s, mats["B"][0], C_s, mats["D"][0])}
-    lq = solve_lmi("lq", [((0, 0),)], center_data, Pi=N * Pi, options=options.solver)
-    lq = _implied_by_lyapunov(lq, [((0, 0),)], center_data, options)
+    center_enc = {(0, 0): LoopData(A_s_iv, encB[0], C_s_iv, encD[0])}
+    lq = solve_lmi("lq", one, center_data, Pi=N * Pi, options=options.solver, enclosure=center_enc)
+    lq = _implied_by_lyapunov(lq, one, center_data, options, center_enc)
     extra["eq_24"] = {"status": lq.status, "message": lq.message}
     parts.append(f"eq. (24): {lq.status}")
     statuses = [status, lq.status]
     if d_free and coords_all.kind == "alpha":
         # (25) is 2^q times eq. (23) for (A_s/2^q, B, C_s/2^q, D): same sign.
-        center = LoopData(
-            A_s / N, np.mean(mats["Bw"], axis=0), C_s / N, np.mean(mats["Dw"], axis=0)
+        center = {
+            (0, 0): LoopData(
+                A_s / N, np.mean(mats["Bw"], axis=0), C_s / N, np.mean(mats["Dw"], axis=0)
+            )
+        }
+        encBw, encDw = model.enclose_at_vertices("Bw"), model.enclose_at_vertices("Dw")
+        center_iv = {
+            (0, 0): LoopData(
+                A_s_iv / N,
+                _total(encBw) / N,
+                C_s_iv / N,
+                _total(encDw) / N,
+            )
+        }
+        l2 = solve_lmi(
+            "brl",
+            one,
+            center,
+            gamma=options.gamma,
+            minimise_gamma=options.gamma is None,
+            options=options.solver,
+            enclosure=center_iv,
         )
-        if options.gamma is not None:
-            l2 = solve_lmi(
-                "brl", [((0, 0),)], {(0, 0): center}, gamma=options.gamma, options=options.solver
-            )
-        else:
-            l2 = solve_lmi(
-                "brl", [((0, 0),)], {(0, 0): center}, minimise_gamma=True, options=options.solver
-            )
-        l2 = _implied_by_lyapunov(l2, [((0, 0),)], {(0, 0): center}, options)
+        l2 = _implied_by_lyapunov(l2, one, center, options, center_iv)
         extra["eq_25"] = {"status": l2.status, "gamma": l2.gamma, "message": l2.message}
         parts.append(f"eq. (25): {l2.status}" + (f", γ = {l2.gamma:.4g}" if l2.gamma else ""))
         statuses.append(l2.status)
@@ -376,6 +432,7 @@ def run_check(
     labels = model.polytope.labels
     tests: list[TestResult] = []
 
+    ol_enclosure = closed_loop_enclosures(model, None)
     ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
     ol = _lmi_test(
         name="open_loop_qs",
@@ -383,7 +440,8 @@ def run_check(
         + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
         family="lyapunov",
         choice=ol_choice,
-        data=closed_loop_data(model, None),
+        data=_midpoints(ol_enclosure),
+        enclosure=ol_enclosure,
         model=model,
         options=options,
         Pi=Pi,
@@ -391,7 +449,8 @@ def run_check(
     )
     tests.append(ol)
 
-    data = closed_loop_data(model, K)
+    enclosure = closed_loop_enclosures(model, K)
+    data = _midpoints(enclosure)  # the solver sees the accurate data, not float64 cancellation
     hurwitz = _hurwitz_hypothesis(data, N, labels)
     qs_choice = choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",))
     l2_choice = choose_conditions(model, K, matrices=ALL_MATRICES, gain_matrices=("B", "D"))
@@ -415,6 +474,7 @@ def run_check(
             family=family,
             choice=choice,
             data=data,
+            enclosure=enclosure,
             model=model,
             options=options,
             Pi=Pi,
@@ -437,6 +497,7 @@ def run_check(
             family=family,
             choice=paper,
             data=data,
+            enclosure=enclosure,
             model=model,
             options=options,
             Pi=Pi,

@@ -22,13 +22,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import sympy
-from mpmath import iv
 
 from .errors import ModelError
+from .intervals import IV, enclose
 from .model import LPVModel
 from .polytope import Polytope
 
@@ -87,7 +86,7 @@ class Covering:
                 "the extended box covers more than the true set {(θ, s(θ))}: certificates "
                 "over it hold for the plant, but may be conservative"
             ),
-            "bounds": "interval arithmetic (mpmath iv, outward rounded), not sampling",
+            "bounds": "interval arithmetic (mpmath iv at 170 bits, outward rounded), not sampling",
         }
 
     def schedule(self, model_theta_names: Sequence[str]) -> Callable[[np.ndarray], np.ndarray]:
@@ -108,51 +107,6 @@ class Covering:
         return xi
 
 
-def _enclose(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:
-    """Enclose expr over the box with interval arithmetic (no sympify of text)."""
-    if expr in box:
-        return box[expr]
-    if expr.is_Integer or expr.is_Rational:
-        p, q = sympy.fraction(expr)
-        return iv.mpf(int(p)) / iv.mpf(int(q))
-    if expr.is_Float:
-        return iv.mpf(str(expr))
-    if expr == sympy.pi:
-        return iv.pi
-    if expr.is_Add:
-        total = iv.mpf(0)
-        for a in expr.args:
-            total = total + _enclose(a, box)
-        return total
-    if expr.is_Mul:
-        prod = iv.mpf(1)
-        for a in expr.args:
-            prod = prod * _enclose(a, box)
-        return prod
-    if expr.is_Pow:
-        base, exp = expr.args
-        b = _enclose(base, box)
-        if exp.is_Integer:
-            return b ** int(exp)
-        if exp == sympy.Rational(1, 2):
-            return iv.sqrt(b)
-        if exp.is_number:
-            return iv.exp(_enclose(exp, box) * iv.log(b))
-        raise ModelError(f"cannot bound {expr}: a symbolic exponent")
-    funcs: dict[Any, Callable[[Any], Any]] = {
-        sympy.sin: iv.sin,
-        sympy.cos: iv.cos,
-        sympy.tan: iv.tan,
-        sympy.exp: iv.exp,
-        sympy.log: iv.log,
-        sympy.Abs: abs,
-    }
-    for f, g in funcs.items():
-        if isinstance(expr, f):
-            return g(_enclose(expr.args[0], box))
-    raise ModelError(f"cannot bound {expr} with interval arithmetic")
-
-
 def interval_bounds(
     expr: sympy.Expr, polytope: Polytope, symbols: Sequence[sympy.Symbol]
 ) -> tuple[float, float]:
@@ -165,7 +119,7 @@ def interval_bounds(
         message names the expression and the parameters with their ranges.
     """
     box = {
-        s: iv.mpf([float(lo), float(hi)])
+        s: IV.mpf([float(lo), float(hi)])
         for s, lo, hi in zip(symbols, polytope.lower, polytope.upper, strict=True)
     }
     used = [s for s in symbols if s in expr.free_symbols]
@@ -175,7 +129,7 @@ def interval_bounds(
         for s in used
     )
     try:
-        enc = _enclose(expr, box)
+        enc = enclose(expr, box)
         lo, hi = float(enc.a), float(enc.b)
     except (ValueError, ZeroDivisionError, ArithmeticError) as exc:
         raise ModelError(f"{expr} is not defined everywhere on the box ({ranges}): {exc}") from None

@@ -243,6 +243,9 @@ class LPVModel:
     _compiled: dict[str, Callable[..., object]] = field(
         default_factory=dict, repr=False, compare=False
     )
+    _enclosures: dict[str, list[np.ndarray]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -307,6 +310,20 @@ class LPVModel:
     def at_vertices(self, name: str) -> np.ndarray:
         """Matrix ``name`` at every vertex, shape (N, r, c)."""
         return self.evaluate(name, self.polytope.vertices)
+
+    def enclose_at_vertices(self, name: str) -> list[np.ndarray]:
+        """Rigorous interval enclosures of matrix ``name`` at every vertex (object arrays).
+
+        Float64 evaluation of an entry such as ``10**16*s - 10**16 + 1/2`` can even
+        get its sign wrong; verification uses these enclosures instead.
+        """
+        if name not in self._enclosures:
+            from .intervals import enclose_matrix
+
+            self._enclosures[name] = [
+                enclose_matrix(self.matrices[name], self.symbols, v) for v in self.polytope.vertices
+            ]
+        return self._enclosures[name]
 
 
 def build_model(spec: Spec) -> LPVModel:

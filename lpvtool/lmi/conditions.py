@@ -85,8 +85,8 @@ def terms_for(kind: ConditionKind, n_vertices: int) -> tuple[Term, ...]:
 
 
 def _gains_equal(K: np.ndarray) -> bool:
-    scale = max(float(np.max(np.abs(K))), 1.0)
-    return bool(np.all(np.abs(K - K[0]) <= 1e-14 * scale))
+    """Exactly equal gains only: K(θ) is then constant (a tolerance could hide a varying K)."""
+    return bool(np.all(K == K[0]))
 
 
 def choose_conditions(

@@ -99,7 +99,7 @@ def bounded_real(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = Non
     return ops.block(
         [
             [AQ + AQ.T, Bw, CQ.T],
-            [Bw.T, -g * ops.const(np.eye(nw)), Dw.T],
+            [Bw.T, ops.const(np.eye(nw)) * (-g), Dw.T],
             [CQ, Dw, ops.const(-np.eye(nz))],
         ]
     )
@@ -121,8 +121,8 @@ def bounded_real_symmetric(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g:
     return ops.block(
         [
             [AQ + AQ.T, Bw, CQ.T],
-            [Bw.T, -g * ops.const(np.eye(nw)), Dw.T],
-            [CQ, Dw, -g * ops.const(np.eye(nz))],
+            [Bw.T, ops.const(np.eye(nw)) * (-g), Dw.T],
+            [CQ, Dw, ops.const(np.eye(nz)) * (-g)],
         ]
     )
 

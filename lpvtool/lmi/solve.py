@@ -133,12 +133,17 @@ def solve_lmi(
     gamma: float | None = None,
     minimise_gamma: bool = False,
     options: SolverOptions,
+    enclosure: dict[tuple[int, int], LoopData] | None = None,
 ) -> LmiResult:
     """Solve and verify Σ_{(i,j)∈term} F(Q; data_ij) ≺ 0 for every term.
 
     For ``brl`` give either ``gamma`` (feasibility with margin at that γ) or
-    ``minimise_gamma=True`` (smallest certified γ).
+    ``minimise_gamma=True`` (smallest certified γ).  ``enclosure`` holds interval
+    enclosures of the same data (:func:`lpvtool.analysis.closed_loop_enclosures`);
+    when given, verification is rigorous against them, else it bounds float64
+    rounding of ``data`` itself.
     """
+    check = enclosure if enclosure is not None else data
     if not terms:
         return LmiResult("not_applicable", "no LMI to solve")
     builder = FAMILIES[family]
@@ -234,7 +239,7 @@ def solve_lmi(
     optimal = claim.status == "optimal"
     if margin is not None and margin <= INFEASIBLE_T * (min(gamma_val, 1.0) if gamma_val else 1.0):
         if optimal:
-            dual = _lyapunov_dual(family, term_constraints, scaling, terms, data)
+            dual = _lyapunov_dual(family, term_constraints, scaling, terms, check)
             return LmiResult(
                 "infeasible",
                 f"no strict solution (solver's word): the best margin is t* = {margin:.3e} "
@@ -249,14 +254,14 @@ def solve_lmi(
             margin=margin,
             claim=claim,
         )
-    verification = verify_certificate(builder, Q, terms, data, Pi=Pi, g=g_val)
+    verification = verify_certificate(builder, Q, terms, check, Pi=Pi, g=g_val)
     note = ""
     if minimise_gamma and not verification.verified and gamma_val is not None:
         # The optimum sits within solver accuracy of the boundary of (23); a γ a
         # hair larger leaves the w-block strictly inside.  Report the γ that verified.
         for bump in GAMMA_BUMPS:
             trial = (gamma_val * (1 + bump)) ** 2
-            again = verify_certificate(builder, Q, terms, data, Pi=Pi, g=trial)
+            again = verify_certificate(builder, Q, terms, check, Pi=Pi, g=trial)
             if again.verified:
                 verification, g_val = again, trial
                 note = f" (verified at γ·(1 + {bump:g}); the solver's γ was {gamma_val:.8g})"

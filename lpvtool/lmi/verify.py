@@ -1,4 +1,11 @@
-"""Float64 verification of a returned certificate on the original, unscaled data.
+"""Verification of a returned certificate on the original, unscaled data.
+
+With interval enclosures of the data (the normal path, from
+:func:`lpvtool.analysis.closed_loop_enclosures`) every LMI matrix F(Q) is
+enclosed rigorously, including the evaluation of the spec's expressions and
+the subtraction A_i − B_i K_j; only the eigenvalue check of the float midpoint
+runs in float64, with its error bound.  With plain float data the forming
+error is bounded instead.
 
 A strict LMI F ≺ 0 counts as verified when, after an exact diagonal scaling
 D F D by powers of two (which preserves definiteness and costs no rounding),
@@ -17,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..intervals import IV_OPS, mid_rad
 from .families import NUMPY, LoopData
 
 __all__ = ["DualCertificate", "Verification", "verify_certificate", "verify_lyapunov_dual"]
@@ -101,12 +109,21 @@ def verify_certificate(
     absPi = np.abs(Pi) if Pi is not None else None
     absg = abs(g) if g is not None else None
     per_lmi: list[float] = []
+    interval = _is_interval(data)
     for k, term in enumerate(terms):
-        F = sum(builder(NUMPY, Q, data[p], Pi=Pi, g=g) for p in term)
+        if interval:
+            # Rigorous: enclose F(Q) from enclosures of the data (spec expressions and
+            # A_i − B_i K_j included); |F_true − F| ≤ E entrywise.
+            F_iv = sum(builder(IV_OPS, Q, data[p], Pi=Pi, g=_iv(g)) for p in term)
+            F, E = mid_rad(F_iv)
+        else:
+            F = sum(builder(NUMPY, Q, data[p], Pi=Pi, g=g) for p in term)
+            # Entrywise bound on the rounding of the products and of the sum over the term.
+            magnitude = sum(
+                np.abs(builder(NUMPY, absQ, _abs(data[p]), Pi=absPi, g=absg)) for p in term
+            )
+            E = (n + len(term) + 2) * EPS * magnitude
         F = 0.5 * (F + F.T)
-        # Entrywise bound on the rounding of the products and of the sum over the term.
-        magnitude = sum(np.abs(builder(NUMPY, absQ, _abs(data[p]), Pi=absPi, g=absg)) for p in term)
-        E = (n + len(term) + 2) * EPS * magnitude
         holds, lam_scaled, bound = _strictly_negative(F, E)
         ok = ok and holds
         lam = float(np.linalg.eigvalsh(F)[-1])
@@ -116,20 +133,33 @@ def verify_certificate(
     worst = max(per_lmi) if per_lmi else -np.inf
     verified = ok and q_ok
     if verified:
+        where = (
+            "on interval enclosures of the original data" if interval else "in float64 on the data"
+        )
         msg = (
-            f"verified: all {len(terms)} LMIs hold in float64 on the original data "
+            f"verified: all {len(terms)} LMIs hold {where} "
             f"(worst eigenvalue {worst:.3e}; scaled {worst_scaled:.3e} < −{worst_bound:.1e})"
         )
     elif not q_ok:
         msg = f"Q is not positive definite in float64 (λ_min(Q) = {q_eigs[0]:.3e})"
     else:
         msg = (
-            f"LMI {worst_k + 1} fails in float64: after exact diagonal scaling its largest "
-            f"eigenvalue {worst_scaled:.3e} is not below −{worst_bound:.1e} (the rounding bound)"
+            f"LMI {worst_k + 1} fails verification: after exact diagonal scaling its largest "
+            f"eigenvalue {worst_scaled:.3e} is not below −{worst_bound:.1e} (the error bound)"
         )
     return Verification(
         verified, worst, worst_k, worst_bound, float(q_eigs[0]), q_cond, msg, tuple(per_lmi)
     )
+
+
+def _is_interval(data: dict[tuple[int, int], LoopData]) -> bool:
+    """Whether the data are interval enclosures (object arrays) rather than floats."""
+    first = next(iter(data.values()))
+    return bool(np.asarray(first.A).dtype == object)
+
+
+def _iv(g: float | None) -> Any:
+    return None if g is None else IV_OPS.const(g)[()]
 
 
 def _abs(d: LoopData) -> LoopData:
@@ -178,28 +208,44 @@ def verify_lyapunov_dual(
         ) * np.eye(n)
         Zp.append(z)
     z_ok = all(_strictly_negative(-z, np.zeros_like(z))[0] for z in Zp)
-    M = np.zeros((n, n))
-    E = np.zeros((n, n))
-    for z, term in zip(Zp, terms, strict=True):
-        for p in term:
-            A = data[p].A
-            M += A.T @ z + z @ A
-            E += np.abs(A.T) @ np.abs(z) + np.abs(z) @ np.abs(A)
+    if _is_interval(data):
+        M_iv = np.zeros((n, n), dtype=object)
+        for z, term in zip(Zp, terms, strict=True):
+            zi = IV_OPS.const(z)
+            for p in term:
+                A = data[p].A
+                M_iv = M_iv + np.dot(A.T, zi) + np.dot(zi, A)
+        M, E = mid_rad(M_iv)
+    else:
+        M = np.zeros((n, n))
+        E = np.zeros((n, n))
+        count = 0
+        for z, term in zip(Zp, terms, strict=True):
+            for p in term:
+                A = data[p].A
+                M += A.T @ z + z @ A
+                E += np.abs(A.T) @ np.abs(z) + np.abs(z) @ np.abs(A)
+                count += 2
+        E *= (n + count + 2) * EPS
     M = 0.5 * (M + M.T)
-    E *= (n + 2 * len(terms) + 2) * EPS
     _, neg_min, bound = _strictly_negative(-M, E)
     m_min = -neg_min  # smallest eigenvalue of M after the exact diagonal scaling
     total = sum(float(np.trace(z)) for z in Zp)
     proven = bool(z_ok and m_min - bound >= 0 and total > 0)  # M ⪰ 0 despite rounding
-    margin_bound = 0.0 if proven else max(0.0, -m_min + bound) / max(total, 1e-300)
+    # The margin bound needs λ_min of M itself (unscaled), less everything rounding allows.
+    eigs = np.linalg.eigvalsh(M)
+    unscaled_min = (
+        float(eigs[0]) - float(np.linalg.norm(E)) - 16 * n * EPS * float(np.max(np.abs(eigs)))
+    )
+    margin_bound = 0.0 if proven else max(0.0, -unscaled_min) / max(total, 1e-300)
     if proven:
         msg = (
-            "proven infeasible by a dual certificate checked in float64: Z_k ⪰ 0 and "
+            "proven infeasible by a dual certificate checked with error bounds: Z_k ⪰ 0 and "
             f"Σ (G_ijᵀ Z_k + Z_k G_ij) ⪰ 0 (smallest scaled eigenvalue {m_min:.3e} ≥ {bound:.1e})"
         )
     else:
         msg = (
-            "dual certificate checked in float64 bounds the best margin: no Q with trace 1 "
-            f"makes every LMI ⪯ −s I for s > {margin_bound:.3e}"
+            "the dual certificate, checked with error bounds, bounds the best margin: "
+            f"no Q with trace 1 makes every LMI ⪯ −s I for s > {margin_bound:.3e}"
         )
     return DualCertificate(proven, float(m_min), float(margin_bound), msg)

@@ -1,0 +1,133 @@
+"""Rigorous interval enclosures (mpmath's ``iv``) for data and certificates.
+
+Two uses:
+
+- bounds of fictitious parameters over the box (:mod:`lpvtool.cover`);
+- verification: the vertex matrices, the closed-loop terms G_ij = A_i − B_i K_j
+  and the LMI matrices F(Q) are enclosed in intervals, so that neither the
+  evaluation of the spec's expressions in float64 nor the subtraction
+  A_i − B_i K_j can flip a sign unnoticed.
+
+A private interval context at 170 bits is used, so no global mpmath setting
+changes.  Enclosures are rigorous at any precision; the precision only decides
+how tight they are.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import mpmath
+import numpy as np
+import sympy
+
+from .errors import ModelError
+
+__all__ = ["IV", "IV_OPS", "enclose", "enclose_matrix", "mid_rad", "to_interval"]
+
+#: A private interval context (170 bits ≈ 51 digits).
+IV = mpmath.iv.__class__()
+IV.prec = 170
+
+
+def to_interval(x: Any) -> Any:
+    """A float (or interval) as an interval; a float is exact."""
+    if isinstance(x, IV.mpf):
+        return x
+    return IV.mpf(float(x))
+
+
+def enclose(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:
+    """Enclose a sympy expression over a box of intervals (no eval, no sympify)."""
+    if expr in box:
+        return box[expr]
+    if expr.is_Integer or expr.is_Rational:
+        p, q = sympy.fraction(expr)
+        return IV.mpf(int(p)) / IV.mpf(int(q))
+    if expr.is_Float:
+        return IV.mpf(str(expr))
+    if expr == sympy.pi:
+        return IV.pi
+    if expr.is_Add:
+        total = IV.mpf(0)
+        for a in expr.args:
+            total = total + enclose(a, box)
+        return total
+    if expr.is_Mul:
+        prod = IV.mpf(1)
+        for a in expr.args:
+            prod = prod * enclose(a, box)
+        return prod
+    if expr.is_Pow:
+        base, exp = expr.args
+        b = enclose(base, box)
+        if exp.is_Integer:
+            return b ** int(exp)
+        if exp == sympy.Rational(1, 2):
+            return IV.sqrt(b)
+        if exp.is_number:
+            return IV.exp(enclose(exp, box) * IV.log(b))
+        raise ModelError(f"cannot bound {expr}: a symbolic exponent")
+    funcs: dict[Any, Callable[[Any], Any]] = {
+        sympy.sin: IV.sin,
+        sympy.cos: IV.cos,
+        sympy.tan: IV.tan,
+        sympy.exp: IV.exp,
+        sympy.log: IV.log,
+        sympy.Abs: abs,
+    }
+    for f, g in funcs.items():
+        if isinstance(expr, f):
+            return g(enclose(expr.args[0], box))
+    raise ModelError(f"cannot bound {expr} with interval arithmetic")
+
+
+def enclose_matrix(
+    matrix: sympy.MatrixBase, symbols: tuple[sympy.Symbol, ...], theta: np.ndarray
+) -> np.ndarray:
+    """Object array of intervals enclosing matrix(θ) at one point θ (floats, exact)."""
+    box = {s: IV.mpf(float(v)) for s, v in zip(symbols, theta, strict=True)}
+    rows, cols = matrix.shape
+    out = np.empty((rows, cols), dtype=object)
+    for i in range(rows):
+        for j in range(cols):
+            out[i, j] = enclose(matrix[i, j], box)
+    return out
+
+
+def mid_rad(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Float midpoints and rigorous float radii: |F_true − mid| ≤ rad entrywise."""
+    mid = np.empty(F.shape, dtype=float)
+    rad = np.empty(F.shape, dtype=float)
+    for idx, x in np.ndenumerate(F):
+        x = to_interval(x)
+        lo, hi = x.a, x.b
+        m = float(((lo + hi) / 2).a)  # any float will do: the radius is measured from it
+        if not np.isfinite(m):
+            mid[idx], rad[idx] = m, np.inf
+            continue
+        up = max(float((hi - m).b), float((m - lo).b))  # upper endpoints, as floats
+        mid[idx] = m
+        rad[idx] = float(np.nextafter(max(up, 0.0), np.inf))
+    return mid, rad
+
+
+class _IvOps:
+    """The primitives of :mod:`lpvtool.lmi.families` on object arrays of intervals."""
+
+    @staticmethod
+    def const(x: Any) -> Any:
+        arr = np.asarray(x, dtype=object)
+        return np.vectorize(to_interval, otypes=[object])(arr) if arr.size else arr
+
+    @staticmethod
+    def mm(a: Any, b: Any) -> Any:
+        return np.dot(a, b)
+
+    @staticmethod
+    def block(rows: Any) -> Any:
+        return np.block(rows)
+
+
+IV_OPS = _IvOps()

@@ -1,0 +1,74 @@
+"""Regression tests from the independent soundness review: no false 'certified'."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from lpvtool.cli import app
+
+# ẋ = ((2^53 + 2) − (2^53 + 1)) x = +x exactly; float64 forms A − BK as −1 or 0.
+CANCELLATION = """
+name: bk4
+parameters: {theta: [0, 1]}
+states: [x]
+inputs: [u1, u2, u3, u4]
+model:
+  A: [[9007199254740994]]
+  B: [[1, 1, 1, 1]]
+design:
+  method: gains
+  gains:
+    - [[1], [9007199254740994], [-1], [-1]]
+    - [[1], [9007199254740994], [-1], [-1]]
+"""
+
+# A = +1/2 exactly, but float64 evaluates the expression as −2.
+EXPRESSION = """
+name: trig
+constants: {s: "cos(17)**2 + sin(17)**2"}
+parameters: {theta: [0, 1]}
+states: [x]
+inputs: [u]
+model:
+  A: [["10**16*s - 10**16 + 1/2"]]
+  B: [[1]]
+design: {method: gains, gains: [[[0]], [[0]]]}
+"""
+
+# K(θ) = [1e6, 1e-9(θ − 0.55)] varies; the closed loop is +1 at θ = 0.55.
+NEARLY_EQUAL_GAINS = """
+name: keq
+parameters: {theta: [0, 1]}
+states: [x]
+inputs: [u1, u2]
+model:
+  A: [[1]]
+  B: [[0, "10**12*(theta - 11/20)"]]
+design:
+  method: gains
+  gains:
+    - [[1000000], [-5.5e-10]]
+    - [[1000000], [4.5e-10]]
+"""
+
+
+@pytest.mark.parametrize("text", [CANCELLATION, EXPRESSION, NEARLY_EQUAL_GAINS])
+@pytest.mark.parametrize("grid", ["11", "0"])
+def test_unstable_closed_loops_are_never_certified(tmp_path, text, grid):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    res = CliRunner().invoke(app, ["check", str(path), "--json", "--grid", grid])
+    assert res.exit_code in (1, 3), res.output
+    report = json.loads(res.stdout)
+    for t in report["tests"]:
+        if t["name"] in ("open_loop_qs", "closed_loop_qs", "lq_cost", "l2_gain", "central_point"):
+            assert t["status"] != "certified", (t["name"], t["message"])
+
+
+def test_nearly_equal_gains_get_pairwise_conditions(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(NEARLY_EQUAL_GAINS)
+    report = json.loads(CliRunner().invoke(app, ["check", str(path), "--json"]).stdout)
+    qs = next(t for t in report["tests"] if t["name"] == "closed_loop_qs")
+    assert qs["conditions"] == "pairwise"
