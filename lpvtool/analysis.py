@@ -82,7 +82,7 @@ class TestResult:
     status: str
     message: str
     hypotheses: tuple[Hypothesis, ...] = ()
-    coordinates: str = ""
+    coordinates: dict[str, object] = field(default_factory=dict)
     n_lmis: int = 0
     lmi: LmiResult | None = None
     gamma: float | None = None
@@ -170,11 +170,18 @@ def _midpoints(enclosure: dict[tuple[int, int], LoopData]) -> dict[tuple[int, in
     }
 
 
-def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> str:
-    names = ", ".join(model.parameter_names)
-    if choice.coordinates.kind == "beta":
-        return f"controller: α({names}) of eq. (8); plant: β (Remark 2.1.1)"
-    return f"controller and plant: α({names}) of eq. (8)"
+def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> dict[str, object]:
+    """Which parameters the controller is scheduled on, and the plant's exact coordinates."""
+    plant = {
+        "alpha": "α of eq. (8), the controller's own",
+        "beta": "β_i = α_i d_i / Σ α_j d_j (Remark 2.1.1), not the controller's α",
+        "none": "none: not multi-affine or rational multi-affine",
+    }[choice.coordinates.kind]
+    return {
+        "controller": list(model.parameter_names),
+        "controller_weights": "α(ξ) of eq. (8) over the box of these parameters",
+        "plant_exact": plant,
+    }
 
 
 def _status_of(result: LmiResult, proof: bool) -> str:
@@ -342,7 +349,7 @@ def _central_point(
             "not_applicable",
             f"the paper's central-point results need: {failed}",
             hyps,
-            "",
+            {},
             0,
             extra=extra,
         )
@@ -406,7 +413,7 @@ def _central_point(
         status,
         "; ".join(parts),
         hyps,
-        "",
+        {},
         1,
         lq,
         extra=extra,
