@@ -89,8 +89,8 @@ def lq_criterion(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = Non
     return lyapunov(ops, Q, d) + ops.const(Pi)
 
 
-def bounded_real(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
-    """Bounded-real block matrix of eq. (6) / Theorem 3.2 eq. (23), with g = γ²."""
+def _bounded_real_blocks(ops: _Ops, Q: Any, d: LoopData, w_weight: Any, z_weight: Any) -> Any:
+    """[[A Q + Q Aᵀ, B_w, Q Cᵀ], [B_wᵀ, −w I, D_wᵀ], [C Q, D_w, −z I]]."""
     A, Bw, C, Dw = (ops.const(x) for x in (d.A, d.Bw, d.C, d.Dw))
     nw = d.Bw.shape[1]
     nz = d.C.shape[0]
@@ -99,10 +99,15 @@ def bounded_real(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = Non
     return ops.block(
         [
             [AQ + AQ.T, Bw, CQ.T],
-            [Bw.T, ops.const(np.eye(nw)) * (-g), Dw.T],
-            [CQ, Dw, ops.const(-np.eye(nz))],
+            [Bw.T, ops.const(np.eye(nw)) * (-w_weight), Dw.T],
+            [CQ, Dw, ops.const(np.eye(nz)) * (-z_weight)],
         ]
     )
+
+
+def bounded_real(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
+    """Bounded-real block matrix of eq. (6) / Theorem 3.2 eq. (23), with g = γ²."""
+    return _bounded_real_blocks(ops, Q, d, g, 1.0)
 
 
 def bounded_real_symmetric(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
@@ -113,18 +118,7 @@ def bounded_real_symmetric(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g:
     equivalent.  It is what the solver sees (γ is O(1) where γ² may be 10³);
     certificates are verified on (23) itself with Q = Q̂/γ.
     """
-    A, Bw, C, Dw = (ops.const(x) for x in (d.A, d.Bw, d.C, d.Dw))
-    nw = d.Bw.shape[1]
-    nz = d.C.shape[0]
-    AQ = ops.mm(A, Q)
-    CQ = ops.mm(C, Q)
-    return ops.block(
-        [
-            [AQ + AQ.T, Bw, CQ.T],
-            [Bw.T, ops.const(np.eye(nw)) * (-g), Dw.T],
-            [CQ, Dw, ops.const(np.eye(nz)) * (-g)],
-        ]
-    )
+    return _bounded_real_blocks(ops, Q, d, g, g)
 
 
 FAMILIES: dict[str, Callable[..., Any]] = {
