@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import fnmatch
 import hashlib
+import importlib
 import json
 import os
 import re
@@ -48,6 +49,8 @@ from .errors import DesignError, LpvError, ModelError, SolverError, SpecError, U
 
 __all__ = [
     "BATCH_VERSION",
+    "NO_SCENARIOS",
+    "SIMULATION_UNAVAILABLE",
     "BatchOptions",
     "BatchResult",
     "FailureKind",
@@ -73,6 +76,7 @@ FailureKind = Literal["bad_input", "solver_failure", "internal", "timeout", "wor
 
 SPEC_SUFFIXES = (".yaml", ".yml")
 SIMULATION_UNAVAILABLE = "simulation not available in this version"
+NO_SCENARIOS = "no simulations: section; nothing to simulate"
 
 # Test-only hooks, read in the parent and sent with each task (so that they reach
 # pooled and Dask workers alike). Each holds comma-separated spec *file names*:
@@ -114,8 +118,10 @@ class BatchOptions:
         Points per axis of the validation grid (``--grid``; 0 turns it off).
     scale
         Rescale states and time before solving (``--no-scale`` sets False).
+    cover
+        Cover non-multi-affine terms with fictitious parameters (``--cover``).
     simulate
-        Also run the spec's scenarios with ``lpvtool.simulate.run_all_scenarios``.
+        Also run the spec's scenarios (``lpvtool.simulate``; see :func:`run_spec`).
     timeout
         Seconds one spec may run before its worker is stopped; None: no limit.
     """
@@ -124,6 +130,7 @@ class BatchOptions:
     solver: str = "clarabel"
     grid: int = 11
     scale: bool = True
+    cover: bool = False
     simulate: bool = False
     timeout: float | None = None
 
@@ -146,6 +153,7 @@ class BatchOptions:
             "solver": self.solver,
             "grid": self.grid,
             "scale": self.scale,
+            "cover": self.cover,
             "simulate": self.simulate,
         }
 
@@ -205,7 +213,7 @@ class SpecResult:
     error
         Why the outcome is ``error``; None otherwise.
     simulation
-        What ``run_all_scenarios`` returned, with ``--simulate``.
+        The simulation report, with ``--simulate`` (see :func:`run_spec`).
     notes
         Remarks that are not errors ("cached: …", "simulation not available …").
     cached
@@ -439,43 +447,46 @@ def _failure_of(exc: BaseException) -> SpecFailure:
 
 
 def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any], Any]:
-    """``lpvtool check PATH --json``, on the given bytes: the same steps in the same order."""
-    from .analysis import CheckOptions, run_check
-    from .design import design_gains
-    from .lmi.clarabel_solver import picos_solver_options
-    from .lmi.solve import SolverOptions
-    from .model import build_model
-    from .report import check_report
+    """``lpvtool check PATH --json``, on the given bytes: the same pipeline function."""
+    from .pipeline import check_spec, prepare
     from .spec import parse_spec
 
     spec = parse_spec(_spec_text(data, path), file=path)
-    model = build_model(spec)
-    picos_solver_options(options.solver)
-    gains = design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        spec.design,
-        vertex_labels=model.polytope.labels,
-    )
-    check_options = CheckOptions(
-        gamma=options.gamma if options.gamma is not None else spec.analysis.gamma,
-        Pi=spec.analysis.Pi,
-        solver=SolverOptions(solver=options.solver, scale=options.scale),
+    run = check_spec(
+        prepare(spec, path, cover=options.cover),
+        gamma=options.gamma,
+        solver=options.solver,
         grid=options.grid,
+        scale=options.scale,
     )
-    result = run_check(model, gains, check_options)
-    return check_report(model, gains, result, path), spec
+    return run.report, spec
 
 
-def _simulate(spec: Any) -> tuple[dict[str, Any] | None, str | None]:
-    """Run the scenarios if this version has ``lpvtool.simulate.run_all_scenarios``."""
+def _simulate(spec: Any, text: str, path: str) -> tuple[dict[str, Any] | None, str | None]:
+    """Run the spec's scenarios with what this version's ``lpvtool.simulate`` offers.
+
+    ``run_all_scenarios(spec)`` when it exists; otherwise ``run_simulations`` and
+    ``simulation_report``, exactly as ``lpvtool simulate SPEC --json`` calls them. A
+    spec without a ``simulations:`` section gets a note, not an error (``lpvtool
+    simulate`` alone would exit 2 on it; a batch folder may mix specs).
+    """
     try:
-        from .simulate import run_all_scenarios  # type: ignore[import-not-found, unused-ignore]
+        sim = importlib.import_module("lpvtool.simulate")
     except ImportError:
         return None, SIMULATION_UNAVAILABLE
     from .report import jsonable
 
-    return jsonable(run_all_scenarios(spec)), None
+    run_all = getattr(sim, "run_all_scenarios", None)
+    if run_all is not None:
+        return jsonable(run_all(spec)), None
+    run = getattr(sim, "run_simulations", None)
+    report = getattr(sim, "simulation_report", None)
+    if run is None or report is None:
+        return None, SIMULATION_UNAVAILABLE
+    parse = getattr(sim, "parse_scenarios", None)
+    if parse is not None and not parse(spec, text=text):
+        return None, NO_SCENARIOS
+    return jsonable(report(run(spec, text=text), path)), None
 
 
 def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
@@ -494,8 +505,12 @@ def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
     -------
     SpecResult
         The ``check`` report and its verdict, or an ``error`` outcome with the
-        message ``lpvtool check`` would print. With ``options.simulate``, a
-        failing simulation makes the outcome ``error`` but keeps the report.
+        message ``lpvtool check`` would print. With ``options.simulate``, the
+        scenarios run after the check: through ``lpvtool.simulate.run_all_scenarios(spec)``
+        when this version has it, else as ``lpvtool simulate SPEC --json`` runs them;
+        without that module the note "simulation not available in this version" is
+        added, and a spec without scenarios gets a note too. A failing simulation
+        makes the outcome ``error`` but keeps the check report.
     """
     start = time.perf_counter()
     sha = hashlib.sha256(data).hexdigest()
@@ -506,7 +521,7 @@ def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
     try:
         report, spec = _check(path, data, options)
         if options.simulate:
-            simulation, note = _simulate(spec)
+            simulation, note = _simulate(spec, _spec_text(data, path), path)
             if note:
                 notes.append(note)
     except Exception as exc:  # contained: reported as this spec's error
@@ -633,7 +648,13 @@ def _worker_main(conn: Any) -> None:
             return
         if task is None:
             return
-        index, job, options, hook = task
+        index, job, options, hook, cwd = task
+        try:
+            # Forked from the forkserver, a worker starts in the folder where that
+            # server started; run in the batch's own folder, as `lpvtool check` would.
+            os.chdir(cwd)
+        except OSError:
+            pass
         conn.send((index, _execute(job, options, hook)))
 
 
@@ -664,14 +685,14 @@ class _Slot:
     def send(self, index: int, job: SpecJob, options: BatchOptions, hook: str | None) -> None:
         self.index = index
         self.started = time.monotonic()
-        self.conn.send((index, job, options, hook))
+        self.conn.send((index, job, options, hook, os.getcwd()))
 
     def receive(self) -> SpecResult | None:
         """The result if one is waiting; None if the pipe is closed (the worker died)."""
         try:
             if self.conn.poll():
                 _, result = self.conn.recv()
-                return result  # type: ignore[no-any-return]
+                return result
         except (EOFError, OSError):
             pass
         return None
@@ -686,7 +707,7 @@ class _Slot:
             proc.kill()
         proc.join(5)
         self.conn.close()
-        return proc.exitcode  # type: ignore[no-any-return]
+        return proc.exitcode
 
     def close(self) -> None:
         """Ask an idle worker to exit, and make sure it does."""
@@ -729,14 +750,15 @@ def _run_local(
     timeout = options.timeout
     try:
         while pending or any(s.index is not None for s in slots):
-            for slot in [s for s in slots if s.index is None] + [None] * workers:
-                if not pending:
-                    break
-                if slot is None:
-                    if len(slots) >= workers:
-                        break
+            idle = [s for s in slots if s.index is None]
+            while pending:
+                if idle:
+                    slot = idle.pop()
+                elif len(slots) < workers:
                     slot = _Slot(ctx)
                     slots.append(slot)
+                else:
+                    break
                 i, job, hook = pending.popleft()
                 try:
                     slot.send(i, job, options, hook)
@@ -763,14 +785,18 @@ def _run_local(
                     slots.remove(slot)
                     elapsed = time.monotonic() - slot.started
                     failure = SpecFailure("worker_died", _died_message(code))
-                    done(index, SpecResult(job.path, job.sha256, "error", error=failure,
-                                           seconds=elapsed))
+                    done(
+                        index,
+                        SpecResult(job.path, job.sha256, "error", error=failure, seconds=elapsed),
+                    )
                 elif timeout is not None and time.monotonic() - slot.started >= timeout:
                     slot.stop()
                     slots.remove(slot)
                     failure = SpecFailure("timeout", _timeout_message(timeout))
-                    done(index, SpecResult(job.path, job.sha256, "error", error=failure,
-                                           seconds=timeout))
+                    done(
+                        index,
+                        SpecResult(job.path, job.sha256, "error", error=failure, seconds=timeout),
+                    )
     finally:
         for slot in slots:
             if slot.index is None:
@@ -798,7 +824,8 @@ def _run_dask(
             "pip install 'lpvtool[dask]'"
         ) from None
     try:
-        client = Client(address, set_as_default=False, timeout=30)
+        # Connect timeout: Dask's distributed.comm.timeouts.connect (30 s by default).
+        client = Client(address, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         raise UsageError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
     try:
@@ -824,8 +851,12 @@ def _run_dask(
                 first = min(t for _, t in in_flight.values())
                 wait_for = max(0.0, first + timeout - time.monotonic())
             try:
-                finished = set(dask_wait(list(in_flight), timeout=wait_for,
-                                         return_when="FIRST_COMPLETED").done)
+                with client.as_current():
+                    finished = set(
+                        dask_wait(
+                            list(in_flight), timeout=wait_for, return_when="FIRST_COMPLETED"
+                        ).done
+                    )
             except TimeoutError:
                 finished = set()
             now = time.monotonic()
@@ -842,8 +873,9 @@ def _run_dask(
                         f"timed out after {timeout:g} s; the Dask task was cancelled "
                         "(a task already running keeps its worker thread until it returns)",
                     )
-                    done(i, SpecResult(job.path, job.sha256, "error", error=failure,
-                                       seconds=timeout))
+                    done(
+                        i, SpecResult(job.path, job.sha256, "error", error=failure, seconds=timeout)
+                    )
         return limit
     finally:
         client.close()
@@ -851,7 +883,7 @@ def _run_dask(
 
 def _dask_result(future: Any, job: SpecJob, elapsed: float) -> SpecResult:
     try:
-        return future.result()  # type: ignore[no-any-return]
+        return future.result()
     except Exception as exc:  # infrastructure only: _execute contains every spec error
         name = type(exc).__name__
         if name == "KilledWorker":
@@ -904,6 +936,12 @@ def run_batch(
     ------
     UsageError
         If ``workers`` < 1, or Dask is requested but missing or unreachable.
+
+    Notes
+    -----
+    The local pool forks its workers from a multiprocessing forkserver (spawn
+    where there is none), so, as with any multiprocessing code, a script that
+    calls this must guard its entry point with ``if __name__ == "__main__":``.
     """
     if workers is not None and workers < 1:
         raise UsageError(f"-j must be at least 1, got {workers}")
@@ -1028,8 +1066,12 @@ def _test_case(test: dict[str, Any]) -> _Case:
         return _Case(name, seconds, out=out)
     if test.get("role") != "closed_loop":
         return _Case(
-            name, seconds, "skipped", status,
-            f"informational, not counted toward the verdict: {status}: {message}", out=out,
+            name,
+            seconds,
+            "skipped",
+            status,
+            f"informational, not counted toward the verdict: {status}: {message}",
+            out=out,
         )
     if status == "infeasible":
         return _Case(name, seconds, "failure", status, message, message, out)
@@ -1043,8 +1085,16 @@ def _cases(r: SpecResult) -> list[_Case]:
         cases.append(_Case("check", r.seconds, "error", e.kind, e.message, e.detail or e.message))
         return cases
     if r.error is not None:
-        cases.append(_Case("simulate", 0.0, "error", r.error.kind, r.error.message,
-                           r.error.detail or r.error.message))
+        cases.append(
+            _Case(
+                "simulate",
+                0.0,
+                "error",
+                r.error.kind,
+                r.error.message,
+                r.error.detail or r.error.message,
+            )
+        )
     elif r.simulation is not None:
         cases.append(_Case("simulate", 0.0, out=json.dumps(r.simulation, indent=1)[:20000]))
     elif SIMULATION_UNAVAILABLE in r.notes:
@@ -1122,7 +1172,10 @@ def junit_xml(results: Sequence[SpecResult], *, seconds: float | None = None) ->
             ET.SubElement(props, "property", name=key, value=value)
         for c in cases:
             case = ET.SubElement(
-                suite, "testcase", name=_xml_text(c.name), classname=_xml_text(r.spec),
+                suite,
+                "testcase",
+                name=_xml_text(c.name),
+                classname=_xml_text(r.spec),
                 time=_seconds(c.seconds),
             )
             if c.kind is not None:

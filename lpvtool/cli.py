@@ -10,7 +10,6 @@ import json
 import os
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -151,62 +150,19 @@ OutOpt = Annotated[
 ]
 
 
-@dataclass(frozen=True)
-class _Loaded:
-    """A spec, the model the controller and LMIs use, and the true plant if covered."""
-
-    path: str
-    spec: Any
-    model: Any
-    truth: Any = None
-
-
-def _load(spec: Path | None, *, cover: bool = False) -> _Loaded:
-    """Load SPEC; apply its declared scheduling variables, or --cover's automatic ones."""
-    from .analysis import TruePlant
-    from .cover import auto_cover, schedule_model
-    from .model import build_model
+def _load(spec: Path | None, *, cover: bool = False) -> Any:
+    """Find and load SPEC, then apply its scheduling variables or --cover's."""
+    from .pipeline import prepare
     from .spec import load_spec
 
     path = find_spec(spec)
-    s = load_spec(path)
-    plant = build_model(s)
-    if s.scheduling and cover:
-        raise UsageError(
-            f"{path} declares scheduling variables ({', '.join(s.scheduling)}); --cover would "
-            "add automatic ones on top, which is not supported: drop --cover or the "
-            "scheduling section"
-        )
-    if not (s.scheduling or cover):
-        return _Loaded(str(path), s, plant)
-    if s.scheduling:
-        model, covering = schedule_model(plant, s.scheduling, declared=True)
-    else:
-        model, covering = auto_cover(plant)
-    gains = s.design.gains
-    if gains is not None and len(gains) != model.polytope.n_vertices:
-        line, col = s.where("design.gains")
-        raise SpecError(
-            f"design.gains has {len(gains)} matrices, expected {model.polytope.n_vertices}: "
-            f"one K_i per vertex of the scheduling box ({', '.join(covering.coordinates)})",
-            file=str(path),
-            path="design.gains",
-            line=line,
-            column=col,
-        )
-    truth = TruePlant(plant, covering.schedule(plant.parameter_names), covering)
-    return _Loaded(str(path), s, model, truth)
+    return prepare(load_spec(path), str(path), cover=cover)
 
 
-def _design(s: Any, model: Any) -> Any:
-    from .design import design_gains
+def _design(loaded: Any) -> Any:
+    from .pipeline import design_for
 
-    return design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        s.design,
-        vertex_labels=model.polytope.labels,
-    )
+    return design_for(loaded)
 
 
 @app.command()
@@ -242,7 +198,7 @@ def design(
         from .report import design_report
 
         loaded = _load(spec, cover=cover)
-        gains = _design(loaded.spec, loaded.model)
+        gains = _design(loaded)
         _emit(
             design_report(loaded.model, gains, loaded.path),
             as_json=as_json,
@@ -277,29 +233,18 @@ def check(
     """Run every LMI test; exit 0 certified, 1 not certified, 3 inconclusive."""
 
     def body() -> int:
-        from .analysis import CheckOptions, run_check
-        from .lmi.solve import SolverOptions
+        from .lmi.clarabel_solver import picos_solver_options
+        from .pipeline import check_spec
         from .render import render_check
-        from .report import check_report
 
         if gamma is not None and not (np.isfinite(gamma) and gamma > 0):
             raise UsageError(f"--gamma must be a positive number, got {gamma}")
-        loaded = _load(spec, cover=cover)
-        s, model, path = loaded.spec, loaded.model, loaded.path
-        from .lmi.clarabel_solver import picos_solver_options
-
         picos_solver_options(solver)  # validates the name before any work
-        gains = _design(s, model)
-        options = CheckOptions(
-            gamma=gamma if gamma is not None else s.analysis.gamma,
-            Pi=s.analysis.Pi,
-            solver=SolverOptions(solver=solver, scale=not no_scale),
-            grid=grid,
+        run = check_spec(
+            _load(spec, cover=cover), gamma=gamma, solver=solver, grid=grid, scale=not no_scale
         )
-        result = run_check(model, gains, options, truth=loaded.truth)
-        report = check_report(model, gains, result, path)
-        _emit(report, as_json=as_json, output=output, render=render_check)
-        return VERDICT_EXIT[result.verdict]
+        _emit(run.report, as_json=as_json, output=output, render=render_check)
+        return VERDICT_EXIT[run.result.verdict]
 
     _run(body)
 
@@ -334,6 +279,16 @@ def schema() -> None:
     from .spec import SPEC_SCHEMA
 
     sys.stdout.write(json.dumps(SPEC_SCHEMA, indent=2) + "\n")
+
+
+def _register_extensions() -> None:
+    """Commands that live in their own modules."""
+    from .cli_batch import register as register_batch
+
+    register_batch(app)
+
+
+_register_extensions()
 
 
 def main() -> None:

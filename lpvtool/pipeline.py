@@ -1,0 +1,107 @@
+"""The main job as one pure function: spec → model (or its covering) → gains → check → report.
+
+``lpvtool check``, ``lpvtool design`` and ``lpvtool batch`` all go through here, so a
+batch report is exactly what the single command gives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .analysis import CheckOptions, CheckResult, TruePlant, run_check
+from .cover import auto_cover, schedule_model
+from .design import VertexGains, design_gains
+from .errors import SpecError, UsageError
+from .lmi.solve import SolverOptions
+from .model import LPVModel, build_model
+from .spec.types import Spec
+
+__all__ = ["CheckRun", "Prepared", "check_spec", "design_for", "prepare"]
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """The model the controller and LMIs use, and the true plant when it is a covering."""
+
+    spec: Spec
+    path: str
+    model: LPVModel
+    truth: TruePlant | None = None
+
+
+def prepare(spec: Spec, path: str, *, cover: bool = False) -> Prepared:
+    """Apply the spec's declared scheduling variables, or ``--cover``'s automatic ones."""
+    plant = build_model(spec)
+    if spec.scheduling and cover:
+        raise UsageError(
+            f"{path} declares scheduling variables ({', '.join(spec.scheduling)}); --cover "
+            "would add automatic ones on top, which is not supported: drop --cover or the "
+            "scheduling section"
+        )
+    if not (spec.scheduling or cover):
+        return Prepared(spec, path, plant)
+    if spec.scheduling:
+        model, covering = schedule_model(plant, spec.scheduling, declared=True)
+    else:
+        model, covering = auto_cover(plant)
+    gains = spec.design.gains
+    if gains is not None and len(gains) != model.polytope.n_vertices:
+        line, col = spec.where("design.gains")
+        raise SpecError(
+            f"design.gains has {len(gains)} matrices, expected {model.polytope.n_vertices}: "
+            f"one K_i per vertex of the scheduling box ({', '.join(covering.coordinates)})",
+            file=path,
+            path="design.gains",
+            line=line,
+            column=col,
+        )
+    truth = TruePlant(plant, covering.schedule(plant.parameter_names), covering)
+    return Prepared(spec, path, model, truth)
+
+
+def design_for(prepared: Prepared) -> VertexGains:
+    """The vertex gains K_i at the vertices of the scheduling box."""
+    m = prepared.model
+    return design_gains(
+        m.at_vertices("A"),
+        m.at_vertices("B"),
+        prepared.spec.design,
+        vertex_labels=m.polytope.labels,
+    )
+
+
+@dataclass(frozen=True)
+class CheckRun:
+    """Everything ``check`` produced: the gains, the result and the JSON-ready report."""
+
+    prepared: Prepared
+    gains: VertexGains
+    result: CheckResult
+    report: dict[str, Any]
+
+
+def check_spec(
+    prepared: Prepared,
+    *,
+    gamma: float | None = None,
+    solver: str = "clarabel",
+    grid: int = 11,
+    scale: bool = True,
+) -> CheckRun:
+    """Design and run every LMI test; ``gamma`` overrides ``analysis.gamma``."""
+    from .lmi.clarabel_solver import picos_solver_options
+    from .report import check_report
+
+    picos_solver_options(solver)  # validates the name before any work
+    gains = design_for(prepared)
+    spec = prepared.spec
+    options = CheckOptions(
+        gamma=gamma if gamma is not None else spec.analysis.gamma,
+        Pi=spec.analysis.Pi,
+        solver=SolverOptions(solver=solver, scale=scale),
+        grid=grid,
+    )
+    result = run_check(prepared.model, gains, options, truth=prepared.truth)
+    report = check_report(prepared.model, gains, result, prepared.path)
+    return CheckRun(prepared, gains, result, report)
