@@ -29,6 +29,7 @@ import ast
 import difflib
 import math
 import sys
+import warnings
 from collections.abc import Callable, Iterable, Mapping
 from fractions import Fraction
 from types import MappingProxyType
@@ -219,7 +220,12 @@ def parse_expression(
         raise ExpressionError("expected an expression, found an empty text", 1, text=text)
     _check_bracket_depth(text)
     try:
-        tree = ast.parse(source, mode="eval")
+        with warnings.catch_warnings():
+            # "2x" parses as 2 then x with a SyntaxWarning; the walker rejects it anyway.
+            warnings.simplefilter("error", SyntaxWarning)
+            tree = ast.parse(source, mode="eval")
+    except SyntaxWarning as exc:
+        raise ExpressionError(f"invalid syntax: {exc}", lead + 1, text=text) from None
     except SyntaxError as exc:
         offset = exc.offset if exc.offset and exc.offset > 0 else len(source) + 1
         column = lead + min(offset, len(source) + 1)
