@@ -101,7 +101,11 @@ def main() -> None:
             f"{label:28} {peer_name:16} {ours * 1e3:13.1f} {theirs * 1e3:10.1f} "
             f"{theirs / ours:8.2f}x"
         )
-    print("(lpvtool times include scaling and the float64 verification of the certificate)")
+    print("(lpvtool times include scaling and the verification of the certificate)")
+    print()
+    from bench_simulate import main as bench_simulate
+
+    bench_simulate()
 
 
 if __name__ == "__main__":

@@ -570,7 +570,7 @@ def _validate_on_grid(
     extra = dict(t.extra)
     status, message = t.status, t.message
     where = ", ".join(f"{k}={v:g}" for k, v in frozen.at.items())
-    if t.role == "closed_loop" and not frozen.stable:
+    if t.role == "closed_loop" and frozen.unstable:
         note = (
             f"the frozen closed loop A(θ) − B(θ)K(θ) is unstable at ({where}), max Re λ = "
             f"{frozen.max_real_part:.4g}: no LPV certificate can exist"
@@ -580,6 +580,11 @@ def _validate_on_grid(
         else:
             # frozen stability is necessary for QS, LQ and L2 bounds: not certifiable
             status, message = "infeasible", f"{message}; {note}"
+    elif t.role == "closed_loop" and not frozen.stable:
+        message += (
+            f"; the frozen closed loop is only marginally stable at ({where}): "
+            f"max Re λ = {frozen.max_real_part:.4g}, zero to within rounding"
+        )
     lmi = t.lmi
     if lmi is not None and lmi.Q is not None and t.status in ("certified", "vertex_only"):
         gamma = lmi.gamma if family == "brl" else None

@@ -284,8 +284,10 @@ def schema() -> None:
 def _register_extensions() -> None:
     """Commands that live in their own modules."""
     from .cli_batch import register as register_batch
+    from .cli_simulate import register as register_simulate
 
     register_batch(app)
+    register_simulate(app)
 
 
 _register_extensions()

@@ -196,11 +196,13 @@ class FrozenAnalysis:
     max_real_part: float
     at: dict[str, float]
     points: int
+    unstable: bool = False  # clearly: max Re λ above the tolerance, not just near 0
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {
             "stable": self.stable,
+            "unstable": self.unstable,
             "max_real_part": self.max_real_part,
             "at": self.at,
             "points": self.points,
@@ -213,8 +215,12 @@ def frozen_analysis(model: LPVModel, g: GridData) -> FrozenAnalysis:
     re = eig.real.max(axis=1)
     worst = int(np.argmax(re))
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}
-    scale = max(float(np.max(np.abs(eig))), 1e-300)
-    return FrozenAnalysis(bool(re[worst] < -1e-12 * scale), float(re[worst]), at, int(len(re)))
+    # Tolerance relative to each point's spectrum: a real part this close to 0 can be
+    # rounding, so it is neither called stable nor unstable (marginal).
+    tol = 1e-12 * np.max(np.abs(eig), axis=1)
+    stable = bool(np.all(re < -tol))
+    unstable = bool(np.any(re > tol))
+    return FrozenAnalysis(stable, float(re[worst]), at, int(len(re)), unstable)
 
 
 @dataclass(frozen=True)

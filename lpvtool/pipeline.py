@@ -104,4 +104,51 @@ def check_spec(
     )
     result = run_check(prepared.model, gains, options, truth=prepared.truth)
     report = check_report(prepared.model, gains, result, prepared.path)
+    augmented = _augmented_check(prepared, options)
+    if augmented is not None:
+        report["augmented"] = augmented
     return CheckRun(prepared, gains, result, report)
+
+
+def _augmented_check(prepared: Prepared, options: CheckOptions) -> dict[str, Any] | None:
+    """LPV control 3 (eqs. 35–36): certify the ε-augmented closed loop with the same tests.
+
+    Runs when the spec has a ``tracking3`` scenario; reported beside the main tests
+    with its own verdict, which does not change the main one (it is another controller).
+    """
+    from .augment import augmented_model
+    from .report import check_report
+
+    if "simulations" not in prepared.spec.raw:
+        return None
+    from .simulate import augmented_model_vertices, parse_scenarios
+
+    scenarios = [s for s in parse_scenarios(prepared.spec) if s.controller == "tracking3"]
+    if not scenarios:
+        return None
+    eps = scenarios[0].epsilon
+    R = prepared.spec.design.R if prepared.spec.design.method == "lqr" else None
+    model = augmented_model(prepared.model, eps)
+    design = augmented_model_vertices(prepared.model, eps, R=R)
+    truth = None
+    if prepared.truth is not None:
+        truth = TruePlant(
+            augmented_model(prepared.truth.model, eps),
+            prepared.truth.schedule,
+            prepared.truth.covering,
+        )
+    aug_options = CheckOptions(
+        gamma=options.gamma, Pi=None, solver=options.solver, grid=options.grid
+    )
+    result = run_check(model, design.gains, aug_options, truth=truth)
+    report = check_report(model, design.gains, result, prepared.path)
+    return {
+        "scenario": scenarios[0].name,
+        "epsilon": eps,
+        "design_notes": list(design.notes),
+        "counts_toward_verdict": False,
+        "tests": report["tests"],
+        "gains": report["gains"],
+        "verdict": result.verdict,
+        "summary": result.summary,
+    }

@@ -177,7 +177,13 @@ def render_check(report: dict[str, Any], console: Console) -> None:
     fr = report.get("frozen")
     if fr:
         where = _theta(fr["at"])
-        state = "stable" if fr["stable"] else "[bold red]UNSTABLE[/bold red]"
+        state = (
+            "stable"
+            if fr["stable"]
+            else "[bold red]UNSTABLE[/bold red]"
+            if fr.get("unstable")
+            else "[yellow]marginally stable[/yellow]"
+        )
         console.print(
             f"frozen θ on the grid ({fr['points']} points): A_cl(θ) is {state}; "
             f"worst max Re λ = {fr['max_real_part']:.4g} at ({where})",
