@@ -82,3 +82,12 @@ design: {method: lqr}
         model.evaluate("A", np.array([0.5, 0.0]))
     coords = common_coordinates(model, ("A",))
     assert coords.kind == "none"
+
+
+def test_public_api_is_exported():
+    import lpvtool
+
+    for name in lpvtool.__all__:
+        assert getattr(lpvtool, name) is not None
+    with pytest.raises(AttributeError):
+        lpvtool.no_such_name  # noqa: B018
