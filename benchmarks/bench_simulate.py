@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lpvtool.design import design_gains
+from lpvtool.design import design_at_vertices
 from lpvtool.model import build_model
 from lpvtool.simulate import parse_scenarios, simulate
 from lpvtool.spec import load_spec
@@ -54,12 +54,7 @@ def main() -> None:
 
     spec = load_spec(SPEC)
     model = build_model(spec)
-    gains = design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        spec.design,
-        vertex_labels=model.polytope.labels,
-    )
+    gains = design_at_vertices(model, spec.design)
     scenario = next(s for s in parse_scenarios(spec) if s.name == "regulation")
     scenario = dataclasses.replace(scenario, scheduling=("measured",))
     rtol, atol = scenario.solver.rtol, scenario.solver.atol

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lpvtool.analysis import closed_loop_data
-from lpvtool.design import design_gains
+from lpvtool.design import design_at_vertices
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for
 from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.model import build_model
@@ -41,12 +41,7 @@ def timeit(fn: Callable[[], object], repeat: int = 7) -> float:
 def main() -> None:
     spec = load_spec(ROOT / "specs" / "buck.yaml")
     model = build_model(spec)
-    gains = design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        spec.design,
-        vertex_labels=model.polytope.labels,
-    )
+    gains = design_at_vertices(model, spec.design)
     data = closed_loop_data(model, gains.K)
     terms = terms_for("all_pairs", 4)
     rows = []

@@ -19,6 +19,16 @@ from rich.console import Console
 from rich.text import Text
 
 from . import __version__
+from .cli_options import (
+    CoverOpt,
+    GammaOpt,
+    GridOpt,
+    JsonOpt,
+    NoScaleOpt,
+    OutOpt,
+    SolverOpt,
+    SpecArg,
+)
 from .errors import DesignError, LpvError, ModelError, SolverError, SpecError, UsageError
 
 __all__ = ["app", "main"]
@@ -129,27 +139,6 @@ def _emit(
         render(report, out)
 
 
-SpecArg = Annotated[
-    Path | None,
-    typer.Argument(
-        help="Plant spec (YAML). Default: lpvtool.yaml here, or the folder's only *.yaml.",
-        show_default=False,
-    ),
-]
-JsonOpt = Annotated[bool, typer.Option("--json", help="Print only JSON on stdout.")]
-CoverOpt = Annotated[
-    bool,
-    typer.Option(
-        "--cover",
-        help="Introduce fictitious parameters for the non-multi-affine terms (lpvtool cover).",
-    ),
-]
-OutOpt = Annotated[
-    Path | None,
-    typer.Option("-o", "--output", help="Also write the JSON report to FILE, atomically."),
-]
-
-
 def _load(spec: Path | None, *, cover: bool = False) -> Any:
     """Find and load SPEC, then apply its scheduling variables or --cover's."""
     from .pipeline import prepare
@@ -213,20 +202,11 @@ def design(
 @app.command()
 def check(
     spec: SpecArg = None,
-    gamma: Annotated[
-        float | None, typer.Option("--gamma", help="L2 bound γ to test (overrides analysis.gamma).")
-    ] = None,
-    solver: Annotated[
-        str, typer.Option("--solver", help="PICOS solver: clarabel (default), cvxopt, …")
-    ] = "clarabel",
-    grid: Annotated[
-        int,
-        typer.Option("--grid", min=0, help="Points per axis of the validation grid (0: off)."),
-    ] = 11,
+    gamma: GammaOpt = None,
+    solver: SolverOpt = "clarabel",
+    grid: GridOpt = 11,
     cover: CoverOpt = False,
-    no_scale: Annotated[
-        bool, typer.Option("--no-scale", help="Do not rescale states and time before solving.")
-    ] = False,
+    no_scale: NoScaleOpt = False,
     as_json: JsonOpt = False,
     output: OutOpt = None,
 ) -> None:

@@ -21,6 +21,7 @@ from typing import Annotated, Any
 import typer
 
 from .batch import BatchResult, SpecResult
+from .cli_options import CoverOpt, GammaOpt, GridOpt, NoScaleOpt, SolverOpt
 
 __all__ = ["EXIT_PRECEDENCE", "batch", "register", "spec_exit_code", "worst_exit_code"]
 
@@ -168,26 +169,11 @@ def batch(
         Path | None,
         typer.Option("--cache", help="Reuse reports of unchanged specs kept in DIR."),
     ] = None,
-    gamma: Annotated[
-        float | None, typer.Option("--gamma", help="L2 bound γ to test (overrides analysis.gamma).")
-    ] = None,
-    solver: Annotated[
-        str, typer.Option("--solver", help="PICOS solver: clarabel (default), cvxopt, …")
-    ] = "clarabel",
-    grid: Annotated[
-        int,
-        typer.Option("--grid", min=0, help="Points per axis of the validation grid (0: off)."),
-    ] = 11,
-    cover: Annotated[
-        bool,
-        typer.Option(
-            "--cover",
-            help="Introduce fictitious parameters for the non-multi-affine terms (lpvtool cover).",
-        ),
-    ] = False,
-    no_scale: Annotated[
-        bool, typer.Option("--no-scale", help="Do not rescale states and time before solving.")
-    ] = False,
+    gamma: GammaOpt = None,
+    solver: SolverOpt = "clarabel",
+    grid: GridOpt = 11,
+    cover: CoverOpt = False,
+    no_scale: NoScaleOpt = False,
 ) -> None:
     """Design and check every spec under PATH...; exit with the worst result (2 > 3 > 1 > 0)."""
     from . import cli

@@ -35,7 +35,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -51,6 +51,7 @@ __all__ = [
     "GainResult",
     "VertexGains",
     "closed_loop_poles",
+    "design_at_vertices",
     "design_gains",
     "lqr_gain",
     "place_gain",
@@ -900,6 +901,16 @@ def _given_gain(
 
 # ---------------------------------------------------------------------------
 # all vertices
+
+
+def design_at_vertices(model: Any, design: DesignSpec) -> VertexGains:
+    """:func:`design_gains` on an LPV model's vertex matrices (A_i, B_i), with its labels."""
+    return design_gains(
+        model.at_vertices("A"),
+        model.at_vertices("B"),
+        design,
+        vertex_labels=model.polytope.labels,
+    )
 
 
 def design_gains(

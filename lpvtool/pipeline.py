@@ -11,7 +11,7 @@ from typing import Any
 
 from .analysis import CheckOptions, CheckResult, TruePlant, run_check
 from .cover import auto_cover, schedule_model
-from .design import VertexGains, design_gains
+from .design import VertexGains, design_at_vertices
 from .errors import SpecError, UsageError
 from .lmi.solve import SolverOptions
 from .model import LPVModel, build_model
@@ -63,12 +63,7 @@ def prepare(spec: Spec, path: str, *, cover: bool = False) -> Prepared:
 def design_for(prepared: Prepared) -> VertexGains:
     """The vertex gains K_i at the vertices of the scheduling box."""
     m = prepared.model
-    return design_gains(
-        m.at_vertices("A"),
-        m.at_vertices("B"),
-        prepared.spec.design,
-        vertex_labels=m.polytope.labels,
-    )
+    return design_at_vertices(m, prepared.spec.design)
 
 
 @dataclass(frozen=True)

@@ -58,7 +58,7 @@ import sympy
 import yaml
 from yaml.nodes import MappingNode, Node, SequenceNode
 
-from .design import DesignOptions, GainResult, VertexGains, design_gains, lqr_gain
+from .design import DesignOptions, GainResult, VertexGains, design_at_vertices, lqr_gain
 from .errors import DesignError, SpecError
 from .model import LPVModel, build_model
 from .polytope import BOX_TOLERANCE
@@ -2196,12 +2196,7 @@ def simulate(
     """
     model = model if model is not None else build_model(spec)
     if gains is None:
-        gains = design_gains(
-            model.at_vertices("A"),
-            model.at_vertices("B"),
-            spec.design,
-            vertex_labels=model.polytope.labels,
-        )
+        gains = design_at_vertices(model, spec.design)
     if scenario.controller == "tracking1" and any(g.P is None for g in gains.gains):
         line, column = spec.where(f"simulations.{scenario.name}.controller")
         raise SpecError(
@@ -2300,12 +2295,7 @@ def run_simulations(
     else:
         chosen = list(scenarios)
     model = build_model(spec)
-    gains = design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        spec.design,
-        vertex_labels=model.polytope.labels,
-    )
+    gains = design_at_vertices(model, spec.design)
     results = []
     for sc in chosen:
         cb = None

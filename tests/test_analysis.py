@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lpvtool.analysis import CheckOptions, closed_loop_data, run_check
-from lpvtool.design import design_gains
+from lpvtool.design import design_at_vertices
 from lpvtool.lmi import LoopData, SolverOptions, choose_conditions, solve_lmi, terms_for
 from lpvtool.model import build_model
 from lpvtool.spec import load_spec, parse_spec
@@ -13,12 +13,7 @@ from lpvtool.spec import load_spec, parse_spec
 def _setup(path_or_text, *, text=False):
     spec = parse_spec(path_or_text, file="t.yaml") if text else load_spec(path_or_text)
     model = build_model(spec)
-    gains = design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        spec.design,
-        vertex_labels=model.polytope.labels,
-    )
+    gains = design_at_vertices(model, spec.design)
     return spec, model, gains
 
 

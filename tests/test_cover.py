@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 from lpvtool.analysis import CheckOptions, TruePlant, run_check
 from lpvtool.cli import app
 from lpvtool.cover import auto_cover, interval_bounds, nonmultiaffine_factors, schedule_model
-from lpvtool.design import design_gains
+from lpvtool.design import design_at_vertices
 from lpvtool.errors import ModelError
 from lpvtool.model import build_model
 from lpvtool.polytope import Polytope
@@ -96,12 +96,7 @@ def _run(path, *, cover=False, gamma=None):
             else auto_cover(plant)
         )
         truth = TruePlant(plant, cov.schedule(plant.parameter_names), cov)
-    gains = design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        spec.design,
-        vertex_labels=model.polytope.labels,
-    )
+    gains = design_at_vertices(model, spec.design)
     res = run_check(model, gains, CheckOptions(gamma=gamma), truth=truth)
     return {t.name: t for t in res.tests}, res
 

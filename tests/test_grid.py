@@ -5,7 +5,7 @@ import pytest
 
 import lpvtool.analysis as analysis
 from lpvtool.analysis import CheckOptions, run_check
-from lpvtool.design import design_gains
+from lpvtool.design import design_at_vertices
 from lpvtool.grid import check_on_grid, frozen_analysis, grid_data, theta_grid
 from lpvtool.lmi.conditions import ConditionChoice
 from lpvtool.model import build_model
@@ -14,12 +14,7 @@ from lpvtool.spec import load_spec, parse_spec
 
 def _setup(spec):
     model = build_model(spec)
-    gains = design_gains(
-        model.at_vertices("A"),
-        model.at_vertices("B"),
-        spec.design,
-        vertex_labels=model.polytope.labels,
-    )
+    gains = design_at_vertices(model, spec.design)
     return model, gains
 
 

@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 
 from lpvtool.analysis import CheckOptions, CheckResult, closed_loop_data, run_check
 from lpvtool.analysis import TestResult as CheckTest
-from lpvtool.design import design_gains
+from lpvtool.design import design_at_vertices
 from lpvtool.lmi.conditions import terms_for
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.solve import LmiResult, SolverOptions, solve_lmi
@@ -61,10 +61,7 @@ class SpecCase:
 def spec_case(name: str) -> SpecCase:
     s = load_spec(SPECS / f"{name}.yaml")
     model = build_model(s)
-    gains = design_gains(
-        model.at_vertices("A"), model.at_vertices("B"), s.design,
-        vertex_labels=model.polytope.labels,
-    )
+    gains = design_at_vertices(model, s.design)
     return SpecCase(model, gains, closed_loop_data(model, gains.K), model.polytope.n_vertices)
 
 
@@ -104,8 +101,14 @@ def random_data(seed: int) -> tuple[dict[tuple[int, int], LoopData], int, dict[s
     return peer.random_case(seed, LoopData)
 
 
-def compare(data: dict[tuple[int, int], LoopData], n_vertices: int, kind: str,
-            info: dict[str, Any], *, gamma: bool = True) -> Compared:
+def compare(
+    data: dict[tuple[int, int], LoopData],
+    n_vertices: int,
+    kind: str,
+    info: dict[str, Any],
+    *,
+    gamma: bool = True,
+) -> Compared:
     terms = terms_for(kind, n_vertices)
     qs = solve_lmi("lyapunov", terms, data, options=OPTS)
     pq = peer.peer_qs(terms, data)
@@ -354,7 +357,9 @@ def test_random_certificates_are_sound(seed: int) -> None:
 
 
 @settings(
-    max_examples=6, deadline=None, derandomize=True,
+    max_examples=6,
+    deadline=None,
+    derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
 )
 @given(seed=st.integers(min_value=1_000, max_value=2**31 - 1), kind=st.sampled_from(KINDS))

@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 
 from lpvtool.cli import app
 from lpvtool.cli_simulate import register
-from lpvtool.design import design_gains
+from lpvtool.design import design_at_vertices
 from lpvtool.errors import SpecError
 from lpvtool.model import build_model
 from lpvtool.simulate import (
@@ -281,10 +281,7 @@ def test_analytic_jacobian_and_output_law(kind: str) -> None:
     )
     sc = found["s"]
     model = build_model(spec)
-    gains = design_gains(
-        model.at_vertices("A"), model.at_vertices("B"), spec.design,
-        vertex_labels=model.polytope.labels,
-    )  # fmt: skip
+    gains = design_at_vertices(model, spec.design)  # fmt: skip
     mode = sc.scheduling[0]
     system = _assemble(model, gains, spec.design, sc, mode)
     dyn = _Dynamics(model, system, sc, mode, _plant_functions(model))
