@@ -2209,6 +2209,13 @@ def simulate(
         )
     plant_fns = _plant_functions(model)
     notes = _controller_notes(model, gains, spec.design, scenario)
+    if spec.scheduling:
+        notes.append(
+            "the spec's scheduling variables ("
+            + ", ".join(spec.scheduling)
+            + ") are not used by simulate yet: the controller interpolates over the spec's "
+            "parameters θ, not over the covering that check certifies"
+        )
     runs = []
     k = len(scenario.scheduling)
     for i, mode in enumerate(scenario.scheduling):
