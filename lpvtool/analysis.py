@@ -35,8 +35,9 @@ from .grid import (
     grid_data,
 )
 from .lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
-from .lmi.families import Family, LoopData
+from .lmi.families import Family, LoopData, lq_criterion
 from .lmi.solve import LmiResult, SolverOptions, solve_lmi
+from .lmi.verify import verify_certificate
 from .model import LPVModel, common_coordinates
 
 __all__ = [
@@ -207,21 +208,64 @@ def _implied_by_lyapunov(
     data: dict[tuple[int, int], LoopData],
     options: CheckOptions,
     enclosure: dict[tuple[int, int], LoopData] | None,
+    *,
+    family: str = "brl",
+    fixed_gamma: bool = False,
+    Pi: np.ndarray | None = None,
 ) -> LmiResult:
-    """Settle an unresolved (22)/(23) problem by its necessary part.
+    """Settle a (22)/(23) result that is not certified through the Lyapunov test (11).
 
-    The (1,1) block of (23) is the Lyapunov inequality of the same terms, and
-    (22) with Π ≻ 0 implies it too; if that is infeasible, so is the test.
+    - (22) with Π ≻ 0 and (23) both contain (11) for the same terms: if (11) is
+      proven infeasible, so is the test.
+    - (22) is feasible exactly when (11) is (scale Q up), and some γ satisfies (23)
+      exactly when (11) holds (scale Q down).  So a solver's "infeasible" for (22)
+      or for γ_min is not trusted when (11) is certified: (22) is then certified by
+      scaling the certificate of (11), and γ_min becomes inconclusive.
     """
-    if res.status != "inconclusive":
+    if res.status == "certified":
         return res
     qs = solve_lmi("lyapunov", terms, data, options=options.solver, enclosure=enclosure)
-    if qs.status != "infeasible":
+    if qs.status == "infeasible":
+        return LmiResult(
+            "infeasible",
+            "the Lyapunov inequality of the same terms, which this test implies, is "
+            f"infeasible ({qs.message}); the solver on this test said: {res.message}",
+            claim=res.claim,
+            dual=qs.dual,
+        )
+    if res.status != "infeasible" or fixed_gamma:
         return res
+    if (
+        family == "lq"
+        and qs.status == "certified"
+        and qs.Q is not None
+        and qs.verification is not None
+        and Pi is not None
+    ):
+        margin = -qs.verification.worst_eigenvalue
+        scale = 2.0 * float(np.linalg.eigvalsh(Pi)[-1]) / margin if margin > 0 else 0.0
+        if scale > 0:
+            Q = max(scale, 1.0) * qs.Q
+            check = verify_certificate(
+                lq_criterion, Q, terms, enclosure if enclosure is not None else data, Pi=Pi
+            )
+            if check.verified:
+                return LmiResult(
+                    "certified",
+                    f"{check.message}, with Q = {max(scale, 1.0):.3g}·Q of (11): (22) holds "
+                    "whenever (11) does (the solver's own attempt was not certified)",
+                    Q=Q,
+                    claim=res.claim,
+                    verification=check,
+                )
+    if qs.status == "certified":
+        why = "is certified, and it implies that this test is feasible: the solver failed here"
+    else:
+        why = f"is not settled either ({qs.status}), and this test is feasible exactly when it is"
     return LmiResult(
-        "infeasible",
-        "the Lyapunov inequality of the same terms, which this test implies, is "
-        f"infeasible ({qs.message}); the solver on this test said: {res.message}",
+        "inconclusive",
+        f"the solver reported no solution ({res.message}), but the Lyapunov inequality "
+        f"(11) of the same terms {why}",
         claim=res.claim,
     )
 
@@ -260,7 +304,7 @@ def _lmi_test(
     if family != "brl":
         res = solve_lmi(family, terms, Pi=Pi if family == "lq" else None, **common)  # type: ignore[arg-type]
         if family == "lq":
-            res = _implied_by_lyapunov(res, terms, data, options, enclosure)
+            res = _implied_by_lyapunov(res, terms, data, options, enclosure, family="lq", Pi=Pi)
         return TestResult(
             name,
             theorem,
@@ -278,7 +322,7 @@ def _lmi_test(
     gmin = _implied_by_lyapunov(gmin, terms, data, options, enclosure)
     if options.gamma is not None:
         res = solve_lmi("brl", terms, gamma=options.gamma, **common)  # type: ignore[arg-type]
-        res = _implied_by_lyapunov(res, terms, data, options, enclosure)
+        res = _implied_by_lyapunov(res, terms, data, options, enclosure, fixed_gamma=True)
         msg = f"at γ = {options.gamma:g}: {res.message}"
         if gmin.status == "certified" and gmin.gamma is not None:
             msg += f"; smallest certified γ = {gmin.gamma:.6g}"
@@ -364,7 +408,7 @@ def _central_point(
     center_data = {(0, 0): LoopData(A_s, mats["B"][0], C_s, mats["D"][0])}
     center_enc = {(0, 0): LoopData(A_s_iv, encB[0], C_s_iv, encD[0])}
     lq = solve_lmi("lq", one, center_data, Pi=N * Pi, options=options.solver, enclosure=center_enc)
-    lq = _implied_by_lyapunov(lq, one, center_data, options, center_enc)
+    lq = _implied_by_lyapunov(lq, one, center_data, options, center_enc, family="lq", Pi=N * Pi)
     extra["eq_24"] = {"status": lq.status, "message": lq.message}
     parts.append(f"eq. (24): {lq.status}")
     statuses = [status, lq.status]
@@ -393,7 +437,9 @@ def _central_point(
             options=options.solver,
             enclosure=center_iv,
         )
-        l2 = _implied_by_lyapunov(l2, one, center, options, center_iv)
+        l2 = _implied_by_lyapunov(
+            l2, one, center, options, center_iv, fixed_gamma=options.gamma is not None
+        )
         extra["eq_25"] = {"status": l2.status, "gamma": l2.gamma, "message": l2.message}
         parts.append(f"eq. (25): {l2.status}" + (f", γ = {l2.gamma:.4g}" if l2.gamma else ""))
         statuses.append(l2.status)

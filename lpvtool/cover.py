@@ -124,8 +124,8 @@ def interval_bounds(
     }
     used = [s for s in symbols if s in expr.free_symbols]
     ranges = ", ".join(
-        f"{s} ∈ [{polytope.lower[list(symbols).index(s)]:g}, "
-        f"{polytope.upper[list(symbols).index(s)]:g}]"
+        f"{s} ∈ [{polytope.lower[list(symbols).index(s)]:.12g}, "
+        f"{polytope.upper[list(symbols).index(s)]:.12g}]"
         for s in used
     )
     try:

@@ -211,13 +211,22 @@ class FrozenAnalysis:
 
 def frozen_analysis(model: LPVModel, g: GridData) -> FrozenAnalysis:
     """Worst real part of the eigenvalues of the frozen closed loop over the grid."""
-    eig = np.linalg.eigvals(g.A)
+    eig, V = np.linalg.eig(g.A)
     re = eig.real.max(axis=1)
     worst = int(np.argmax(re))
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}
-    # Tolerance relative to each point's spectrum: a real part this close to 0 can be
-    # rounding, so it is neither called stable nor unstable (marginal).
-    tol = 1e-12 * np.max(np.abs(eig), axis=1)
+    # The computed eigenvalues are exact for A + ΔA with ‖ΔA‖ ≤ 16 n ε ‖A‖ (backward
+    # error).  They are then within the smaller of Bauer–Fike's κ(V)‖ΔA‖ and Elsner's
+    # (2‖A‖)^(1−1/n) ‖ΔA‖^(1/n) (which also holds for defective A) of the true ones.
+    # Within that band a real part is neither called stable nor unstable (marginal).
+    n = g.A.shape[1]
+    norm = np.linalg.norm(g.A, 2, axis=(1, 2))
+    delta = 16 * n * EPS * norm
+    with np.errstate(all="ignore"):
+        kappa = np.linalg.cond(V)
+    kappa = np.where(np.isfinite(kappa), kappa, np.inf)
+    elsner = (2 * norm) ** (1 - 1 / n) * delta ** (1 / n)
+    tol = np.minimum(kappa * delta, elsner)
     stable = bool(np.all(re < -tol))
     unstable = bool(np.any(re > tol))
     return FrozenAnalysis(stable, float(re[worst]), at, int(len(re)), unstable)

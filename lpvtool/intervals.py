@@ -46,9 +46,12 @@ def enclose(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:
         p, q = sympy.fraction(expr)
         return IV.mpf(int(p)) / IV.mpf(int(q))
     if expr.is_Float:
-        return IV.mpf(str(expr))
+        p, q = sympy.Rational(expr).as_numer_denom()  # the Float's exact binary value
+        return IV.mpf(int(p)) / IV.mpf(int(q))
     if expr == sympy.pi:
         return IV.pi
+    if expr == sympy.E:
+        return IV.e
     if expr.is_Add:
         total = IV.mpf(0)
         for a in expr.args:

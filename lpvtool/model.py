@@ -52,6 +52,7 @@ class Dependence:
     denominator: sympy.Expr = sympy.Integer(1)
     denominator_at_vertices: tuple[float, ...] = ()
     reason: str | None = None
+    exact_sign: int = 1  # sign of d at every vertex, decided in exact arithmetic (0: mixed)
 
     @property
     def is_rational(self) -> bool:
@@ -60,17 +61,8 @@ class Dependence:
 
     @property
     def denominator_sign(self) -> int:
-        """+1 or −1 when d has one strict sign at every vertex, else 0."""
-        d = np.asarray(self.denominator_at_vertices, dtype=float)
-        if d.size == 0:
-            return 1
-        scale = float(np.max(np.abs(d))) if d.size else 1.0
-        tol = 1e-12 * max(scale, 1e-300)
-        if np.all(d > tol):
-            return 1
-        if np.all(d < -tol):
-            return -1
-        return 0
+        """+1 or −1 when d has one strict sign at every vertex (exactly), else 0."""
+        return self.exact_sign
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -155,9 +147,16 @@ def classify_entries(
                 reason=f"{e} · ({d}) = {n_e} is not multi-affine, so no single "
                 "multi-affine denominator works (Remark 2.1.1)",
             )
-    f = sympy.lambdify(list(symbols), d, modules="numpy")
-    at_vertices = tuple(float(f(*v)) for v in vertices)
-    return Dependence("rational_multi_affine", names, d, at_vertices)
+    # The sign of d decides whether Remark 2.1.1 applies, so it is decided exactly:
+    # the vertices are floats, so d(θ_i) is a rational number, computed as such.
+    exact = [
+        d.xreplace({s: sympy.Rational(float(v)) for s, v in zip(symbols, vert, strict=True)})
+        for vert in vertices
+    ]
+    signs = [int(sympy.sign(e)) for e in exact]
+    sign = 1 if all(x > 0 for x in signs) else -1 if all(x < 0 for x in signs) else 0
+    at_vertices = tuple(float(e) for e in exact)
+    return Dependence("rational_multi_affine", names, d, at_vertices, exact_sign=sign)
 
 
 def classify_matrix(

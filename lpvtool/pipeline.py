@@ -137,10 +137,24 @@ def _augmented_check(prepared: Prepared, options: CheckOptions) -> dict[str, Any
     )
     result = run_check(model, design.gains, aug_options, truth=truth)
     report = check_report(model, design.gains, result, prepared.path)
+    notes = list(design.notes)
+    if not scenarios[0].epsilon_in_plant:
+        notes.append(
+            f"scenario {scenarios[0].name} sets epsilon_in_plant: false, so it simulates "
+            "another loop than this one: the certified loop is eq. (35) with its εx_o term"
+        )
+    others = sorted({s.epsilon for s in scenarios} - {eps})
+    if others:
+        notes.append(f"certified for ε = {eps:g} only; other tracking3 scenarios use {others}")
+    if prepared.truth is not None:
+        notes.append(
+            "certified with the controller scheduled on the covering "
+            f"({', '.join(prepared.truth.covering.coordinates)}); simulate schedules on θ"
+        )
     return {
         "scenario": scenarios[0].name,
         "epsilon": eps,
-        "design_notes": list(design.notes),
+        "design_notes": notes,
         "counts_toward_verdict": False,
         "tests": report["tests"],
         "gains": report["gains"],

@@ -93,7 +93,7 @@ def render_cover(report: dict[str, Any], console: Console) -> None:
     for f in cov["fictitious_parameters"]:
         t.add_row(
             f["name"],
-            f["expression"],
+            Text(f["expression"]),
             f"{f['min']:.10g}",
             f"{f['max']:.10g}",
             "declared" if f["declared"] else "automatic",
@@ -110,7 +110,7 @@ def render_cover(report: dict[str, Any], console: Console) -> None:
     m.add_column("matrix")
     m.add_column("entries")
     for name, rows in report["matrices"].items():
-        m.add_row(name, "\n".join("[" + ", ".join(r) + "]" for r in rows))
+        m.add_row(name, Text("\n".join("[" + ", ".join(r) + "]" for r in rows)))
     console.print(m)
     render_vertices(report, console)
 

@@ -211,12 +211,15 @@ def test_vertices_buck() -> None:
     assert [v["index"] for v in report["vertices"]] == [1, 2, 3, 4]
     thetas = [v["theta"] for v in report["vertices"]]
     # eq. (8): θ_1 = E varies fastest; vertex 1 is the all-lower corner.
+    # 0.1 is not a binary float: the box is rounded outward, so R's lower bound is the
+    # float just below 1/10 (the certified box contains the declared one).
     assert thetas == [
-        {"E": 0, "R": 0.1},
-        {"E": 40, "R": 0.1},
+        {"E": 0, "R": pytest.approx(0.1, abs=1e-16)},
+        {"E": 40, "R": pytest.approx(0.1, abs=1e-16)},
         {"E": 0, "R": 3},
         {"E": 40, "R": 3},
     ]
+    assert thetas[0]["R"] <= 0.1
     dep_a = report["dependence"]["A"]
     assert dep_a["kind"] == "rational_multi_affine"
     assert dep_a["denominator"] == "R"

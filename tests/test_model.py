@@ -40,7 +40,7 @@ def test_buck_dependence_and_denominator_signs():
     dep = model.dependence
     assert dep["A"].kind == "rational_multi_affine"
     assert str(dep["A"].denominator) == "R"
-    assert dep["A"].denominator_at_vertices == (0.1, 0.1, 3.0, 3.0)
+    assert dep["A"].denominator_at_vertices == pytest.approx((0.1, 0.1, 3.0, 3.0), abs=1e-16)
     assert dep["A"].denominator_sign == 1
     assert dep["B"].kind == "affine"
     assert dep["C"].kind == "constant"

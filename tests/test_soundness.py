@@ -72,3 +72,49 @@ def test_nearly_equal_gains_get_pairwise_conditions(tmp_path):
     report = json.loads(CliRunner().invoke(app, ["check", str(path), "--json"]).stdout)
     qs = next(t for t in report["tests"] if t["name"] == "closed_loop_qs")
     assert qs["conditions"] == "pairwise"
+
+
+# -- second review -------------------------------------------------------------------
+
+DATA = "tests/data/soundness/"
+
+
+def _check(path, *extra):
+    res = CliRunner().invoke(app, ["check", path, "--json", *extra])
+    return res.exit_code, (json.loads(res.stdout) if res.stdout.strip() else None), res
+
+
+@pytest.mark.parametrize("grid", ["11", "0"])
+def test_denominator_sign_is_decided_exactly(grid):
+    """d is −1e-28 at one vertex (float64 says +2.8e-17): a pole inside the box."""
+    code, report, _ = _check(DATA + "pole_inside.yaml", "--grid", grid)
+    assert code != 0
+    assert report["dependence"]["A"]["denominator_sign"] == "changes sign"
+    assert all(t["status"] != "certified" for t in report["tests"])
+
+
+def test_a_pole_at_a_declared_endpoint_is_not_missed():
+    """R ∈ [0, 1/3] with log(1/3 − R): the float box is rounded outward, so it is caught."""
+    res = CliRunner().invoke(app, ["check", DATA + "logpole.yaml", "--grid", "0"])
+    assert res.exit_code == 2
+    assert "log(1/3 - R)" in res.output
+
+
+def test_no_false_infeasible_on_a_stiff_stable_plant():
+    """ẋ = −(1 + r)x, r ∈ [0, 1e12] is proven by Q = 1; never call it infeasible."""
+    code, report, _ = _check(DATA + "stiff.yaml")
+    assert code in (0, 3)
+    for t in report["tests"]:
+        if t["name"] in ("closed_loop_qs", "lq_cost", "l2_gain"):
+            assert t["status"] != "infeasible", t["message"]
+
+
+def test_a_clear_frozen_instability_is_called_unstable():
+    code, report, _ = _check(DATA + "frozen_diag.yaml")
+    assert code == 1
+    assert report["frozen"]["unstable"] is True
+
+
+def test_repeated_stable_poles_are_stable_not_marginal():
+    code, report, _ = _check("specs/mass_spring.yaml")
+    assert code == 0 and report["frozen"]["stable"] is True

@@ -98,10 +98,12 @@ def test_buck() -> None:
     C, L = sympy.Rational(47, 10**6), sympy.Rational(1, 100)
     assert spec.name == "buck"
     assert spec.constants == {"C": C, "L": L}
+    # Outward rounding: 0.1 is not a binary float, so the box starts just below 1/10.
     assert [(p.name, p.lower, p.upper) for p in spec.parameters] == [
         ("E", 0.0, 40.0),
-        ("R", 0.1, 3.0),
+        ("R", float(np.nextafter(0.1, 0)), 3.0),
     ]
+    assert sympy.Rational(spec.parameters[1].lower) < sympy.Rational(1, 10)
     assert E == sympy.Symbol("E", real=True) and R == sympy.Symbol("R", real=True)
     assert spec.states == ("v_c", "i_L") and spec.inputs == ("u",)
     assert spec.outputs == ("z1", "z2") and spec.disturbances == ("w",)
@@ -214,7 +216,7 @@ def test_explicit_disturbance_input(tmp_path: Path) -> None:
 def test_expression_bounds_and_yaml_numbers(tmp_path: Path) -> None:
     text = edit("R: [0.1, 3]", 'R: ["L*10", 3.0e+0]')
     spec = load_text(tmp_path, text)
-    assert (spec.parameters[1].lower, spec.parameters[1].upper) == (0.1, 3.0)
+    assert (spec.parameters[1].lower, spec.parameters[1].upper) == (np.nextafter(0.1, 0), 3.0)
 
 
 # -- bad input, one class at a time -------------------------------------------------

@@ -26,7 +26,13 @@ import picos
 from ..errors import UsageError
 from .families import FAMILIES, PICOS, LoopData
 from .scaling import choose_scaling
-from .verify import DualCertificate, Verification, verify_certificate, verify_lyapunov_dual
+from .verify import (
+    DualCertificate,
+    Verification,
+    unstable_term,
+    verify_certificate,
+    verify_lyapunov_dual,
+)
 
 __all__ = ["LmiResult", "SolverClaim", "SolverOptions", "solve_lmi"]
 
@@ -240,10 +246,28 @@ def solve_lmi(
     if margin is not None and margin <= INFEASIBLE_T * (min(gamma_val, 1.0) if gamma_val else 1.0):
         if optimal:
             dual = _lyapunov_dual(family, term_constraints, scaling, terms, check)
+            said = (
+                f"no strict solution (solver's word): the best margin is t* = {margin:.3e} "
+                f"≤ {INFEASIBLE_T:g}"
+            )
+            eig_proof = unstable_term(terms, check) if family == "lyapunov" else None
+            if eig_proof is not None:
+                return LmiResult(
+                    "infeasible", f"{said}; {eig_proof}", margin=margin, claim=claim, dual=dual
+                )
+            if family == "lyapunov" and not (dual is not None and dual.proven):
+                # Where infeasibility can be checked, claiming it needs a proof.
+                why = dual.message if dual is not None else "the solver returned no duals"
+                return LmiResult(
+                    "inconclusive",
+                    f"{said}, but infeasibility is not proven: {why}",
+                    margin=margin,
+                    claim=claim,
+                    dual=dual,
+                )
             return LmiResult(
                 "infeasible",
-                f"no strict solution (solver's word): the best margin is t* = {margin:.3e} "
-                f"≤ {INFEASIBLE_T:g}" + (f"; {dual.message}" if dual else ""),
+                said + (f"; {dual.message}" if dual else ""),
                 margin=margin,
                 claim=claim,
                 dual=dual,

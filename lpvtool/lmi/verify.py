@@ -27,7 +27,14 @@ import numpy as np
 from ..intervals import IV_OPS, mid_rad
 from .families import NUMPY, LoopData
 
-__all__ = ["DualCertificate", "Verification", "verify_certificate", "verify_lyapunov_dual"]
+__all__ = [
+    "DualCertificate",
+    "Verification",
+    "eigenvalue_error_bound",
+    "unstable_term",
+    "verify_certificate",
+    "verify_lyapunov_dual",
+]
 
 EPS = float(np.finfo(float).eps)
 
@@ -249,3 +256,55 @@ def verify_lyapunov_dual(
             f"no Q with trace 1 makes every LMI ⪯ −s I for s > {margin_bound:.3e}"
         )
     return DualCertificate(proven, float(m_min), float(margin_bound), msg)
+
+
+def eigenvalue_error_bound(
+    A: np.ndarray, radius: np.ndarray | None = None
+) -> tuple[np.ndarray, float]:
+    """Eigenvalues of A and a bound on their error.
+
+    With δ = 16 n ε ‖A‖ (the eigensolver's backward error) + ‖radius‖ (how far the
+    true matrix may be from A), every computed eigenvalue is within
+    min(κ(V) δ, (2‖A‖ + δ)^(1−1/n) δ^(1/n)) of a true one: Bauer–Fike, and Elsner's
+    theorem, which also holds for defective matrices.
+    """
+    eigs, V = np.linalg.eig(A)
+    n = A.shape[0]
+    with np.errstate(all="ignore"):
+        kappa = float(np.linalg.cond(V))
+    norm = float(np.linalg.norm(A, 2))
+    size = 16 * n * EPS * norm
+    if radius is not None:
+        size += float(np.linalg.norm(radius))
+    bauer_fike = kappa * size if np.isfinite(kappa) else float("inf")
+    # Elsner's theorem holds for defective matrices too.
+    elsner = (2 * norm + size) ** (1 - 1 / n) * size ** (1 / n)
+    return eigs, min(bauer_fike, elsner)
+
+
+def unstable_term(
+    terms: Sequence[Sequence[tuple[int, int]]], data: dict[tuple[int, int], LoopData]
+) -> str | None:
+    """A proof that some Lyapunov LMI has no solution, or None.
+
+    The LMI of a term is S Q + Q Sᵀ ≺ 0 with S = Σ G_ij over the term.  If S has
+    an eigenvalue with Re λ > 0 beyond the Bauer–Fike error bound, no Q ≻ 0
+    satisfies it (Lyapunov's theorem), so the test is infeasible.
+    """
+    interval = _is_interval(data)
+    for k, term in enumerate(terms):
+        stack = np.stack([np.asarray(data[p].A) for p in term])
+        rad: np.ndarray | None = None
+        if interval:
+            S, rad = mid_rad(np.sum(stack, axis=0))
+        else:
+            S = np.sum(stack.astype(float), axis=0)
+        eigs, bound = eigenvalue_error_bound(np.asarray(S, dtype=float), rad)
+        worst = eigs[np.argmax(eigs.real)]
+        if worst.real > bound:
+            return (
+                f"proven infeasible: the matrix of LMI {k + 1} has the eigenvalue "
+                f"{worst.real:.4g}{worst.imag:+.4g}j with Re λ > 0 (error bound {bound:.1e}), "
+                "so no Q ≻ 0 makes S Q + Q Sᵀ negative (Lyapunov's theorem)"
+            )
+    return None

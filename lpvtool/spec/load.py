@@ -107,6 +107,17 @@ def load_spec(path: str | Path) -> Spec:
     return parse_spec(text, file=file)
 
 
+def _float_outward(x: sympy.Expr, direction: int) -> float:
+    """The nearest float on the ``direction`` side of the exact number x (x itself if exact)."""
+    f = float(x)
+    exact = sympy.Rational(f)
+    if direction < 0 and exact > x:
+        f = float(np.nextafter(f, -np.inf))
+    elif direction > 0 and exact < x:
+        f = float(np.nextafter(f, np.inf))
+    return f
+
+
 def parse_spec(text: str, *, file: str = "<string>") -> Spec:
     """Validate a plant spec given as YAML text.
 
@@ -667,7 +678,10 @@ class _Reader:
                 )
             symbol = sympy.Symbol(key, real=True)
             self.symbols[key] = symbol
-            parameters.append(Parameter(key, float(lower), float(upper), symbol))
+            # Round outward: the float box that lpvtool certifies contains the declared one.
+            parameters.append(
+                Parameter(key, _float_outward(lower, -1), _float_outward(upper, +1), symbol)
+            )
         return tuple(parameters)
 
     def read_model(
