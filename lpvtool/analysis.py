@@ -593,7 +593,17 @@ def run_check(
 
 def _with_conservatism(t: TestResult, hinf: FrozenHinf) -> TestResult:
     """γ certified / γ frozen: the frozen H∞ maximum is a lower bound on any γ."""
-    if not t.name.startswith("l2_gain") or t.gamma_min is None or t.gamma_min.gamma is None:
+    if not t.name.startswith("l2_gain"):
+        return t
+    if t.gamma is not None and t.status == "infeasible" and hinf.lower > t.gamma:
+        where = ", ".join(f"{k}={v:g}" for k, v in hinf.at.items())
+        t = replace(
+            t,
+            message=f"{t.message}; proven: at θ frozen at ({where}) the closed loop has "
+            f"‖G(jω)‖ = {hinf.lower:.4g} > γ at ω = {hinf.peak_frequency:.4g} rad/s, so no "
+            "certificate can give this γ",
+        )
+    if t.gamma_min is None or t.gamma_min.gamma is None:
         return t
     if t.gamma_min.status != "certified" or not np.isfinite(hinf.max_norm) or hinf.max_norm <= 0:
         return t

@@ -245,11 +245,13 @@ class FrozenHinf:
     at: dict[str, float]
     peak_frequency: float
     points: int
+    lower: float = 0.0  # σ_max(G(jω)) actually attained there: a lower bound on any γ
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {
             "max_norm": self.max_norm,
+            "lower_bound": self.lower,
             "at": self.at,
             "peak_frequency": self.peak_frequency,
             "points": self.points,
@@ -259,12 +261,12 @@ class FrozenHinf:
 
 def frozen_hinf(model: LPVModel, g: GridData) -> FrozenHinf:
     """Largest H∞ norm z ← w of the frozen closed loop over the grid (inf if unstable)."""
-    best, best_k, best_w = -np.inf, 0, 0.0
+    best, best_k, best_w, best_lower = -np.inf, 0, 0.0, 0.0
     for k in range(len(g.theta)):
         r = hinf_norm(g.A[k], g.Bw[k], g.C[k], g.Dw[k], rtol=1e-6)
         if r.norm > best:
-            best, best_k, best_w = r.norm, k, r.peak_frequency
+            best, best_k, best_w, best_lower = r.norm, k, r.peak_frequency, r.lower
         if not np.isfinite(best):
             break
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[best_k], strict=True)}
-    return FrozenHinf(float(best), at, float(best_w), int(len(g.theta)))
+    return FrozenHinf(float(best), at, float(best_w), int(len(g.theta)), float(best_lower))
