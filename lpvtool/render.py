@@ -207,5 +207,12 @@ def render_check(report: dict[str, Any], console: Console) -> None:
         for h in x["hypotheses"]:
             mark = "[green]✓[/green]" if h["holds"] else "[red]✗[/red]"
             console.print(f"   {mark} {h['statement']}", highlight=False)
+    aug = report.get("augmented")
+    if aug:
+        console.print(
+            f"LPV control 3 (scenario {aug['scenario']}, eq. 35, ε = {aug['epsilon']:g}): "
+            f"{aug['verdict']} ({aug['summary']}); reported, not counted in the verdict",
+            highlight=False,
+        )
     v = report["verdict"]
     console.print(Text(f"verdict: {v}", style=VERDICT_STYLE.get(v, "")), f"({report['summary']})")
