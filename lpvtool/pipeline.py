@@ -12,7 +12,7 @@ from typing import Any
 from .analysis import CheckOptions, CheckResult, TruePlant, run_check
 from .cover import auto_cover, schedule_model
 from .design import VertexGains, design_at_vertices
-from .errors import SpecError, UsageError
+from .errors import DesignError, SpecError, UsageError
 from .lmi.solve import SolverOptions
 from .model import LPVModel, build_model
 from .spec.types import Spec
@@ -124,7 +124,20 @@ def _augmented_check(prepared: Prepared, options: CheckOptions) -> dict[str, Any
     eps = scenarios[0].epsilon
     R = prepared.spec.design.R if prepared.spec.design.method == "lqr" else None
     model = augmented_model(prepared.model, eps)
-    design = augmented_model_vertices(prepared.model, eps, R=R)
+    try:
+        design = augmented_model_vertices(prepared.model, eps, R=R)
+    except DesignError as exc:
+        # Another controller than the main one: its failure must not stop the main check.
+        return {
+            "scenario": scenarios[0].name,
+            "epsilon": eps,
+            "counts_toward_verdict": False,
+            "verdict": "inconclusive",
+            "summary": f"the augmented design failed: {exc}",
+            "tests": [],
+            "gains": [],
+            "design_notes": [],
+        }
     truth = None
     if prepared.truth is not None:
         truth = TruePlant(

@@ -140,3 +140,14 @@ def test_given_gains_count_is_checked_against_the_scheduling_box(tmp_path):
     res = CliRunner().invoke(app, ["design", str(tmp_path / "g.yaml")])
     assert res.exit_code == 2
     assert "design.gains" in res.output and "expected 4" in res.output
+
+
+def test_check_cover_on_the_shipped_buck_spec_runs_the_main_job():
+    """The augmented (tracking3) design is another controller: its failure is reported only."""
+    res = CliRunner().invoke(app, ["check", "specs/buck.yaml", "--cover", "--json"])
+    assert res.exit_code == 1, res.output
+    import json
+
+    report = json.loads(res.stdout)
+    assert report["covering"]["coordinates"] == ["E", "rho_1"]
+    assert report["augmented"]["counts_toward_verdict"] is False
