@@ -365,7 +365,7 @@ def _central_point(
     b_free = not model.depends_on_theta("B")
     d_free = not model.depends_on_theta("D")
     coords_a = common_coordinates(model, ("A",))
-    coords_all = common_coordinates(model, ("A", "C", "Bw", "Dw"))
+    coords_all = common_coordinates(model, ("C", "Bw", "Dw"))
     hyps = (
         Hypothesis("B does not depend on θ (Lemma 3.1, Theorem 3.2)", b_free),
         Hypothesis("D does not depend on θ (eq. 25)", d_free),

@@ -281,3 +281,10 @@ def test_no_eval_in_package_source() -> None:
             if FORBIDDEN.search(line):
                 offenders.append(f"{source.relative_to(package.parent)}:{number}: {line.strip()}")
     assert not offenders, "code-evaluating calls found:\n" + "\n".join(offenders)
+
+
+def test_long_flat_chains_do_not_hit_the_recursion_limit() -> None:
+    a = sympy.Symbol("a")
+    text = "+".join(["a"] * 499)  # 997 characters, under the length limit
+    assert parse_expression(text, {"a": a}) == 499 * a
+    assert parse_expression("*".join(["a"] * 40) + "/a", {"a": a}) == a**39

@@ -360,13 +360,26 @@ class _Walker:
         raise self.fail(f"unary operator '{symbol}' is not allowed", column)
 
     def _binary(self, node: ast.BinOp, depth: int) -> sympy.Expr:
+        # A flat chain a + b - c + … (or a * b / c …) is nested on the left in the AST;
+        # walk it iteratively, so that its length is bounded by the text length alone
+        # and never by Python's recursion limit.
+        chain = [node]
+        while _same_chain(chain[-1].op, chain[-1].left):
+            chain.append(chain[-1].left)  # type: ignore[arg-type]
+        for link in chain:
+            if type(link.op) in _REJECTED_OPERATORS:
+                raise self.fail(
+                    f"{_REJECTED_OPERATORS[type(link.op)]} is not allowed",
+                    self.operator_column(link),
+                )
+        result = self.build(chain[-1].left, depth + 1)
+        for link in reversed(chain):
+            result = self._combine(link, result, self.build(link.right, depth + 1))
+        return result
+
+    def _combine(self, node: ast.BinOp, left: sympy.Expr, right: sympy.Expr) -> sympy.Expr:
         op = node.op
         column = self.operator_column(node)
-        if type(op) in _REJECTED_OPERATORS:
-            raise self.fail(f"{_REJECTED_OPERATORS[type(op)]} is not allowed", column)
-        left_depth = depth if _same_chain(op, node.left) else depth + 1
-        left = self.build(node.left, left_depth)
-        right = self.build(node.right, depth + 1)
         if isinstance(op, ast.Add):
             result = left + right
         elif isinstance(op, ast.Sub):

@@ -277,7 +277,7 @@ SPEC_SCHEMA: dict[str, Any] = {
         },
         "simulations": {
             "type": "object",
-            "description": "Simulation settings; kept verbatim for a later version to read.",
+            "description": "Scenarios for lpvtool simulate, which validates them (see the README).",
         },
     },
     "$defs": _DEFS,
