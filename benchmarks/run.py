@@ -11,12 +11,10 @@ Prints ratios only; nothing here is asserted (tests never assert wall-clock time
 
 from __future__ import annotations
 
-import statistics
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from bench_simulate import timeit
 
 from lpvtool.analysis import closed_loop_data
 from lpvtool.design import design_at_vertices
@@ -26,16 +24,6 @@ from lpvtool.model import build_model
 from lpvtool.spec import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def timeit(fn: Callable[[], object], repeat: int = 7) -> float:
-    fn()  # warm-up
-    runs = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        runs.append(time.perf_counter() - t0)
-    return statistics.median(runs)
 
 
 def main() -> None:
