@@ -301,38 +301,31 @@ def _lmi_test(
         )
     terms = choice.terms
     common = dict(data=data, options=options.solver, enclosure=enclosure)
+    gmin: LmiResult | None = None
+    gamma: float | None = None
     if family != "brl":
         res = solve_lmi(family, terms, Pi=Pi if family == "lq" else None, **common)  # type: ignore[arg-type]
         if family == "lq":
             res = _implied_by_lyapunov(res, terms, data, options, enclosure, family="lq", Pi=Pi)
-        return TestResult(
-            name,
-            theorem,
-            role,
-            choice.kind,
-            proof,
-            _status_of(res, proof),
-            res.message,
-            hyps,
-            coords,
-            len(terms),
-            res,
-        )
-    gmin = solve_lmi("brl", terms, minimise_gamma=True, **common)  # type: ignore[arg-type]
-    gmin = _implied_by_lyapunov(gmin, terms, data, options, enclosure)
-    if options.gamma is not None:
-        res = solve_lmi("brl", terms, gamma=options.gamma, **common)  # type: ignore[arg-type]
-        res = _implied_by_lyapunov(res, terms, data, options, enclosure, fixed_gamma=True)
-        msg = f"at γ = {options.gamma:g}: {res.message}"
-        if gmin.status == "certified" and gmin.gamma is not None:
-            msg += f"; smallest certified γ = {gmin.gamma:.6g}"
+        msg = res.message
     else:
-        res = gmin
-        msg = (
-            f"smallest certified γ = {gmin.gamma:.6g}: {gmin.message}"
-            if gmin.gamma is not None and gmin.status == "certified"
-            else gmin.message
-        )
+        gmin = solve_lmi("brl", terms, minimise_gamma=True, **common)  # type: ignore[arg-type]
+        gmin = _implied_by_lyapunov(gmin, terms, data, options, enclosure)
+        certified_gamma = gmin.gamma if gmin.status == "certified" else None
+        if options.gamma is not None:
+            res = solve_lmi("brl", terms, gamma=options.gamma, **common)  # type: ignore[arg-type]
+            res = _implied_by_lyapunov(res, terms, data, options, enclosure, fixed_gamma=True)
+            msg = f"at γ = {options.gamma:g}: {res.message}"
+            if certified_gamma is not None:
+                msg += f"; smallest certified γ = {certified_gamma:.6g}"
+        else:
+            res = gmin
+            msg = (
+                f"smallest certified γ = {certified_gamma:.6g}: {gmin.message}"
+                if certified_gamma is not None
+                else gmin.message
+            )
+        gamma = options.gamma if options.gamma is not None else gmin.gamma
     return TestResult(
         name,
         theorem,
@@ -345,7 +338,7 @@ def _lmi_test(
         coords,
         len(terms),
         res,
-        options.gamma if options.gamma is not None else gmin.gamma,
+        gamma,
         gmin,
     )
 
