@@ -49,7 +49,6 @@ class AugmentedOptions:
             raise ValueError(f"hurwitz_rtol: expected 0 < value < 1, found {self.hurwitz_rtol!r}")
 
 
-
 def augmented_model(model: LPVModel, epsilon: float) -> LPVModel:
     """The model of eq. (35) with ε (exact as its decimal text)."""
     n = len(model.states)

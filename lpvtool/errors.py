@@ -29,16 +29,24 @@ __all__ = [
 ]
 
 #: What one run of ``check`` gave: its verdict, or ``error`` (see :data:`FailureKind`).
-Outcome = Literal["certified", "not_certified", "refuted", "inconclusive", "error"]
+Outcome = Literal["certified", "refuted", "conditions_infeasible", "inconclusive", "error"]
 
 #: Why a run has no result: ``bad_input`` (a malformed spec, an impossible design,
 #: an unknown solver, a file that cannot be read), ``solver_failure`` (a solver could
 #: not be run), ``internal`` (an unexpected exception: a bug), ``infeasible`` (a
-#: synthesis found no gains: an answer about the plant, exit 1 like "not certified"),
+#: synthesis proved that no gain exists: an answer about the plant, exit 1 like
+#: "refuted"), ``no_solution`` (the synthesis LMIs, sufficient conditions, found no
+#: gains: that disproves nothing, exit 3),
 #: ``timeout`` and ``worker_died`` (``lpvtool batch`` only: the run was stopped, or its
 #: process died).
 FailureKind = Literal[
-    "bad_input", "solver_failure", "internal", "infeasible", "timeout", "worker_died"
+    "bad_input",
+    "solver_failure",
+    "internal",
+    "infeasible",
+    "no_solution",
+    "timeout",
+    "worker_died",
 ]
 
 
@@ -176,7 +184,9 @@ def classify(exc: BaseException) -> Classified:
     if isinstance(exc, SolverError):
         return Classified("solver_failure", "solver failure:", str(exc))
     if isinstance(exc, SynthesisInfeasible):
-        return Classified("infeasible", "synthesis infeasible:", str(exc))
+        if exc.proven:
+            return Classified("infeasible", "synthesis infeasible:", str(exc))
+        return Classified("no_solution", "no gains found:", str(exc))
     if isinstance(exc, (LpvError, OSError)):
         return Classified("bad_input", "error:", str(exc))
     return Classified(

@@ -34,8 +34,8 @@ REPORT_VERSION = 1
 VERDICT_RULE = (
     "certified when closed_loop_qs, lq_cost and l2_gain are all certified (proofs); "
     "refuted when one of them is refuted (the property itself is disproved); "
-    "not_certified when one has infeasible LMI conditions (the sufficient conditions fail, "
-    "which disproves nothing); inconclusive otherwise. The *.paper_vertex and "
+    "conditions_infeasible when one has infeasible LMI conditions (the sufficient conditions "
+    "fail, which disproves nothing); inconclusive otherwise. The *.paper_vertex and "
     "central_point entries are reported, not counted"
 )
 

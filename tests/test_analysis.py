@@ -282,7 +282,7 @@ def test_infeasible_pairwise_conditions_do_not_claim_the_closed_loop_fails():
     _, model, gains = _setup(TANAKA, text=True)
     res = run_check(model, gains, CheckOptions(conditions="pairwise"))
     t = _by_name(res)
-    assert res.verdict == "not_certified"
+    assert res.verdict == "conditions_infeasible"
     for name in MAIN:
         assert t[name].conditions == "pairwise"
         assert t[name].status == "conditions_infeasible", t[name].message

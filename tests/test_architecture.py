@@ -65,8 +65,7 @@ ALLOWED: frozenset[tuple[str, str, str]] = frozenset(
 
 #: Today's oversized modules (lines) and functions (module:qualname → lines). An
 #: entry may only shrink; a module or function that grows past the limits fails.
-SIZE_RATCHET: dict[str, int] = {
-}
+SIZE_RATCHET: dict[str, int] = {}
 
 
 # -- reading the source -------------------------------------------------------------------
@@ -244,11 +243,7 @@ def test_size_ratchet() -> None:
 def test_the_checks_catch_what_they_are_for(tmp_path: Path) -> None:
     """Each check fails on a module that breaks its rule (the checks are not vacuous)."""
     source = (
-        "import yaml\n"
-        "def f():\n"
-        "    from .cli import app\n"
-        "    print('x')\n"
-        "    raise SystemExit(2)\n"
+        "import yaml\ndef f():\n    from .cli import app\n    print('x')\n    raise SystemExit(2)\n"
     )
     tree = ast.parse(source)
     targets = {t for t, _ in imported("lpvtool.model", PACKAGE / "model.py", tree)}

@@ -259,8 +259,8 @@ def test_folder_junit_json_and_exit_code(folder: Path) -> None:
     assert summary["exit_code"] == 2
     assert summary["counts"] == {
         "certified": 2,
-        "not_certified": 1,
         "refuted": 0,
+        "conditions_infeasible": 1,
         "inconclusive": 0,
         "error": 2,
         "cached": 0,
@@ -277,13 +277,13 @@ def test_folder_junit_json_and_exit_code(folder: Path) -> None:
         "certified.yaml": ("certified", 0, None),
         "hostile.yml": ("error", 2, "bad_input"),
         "malformed.yaml": ("error", 2, "bad_input"),
-        "not_certified.yaml": ("not_certified", 1, None),
+        "not_certified.yaml": ("conditions_infeasible", 3, None),
         "victim.yaml": ("certified", 0, None),
     }
     assert "invalid YAML" in specs["malformed.yaml"]["error"]["message"]
     assert "malformed.yaml:5:" in specs["malformed.yaml"]["error"]["message"]
     assert "only the functions" in specs["hostile.yml"]["error"]["message"]
-    assert specs["not_certified.yaml"]["report"]["verdict"] == "not_certified"
+    assert specs["not_certified.yaml"]["report"]["verdict"] == "conditions_infeasible"
 
     # The report is exactly `lpvtool check SPEC --json` for the same path (times aside).
     single = run_cli("check", folder / "certified.yaml", "--json")
@@ -317,9 +317,10 @@ def test_folder_junit_json_and_exit_code(folder: Path) -> None:
     assert int(root.get("failures", -1)) == 3 and int(root.get("errors", -1)) == 2
 
     shown = " ".join(result.stdout.split())
-    assert "not certified" in shown and "only the functions" in shown
-    assert "5 specs: 2 certified, 1 not certified, 0 inconclusive, 2 error" in " ".join(
-        result.stderr.split()
+    assert "conditions infeasible" in shown and "only the functions" in shown
+    assert (
+        "5 specs: 2 certified, 0 refuted, 1 conditions infeasible, 0 inconclusive, 2 error"
+        in " ".join(result.stderr.split())
     )
 
 
@@ -394,7 +395,7 @@ def test_j1_and_j2_agree(j1: BatchResult) -> None:
         "certified",
         "error",
         "error",
-        "not_certified",
+        "conditions_infeasible",
         "certified",
     ]
 
@@ -644,7 +645,7 @@ def test_a_tampered_cache_entry_is_recomputed_never_trusted(tmp_path: Path) -> N
     cache = SpecCache(tmp_path / "cache")
     (job,) = read_jobs([str(BATCH / "not_certified.yaml")])
     first = run_batch([job], BatchOptions(grid=0), workers=1, cache=cache).results[0]
-    assert first.outcome == "not_certified"
+    assert first.outcome == "conditions_infeasible"
     options = BatchOptions(grid=0)
     entry_file = cache.directory / f"{cache.key(job, options)}.json"
     pristine = entry_file.read_text()
@@ -656,7 +657,7 @@ def test_a_tampered_cache_entry_is_recomputed_never_trusted(tmp_path: Path) -> N
     entry_file.write_text(json.dumps(entry))
     assert cache.lookup(job, options) is None
     again = run_batch([job], options, workers=1, cache=cache).results[0]
-    assert again.outcome == "not_certified" and not again.cached
+    assert again.outcome == "conditions_infeasible" and not again.cached
 
     # 2. Outcome and verdict edited, and the hash recomputed: the report's own tests
     #    still say infeasible, so the entry claims more than it shows: a miss.
@@ -670,7 +671,35 @@ def test_a_tampered_cache_entry_is_recomputed_never_trusted(tmp_path: Path) -> N
     entry["content_sha256"] = hashlib.sha256(body.encode()).hexdigest()
     entry_file.write_text(json.dumps(entry))
     assert cache.lookup(job, options) is None
-    assert run_batch([job], options, workers=1, cache=cache).results[0].outcome == "not_certified"
+    assert (
+        run_batch([job], options, workers=1, cache=cache).results[0].outcome
+        == "conditions_infeasible"
+    )
+
+    # 2b. A forged entry that is consistent throughout (every counted test certified,
+    #     content hash recomputed) still lacks the signature: a miss, never a certificate.
+    entry = json.loads(pristine)
+    entry["result"]["outcome"] = "certified"
+    entry["result"]["report"]["verdict"] = "certified"
+    for test in entry["result"]["report"]["tests"]:
+        test["status"] = "certified"
+    body = json.dumps(entry["result"], sort_keys=True, allow_nan=False, separators=(",", ":"))
+    entry["content_sha256"] = hashlib.sha256(body.encode()).hexdigest()
+    entry_file.write_text(json.dumps(entry))
+    assert cache.lookup(job, options) is None
+    entry.pop("hmac_sha256")
+    entry_file.write_text(json.dumps(entry))
+    assert cache.lookup(job, options) is None
+    assert (
+        run_batch([job], options, workers=1, cache=cache).results[0].outcome
+        == "conditions_infeasible"
+    )
+
+    # 2c. The same entry signed under another secret is a miss too.
+    other = SpecCache(cache.directory, secret=b"another machine's secret key")
+    entry_file.write_text(pristine)
+    assert cache.lookup(job, options) is not None
+    assert other.lookup(job, options) is None
 
     # 3. An entry stored under another key (other options, version or content) is a miss.
     entry = json.loads(pristine)
@@ -684,7 +713,10 @@ def test_a_tampered_cache_entry_is_recomputed_never_trusted(tmp_path: Path) -> N
     good_file = cache.directory / f"{cache.key(good, options)}.json"
     entry_file.write_text(good_file.read_text())
     assert cache.lookup(job, options) is None
-    assert run_batch([job], options, workers=1, cache=cache).results[0].outcome == "not_certified"
+    assert (
+        run_batch([job], options, workers=1, cache=cache).results[0].outcome
+        == "conditions_infeasible"
+    )
 
 
 # -- simulation ------------------------------------------------------------------------------
@@ -808,3 +840,27 @@ def test_junit_mapping_of_every_status() -> None:
     assert "<&>" in (crash.get("message") or "") and "\x00" not in (crash.get("message") or "")
     props = {p.get("name"): p.get("value") for p in suites(root)["cached.yaml"].iter("property")}
     assert props["cached"] == "true" and props["lpvtool"] == __version__
+
+
+def test_the_cache_secret_lives_outside_the_cache(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 13.12: the signing key is created once, private, in the config folder."""
+    from lpvtool.batch.cache import CACHE_KEY_ENV, cache_secret
+
+    monkeypatch.delenv(CACHE_KEY_ENV, raising=False)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    first = cache_secret()
+    key_file = tmp_path / "config" / "lpvtool" / "cache.key"
+    assert key_file.read_bytes() == first and len(first) >= 32
+    assert key_file.stat().st_mode & 0o777 == 0o600
+    assert cache_secret() == first  # created once, then reused
+    monkeypatch.setenv(CACHE_KEY_ENV, "ci-secret")
+    assert cache_secret() == b"ci-secret"
+
+    monkeypatch.delenv(CACHE_KEY_ENV)
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(blocker))
+    with pytest.raises(OSError, match=CACHE_KEY_ENV):
+        cache_secret()

@@ -4,7 +4,8 @@ Most tests call :data:`lpvtool.cli.app` in-process through ``typer.testing.CliRu
 a few run the real console script in a subprocess, to prove that stdout holds only
 JSON with ``--json`` and that no traceback reaches the user.
 
-Exit codes: 0 certified, 1 not certified, 2 bad input or usage, 3 inconclusive.
+Exit codes: 0 certified, 1 not certified (refuted), 2 bad input or usage, 3 inconclusive
+(including conditions infeasible).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ MASS_SPRING = SPECS / "mass_spring.yaml"
 REMARK = SPECS / "remark_3_1_2.yaml"
 
 CONDITIONS = {"vertex", "pairwise", "all_pairs", "not_applicable"}
-VERDICTS = {"certified", "not_certified", "refuted", "inconclusive"}
+VERDICTS = {"certified", "conditions_infeasible", "refuted", "inconclusive"}
 TEST_KEYS = {
     "name",
     "theorem",
@@ -311,6 +312,34 @@ def test_check_remark_3_1_2_not_certified() -> None:
     tests = by_name(report)
     assert tests["closed_loop_qs"]["status"] == "refuted"
     assert tests["central_point"]["A_s_hurwitz"] is False  # det A_s = −0.5 < 0
+
+
+TANAKA = """\
+name: tanaka
+parameters: {theta: [0, 1]}
+states: [x]
+inputs: [u]
+model: {A: [[-1]], B: [["1 - 2*theta"]]}
+design: {method: gains, gains: [[[5]], [[-5]]]}
+"""
+
+
+def test_infeasible_conditions_exit_3_and_a_refutation_exits_1(tmp_path: Path) -> None:
+    """Issue 13.1: a sufficient test that fails disproves nothing, so it is not exit 1.
+
+    A − B K(θ) = −1 − 5(1 − 2θ)² ≤ −1 is stable with Q = 1, but its pairwise (Tanaka)
+    conditions are infeasible; the default Bernstein test certifies it at elevation 5.
+    """
+    spec = tmp_path / "tanaka.yaml"
+    spec.write_text(TANAKA)
+    pairwise = run("check", spec, "--conditions", "pairwise", "--json")
+    assert pairwise.exit_code == 3, pairwise.output
+    assert strict_json(pairwise.stdout)["verdict"] == "conditions_infeasible"
+    elevated = run("check", spec, "--elevate", "5", "--json")
+    assert elevated.exit_code == 0, elevated.output
+    assert strict_json(elevated.stdout)["verdict"] == "certified"
+    refuted = run("check", REMARK, "--json")
+    assert refuted.exit_code == 1 and strict_json(refuted.stdout)["verdict"] == "refuted"
 
 
 @pytest.fixture(scope="module")

@@ -419,7 +419,7 @@ def test_check_buck_synth_is_certified_and_names_the_synthesis() -> None:
     assert "Theorem 3.2 eq. (23)" in syn["problem"]["theorem"]
     assert syn["synthesis"]["gamma_certified"] <= 0.01
     assert 1e5 <= syn["synthesis"]["gain_norms"]["max"] <= 1e7
-    assert syn["lqr"]["verdict"] in ("refuted", "not_certified")
+    assert syn["lqr"]["verdict"] in ("refuted", "conditions_infeasible")
     assert syn["lqr"]["gamma_frozen"] > 8  # the LQR design cannot reach 0.01 at all
     assert syn["synthesis"]["gamma_frozen"] < 1e-4
     assert syn["synthesis"]["vertex_poles"]["max_real"] < 0
@@ -524,3 +524,17 @@ def test_synthesis_spec_then_check_is_certified(tmp_path: Path, name: str, objec
     path.write_text(f"{head}design:\n  method: synthesis\n  objective: {objective}{bound}{tail}")
     result = cli("check", path, "--grid", 5)
     assert result.exit_code == 0, result.output
+
+
+def test_only_a_proven_impossibility_exits_1() -> None:
+    """Issue 13.1: "the synthesis LMIs have no solution" disproves nothing: exit 3."""
+    from lpvtool.cli.base import exit_code
+    from lpvtool.errors import classify
+
+    with pytest.raises(SynthesisInfeasible) as caught:
+        synthesize(prepared("vertex_trap").model, SynthesisOptions(objective="feasible"))
+    assert not caught.value.proven
+    unproven = classify(caught.value)
+    assert unproven.kind == "no_solution" and exit_code("error", unproven.kind) == 3
+    proven = classify(SynthesisInfeasible("an uncontrollable mode", proven=True))
+    assert proven.kind == "infeasible" and exit_code("error", proven.kind) == 1

@@ -35,7 +35,7 @@ TestStatus = Literal[
     "not_applicable",
 ]
 #: The verdict of ``check`` over the closed-loop tests (see :func:`verdict_of`).
-Verdict = Literal["certified", "not_certified", "refuted", "inconclusive"]
+Verdict = Literal["certified", "refuted", "conditions_infeasible", "inconclusive"]
 #: The LMI family of a test, or the central-point results (eqs. 12, 24, 25).
 TestFamily = Literal["lyapunov", "lq", "brl", "central"]
 

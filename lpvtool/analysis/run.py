@@ -67,6 +67,7 @@ from .results import (
 
 __all__ = ["closed_loop_data", "run_check", "verdict_of"]
 
+
 #: What a test is about: the plant, the closed loop (counted in the verdict), the
 #: paper's vertex test (reported), the central point (reported).
 def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> dict[str, object]:
@@ -601,7 +602,7 @@ def verdict_of(tests: Sequence[TestResult]) -> Verdict:
     """The verdict over the closed-loop tests.
 
     ``certified`` when all are certified; else ``refuted`` when one is refuted (the
-    property itself is disproved); else ``not_certified`` when one has infeasible
+    property itself is disproved); else ``conditions_infeasible`` when one has infeasible
     conditions; else ``inconclusive``.
     """
     main = [t for t in tests if t.role == "closed_loop"]
@@ -610,7 +611,7 @@ def verdict_of(tests: Sequence[TestResult]) -> Verdict:
     if any(t.status == "refuted" for t in main):
         return "refuted"
     if any(t.status == "conditions_infeasible" for t in main):
-        return "not_certified"
+        return "conditions_infeasible"
     return "inconclusive"
 
 

@@ -11,7 +11,7 @@ The engine of ``lpvtool batch``, in one module per concern:
 
 It never prints and never decides an exit code; :mod:`lpvtool.cli.batch` does both.
 
-Outcomes of one spec: ``certified``, ``not_certified``, ``refuted``, ``inconclusive`` (the
+Outcomes of one spec: ``certified``, ``refuted``, ``conditions_infeasible``, ``inconclusive`` (the
 verdict of ``check``), or ``error`` with a :class:`SpecFailure` whose kind is one
 of :data:`lpvtool.errors.FailureKind`:
 

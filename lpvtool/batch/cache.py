@@ -4,24 +4,39 @@ An entry is named by the sha256 of everything that decides a spec's result (the
 spec's path and bytes, the lpvtool version, the cache format and the options that
 change results), stores that key and the sha256 of its own content again, and is
 re-checked on every lookup: an entry whose name, key, spec hash or content hash
-does not match is a miss, and the spec runs again. A cache entry can only ever
-save work; it never turns a failure into a certificate (see :meth:`SpecCache.lookup`).
+does not match is a miss, and the spec runs again.
+
+A content hash only catches accidents: whoever edits an entry can recompute it. So
+every entry is also signed, with HMAC-SHA256 under a secret that does not live in the
+cache folder (:func:`cache_secret`): ``LPVTOOL_CACHE_KEY`` when set (a CI secret, so
+that a cache restored on another machine stays usable), else a random key created
+once, with mode 0600, in ``$XDG_CONFIG_HOME/lpvtool/cache.key``. An entry written
+or edited by anyone who cannot read that secret is a miss. A cache entry can only
+ever save work; it never turns a failure into a certificate (see
+:meth:`SpecCache.lookup`).
 """
 
 from __future__ import annotations
 
+import hmac
 import json
-from dataclasses import dataclass, replace
+import os
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from .. import __version__
 from .types import BatchOptions, SpecJob, SpecResult
 
-__all__ = ["CACHE_VERSION", "SpecCache"]
+__all__ = ["CACHE_KEY_ENV", "CACHE_VERSION", "SpecCache", "cache_secret"]
 
 #: Bumped whenever the layout of a cache entry changes; older entries are misses.
-CACHE_VERSION = 2
+#: 3: entries are signed (HMAC-SHA256), and the outcome ``not_certified`` became
+#: ``conditions_infeasible``.
+CACHE_VERSION = 3
+
+#: The environment variable that gives the signing secret (for CI: a secret variable).
+CACHE_KEY_ENV = "LPVTOOL_CACHE_KEY"
 
 _HIT_NOTE = "cached: unchanged since an earlier run (same content, lpvtool version and options)"
 
@@ -31,6 +46,47 @@ def _digest(value: Any) -> str:
 
     text = json.dumps(value, sort_keys=True, allow_nan=False, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def cache_secret() -> bytes:
+    """The secret that signs cache entries; it never lives in the cache folder.
+
+    ``$LPVTOOL_CACHE_KEY`` when set and non-empty; else the contents of
+    ``$XDG_CONFIG_HOME/lpvtool/cache.key`` (``~/.config`` by default), created
+    with 32 random bytes and mode 0600 on first use.
+
+    Returns
+    -------
+    bytes
+        The HMAC key.
+    """
+    from_env = os.environ.get(CACHE_KEY_ENV, "")
+    if from_env:
+        return from_env.encode("utf-8")
+    config = Path(os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config")
+    path = config / "lpvtool" / "cache.key"
+    try:
+        secret = path.read_bytes()
+        if len(secret) >= 16:
+            return secret
+    except (FileNotFoundError, NotADirectoryError):
+        pass
+    import secrets
+
+    fresh = secrets.token_hex(32).encode("ascii")
+    tmp = path.with_name(f".cache.key.{os.getpid()}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "wb") as f:
+            f.write(fresh)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise OSError(
+            f"cannot create the cache signing key {path} ({exc.strerror or exc}); "
+            f"set {CACHE_KEY_ENV} to a secret instead"
+        ) from exc
+    return fresh
 
 
 def _trustworthy(result: SpecResult) -> bool:
@@ -62,10 +118,18 @@ class SpecCache:
     lpvtool version, :data:`CACHE_VERSION` and :meth:`BatchOptions.result_fields`.
     Only complete results are stored: a verdict, or a ``bad_input`` error;
     timeouts, dead workers and internal errors are run again. Entries are written
-    atomically; an unreadable, altered or inconsistent entry is a miss.
+    atomically and signed with ``secret`` (:func:`cache_secret` by default); an
+    unreadable, altered, unsigned or inconsistent entry is a miss.
     """
 
     directory: Path
+    secret: bytes = field(default_factory=cache_secret, repr=False)
+
+    def _signature(self, key: dict[str, Any], body: dict[str, Any]) -> str:
+        message = json.dumps(
+            {"key": key, "result": body}, sort_keys=True, allow_nan=False, separators=(",", ":")
+        )
+        return hmac.new(self.secret, message.encode("utf-8"), "sha256").hexdigest()
 
     def fields(self, job: SpecJob, options: BatchOptions) -> dict[str, Any]:
         """Everything that decides the result of ``job`` under ``options``."""
@@ -88,9 +152,10 @@ class SpecCache:
         """The cached result, marked ``cached``, or None on a miss.
 
         A hit needs: the entry's stored key fields equal to this job's, its stored
-        content hash equal to the hash of its result, the result's spec and spec
-        hash equal to the job's, and a result that claims no more than its report
-        shows (an edited ``outcome`` is a miss, never a certificate).
+        content hash equal to the hash of its result, a valid signature under this
+        cache's secret, the result's spec and spec hash equal to the job's, and a
+        result that claims no more than its report shows (an edited ``outcome`` is a
+        miss, never a certificate).
         """
         if job.sha256 is None:
             return None
@@ -99,6 +164,10 @@ class SpecCache:
             if entry.get("key") != self.fields(job, options):
                 return None
             if entry.get("content_sha256") != _digest(entry["result"]):
+                return None
+            signature = entry.get("hmac_sha256")
+            expected = self._signature(entry["key"], entry["result"])
+            if not isinstance(signature, str) or not hmac.compare_digest(signature, expected):
                 return None
             result = SpecResult.from_dict(entry["result"])
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
@@ -124,9 +193,11 @@ class SpecCache:
             return False
         self.directory.mkdir(parents=True, exist_ok=True)
         body = result.as_dict()
+        key = self.fields(job, options)
         entry = {
-            "key": self.fields(job, options),
+            "key": key,
             "content_sha256": _digest(body),
+            "hmac_sha256": self._signature(key, body),
             "result": body,
         }
         write_json_atomic(self._file(job, options), entry)

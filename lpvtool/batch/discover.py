@@ -90,7 +90,6 @@ def find_specs(paths: Sequence[str | Path], *, exclude: Sequence[str] = ()) -> t
     return tuple(sorted(found.values()))
 
 
-
 def read_jobs(paths: Iterable[str]) -> tuple[SpecJob, ...]:
     """Read each spec's bytes once, with the spec loader's reading, and hash them.
 
@@ -116,4 +115,3 @@ def read_jobs(paths: Iterable[str]) -> tuple[SpecJob, ...]:
         else:
             jobs.append(SpecJob(path, data, sha256_hex(data)))
     return tuple(jobs)
-

@@ -250,10 +250,13 @@ def count_outcomes(results: Iterable[SpecResult]) -> dict[str, int]:
     Returns
     -------
     dict
-        ``certified``, ``not_certified``, ``refuted``, ``inconclusive``, ``error``, ``cached``
+        ``certified``, ``refuted``, ``conditions_infeasible``, ``inconclusive``, ``error``,
+        ``cached``
         and ``total``.
     """
-    counts = dict.fromkeys(("certified", "not_certified", "refuted", "inconclusive", "error"), 0)
+    counts = dict.fromkeys(
+        ("certified", "refuted", "conditions_infeasible", "inconclusive", "error"), 0
+    )
     cached = total = 0
     for r in results:
         counts[r.outcome] += 1
@@ -266,4 +269,3 @@ def count_outcomes(results: Iterable[SpecResult]) -> dict[str, int]:
 #: stand-in that a test passes to :func:`lpvtool.batch.run_batch` (one that hangs,
 #: or kills its worker). It must be a module-level function, so that it pickles.
 JobFunction = Callable[[SpecJob, BatchOptions], SpecResult]
-

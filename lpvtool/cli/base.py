@@ -1,7 +1,8 @@
 """What every command shares: the consoles, the exit codes, the error mapping, output.
 
-Exit codes: 0 certified, 1 not certified, 2 bad input or usage,
-3 inconclusive or solver failure. They are defined here and nowhere else; the
+Exit codes: 0 certified, 1 not certified (refuted: the property itself is disproved),
+2 bad input or usage, 3 inconclusive or solver failure (this includes "the chosen LMI
+conditions are infeasible", which disproves nothing). They are defined here and nowhere else; the
 classification of exceptions they map from is :func:`lpvtool.errors.classify`.
 """
 
@@ -45,15 +46,17 @@ EXIT_CERTIFIED, EXIT_NOT_CERTIFIED, EXIT_BAD_INPUT, EXIT_INCONCLUSIVE = 0, 1, 2,
 
 _VERDICT_EXIT: dict[str, int] = {
     "certified": EXIT_CERTIFIED,
-    "not_certified": EXIT_NOT_CERTIFIED,
     "refuted": EXIT_NOT_CERTIFIED,
+    # The sufficient conditions fail: a statement about the test, not the plant.
+    "conditions_infeasible": EXIT_INCONCLUSIVE,
     "inconclusive": EXIT_INCONCLUSIVE,
 }
 _FAILURE_EXIT: dict[FailureKind, int] = {
     "bad_input": EXIT_BAD_INPUT,
     "solver_failure": EXIT_INCONCLUSIVE,
     "internal": EXIT_INCONCLUSIVE,
-    "infeasible": EXIT_NOT_CERTIFIED,  # a synthesis with no solution: an answer, exit 1
+    "infeasible": EXIT_NOT_CERTIFIED,  # no gain can exist (proven): exit 1
+    "no_solution": EXIT_INCONCLUSIVE,  # the synthesis LMIs found none: disproves nothing
     "timeout": EXIT_INCONCLUSIVE,
     "worker_died": EXIT_INCONCLUSIVE,
 }
@@ -71,8 +74,9 @@ _FLAGS = {
 
 #: The exit codes, as every command's help lists them.
 EXIT_CODES_HELP = (
-    "Exit codes: 0 certified · 1 not certified (conditions infeasible, or refuted) · "
-    "2 bad input or usage · 3 inconclusive or solver failure."
+    "Exit codes: 0 certified · 1 not certified (refuted: the property is disproved) · "
+    "2 bad input or usage · 3 inconclusive (the LMI conditions are infeasible, which "
+    "disproves nothing, or unsettled) or solver failure."
 )
 
 
@@ -146,14 +150,16 @@ def exit_code(outcome: Outcome, failure: FailureKind | None = None) -> int:
     Parameters
     ----------
     outcome
-        ``certified``, ``not_certified``, ``refuted``, ``inconclusive`` or ``error``.
+        ``certified``, ``refuted``, ``conditions_infeasible``, ``inconclusive`` or
+        ``error``.
     failure
         For ``error``: its kind; None counts as internal.
 
     Returns
     -------
     int
-        0 certified, 1 not certified, 2 bad input, 3 anything else that is not proven.
+        0 certified, 1 refuted (the property is disproved), 2 bad input, 3 anything
+        else that is not proven either way.
     """
     if outcome == "error":
         return _FAILURE_EXIT[failure or "internal"]

@@ -6,7 +6,7 @@ JSON files atomically, and maps the results to one exit code. SIGTERM and SIGHUP
 (what ``timeout`` or a cancelled CI job sends) stop every worker, as Ctrl-C does.
 
 Exit code: the worst over all specs, with the precedence 2 > 3 > 1 > 0.
-Per spec: 0 certified, 1 not certified, 3 inconclusive, solver failure,
+Per spec: 0 certified, 1 refuted, 3 inconclusive, conditions infeasible, solver failure,
 internal error, timeout or dead worker, 2 bad input (a malformed spec, an
 impossible design). Bad input ranks first because it is a mistake in the
 repository that no rerun fixes; 3 ranks above 1 because an unproven or
@@ -74,7 +74,7 @@ def spec_exit_code(result: SpecResult) -> int:
     Returns
     -------
     int
-        0 certified, 1 not certified, 2 bad input, 3 anything else that is not proven.
+        0 certified, 1 refuted, 2 bad input, 3 anything else that is not proven either way.
     """
     return exit_code(result.outcome, result.error.kind if result.error is not None else None)
 
@@ -332,10 +332,9 @@ def _report(
     c = result.counts
     err.print(
         Text(
-            f"{c['total']} specs: {c['certified']} certified, {c['not_certified']} not "
-            "certified, "
-            + (f"{c['refuted']} refuted, " if c.get("refuted") else "")
-            + f"{c['inconclusive']} inconclusive, {c['error']} error"
+            f"{c['total']} specs: {c['certified']} certified, {c['refuted']} refuted, "
+            f"{c['conditions_infeasible']} conditions infeasible, "
+            f"{c['inconclusive']} inconclusive, {c['error']} error"
             f" ({c['cached']} cached) in {result.seconds:.1f} s; exit {code}"
         ),
         soft_wrap=True,
@@ -358,7 +357,7 @@ def register(app: typer.Typer) -> None:
         epilog=epilog(
             "lpvtool batch specs/ -j 2 --junit junit.xml -o summary.json",
             codes="Exit codes, the worst over all specs (2 > 3 > 1 > 0): 0 certified · "
-            "1 not certified · 2 bad input or usage · 3 inconclusive, solver failure, "
-            "timeout or dead worker.",
+            "1 not certified (refuted) · 2 bad input or usage · 3 inconclusive, conditions "
+            "infeasible, solver failure, timeout or dead worker.",
         ),
     )(batch)

@@ -1,6 +1,6 @@
 """The command line: parse options, call one core function, render, map errors to exit codes.
 
-Exit codes: 0 certified, 1 not certified, 2 bad input or usage,
+Exit codes: 0 certified, 1 not certified (refuted), 2 bad input or usage,
 3 inconclusive or solver failure (defined in :mod:`lpvtool.cli.base`).
 
 The commands live in :mod:`.check` (vertices, design, check, cover, schema),

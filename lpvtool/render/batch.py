@@ -14,7 +14,7 @@ __all__ = ["batch_counts_markup", "batch_table"]
 
 _OUTCOME_STYLE = {
     "certified": "bold green",
-    "not_certified": "bold red",
+    "conditions_infeasible": "bold yellow",
     "refuted": "bold red",
     "inconclusive": "bold yellow",
     "error": "bold magenta",
@@ -25,8 +25,8 @@ def batch_counts_markup(counts: dict[str, int]) -> str:
     """The running counts, as rich markup (for a progress bar's field)."""
     return (
         f"[green]{counts['certified']} certified[/] · "
-        f"[red]{counts['not_certified']} not certified[/] · "
-        + (f"[red]{counts['refuted']} refuted[/] · " if counts.get("refuted") else "")
+        f"[red]{counts['refuted']} refuted[/] · "
+        f"[yellow]{counts['conditions_infeasible']} conditions infeasible[/] · "
         + f"[yellow]{counts['inconclusive']} inconclusive[/] · "
         f"[magenta]{counts['error']} error[/]"
         + (f" · {counts['cached']} cached" if counts["cached"] else "")

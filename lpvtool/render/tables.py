@@ -36,7 +36,7 @@ STATUS_STYLE = {
 }
 VERDICT_STYLE = {
     "certified": "bold green",
-    "not_certified": "bold red",
+    "conditions_infeasible": "bold yellow",
     "refuted": "bold red",
     "inconclusive": "bold yellow",
 }
@@ -471,8 +471,8 @@ def render_check(
     if aug:
         console.print(
             Text(
-                f"LPV control 3 ({aug['scenario']}, eq. 35): {aug['verdict']}, "
-                "not counted in the verdict"
+                f"LPV control 3 ({aug['scenario']}, eq. 35): "
+                f"{str(aug['verdict']).replace('_', ' ')}, not counted"
                 + (f" (ε = {aug['epsilon']:g}; {aug['summary']})" if verbose else "")
             )
         )

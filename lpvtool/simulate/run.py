@@ -76,7 +76,6 @@ class CoveringSchedule:
     coordinates: tuple[str, ...]
 
 
-
 def _segments(points: Sequence[float]) -> Iterator[tuple[float, float]]:
     for a, b in zip(points[:-1], points[1:], strict=True):
         if b > a:

@@ -117,7 +117,6 @@ def _heaviside_scalar(x: float, h0: float = 1.0) -> float:
     return 1.0 if x > 0 else (float(h0) if x == 0 else 0.0)
 
 
-
 @dataclass(frozen=True)
 class ParameterSignals:
     """θ(t): one expression of ``t`` per parameter, compiled once.
