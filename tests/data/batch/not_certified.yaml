@@ -3,7 +3,7 @@
 #   A − B K(θ) = −1 − 5 (1 − 2θ)² ≤ −1,
 # so Q = 1 proves quadratic stability. B depends on θ, so lpvtool uses the pairwise
 # (Tanaka) conditions, and they fail: G_12 + G_21 = 8 > 0. lpvtool says "conditions
-# infeasible" (verdict not_certified, exit 1), never that the closed loop fails.
+# infeasible" (verdict conditions_infeasible, exit 3), never that the closed loop fails.
 name: pairwise_conservative
 description: Pairwise conditions infeasible for a quadratically stable closed loop
 
