@@ -7,17 +7,25 @@ reserved names, wrong shapes, many parameters, short scenarios with hostile
 solver settings. Each is run in-process through ``vertices``, ``design``,
 ``check`` (no grid, a small ``--max-lmis``) and, with a scenario, ``simulate``,
 whose work is bounded before it starts (the expression bounds, the work limits
-and the scenario limits), so no wall-clock assertion is needed. A
-few heavy cases run in a subprocess under ``RLIMIT_AS``.
+and the scenario limits). Each case also runs under a per-case bound that
+catches a hang without measuring speed: a CPU-time budget (``ITIMER_PROF``,
+which counts this process's CPU seconds, not the wall clock, so a loaded machine
+does not trip it) fifty times what the slowest case needs, and a bound on the
+process's peak resident memory. A few heavy cases run in a subprocess under
+``RLIMIT_AS``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import resource
+import signal
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -155,6 +163,38 @@ def specs(draw: st.DrawFn) -> tuple[dict[str, object], bool]:
     return spec, draw(st.booleans())
 
 
+#: The CPU seconds one hostile case may use (all its commands together). The slowest
+#: case needs about 2 s of CPU; a case that reaches this bound is a hang.
+CASE_CPU_SECONDS = 120.0
+#: The peak resident memory the test process may reach while the cases run.
+PEAK_RSS_BYTES = 4 * 2**30
+
+
+class CaseHang(Exception):
+    """A hostile case used more than :data:`CASE_CPU_SECONDS` of CPU time."""
+
+
+@contextlib.contextmanager
+def cpu_bound(seconds: float) -> Iterator[None]:
+    """Raise :class:`CaseHang` in the body once it has used ``seconds`` of CPU time."""
+
+    def expire(signum: int, frame: object) -> None:
+        raise CaseHang(f"a hostile case used more than {seconds:g} s of CPU time: a hang")
+
+    previous = signal.signal(signal.SIGPROF, expire)
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, previous)
+
+
+def peak_rss_bytes() -> int:
+    """This process's peak resident set size (Linux reports kilobytes)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
 def _run_cli(argv: list[str]) -> None:
     """The command line: an exit code of the documented set, never a traceback.
 
@@ -225,7 +265,7 @@ def test_hostile_specs_give_a_located_error_or_a_result(
     case: tuple[dict[str, object], bool],
 ) -> None:
     spec, cover = case
-    with tempfile.TemporaryDirectory() as folder:
+    with tempfile.TemporaryDirectory() as folder, cpu_bound(CASE_CPU_SECONDS):
         file = Path(folder) / "fuzz.yaml"
         file.write_text(yaml.safe_dump(spec, allow_unicode=True), encoding="utf-8")
         _run_cli(["vertices", *(["--cover"] if cover else []), str(file)])
@@ -233,6 +273,14 @@ def test_hostile_specs_give_a_located_error_or_a_result(
         _run_cli(["check", "--grid", "0", "--max-lmis", "64", str(file)])
         if "simulations" in spec:
             _run_cli(["simulate", str(file)])
+    assert peak_rss_bytes() < PEAK_RSS_BYTES, f"peak RSS {peak_rss_bytes() / 2**30:.2f} GiB"
+
+
+def test_the_per_case_bound_stops_a_hang() -> None:
+    """The CPU bound turns endless work into a failure (a busy loop stands in for a hang)."""
+    with pytest.raises(CaseHang), cpu_bound(0.2):
+        while True:
+            sum(range(1000))
 
 
 HEAVY = {
