@@ -130,16 +130,17 @@ def junit_xml(results: Sequence[SpecResult], *, seconds: float | None = None) ->
 
     - ``certified`` → passed;
     - a verdict test (``closed_loop_qs``, ``lq_cost``, ``l2_gain``) that is
-      ``infeasible`` → ``<failure>``; one that is ``inconclusive`` or
-      ``not_applicable`` → ``<error>``, since it makes the verdict inconclusive
-      and the exit code 3;
+      ``refuted`` or ``conditions_infeasible`` → ``<failure>`` (the test ran and did
+      not certify; the failure's ``type`` says which, and only ``refuted`` makes the
+      exit code 1); one that is ``inconclusive`` or ``not_applicable`` →
+      ``<error>``, since it makes the verdict inconclusive and the exit code 3;
     - an informational test (``open_loop_qs``, ``*.paper_vertex``,
       ``central_point``) that is not certified → ``<skipped>``: it is reported,
       never required (``open_loop_qs`` is infeasible for plants the controller
       certifiably stabilises).
 
-    So the document has failures exactly when a spec is not certified, and
-    errors exactly when one is inconclusive or errs. A spec without a report
+    So the document has failures exactly when a verdict test ran and did not
+    certify, and errors exactly when one is inconclusive or errs. A spec without a report
     (bad YAML, crash, timeout) has one testcase ``check`` with ``<error>``; with
     ``--simulate`` a testcase ``simulate`` is added. A testcase's time is the
     solver time of its test(s); a suite's is the spec's wall time (0 if cached).
