@@ -177,7 +177,7 @@ def test_buck_check_summary_is_short_and_ends_with_the_numbers(batch_result: Any
     assert last.startswith("verdict: refuted"), last
     l2 = next(t for t in report["tests"] if t["name"] == "l2_gain")
     gmin = format(l2["gamma_min"], ".4g")
-    for needle in ("γ 0.01 impossible", f"γ_min {gmin} certified", "frozen ≥ 10.04"):
+    for needle in ("γ 0.01 impossible", f"γ_min {gmin} ·", "frozen ≥ 10.04"):
         assert needle in last, last
     assert "Vertex gains" not in text and "hypothes" not in text  # behind -v
     assert len(lines[-1]) <= 80
@@ -213,11 +213,29 @@ def test_verdict_line_without_gamma_and_certified() -> None:
         "tests": [{"name": "l2_gain", "status": "certified", "gamma": None, "gamma_min": 0.5}],
         "frozen": {"hinf": {"lower_bound": 0.25, "max_norm": 0.26}},
     }
-    assert str(verdict_line(report)) == "verdict: certified · γ_min 0.5 certified · frozen ≥ 0.25"
+    assert str(verdict_line(report)) == "verdict: certified · γ_min 0.5 · frozen ≥ 0.25"
     report["tests"][0]["gamma"] = 2.0
     assert "γ 2 certified" in str(verdict_line(report))
     report["tests"][0]["status"] = "conditions_infeasible"
     assert "γ 2 not excluded" in str(verdict_line(report))
+    report["verdict"] = "conditions_infeasible"
+    assert str(verdict_line(report)).startswith("verdict: conditions infeasible · ")
+
+
+def test_the_verdict_line_tells_gamma_from_gamma_min() -> None:
+    """Issue 13.4: γ = 0.50000001 is not printed as γ_min's 0.5."""
+    report = {
+        "verdict": "certified",
+        "summary": "s",
+        "tests": [
+            {"name": "l2_gain", "status": "certified", "gamma": 0.50000001, "gamma_min": 0.5}
+        ],
+        "frozen": {"hinf": {"lower_bound": 0.4999999, "max_norm": 0.5}},
+    }
+    line = str(verdict_line(report))
+    assert line == "verdict: certified · γ 0.50000001 certified · γ_min 0.5 · frozen ≥ 0.4999999"
+    report["tests"][0].update(gamma=0.01, gamma_min=10.78)
+    assert "γ 0.01 certified · γ_min SDP 10.78 (stopped)" in str(verdict_line(report))
 
 
 # -- the command line: help, write targets, pipes, solvers, discovery, config ----------

@@ -53,6 +53,16 @@ def _num(x: Any, fmt: str = ".4g") -> str:
     return format(x, fmt)
 
 
+def _apart(x: float, *others: float | None) -> str:
+    """``x`` with the fewest significant digits (at least 4) that tell it from ``others``."""
+    rivals = [float(o) for o in others if o is not None and float(o) != float(x)]
+    for digits in range(4, 18):
+        text = format(x, f".{digits}g")
+        if all(text != format(o, f".{digits}g") for o in rivals):
+            return text
+    return repr(float(x))
+
+
 def _matrix(m: Any) -> str:
     if m is None:
         return "–"
@@ -313,10 +323,11 @@ def _l2_test(report: dict[str, Any]) -> dict[str, Any] | None:
 def verdict_line(report: dict[str, Any]) -> Text:
     """The last line of ``check``: the verdict and the numbers the user came for.
 
-    ``verdict: V · γ G asked: certified | impossible | not excluded · γ_min M certified ·
-    frozen ≥ B``: the γ asked; whether it is certified, proven impossible (the L2 test is
-    refuted) or neither; the smallest certified γ; and the frozen-θ H∞ lower bound that
-    no certificate can beat.
+    ``verdict: V · γ G certified | impossible | not excluded · γ_min M · frozen ≥ B``:
+    the γ asked; whether it is certified, proven impossible (the L2 test is refuted) or
+    neither; the smallest certified γ (``γ_min SDP M (stopped)`` when that SDP stopped
+    above a γ that is itself certified); and the frozen-θ H∞ lower bound that no
+    certificate can beat. Each number has the digits that tell it from the others.
 
     Parameters
     ----------
@@ -330,25 +341,33 @@ def verdict_line(report: dict[str, Any]) -> Text:
     """
     v = report["verdict"]
     line = Text("verdict: ")
-    line.append(v, style=VERDICT_STYLE.get(v, ""))
+    line.append(v.replace("_", " "), style=VERDICT_STYLE.get(v, ""))
     parts = []
     l2 = _l2_test(report)
-    if l2 is not None and l2.get("gamma") is not None:
+    hinf = (report.get("frozen") or {}).get("hinf")
+    bound = None
+    if hinf:
+        bound = hinf.get("lower_bound")
+        bound = bound if bound is not None else hinf["max_norm"]
+    gmin = l2.get("gamma_min") if l2 is not None else None
+    asked = l2.get("gamma") if l2 is not None else None
+    # Each number gets the digits that tell it from the others on the line (issue 13:
+    # γ = 0.50000001 must not print as γ_min's 0.5).
+    if l2 is not None and asked is not None:
         state = {"certified": "certified", "refuted": "impossible"}.get(
             l2["status"], "not excluded"
         )
-        parts.append(f"γ {_num(l2['gamma'])} {state}")
+        parts.append(f"γ {_apart(asked, gmin, bound)} {state}")
     if l2 is not None:
-        gmin, asked = l2.get("gamma_min"), l2.get("gamma")
         if gmin is not None and l2["status"] == "certified" and asked is not None and asked < gmin:
             # The γ_min SDP stopped above a γ that is itself certified: say which is better.
-            parts.append(f"γ_min SDP stopped at {_num(gmin)}, above the γ certified")
+            parts.append(f"γ_min SDP {_apart(gmin, asked, bound)} (stopped)")
+        elif gmin is not None:
+            parts.append(f"γ_min {_apart(gmin, asked, bound)}")
         else:
-            parts.append(f"γ_min {_num(gmin)} certified" if gmin is not None else "no γ certified")
-    hinf = (report.get("frozen") or {}).get("hinf")
-    if hinf:
-        bound = hinf.get("lower_bound")
-        parts.append(f"frozen ≥ {_num(bound if bound is not None else hinf['max_norm'])}")
+            parts.append("no γ certified")
+    if bound is not None:
+        parts.append(f"frozen ≥ {_apart(bound, asked, gmin)}")
     if not parts:
         parts.append(report["summary"])
     for p in parts:
