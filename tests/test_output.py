@@ -234,6 +234,8 @@ def test_the_verdict_line_tells_gamma_from_gamma_min() -> None:
     }
     line = str(verdict_line(report))
     assert line == "verdict: certified · γ 0.50000001 certified · γ_min 0.5 · frozen ≥ 0.4999999"
+    report["tests"][0].update(gamma=0.5)  # no γ asked: the test's γ is γ_min
+    assert str(verdict_line(report)) == "verdict: certified · γ_min 0.5 · frozen ≥ 0.4999999"
     report["tests"][0].update(gamma=0.01, gamma_min=10.78)
     assert "γ 0.01 certified · γ_min SDP 10.78 (stopped)" in str(verdict_line(report))
 

@@ -353,6 +353,8 @@ def verdict_line(report: dict[str, Any]) -> Text:
     asked = l2.get("gamma") if l2 is not None else None
     # Each number gets the digits that tell it from the others on the line (issue 13:
     # γ = 0.50000001 must not print as γ_min's 0.5).
+    if asked is not None and asked == gmin:
+        asked = None  # no γ was asked: the test reports γ_min as its γ
     if l2 is not None and asked is not None:
         state = {"certified": "certified", "refuted": "impossible"}.get(
             l2["status"], "not excluded"
