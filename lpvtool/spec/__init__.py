@@ -1,23 +1,36 @@
-"""Plant specs: YAML → validated, frozen :class:`Spec` (see :func:`load_spec`)."""
+"""Plant specs: YAML → validated, frozen :class:`Spec` (see :func:`load_spec`).
+
+The scenario types and :data:`DEFAULT_FUNCTIONS` are re-exported lazily (PEP 562):
+they import sympy, and a spec's structural errors are reported before sympy is.
+"""
+
+from importlib import import_module
+from typing import Any
 
 from lpvtool.spec.compose import decode_spec, read_spec_bytes
-from lpvtool.spec.expr import DEFAULT_FUNCTIONS, ExpressionError, parse_expression
+from lpvtool.spec.expr import ExpressionError, parse_expression
 from lpvtool.spec.load import load_spec, parse_spec
-from lpvtool.spec.scenarios import ParameterSignals, Scenario, SolverSettings
 from lpvtool.spec.schema import SPEC_SCHEMA
 from lpvtool.spec.types import MATRIX_NAMES, AnalysisSpec, DesignSpec, Parameter, Spec
 
+_LAZY = {
+    "DEFAULT_FUNCTIONS": "lpvtool.spec.expr",
+    "ParameterSignals": "lpvtool.spec.scenarios",
+    "Scenario": "lpvtool.spec.scenarios",
+    "SolverSettings": "lpvtool.spec.scenarios",
+}
+
 __all__ = [
-    "DEFAULT_FUNCTIONS",
+    "DEFAULT_FUNCTIONS",  # noqa: F822 (lazy, see __getattr__)
     "MATRIX_NAMES",
     "SPEC_SCHEMA",
     "AnalysisSpec",
     "DesignSpec",
     "ExpressionError",
     "Parameter",
-    "ParameterSignals",
-    "Scenario",
-    "SolverSettings",
+    "ParameterSignals",  # noqa: F822
+    "Scenario",  # noqa: F822
+    "SolverSettings",  # noqa: F822
     "Spec",
     "decode_spec",
     "load_spec",
@@ -25,3 +38,9 @@ __all__ = [
     "parse_spec",
     "read_spec_bytes",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -39,24 +39,29 @@ import difflib
 import math
 import sys
 import warnings
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from fractions import Fraction
 from types import MappingProxyType
-
-import sympy
+from typing import TYPE_CHECKING, Any, cast
 
 from lpvtool.errors import LpvError
 
+if TYPE_CHECKING:
+    import sympy
+
 __all__ = [
-    "BUILTIN_CONSTANTS",
-    "DEFAULT_FUNCTIONS",
+    "BUILTIN_CONSTANTS",  # noqa: F822 (built on first use, see __getattr__)
+    "DEFAULT_FUNCTIONS",  # noqa: F822
     "MAX_EXPANDED_TERMS",
     "MAX_EXPONENT",
     "MAX_EXPRESSION_LENGTH",
     "MAX_NESTING_DEPTH",
     "MAX_RATIONAL_BITS",
     "MAX_TOTAL_DEGREE",
+    "BUILTIN_CONSTANT_NAMES",
+    "DEFAULT_FUNCTION_NAMES",
     "ExpressionError",
+    "check_syntax",
     "did_you_mean",
     "parse_expression",
 ]
@@ -76,21 +81,36 @@ MAX_TOTAL_DEGREE = 64
 #: computed without expanding: products multiply, powers count monomials).
 MAX_EXPANDED_TERMS = 2048
 
-#: Constants every expression may use.
-BUILTIN_CONSTANTS: Mapping[str, sympy.Expr] = MappingProxyType({"pi": sympy.pi})
+#: The names of the constants every expression may use (:data:`BUILTIN_CONSTANTS`).
+BUILTIN_CONSTANT_NAMES: tuple[str, ...] = ("pi",)
+#: The names of the functions an expression may call by default (:data:`DEFAULT_FUNCTIONS`).
+DEFAULT_FUNCTION_NAMES: tuple[str, ...] = ("abs", "cos", "exp", "log", "sin", "sqrt", "tan")
 
-#: The functions an expression may call by default, name → sympy function of one argument.
-DEFAULT_FUNCTIONS: Mapping[str, Callable[[sympy.Expr], sympy.Expr]] = MappingProxyType(
-    {
-        "abs": sympy.Abs,
-        "cos": sympy.cos,
-        "exp": sympy.exp,
-        "log": sympy.log,
-        "sin": sympy.sin,
-        "sqrt": sympy.sqrt,
-        "tan": sympy.tan,
-    }
-)
+# BUILTIN_CONSTANTS (name → sympy constant) and DEFAULT_FUNCTIONS (name → sympy function
+# of one argument) are built on first use (PEP 562): a spec's structural errors are
+# reported before sympy is imported.
+_SYMPY_TABLES: dict[str, Mapping[str, Any]] = {}
+
+
+def _sympy_tables() -> dict[str, Mapping[str, Any]]:
+    if not _SYMPY_TABLES:
+        import sympy
+
+        _SYMPY_TABLES["BUILTIN_CONSTANTS"] = MappingProxyType({"pi": sympy.pi})
+        _SYMPY_TABLES["DEFAULT_FUNCTIONS"] = MappingProxyType(
+            {
+                name: getattr(sympy, "Abs" if name == "abs" else name)
+                for name in DEFAULT_FUNCTION_NAMES
+            }
+        )
+    return _SYMPY_TABLES
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("BUILTIN_CONSTANTS", "DEFAULT_FUNCTIONS"):
+        return _sympy_tables()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 _FLOAT_MAX = sys.float_info.max
 
@@ -194,7 +214,7 @@ def parse_expression(
     text: str,
     names: Mapping[str, sympy.Expr],
     *,
-    functions: Mapping[str, Callable[[sympy.Expr], sympy.Expr]] = DEFAULT_FUNCTIONS,
+    functions: Mapping[str, Callable[[sympy.Expr], sympy.Expr]] | None = None,
 ) -> sympy.Expr:
     """Parse an arithmetic expression into a sympy expression, without evaluating code.
 
@@ -207,7 +227,8 @@ def parse_expression(
         for constants, sympy symbols for parameters. ``pi`` is always known.
     functions
         The functions the expression may call, name → sympy function of one
-        argument. Extend :data:`DEFAULT_FUNCTIONS` to allow more.
+        argument (None: :data:`DEFAULT_FUNCTIONS`). Extend :data:`DEFAULT_FUNCTIONS`
+        to allow more.
 
     Returns
     -------
@@ -221,6 +242,47 @@ def parse_expression(
         allowed, an unknown name or function, exceeds a bound, or is not finite
         and real.
     """
+    tree, source, lead = _parse_tree(text)
+    if functions is None:
+        functions = _sympy_tables()["DEFAULT_FUNCTIONS"]
+    walker = _Walker(text, source, lead, names, functions)
+    return cast("sympy.Expr", walker.build(tree.body, 1))
+
+
+def check_syntax(
+    text: str,
+    names: Collection[str],
+    *,
+    functions: Collection[str] = DEFAULT_FUNCTION_NAMES,
+) -> None:
+    """Check an expression as :func:`parse_expression` would, but build nothing (no sympy).
+
+    The text's syntax, the constructs it uses, its names and function calls, and its
+    nesting are checked with the same messages; what needs the values (division by
+    zero, finiteness, sizes, a numeric exponent) is left to :func:`parse_expression`.
+
+    Parameters
+    ----------
+    text
+        The expression.
+    names
+        The names it may use (``pi`` is always known).
+    functions
+        The names of the functions it may call.
+
+    Raises
+    ------
+    ExpressionError
+        As :func:`parse_expression`, for the errors that do not need the values.
+    """
+    tree, source, lead = _parse_tree(text)
+    table = dict.fromkeys(names)
+    walker = _Walker(text, source, lead, table, dict.fromkeys(functions), build=False)
+    walker.build(tree.body, 1)
+
+
+def _parse_tree(text: str) -> tuple[ast.Expression, str, int]:
+    """The ``ast`` tree of an expression text, its source without leading blanks, their count."""
     if len(text) > MAX_EXPRESSION_LENGTH:
         raise ExpressionError(
             f"expression has {len(text)} characters, at most {MAX_EXPRESSION_LENGTH} are allowed",
@@ -248,8 +310,7 @@ def parse_expression(
         raise ExpressionError(f"invalid syntax: {exc.msg}", column, text=text) from None
     except (ValueError, RecursionError, MemoryError) as exc:
         raise ExpressionError(f"cannot be parsed: {exc}", lead + 1, text=text) from None
-    walker = _Walker(text, source, lead, names, functions)
-    return walker.build(tree.body, 1)
+    return tree, source, lead
 
 
 def _check_bracket_depth(text: str) -> None:
@@ -268,21 +329,28 @@ def _check_bracket_depth(text: str) -> None:
 
 
 class _Walker:
-    """Build sympy objects from an ``ast`` tree, rejecting everything not allowed."""
+    """Build sympy objects from an ``ast`` tree, rejecting everything not allowed.
+
+    With ``build=False`` only what needs no value is checked and nothing is built
+    (every ``build`` returns None): :func:`check_syntax`, without sympy.
+    """
 
     def __init__(
         self,
         text: str,
         source: str,
         lead: int,
-        names: Mapping[str, sympy.Expr],
-        functions: Mapping[str, Callable[[sympy.Expr], sympy.Expr]],
+        names: Mapping[str, Any],
+        functions: Mapping[str, Any],
+        *,
+        build: bool = True,
     ) -> None:
         self.text = text
         self.source = source
         self.lead = lead
         self.names = names
         self.functions = functions
+        self.building = build
         self.size_memo: dict[sympy.Basic, tuple[int, int]] = {}
 
     # -- positions ---------------------------------------------------------
@@ -313,7 +381,7 @@ class _Walker:
 
     # -- building ----------------------------------------------------------
 
-    def build(self, node: ast.expr, depth: int) -> sympy.Expr:
+    def build(self, node: ast.expr, depth: int) -> Any:
         if depth > MAX_NESTING_DEPTH:
             raise self.fail(
                 f"expression is nested more than {MAX_NESTING_DEPTH} levels deep",
@@ -332,17 +400,23 @@ class _Walker:
         construct = _CONSTRUCT_NAMES.get(type(node), type(node).__name__)
         raise self.fail(f"{construct} is not allowed", self.column(node))
 
-    def _constant(self, node: ast.Constant) -> sympy.Expr:
+    def _constant(self, node: ast.Constant) -> Any:
         value = node.value
         column = self.column(node)
         if isinstance(value, bool):
             raise self.fail(f"boolean {value} is not allowed; expected a number", column)
         if isinstance(value, int):
+            if not self.building:
+                return None
+            import sympy
+
             return self._checked(sympy.Integer(value), node, column)
         if isinstance(value, float):
             segment = ast.get_source_segment(self.source, node) or repr(value)
             if not math.isfinite(value):
                 raise self.fail(f"number {segment} is outside the float64 range", column)
+            if not self.building:
+                return None
             return self._checked(_exact_rational(segment, value), node, column)
         if isinstance(value, complex):
             raise self.fail(f"complex number {value!r} is not allowed", column)
@@ -350,17 +424,17 @@ class _Walker:
             raise self.fail(f"string {value!r} is not allowed; expected a number", column)
         raise self.fail(f"constant {value!r} is not allowed", column)
 
-    def _name(self, node: ast.Name) -> sympy.Expr:
+    def _name(self, node: ast.Name) -> Any:
         ident = node.id
         self._check_written(node, ident)
         if ident in self.names:
             return self.names[ident]
-        if ident in BUILTIN_CONSTANTS:
-            return BUILTIN_CONSTANTS[ident]
+        if ident in BUILTIN_CONSTANT_NAMES:
+            return _sympy_tables()["BUILTIN_CONSTANTS"][ident] if self.building else None
         column = self.column(node)
         if ident in self.functions:
             raise self.fail(f"function '{ident}' must be called, e.g. '{ident}(x)'", column)
-        known = [*self.names, *BUILTIN_CONSTANTS]
+        known = [*self.names, *BUILTIN_CONSTANT_NAMES]
         listed = ", ".join(sorted(known)[:12]) + (", ..." if len(known) > 12 else "")
         raise self.fail(
             f"unknown name '{ident}' (known: {listed})" + did_you_mean(ident, known),
@@ -368,16 +442,17 @@ class _Walker:
             name=ident,
         )
 
-    def _unary(self, node: ast.UnaryOp, depth: int) -> sympy.Expr:
+    def _unary(self, node: ast.UnaryOp, depth: int) -> Any:
         column = self.column(node)
         if isinstance(node.op, ast.USub):
-            return self._checked(-self.build(node.operand, depth + 1), node, column)
+            operand = self.build(node.operand, depth + 1)
+            return self._checked(-operand, node, column) if self.building else None
         if isinstance(node.op, ast.UAdd):
             return self.build(node.operand, depth + 1)
         symbol = "not" if isinstance(node.op, ast.Not) else "~"
         raise self.fail(f"unary operator '{symbol}' is not allowed", column)
 
-    def _binary(self, node: ast.BinOp, depth: int) -> sympy.Expr:
+    def _binary(self, node: ast.BinOp, depth: int) -> Any:
         # A flat chain a + b - c + … (or a * b / c …) is nested on the left in the AST;
         # walk it iteratively, so that its length is bounded by the text length alone
         # and never by Python's recursion limit.
@@ -392,7 +467,9 @@ class _Walker:
                 )
         result = self.build(chain[-1].left, depth + 1)
         for link in reversed(chain):
-            result = self._combine(link, result, self.build(link.right, depth + 1))
+            right = self.build(link.right, depth + 1)
+            if self.building:
+                result = self._combine(link, result, right)
         return result
 
     def _combine(self, node: ast.BinOp, left: sympy.Expr, right: sympy.Expr) -> sympy.Expr:
@@ -415,6 +492,8 @@ class _Walker:
         return self._checked(result, node, column)
 
     def _power(self, base: sympy.Expr, exponent: sympy.Expr, column: int) -> sympy.Expr:
+        import sympy
+
         if not exponent.is_number:
             raise self.fail(
                 "the exponent of '**' must be a numeric constant, "
@@ -440,7 +519,7 @@ class _Walker:
                 raise self.fail("division by zero (0 to a negative power)", column)
         return sympy.Pow(base, exponent)
 
-    def _call(self, node: ast.Call, depth: int) -> sympy.Expr:
+    def _call(self, node: ast.Call, depth: int) -> Any:
         column = self.column(node)
         allowed = ", ".join(sorted(self.functions))
         if not isinstance(node.func, ast.Name):
@@ -453,7 +532,7 @@ class _Walker:
         ident = node.func.id
         self._check_written(node.func, ident)
         if ident not in self.functions:
-            if ident in self.names or ident in BUILTIN_CONSTANTS:
+            if ident in self.names or ident in BUILTIN_CONSTANT_NAMES:
                 raise self.fail(f"'{ident}' is not a function (functions: {allowed})", column)
             raise self.fail(
                 f"unknown function '{ident}' (functions: {allowed})"
@@ -471,6 +550,8 @@ class _Walker:
         if len(node.args) != 1:
             raise self.fail(f"'{ident}' takes exactly one argument, found {len(node.args)}", column)
         argument = self.build(node.args[0], depth + 1)
+        if not self.building:
+            return None
         return self._checked(self.functions[ident](argument), node, column)
 
     def _check_written(self, node: ast.AST, ident: str) -> None:
@@ -485,6 +566,8 @@ class _Walker:
 
     def _check_size(self, value: sympy.Expr, node: ast.AST, column: int) -> None:
         """Bound the whole expression: its total degree and its expanded size."""
+        import sympy
+
         degree, terms = _size_bound(value, self.size_memo)
         if degree > MAX_TOTAL_DEGREE:
             raise self.fail(
@@ -511,6 +594,8 @@ class _Walker:
 
     def _checked(self, value: sympy.Expr, node: ast.AST, column: int) -> sympy.Expr:
         """Reject results that are not finite and real, or too large to hold."""
+        import sympy
+
         self._check_size(value, node, column)
         if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
             raise self.fail(f"'{self.segment(node)}' is not finite", column)
@@ -552,6 +637,8 @@ def _size_bound(expr: sympy.Basic, memo: dict[sympy.Basic, tuple[int, int]]) -> 
     argument was bounded when it was built. Numbers are capped so that the bound
     stays cheap: anything above the limits is simply "too large".
     """
+    import sympy
+
     if expr in memo:
         return memo[expr]
     cap = (MAX_TOTAL_DEGREE + 1) * (MAX_EXPANDED_TERMS + 1)
@@ -603,6 +690,8 @@ def _exact_rational(segment: str, value: float) -> sympy.Rational:
         exact = Fraction(segment.replace("_", ""))
     except ValueError:
         exact = Fraction(repr(value))
+    import sympy
+
     return sympy.Rational(exact.numerator, exact.denominator)
 
 

@@ -15,13 +15,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Literal, cast
+from typing import TYPE_CHECKING, Literal, cast
 
-import numpy as np
-import sympy
 from yaml.nodes import Node, ScalarNode, SequenceNode
 
-from lpvtool._arrays import readonly
 from lpvtool.errors import SpecError
 from lpvtool.spec.analysis import read_analysis
 from lpvtool.spec.compose import TAG as _TAG
@@ -36,6 +33,10 @@ from lpvtool.spec.schema import DESIGN_METHODS, SPEC_SCHEMA
 from lpvtool.spec.sections import SectionReader
 from lpvtool.spec.synthesis import read_synthesis_design
 from lpvtool.spec.types import AnalysisSpec, DesignSpec, Parameter, Spec
+
+if TYPE_CHECKING:  # imported where values are built: structural errors come first
+    import numpy as np
+    import sympy
 
 __all__ = ["decode_spec", "load_spec", "parse_spec", "read_spec_bytes"]
 
@@ -82,6 +83,9 @@ def load_spec(path: str | Path) -> Spec:
 
 def _float_outward(x: sympy.Expr, direction: int) -> float:
     """The nearest float on the ``direction`` side of the exact number x (x itself if exact)."""
+    import numpy as np
+    import sympy
+
     f = float(x)
     exact = sympy.Rational(f)
     if direction < 0 and exact > x:
@@ -169,6 +173,9 @@ class _Reader(SectionReader):
             else None
         )
 
+        self.check_model_structure(
+            top["model"], states, inputs, [*constant_nodes, *parameter_nodes]
+        )  # all of the model's structural errors at once, before sympy is imported
         self.read_constants({key: value for key, (_, value) in constant_nodes.items()})
         parameters = self.read_parameters(
             {key: value for key, (_, value) in parameter_nodes.items()}
@@ -227,6 +234,8 @@ class _Reader(SectionReader):
         )
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:
+        import sympy
+
         parameters = []
         for key, given in nodes.items():
             path = f"parameters.{key}"
@@ -256,6 +265,10 @@ class _Reader(SectionReader):
         return tuple(parameters)
 
     def read_design(self, node: Node, n: int, m: int, q: int | None) -> DesignSpec:
+        import numpy as np
+
+        from lpvtool._arrays import readonly
+
         entries = self.mapping(
             node, "design", _DESIGN_KEYS, ("method",), what="a mapping with the key method"
         )
@@ -317,6 +330,10 @@ class _Reader(SectionReader):
         self, node: Node, path: str, size: int, *, definite: bool, label: str, unit: str
     ) -> np.ndarray:
         """Read 'identity', c (c·I) or a size×size symmetric (semi)definite matrix."""
+        import numpy as np
+
+        from lpvtool._arrays import readonly
+
         kind = "positive definite" if definite else "positive semidefinite"
         if isinstance(node, ScalarNode):
             text = str(node.value)
@@ -372,6 +389,8 @@ class _Reader(SectionReader):
         return readonly(matrix)
 
     def read_poles(self, node: Node, n: int) -> tuple[complex, ...]:
+        import numpy as np
+
         path = "design.poles"
         items = self.sequence(node, path, what=f"a list of {n} poles")
         if len(items) != n:

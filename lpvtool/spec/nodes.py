@@ -16,11 +16,9 @@ import keyword
 import math
 import re
 import sys
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import TypeVar, cast
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, TypeVar, cast
 
-import numpy as np
-import sympy
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
@@ -35,18 +33,25 @@ from lpvtool.spec.compose import (
     yaml_error,
 )
 from lpvtool.spec.expr import (
-    BUILTIN_CONSTANTS,
-    DEFAULT_FUNCTIONS,
+    BUILTIN_CONSTANT_NAMES,
+    DEFAULT_FUNCTION_NAMES,
     ExpressionError,
+    check_syntax,
     did_you_mean,
     parse_expression,
 )
 from lpvtool.spec.schema import DESIGN_METHODS
 
+if TYPE_CHECKING:  # imported where values are built: structural errors come first
+    import numpy as np
+    import sympy
+
 __all__ = ["NAME", "RESERVED_NAMES", "NodeReader"]
 
 #: Names a spec may not declare: they already mean something in expressions.
-RESERVED_NAMES: frozenset[str] = frozenset(BUILTIN_CONSTANTS) | frozenset(DEFAULT_FUNCTIONS)
+RESERVED_NAMES: frozenset[str] = frozenset(BUILTIN_CONSTANT_NAMES) | frozenset(
+    DEFAULT_FUNCTION_NAMES
+)
 
 #: A declarable name: an ASCII identifier.
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -206,7 +211,7 @@ class NodeReader:
                 node,
             )
         if name in RESERVED_NAMES:
-            meaning = "the constant pi" if name in BUILTIN_CONSTANTS else "a function"
+            meaning = "the constant pi" if name in BUILTIN_CONSTANT_NAMES else "a function"
             raise self.error(
                 f"the {kind} name '{name}' would shadow {meaning} in expressions; "
                 "choose another name",
@@ -252,6 +257,35 @@ class NodeReader:
         constants"); it explains the error when a declared name that is not in
         ``names`` is used.
         """
+        text = self.expression_text(node, path)
+        assert isinstance(node, ScalarNode)  # expression_text rejects every other node
+        if node.tag in (TAG + "int", TAG + "float"):
+            return self.yaml_number(node, path)
+        try:
+            return parse_expression(text, names)
+        except ExpressionError as exc:
+            raise self.expression_error(exc, node, path, context=context) from None
+
+    def expression_syntax(
+        self, node: Node, path: str, names: Collection[str], *, context: str
+    ) -> None:
+        """Check what :meth:`expression` checks before it needs values; build nothing.
+
+        The node's kind, and an expression string's syntax, constructs and names
+        (:func:`lpvtool.spec.expr.check_syntax`), with the same messages; numbers and
+        values are read later by :meth:`expression`. No sympy is imported.
+        """
+        text = self.expression_text(node, path)
+        assert isinstance(node, ScalarNode)  # expression_text rejects every other node
+        if node.tag != TAG + "str":
+            return
+        try:
+            check_syntax(text, names)
+        except ExpressionError as exc:
+            raise self.expression_error(exc, node, path, context=context) from None
+
+    def expression_text(self, node: Node, path: str) -> str:
+        """The text of a number or expression node; reject other nodes and inf/nan text."""
         if not isinstance(node, ScalarNode):
             raise self.error(
                 f"expected a number or an expression string, found {describe(node)}",
@@ -261,7 +295,7 @@ class NodeReader:
         text = str(node.value)
         self.texts[path] = text
         if node.tag in (TAG + "int", TAG + "float"):
-            return self.yaml_number(node, path)
+            return text
         if node.tag != TAG + "str":
             raise self.error(
                 f"expected a number or an expression string, found {describe(node)}",
@@ -270,21 +304,26 @@ class NodeReader:
             )
         if _NON_FINITE.match(text.strip()):
             raise self.error(f"expected a finite number, found {text!r}", path, node)
-        try:
-            return parse_expression(text, names)
-        except ExpressionError as exc:
-            message = exc.message
-            if exc.name is not None and exc.name in self.declared:
-                kind, where = self.declared[exc.name]
-                message = f"{context}, found the {kind} '{exc.name}' ({where})"
-            raise self.error(
-                f"in {text!r} at character {exc.column}: {message}",
-                path,
-                position=inner_position(node, exc.column),
-            ) from None
+        return text
+
+    def expression_error(
+        self, exc: ExpressionError, node: ScalarNode, path: str, *, context: str
+    ) -> SpecError:
+        """The located :class:`SpecError` of an expression's error."""
+        message = exc.message
+        if exc.name is not None and exc.name in self.declared:
+            kind, where = self.declared[exc.name]
+            message = f"{context}, found the {kind} '{exc.name}' ({where})"
+        return self.error(
+            f"in {node.value!r} at character {exc.column}: {message}",
+            path,
+            position=inner_position(node, exc.column),
+        )
 
     def yaml_number(self, node: ScalarNode, path: str) -> sympy.Expr:
         """Turn a YAML int/float into an exact sympy number, rejecting inf and nan."""
+        import sympy
+
         value = self.constructor.construct_object(node)
         if isinstance(value, float) and not math.isfinite(value):
             raise self.error(f"expected a finite number, found {node.value}", path, node)
@@ -374,8 +413,8 @@ class NodeReader:
         self,
         rows: list[list[Node]],
         path: str,
-        read: Callable[[Node, str], sympy.Expr],
-    ) -> list[list[sympy.Expr]]:
+        read: Callable[[Node, str], _R],
+    ) -> list[list[_R]]:
         """Read every entry of a matrix with ``read``; every bad entry is reported at once."""
         cells = [(i, j, entry) for i, row in enumerate(rows) for j, entry in enumerate(row)]
         values = iter(self.each(cells, lambda cell: read(cell[2], f"{path}[{cell[0]}][{cell[1]}]")))
@@ -409,6 +448,8 @@ class NodeReader:
         what: str,
     ) -> np.ndarray:
         """Read an n_rows×n_cols matrix of numbers (constants allowed) as float64."""
+        import numpy as np
+
         rows = self.rows(node, path)
         self.check_shape(
             rows,

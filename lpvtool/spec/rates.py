@@ -10,10 +10,12 @@ every other spec error (the reader's ``error``).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import sympy
 from yaml.nodes import MappingNode, Node, SequenceNode
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = ["parameter_entry"]
 

@@ -6,24 +6,28 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
+from typing import TYPE_CHECKING
 
-import numpy as np
-import sympy
 from yaml.nodes import Node
 
-from lpvtool._arrays import readonly
 from lpvtool.errors import SpecError, raise_spec_errors
 from lpvtool.spec.compose import plural, shape_text, there_are
 from lpvtool.spec.nodes import NodeReader
-from lpvtool.spec.scenarios import Scenario, read_input_bounds, read_scenarios, record_positions
 from lpvtool.spec.schema import SPEC_SCHEMA
 from lpvtool.spec.types import MATRIX_NAMES, Parameter
+
+if TYPE_CHECKING:  # imported where values are built: structural errors come first
+    import numpy as np
+    import sympy
+
+    from lpvtool.spec.scenarios import Scenario
 
 __all__ = ["SectionReader"]
 
 _MODEL_KEYS: tuple[str, ...] = tuple(SPEC_SCHEMA["properties"]["model"]["properties"])
 _MODEL_REQUIRED: tuple[str, ...] = tuple(SPEC_SCHEMA["properties"]["model"]["required"])
+_MODEL_CONTEXT = "matrix entries may use only constants and parameters"
 
 
 class SectionReader(NodeReader):
@@ -43,6 +47,8 @@ class SectionReader(NodeReader):
         scheduling: Mapping[str, sympy.Expr],
     ) -> tuple[Scenario, ...]:
         """``input_bounds`` and ``simulations:`` from the same tree: positions, then the data."""
+        from lpvtool.spec.scenarios import read_input_bounds, read_scenarios, record_positions
+
         bounds = read_input_bounds(top, data, inputs, self)  # checked even without scenarios
         if "simulations" not in top:
             return ()
@@ -70,80 +76,134 @@ class SectionReader(NodeReader):
                 context="a constant may use only the constants defined before it",
             )
 
-    def read_model(
-        self, node: Node, states: tuple[str, ...], inputs: tuple[str, ...]
-    ) -> tuple[dict[str, sympy.ImmutableMatrix], frozenset[str]]:
-        """Read the plant matrices, fill the defaults; also return the keys given."""
-        given = self.mapping(
-            node, "model", _MODEL_KEYS, _MODEL_REQUIRED, what="a mapping of the matrices A, B, ..."
-        )
-        names: dict[str, sympy.Expr] = {**self.constants, **self.symbols}
-        context = "matrix entries may use only constants and parameters"
+    def model_shapes(
+        self, given: Mapping[str, Node], states: tuple[str, ...], inputs: tuple[str, ...]
+    ) -> tuple[dict[str, list[list[Node]]], list[SpecError]]:
+        """The rows of every matrix given whose shape is right, and the errors of the others.
+
+        The matrices are checked independently, so that every bad one is reported at
+        once; D and Dw are checked only when the C and Bw they are sized by are good.
+        """
         n, m = len(states), len(inputs)
-
-        def read(
-            key: str, n_rows: int | None, rows_reason: str, n_cols: int | None, cols_reason: str
-        ) -> sympy.ImmutableMatrix:
-            path = f"model.{key}"
-            rows = self.rows(given[key], path)
-            self.check_shape(
-                rows,
-                given[key],
-                path,
-                key,
-                n_rows=n_rows,
-                rows_reason=rows_reason,
-                n_cols=n_cols,
-                cols_reason=cols_reason,
-            )
-            values = self.entries(
-                rows, path, lambda e, p: self.expression(e, p, names, context=context)
-            )
-            self.entry_texts[key] = tuple(tuple(str(e.value) for e in row) for row in rows)
-            return sympy.ImmutableMatrix(values)
-
-        # The matrices are read independently, so that every bad one is reported at
-        # once; D and Dw are checked only when the C and Bw they are sized by are good.
+        rows: dict[str, list[list[Node]]] = {}
         errors: list[SpecError] = []
 
         def attempt(
             key: str, n_rows: int | None, rows_reason: str, n_cols: int | None, cols_reason: str
-        ) -> sympy.ImmutableMatrix | None:
+        ) -> tuple[int, int] | None:
+            path = f"model.{key}"
             try:
-                return read(key, n_rows, rows_reason, n_cols, cols_reason)
+                found = self.rows(given[key], path)
+                shape = self.check_shape(
+                    found,
+                    given[key],
+                    path,
+                    key,
+                    n_rows=n_rows,
+                    rows_reason=rows_reason,
+                    n_cols=n_cols,
+                    cols_reason=cols_reason,
+                )
             except SpecError as exc:
                 errors.append(exc)
                 return None
+            rows[key] = found
+            return shape
 
         a_size = f"A is {shape_text(n, n)}"
-        A = attempt("A", n, there_are(n, "state", states), n, f"one per state; {a_size}")
-        B = attempt("B", n, a_size, m, f"one per input; {there_are(m, 'input', inputs)}")
-        C: sympy.ImmutableMatrix | None = sympy.ImmutableMatrix(sympy.eye(n))
+        attempt("A", n, there_are(n, "state", states), n, f"one per state; {a_size}")
+        b_shape = attempt("B", n, a_size, m, f"one per input; {there_are(m, 'input', inputs)}")
+        p: int | None = n
         c_rows = f"C = I is {shape_text(n, n)}"
         if "C" in given:
-            C = attempt("C", None, "", n, f"one per state; {a_size}")
-            c_rows = f"C has {plural(C.shape[0], 'row')}" if C is not None else ""
-        D: sympy.ImmutableMatrix | None = None
-        if C is not None:
-            p = C.shape[0]
-            if "D" in given:
-                D = attempt("D", p, c_rows, m, f"one per input; B is {shape_text(n, m)}")
-            else:
-                D = sympy.ImmutableMatrix(sympy.zeros(p, m))
-        Bw = attempt("Bw", n, a_size, None, "") if "Bw" in given else B
-        Dw: sympy.ImmutableMatrix | None = None
-        if C is not None and Bw is not None:
-            l_dist = Bw.shape[1]
-            if "Dw" in given:
-                bw_size = f"one per disturbance; Bw is {shape_text(n, l_dist)}"
-                Dw = attempt("Dw", C.shape[0], c_rows, l_dist, bw_size)
-            elif l_dist == m:
-                Dw = D
-            else:
-                Dw = sympy.ImmutableMatrix(sympy.zeros(C.shape[0], l_dist))
+            c_shape = attempt("C", None, "", n, f"one per state; {a_size}")
+            p = c_shape[0] if c_shape is not None else None
+            c_rows = f"C has {plural(p, 'row')}" if p is not None else ""
+        if p is not None and "D" in given:
+            attempt("D", p, c_rows, m, f"one per input; B is {shape_text(n, m)}")
+        l_dist: int | None = m if b_shape is not None else None
+        if "Bw" in given:
+            bw_shape = attempt("Bw", n, a_size, None, "")
+            l_dist = bw_shape[1] if bw_shape is not None else None
+        if p is not None and l_dist is not None and "Dw" in given:
+            bw_size = f"one per disturbance; Bw is {shape_text(n, l_dist)}"
+            attempt("Dw", p, c_rows, l_dist, bw_size)
+        return rows, errors
+
+    def check_model_structure(
+        self,
+        node: Node,
+        states: tuple[str, ...],
+        inputs: tuple[str, ...],
+        names: Collection[str],
+    ) -> None:
+        """Check ``model`` before any value is built: keys, shapes, every entry's syntax.
+
+        Every error is raised at once, before sympy is imported (a spec error is
+        reported in a fraction of a second). :meth:`read_model` then builds the values.
+
+        Parameters
+        ----------
+        node
+            The ``model`` node.
+        states, inputs
+            The names declared.
+        names
+            The names matrix entries may use: the constants and parameters.
+        """
+        given = self.mapping(
+            node, "model", _MODEL_KEYS, _MODEL_REQUIRED, what="a mapping of the matrices A, B, ..."
+        )
+        rows, errors = self.model_shapes(given, states, inputs)
+        for key, found in rows.items():
+            try:
+                self.entries(
+                    found,
+                    f"model.{key}",
+                    lambda e, p: self.expression_syntax(e, p, names, context=_MODEL_CONTEXT),
+                )
+            except SpecError as exc:
+                errors.append(exc)
         raise_spec_errors(sorted(errors, key=lambda e: (e.line or 0, e.column or 0)))
-        assert A is not None and B is not None and C is not None and D is not None
-        assert Bw is not None and Dw is not None  # every failure raised above
+
+    def read_model(
+        self, node: Node, states: tuple[str, ...], inputs: tuple[str, ...]
+    ) -> tuple[dict[str, sympy.ImmutableMatrix], frozenset[str]]:
+        """Read the plant matrices, fill the defaults; also return the keys given."""
+        import sympy
+
+        given = self.mapping(
+            node, "model", _MODEL_KEYS, _MODEL_REQUIRED, what="a mapping of the matrices A, B, ..."
+        )
+        rows, errors = self.model_shapes(given, states, inputs)
+        names: dict[str, sympy.Expr] = {**self.constants, **self.symbols}
+        read: dict[str, sympy.ImmutableMatrix] = {}
+        for key, found in rows.items():
+            try:
+                values = self.entries(
+                    found,
+                    f"model.{key}",
+                    lambda e, p: self.expression(e, p, names, context=_MODEL_CONTEXT),
+                )
+            except SpecError as exc:
+                errors.append(exc)
+                continue
+            self.entry_texts[key] = tuple(tuple(str(e.value) for e in row) for row in found)
+            read[key] = sympy.ImmutableMatrix(values)
+        raise_spec_errors(sorted(errors, key=lambda e: (e.line or 0, e.column or 0)))
+        n, m = len(states), len(inputs)
+        A, B = read["A"], read["B"]
+        C = read["C"] if "C" in read else sympy.ImmutableMatrix(sympy.eye(n))
+        p = C.shape[0]
+        D = read["D"] if "D" in read else sympy.ImmutableMatrix(sympy.zeros(p, m))
+        Bw = read["Bw"] if "Bw" in read else B
+        l_dist = Bw.shape[1]
+        if "Dw" in read:
+            Dw = read["Dw"]
+        elif l_dist == m:
+            Dw = D
+        else:
+            Dw = sympy.ImmutableMatrix(sympy.zeros(p, l_dist))
         matrices = {"A": A, "B": B, "C": C, "D": D, "Bw": Bw, "Dw": Dw}
         return {key: matrices[key] for key in MATRIX_NAMES}, frozenset(given)
 
@@ -199,6 +259,8 @@ class SectionReader(NodeReader):
 
     def read_gains(self, node: Node, n: int, m: int, q: int | None) -> tuple[np.ndarray, ...]:
         """Read the given K_i (m×n each); their count is checked when q is given."""
+        from lpvtool._arrays import readonly
+
         path = "design.gains"
         count = "one gain matrix per vertex" if q is None else f"{2**q} gain matrices"
         items = self.sequence(node, path, what=f"a list of {count}")

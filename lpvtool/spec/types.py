@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import numpy as np
-import sympy
+if TYPE_CHECKING:  # annotations only: a spec's errors are found before these are imported
+    import numpy as np
+    import sympy
 
-from lpvtool.spec.scenarios import Scenario
+    from lpvtool.spec.scenarios import Scenario
 
 __all__ = [
     "CONDITION_REQUESTS",
