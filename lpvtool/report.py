@@ -4,18 +4,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import __version__
-from .analysis import CENTRAL_NOTE, CentralPoint, CheckResult, TestResult
-from .cover import Covering
-from .design import VertexGains
-from .lmi.rate_tests import RateCheck
-from .model import LPVModel
-from .simulate.compare import overlays
-from .simulate.results import SimulationResult, Trajectory
+
+if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
+    from .analysis import CentralPoint, CheckResult, TestResult
+    from .cover import Covering
+    from .design import VertexGains
+    from .lmi.rate_tests import RateCheck
+    from .model import LPVModel
+    from .simulate.results import SimulationResult, Trajectory
 
 __all__ = [
     "REPORT_VERSION",
@@ -192,6 +193,8 @@ def _test_part(t: TestResult) -> dict[str, Any]:
 
 
 def _central_part(c: CentralPoint) -> dict[str, Any]:
+    from .analysis import CENTRAL_NOTE
+
     out: dict[str, Any] = {
         "A_s": c.A_s.tolist(),
         "A_s_eigenvalues": list(c.eigenvalues),
@@ -292,6 +295,8 @@ def trajectory_csv(result: SimulationResult, run: Trajectory) -> str:
 
 def simulation_report(results: Sequence[SimulationResult], spec_file: str | None) -> dict[str, Any]:
     """JSON-ready report of simulation results (metrics, intervals, solver statistics)."""
+    from .simulate.compare import overlays
+
     first = results[0] if results else None
     report: dict[str, Any] = jsonable(
         {

@@ -22,11 +22,12 @@ import sys
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ..batch import BatchOptions, BatchResult, SpecResult
+if TYPE_CHECKING:  # the engine is imported when a batch runs, not for --help
+    from ..batch import BatchOptions, BatchResult, SpecResult
 from .base import (
     LpvCommand,
     check_write_targets,
@@ -217,6 +218,8 @@ def batch(
         check_write_targets(junit=junit, json_file=json_file)
         solver_, grid_ = resolve_run_options(solver=solver, grid=grid)
         validate_run_options(gamma=gamma, solver=solver_)  # before any work
+        from ..batch import BatchOptions
+
         options = BatchOptions(
             gamma=gamma,
             solver=solver_,

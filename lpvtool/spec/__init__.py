@@ -4,7 +4,6 @@ The scenario types and :data:`DEFAULT_FUNCTIONS` are re-exported lazily (PEP 562
 they import sympy, and a spec's structural errors are reported before sympy is.
 """
 
-from importlib import import_module
 from typing import Any
 
 from lpvtool.spec.compose import decode_spec, read_spec_bytes
@@ -13,12 +12,7 @@ from lpvtool.spec.load import load_spec, parse_spec
 from lpvtool.spec.schema import SPEC_SCHEMA
 from lpvtool.spec.types import MATRIX_NAMES, AnalysisSpec, DesignSpec, Parameter, Spec
 
-_LAZY = {
-    "DEFAULT_FUNCTIONS": "lpvtool.spec.expr",
-    "ParameterSignals": "lpvtool.spec.scenarios",
-    "Scenario": "lpvtool.spec.scenarios",
-    "SolverSettings": "lpvtool.spec.scenarios",
-}
+_SCENARIO_TYPES = ("ParameterSignals", "Scenario", "SolverSettings")
 
 __all__ = [
     "DEFAULT_FUNCTIONS",  # noqa: F822 (lazy, see __getattr__)
@@ -41,6 +35,12 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(import_module(_LAZY[name]), name)
+    if name == "DEFAULT_FUNCTIONS":
+        from . import expr
+
+        return expr.DEFAULT_FUNCTIONS
+    if name in _SCENARIO_TYPES:
+        from . import scenarios
+
+        return getattr(scenarios, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
