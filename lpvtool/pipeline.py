@@ -13,21 +13,23 @@ from typing import TYPE_CHECKING, Any
 
 import sympy
 
-from .analysis import CheckOptions, CheckResult, TruePlant, run_check
 from .budget import WorkLimits, check_vertices, check_work, estimate_work
 from .cover import auto_cover, schedule_model
-from .design import VertexGains, design_at_vertices
 from .errors import DesignError, ModelError, SolverError, SpecError, UsageError
-from .lmi.pdlf import LyapunovForm, RateBox
-from .lmi.rate_tests import RateCheck, RateOptions
-from .lmi.solve import SolverOptions
 from .model import LPVModel, build_model
-from .spec.scenarios import Scenario
+from .progress import ProgressHook, notify
 from .spec.types import ConditionRequest, DesignSpec, Spec
 
+# The analysis, the design and the LMI modules are imported by the functions that run
+# them: `lpvtool vertices` and `prepare` need none of PICOS, scipy.signal, scipy.optimize.
 if TYPE_CHECKING:
+    from .analysis import CheckOptions, CheckResult, TruePlant
     from .augment import AugmentedOptions
+    from .design import VertexGains
+    from .lmi.pdlf import LyapunovForm
+    from .lmi.rate_tests import RateCheck, RateOptions
     from .simulate import SimulationResult
+    from .spec.scenarios import Scenario
     from .synth import SynthesisResult
 
 __all__ = [
@@ -92,6 +94,8 @@ def _prepare(spec: Spec, path: str, *, cover: bool, limits: WorkLimits) -> Prepa
         model, limits, what=f"the covering of {path} ({', '.join(covering.coordinates)})"
     )
     _check_gain_count(spec, path, model, box)
+    from .analysis.results import TruePlant
+
     truth = TruePlant(plant, covering.schedule(plant.parameter_names), covering)
     return Prepared(spec, path, model, truth)
 
@@ -127,6 +131,7 @@ class DesignRun:
 
 def synthesis_options(prepared: Prepared, *, solver: str = "clarabel", scale: bool = True) -> Any:
     """The :class:`lpvtool.synth.SynthesisOptions` of a ``method: synthesis`` spec."""
+    from .lmi.solve import SolverOptions
     from .synth import Region, SynthesisOptions
 
     spec = prepared.spec
@@ -157,6 +162,7 @@ def design_run(prepared: Prepared, *, solver: str = "clarabel", scale: bool = Tr
     m = prepared.model
     if prepared.spec.design.method != "synthesis":
         return DesignRun(design_for(prepared))
+    from .design import design_at_vertices
     from .synth import synthesize
 
     result = synthesize(m, synthesis_options(prepared, solver=solver, scale=scale))
@@ -171,6 +177,8 @@ def design_for(prepared: Prepared) -> VertexGains:
     A design error is re-raised with the spec location of the entry concerned: the
     gain of that vertex (``design.gains[i]``), else the ``design`` section.
     """
+    from .design import design_at_vertices
+
     m = prepared.model
     if prepared.spec.design.method == "synthesis":
         return design_run(prepared).gains
@@ -267,7 +275,7 @@ def check_spec(
     rates: Sequence[float] | None = None,
     refine: int | None = None,
     limits: WorkLimits | None = None,
-    progress: Callable[[str], None] | None = None,
+    progress: ProgressHook | None = None,
 ) -> CheckRun:
     """Design and run every LMI test.
 
@@ -279,13 +287,19 @@ def check_spec(
     ``batch``); an unknown name given here fails at the first solve.  The rate-bounded
     (PDLF) tests run when the spec declares rate bounds or ``lyapunov`` is given; ``rates``
     are scalings of the declared bounds for the sweep of γ; ``refine`` the adaptive
-    subdivision rounds. ``progress``, when given, is
-    called with the name of each stage as it starts (the core never prints).
+    subdivision rounds. ``progress``, when given, is called with a
+    :class:`~lpvtool.progress.ProgressEvent` as each stage starts (kind ``stage``) and,
+    from :func:`lpvtool.analysis.run_check`, as each piece of its work starts (the core
+    never prints).
     """
+    from .analysis import CheckOptions, run_check
     from .lmi.conditions import elevation_for
+    from .lmi.solve import SolverOptions
     from .report import check_report, rate_check_report
 
-    say = progress or (lambda _stage: None)
+    def say(stage: str) -> None:
+        notify(progress, "stage", stage)
+
     spec = prepared.spec
     request = conditions if conditions is not None else spec.analysis.conditions
     elevation = elevation_for(
@@ -312,14 +326,14 @@ def check_spec(
         f"verifying them, then the grid ({estimate.grid_points:,} points)"
     )
     try:
-        result = run_check(prepared.model, gains, options, truth=prepared.truth)
+        result = run_check(prepared.model, gains, options, truth=prepared.truth, progress=progress)
     except ModelError as exc:
         where = _model_path(spec, str(exc))
         raise ModelError(_located(spec, prepared.path, str(exc), where)) from exc
     report = check_report(prepared.model, gains, result, prepared.path)
     if any(s.controller == "tracking3" for s in spec.simulations):
         say("the augmented loop of eq. (35) (LPV control 3)")
-    augmented = _augmented_check(prepared, options)
+    augmented = _augmented_check(prepared, options, progress)
     if augmented is not None:
         report["augmented"] = augmented
     rate_options = _rate_options(prepared, lyapunov, rates, refine)
@@ -338,6 +352,8 @@ def _synthesis_part(
     """The synthesis problem, and its certificate beside that of the spec's LQR design."""
     import numpy as np
 
+    from .analysis import run_check
+    from .design import design_at_vertices
     from .report import synthesis_report
 
     model = prepared.model
@@ -360,6 +376,9 @@ def _rate_options(
     refine: int | None,
 ) -> RateOptions | None:
     """The rate-bounded tests run when the spec declares rates, or when asked for."""
+    from .lmi.pdlf import RateBox
+    from .lmi.rate_tests import RateOptions
+
     spec = prepared.spec
     declared = RateBox(
         tuple(p.name for p in spec.parameters), tuple(p.rate for p in spec.parameters)
@@ -403,12 +422,15 @@ def _rate_check(
     )
 
 
-def _augmented_check(prepared: Prepared, options: CheckOptions) -> dict[str, Any] | None:
+def _augmented_check(
+    prepared: Prepared, options: CheckOptions, progress: ProgressHook | None = None
+) -> dict[str, Any] | None:
     """LPV control 3 (eqs. 35–36): certify the ε-augmented closed loop with the same tests.
 
     Runs when the spec has a ``tracking3`` scenario; reported beside the main tests
     with its own verdict, which does not change the main one (it is another controller).
     """
+    from .analysis import CheckOptions, TruePlant, run_check
     from .augment import augmented_model, augmented_model_vertices
     from .report import check_report
 
@@ -447,7 +469,7 @@ def _augmented_check(prepared: Prepared, options: CheckOptions) -> dict[str, Any
         conditions=options.conditions,
         elevate=options.elevate,
     )
-    result = run_check(model, design.gains, aug_options, truth=truth)
+    result = run_check(model, design.gains, aug_options, truth=truth, progress=progress)
     report = check_report(model, design.gains, result, prepared.path)
     notes = list(design.notes)
     if not scenarios[0].epsilon_in_plant:

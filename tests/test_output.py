@@ -494,8 +494,9 @@ def test_check_reports_its_stages_to_a_progress_callback() -> None:
     from lpvtool.spec import load_spec
 
     prepared = prepare(load_spec(MASS_SPRING), str(MASS_SPRING))
-    stages: list[str] = []
-    check_spec(prepared, grid=2, progress=stages.append)
+    events: list[Any] = []
+    check_spec(prepared, grid=2, progress=events.append)
+    stages = [e.message for e in events if e.kind == "stage"]
     assert any("vertex gains" in s for s in stages) and any("LMI" in s for s in stages)
     line, large = work_line(prepared, grid=11)
     assert "2 vertices" in line and "LMIs per test" in line and "11 points" in line

@@ -52,6 +52,7 @@ from ..lmi.scaling import choose_scaling
 from ..lmi.settle import certify_at_gamma, solve_settled
 from ..lmi.solve import LmiResult
 from ..model import LPVModel, common_coordinates
+from ..progress import ProgressHook, notify
 from .results import (
     LQ_MEANING,
     CentralPoint,
@@ -66,6 +67,7 @@ from .results import (
 )
 
 __all__ = ["closed_loop_data", "run_check", "verdict_of"]
+
 
 #: What a test is about: the plant, the closed loop (counted in the verdict), the
 #: paper's vertex test (reported), the central point (reported).
@@ -620,15 +622,21 @@ def run_check(
     options: CheckOptions,
     *,
     truth: TruePlant | None = None,
+    progress: ProgressHook | None = None,
 ) -> CheckResult:
     """Run every test and combine the closed-loop ones into a verdict.
 
     ``model`` is what the LMIs and the controller use (the plant, or its covering
     over fictitious parameters); ``truth`` is the real plant for the grid checks.
+    ``progress`` is called as each piece of work starts (:mod:`lpvtool.progress`):
+    building the LMI data, each test's solve (i/N, with its verification), the central
+    point's verification, the grid's frozen-θ analysis and each grid check (k/M).
     """
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 
+    n_vertices = model.polytope.n_vertices
+    notify(progress, "build", f"building the open-loop LMI data ({n_vertices:,} vertices)")
     ol_enclosure = closed_loop_enclosures(model, None)
     # The plant's own conditioning: the second try of every LMI (large gains condition badly).
     plant_scaling = choose_scaling(midpoints(ol_enclosure).values(), enabled=options.solver.scale)
@@ -642,18 +650,27 @@ def run_check(
         ol_choice,
         (),
     )
-    ol_solved = _solve(ol_plan, midpoints(ol_enclosure), ol_enclosure, options, Pi)
-
+    notify(progress, "build", f"building the closed-loop LMI data ({n_vertices:,} vertices)")
     enclosure = closed_loop_enclosures(model, K)
     data = midpoints(enclosure)  # the solver sees the accurate data, not float64 cancellation
     plans = _plans(model, K, data, Pi, options)
     bern = bernstein_data(model, K, [p.choice for p in plans])  # {matrices: (data, enclosure)}
-    solved = [
-        _solve(p, *bern[p.choice.coordinates.matrices], options, Pi)
-        if p.choice.kind == "bernstein"
-        else _solve(p, data, enclosure, options, Pi)
-        for p in plans
-    ]
+
+    def solving(i: int, plan: _Plan) -> None:
+        total = 1 + len(plans)
+        notify(progress, "solve", f"solving {plan.name}", index=i, total=total, test=plan.name)
+
+    solving(1, ol_plan)
+    ol_solved = _solve(ol_plan, midpoints(ol_enclosure), ol_enclosure, options, Pi)
+    solved: list[_Solved] = []
+    for i, p in enumerate(plans, start=2):
+        solving(i, p)
+        solved.append(
+            _solve(p, *bern[p.choice.coordinates.matrices], options, Pi)
+            if p.choice.kind == "bernstein"
+            else _solve(p, data, enclosure, options, Pi)
+        )
+    notify(progress, "verify", "verifying the central point A_s (eqs. 24–25)")
     central = _central_point(model, gains, options, Pi)
 
     frozen = hinf = None
@@ -661,6 +678,9 @@ def run_check(
     stages = [_GridStage() for _ in plans]
     if options.grid:
         plant = truth.model if truth is not None else model
+        notify(
+            progress, "grid", f"evaluating the closed loop on the grid ({options.grid} per axis)"
+        )
         g = grid_data(
             plant,
             K,
@@ -668,6 +688,8 @@ def run_check(
             controller=model.polytope,
             schedule=truth.schedule if truth is not None else None,
         )
+        points = len(g.theta)
+        notify(progress, "grid", f"frozen-θ stability and H∞ on the grid ({points:,} points)")
         frozen = frozen_analysis(plant, g)
         hinf = frozen_hinf(plant, g, rtol=options.hinf_rtol) if frozen.stable else None
         if hinf is not None:  # refine the grid's best point by a local search (a lower bound)
@@ -690,11 +712,15 @@ def run_check(
                     peak_frequency=peak.peak_frequency,
                     refined=True,
                 )
+        notify(progress, "verify", "verifying the grid's worst points on interval enclosures")
         refutations = _refutations(model, K, options, truth, frozen, hinf)
-        stages = [
-            _grid_stage(p, s, plant, g, frozen, hinf, Pi, refutations)
-            for p, s in zip(plans, solved, strict=True)
-        ]
+        on_grid = [p.name for p in plans if p.role in ("closed_loop", "paper")]
+        stages = []
+        for p, s in zip(plans, solved, strict=True):
+            if p.name in on_grid:
+                k, m = on_grid.index(p.name) + 1, len(on_grid)
+                notify(progress, "grid", f"grid check of {p.name}", index=k, total=m, test=p.name)
+            stages.append(_grid_stage(p, s, plant, g, frozen, hinf, Pi, refutations))
 
     tests = (
         _build(ol_plan, ol_solved, _GridStage(), model, options),

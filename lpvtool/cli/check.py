@@ -115,13 +115,12 @@ def design(
         from ..report import design_report, jsonable
 
         loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
+        from ..progress import notify
         from .progress import stage_progress
 
         with stage_progress() as progress:
-            if progress is not None:
-                progress(
-                    f"designing the vertex gains ({loaded.model.polytope.n_vertices} vertices)"
-                )
+            vertices = loaded.model.polytope.n_vertices
+            notify(progress, "stage", f"designing the vertex gains ({vertices} vertices)")
             designed = design_run(loaded)
         report = design_report(loaded.model, designed.gains, loaded.path)
         if designed.synthesis is not None:  # the synthesis problem behind the gains

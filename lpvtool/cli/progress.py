@@ -1,19 +1,21 @@
 """Progress and cost on stderr for ``check`` and ``design``; the core only calls back.
 
 The core never prints: :func:`lpvtool.pipeline.check_spec` accepts a ``progress``
-callable and calls it with the name of each stage it starts. Here that callable
+hook and calls it with a :class:`lpvtool.progress.ProgressEvent` as each stage, and
+each solve, verification and grid check of the analysis, starts. Here that hook
 drives a rich status line on stderr (shown only in a terminal), and
 :func:`announce_work` says what a large run will cost before it starts.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
 from rich.text import Text
 
+from ..progress import ProgressEvent, ProgressHook
 from .base import err
 
 __all__ = ["LARGE_GRID", "LARGE_LMIS", "announce_work", "stage_progress", "work_line"]
@@ -68,18 +70,28 @@ def announce_work(prepared: Any, *, grid: int, verbose: bool, quiet: bool) -> No
 
 
 @contextmanager
-def stage_progress(*, quiet: bool = False) -> Iterator[Callable[[str], None] | None]:
-    """A ``progress(stage)`` callback that shows the current stage on stderr.
+def stage_progress(*, quiet: bool = False) -> Iterator[ProgressHook | None]:
+    """A progress hook (:mod:`lpvtool.progress`) that shows the work under way on stderr.
 
-    In a terminal it is a transient status line with a spinner; piped or quiet, the
-    callback is None and nothing is shown (logs stay clean).
+    In a terminal it is a transient status line with a spinner: the current stage,
+    and under it what the analysis is doing (``solving l2_gain (3/5)``, ``grid check
+    of lq_cost (1/3)``); it disappears when the run ends, so a short run leaves no
+    trace. Piped or quiet, the hook is None and nothing is shown (logs and ``--json``
+    output stay clean: it only ever writes to stderr).
     """
     if quiet or not err.is_terminal:
         yield None
         return
     with err.status("starting", spinner="dots") as status:
+        stage = ["starting"]
 
-        def progress(stage: str) -> None:
-            status.update(Text(stage))
+        def progress(event: ProgressEvent) -> None:
+            if event.kind == "stage":
+                stage[0] = event.message
+                status.update(Text(event.message))
+            else:
+                line = Text(stage[0])
+                line.append("\n  " + event.text(), style="dim")
+                status.update(line)
 
         yield progress
