@@ -116,6 +116,22 @@ def test_check_output_of_every_spec_fits(batch_result: Any, width: int, terminal
             assert_readable(text, width, f"check{' -v' if verbose else ''} {spec.name}")
 
 
+@pytest.mark.parametrize("width", WIDTHS)
+def test_the_verdict_line_of_every_spec_is_one_line(batch_result: Any, width: int) -> None:
+    """The last line carries the numbers and never wraps, with or without -v and -q."""
+    for spec in SPECS:
+        report = check_report(batch_result, spec.name)
+        verdict = str(verdict_line(report))
+        assert len(verdict) <= 80, f"{spec.name}: the verdict line is {len(verdict)} long"
+        for verbose, quiet in ((False, False), (True, False), (False, True)):
+            text = rendered(
+                lambda c, r=report, v=verbose, q=quiet: render_check(r, c, verbose=v, quiet=q),
+                width=width,
+                terminal=False,
+            )
+            assert text.rstrip("\n").splitlines()[-1] == verdict, (spec.name, verbose, quiet)
+
+
 @pytest.mark.parametrize("terminal", [False, True], ids=["piped", "tty"])
 @pytest.mark.parametrize("width", WIDTHS)
 def test_design_vertices_cover_output_fits(

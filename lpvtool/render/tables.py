@@ -315,8 +315,9 @@ def verdict_line(report: dict[str, Any]) -> Text:
 
     ``verdict: V · γ G asked: certified | impossible | not excluded · γ_min M certified ·
     frozen ≥ B``: the γ asked; whether it is certified, proven impossible (the L2 test is
-    refuted) or neither; the smallest certified γ; and the frozen-θ H∞ lower bound that
-    no certificate can beat.
+    refuted) or neither; the smallest certified γ (``γ_min ≤ G`` when the γ_min SDP
+    stopped above the certified γ asked); and the frozen-θ H∞ lower bound that no
+    certificate can beat. It fits in 80 columns.
 
     Parameters
     ----------
@@ -341,8 +342,9 @@ def verdict_line(report: dict[str, Any]) -> Text:
     if l2 is not None:
         gmin, asked = l2.get("gamma_min"), l2.get("gamma")
         if gmin is not None and l2["status"] == "certified" and asked is not None and asked < gmin:
-            # The γ_min SDP stopped above a γ that is itself certified: say which is better.
-            parts.append(f"γ_min SDP stopped at {_num(gmin)}, above the γ certified")
+            # The γ_min SDP stopped above a γ that is itself certified: the certified γ
+            # bounds γ_min (the SDP's own value is in the test's line, and with -v).
+            parts.append(f"γ_min ≤ {_num(asked)}")
         else:
             parts.append(f"γ_min {_num(gmin)} certified" if gmin is not None else "no γ certified")
     hinf = (report.get("frozen") or {}).get("hinf")
