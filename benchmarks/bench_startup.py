@@ -1,7 +1,7 @@
 """Benchmark: start-up and `check specs/buck.yaml`, as CPU time of child processes.
 
-- ``lpvtool --version``, ``--help`` and a one-line spec error, against the bare
-  interpreter (``python -c pass``);
+- ``lpvtool --version``, ``--help`` and one-line spec errors (missing keys, a matrix
+  of the wrong shape, a YAML error), against the bare interpreter (``python -c pass``);
 - ``check specs/buck.yaml --json`` of this tree against commit 7827881 (the state the
   speed issue was measured on), checked out with ``git worktree add`` into a
   temporary directory and run with the same interpreter and packages.
@@ -61,8 +61,16 @@ def lpvtool_cmd(*args: str, tree: str = "") -> list[str]:
     return [sys.executable, "-c", _RUN, tree, *args]
 
 
+#: One-line errors in an otherwise good spec (specs/buck.yaml), besides missing keys.
+_ONE_LINE_ERRORS = {
+    "shape error": ('  B: [[0], ["E/L"]]', '  B: [[0, 1], ["E/L"]]'),
+    "YAML error": ("states: [v_c, i_L]", "states: [v_c, i_L"),
+}
+
+
 def startup(repeat: int = 5) -> dict[str, float]:
     bare = child_cpu([sys.executable, "-c", "pass"], repeat=repeat)
+    buck = (ROOT / "specs" / "buck.yaml").read_text(encoding="utf-8")
     with tempfile.TemporaryDirectory() as tmp:
         bad = Path(tmp) / "bad.yaml"
         bad.write_text("name: bad\nparameters: {theta: [1, 0]}\n")
@@ -72,6 +80,11 @@ def startup(repeat: int = 5) -> dict[str, float]:
             "--help": child_cpu(lpvtool_cmd("--help"), repeat=repeat),
             "spec error": child_cpu(lpvtool_cmd("check", str(bad)), repeat=repeat),
         }
+        for label, (good, broken) in _ONE_LINE_ERRORS.items():
+            assert good in buck, f"specs/buck.yaml no longer has {good!r}"
+            spec = Path(tmp) / f"{label.replace(' ', '_')}.yaml"
+            spec.write_text(buck.replace(good, broken, 1), encoding="utf-8")
+            out[label] = child_cpu(lpvtool_cmd("check", str(spec)), repeat=repeat)
     return out
 
 
