@@ -628,15 +628,12 @@ def run_check(
 
     ``model`` is what the LMIs and the controller use (the plant, or its covering
     over fictitious parameters); ``truth`` is the real plant for the grid checks.
-    ``progress`` is called as each piece of work starts (:mod:`lpvtool.progress`):
-    building the LMI data, each test's solve (i/N, with its verification), the central
-    point's verification, the grid's frozen-θ analysis and each grid check (k/M).
+    ``progress`` gets a :class:`~lpvtool.progress.ProgressEvent` as each piece of work starts.
     """
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 
-    n_vertices = model.polytope.n_vertices
-    notify(progress, "build", f"building the open-loop LMI data ({n_vertices:,} vertices)")
+    notify(progress, "build", f"building the LMI data ({model.polytope.n_vertices:,} vertices)")
     ol_enclosure = closed_loop_enclosures(model, None)
     # The plant's own conditioning: the second try of every LMI (large gains condition badly).
     plant_scaling = choose_scaling(midpoints(ol_enclosure).values(), enabled=options.solver.scale)
@@ -650,7 +647,7 @@ def run_check(
         ol_choice,
         (),
     )
-    notify(progress, "build", f"building the closed-loop LMI data ({n_vertices:,} vertices)")
+    notify(progress, "build", "building the closed-loop LMI data")
     enclosure = closed_loop_enclosures(model, K)
     data = midpoints(enclosure)  # the solver sees the accurate data, not float64 cancellation
     plans = _plans(model, K, data, Pi, options)
