@@ -30,6 +30,10 @@ name is rejected.
 
 Every rejection is an :class:`ExpressionError` carrying a message that names the
 construct and the 1-based character position inside the text.
+
+:func:`check_syntax` walks the same tree without building anything, so that the loader
+can report every structural error of a spec before sympy is imported; sympy is
+imported by the first expression actually built.
 """
 
 from __future__ import annotations
