@@ -116,6 +116,22 @@ def test_check_output_of_every_spec_fits(batch_result: Any, width: int, terminal
             assert_readable(text, width, f"check{' -v' if verbose else ''} {spec.name}")
 
 
+@pytest.mark.parametrize("width", WIDTHS)
+def test_the_verdict_line_of_every_spec_is_one_line(batch_result: Any, width: int) -> None:
+    """The last line carries the numbers and never wraps, with or without -v and -q."""
+    for spec in SPECS:
+        report = check_report(batch_result, spec.name)
+        verdict = str(verdict_line(report))
+        assert len(verdict) <= 80, f"{spec.name}: the verdict line is {len(verdict)} long"
+        for verbose, quiet in ((False, False), (True, False), (False, True)):
+            text = rendered(
+                lambda c, r=report, v=verbose, q=quiet: render_check(r, c, verbose=v, quiet=q),
+                width=width,
+                terminal=False,
+            )
+            assert text.rstrip("\n").splitlines()[-1] == verdict, (spec.name, verbose, quiet)
+
+
 @pytest.mark.parametrize("terminal", [False, True], ids=["piped", "tty"])
 @pytest.mark.parametrize("width", WIDTHS)
 def test_design_vertices_cover_output_fits(
@@ -237,7 +253,7 @@ def test_the_verdict_line_tells_gamma_from_gamma_min() -> None:
     report["tests"][0].update(gamma=0.5)  # no γ asked: the test's γ is γ_min
     assert str(verdict_line(report)) == "verdict: certified · γ_min 0.5 · frozen ≥ 0.4999999"
     report["tests"][0].update(gamma=0.01, gamma_min=10.78)
-    assert "γ 0.01 certified · γ_min SDP 10.78 (stopped)" in str(verdict_line(report))
+    assert "γ 0.01 certified · γ_min ≤ 0.01 ·" in str(verdict_line(report))
 
 
 # -- the command line: help, write targets, pipes, solvers, discovery, config ----------
@@ -514,8 +530,9 @@ def test_check_reports_its_stages_to_a_progress_callback() -> None:
     from lpvtool.spec import load_spec
 
     prepared = prepare(load_spec(MASS_SPRING), str(MASS_SPRING))
-    stages: list[str] = []
-    check_spec(prepared, grid=2, progress=stages.append)
+    events: list[Any] = []
+    check_spec(prepared, grid=2, progress=events.append)
+    stages = [e.message for e in events if e.kind == "stage"]
     assert any("vertex gains" in s for s in stages) and any("LMI" in s for s in stages)
     line, large = work_line(prepared, grid=11)
     assert "2 vertices" in line and "LMIs per test" in line and "11 points" in line

@@ -325,9 +325,9 @@ def verdict_line(report: dict[str, Any]) -> Text:
 
     ``verdict: V · γ G certified | impossible | not excluded · γ_min M · frozen ≥ B``:
     the γ asked; whether it is certified, proven impossible (the L2 test is refuted) or
-    neither; the smallest certified γ (``γ_min SDP M (stopped)`` when that SDP stopped
-    above a γ that is itself certified); and the frozen-θ H∞ lower bound that no
-    certificate can beat. Each number has the digits that tell it from the others.
+    neither; the smallest certified γ (``γ_min ≤ G`` when the γ_min SDP stopped above
+    the certified γ asked); and the frozen-θ H∞ lower bound that no certificate can
+    beat. Each number has the digits that tell it from the others; it fits 80 columns.
 
     Parameters
     ----------
@@ -362,8 +362,9 @@ def verdict_line(report: dict[str, Any]) -> Text:
         parts.append(f"γ {_apart(asked, gmin, bound)} {state}")
     if l2 is not None:
         if gmin is not None and l2["status"] == "certified" and asked is not None and asked < gmin:
-            # The γ_min SDP stopped above a γ that is itself certified: say which is better.
-            parts.append(f"γ_min SDP {_apart(gmin, asked, bound)} (stopped)")
+            # The γ_min SDP stopped above a γ that is itself certified: the certified γ
+            # bounds γ_min (the SDP's own value is in the test's line, and with -v).
+            parts.append(f"γ_min ≤ {_apart(asked, gmin, bound)}")
         elif gmin is not None:
             parts.append(f"γ_min {_apart(gmin, asked, bound)}")
         else:
