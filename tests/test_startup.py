@@ -73,6 +73,16 @@ SPEC_ERRORS = {
         "model:\n  A: [[0, 1], [-1, '-aa']]\n  B: [[0], [1]]\n"
         "design: {method: lqr}\n"
     ),
+    "design method": (
+        "name: bad\nparameters: {a: [0, 1]}\nstates: [x]\ninputs: [u]\n"
+        "model:\n  A: [['-1 - a']]\n  B: [[1]]\n"
+        "design: {method: lqrr}\n"
+    ),
+    "design key": (
+        "name: bad\nparameters: {a: [0, 1]}\nstates: [x]\ninputs: [u]\n"
+        "model:\n  A: [['-1 - a']]\n  B: [[1]]\n"
+        "design: {method: lqr, poles: [-1]}\n"
+    ),
     "syntax and shape at once": (
         "name: bad\nparameters: {a: [0, 1]}\nstates: [x1, x2]\ninputs: [u]\n"
         "model:\n  A: [[0, 1], [-1, '-a*']]\n  B: [[0], [1], [2]]\n"

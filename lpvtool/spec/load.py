@@ -176,6 +176,7 @@ class _Reader(SectionReader):
         self.check_model_structure(
             top["model"], states, inputs, [*constant_nodes, *parameter_nodes]
         )  # all of the model's structural errors at once, before sympy is imported
+        self.design_method(top["design"])  # and the design's method and keys
         self.read_constants({key: value for key, (_, value) in constant_nodes.items()})
         parameters = self.read_parameters(
             {key: value for key, (_, value) in parameter_nodes.items()}
@@ -264,11 +265,8 @@ class _Reader(SectionReader):
             )
         return tuple(parameters)
 
-    def read_design(self, node: Node, n: int, m: int, q: int | None) -> DesignSpec:
-        import numpy as np
-
-        from lpvtool._arrays import readonly
-
+    def design_method(self, node: Node) -> tuple[dict[str, Node], str]:
+        """The design section's entries and method, with its key errors (no sympy needed)."""
         entries = self.mapping(
             node, "design", _DESIGN_KEYS, ("method",), what="a mapping with the key method"
         )
@@ -285,7 +283,7 @@ class _Reader(SectionReader):
                 method_node,
             )
         if method == "synthesis":
-            return read_synthesis_design(self, entries, m)
+            return entries, method
         for key in entries:
             if key != "method" and key not in _METHOD_KEYS[method]:
                 users = [m_ for m_, keys in _METHOD_KEYS.items() if key in keys] or ["synthesis"]
@@ -295,6 +293,16 @@ class _Reader(SectionReader):
                     f"design.{key}",
                     entries[key],
                 )
+        return entries, method
+
+    def read_design(self, node: Node, n: int, m: int, q: int | None) -> DesignSpec:
+        import numpy as np
+
+        from lpvtool._arrays import readonly
+
+        entries, method = self.design_method(node)
+        if method == "synthesis":
+            return read_synthesis_design(self, entries, m)
         literal = cast(Literal["lqr", "place", "gains"], method)
         if method == "lqr":
             Q = (
