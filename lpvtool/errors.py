@@ -20,6 +20,7 @@ __all__ = [
     "LpvError",
     "ModelError",
     "Outcome",
+    "SDP_SOLVERS",
     "SolverError",
     "SpecError",
     "SynthesisInfeasible",
@@ -185,6 +186,12 @@ def classify(exc: BaseException) -> Classified:
         f"{type(exc).__name__}: {exc}. Nothing was certified.",
         "".join(traceback.format_exception(exc)),
     )
+
+
+#: The solvers lpvtool can run its LMIs on, each taking semidefinite cones: Clarabel
+#: through lpvtool's own bridge (the default; no PICOS needed to name it), then the PICOS
+#: solvers that can. Whether one is installed is checked when it is used.
+SDP_SOLVERS: tuple[str, ...] = ("clarabel", "cvxopt", "mosek", "mskfsn", "qics", "smcp")
 
 
 def require_positive(value: float | None, *, what: str, option: str) -> None:

@@ -13,6 +13,7 @@ from typing import Literal
 import numpy as np
 
 from ..cover import Covering
+from ..errors import SDP_SOLVERS
 from ..grid import (
     FrozenAnalysis,
     FrozenHinf,
@@ -63,7 +64,8 @@ class CheckOptions:
     Pi
         Π of eq. (22) (n×n, symmetric); None means the identity.
     solver
-        Solver choice and tolerances.
+        Solver choice and tolerances; the solver is one of
+        :data:`lpvtool.errors.SDP_SOLVERS`.
     grid
         Points per axis of the validation grid (0 turns it off, else ≥ 2).
     hinf_rtol
@@ -85,6 +87,12 @@ class CheckOptions:
     elevate: int | tuple[int, ...] | Mapping[str, int] = 0
 
     def __post_init__(self) -> None:
+        if not isinstance(self.solver, SolverOptions) or self.solver.solver not in SDP_SOLVERS:
+            found = self.solver.solver if isinstance(self.solver, SolverOptions) else self.solver
+            raise ValueError(
+                "CheckOptions.solver: expected SolverOptions(solver=NAME) with NAME a solver "
+                f"that takes semidefinite cones ({', '.join(SDP_SOLVERS)}), found {found!r}"
+            )
         if self.conditions not in CONDITION_REQUESTS:
             raise ValueError(
                 f"CheckOptions.conditions: expected one of {', '.join(CONDITION_REQUESTS)}, "

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from ..errors import (
+    SDP_SOLVERS,
     Classified,
     FailureKind,
     Outcome,
@@ -49,7 +50,7 @@ class BatchOptions:
         The L2 bound γ to test, overriding each spec's ``analysis.gamma``
         (``lpvtool check --gamma``); None keeps the spec's own.
     solver
-        The PICOS solver name (``--solver``).
+        The solver name, one of :data:`lpvtool.errors.SDP_SOLVERS` (``--solver``).
     grid
         Points per axis of the validation grid (``--grid``; 0 turns it off).
     scale
@@ -72,6 +73,12 @@ class BatchOptions:
 
     def __post_init__(self) -> None:
         require_positive(self.gamma, what="the γ to test", option="gamma")
+        if self.solver not in SDP_SOLVERS:
+            raise UsageError(
+                f"the solver must take semidefinite cones ({', '.join(SDP_SOLVERS)}), "
+                f"got {self.solver!r}",
+                option="solver",
+            )
         if self.grid < 0:
             raise UsageError(
                 f"the validation grid must have 0 or more points per axis, got {self.grid}",

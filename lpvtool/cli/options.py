@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import typer
 
+from ..errors import SDP_SOLVERS
+
 if TYPE_CHECKING:
     from ..spec.types import ConditionRequest
 
@@ -63,7 +65,9 @@ GammaOpt = Annotated[
     typer.Option("--gamma", metavar="G", help="L2 bound γ to test (overrides analysis.gamma)."),
 ]
 #: Solvers that take semidefinite cones (LMIs); PICOS's own list is checked at run time.
-SDP_SOLVERS_HELP = "clarabel (default), cvxopt, and if installed mosek, mskfsn, qics, smcp"
+SDP_SOLVERS_HELP = (
+    f"{SDP_SOLVERS[0]} (default), {SDP_SOLVERS[1]}, and if installed {', '.join(SDP_SOLVERS[2:])}"
+)
 
 SolverOpt = Annotated[
     str | None,
