@@ -8,6 +8,7 @@ from typing import Literal
 
 import numpy as np
 
+from .._arrays import readonly
 from ..errors import SynthesisInfeasible
 from ..lmi.conditions import Hypothesis
 from ..lmi.solve import SolverClaim, SolverOptions
@@ -28,14 +29,6 @@ __all__ = [
 Objective = Literal["l2_gain", "lq_cost", "decay", "feasible"]
 OBJECTIVES: tuple[str, ...] = SYNTHESIS_OBJECTIVES
 # SynthesisInfeasible is re-exported: it lives in lpvtool.errors, where outcomes are classified.
-
-
-def _readonly(x: np.ndarray | None) -> np.ndarray | None:
-    if x is None:
-        return None
-    out = np.array(x, dtype=float, copy=True)
-    out.flags.writeable = False
-    return out
 
 
 def _positive(name: str, value: float | None, *, allow_zero: bool = False) -> None:
@@ -145,7 +138,8 @@ class SynthesisOptions:
         if self.max_rounds < 1:
             raise ValueError(f"SynthesisOptions.max_rounds: expected ≥ 1, found {self.max_rounds}")
         for name in ("Pi", "R", "x0"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, readonly(getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -232,8 +226,8 @@ class SynthesisResult:
                 f"SynthesisResult.Q: expected shape {(K.shape[2],) * 2} to match K {K.shape}, "
                 f"found {Q.shape}"
             )
-        object.__setattr__(self, "K", _readonly(K))
-        object.__setattr__(self, "Q", _readonly(Q))
+        object.__setattr__(self, "K", readonly(K))
+        object.__setattr__(self, "Q", readonly(Q))
         object.__setattr__(self, "history", tuple(float(h) for h in self.history))
 
     @property
