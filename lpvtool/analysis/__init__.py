@@ -4,38 +4,19 @@
 :mod:`~lpvtool.analysis.run` the stages of :func:`run_check` (see its docstring).
 """
 
-from ..lmi.data import closed_loop_enclosures
-from .results import (
-    CENTRAL_NOTE,
-    LQ_MEANING,
-    CentralPoint,
-    CheckOptions,
-    CheckResult,
-    Conservatism,
-    Role,
-    TestFamily,
-    TestResult,
-    TestStatus,
-    TruePlant,
-    Verdict,
-)
-from .run import closed_loop_data, run_check, verdict_of
+from __future__ import annotations
 
-__all__ = [
-    "CENTRAL_NOTE",
-    "LQ_MEANING",
-    "CentralPoint",
-    "CheckOptions",
-    "CheckResult",
-    "Conservatism",
-    "Role",
-    "TestFamily",
-    "TestResult",
-    "TestStatus",
-    "TruePlant",
-    "Verdict",
-    "closed_loop_data",
-    "closed_loop_enclosures",
-    "run_check",
-    "verdict_of",
-]
+from types import ModuleType
+
+from .._exports import lazy_exports
+
+
+def _submodules() -> tuple[ModuleType, ...]:
+    import lpvtool.analysis.results
+    import lpvtool.analysis.run
+
+    return (lpvtool.analysis.results, lpvtool.analysis.run)
+
+
+#: The ``__all__`` of each submodule, imported on first use (:mod:`lpvtool._exports`).
+__getattr__ = lazy_exports(__name__, _submodules)

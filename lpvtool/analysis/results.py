@@ -25,6 +25,21 @@ from ..lmi.solve import LmiResult, SolverOptions
 from ..model import LPVModel
 from ..spec.types import CONDITION_REQUESTS, ConditionRequest
 
+__all__ = [
+    "CENTRAL_NOTE",
+    "LQ_MEANING",
+    "CentralPoint",
+    "CheckOptions",
+    "CheckResult",
+    "Conservatism",
+    "Role",
+    "TestFamily",
+    "TestResult",
+    "TestStatus",
+    "TruePlant",
+    "Verdict",
+]
+
 Role = Literal["plant", "closed_loop", "paper", "central"]
 #: The status of one test; README, "What each status proves", says what each one proves.
 TestStatus = Literal[

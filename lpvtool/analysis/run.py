@@ -65,7 +65,7 @@ from .results import (
     Verdict,
 )
 
-__all__ = ["closed_loop_data", "run_check", "verdict_of"]
+__all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
 
 #: What a test is about: the plant, the closed loop (counted in the verdict), the
 #: paper's vertex test (reported), the central point (reported).

@@ -26,44 +26,28 @@ of :data:`lpvtool.errors.FailureKind`:
 
 from __future__ import annotations
 
-from .cache import CACHE_VERSION, SpecCache
-from .discover import find_specs, read_jobs
-from .job import run_job, run_spec
-from .junit import batch_summary, junit_xml
-from .pool import run_batch
-from .types import (
-    BATCH_VERSION,
-    NO_SCENARIOS,
-    BatchOptions,
-    BatchResult,
-    FailureKind,
-    JobFunction,
-    Outcome,
-    SpecFailure,
-    SpecJob,
-    SpecResult,
-    count_outcomes,
-)
+from types import ModuleType
 
-__all__ = [
-    "BATCH_VERSION",
-    "CACHE_VERSION",
-    "NO_SCENARIOS",
-    "BatchOptions",
-    "BatchResult",
-    "FailureKind",
-    "JobFunction",
-    "Outcome",
-    "SpecCache",
-    "SpecFailure",
-    "SpecJob",
-    "SpecResult",
-    "batch_summary",
-    "count_outcomes",
-    "find_specs",
-    "junit_xml",
-    "read_jobs",
-    "run_batch",
-    "run_job",
-    "run_spec",
-]
+from .._exports import lazy_exports
+
+
+def _submodules() -> tuple[ModuleType, ...]:
+    import lpvtool.batch.cache
+    import lpvtool.batch.discover
+    import lpvtool.batch.job
+    import lpvtool.batch.junit
+    import lpvtool.batch.pool
+    import lpvtool.batch.types
+
+    return (
+        lpvtool.batch.cache,
+        lpvtool.batch.discover,
+        lpvtool.batch.job,
+        lpvtool.batch.junit,
+        lpvtool.batch.pool,
+        lpvtool.batch.types,
+    )
+
+
+#: The ``__all__`` of each submodule, imported on first use (:mod:`lpvtool._exports`).
+__getattr__ = lazy_exports(__name__, _submodules)

@@ -26,7 +26,7 @@ from typing import Annotated
 
 import typer
 
-from ..batch import BatchOptions, BatchResult, SpecResult
+from ..batch.types import BatchOptions, BatchResult, SpecResult
 from .base import (
     LpvCommand,
     check_write_targets,
@@ -254,7 +254,10 @@ def _run_with_progress(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.text import Text
 
-    from ..batch import SpecCache, count_outcomes, find_specs, read_jobs, run_batch
+    from ..batch.cache import SpecCache
+    from ..batch.discover import find_specs, read_jobs
+    from ..batch.pool import run_batch
+    from ..batch.types import count_outcomes
     from ..errors import UsageError
     from ..render.batch import batch_counts_markup
 
@@ -309,7 +312,7 @@ def _report(
     """Write the JSON summary and JUnit files, print the table and the totals; the exit code."""
     from rich.text import Text
 
-    from ..batch import batch_summary, junit_xml
+    from ..batch.junit import batch_summary, junit_xml
     from ..files import write_atomic, write_json_atomic
     from ..render.batch import batch_table
 

@@ -8,7 +8,7 @@ from rich.console import Group, RenderableType
 from rich.padding import Padding
 from rich.text import Text
 
-from ..batch import BatchResult, SpecResult
+from ..batch.types import BatchResult, SpecResult
 
 __all__ = ["batch_counts_markup", "batch_table"]
 

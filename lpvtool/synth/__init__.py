@@ -15,28 +15,19 @@ Ghaoui, Feron and Balakrishnan (1994, §7).  The state and time scaling of
 interval enclosures of the original data, and certified only by ``check``.
 """
 
-from .run import synthesis_conditions, synthesize, uncontrollable_vertex_modes
-from .types import (
-    OBJECTIVES,
-    Objective,
-    Region,
-    SynthesisInfeasible,
-    SynthesisOptions,
-    SynthesisProblem,
-    SynthesisResult,
-    UncontrollableMode,
-)
+from __future__ import annotations
 
-__all__ = [
-    "OBJECTIVES",
-    "Objective",
-    "Region",
-    "SynthesisInfeasible",
-    "SynthesisOptions",
-    "SynthesisProblem",
-    "SynthesisResult",
-    "UncontrollableMode",
-    "synthesis_conditions",
-    "synthesize",
-    "uncontrollable_vertex_modes",
-]
+from types import ModuleType
+
+from .._exports import lazy_exports
+
+
+def _submodules() -> tuple[ModuleType, ...]:
+    import lpvtool.synth.run
+    import lpvtool.synth.types
+
+    return (lpvtool.synth.run, lpvtool.synth.types)
+
+
+#: The ``__all__`` of each submodule, imported on first use (:mod:`lpvtool._exports`).
+__getattr__ = lazy_exports(__name__, _submodules)
