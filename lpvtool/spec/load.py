@@ -385,15 +385,11 @@ class _Reader(SectionReader):
         for i, item in enumerate(items):
             item_path = f"{path}[{i}]"
             if isinstance(item, SequenceNode):
-                parts = self.sequence(item, item_path, what="[re, im]")
-                if len(parts) != 2:
-                    raise self.error(
-                        f"expected a complex pole as [re, im], found a list of {len(parts)}",
-                        item_path,
-                        item,
-                    )
-                re_part = self.real(parts[0], f"{item_path}[0]", "poles")
-                im_part = self.real(parts[1], f"{item_path}[1]", "poles")
+                re_node, im_node = self.pair(
+                    item, item_path, what="[re, im]", expected="a complex pole as [re, im]"
+                )
+                re_part = self.real(re_node, f"{item_path}[0]", "poles")
+                im_part = self.real(im_node, f"{item_path}[1]", "poles")
                 poles.append(complex(re_part, im_part))
             elif isinstance(item, ScalarNode):
                 if item.tag == _TAG + "str" and _looks_complex(str(item.value)):

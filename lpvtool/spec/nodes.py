@@ -188,6 +188,13 @@ class NodeReader:
             self.at(item, f"{path}[{i}]")
         return list(node.value)
 
+    def pair(self, node: Node, path: str, *, what: str, expected: str) -> tuple[Node, Node]:
+        """The two items of ``[a, b]``; ``expected`` says what, for a list of another length."""
+        items = self.sequence(node, path, what=what)
+        if len(items) != 2:
+            raise self.error(f"expected {expected}, found a list of {len(items)}", path, node)
+        return items[0], items[1]
+
     def string(self, node: Node, path: str) -> str:
         """Read a YAML string (not a number or boolean)."""
         if not (isinstance(node, ScalarNode) and node.tag == TAG + "str"):

@@ -37,18 +37,14 @@ def parameter_entry(
     rnode = entries["rate"]
     rpath = f"{path}.rate"
     if isinstance(rnode, SequenceNode):
-        items = reader.sequence(rnode, rpath, what="[lo, hi]")
-        if len(items) != 2:
-            raise reader.error(
-                f"expected a rate bound r or [lo, hi] (2 numbers), found a list of {len(items)}",
-                rpath,
-                rnode,
-            )
-        lo = reader.constant_number(items[0], f"{rpath}[0]", "rate bounds")
-        hi = reader.constant_number(items[1], f"{rpath}[1]", "rate bounds")
+        lo_node, hi_node = reader.pair(
+            rnode, rpath, what="[lo, hi]", expected="a rate bound r or [lo, hi] (2 numbers)"
+        )
+        lo = reader.constant_number(lo_node, f"{rpath}[0]", "rate bounds")
+        hi = reader.constant_number(hi_node, f"{rpath}[1]", "rate bounds")
         if not lo <= hi:
             raise reader.error(
-                f"expected lo ≤ hi, found lo = {items[0].value} and hi = {items[1].value}",
+                f"expected lo ≤ hi, found lo = {lo_node.value} and hi = {hi_node.value}",
                 rpath,
                 rnode,
             )
@@ -67,9 +63,4 @@ def parameter_entry(
 
 
 def _range(reader: Any, node: Node, path: str) -> list[Node]:
-    bounds: list[Node] = reader.sequence(node, path, what="[min, max]")
-    if len(bounds) != 2:
-        raise reader.error(
-            f"expected [min, max] (2 numbers), found a list of {len(bounds)}", path, node
-        )
-    return bounds
+    return list(reader.pair(node, path, what="[min, max]", expected="[min, max] (2 numbers)"))
