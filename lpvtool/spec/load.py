@@ -385,12 +385,14 @@ class _Reader(SectionReader):
         for i, item in enumerate(items):
             item_path = f"{path}[{i}]"
             if isinstance(item, SequenceNode):
-                re_node, im_node = self.pair(
-                    item, item_path, what="[re, im]", expected="a complex pole as [re, im]"
+                re_part, im_part = self.number_pair(
+                    item,
+                    item_path,
+                    what="[re, im]",
+                    expected="a complex pole as [re, im]",
+                    context="poles",
                 )
-                re_part = self.real(re_node, f"{item_path}[0]", "poles")
-                im_part = self.real(im_node, f"{item_path}[1]", "poles")
-                poles.append(complex(re_part, im_part))
+                poles.append(complex(float(re_part), float(im_part)))
             elif isinstance(item, ScalarNode):
                 if item.tag == _TAG + "str" and _looks_complex(str(item.value)):
                     raise self.error(

@@ -195,6 +195,14 @@ class NodeReader:
             raise self.error(f"expected {expected}, found a list of {len(items)}", path, node)
         return items[0], items[1]
 
+    def number_pair(
+        self, node: Node, path: str, *, what: str, expected: str, context: str
+    ) -> tuple[sympy.Expr, sympy.Expr]:
+        """``[a, b]`` as two numbers that may use the constants (see :meth:`pair`)."""
+        items = self.pair(node, path, what=what, expected=expected)
+        a, b = (self.constant_number(x, f"{path}[{i}]", context) for i, x in enumerate(items))
+        return a, b
+
     def string(self, node: Node, path: str) -> str:
         """Read a YAML string (not a number or boolean)."""
         if not (isinstance(node, ScalarNode) and node.tag == TAG + "str"):

@@ -37,14 +37,14 @@ def parameter_entry(
     rnode = entries["rate"]
     rpath = f"{path}.rate"
     if isinstance(rnode, SequenceNode):
-        lo_node, hi_node = reader.pair(
-            rnode, rpath, what="[lo, hi]", expected="a rate bound r or [lo, hi] (2 numbers)"
+        expected = "a rate bound r or [lo, hi] (2 numbers)"
+        lo, hi = reader.number_pair(
+            rnode, rpath, what="[lo, hi]", expected=expected, context="rate bounds"
         )
-        lo = reader.constant_number(lo_node, f"{rpath}[0]", "rate bounds")
-        hi = reader.constant_number(hi_node, f"{rpath}[1]", "rate bounds")
         if not lo <= hi:
+            written = [item.value for item in rnode.value]
             raise reader.error(
-                f"expected lo ≤ hi, found lo = {lo_node.value} and hi = {hi_node.value}",
+                f"expected lo ≤ hi, found lo = {written[0]} and hi = {written[1]}",
                 rpath,
                 rnode,
             )
