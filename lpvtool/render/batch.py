@@ -9,16 +9,12 @@ from rich.padding import Padding
 from rich.text import Text
 
 from ..batch.types import BatchResult, SpecResult
+from .tables import VERDICT_STYLE
 
 __all__ = ["batch_counts_markup", "batch_table"]
 
-_OUTCOME_STYLE = {
-    "certified": "bold green",
-    "not_certified": "bold red",
-    "refuted": "bold red",
-    "inconclusive": "bold yellow",
-    "error": "bold magenta",
-}
+#: A batch outcome is a verdict of ``check``, styled as ``check`` styles it, or ``error``.
+_OUTCOME_STYLE = {**VERDICT_STYLE, "error": "bold magenta"}
 
 
 def batch_counts_markup(counts: dict[str, int]) -> str:

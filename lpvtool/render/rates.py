@@ -21,17 +21,9 @@ from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 
+from .tables import STATUS_STYLE, number_text  # noqa: E402
+
 __all__ = ["rate_sweep_figure", "render_rates"]
-
-_STYLE = {
-    "certified": "bold green",
-    "inconclusive": "bold yellow",
-    "not_applicable": "dim",
-}
-
-
-def _num(x: Any, fmt: str = ".4g") -> str:
-    return "–" if x is None else format(float(x), fmt)
 
 
 def render_rates(report: dict[str, Any], console: Console) -> None:
@@ -51,8 +43,8 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
             t.add_row(
                 x["name"],
                 x["lyapunov"],
-                Text(x["status"], style=_STYLE.get(x["status"], "")),
-                _num(value),
+                Text(x["status"], style=STATUS_STYLE.get(x["status"], "")),
+                number_text(value),
                 str(len(x.get("cells") or [])),
                 str(x.get("n_lmis", 0)),
                 cell,
@@ -80,8 +72,8 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
             t.add_row(
                 str(p["scale"]),
                 p["rates_text"],
-                Text(p["status"], style=_STYLE.get(p["status"], "")),
-                _num(p.get("gamma")),
+                Text(p["status"], style=STATUS_STYLE.get(p["status"], "")),
+                number_text(p.get("gamma")),
                 str(p.get("cells", 0)),
             )
         console.print(t)

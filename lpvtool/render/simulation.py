@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from rich import box
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
+
+from .tables import borderless_table, number_text
 
 if TYPE_CHECKING:
     from ..simulate import SimulationResult
@@ -25,22 +26,10 @@ FLAGS: dict[str, str] = {
 }
 
 
-def _fmt(value: Any, spec: str = ".4g") -> str:
-    if value is None:
-        return "–"
-    return format(value, spec)
-
-
 def _runs_table(result: SimulationResult) -> Table:
     """Metrics down, runs across: one row per metric and state, so the table stays narrow."""
     sc = result.scenario
-    table = Table(
-        box=box.SIMPLE_HEAD,
-        show_edge=False,
-        pad_edge=False,
-        padding=(0, 1, 0, 0),
-        header_style="bold",
-    )
+    table = borderless_table()
     table.add_column("")
     for run in result.runs:
         label = run.scheduling + (f"\n({run.alpha_variant})" if run.alpha_variant else "")
@@ -54,24 +43,27 @@ def _runs_table(result: SimulationResult) -> Table:
         "t_end [s]",
         [
             Text(
-                _fmt(r.t_end) + ("" if r.stopped is None else " stopped"),
+                number_text(r.t_end) + ("" if r.stopped is None else " stopped"),
                 style="bold yellow" if r.stopped else "",
             )
             for r in runs
         ],
     )
     for k, u in enumerate(result.inputs):
-        row(f"peak |{u}|", [_fmt(r.metrics.peak_abs_u[k]) for r in runs])
+        row(f"peak |{u}|", [number_text(r.metrics.peak_abs_u[k]) for r in runs])
     for k, x in enumerate(result.states):
-        row(f"settling {x} [s]", [_fmt(r.metrics.settling_time[k], ".3g") for r in runs])
+        row(f"settling {x} [s]", [number_text(r.metrics.settling_time[k], ".3g") for r in runs])
     target = "" if sc.controller == "regulation" else " − x_d"
     for k, x in enumerate(result.states):
-        row(f"{x}(t_end){target}", [_fmt(r.metrics.steady_state_error[k], ".3g") for r in runs])
+        row(
+            f"{x}(t_end){target}",
+            [number_text(r.metrics.steady_state_error[k], ".3g") for r in runs],
+        )
     row(
         "outside box [s]",
         [
             Text(
-                _fmt(r.metrics.time_outside_box),
+                number_text(r.metrics.time_outside_box),
                 style="yellow" if r.metrics.time_outside_box else "",
             )
             for r in runs

@@ -18,6 +18,10 @@ from rich.table import Table
 from rich.text import Text
 
 __all__ = [
+    "STATUS_STYLE",
+    "VERDICT_STYLE",
+    "borderless_table",
+    "number_text",
     "render_check",
     "render_cover",
     "render_design",
@@ -42,7 +46,8 @@ VERDICT_STYLE = {
 }
 
 
-def _num(x: Any, fmt: str = ".4g") -> str:
+def number_text(x: Any, fmt: str = ".4g") -> str:
+    """A number of a report (a complex one as ``{"re", "im"}``) as text; None as ``–``."""
     if x is None:
         return "–"
     if isinstance(x, dict) and "re" in x:
@@ -56,14 +61,14 @@ def _num(x: Any, fmt: str = ".4g") -> str:
 def _matrix(m: Any) -> str:
     if m is None:
         return "–"
-    return "\n".join("[" + ", ".join(_num(v) for v in row) + "]" for row in m)
+    return "\n".join("[" + ", ".join(number_text(v) for v in row) + "]" for row in m)
 
 
 def _theta(theta: dict[str, float]) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in theta.items())
 
 
-def _table(*columns: str | tuple[str, str]) -> Table:
+def borderless_table(*columns: str | tuple[str, str]) -> Table:
     """A borderless table: a header rule, two spaces between columns, cells that fold."""
     t = Table(
         box=box.SIMPLE_HEAD,
@@ -103,7 +108,7 @@ def _fits(console: Console, table: Table) -> bool:
 def _vertices(report: dict[str, Any], console: Console, *, first: bool) -> None:
     _title(console, "Vertices, in eq. (8) order (θ_1 varies fastest)", first=first)
     names = [p["name"] for p in report["parameters"]]
-    t = _table(("#", "right"), *((n, "right") for n in names))
+    t = borderless_table(("#", "right"), *((n, "right") for n in names))
     for v in report["vertices"]:
         t.add_row(str(v["index"]), *(f"{x:g}" for x in v["theta"].values()))
     if _fits(console, t):
@@ -115,7 +120,7 @@ def _vertices(report: dict[str, Any], console: Console, *, first: bool) -> None:
 
 def _dependence(report: dict[str, Any], console: Console) -> None:
     _title(console, "Dependence on θ")
-    t = _table("matrix", "class", "on", "denominator d(θ)", "d at vertices")
+    t = borderless_table("matrix", "class", "on", "denominator d(θ)", "d at vertices")
     for name, d in report["dependence"].items():
         t.add_row(
             name,
@@ -137,7 +142,7 @@ def render_cover(report: dict[str, Any], console: Console) -> None:
     """The fictitious parameters, the rewritten matrices and the new vertices."""
     cov = report["covering"]
     _title(console, "Fictitious parameters (Remark 2.1.1)", first=True)
-    t = _table("name", "expression", ("min", "right"), ("max", "right"), "source")
+    t = borderless_table("name", "expression", ("min", "right"), ("max", "right"), "source")
     for f in cov["fictitious_parameters"]:
         t.add_row(
             f["name"],
@@ -160,7 +165,7 @@ def render_cover(report: dict[str, Any], console: Console) -> None:
         ],
     )
     _title(console, "Matrices in the scheduling coordinates")
-    m = _table("matrix", "entries")
+    m = borderless_table("matrix", "entries")
     for name, rows in report["matrices"].items():
         m.add_row(name, Text("\n".join("[" + ", ".join(r) + "]" for r in rows)))
     console.print(m)
@@ -171,7 +176,7 @@ def _gains(report: dict[str, Any], console: Console) -> None:
     d = report["design"]
     _title(console, f"Vertex gains ({d['method']})")
     console.print(Text(d["law"], style="dim"))
-    t = _table("#", "K_i", "poles of A_i − B_i K_i")
+    t = borderless_table("#", "K_i", "poles of A_i − B_i K_i")
     notes = []
     for v in d["vertices"]:
         mark = ""
@@ -181,7 +186,7 @@ def _gains(report: dict[str, Any], console: Console) -> None:
         t.add_row(
             str(v["index"]) + mark,
             _matrix(v["K"]),
-            ", ".join(_num(p) for p in v["closed_loop_poles"]),
+            ", ".join(number_text(p) for p in v["closed_loop_poles"]),
         )
     console.print(t)
     _notes(console, (f"[{i}] {n}" for i, n in enumerate(notes, 1)), style="dim")
@@ -194,7 +199,7 @@ def _render_synthesis(res: dict[str, Any], console: Console) -> None:
     """The synthesis problem that produced the gains, and its own (re-verified) values."""
     p = res["problem"]
     values = ", ".join(
-        f"{k} = {_num(res[k])}" for k in ("gamma", "cost", "decay") if res.get(k) is not None
+        f"{k} = {number_text(res[k])}" for k in ("gamma", "cost", "decay") if res.get(k) is not None
     )
     console.print(
         f"synthesis ({p['objective']}): {p['theorem']}; {p['conditions']} conditions "
@@ -203,7 +208,7 @@ def _render_synthesis(res: dict[str, Any], console: Console) -> None:
     )
     console.print(
         f"   {values or 'no value'}; ‖K_i‖₂ = "
-        + ", ".join(_num(g) for g in res["gain_norms"])
+        + ", ".join(number_text(g) for g in res["gain_norms"])
         + f"; {res['message']}",
         highlight=False,
     )
@@ -224,13 +229,14 @@ def _render_comparison(syn: dict[str, Any], console: Console) -> None:
         if "error" in d:
             return d["error"] if what == "verdict" else ""
         poles, norms = d["vertex_poles"], d["gain_norms"]
+        real_parts = f"{number_text(poles['min_real'])} to {number_text(poles['max_real'])}"
         return {
             "verdict": d["verdict"],
-            "γ certified": _num(d["gamma_certified"]),
-            "γ frozen": _num(d["gamma_frozen"]),
-            "Re λ (vertices)": f"{_num(poles['min_real'])} to {_num(poles['max_real'])}",
-            "max |λ|": _num(poles["max_abs"]),
-            "‖K_i‖₂": f"{_num(norms['min'])} to {_num(norms['max'])}",
+            "γ certified": number_text(d["gamma_certified"]),
+            "γ frozen": number_text(d["gamma_frozen"]),
+            "Re λ (vertices)": real_parts,
+            "max |λ|": number_text(poles["max_abs"]),
+            "‖K_i‖₂": f"{number_text(norms['min'])} to {number_text(norms['max'])}",
         }[what]
 
     for what in ("verdict", "γ certified", "γ frozen", "Re λ (vertices)", "max |λ|", "‖K_i‖₂"):
@@ -255,9 +261,9 @@ def _name_cell(name: str) -> Text:
 
 def _result_cell(x: dict[str, Any]) -> str:
     if x.get("gamma_min") is not None:
-        return f"γ_min {_num(x['gamma_min'])}"
+        return f"γ_min {number_text(x['gamma_min'])}"
     if x.get("margin") is not None:
-        return f"margin {_num(x['margin'], '.3g')}"
+        return f"margin {number_text(x['margin'], '.3g')}"
     return "–"
 
 
@@ -290,7 +296,7 @@ def summary_table(tests: Sequence[dict[str, Any]]) -> Table:
     rich.table.Table
         The summary table.
     """
-    t = _table("test", "conditions", "status", "result", "grid")
+    t = borderless_table("test", "conditions", "status", "result", "grid")
     for x in tests:
         t.add_row(
             _name_cell(x["name"]),
@@ -337,18 +343,20 @@ def verdict_line(report: dict[str, Any]) -> Text:
         state = {"certified": "certified", "refuted": "impossible"}.get(
             l2["status"], "not excluded"
         )
-        parts.append(f"γ {_num(l2['gamma'])} {state}")
+        parts.append(f"γ {number_text(l2['gamma'])} {state}")
     if l2 is not None:
         gmin, asked = l2.get("gamma_min"), l2.get("gamma")
         if gmin is not None and l2["status"] == "certified" and asked is not None and asked < gmin:
             # The γ_min SDP stopped above a γ that is itself certified: say which is better.
-            parts.append(f"γ_min SDP stopped at {_num(gmin)}, above the γ certified")
+            parts.append(f"γ_min SDP stopped at {number_text(gmin)}, above the γ certified")
         else:
-            parts.append(f"γ_min {_num(gmin)} certified" if gmin is not None else "no γ certified")
+            parts.append(
+                f"γ_min {number_text(gmin)} certified" if gmin is not None else "no γ certified"
+            )
     hinf = (report.get("frozen") or {}).get("hinf")
     if hinf:
         bound = hinf.get("lower_bound")
-        parts.append(f"frozen ≥ {_num(bound if bound is not None else hinf['max_norm'])}")
+        parts.append(f"frozen ≥ {number_text(bound if bound is not None else hinf['max_norm'])}")
     if not parts:
         parts.append(report["summary"])
     for p in parts:
