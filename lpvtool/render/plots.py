@@ -490,7 +490,6 @@ def simulation_figure(
         box) and α on the right, the run's warnings underneath.
     """
     sc = result.scenario
-    units = dict(sc.units)
     runs = result.runs
     ref = _longest(runs)
     n, m, q = len(result.states), len(result.inputs), len(result.parameters)
@@ -505,7 +504,6 @@ def simulation_figure(
     for ax in right:
         ax.sharex(left[0])
     intervals = ref.box_intervals
-    t_unit = units.get("t", "s")
     series = _series(result)
 
     # states and inputs, one colour/style per mode
@@ -527,26 +525,9 @@ def simulation_figure(
 
     _parameter_panels(right, result)
 
-    _time_axis([*left, *right], result, time)
-    _stop_notes(left[0], runs)
-    for ax in (left[-1], right[-1]):
-        ax.set_xlabel(f"$t$ [{t_unit}]")
-    for ax in (*left[:-1], *right[:-1]):
-        ax.tick_params(labelbottom=False)
-    for ax in right[q + 1 :]:
-        ax.set_visible(False)
-    if top is not None:
-        _warnings_panel(fig, top, warnings, fig.get_figwidth())
-
+    _finish_axes(fig, top, (left, right), result, runs, time=time, warnings=warnings)
     # one legend for the modes and the markings, under the panels
-    handles: list[Line2D | Patch] = [
-        Line2D([], [], color=s.colour, ls=s.style, lw=1.8, label=s.label) for s in series
-    ]
-    if sc.x_d is not None:
-        handles.append(
-            Line2D([], [], color=_REFERENCE, ls=(0, (6, 3)), lw=1.0, label=reference_label)
-        )
-    handles += _marking_handles(result, runs)
+    handles = _legend_handles(series, result, runs, reference_label)
     fig.legend(
         handles=handles,
         loc="outside lower center",
@@ -560,6 +541,46 @@ def simulation_figure(
         fontsize=12,
     )
     return fig
+
+
+def _finish_axes(
+    fig: Figure,
+    top: Any,
+    columns: Sequence[Sequence[Axes]],
+    result: SimulationResult,
+    runs: Sequence[Trajectory],
+    *,
+    time: TimeScale,
+    warnings: Sequence[str],
+) -> None:
+    """The shared time axis, the early stops, t under each column only, and the warnings."""
+    _time_axis([ax for column in columns for ax in column], result, time)
+    _stop_notes(columns[0][0], runs)
+    t_unit = dict(result.scenario.units).get("t", "s")
+    for column in columns:
+        column[-1].set_xlabel(f"$t$ [{t_unit}]")
+    for column in columns:
+        for ax in column[:-1]:
+            ax.tick_params(labelbottom=False)
+    if top is not None:
+        _warnings_panel(fig, top, warnings, fig.get_figwidth())
+
+
+def _legend_handles(
+    series: Sequence[_Series],
+    result: SimulationResult,
+    runs: Sequence[Trajectory],
+    reference_label: str,
+) -> list[Line2D | Patch]:
+    """Legend entries: one line per series, the reference x_d, then the markings."""
+    handles: list[Line2D | Patch] = [
+        Line2D([], [], color=s.colour, ls=s.style, lw=1.8, label=s.label) for s in series
+    ]
+    if result.scenario.x_d is not None:
+        handles.append(
+            Line2D([], [], color=_REFERENCE, ls=(0, (6, 3)), lw=1.0, label=reference_label)
+        )
+    return handles + _marking_handles(result, runs)
 
 
 def _marking_handles(result: SimulationResult, runs: Sequence[Trajectory]) -> list[Line2D | Patch]:
@@ -617,7 +638,6 @@ def overlay_figure(
         One row per state and input (and a zoom column), the warnings underneath.
     """
     base = results[overlay.members[0][0]]
-    sc = base.scenario
     series = [
         _Series(
             results[i].runs[k],
@@ -645,29 +665,8 @@ def overlay_figure(
     if windows is not None:
         cells = [grid[i, 1] for i in range(n + m)]
         _zoom_column(fig, cells, left, windows, series, base)
-    _time_axis(left, base, time)
-    _stop_notes(left[0], runs)
-    t_unit = dict(sc.units).get("t", "s")
-    left[-1].set_xlabel(f"$t$ [{t_unit}]")
-    for ax in left[:-1]:
-        ax.tick_params(labelbottom=False)
-    if top is not None:
-        _warnings_panel(fig, top, warnings, fig.get_figwidth())
-    handles: list[Line2D | Patch] = [
-        Line2D([], [], color=s.colour, ls=s.style, lw=1.8, label=s.label) for s in series
-    ]
-    if sc.x_d is not None:
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color=_REFERENCE,
-                ls=(0, (6, 3)),
-                lw=1.0,
-                label="reference (x̄_d of eq. 33 for LPV control 1)",
-            )
-        )
-    handles += _marking_handles(base, runs)
+    _finish_axes(fig, top, (left,), base, runs, time=time, warnings=warnings)
+    handles = _legend_handles(series, base, runs, "reference (x̄_d of eq. 33 for LPV control 1)")
     fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=9, frameon=False)
     fig.suptitle(
         f"{base.model_name} — {', '.join(overlay.scenarios)} overlaid (as Figs. 9–11)",
