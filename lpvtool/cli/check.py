@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -75,61 +76,61 @@ def _load(
     return prepare(loaded, str(path), cover=cover, limits=_limits(max_lmis))
 
 
-def vertices(
-    spec: SpecArg = None,
-    cover: CoverOpt = False,
-    as_json: JsonOpt = False,
-    output: OutOpt = None,
-    max_lmis: MaxLmisOpt = None,
-) -> None:
+#: A report and the function that renders it on a console.
+Report = tuple[dict[str, Any], Callable[[dict[str, Any], Any], None]]
+
+
+def _spec_report_command(build: Callable[[Any], Report]) -> Callable[..., None]:
+    """The command ``SPEC [--cover] [--json] [-o FILE] [--max-lmis N]`` of ``build``'s report.
+
+    ``build`` receives the prepared spec and returns the report and its renderer; its
+    name and docstring are the command's.
+    """
+
+    def command(
+        spec: SpecArg = None,
+        cover: CoverOpt = False,
+        as_json: JsonOpt = False,
+        output: OutOpt = None,
+        max_lmis: MaxLmisOpt = None,
+    ) -> None:
+        def body() -> int:
+            report, render = build(_load(spec, cover=cover, output=output, max_lmis=max_lmis))
+            emit(report, as_json=as_json, output=output, render=render)
+            return 0
+
+        run_command(body)
+
+    command.__name__ = command.__qualname__ = build.__name__
+    command.__doc__ = build.__doc__
+    return command
+
+
+@_spec_report_command
+def vertices(loaded: Any) -> Report:
     """List the 2^q vertices in eq. (8) order and how each matrix depends on θ."""
+    from ..render.tables import render_vertices
+    from ..report import vertices_report
 
-    def body() -> int:
-        from ..render.tables import render_vertices
-        from ..report import vertices_report
-
-        loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
-        emit(
-            vertices_report(loaded.model, loaded.path),
-            as_json=as_json,
-            output=output,
-            render=render_vertices,
-        )
-        return 0
-
-    run_command(body)
+    return vertices_report(loaded.model, loaded.path), render_vertices
 
 
-def design(
-    spec: SpecArg = None,
-    cover: CoverOpt = False,
-    as_json: JsonOpt = False,
-    output: OutOpt = None,
-    max_lmis: MaxLmisOpt = None,
-) -> None:
+@_spec_report_command
+def design(loaded: Any) -> Report:
     """Design K_i at every vertex: vertices, gains and closed-loop poles."""
+    from ..pipeline import design_run
+    from ..render.tables import render_design
+    from ..report import design_report, jsonable
+    from .progress import stage_progress
 
-    def body() -> int:
-        from ..pipeline import design_run
-        from ..render.tables import render_design
-        from ..report import design_report, jsonable
-
-        loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
-        from .progress import stage_progress
-
-        with stage_progress() as progress:
-            if progress is not None:
-                progress(
-                    f"designing the vertex gains ({loaded.model.polytope.n_vertices} vertices)"
-                )
-            designed = design_run(loaded)
-        report = design_report(loaded.model, designed.gains, loaded.path)
-        if designed.synthesis is not None:  # the synthesis problem behind the gains
-            report["synthesis"] = jsonable(designed.synthesis.as_dict())
-        emit(report, as_json=as_json, output=output, render=render_design)
-        return 0
-
-    run_command(body)
+    with stage_progress() as progress:
+        if progress is not None:
+            progress(f"designing the vertex gains ({loaded.model.polytope.n_vertices} vertices)")
+        designed = design_run(loaded)
+    report = design_report(loaded.model, designed.gains, loaded.path)
+    if designed.synthesis is not None:  # the synthesis problem behind the gains
+        report["synthesis"] = jsonable(designed.synthesis.as_dict())
+    return report, render_design
 
 
 def check(
