@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -453,21 +454,21 @@ def _central_point(
     eig = np.linalg.eigvals(A_s)
     hurwitz = bool(np.max(eig.real) < 0)
     eigenvalues = tuple(complex(e) for e in eig)
-    theorem = "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)"
+    central_test = partial(
+        TestResult,
+        name="central_point",
+        theorem="Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)",
+        role="central",
+        family="central",
+        conditions="vertex",
+        hypotheses=hyps,
+    )
     if not (b_free and coords_a.kind == "alpha"):
         failed = "; ".join(h.statement for h in (hyps[0], hyps[2]) if not h.holds)
-        return TestResult(
-            "central_point",
-            theorem,
-            "central",
-            "central",
-            "vertex",
-            False,
-            "not_applicable",
-            f"the paper's central-point results need: {failed}",
-            hyps,
-            {},
-            0,
+        return central_test(
+            proof=False,
+            status="not_applicable",
+            message=f"the paper's central-point results need: {failed}",
             central=CentralPoint(np.asarray(A_s), eigenvalues, hurwitz),
         )
     parts = [f"A_s is {'' if hurwitz else 'not '}Hurwitz (eq. 12)"]
@@ -513,19 +514,12 @@ def _central_point(
         status = "inconclusive"
     elif "infeasible" in statuses:
         status = "conditions_infeasible"  # A_s not Hurwitz, or (24)/(25) infeasible
-    return TestResult(
-        "central_point",
-        theorem,
-        "central",
-        "central",
-        "vertex",
-        True,
-        status,
-        "; ".join(parts),
-        hyps,
-        {},
-        1,
-        lq,
+    return central_test(
+        proof=True,
+        status=status,
+        message="; ".join(parts),
+        n_lmis=1,
+        lmi=lq,
         central=CentralPoint(np.asarray(A_s), eigenvalues, hurwitz, eq_24, eq_25),
     )
 
