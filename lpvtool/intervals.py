@@ -16,7 +16,8 @@ how tight they are.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+import operator
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import mpmath
@@ -64,16 +65,8 @@ def enclose(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:
         return IV.pi
     if expr == sympy.E:
         return IV.e
-    if expr.is_Add:
-        total = IV.mpf(0)
-        for a in expr.args:
-            total = total + enclose(a, box)
-        return total
-    if expr.is_Mul:
-        prod = IV.mpf(1)
-        for a in expr.args:
-            prod = prod * enclose(a, box)
-        return prod
+    if expr.is_Add or expr.is_Mul:
+        return _fold(bool(expr.is_Add), (enclose(a, box) for a in expr.args))
     if expr.is_Pow:
         base, exp = expr.args
         b = enclose(base, box)
@@ -114,6 +107,14 @@ def enclose_matrix(
 Plan = Callable[[Mapping[sympy.Symbol, Any]], Any]
 
 
+def _fold(add: bool, values: Iterable[Any]) -> Any:
+    """Σ (``add``) or Π of intervals, left to right from 0 or 1: one rule for both evaluations."""
+    result, op = (IV.mpf(0), operator.add) if add else (IV.mpf(1), operator.mul)
+    for value in values:
+        result = op(result, value)
+    return result
+
+
 def _compile(expr: sympy.Expr, symbols: frozenset[sympy.Symbol], memo: dict[Any, Plan]) -> Plan:
     """The evaluation of :func:`enclose` as a closure tree, constants enclosed once.
 
@@ -134,23 +135,13 @@ def _compile(expr: sympy.Expr, symbols: frozenset[sympy.Symbol], memo: dict[Any,
         def plan(box: Mapping[sympy.Symbol, Any], v: Any = value) -> Any:
             return v
 
-    elif expr.is_Add:
+    elif expr.is_Add or expr.is_Mul:
         parts = [_compile(a, symbols, memo) for a in expr.args]
 
-        def plan(box: Mapping[sympy.Symbol, Any], parts: list[Plan] = parts) -> Any:
-            total = IV.mpf(0)
-            for f in parts:
-                total = total + f(box)
-            return total
-
-    elif expr.is_Mul:
-        parts = [_compile(a, symbols, memo) for a in expr.args]
-
-        def plan(box: Mapping[sympy.Symbol, Any], parts: list[Plan] = parts) -> Any:
-            prod = IV.mpf(1)
-            for f in parts:
-                prod = prod * f(box)
-            return prod
+        def plan(
+            box: Mapping[sympy.Symbol, Any], parts: list[Plan] = parts, add: bool = expr.is_Add
+        ) -> Any:
+            return _fold(add, (f(box) for f in parts))
 
     else:  # powers and functions of θ: the general rule, at each point
 
