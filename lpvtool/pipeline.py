@@ -439,14 +439,7 @@ def _augmented_check(prepared: Prepared, options: CheckOptions) -> dict[str, Any
             prepared.truth.schedule,
             prepared.truth.covering,
         )
-    aug_options = CheckOptions(
-        gamma=options.gamma,
-        Pi=None,
-        solver=options.solver,
-        grid=options.grid,
-        conditions=options.conditions,
-        elevate=options.elevate,
-    )
+    aug_options = replace(options, Pi=None)  # the spec's Π is n×n, not the augmented size
     result = run_check(model, design.gains, aug_options, truth=truth)
     report = check_report(model, design.gains, result, prepared.path)
     notes = list(design.notes)
