@@ -166,6 +166,11 @@ def validate_run_options(*, gamma: float | None, solver: str) -> None:
             option="solver",
         )
     _picos_options(solver)
+    if solver not in SDP_SOLVERS:  # CheckOptions takes only these
+        raise UsageError(
+            f"Solver '{solver}' is not one lpvtool runs its LMIs on: {', '.join(SDP_SOLVERS)}.",
+            option="solver",
+        )
 
 
 def _picos_options(solver: str) -> None:
