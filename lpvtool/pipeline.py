@@ -430,7 +430,7 @@ def _augmented_check(
     Runs when the spec has a ``tracking3`` scenario; reported beside the main tests
     with its own verdict, which does not change the main one (it is another controller).
     """
-    from .analysis import CheckOptions, TruePlant, run_check
+    from .analysis import TruePlant, run_check
     from .augment import augmented_model, augmented_model_vertices
     from .report import check_report
 
@@ -461,14 +461,7 @@ def _augmented_check(
             prepared.truth.schedule,
             prepared.truth.covering,
         )
-    aug_options = CheckOptions(
-        gamma=options.gamma,
-        Pi=None,
-        solver=options.solver,
-        grid=options.grid,
-        conditions=options.conditions,
-        elevate=options.elevate,
-    )
+    aug_options = replace(options, Pi=None)  # the spec's Π is n×n, not the augmented size
     result = run_check(model, design.gains, aug_options, truth=truth, progress=progress)
     report = check_report(model, design.gains, result, prepared.path)
     notes = list(design.notes)

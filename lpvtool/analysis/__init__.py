@@ -7,52 +7,24 @@ The stages (:mod:`~lpvtool.analysis.run`, which imports the solvers) are re-expo
 lazily (PEP 562): :class:`TruePlant` and the results need none of them.
 """
 
-from typing import TYPE_CHECKING, Any
+from __future__ import annotations
 
-from ..lmi.data import closed_loop_enclosures
-from .results import (
-    CENTRAL_NOTE,
-    LQ_MEANING,
-    CentralPoint,
-    CheckOptions,
-    CheckResult,
-    Conservatism,
-    Role,
-    TestFamily,
-    TestResult,
-    TestStatus,
-    TruePlant,
-    Verdict,
-)
+from types import ModuleType
+from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from .run import closed_loop_data, run_check, verdict_of
+from .._exports import lazy_exports
 
-_RUN = ("closed_loop_data", "run_check", "verdict_of")
-
-__all__ = [
-    "CENTRAL_NOTE",
-    "LQ_MEANING",
-    "CentralPoint",
-    "CheckOptions",
-    "CheckResult",
-    "Conservatism",
-    "Role",
-    "TestFamily",
-    "TestResult",
-    "TestStatus",
-    "TruePlant",
-    "Verdict",
-    "closed_loop_data",
-    "closed_loop_enclosures",
-    "run_check",
-    "verdict_of",
-]
+if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
+    from .results import *  # noqa: F403
+    from .run import *  # noqa: F403
 
 
-def __getattr__(name: str) -> Any:
-    if name in _RUN:
-        from . import run
+def _submodules() -> tuple[ModuleType, ...]:
+    import lpvtool.analysis.results
+    import lpvtool.analysis.run
 
-        return getattr(run, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return (lpvtool.analysis.results, lpvtool.analysis.run)
+
+
+#: The ``__all__`` of each submodule, imported on first use (:mod:`lpvtool._exports`).
+__getattr__ = lazy_exports(__name__, _submodules)

@@ -18,7 +18,8 @@ of :data:`lpvtool.errors.FailureKind`:
 - ``bad_input``: a malformed spec, an impossible design, an unknown solver;
 - ``solver_failure``: a solver could not be run;
 - ``internal``: an unexpected exception, a bug;
-- ``infeasible``: a ``method: synthesis`` spec whose synthesis found no gains;
+- ``infeasible``: a ``method: synthesis`` spec whose synthesis is proven impossible;
+- ``no_solution``: a ``method: synthesis`` spec whose synthesis LMIs found no gains;
 - ``timeout``: the spec ran longer than the timeout and its worker was stopped;
 - ``worker_died``: the worker process ended without a result (segfault,
   ``os._exit``, killed by the kernel for memory).
@@ -26,44 +27,37 @@ of :data:`lpvtool.errors.FailureKind`:
 
 from __future__ import annotations
 
-from .cache import CACHE_VERSION, SpecCache
-from .discover import find_specs, read_jobs
-from .job import run_job, run_spec
-from .junit import batch_summary, junit_xml
-from .pool import run_batch
-from .types import (
-    BATCH_VERSION,
-    NO_SCENARIOS,
-    BatchOptions,
-    BatchResult,
-    FailureKind,
-    JobFunction,
-    Outcome,
-    SpecFailure,
-    SpecJob,
-    SpecResult,
-    count_outcomes,
-)
+from types import ModuleType
+from typing import TYPE_CHECKING
 
-__all__ = [
-    "BATCH_VERSION",
-    "CACHE_VERSION",
-    "NO_SCENARIOS",
-    "BatchOptions",
-    "BatchResult",
-    "FailureKind",
-    "JobFunction",
-    "Outcome",
-    "SpecCache",
-    "SpecFailure",
-    "SpecJob",
-    "SpecResult",
-    "batch_summary",
-    "count_outcomes",
-    "find_specs",
-    "junit_xml",
-    "read_jobs",
-    "run_batch",
-    "run_job",
-    "run_spec",
-]
+from .._exports import lazy_exports
+
+if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
+    from .cache import *  # noqa: F403
+    from .discover import *  # noqa: F403
+    from .job import *  # noqa: F403
+    from .junit import *  # noqa: F403
+    from .pool import *  # noqa: F403
+    from .types import *  # noqa: F403
+
+
+def _submodules() -> tuple[ModuleType, ...]:
+    import lpvtool.batch.cache
+    import lpvtool.batch.discover
+    import lpvtool.batch.job
+    import lpvtool.batch.junit
+    import lpvtool.batch.pool
+    import lpvtool.batch.types
+
+    return (
+        lpvtool.batch.cache,
+        lpvtool.batch.discover,
+        lpvtool.batch.job,
+        lpvtool.batch.junit,
+        lpvtool.batch.pool,
+        lpvtool.batch.types,
+    )
+
+
+#: The ``__all__`` of each submodule, imported on first use (:mod:`lpvtool._exports`).
+__getattr__ = lazy_exports(__name__, _submodules)

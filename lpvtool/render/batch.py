@@ -8,17 +8,13 @@ from rich.console import Group, RenderableType
 from rich.padding import Padding
 from rich.text import Text
 
-from ..batch import BatchResult, SpecResult
+from ..batch.types import BatchResult, SpecResult
+from .tables import VERDICT_STYLE
 
 __all__ = ["batch_counts_markup", "batch_table"]
 
-_OUTCOME_STYLE = {
-    "certified": "bold green",
-    "conditions_infeasible": "bold yellow",
-    "refuted": "bold red",
-    "inconclusive": "bold yellow",
-    "error": "bold magenta",
-}
+#: A batch outcome is a verdict of ``check``, styled as ``check`` styles it, or ``error``.
+_OUTCOME_STYLE = {**VERDICT_STYLE, "error": "bold magenta"}
 
 
 def batch_counts_markup(counts: dict[str, int]) -> str:

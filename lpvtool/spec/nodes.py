@@ -193,6 +193,21 @@ class NodeReader:
             self.at(item, f"{path}[{i}]")
         return list(node.value)
 
+    def pair(self, node: Node, path: str, *, what: str, expected: str) -> tuple[Node, Node]:
+        """The two items of ``[a, b]``; ``expected`` says what, for a list of another length."""
+        items = self.sequence(node, path, what=what)
+        if len(items) != 2:
+            raise self.error(f"expected {expected}, found a list of {len(items)}", path, node)
+        return items[0], items[1]
+
+    def number_pair(
+        self, node: Node, path: str, *, what: str, expected: str, context: str
+    ) -> tuple[sympy.Expr, sympy.Expr]:
+        """``[a, b]`` as two numbers that may use the constants (see :meth:`pair`)."""
+        items = self.pair(node, path, what=what, expected=expected)
+        a, b = (self.constant_number(x, f"{path}[{i}]", context) for i, x in enumerate(items))
+        return a, b
+
     def string(self, node: Node, path: str) -> str:
         """Read a YAML string (not a number or boolean)."""
         if not (isinstance(node, ScalarNode) and node.tag == TAG + "str"):
