@@ -7,7 +7,8 @@
 # and `lpvtool check` certifies them like any given gains.
 #
 # Scheduled on (E, rho = 1/R) as specs/buck_inv_r.yaml: the plant is then multi-affine and
-# B depends on E, so the pairwise conditions apply (10 LMIs). On (E, R) the all-pairs
+# B depends on E, so the synthesis groups the pairwise terms into 9 Bernstein coefficient
+# LMIs (10 pairwise ones). On (E, R) the all-pairs
 # conditions also reach gamma = 0.0099 in synthesis, but the check's solver cannot settle
 # the resulting stiff closed loop (poles from -10 to -5.5e9).
 name: buck_synth

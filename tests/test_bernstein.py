@@ -666,3 +666,26 @@ def test_elevation_is_monotone_on_random_plants(seed, rational, k):
     )
     assert finer.status == "certified"
     assert finer.gamma <= res.gamma * (1 + 2e-4)  # the γ bumps of solve_lmi are ≤ 1e-4
+
+
+@settings(max_examples=25, derandomize=True)
+@given(st.integers(1, 3), st.integers(0, 10_000))
+def test_coefficient_pairs_reproduce_the_quadratic_form(q: int, seed: int) -> None:
+    """Σ_c B²_c(λ) · mean of X_ij over the group of c = Σ_ij α_i α_j X_ij, at random θ."""
+    from lpvtool.lmi.bernstein import bernstein_basis, coefficient_pairs, normalised_coordinates
+    from lpvtool.polytope import Polytope
+
+    rng = np.random.default_rng(seed)
+    lower = rng.uniform(-2, 1, q)
+    box = Polytope(tuple(f"t{k}" for k in range(q)), lower, lower + rng.uniform(0.5, 3, q))
+    N = box.n_vertices
+    X = rng.standard_normal((N, N, 2, 2))
+    groups = coefficient_pairs(box.vertices, box.lower, box.upper)
+    assert len(groups) == 3**q and sum(len(g) for g in groups) == N * N
+    for theta in rng.uniform(box.lower, box.upper, (5, q)):
+        alpha = box.alpha(theta)
+        direct = np.einsum("i,j,ijab->ab", alpha, alpha, X)
+        basis = bernstein_basis((2,) * q, normalised_coordinates(box.lower, box.upper, theta))
+        coeffs = [np.mean([X[i, j] for i, j in g], axis=0) for g in groups]
+        via = sum(b * c for b, c in zip(basis.ravel(), coeffs, strict=True))
+        np.testing.assert_allclose(via, direct, rtol=1e-10, atol=1e-12)

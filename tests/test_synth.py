@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from lpvtool.analysis import CheckOptions, CheckResult, run_check
 from lpvtool.design import GainResult, VertexGains, closed_loop_poles, design_gains
 from lpvtool.errors import DesignError, SolverError
+from lpvtool.lmi import terms_for
 from lpvtool.model import LPVModel, build_model
 from lpvtool.pipeline import Prepared, prepare
 from lpvtool.spec import load_spec, parse_spec
@@ -36,7 +37,8 @@ from lpvtool.synth import (
 )
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
-#: The issue's table: κ on every ‖K_i‖₂ → certified γ (buck on (E, 1/R), pairwise).
+#: The issue's table: κ on every ‖K_i‖₂ → certified γ (buck on (E, 1/R); the pairwise
+#: terms grouped into Bernstein coefficients).
 KAPPA_TABLE = ((1.0, 10.05), (3.0, 5.80), (10.0, 3.18), (100.0, 1.005), (1000.0, 0.318))
 MATRICES = ("A", "B", "Bw", "C", "D", "Dw")
 
@@ -162,7 +164,7 @@ design: {{method: lqr}}
 def test_kappa_table_is_reached_and_certified_by_check(kappa: float, target: float) -> None:
     p = prepared("buck_inv_r")
     r = buck_kappa(kappa)
-    assert r.problem.conditions == "pairwise"
+    assert r.problem.conditions == "bernstein"
     assert r.verified, r.message
     assert r.gamma is not None and abs(r.gamma - target) <= 0.02 * target
     assert max(r.gain_norms) <= kappa
@@ -182,6 +184,12 @@ def test_kappa_table_matches_cvxpy_peer(kappa: float, target: float) -> None:
     ours = buck_kappa(kappa).gamma
     assert ours is not None
     assert abs(ours - theirs.gamma) <= 5e-3 * theirs.gamma
+    # The grouped (Bernstein) terms are implied by the pairwise ones: never worse.
+    pairwise = peer.peer_synthesis_gamma(
+        vertices(model), terms_for("pairwise", model.polytope.n_vertices), kappa=kappa
+    )
+    assert len(l2.terms) == 9 and pairwise.gamma is not None
+    assert ours <= pairwise.gamma * (1 + 5e-3)
 
 
 def test_no_gain_bound_has_no_minimum() -> None:
@@ -283,7 +291,7 @@ def test_gain_bound_holds_on_random_plants(kappa: float, seed: int) -> None:
 def test_random_plants_match_cvxpy_peer(seed: int) -> None:
     model = random_spec(seed, varying_b=seed % 2 == 1, q=1 + seed % 2)
     l2, _ = synthesis_conditions(model)
-    assert l2.kind == ("pairwise" if seed % 2 == 1 else "vertex")
+    assert l2.kind == ("bernstein" if seed % 2 == 1 else "vertex")
     theirs = peer.peer_synthesis_gamma(vertices(model), l2.terms)
     ours = synthesize(model, SynthesisOptions())
     assert theirs.gamma is not None and ours.gamma is not None
@@ -415,7 +423,7 @@ def test_check_buck_synth_is_certified_and_names_the_synthesis() -> None:
     code, report = buck_synth_check()
     assert code == 0 and report["verdict"] == "certified"
     syn = report["synthesis"]
-    assert syn["problem"]["objective"] == "l2_gain" and syn["problem"]["conditions"] == "pairwise"
+    assert syn["problem"]["objective"] == "l2_gain" and syn["problem"]["conditions"] == "bernstein"
     assert "Theorem 3.2 eq. (23)" in syn["problem"]["theorem"]
     assert syn["synthesis"]["gamma_certified"] <= 0.01
     assert 1e5 <= syn["synthesis"]["gain_norms"]["max"] <= 1e7
@@ -485,7 +493,7 @@ def test_synthesis_on_a_covering_is_checked_on_the_true_plant(tmp_path: Path) ->
     result = cli("check", path, "--cover", "--json")
     report = json.loads(result.stdout)
     assert result.exit_code == 0 and report["verdict"] == "certified"
-    assert report["covering"] and report["synthesis"]["problem"]["conditions"] == "pairwise"
+    assert report["covering"] and report["synthesis"]["problem"]["conditions"] == "bernstein"
     assert report["synthesis"]["synthesis"]["gain_norms"]["max"] <= 10
     frozen = report["synthesis"]["synthesis"]["gamma_frozen"]
     assert frozen <= report["synthesis"]["synthesis"]["gamma_certified"]

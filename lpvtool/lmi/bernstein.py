@@ -78,6 +78,7 @@ __all__ = [
     "bernstein_basis",
     "bernstein_data",
     "closed_loop_bernstein",
+    "coefficient_pairs",
     "constant_form",
     "from_power_coefficients",
     "from_sympy",
@@ -599,3 +600,42 @@ def bernstein_data(
             )
             out[c.coordinates.matrices] = (loop.to_float().as_mapping(), loop.as_mapping())
     return out
+
+
+def coefficient_pairs(
+    vertices: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[tuple[tuple[int, int], ...], ...]:
+    """The vertex pairs of each degree-2 coefficient of Σ_ij α_i(θ) α_j(θ) X_ij, by (B2).
+
+    With α_i = Π_k b_{i_k}(λ_k) (degree 1, vertex i at the multi-index of its bits),
+    α_i α_j = Π_k [C(1, i_k) C(1, j_k) / C(2, c_k)] B²_c with c = i + j: the weight is
+    2^{−m(c)} for every ordered pair with i + j = c (m(c) = the number of ones in c),
+    and those pairs are 2^{m(c)}.  So the coefficient at c is the mean of X_ij over
+    them, and for X_ij affine in its data, "the sum over each group ≺ 0" is the
+    Bernstein condition (B1) for the quadratic form in α: one LMI per c ∈ {0, 1, 2}^q,
+    each a positive combination of the pairwise (Tanaka–Ikeda–Wang) terms X_ii and
+    X_ij + X_ji, so never more conservative than they are.
+
+    Parameters
+    ----------
+    vertices
+        Vertex coordinates in eq. (8) order, shape (2^q, q); each coordinate is its
+        axis's lower or upper bound.
+    lower, upper
+        The box bounds, shape (q,).
+
+    Returns
+    -------
+    tuple
+        One group of ordered pairs (i, j) per coefficient c, sorted by c.
+    """
+    at_upper = np.asarray(vertices) == np.asarray(upper)
+    at_lower = np.asarray(vertices) == np.asarray(lower)
+    if not np.all(at_upper ^ at_lower):
+        raise ValueError("coefficient_pairs: every vertex coordinate must be a box bound")
+    bits = at_upper.astype(int)
+    groups: dict[tuple[int, ...], list[tuple[int, int]]] = {}
+    for i in range(bits.shape[0]):
+        for j in range(bits.shape[0]):
+            groups.setdefault(tuple(int(b) for b in bits[i] + bits[j]), []).append((i, j))
+    return tuple(tuple(groups[c]) for c in sorted(groups))

@@ -11,7 +11,8 @@ import numpy as np
 
 from ..errors import DesignError, SolverError
 from ..intervals import IV_OPS
-from ..lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
+from ..lmi.bernstein import coefficient_pairs
+from ..lmi.conditions import ConditionChoice, Hypothesis, Term, choose_conditions
 from ..lmi.families import LoopData
 from ..lmi.scaling import choose_scaling
 from ..lmi.verify import Verification, verify_certificate
@@ -34,7 +35,12 @@ from .types import (
     UncontrollableMode,
 )
 
-__all__ = ["synthesis_conditions", "synthesize", "uncontrollable_vertex_modes"]
+__all__ = [
+    "SynthesisConditions",
+    "synthesis_conditions",
+    "synthesize",
+    "uncontrollable_vertex_modes",
+]
 
 ALL_MATRICES = ("A", "B", "C", "D", "Bw", "Dw")
 #: Gains beyond this (‖K_i‖₂) mean the solver is chasing an infimum it cannot reach.
@@ -61,18 +67,19 @@ def _free_gains(N: int, m: int, n: int) -> np.ndarray:
     return np.arange(N, dtype=float)[:, None, None] * np.ones((N, m, n))
 
 
-def synthesis_conditions(model: LPVModel) -> tuple[ConditionChoice, ConditionChoice]:
-    """(L2 conditions, QS / LQ / region conditions), chosen as :mod:`lpvtool.analysis` does.
+def synthesis_conditions(model: LPVModel) -> tuple[SynthesisConditions, SynthesisConditions]:
+    """(L2 conditions, QS / LQ / region conditions) of the synthesis LMIs.
 
     The gains are unknown and free, so they are not all equal: the choice is vertex
-    (B, D θ-free, multi-affine plant), pairwise (multi-affine, varying B or D) or all
-    pairs (rational, common denominator).
+    (B, D θ-free, multi-affine plant), Bernstein (multi-affine, varying B or D: the
+    pairwise terms grouped by coefficient, :func:`as_terms`) or all pairs (rational,
+    common denominator).  A choice of kind ``not_applicable`` has no terms.
     """
     N, n, m = model.polytope.n_vertices, len(model.states), len(model.inputs)
     K = _free_gains(N, m, n)
     l2 = _exact(model, K, matrices=ALL_MATRICES, gain_matrices=("B", "D"))
     qs = _exact(model, K, matrices=("A", "B"), gain_matrices=("B",))
-    return l2, qs
+    return as_terms(l2, model), as_terms(qs, model)
 
 
 def _exact(
@@ -96,7 +103,39 @@ def _exact(
     return choice
 
 
-def _refuse(choice: ConditionChoice) -> DesignError:
+@dataclass(frozen=True)
+class SynthesisConditions:
+    """The LMIs of one synthesis family: which conditions, as sums of vertex-pair terms."""
+
+    kind: str
+    terms: tuple[Term, ...]
+    reason: str
+    hypotheses: tuple[Hypothesis, ...]
+
+
+def as_terms(choice: ConditionChoice, model: LPVModel) -> SynthesisConditions:
+    """The conditions the SDP imposes: pairwise ones grouped into Bernstein coefficients.
+
+    Where the pairwise conditions apply (multi-affine plant, B or D depending on θ), the
+    synthesis imposes instead one LMI per degree-2 Bernstein coefficient of
+    Σ α_i α_j F(Q, Y_j; data_i), the sum of the pair terms of that coefficient
+    (:func:`lpvtool.lmi.bernstein.coefficient_pairs`): 3^q LMIs instead of
+    2^(q−1)(2^q + 1), each implied by the pairwise ones, so never more conservative.
+    ``check`` then certifies the gains with its own (Bernstein) conditions.
+    """
+    if choice.kind != "pairwise":
+        return SynthesisConditions(choice.kind, choice.terms, choice.reason, choice.hypotheses)
+    box = model.polytope
+    groups = coefficient_pairs(box.vertices, box.lower, box.upper)
+    reason = (
+        f"{choice.reason}; the pairwise terms are grouped by Bernstein coefficient "
+        f"(degree 2 in each parameter, eq. (B2) of lpvtool.lmi.bernstein): {len(groups)} "
+        f"LMIs instead of {choice.n_lmis}, implied by the pairwise conditions"
+    )
+    return SynthesisConditions("bernstein", groups, reason, choice.hypotheses)
+
+
+def _refuse(choice: SynthesisConditions) -> DesignError:
     return DesignError(
         f"synthesis: no finite LMI test applies to this plant ({choice.reason}). "
         "Declare scheduling variables under `scheduling:` (fictitious parameters that make "
@@ -174,8 +213,8 @@ class _Setup:
     model: LPVModel
     options: SynthesisOptions
     sd: Scaled
-    l2: ConditionChoice
-    qs: ConditionChoice
+    l2: SynthesisConditions
+    qs: SynthesisConditions
     Pi: np.ndarray
     R: np.ndarray | None
     modes: tuple[UncontrollableMode, ...]
