@@ -652,13 +652,6 @@ def _finish(
             message=f"the solver's P(θ) does not verify: {ver.message}",
             **fields,
         )
-    if claim.status != "optimal":
-        return PdlfResult(
-            status="inconclusive",
-            message=f"P(θ) verifies, but the solver reported {claim.status}; rerun with "
-            "another --solver to confirm",
-            **fields,
-        )
     head = {
         "brl": f"certified γ = {value:.6g}" if value is not None else "",
         "lq": f"certified J ≤ {value:.6g}·‖x₀‖²" if value is not None else "",
@@ -666,9 +659,23 @@ def _finish(
     }[family]
     return PdlfResult(
         status="certified",
-        message=f"{head}, assuming {rates.describe()}: {ver.message}{note}",
+        message=f"{head}, assuming {rates.describe()}: {ver.message}{note}"
+        + _short_of_optimal(claim, bound=family != "lyapunov"),
         **fields,
     )
+
+
+def _short_of_optimal(claim: SolverClaim, *, bound: bool) -> str:
+    """The note for a verified certificate from a solve that stopped short of optimal.
+
+    The verification is the proof; the solver's claim stays in ``claim``.  A verified
+    γ (β) is then a certified upper bound, not claimed to be the smallest.
+    """
+    if claim.status == "optimal":
+        return ""
+    said = claim.status + (f" ({claim.vendor_status})" if claim.vendor_status else "")
+    tail = "; the value is a certified upper bound, not claimed to be the minimum" if bound else ""
+    return f" (the solver stopped with {said}, short of optimal; the certificate does not rest on its word{tail})"
 
 
 def verify_pdlf(

@@ -550,7 +550,7 @@ def solve_lmi(
     optimal = claim.status == "optimal"
     t_floor = options.infeasible_t * (min(gamma_val, 1.0) if gamma_val else 1.0)
     if margin is not None and margin <= t_floor:
-        thin_ok = 0 < margin and optimal
+        thin_ok = 0 < margin
         return _no_strict_solution(
             family,
             margin,
@@ -586,11 +586,18 @@ def solve_lmi(
             verification=verification,
         )
     if not optimal:
+        # A rigorous verification is a proof whatever the solver said; its claim stays
+        # in ``claim``.  For γ_min the verified γ is a certified upper bound only.
+        said = claim.status + (f" ({claim.vendor_status})" if claim.vendor_status else "")
+        bound = (
+            f"; γ = {gamma_out:.8g} is a certified upper bound, not claimed to be the minimum"
+            if minimise_gamma and gamma_out is not None
+            else ""
+        )
         return LmiResult(
-            "inconclusive",
-            f"Q verifies in float64, but the solver reported {claim.status}"
-            + (f" ({claim.vendor_status})" if claim.vendor_status else "")
-            + "; rerun with another --solver to confirm",
+            "certified",
+            f"{verification.message}{note} (the solver stopped with {said}, short of "
+            f"optimal; the certificate does not rest on its word{bound})",
             margin=margin,
             Q=Q,
             gamma=gamma_out,

@@ -1,0 +1,80 @@
+"""A verified certificate is a proof whatever the solver said; its claim is kept apart.
+
+The solver's status is stubbed (Clarabel's real answer with its status replaced), so
+these tests do not depend on Clarabel ever stopping short of optimal on these data.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import lpvtool.lmi.solve as solve_module
+from lpvtool.lmi import LoopData, SolverOptions, solve_lmi, terms_for
+
+OPTS = SolverOptions()
+ONE = terms_for("vertex", 1)
+
+
+def _lti(A, Bw, C, Dw):
+    arr = [np.array(x, dtype=float) for x in (A, Bw, C, Dw)]
+    return {(0, 0): LoopData(*arr)}
+
+
+STABLE = _lti([[-1, 2], [0, -3]], [[1], [0]], np.eye(2), [[0], [0]])
+UNSTABLE = _lti([[0.1, 2], [0, -3]], [[1], [0]], np.eye(2), [[0], [0]])
+LAG = _lti([[-1]], [[1]], [[1]], [[0]])  # G = 1/(s+1), ‖G‖∞ = 1
+
+
+def _stub(monkeypatch, status, vendor, *, Q=None):
+    real = solve_module.solve_direct
+
+    def fake(*args, **kwargs):
+        raw = real(*args, **kwargs)
+        return dataclasses.replace(
+            raw,
+            status=status,
+            problem_status="unknown" if status == "premature" else raw.problem_status,
+            vendor_status=vendor,
+            Q=raw.Q if Q is None else Q,
+        )
+
+    monkeypatch.setattr(solve_module, "solve_direct", fake)
+
+
+@pytest.mark.parametrize(
+    ("status", "vendor"), [("feasible", "AlmostSolved"), ("premature", "MaxIterations")]
+)
+def test_verified_lyapunov_certificate_is_certified_short_of_optimal(monkeypatch, status, vendor):
+    _stub(monkeypatch, status, vendor)
+    res = solve_lmi("lyapunov", ONE, STABLE, options=OPTS)
+    assert res.status == "certified"
+    assert res.verification is not None and res.verification.verified
+    assert res.claim is not None and res.claim.status == status
+    assert res.claim.vendor_status == vendor
+    assert vendor in res.message and "short of optimal" in res.message
+
+
+def test_verified_gamma_short_of_optimal_is_an_upper_bound_not_the_minimum(monkeypatch):
+    _stub(monkeypatch, "feasible", "AlmostSolved")
+    res = solve_lmi("brl", ONE, LAG, minimise_gamma=True, options=OPTS)
+    assert res.status == "certified"
+    assert res.gamma is not None and res.gamma >= 1.0 - 1e-6  # ‖G‖∞ = 1 bounds it below
+    assert "upper bound" in res.message and "not claimed to be the minimum" in res.message
+    assert res.claim is not None and res.claim.vendor_status == "AlmostSolved"
+
+
+def test_unverified_answer_short_of_optimal_stays_inconclusive(monkeypatch):
+    _stub(monkeypatch, "feasible", "AlmostSolved", Q=-np.eye(2))  # Q ≺ 0: no certificate
+    res = solve_lmi("lyapunov", ONE, STABLE, options=OPTS)
+    assert res.status == "inconclusive"
+
+
+@pytest.mark.parametrize(
+    ("status", "vendor"), [("feasible", "AlmostSolved"), ("premature", "MaxIterations")]
+)
+def test_no_strict_solution_short_of_optimal_is_not_infeasible(monkeypatch, status, vendor):
+    _stub(monkeypatch, status, vendor)
+    res = solve_lmi("lyapunov", ONE, UNSTABLE, options=OPTS)
+    assert res.status == "inconclusive"
+    assert res.claim is not None and res.claim.status == status
