@@ -60,7 +60,7 @@ def test_verified_gamma_short_of_optimal_is_an_upper_bound_not_the_minimum(monke
     res = solve_lmi("brl", ONE, LAG, minimise_gamma=True, options=OPTS)
     assert res.status == "certified"
     assert res.gamma is not None and res.gamma >= 1.0 - 1e-6  # ‖G‖∞ = 1 bounds it below
-    assert "upper bound" in res.message and "not claimed to be the minimum" in res.message
+    assert "certified upper bound, not claimed to be the minimum" in res.message
     assert res.claim is not None and res.claim.vendor_status == "AlmostSolved"
 
 

@@ -90,7 +90,7 @@ from .pdlf_types import (
     RateBox,
 )
 from .scaling import choose_scaling
-from .solve import SolverClaim, SolverOptions
+from .solve import SolverClaim, SolverOptions, short_of_optimal
 from .verify import Verification, strictly_negative
 
 __all__ = [
@@ -660,22 +660,9 @@ def _finish(
     return PdlfResult(
         status="certified",
         message=f"{head}, assuming {rates.describe()}: {ver.message}{note}"
-        + _short_of_optimal(claim, bound=family != "lyapunov"),
+        + short_of_optimal(claim, upper_bound=family != "lyapunov"),
         **fields,
     )
-
-
-def _short_of_optimal(claim: SolverClaim, *, bound: bool) -> str:
-    """The note for a verified certificate from a solve that stopped short of optimal.
-
-    The verification is the proof; the solver's claim stays in ``claim``.  A verified
-    γ (β) is then a certified upper bound, not claimed to be the smallest.
-    """
-    if claim.status == "optimal":
-        return ""
-    said = claim.status + (f" ({claim.vendor_status})" if claim.vendor_status else "")
-    tail = "; the value is a certified upper bound, not claimed to be the minimum" if bound else ""
-    return f" (the solver stopped with {said}, short of optimal; the certificate does not rest on its word{tail})"
 
 
 def verify_pdlf(

@@ -43,6 +43,7 @@ __all__ = [
     "SolverClaim",
     "SolverOptions",
     "picos_problem",
+    "short_of_optimal",
     "solve_lmi",
     "validate_solver",
 ]
@@ -155,6 +156,24 @@ class LmiResult:
     claim: SolverClaim | None = None
     verification: Verification | None = None
     dual: DualCertificate | None = None
+
+
+def short_of_optimal(claim: SolverClaim, *, upper_bound: bool) -> str:
+    """The note for a verified certificate from a solve that stopped short of optimal.
+
+    The interval verification is the proof, whatever the solver said; its claim stays
+    in the result's ``claim``.  With ``upper_bound`` (an optimised γ or β) the verified
+    value is a certified upper bound, not claimed to be the optimum.  Empty for
+    ``optimal``.
+    """
+    if claim.status == "optimal":
+        return ""
+    said = claim.status + (f" ({claim.vendor_status})" if claim.vendor_status else "")
+    tail = "; the value is a certified upper bound, not claimed to be the minimum"
+    return (
+        f" (the solver stopped with {said}, short of optimal; the certificate does not "
+        f"rest on its word{tail if upper_bound else ''})"
+    )
 
 
 def validate_solver(name: str) -> None:
@@ -372,7 +391,8 @@ def _no_strict_solution(
     if thin is not None and thin.verified:
         return LmiResult(
             "certified",
-            f"{thin.message} (a thin margin: t* = {margin:.3e})",
+            f"{thin.message} (a thin margin: t* = {margin:.3e})"
+            + short_of_optimal(claim, upper_bound=False),
             margin=margin,
             Q=Q,
             gamma=gamma,
@@ -547,7 +567,6 @@ def solve_lmi(
         Q = Q / gamma_val  # Q̂ = γ Q in the symmetric form
     g_val = gamma_val**2 if family == "brl" and gamma_val is not None else None
     margin = raw.y if not minimise_gamma else None
-    optimal = claim.status == "optimal"
     t_floor = options.infeasible_t * (min(gamma_val, 1.0) if gamma_val else 1.0)
     if margin is not None and margin <= t_floor:
         thin_ok = 0 < margin
@@ -585,28 +604,9 @@ def solve_lmi(
             claim=claim,
             verification=verification,
         )
-    if not optimal:
-        # A rigorous verification is a proof whatever the solver said; its claim stays
-        # in ``claim``.  For γ_min the verified γ is a certified upper bound only.
-        said = claim.status + (f" ({claim.vendor_status})" if claim.vendor_status else "")
-        bound = (
-            f"; γ = {gamma_out:.8g} is a certified upper bound, not claimed to be the minimum"
-            if minimise_gamma and gamma_out is not None
-            else ""
-        )
-        return LmiResult(
-            "certified",
-            f"{verification.message}{note} (the solver stopped with {said}, short of "
-            f"optimal; the certificate does not rest on its word{bound})",
-            margin=margin,
-            Q=Q,
-            gamma=gamma_out,
-            claim=claim,
-            verification=verification,
-        )
     return LmiResult(
         "certified",
-        verification.message + note,
+        verification.message + note + short_of_optimal(claim, upper_bound=minimise_gamma),
         margin=margin,
         Q=Q,
         gamma=gamma_out,
