@@ -10,7 +10,11 @@ plant with a common Lyapunov function, measured in the same run (CPU time, media
 - **cvxpy**: the same LMIs written with CVXPY and solved with Clarabel (build,
   canonicalisation and solve), on the same scaled data, with no verification.
 
-Two families: the Lyapunov test (eq. 11, max t) and γ_min (eq. 23, min γ).
+Two families: the Lyapunov test (eq. 11, max t) and γ_min (eq. 23, min γ).  The stage
+solves γ_min in the Schur complement of eq. (23) (order n + n_w, in P = Q⁻¹ and γ²);
+so for γ_min *clarabel* is Clarabel on that data, *clarabel (23)* Clarabel on (23) in
+the symmetric form, *cvxpy* CVXPY on (23) as written, and *cvxpy (Schur)* CVXPY on the
+Schur complement, the stage's own LMIs.
 Prints ratios only; asserts nothing.  Run through ``benchmarks/run.py`` (``make
 bench``), which puts OpenBLAS on one thread as the ``lpvtool`` command does.
 """
@@ -53,9 +57,7 @@ def vertex_data(N: int, n: int, seed: int = 0) -> dict[tuple[int, int], LoopData
     Bw = rng.normal(size=(n, 1))
     C = rng.normal(size=(2, n))
     Dw = np.zeros((2, 1))
-    return {
-        (i, i): LoopData(A0 + 0.2 * rng.normal(size=(n, n)), Bw, C, Dw) for i in range(N)
-    }
+    return {(i, i): LoopData(A0 + 0.2 * rng.normal(size=(n, n)), Bw, C, Dw) for i in range(N)}
 
 
 def as_enclosure(data: dict[tuple[int, int], LoopData]) -> dict[tuple[int, int], LoopData]:
@@ -67,6 +69,7 @@ def as_enclosure(data: dict[tuple[int, int], LoopData]) -> dict[tuple[int, int],
 
 
 def clarabel_alone(family: str, terms, data) -> Callable[[], object]:
+    """Clarabel on the conic data of ``family`` (``brl_schur``: what the stage solves)."""
     scaling = choose_scaling(data[p] for t in terms for p in t)
     sdata = {p: scaling.data(data[p]) for t in terms for p in t}
     stack, count = stack_terms(terms, sdata)
@@ -75,14 +78,14 @@ def clarabel_alone(family: str, terms, data) -> Callable[[], object]:
         family,  # type: ignore[arg-type]
         stack,
         count,
-        minimise_gamma=family == "brl",
+        minimise_gamma=family.startswith("brl"),
         margin=GAMMA_MARGIN,
         trace_bound=float(n) if family == "lyapunov" else None,
     )
     return problem.solve
 
 
-def cvxpy_peer(family: str, terms, data) -> Callable[[], object] | None:
+def cvxpy_peer(family: str, terms, data, *, schur: bool = False) -> Callable[[], object] | None:
     try:
         import cvxpy as cp
     except ImportError:  # a test extra
@@ -100,6 +103,16 @@ def cvxpy_peer(family: str, terms, data) -> Callable[[], object] | None:
                 cons.append(d.A @ Q + Q @ d.A.T << -t * np.eye(n))
             cons += [Q >> t * np.eye(n), cp.trace(Q) <= n]
             prob = cp.Problem(cp.Maximize(t), cons)
+        elif schur:  # the Schur complement of (23) in P = Q⁻¹ and t = γ²
+            t = cp.Variable()
+            nw = sdata[0].Bw.shape[1]
+            for d in sdata:
+                CD = np.hstack([d.C, d.Dw])
+                F = cp.bmat([[d.A.T @ Q + Q @ d.A, Q @ d.Bw], [d.Bw.T @ Q, -t * np.eye(nw)]])
+                k = n + nw
+                cons.append((F + F.T) / 2 + CD.T @ CD << -GAMMA_MARGIN * np.eye(k))
+            cons.append(Q >> GAMMA_MARGIN * np.eye(n))
+            prob = cp.Problem(cp.Minimize(t), cons)
         else:
             g = cp.Variable()
             nw, nz = sdata[0].Bw.shape[1], sdata[0].C.shape[0]
@@ -129,6 +142,8 @@ class Row:
     clarabel: float
     cvxpy: float | None
     status: str
+    clarabel_23: float | None = None
+    cvxpy_schur: float | None = None
 
     @property
     def over_clarabel(self) -> float:
@@ -156,10 +171,14 @@ def run(sizes: tuple[int, ...] = (16, 1024), n: int = 4, repeat: int = 3) -> lis
             status = stage().status
             reps = repeat if N > 64 else 5 * repeat  # milliseconds: more runs for the median
             t_stage = cpu_time(stage, reps)
-            t_clarabel = cpu_time(clarabel_alone(family, terms, data), reps)
+            solved = "brl_schur" if family == "brl" else family
+            t_clarabel = cpu_time(clarabel_alone(solved, terms, data), reps)
+            t_23 = cpu_time(clarabel_alone("brl", terms, data), reps) if family == "brl" else None
             peer = cvxpy_peer(family, terms, data)
             t_cvxpy = cpu_time(peer, max(1, repeat - 2)) if peer is not None else None
-            rows.append(Row(family, N, t_stage, t_clarabel, t_cvxpy, status))
+            speer = cvxpy_peer(family, terms, data, schur=True) if family == "brl" else None
+            t_schur = cpu_time(speer, max(1, repeat - 2)) if speer is not None else None
+            rows.append(Row(family, N, t_stage, t_clarabel, t_cvxpy, status, t_23, t_schur))
     return rows
 
 
@@ -172,9 +191,17 @@ def main(sizes: tuple[int, ...] = (16, 1024)) -> list[Row]:
     for r in rows:
         label = "Lyapunov (11), max t" if r.family == "lyapunov" else "γ_min (23)"
         cv = f"{r.cvxpy * 1e3:11.1f} {r.cvxpy_over_stage:11.1f}x" if r.cvxpy else " " * 24
+        extra = ""
+        if r.clarabel_23 is not None:
+            extra += f"; Clarabel on (23): {r.clarabel_23 * 1e3:.1f} ms"
+        if r.cvxpy_schur is not None:
+            extra += (
+                f"; CVXPY (Schur): {r.cvxpy_schur * 1e3:.1f} ms, "
+                f"{r.cvxpy_schur / r.stage:.1f}x the stage"
+            )
         print(
             f"{label:22} {r.vertices:5d} {r.stage * 1e3:11.1f} {r.clarabel * 1e3:14.1f} "
-            f"{r.over_clarabel:14.2f}x {cv}   ({r.status})"
+            f"{r.over_clarabel:14.2f}x {cv}   ({r.status}{extra})"
         )
     print(
         "(CPU time, median of 3 runs, 15 below 64 vertices; "

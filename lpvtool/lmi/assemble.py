@@ -15,6 +15,10 @@ E_k = (e_i e_jᵀ + e_j e_iᵀ)/√2 (E_k = e_i e_iᵀ on the diagonal) under th
 maps of :mod:`lpvtool.lmi.families`, computed for every LMI and basis matrix at once
 with ``einsum``: A E_k + E_k Aᵀ, E_k Cᵀ and C E_k.
 
+γ_min is solved by default in the **Schur complement of eq. (23)** (``"brl_schur"``,
+:func:`lpvtool.lmi.families.bounded_real_schur`): x = (svec P̃, γ²) with P̃ = Q̃⁻¹, and
+LMIs of order n + n_w instead of n + n_w + n_z, with F_{l,0} = [S_C S_D]ᵀ[S_C S_D]/c.
+
 Variables, constraints and their order are those of the PICOS formulation
 (:func:`lpvtool.lmi.solve.picos_problem`), so both paths hand Clarabel the same
 problem; tests compare the data with what PICOS's conversion produces
@@ -43,7 +47,7 @@ __all__ = [
     "svec_rows",
 ]
 
-Kind = Literal["lyapunov", "lq", "brl"]
+Kind = Literal["lyapunov", "lq", "brl", "brl_schur"]
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -108,8 +112,9 @@ def _svec_batch(F: np.ndarray) -> np.ndarray:
 class ConicProblem:
     """Clarabel's data (P = 0) and how to read x and z back.
 
-    x = (svec Q̃, y); ``extra`` names y: ``"t"`` (maximised margin) or ``"g"`` (γ,
-    minimised).  ``lmi_order`` is the order of every LMI cone, the first
+    x = (svec Q̃, y); ``extra`` names y: ``"t"`` (maximised margin), ``"g"`` (γ,
+    minimised) or ``"g2"`` (γ², minimised, with x = (svec P̃, γ²) for the Schur
+    complement of eq. 23).  ``lmi_order`` is the order of every LMI cone, the first
     ``n_lmis`` cones of ``cones``.
     """
 
@@ -119,7 +124,7 @@ class ConicProblem:
     b: np.ndarray
     cones: tuple[tuple[str, int], ...]
     n: int
-    extra: Literal["t", "g"]
+    extra: Literal["t", "g", "g2"]
     n_lmis: int
     lmi_order: int
 
@@ -231,6 +236,36 @@ class ConicSolution:
         return Z
 
 
+def _schur_coefficients(
+    d: LoopData, count: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F_P, F_t, F_0) of the Schur complement of eq. (23) in P = Q⁻¹, linear in (P, t = γ²).
+
+    For one LMI with the data summed over its c pairs (S_A, S_B, S_C, S_D):
+    [[S_Aᵀ P + P S_A + S_Cᵀ S_C / c, P S_B + S_Cᵀ S_D / c], [·, S_Dᵀ S_D / c − c t I]],
+    which is c times :func:`lpvtool.lmi.families.bounded_real_schur` of the mean data.
+    """
+    A, Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.A, d.Bw, d.C, d.Dw))
+    L, n, _ = A.shape
+    nw = Bw.shape[2]
+    k = n + nw
+    E = svec_basis(n)
+    m = E.shape[0]
+    cnt = count.astype(np.float64)
+    EA = np.einsum("kij,ljm->lkim", E, A)
+    FP = np.zeros((L, m, k, k))
+    FP[:, :, :n, :n] = EA + np.swapaxes(EA, -1, -2)
+    EB = np.einsum("kij,ljm->lkim", E, Bw)
+    FP[:, :, :n, n:] = EB
+    FP[:, :, n:, :n] = np.swapaxes(EB, -1, -2)
+    CD = np.concatenate([C, Dw], axis=2)
+    F0 = np.einsum("lzi,lzj->lij", CD, CD) / cnt[:, None, None]
+    Ft = np.zeros((L, k, k))
+    w = np.arange(n, k)
+    Ft[:, w, w] = -cnt[:, None]
+    return FP, Ft, F0
+
+
 @quiet_float
 def _lmi_coefficients(
     kind: Kind,
@@ -246,6 +281,8 @@ def _lmi_coefficients(
     ``brl`` is the form linear in γ (:func:`lpvtool.lmi.families.bounded_real_symmetric`).
     F_y is the coefficient of y: the margin's identity is added by the caller.
     """
+    if kind == "brl_schur":
+        return _schur_coefficients(d, count)
     S = np.asarray(d.A, dtype=np.float64)
     L, n, _ = S.shape
     E = svec_basis(n)
@@ -295,8 +332,9 @@ def assemble(
     Parameters
     ----------
     kind
-        ``"lyapunov"`` (eq. 11), ``"lq"`` (eq. 22) or ``"brl"`` (eq. 23 in the form
-        linear in γ).
+        ``"lyapunov"`` (eq. 11), ``"lq"`` (eq. 22), ``"brl"`` (eq. 23 in the form
+        linear in γ) or ``"brl_schur"`` (the Schur complement of eq. 23 in P = Q⁻¹,
+        linear in γ²; γ² is always minimised).
     d
         Stacked (scaled) data summed over each LMI's pairs: A (L, n, n), Bw (L, n, nw),
         C (L, nz, n), Dw (L, nz, nw).
@@ -309,6 +347,7 @@ def assemble(
     trace_bound
         tr Q̃ ≤ this bound (the normalisation of the Lyapunov and LQ tests), or None.
     """
+    minimise_gamma = minimise_gamma or kind == "brl_schur"
     FQ, Fy, F0 = _lmi_coefficients(
         kind, d, count, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma
     )
@@ -320,7 +359,7 @@ def assemble(
     s = sq.shape[-1]
     lmi_cols = np.concatenate([np.swapaxes(sq, 1, 2), np.zeros((L, s, 1))], axis=2)
     b_lmi = -_svec_batch(F0)
-    extra: Literal["t", "g"] = "g" if minimise_gamma else "t"
+    extra: Literal["t", "g", "g2"] = "g" if minimise_gamma else "t"
     if minimise_gamma:
         lmi_cols[:, :, m] = _svec_batch(Fy)
         b_lmi = b_lmi - margin * eye_k[None]

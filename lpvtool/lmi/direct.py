@@ -79,15 +79,20 @@ def solve_direct(
     trace_bound: float | None,
     max_iterations: int | None,
     duals: bool,
+    schur: bool = False,
 ) -> RawSolve:
-    """Assemble and solve with Clarabel's default settings (those the PICOS bridge sets)."""
+    """Assemble and solve with Clarabel's default settings (those the PICOS bridge sets).
+
+    With ``schur`` (γ_min only) the problem is the Schur complement of eq. (23), and
+    ``Q``/``y`` of the answer are P̃ = Q̃⁻¹ and γ².
+    """
     import clarabel
 
     start = time.perf_counter()
     try:
         stack, count = stack_terms(terms, sdata)
         problem = assemble(
-            family,
+            "brl_schur" if schur else family,
             stack,
             count,
             Pi=Pi,

@@ -11,6 +11,9 @@ verified is exactly what was solved.
   A_cl,i Q + Q A_cl,iᵀ + Π ≺ 0.
 - :func:`bounded_real` — eq. (6) and Theorem 3.2, eq. (23):
   [[A Q + Q Aᵀ, B_w, Q Cᵀ], [B_wᵀ, −γ² I, D_wᵀ], [C Q, D_w, −I]] ≺ 0.
+- :func:`bounded_real_schur` — the Schur complement of eq. (23) in P = Q⁻¹, the form
+  in which γ_min is solved (order n + n_w, linear in (P, γ²)); certificates are still
+  verified on (23) itself with Q = P⁻¹.
 
 Every builder is affine in the data (A, B_w, C, D_w) for fixed Q and γ², with
 constant blocks (Π, −γ² I, −I).  Hence for weights w_ij ≥ 0 with Σ w_ij = 1,
@@ -22,7 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -33,6 +36,7 @@ __all__ = [
     "NUMPY",
     "PICOS",
     "bounded_real",
+    "bounded_real_schur",
     "bounded_real_symmetric",
     "lq_criterion",
     "lyapunov",
@@ -49,6 +53,9 @@ class LoopData:
     Bw: np.ndarray
     C: np.ndarray
     Dw: np.ndarray
+
+    #: The field names, in order.
+    FIELDS: ClassVar[tuple[str, ...]] = ("A", "Bw", "C", "Dw")
 
     def transformed(self, T: np.ndarray, time_scale: float) -> LoopData:
         """Data after x = T x̃ and τ = c t: (T⁻¹AT/c, T⁻¹B_w/c, C T, D_w)."""
@@ -132,9 +139,38 @@ def bounded_real_symmetric(ops: _Ops, Q: Any, d: LoopData, *, Pi: Any = None, g:
     return _bounded_real_blocks(ops, Q, d, g, g)
 
 
+def bounded_real_schur(
+    ops: _Ops, P: Any, d: LoopData, *, Pi: Any = None, g: Any = None, count: int = 1
+) -> Any:
+    """The Schur complement of eq. (23) in P = Q⁻¹ (here ``g`` = γ²), for ``count`` pairs.
+
+    ``d`` holds the data summed over the ``count`` pairs of one LMI (S_A, S_B, S_C, S_D):
+    [[S_Aᵀ P + P S_A + S_Cᵀ S_C / c, P S_B + S_Cᵀ S_D / c], [·, S_Dᵀ S_D / c − c γ² I]].
+
+    Equivalence with (23) (README, "γ_min in the Schur complement of eq. (23)"): the sum
+    of (23) over the c pairs is c·F(Q; d̄) with d̄ the mean data, since F is affine in
+    the data with constant blocks −γ² I, −I.  The congruence diag(P, I, I), P = Q⁻¹ ≻ 0,
+    maps F(Q; d̄) to [[Āᵀ P + P Ā, P B̄, C̄ᵀ], [B̄ᵀ P, −γ² I, D̄ᵀ], [C̄, D̄, −I]], and
+    since −I ≺ 0 this is ≺ 0 exactly when its Schur complement
+    [[Āᵀ P + P Ā + C̄ᵀ C̄, P B̄ + C̄ᵀ D̄], [·, D̄ᵀ D̄ − γ² I]] is (Boyd et al. 1994, §2.1);
+    times c it is this matrix.  So each LMI, and a common Q = P⁻¹ for all of them, holds
+    in one form exactly when in the other, whatever θ-dependence the data come from: the
+    equivalence is per LMI, on the data the conditions give it.  F is affine in (P, γ²).
+    """
+    A, Bw = ops.const(d.A), ops.const(d.Bw)
+    CD = np.concatenate([np.asarray(d.C, dtype=float), np.asarray(d.Dw, dtype=float)], axis=1)
+    nw = d.Bw.shape[1]
+    top = ops.mm(A.T, P) + ops.mm(P, A)
+    PB = ops.mm(P, Bw)
+    F0 = ops.const(CD.T @ CD / count)
+    wblock = ops.const(np.eye(nw)) * (-count * g)
+    return ops.block([[top, PB], [PB.T, wblock]]) + F0
+
+
 FAMILIES: dict[str, Callable[..., Any]] = {
     "lyapunov": lyapunov,
     "lq": lq_criterion,
     "brl": bounded_real,
     "brl_symmetric": bounded_real_symmetric,
+    "brl_schur": bounded_real_schur,
 }

@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from fractions import Fraction
 from typing import Any, Literal
 
 import numpy as np
@@ -45,6 +46,8 @@ __all__ = [
     "picos_problem",
     "short_of_optimal",
     "solve_lmi",
+    "sqrt_up",
+    "summed_term",
     "validate_solver",
 ]
 
@@ -76,6 +79,11 @@ class SolverOptions:
     formulation
         ``"direct"``: Clarabel from the numpy assembly (:mod:`lpvtool.lmi.direct`);
         ``"picos"``: through the PICOS formulation, as every other solver is.
+    gamma_form
+        The form in which γ_min is solved: ``"schur"``, the Schur complement of eq.
+        (23) in P = Q⁻¹ (order n + n_w, linear in γ²; :func:`bounded_real_schur`),
+        with ``"symmetric"`` (:func:`bounded_real_symmetric`, linear in γ) tried when
+        its answer is not certified; or ``"symmetric"`` alone.
     scaling
         Use this conditioning instead of the one chosen from the data.
     fallback_scaling
@@ -92,6 +100,7 @@ class SolverOptions:
     gamma_bumps: tuple[float, ...] = (1e-6, 1e-5, 1e-4)
     infeasible_t: float = 1e-7
     formulation: Literal["direct", "picos"] = "direct"
+    gamma_form: Literal["schur", "symmetric"] = "schur"
     scaling: Scaling | None = field(default=None, compare=False)
     fallback_scaling: Scaling | None = field(default=None, compare=False)
 
@@ -112,6 +121,11 @@ class SolverOptions:
                 f"SolverOptions.gamma_bumps: expected positive numbers, found {self.gamma_bumps!r}"
             )
         object.__setattr__(self, "gamma_bumps", bumps)
+        if self.gamma_form not in ("schur", "symmetric"):
+            raise ValueError(
+                f"SolverOptions.gamma_form: expected 'schur' or 'symmetric', found "
+                f"{self.gamma_form!r}"
+            )
         if self.formulation not in ("direct", "picos"):
             raise ValueError(
                 f"SolverOptions.formulation: expected 'direct' or 'picos', found "
@@ -222,6 +236,17 @@ def _lyapunov_dual(
     return verify_lyapunov_dual([Tinv.T @ z @ Tinv for z in Zs], terms, data)  # type: ignore[arg-type]
 
 
+def summed_term(
+    term: Sequence[tuple[int, int]], data: Mapping[tuple[int, int], LoopData]
+) -> LoopData:
+    """The data of one term's pairs, summed (float)."""
+    parts = [
+        np.sum([np.asarray(getattr(data[p], f), dtype=float) for p in term], axis=0)
+        for f in LoopData.FIELDS
+    ]
+    return LoopData(*parts)
+
+
 def _trace_bound(family: str, n: int) -> float | None:
     """The normalisation tr Q̃ ≤ n (Lyapunov) or ≤ 10⁶ n (LQ); none for the L2 test."""
     return {"lyapunov": float(n), "lq": 1e6 * n}.get(family)
@@ -236,11 +261,15 @@ def picos_problem(
     gamma: float | None,
     minimise_gamma: bool,
     margin: float = 1e-7,
+    schur: bool = False,
 ) -> tuple[object, object, object | None, object | None, list[object]]:
     """The readable reference formulation: (problem, Q̃, t, g, LMI constraints), in PICOS.
 
     Maximise t s.t. Σ F(Q̃; d) ⪯ −t I per term, Q̃ ⪰ t I and the trace normalisation;
-    or, for γ_min, minimise γ s.t. Σ F(Q̃; d) ⪯ −η I and Q̃ ⪰ η I.
+    or, for γ_min, minimise γ s.t. Σ F(Q̃; d) ⪯ −η I and Q̃ ⪰ η I.  With ``schur``
+    (γ_min only) the variables are P̃ = Q̃⁻¹ (returned in Q̃'s place) and g = γ², and each
+    term is the Schur complement of eq. (23) of its summed data
+    (:func:`lpvtool.lmi.families.bounded_real_schur`).
     """
     import picos
 
@@ -257,7 +286,9 @@ def picos_problem(
     constraints = []
     for term in terms:
         F = None
-        for p in term:
+        if schur and g_var is not None:
+            F = FAMILIES["brl_schur"](PICOS, Qs, summed_term(term, sdata), g=g_var, count=len(term))
+        for p in term if F is None else ():
             Fp = builder(PICOS, Qs, sdata[p], Pi=Pi, g=g_arg)
             F = Fp if F is None else F + Fp
         assert F is not None
@@ -296,6 +327,7 @@ def _solve_picos(
         gamma=gamma,
         minimise_gamma=minimise_gamma,
         margin=options.gamma_margin,
+        schur=_uses_schur(family, minimise_gamma, options),
     )
     extra = _solver_options(options.solver)
     if options.max_iterations is not None:
@@ -478,10 +510,34 @@ def _dispatch(
             trace_bound=_trace_bound(family, n),
             max_iterations=options.max_iterations,
             duals=family == "lyapunov",
+            schur=_uses_schur(family, minimise_gamma, options),
         )
     return _solve_picos(
         family, terms, sdata, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, options=options
     )
+
+
+def _uses_schur(family: str, minimise_gamma: bool, options: SolverOptions) -> bool:
+    """γ_min is solved in the Schur complement of eq. (23) (``options.gamma_form``)."""
+    return family == "brl" and minimise_gamma and options.gamma_form == "schur"
+
+
+def _from_schur(raw: RawSolve) -> RawSolve:
+    """(P̃, γ²) of the Schur complement of eq. (23) as (Q̂ = γ Q̃, γ), the symmetric form's.
+
+    Q̃ = P̃⁻¹ in float64 is only a candidate: it is verified on (23) itself.  No point
+    when P̃ is not positive definite or γ² ≤ 0.
+    """
+    if raw.Q is None or raw.y is None or not raw.y > 0:
+        return replace(raw, Q=None, y=None)
+    try:
+        chol = np.linalg.cholesky(raw.Q)
+    except np.linalg.LinAlgError:
+        return replace(raw, Q=None, y=None)
+    inv = np.linalg.inv(chol)
+    Q = inv.T @ inv
+    gamma = float(np.sqrt(raw.y))
+    return replace(raw, Q=gamma * 0.5 * (Q + Q.T), y=gamma)
 
 
 def _refused(
@@ -510,6 +566,18 @@ def _refused(
     return None
 
 
+def sqrt_up(g: float) -> float:
+    """The float γ ≥ √g nearest √g, so that γ² ≥ g exactly: a γ verified at γ² = g holds at it.
+
+    (23) at a larger γ is (23) at γ minus a positive semidefinite w-block, so rounding
+    the reported γ upwards keeps the certificate.
+    """
+    root = float(np.sqrt(g))
+    if Fraction(root) ** 2 < Fraction(g):
+        root = float(np.nextafter(root, np.inf))
+    return root
+
+
 def solve_lmi(
     family: Literal["lyapunov", "lq", "brl"],
     terms: Sequence[Sequence[tuple[int, int]]],
@@ -526,7 +594,32 @@ def solve_lmi(
     For ``brl`` give ``gamma`` (feasibility at that γ) or ``minimise_gamma=True``.
     ``enclosure``: interval enclosures of the same data, which verification uses
     (:func:`lpvtool.lmi.data.closed_loop_enclosures`); else ``data`` counts as exact.
+    γ_min is solved in the Schur complement of eq. (23) first (``options.gamma_form``)
+    and, when that answer is not certified, again in the symmetric form; either way
+    the certificate is verified on eq. (23) itself.
     """
+    kw = dict(Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, enclosure=enclosure)
+    first = _solve_once(family, terms, data, options=options, **kw)  # type: ignore[arg-type]
+    if first.status == "certified" or not _uses_schur(family, minimise_gamma, options):
+        return first
+    again = replace(options, gamma_form="symmetric")
+    second = _solve_once(family, terms, data, options=again, **kw)  # type: ignore[arg-type]
+    said = f"in the Schur complement of (23): {first.status}"
+    return replace(second, message=f"{second.message} (solved in the symmetric form; {said})")
+
+
+def _solve_once(
+    family: Literal["lyapunov", "lq", "brl"],
+    terms: Sequence[Sequence[tuple[int, int]]],
+    data: Mapping[tuple[int, int], LoopData],
+    *,
+    Pi: np.ndarray | None = None,
+    gamma: float | None = None,
+    minimise_gamma: bool = False,
+    options: SolverOptions,
+    enclosure: Mapping[tuple[int, int], LoopData] | None = None,
+) -> LmiResult:
+    """One solve of :func:`solve_lmi` in the form ``options`` names, and its verification."""
     check = enclosure if enclosure is not None else data
     if not terms:
         return LmiResult("not_applicable", "no LMI to solve")
@@ -540,6 +633,8 @@ def solve_lmi(
     Pi_s, pi = scaling.lq_weight(Pi) if family == "lq" and Pi is not None else (None, 1.0)
     fixed_gamma = float(gamma) if family == "brl" and not minimise_gamma else None  # type: ignore[arg-type]
     raw = _dispatch(family, terms, sdata, Pi_s, fixed_gamma, minimise_gamma, options)
+    if _uses_schur(family, minimise_gamma, options) and raw.error is None:
+        raw = _from_schur(raw)
     if raw.error is not None:
         claim = SolverClaim(
             options.solver, "failure", "unknown", None, None, raw.seconds, raw.error
@@ -581,7 +676,7 @@ def solve_lmi(
             infeasible_t=options.infeasible_t,
             thin=verify_certificate(builder, Q, terms, check, Pi=Pi, g=g_val) if thin_ok else None,
             Q=Q,
-            gamma=float(np.sqrt(g_val)) if g_val is not None and g_val > 0 else None,
+            gamma=sqrt_up(g_val) if g_val is not None and g_val > 0 else None,
         )
     verification, g_val, note = _verify_with_bumps(
         builder,
@@ -593,7 +688,7 @@ def solve_lmi(
         gamma=gamma_val if minimise_gamma else None,
         bumps=options.gamma_bumps,
     )
-    gamma_out = float(np.sqrt(g_val)) if g_val is not None and g_val > 0 else None
+    gamma_out = sqrt_up(g_val) if g_val is not None and g_val > 0 else None
     if not verification.verified:
         return LmiResult(
             "inconclusive",
