@@ -6,7 +6,8 @@ relaxation (Π (3 + k) with elevation k; N² for the all-pairs conditions of Rem
 N(N+1)/2 for the pairwise ones, on request), and per_axis^q points
 on the validation grid, each with an eigenvalue and an H∞ computation. Nothing of
 that is allocated until :func:`check_vertices` and :func:`check_work` have
-compared the estimate with :class:`WorkLimits`; above a limit, they raise a
+compared the estimate with :class:`WorkLimits` (and :func:`check_pdlf_work` the
+rate-bounded tests' own, :func:`pdlf_lmi_bound`); above a limit, they raise a
 :class:`~lpvtool.errors.UsageError` (exit 2) that says how big the job is and how
 to raise the limit.
 """
@@ -24,9 +25,11 @@ __all__ = [
     "DEFAULT_MAX_LMIS",
     "WorkEstimate",
     "WorkLimits",
+    "check_pdlf_work",
     "check_vertices",
     "check_work",
     "estimate_work",
+    "pdlf_lmi_bound",
 ]
 
 #: Default largest number of LMIs in one test (also bounds the vertex count N, since
@@ -144,7 +147,7 @@ def estimate_work(
     rational = any(model.dependence[name].is_rational for name in _RATIONAL_MATRICES)
     # B and D free of θ (and nothing rational): the vertex conditions apply whatever
     # the gains are (lpvtool.lmi.conditions), one LMI per vertex.
-    vertex = not rational and not any(model.depends_on_theta(m) for m in ("B", "D"))
+    vertex = _vertex_class(model)
     if vertex and conditions in (None, "auto", "vertex"):
         n_lmis, text = n, "vertex, N"
     elif conditions == "all_pairs" or (conditions is None and rational):
@@ -193,4 +196,49 @@ def check_work(estimate: WorkEstimate, limits: WorkLimits) -> None:
             f"of {limits.max_grid_points:,}: use {per_axis} points per axis (or 0 to skip "
             "the grid), or raise WorkLimits.max_grid_points",
             option="grid",
+        )
+
+
+def _vertex_class(model: LPVModel) -> bool:
+    """B and D free of θ and nothing rational: the closed loop is multi-affine (degree 1)."""
+    rational = any(model.dependence[name].is_rational for name in _RATIONAL_MATRICES)
+    return not rational and not any(model.depends_on_theta(m) for m in ("B", "D"))
+
+
+def pdlf_lmi_bound(model: LPVModel, *, depends: Sequence[int], elevate: int, cells: int) -> int:
+    """Most coefficient LMIs of one SDP of a rate-bounded (PDLF) test, from the model alone.
+
+    Per cell, the Bernstein coefficients of the conditions of :mod:`lpvtool.lmi.pdlf`:
+    degree d_k + [k ∈ depends] + elevate in each θ_k, with d_k = 1 for a multi-affine
+    closed loop (B, D θ-free, nothing rational) and 2 otherwise (the degree of
+    :mod:`lpvtool.lmi.conditions`), so Π_k (d_k + 1 + [k ∈ depends] + elevate)
+    coefficients; times the 2^|depends| vertices of the rate box; times ``cells``.
+    """
+    top = 1 if _vertex_class(model) else 2
+    per_cell = 1
+    for k in range(len(model.polytope.names)):
+        per_cell *= top + 1 + (1 if k in depends else 0) + int(elevate)
+    return per_cell * 2 ** len(depends) * int(cells)
+
+
+def check_pdlf_work(n_lmis: int, limits: WorkLimits, *, cells: int) -> None:
+    """Refuse rate-bounded tests whose first SDP (``n_lmis``, on ``cells`` cells) is too big.
+
+    The adaptive refinement then stops where the next round would exceed the limit
+    (:func:`lpvtool.lmi.pdlf.solve_pdlf`, ``max_lmis``).
+
+    Raises
+    ------
+    UsageError
+        In the style of :func:`check_work`, naming the limit and how to raise it.
+    """
+    if n_lmis > limits.max_lmis:
+        raise UsageError(
+            f"the rate-bounded tests would impose up to {n_lmis:,} LMIs per test (Bernstein "
+            f"coefficients of P(θ)'s conditions at every rate vertex, on {cells:,} "
+            f"cell{'s' if cells != 1 else ''}), above the limit of {limits.max_lmis:,}: "
+            "use fewer rate-bounded parameters or a common Lyapunov matrix (--lyapunov "
+            f"common), or raise the limit on LMIs to {n_lmis} (WorkLimits.max_lmis) if the "
+            "machine can take it",
+            option="max_lmis",
         )

@@ -14,7 +14,14 @@ from typing import TYPE_CHECKING, Any
 import sympy
 
 from .analysis import CheckOptions, CheckResult, TruePlant, run_check
-from .budget import WorkLimits, check_vertices, check_work, estimate_work
+from .budget import (
+    WorkLimits,
+    check_pdlf_work,
+    check_vertices,
+    check_work,
+    estimate_work,
+    pdlf_lmi_bound,
+)
 from .cover import auto_cover, schedule_model
 from .design import VertexGains, design_at_vertices
 from .errors import DesignError, ModelError, SolverError, SpecError, UsageError
@@ -295,7 +302,9 @@ def check_spec(
     estimate = estimate_work(
         prepared.model, grid=grid, truth=truth_model, conditions=request, elevation=elevation
     )
-    check_work(estimate, limits if limits is not None else WorkLimits())
+    limits = limits if limits is not None else WorkLimits()
+    check_work(estimate, limits)
+    rate_options = _rate_options(prepared, lyapunov, rates, refine, limits)
     say(f"designing the vertex gains ({prepared.model.polytope.n_vertices} vertices)")
     designed = design_run(prepared, solver=solver, scale=scale)
     gains = designed.gains
@@ -322,7 +331,6 @@ def check_spec(
     augmented = _augmented_check(prepared, options)
     if augmented is not None:
         report["augmented"] = augmented
-    rate_options = _rate_options(prepared, lyapunov, rates, refine)
     rate_check = None
     if rate_options is not None:
         rate_check = _rate_check(prepared, gains, options, rate_options)
@@ -358,8 +366,13 @@ def _rate_options(
     lyapunov: LyapunovForm | None,
     sweep: Sequence[float] | None,
     refine: int | None,
+    limits: WorkLimits,
 ) -> RateOptions | None:
-    """The rate-bounded tests run when the spec declares rates, or when asked for."""
+    """The rate-bounded tests run when the spec declares rates, or when asked for.
+
+    Their first SDP is refused above ``limits`` (:func:`lpvtool.budget.check_pdlf_work`),
+    and the refinement stops below them.
+    """
     spec = prepared.spec
     declared = RateBox(
         tuple(p.name for p in spec.parameters), tuple(p.rate for p in spec.parameters)
@@ -371,12 +384,19 @@ def _rate_options(
         )
     if declared.arbitrary_rates and lyapunov is None and not sweep:
         return None
-    return RateOptions(
+    options = RateOptions(
         declared,
         lyapunov=lyapunov or "affine",
         refine=6 if refine is None else refine,
         sweep=tuple(sweep or ()),
+        max_lmis=limits.max_lmis,
     )
+    cells = options.cells ** len(prepared.model.parameter_names)
+    first = pdlf_lmi_bound(
+        prepared.model, depends=options.depends, elevate=options.elevate, cells=cells
+    )
+    check_pdlf_work(first, limits, cells=cells)
+    return options
 
 
 def _rate_check(

@@ -631,7 +631,12 @@ def run_check(
 
     ol_enclosure = closed_loop_enclosures(model, None)
     # The plant's own conditioning: the second try of every LMI (large gains condition badly).
-    plant_scaling = choose_scaling(midpoints(ol_enclosure).values(), enabled=options.solver.scale)
+    # (from the N vertex pairs (i, i): without K the pair (i, j) is vertex i, and iterating
+    # over all N² would form N² enclosures)
+    ol_mid = midpoints(ol_enclosure)
+    plant_scaling = choose_scaling(
+        (ol_mid[(i, i)] for i in range(model.polytope.n_vertices)), enabled=options.solver.scale
+    )
     options = replace(options, solver=replace(options.solver, fallback_scaling=plant_scaling))
     ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
     ol_plan = _Plan(
@@ -642,7 +647,7 @@ def run_check(
         ol_choice,
         (),
     )
-    ol_solved = _solve(ol_plan, midpoints(ol_enclosure), ol_enclosure, options, Pi)
+    ol_solved = _solve(ol_plan, ol_mid, ol_enclosure, options, Pi)
 
     enclosure = closed_loop_enclosures(model, K)
     data = midpoints(enclosure)  # the solver sees the accurate data, not float64 cancellation

@@ -388,6 +388,7 @@ def solve_pdlf(
     cells: int | Sequence[int] = 1,
     refine: int = 0,
     max_cells: int = 64,
+    max_lmis: int | None = None,
     solver: SolverOptions | None = None,
 ) -> PdlfResult:
     """Solve a PDLF test on the Bernstein relaxation and verify its P(θ) on intervals.
@@ -400,7 +401,9 @@ def solve_pdlf(
     Bernstein expansion and one global P(θ).  ``refine`` rounds of adaptive subdivision
     then bisect the cells whose LMIs bind at the optimum, along the axis of largest second
     differences of their Bernstein coefficients (the excess of the enclosure), while the
-    cells number at most ``max_cells``; the best certified result is returned.
+    cells number at most ``max_cells`` and the LMIs of one SDP at most ``max_lmis`` (the
+    first SDP is not refused here: :func:`lpvtool.budget.check_pdlf_work` does that before
+    a command starts); the best certified result is returned.
     """
     solver = solver or SolverOptions()
     n = len(model.states)
@@ -463,7 +466,9 @@ def solve_pdlf(
             return one.pieces[0], one.verify_data[0]
 
         split = _cells_to_split(pr, res.P.vertex_values, _value(res), make)
-        if not split or len(boxes) + len(split) > max_cells:
+        per_cell = pr.n_lmis / len(pr.pieces)
+        grown = len(boxes) + len(split)
+        if not split or grown > max_cells or (max_lmis is not None and grown * per_cell > max_lmis):
             break
         new: list[Box] = []
         for i, box in enumerate(boxes):

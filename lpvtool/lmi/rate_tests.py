@@ -56,8 +56,9 @@ class RateOptions:
 
     ``rates`` are the declared bounds (a parameter without one is arbitrarily fast);
     ``lyapunov`` the form of P(θ); ``cells``, ``refine``, ``max_cells`` and ``elevate``
-    the relaxation (:func:`lpvtool.lmi.pdlf.solve_pdlf`); ``sweep`` the rate scalings of
-    the sweep (empty: no sweep).
+    the relaxation (:func:`lpvtool.lmi.pdlf.solve_pdlf`); ``max_lmis`` stops the
+    refinement before an SDP with more LMIs (None: no limit); ``sweep`` the rate
+    scalings of the sweep (empty: no sweep).
     """
 
     rates: RateBox
@@ -67,8 +68,16 @@ class RateOptions:
     max_cells: int = 32
     elevate: int = 0
     sweep: tuple[float, ...] = ()
+    max_lmis: int | None = None
+
+    @property
+    def depends(self) -> tuple[int, ...]:
+        """The parameters P(θ) depends on: the rate-bounded ones, none for ``common``."""
+        return () if self.lyapunov == "common" else self.rates.bounded
 
     def __post_init__(self) -> None:
+        if self.max_lmis is not None and self.max_lmis < 1:
+            raise ValueError(f"max_lmis must be ≥ 1 or None, got {self.max_lmis}")
         if self.cells < 1 or self.refine < 0 or self.max_cells < 1 or self.elevate < 0:
             raise ValueError(
                 "cells and max_cells must be ≥ 1, refine and elevate ≥ 0; got "
@@ -129,6 +138,7 @@ def _solve(
         cells=options.cells,
         refine=options.refine,
         max_cells=options.max_cells,
+        max_lmis=options.max_lmis,
         solver=solver,
     )
 
