@@ -54,7 +54,7 @@ control", European J. Control 12 (2006); K. Tanaka, T. Ikeda and H. O. Wang, IEE
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from math import comb
@@ -66,6 +66,7 @@ import sympy
 from ..errors import ModelError
 from ..intervals import IV, IV_OPS, enclose, mid_rad
 from ..model import LPVModel, common_coordinates
+from .data import EnclosedPairs
 from .families import LoopData
 
 if TYPE_CHECKING:
@@ -574,7 +575,7 @@ def closed_loop_bernstein(
     )
 
 
-LoopPairs = dict[tuple[int, int], LoopData]
+LoopPairs = Mapping[tuple[int, int], LoopData]
 
 
 def bernstein_data(
@@ -597,5 +598,6 @@ def bernstein_data(
                 elevate=c.elevation,
                 arithmetic="interval",
             )
-            out[c.coordinates.matrices] = (loop.to_float().as_mapping(), loop.as_mapping())
+            enclosed = EnclosedPairs(loop.as_mapping())  # float64 intervals converted once
+            out[c.coordinates.matrices] = (loop.to_float().as_mapping(), enclosed)
     return out

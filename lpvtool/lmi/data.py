@@ -18,6 +18,7 @@ from .families import LoopData
 __all__ = [
     "ALL_MATRICES",
     "ClosedLoopPairs",
+    "EnclosedPairs",
     "closed_loop_data",
     "closed_loop_enclosures",
     "midpoints",
@@ -64,7 +65,46 @@ def midpoints(enclosure: Mapping[Pair, LoopData]) -> Mapping[Pair, LoopData]:
     }
 
 
-class ClosedLoopPairs(Mapping[Pair, LoopData]):
+class EnclosedPairs(Mapping[Pair, LoopData]):
+    """Interval enclosures of LMI data (170-bit object arrays), keyed by pair.
+
+    :meth:`intervals` converts a pair's data to float64
+    :class:`~lpvtool.interval64.Interval` once and keeps it, so the many verifications
+    of one run (every solve, fallback and γ bump) do not convert the same data again.
+    One object per run: nothing is shared between runs.
+    """
+
+    def __init__(self, pairs: Mapping[Pair, LoopData] | None = None) -> None:
+        self._pairs = dict(pairs) if pairs is not None else {}
+        self._iv: dict[Pair, tuple[Interval, ...]] = {}
+
+    def __getitem__(self, p: Pair) -> LoopData:
+        return self._pairs[p]
+
+    def __iter__(self) -> Iterator[Pair]:
+        return iter(self._pairs)
+
+    def __len__(self) -> int:
+        return len(self._pairs)
+
+    def intervals(self, p: Pair) -> tuple[Interval, ...]:
+        """(A, B_w, C, D_w) of pair p as float64 intervals (cached)."""
+        if p not in self._iv:
+            d = self[p]
+            self._iv[p] = tuple(_interval(x) for x in (d.A, d.Bw, d.C, d.Dw))
+        return self._iv[p]
+
+
+def _interval(x: object) -> Interval:
+    if isinstance(x, Interval):
+        return x
+    arr = np.asarray(x)
+    if arr.dtype == object:
+        return Interval.from_object_array(arr)
+    return Interval.point(arr.astype(np.float64))
+
+
+class ClosedLoopPairs(EnclosedPairs):
     """Enclosures of the closed-loop terms G_ij, formed only for the pairs asked for.
 
     ``pairs[(i, j)]`` is LoopData(A_i − B_i K_j, B_w,i, C_i − D_i K_j, D_w,i) as object
@@ -75,11 +115,11 @@ class ClosedLoopPairs(Mapping[Pair, LoopData]):
     """
 
     def __init__(self, vertex: Mapping[str, Sequence[np.ndarray]], K: np.ndarray | None) -> None:
+        super().__init__()
         self._vertex = vertex
         self._K = K
         self._N = len(vertex["A"])
         self._cache: dict[Pair, LoopData] = {}
-        self._iv: dict[Pair, tuple[Interval, ...]] = {}
 
     def __getitem__(self, p: Pair) -> LoopData:
         if p not in self._cache:
@@ -111,13 +151,6 @@ class ClosedLoopPairs(Mapping[Pair, LoopData]):
     def formed(self) -> frozenset[Pair]:
         """The pairs whose enclosures have been formed so far."""
         return frozenset(self._cache)
-
-    def intervals(self, p: Pair) -> tuple[Interval, ...]:
-        """(A, B_w, C, D_w) of pair p as float64 intervals (cached)."""
-        if p not in self._iv:
-            d = self[p]
-            self._iv[p] = tuple(Interval.from_object_array(x) for x in (d.A, d.Bw, d.C, d.Dw))
-        return self._iv[p]
 
     def midpoints(self) -> Mapping[Pair, LoopData]:
         """The float midpoints of the same pairs, lazily."""

@@ -27,7 +27,7 @@ import numpy as np
 
 from .._arrays import quiet_float
 from ..interval64 import EPS, Interval, certify_positive_definite, gamma_bound, sum_upper, up
-from .data import ClosedLoopPairs
+from .data import EnclosedPairs
 from .families import LoopData
 
 __all__ = [
@@ -86,7 +86,7 @@ def term_intervals(terms: Sequence[Sequence[Pair]], data: Mapping[Pair, LoopData
     cache: dict[Pair, tuple[Interval, ...]] = {}
 
     def of(p: Pair) -> tuple[Interval, ...]:
-        if isinstance(data, ClosedLoopPairs):
+        if isinstance(data, EnclosedPairs):
             return data.intervals(p)
         if p not in cache:
             d = data[p]

@@ -25,7 +25,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from ..hinf import HinfResult, hinf_norm
 from ..model import LPVModel
@@ -118,6 +117,8 @@ def frozen_peak(
         Start from these θ (rows) instead of the grid, e.g. the best point a grid
         already found (``per_axis`` then only sets the first step of the search).
     """
+    import scipy.optimize  # the local search only: not imported with the module
+
     poly = controller if controller is not None else model.polytope
     lo = np.asarray(model.polytope.lower, dtype=float)
     hi = np.asarray(model.polytope.upper, dtype=float)

@@ -59,7 +59,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-import picos
 
 from ..errors import ModelError
 from ..model import LPVModel
@@ -247,6 +246,8 @@ def _affine_lmis(
     coefficient matrices are found by evaluating it (numpy) at x = 0 and the unit vectors,
     which is much faster than composing PICOS expressions term by term.
     """
+    import picos
+
     n = pr.n
     m_free = _n_free(pr.form, pr.depends)
     columns = m_free * n * n + (1 if with_g else 0)
@@ -296,6 +297,8 @@ def _solve_once(
     maximised instead (t ≤ 1): a P(θ) strictly inside the feasible set, which verifies
     where the boundary point of the minimisation may not.
     """
+    import picos  # only the rate-bounded tests use PICOS: imported where they run
+
     from .clarabel_solver import picos_solver_options
 
     family, n = pr.family, pr.n
