@@ -93,3 +93,29 @@ def eigenvalue_error_bounds(
         elsner = (2 * norm + size) ** (1 - 1 / n) * size ** (1 / n)
         bound = np.minimum(bauer_fike, elsner)
     return eigs, np.where(np.isnan(bound), np.inf, bound)
+
+
+def scaled_top_eigenvalues(
+    F: np.ndarray, magnitude: np.ndarray, *, terms: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """λ_max of a stack of LMI matrices after an exact diagonal scaling, with rounding bounds.
+
+    F (m, k, k) is symmetrised and scaled by D = diag(2^−round(log₂|F_ii|/2)) (powers of
+    two: exact, and definiteness is kept); ``magnitude`` (the matching |terms| stack)
+    is scaled alike.  Returns (F symmetrised, λ_max(DFD), bound) with bound =
+    4 (k + ``terms``) ε ‖D M D‖_F + 16 k ε max|λ(DFD)|: the float64 evaluation of F
+    (``terms`` products deep) and the eigensolver's backward error.  A float64 screen
+    on a grid, not a proof.
+    """
+    eps = float(np.finfo(float).eps)
+    F = 0.5 * (F + np.swapaxes(F, 1, 2))
+    diag = np.abs(np.diagonal(F, axis1=1, axis2=2))
+    d = np.exp2(-np.round(np.log2(np.where(diag > 0, diag, 1.0)) / 2))
+    Fs = d[:, :, None] * F * d[:, None, :]
+    Ms = d[:, :, None] * magnitude * d[:, None, :]
+    k = F.shape[1]
+    eig = np.linalg.eigvalsh(Fs)
+    bound = 4 * (k + terms) * eps * np.linalg.norm(Ms, axis=(1, 2)) + 16 * k * eps * np.max(
+        np.abs(eig), axis=1
+    )
+    return F, eig[:, -1], bound

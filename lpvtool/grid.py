@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from ._arrays import eigenvalue_error_bounds
+from ._arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
 from .hinf import hinf_max_over
 from .model import LPVModel
 from .polytope import Polytope
@@ -51,7 +51,6 @@ __all__ = [
     "theta_points",
 ]
 
-EPS = float(np.finfo(float).eps)
 #: Most points of the tensor grid; above it, Sobol' points (this many) plus every
 #: vertex and edge midpoint of the box are used instead.
 GRID_POINT_CAP = 4096
@@ -283,18 +282,7 @@ def check_on_grid(
 ) -> GridCheck:
     """Evaluate a certificate's LMI at every grid point of the true closed loop."""
     F, Mg = _lmi_on_grid(family, g, Q, Pi, gamma)
-    F = 0.5 * (F + np.swapaxes(F, 1, 2))
-    diag = np.abs(np.diagonal(F, axis1=1, axis2=2))
-    scale = np.where(diag > 0, diag, 1.0)
-    d = np.exp2(-np.round(np.log2(scale) / 2))
-    Fs = d[:, :, None] * F * d[:, None, :]
-    Ms = d[:, :, None] * Mg * d[:, None, :]
-    k = F.shape[1]
-    eig = np.linalg.eigvalsh(Fs)
-    lam = eig[:, -1]
-    bound = 4 * (k + 4) * EPS * np.linalg.norm(Ms, axis=(1, 2)) + 16 * k * EPS * np.max(
-        np.abs(eig), axis=1
-    )
+    F, lam, bound = scaled_top_eigenvalues(F, Mg, terms=4)
     worst = int(np.argmax(lam + bound))
     raw = float(np.linalg.eigvalsh(F[worst])[-1])
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}

@@ -19,6 +19,7 @@ __all__ = [
     "ALL_MATRICES",
     "ClosedLoopPairs",
     "EnclosedPairs",
+    "as_interval",
     "closed_loop_data",
     "closed_loop_enclosures",
     "midpoints",
@@ -91,11 +92,12 @@ class EnclosedPairs(Mapping[Pair, LoopData]):
         """(A, B_w, C, D_w) of pair p as float64 intervals (cached)."""
         if p not in self._iv:
             d = self[p]
-            self._iv[p] = tuple(_interval(x) for x in (d.A, d.Bw, d.C, d.Dw))
+            self._iv[p] = tuple(as_interval(x) for x in (d.A, d.Bw, d.C, d.Dw))
         return self._iv[p]
 
 
-def _interval(x: object) -> Interval:
+def as_interval(x: object) -> Interval:
+    """An Interval as is; a 170-bit object array converted; float data as exact points."""
     if isinstance(x, Interval):
         return x
     arr = np.asarray(x)

@@ -44,6 +44,11 @@ class RawSolve:
     duals: tuple[np.ndarray, ...] | None = None
     error: str | None = None
 
+    @classmethod
+    def failed(cls, exc: BaseException, seconds: float) -> RawSolve:
+        """A solver exception as an answer (inconclusive, with the exception's message)."""
+        return cls("failure", "unknown", None, None, seconds, error=f"{type(exc).__name__}: {exc}")
+
 
 def stack_terms(
     terms: Sequence[Sequence[Pair]], data: Mapping[Pair, LoopData]
@@ -107,14 +112,7 @@ def solve_direct(
             settings.max_iter = int(max_iterations)
         solution = problem.solve(settings)
     except Exception as exc:  # solver trouble is an answer: inconclusive
-        return RawSolve(
-            "failure",
-            "unknown",
-            None,
-            None,
-            time.perf_counter() - start,
-            error=f"{type(exc).__name__}: {exc}",
-        )
+        return RawSolve.failed(exc, time.perf_counter() - start)
     seconds = time.perf_counter() - start
     _, _, problem_status = solution.claims
     Z = solution.lmi_duals() if duals else None

@@ -21,13 +21,13 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
 from .._arrays import quiet_float
 from ..interval64 import EPS, Interval, certify_positive_definite, gamma_bound, sum_upper, up
-from .data import EnclosedPairs
+from .data import EnclosedPairs, as_interval
 from .families import LoopData
 
 __all__ = [
@@ -42,15 +42,6 @@ __all__ = [
 
 Kind = Literal["lyapunov", "lq", "brl"]
 Pair = tuple[int, int]
-
-
-def _as_interval(x: Any) -> Interval:
-    if isinstance(x, Interval):
-        return x
-    arr = np.asarray(x)
-    if arr.dtype == object:
-        return Interval.from_object_array(arr)
-    return Interval.point(arr.astype(np.float64))
 
 
 def _sum_batch(x: Interval, axis: int) -> Interval:
@@ -90,7 +81,7 @@ def term_intervals(terms: Sequence[Sequence[Pair]], data: Mapping[Pair, LoopData
             return data.intervals(p)
         if p not in cache:
             d = data[p]
-            cache[p] = tuple(_as_interval(x) for x in (d.A, d.Bw, d.C, d.Dw))
+            cache[p] = tuple(as_interval(x) for x in (d.A, d.Bw, d.C, d.Dw))
         return cache[p]
 
     width = max(len(t) for t in terms)

@@ -53,6 +53,7 @@ with ``refine``) are in :mod:`lpvtool.lmi.pdlf_coefficients`.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -427,20 +428,12 @@ def solve_pdlf(
     cache: dict[tuple[float, ...], tuple[Piece, CoefficientData]] = {}
     best: PdlfResult | None = None
     stalls = 0
+    prepare = functools.partial(
+        _problem, model, K, depends, rv, Pi, family=family, form=form, elevate=elevate, cache=cache
+    )
     for _round in range(refine + 1):
         try:
-            pr = _problem(
-                model,
-                K,
-                depends,
-                rv,
-                Pi,
-                family=family,
-                form=form,
-                elevate=elevate,
-                boxes=boxes,
-                cache=cache,
-            )
+            pr = prepare(boxes=boxes)
         except ModelError as exc:
             return PdlfResult(status="not_applicable", message=str(exc), **base)
         res = _solve_cells(model, pr, rates, solver, base)
@@ -454,18 +447,7 @@ def solve_pdlf(
         assert res.P is not None
 
         def make(box: Box) -> tuple[Piece, CoefficientData]:
-            one = _problem(
-                model,
-                K,
-                depends,
-                rv,
-                Pi,
-                family=family,
-                form=form,
-                elevate=elevate,
-                boxes=[box],
-                cache=cache,
-            )
+            one = prepare(boxes=[box])
             return one.pieces[0], one.verify_data[0]
 
         split = _cells_to_split(pr, res.P.vertex_values, _value(res), make)

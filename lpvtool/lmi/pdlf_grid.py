@@ -12,12 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import scaled_top_eigenvalues
 from ..model import LPVModel
 from .pdlf_types import PdlfFamily, PdlfResult
 
 __all__ = ["PdlfGridCheck", "check_pdlf_on_grid", "pdlf_lmi_on_points"]
-
-EPS = float(np.finfo(float).eps)
 
 
 @dataclass(frozen=True)
@@ -119,17 +118,7 @@ def check_pdlf_on_grid(
     for r, rate in enumerate(rv):
         Pdot = result.P.rate_term(theta, np.broadcast_to(rate, theta.shape))
         F, Mg = pdlf_lmi_on_points(result.family, A, Bw, C, Dw, P, Pdot, Pi=Pi, gamma=value)
-        F = 0.5 * (F + np.swapaxes(F, 1, 2))
-        diag = np.abs(np.diagonal(F, axis1=1, axis2=2))
-        d = np.exp2(-np.round(np.log2(np.where(diag > 0, diag, 1.0)) / 2))
-        Fs = d[:, :, None] * F * d[:, None, :]
-        Ms = d[:, :, None] * Mg * d[:, None, :]
-        k = F.shape[1]
-        eig = np.linalg.eigvalsh(Fs)
-        lam = eig[:, -1]
-        bound = 4 * (k + 8) * EPS * np.linalg.norm(Ms, axis=(1, 2)) + 16 * k * EPS * np.max(
-            np.abs(eig), axis=1
-        )
+        _, lam, bound = scaled_top_eigenvalues(F, Mg, terms=8)
         passed = passed and bool(np.all(lam < bound))
         i = int(np.argmax(lam - bound))
         if lam[i] - bound[i] > worst_key:

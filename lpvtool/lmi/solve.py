@@ -339,14 +339,7 @@ def _solve_picos(
             primals=None, duals=None if want_duals else False, verbosity=0, **extra
         )
     except Exception as exc:  # solver trouble is an answer: inconclusive
-        return RawSolve(
-            "failure",
-            "unknown",
-            None,
-            None,
-            time.perf_counter() - start,
-            error=f"{type(exc).__name__}: {exc}",
-        )
+        return RawSolve.failed(exc, time.perf_counter() - start)
     seconds = time.perf_counter() - start
     value = problem.value  # type: ignore[attr-defined]
     y_var = g_var if g_var is not None else t
