@@ -22,6 +22,7 @@ its :class:`TestResult` is then built once from them, by :func:`_decide`.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -66,6 +67,7 @@ from .results import (
 )
 
 __all__ = ["closed_loop_data", "run_check", "verdict_of"]
+
 
 #: What a test is about: the plant, the closed loop (counted in the verdict), the
 #: paper's vertex test (reported), the central point (reported).
@@ -454,14 +456,10 @@ def _central_point(
     hurwitz = bool(np.max(eig.real) < 0)
     eigenvalues = tuple(complex(e) for e in eig)
     theorem = "Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)"
+    result = functools.partial(TestResult, "central_point", theorem, "central", "central", "vertex")
     if not (b_free and coords_a.kind == "alpha"):
         failed = "; ".join(h.statement for h in (hyps[0], hyps[2]) if not h.holds)
-        return TestResult(
-            "central_point",
-            theorem,
-            "central",
-            "central",
-            "vertex",
+        return result(
             False,
             "not_applicable",
             f"the paper's central-point results need: {failed}",
@@ -513,12 +511,7 @@ def _central_point(
         status = "inconclusive"
     elif "infeasible" in statuses:
         status = "conditions_infeasible"  # A_s not Hurwitz, or (24)/(25) infeasible
-    return TestResult(
-        "central_point",
-        theorem,
-        "central",
-        "central",
-        "vertex",
+    return result(
         True,
         status,
         "; ".join(parts),
