@@ -29,7 +29,7 @@ import sympy
 from ._arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
 from .hinf import hinf_max_over
 from .model import LPVModel
-from .polytope import Polytope
+from .polytope import GRID_POINT_CAP, Polytope, box_points
 
 __all__ = [
     "GRID_POINT_CAP",
@@ -53,7 +53,6 @@ __all__ = [
 
 #: Most points of the tensor grid; above it, Sobol' points (this many) plus every
 #: vertex and edge midpoint of the box are used instead.
-GRID_POINT_CAP = 4096
 
 
 def theta_grid(model: LPVModel, per_axis: int) -> np.ndarray:
@@ -119,38 +118,10 @@ def theta_points(
     model: LPVModel, per_axis: int, *, max_points: int = GRID_POINT_CAP
 ) -> tuple[np.ndarray, GridSampling]:
     """The tensor grid, or above ``max_points`` a Sobol' sample plus vertices and edge midpoints."""
-    p = model.polytope
-    q = len(p.names)
-    per = max(per_axis, 2)
-    if per**q <= max_points:
-        th = theta_grid(model, per_axis)
+    th, sample = box_points(model.polytope, per_axis, max_points=max_points)
+    if sample is None:
         return th, GridSampling("tensor", per_axis, int(th.shape[0]), max_points)
-    from scipy.stats import qmc
-
-    lower, upper = np.asarray(p.lower, dtype=float), np.asarray(p.upper, dtype=float)
-    m = max(int(np.floor(np.log2(max(max_points, 1)))), 0)
-    unit = qmc.Sobol(d=q, scramble=True, seed=0).random_base2(m)
-    sobol = lower + unit * (upper - lower)
-    vertices = p.vertices
-    bits = (np.arange(vertices.shape[0])[:, None] >> np.arange(q)[None, :]) & 1
-    centre = (lower + upper) / 2
-    mids = []
-    for j in range(q):
-        edge = vertices[bits[:, j] == 0].copy()
-        edge[:, j] = centre[j]
-        mids.append(edge)
-    edges = np.concatenate(mids, axis=0)
-    th = np.clip(np.concatenate([vertices, edges, sobol], axis=0), lower, upper)
-    sampling = GridSampling(
-        "sobol",
-        per_axis,
-        int(th.shape[0]),
-        max_points,
-        sobol.shape[0],
-        vertices.shape[0],
-        edges.shape[0],
-    )
-    return th, sampling
+    return th, GridSampling("sobol", per_axis, int(th.shape[0]), max_points, *sample)
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,10 @@ import numpy as np
 from ._arrays import readonly
 from .errors import ModelError
 
-__all__ = ["Polytope", "alpha_from_theta", "vertex_coordinates"]
+__all__ = ["GRID_POINT_CAP", "Polytope", "alpha_from_theta", "box_points", "vertex_coordinates"]
+
+#: Most points of a tensor grid over the box; above it, a sample (:func:`box_points`).
+GRID_POINT_CAP = 4096
 
 #: Default relative tolerance (of each parameter's width) within which a θ on the
 #: boundary counts as inside the box; it is then clipped onto the box.
@@ -173,3 +176,38 @@ class Polytope:
     def labels(self) -> tuple[str, ...]:
         """Labels of all vertices."""
         return tuple(self.vertex_label(i) for i in range(self.n_vertices))
+
+
+def box_points(
+    poly: Polytope, per_axis: int, *, max_points: int = GRID_POINT_CAP
+) -> tuple[np.ndarray, tuple[int, int, int] | None]:
+    """The tensor grid of the box, or above ``max_points`` a sample that never builds it.
+
+    Returns (θ points (M, q), None) for the tensor grid of ``per_axis`` points per
+    parameter (endpoints included), else (θ points, (Sobol' points, vertices, edge
+    midpoints)): 2^⌊log₂ max_points⌋ scrambled Sobol' points (seed 0, reproducible),
+    every vertex and every edge midpoint of the box.
+    """
+    q = len(poly.names)
+    per = max(per_axis, 2)
+    lower, upper = np.asarray(poly.lower, dtype=float), np.asarray(poly.upper, dtype=float)
+    if q * np.log2(per) <= np.log2(max(max_points, 1)) and per**q <= max_points:
+        axes = [np.linspace(lo, hi, per) for lo, hi in zip(lower, upper, strict=True)]
+        mesh = np.meshgrid(*axes, indexing="ij")
+        return np.stack([m.ravel() for m in mesh], axis=-1), None
+    from scipy.stats import qmc
+
+    m = max(int(np.floor(np.log2(max(max_points, 1)))), 0)
+    unit = qmc.Sobol(d=q, scramble=True, seed=0).random_base2(m)
+    sobol = lower + unit * (upper - lower)
+    vertices = poly.vertices
+    bits = (np.arange(vertices.shape[0])[:, None] >> np.arange(q)[None, :]) & 1
+    centre = (lower + upper) / 2
+    mids = []
+    for j in range(q):
+        edge = vertices[bits[:, j] == 0].copy()
+        edge[:, j] = centre[j]
+        mids.append(edge)
+    edges = np.concatenate(mids, axis=0)
+    th = np.clip(np.concatenate([vertices, edges, sobol], axis=0), lower, upper)
+    return th, (int(sobol.shape[0]), int(vertices.shape[0]), int(edges.shape[0]))

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..hinf import HinfResult, hinf_norm
 from ..model import LPVModel
-from ..polytope import Polytope
+from ..polytope import Polytope, box_points
 
 __all__ = ["FrozenPeak", "frozen_peak"]
 
@@ -106,7 +106,8 @@ def frozen_peak(
         Vertex gains K_i, interpolated over ``controller`` (default: the plant's box) at
         ξ = ``schedule``(θ) (default ξ = θ), exactly as :func:`lpvtool.grid.grid_data`.
     per_axis
-        Grid points per axis (endpoints included).
+        Grid points per axis (endpoints included); above
+        :data:`lpvtool.polytope.GRID_POINT_CAP` points, a sample (:func:`box_points`).
     starts
         How many of the best grid points start a local search.
     max_evaluations
@@ -124,10 +125,10 @@ def frozen_peak(
     hi = np.asarray(model.polytope.upper, dtype=float)
     width = hi - lo
     names = model.parameter_names
-    axes = [np.linspace(a, b, max(per_axis, 2)) for a, b in zip(lo, hi, strict=True)]
-    grid = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=-1)
     if points is not None:
         grid = np.atleast_2d(np.asarray(points, dtype=float))
+    else:  # the tensor grid, or above its cap a sample (the 11^10 grid is 193 GiB)
+        grid, _ = box_points(model.polytope, per_axis)
     count = 0
 
     def norm_at(theta: np.ndarray) -> HinfResult:
