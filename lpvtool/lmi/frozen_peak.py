@@ -106,8 +106,7 @@ def frozen_peak(
         Vertex gains K_i, interpolated over ``controller`` (default: the plant's box) at
         ξ = ``schedule``(θ) (default ξ = θ), exactly as :func:`lpvtool.grid.grid_data`.
     per_axis
-        Grid points per axis (endpoints included); above
-        :data:`lpvtool.polytope.GRID_POINT_CAP` points, a sample (:func:`box_points`).
+        Grid points per axis (endpoints included); a sample above the cap (:func:`box_points`).
     starts
         How many of the best grid points start a local search.
     max_evaluations
@@ -125,10 +124,9 @@ def frozen_peak(
     hi = np.asarray(model.polytope.upper, dtype=float)
     width = hi - lo
     names = model.parameter_names
-    if points is not None:
-        grid = np.atleast_2d(np.asarray(points, dtype=float))
-    else:  # the tensor grid, or above its cap a sample (the 11^10 grid is 193 GiB)
-        grid, _ = box_points(model.polytope, per_axis)
+    # the given points, or the tensor grid or above its cap a sample (11^10 is 193 GiB)
+    given = None if points is None else np.atleast_2d(np.asarray(points, dtype=float))
+    grid = box_points(model.polytope, per_axis)[0] if given is None else given
     count = 0
 
     def norm_at(theta: np.ndarray) -> HinfResult:
