@@ -70,6 +70,7 @@ from .results import (
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
 
 
+
 #: What a test is about: the plant, the closed loop (counted in the verdict), the
 #: paper's vertex test (reported), the central point (reported).
 def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> dict[str, object]:
@@ -630,7 +631,12 @@ def run_check(
     notify(progress, "build", f"building the LMI data ({model.polytope.n_vertices:,} vertices)")
     ol_enclosure = closed_loop_enclosures(model, None)
     # The plant's own conditioning: the second try of every LMI (large gains condition badly).
-    plant_scaling = choose_scaling(midpoints(ol_enclosure).values(), enabled=options.solver.scale)
+    # (from the N vertex pairs (i, i): without K the pair (i, j) is vertex i, and iterating
+    # over all N² would form N² enclosures)
+    ol_mid = midpoints(ol_enclosure)
+    plant_scaling = choose_scaling(
+        (ol_mid[(i, i)] for i in range(model.polytope.n_vertices)), enabled=options.solver.scale
+    )
     options = replace(options, solver=replace(options.solver, fallback_scaling=plant_scaling))
     ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
     ol_plan = _Plan(
@@ -652,7 +658,7 @@ def run_check(
         notify(progress, "solve", f"solving {plan.name}", index=i, total=total, test=plan.name)
 
     solving(1, ol_plan)
-    ol_solved = _solve(ol_plan, midpoints(ol_enclosure), ol_enclosure, options, Pi)
+    ol_solved = _solve(ol_plan, ol_mid, ol_enclosure, options, Pi)
     solved: list[_Solved] = []
     for i, p in enumerate(plans, start=2):
         solving(i, p)

@@ -44,6 +44,11 @@ class RawSolve:
     duals: tuple[np.ndarray, ...] | None = None
     error: str | None = None
 
+    @classmethod
+    def failed(cls, exc: BaseException, seconds: float) -> RawSolve:
+        """A solver exception as an answer (inconclusive, with the exception's message)."""
+        return cls("failure", "unknown", None, None, seconds, error=f"{type(exc).__name__}: {exc}")
+
 
 def stack_terms(
     terms: Sequence[Sequence[Pair]], data: Mapping[Pair, LoopData]
@@ -79,15 +84,20 @@ def solve_direct(
     trace_bound: float | None,
     max_iterations: int | None,
     duals: bool,
+    schur: bool = False,
 ) -> RawSolve:
-    """Assemble and solve with Clarabel's default settings (those the PICOS bridge sets)."""
+    """Assemble and solve with Clarabel's default settings (those the PICOS bridge sets).
+
+    With ``schur`` (γ_min only) the problem is the Schur complement of eq. (23), and
+    ``Q``/``y`` of the answer are P̃ = Q̃⁻¹ and γ².
+    """
     import clarabel
 
     start = time.perf_counter()
     try:
         stack, count = stack_terms(terms, sdata)
         problem = assemble(
-            family,
+            "brl_schur" if schur else family,
             stack,
             count,
             Pi=Pi,
@@ -102,14 +112,7 @@ def solve_direct(
             settings.max_iter = int(max_iterations)
         solution = problem.solve(settings)
     except Exception as exc:  # solver trouble is an answer: inconclusive
-        return RawSolve(
-            "failure",
-            "unknown",
-            None,
-            None,
-            time.perf_counter() - start,
-            error=f"{type(exc).__name__}: {exc}",
-        )
+        return RawSolve.failed(exc, time.perf_counter() - start)
     seconds = time.perf_counter() - start
     _, _, problem_status = solution.claims
     Z = solution.lmi_duals() if duals else None

@@ -25,11 +25,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from ..hinf import HinfResult, hinf_norm
 from ..model import LPVModel
-from ..polytope import Polytope
+from ..polytope import Polytope, box_points
 
 __all__ = ["FrozenPeak", "frozen_peak"]
 
@@ -107,7 +106,7 @@ def frozen_peak(
         Vertex gains K_i, interpolated over ``controller`` (default: the plant's box) at
         ξ = ``schedule``(θ) (default ξ = θ), exactly as :func:`lpvtool.grid.grid_data`.
     per_axis
-        Grid points per axis (endpoints included).
+        Grid points per axis (endpoints included); a sample above the cap (:func:`box_points`).
     starts
         How many of the best grid points start a local search.
     max_evaluations
@@ -118,15 +117,16 @@ def frozen_peak(
         Start from these θ (rows) instead of the grid, e.g. the best point a grid
         already found (``per_axis`` then only sets the first step of the search).
     """
+    import scipy.optimize  # the local search only: not imported with the module
+
     poly = controller if controller is not None else model.polytope
     lo = np.asarray(model.polytope.lower, dtype=float)
     hi = np.asarray(model.polytope.upper, dtype=float)
     width = hi - lo
     names = model.parameter_names
-    axes = [np.linspace(a, b, max(per_axis, 2)) for a, b in zip(lo, hi, strict=True)]
-    grid = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=-1)
-    if points is not None:
-        grid = np.atleast_2d(np.asarray(points, dtype=float))
+    # the given points, or the tensor grid or above its cap a sample (11^10 is 193 GiB)
+    given = None if points is None else np.atleast_2d(np.asarray(points, dtype=float))
+    grid = box_points(model.polytope, per_axis)[0] if given is None else given
     count = 0
 
     def norm_at(theta: np.ndarray) -> HinfResult:

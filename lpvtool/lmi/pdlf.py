@@ -53,13 +53,13 @@ with ``refine``) are in :mod:`lpvtool.lmi.pdlf_coefficients`.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-import picos
 
 from ..errors import ModelError
 from ..model import LPVModel
@@ -90,7 +90,7 @@ from .pdlf_types import (
     RateBox,
 )
 from .scaling import choose_scaling
-from .solve import SolverClaim, SolverOptions
+from .solve import SolverClaim, SolverOptions, short_of_optimal
 from .verify import Verification, strictly_negative
 
 __all__ = [
@@ -247,6 +247,8 @@ def _affine_lmis(
     coefficient matrices are found by evaluating it (numpy) at x = 0 and the unit vectors,
     which is much faster than composing PICOS expressions term by term.
     """
+    import picos
+
     n = pr.n
     m_free = _n_free(pr.form, pr.depends)
     columns = m_free * n * n + (1 if with_g else 0)
@@ -296,6 +298,8 @@ def _solve_once(
     maximised instead (t ≤ 1): a P(θ) strictly inside the feasible set, which verifies
     where the boundary point of the minimisation may not.
     """
+    import picos  # only the rate-bounded tests use PICOS: imported where they run
+
     from .clarabel_solver import picos_solver_options
 
     family, n = pr.family, pr.n
@@ -388,6 +392,7 @@ def solve_pdlf(
     cells: int | Sequence[int] = 1,
     refine: int = 0,
     max_cells: int = 64,
+    max_lmis: int | None = None,
     solver: SolverOptions | None = None,
 ) -> PdlfResult:
     """Solve a PDLF test on the Bernstein relaxation and verify its P(θ) on intervals.
@@ -400,7 +405,9 @@ def solve_pdlf(
     Bernstein expansion and one global P(θ).  ``refine`` rounds of adaptive subdivision
     then bisect the cells whose LMIs bind at the optimum, along the axis of largest second
     differences of their Bernstein coefficients (the excess of the enclosure), while the
-    cells number at most ``max_cells``; the best certified result is returned.
+    cells number at most ``max_cells`` and the LMIs of one SDP at most ``max_lmis`` (the
+    first SDP is not refused here: :func:`lpvtool.budget.check_pdlf_work` does that before
+    a command starts); the best certified result is returned.
     """
     solver = solver or SolverOptions()
     n = len(model.states)
@@ -421,20 +428,12 @@ def solve_pdlf(
     cache: dict[tuple[float, ...], tuple[Piece, CoefficientData]] = {}
     best: PdlfResult | None = None
     stalls = 0
+    prepare = functools.partial(
+        _problem, model, K, depends, rv, Pi, family=family, form=form, elevate=elevate, cache=cache
+    )
     for _round in range(refine + 1):
         try:
-            pr = _problem(
-                model,
-                K,
-                depends,
-                rv,
-                Pi,
-                family=family,
-                form=form,
-                elevate=elevate,
-                boxes=boxes,
-                cache=cache,
-            )
+            pr = prepare(boxes=boxes)
         except ModelError as exc:
             return PdlfResult(status="not_applicable", message=str(exc), **base)
         res = _solve_cells(model, pr, rates, solver, base)
@@ -448,22 +447,13 @@ def solve_pdlf(
         assert res.P is not None
 
         def make(box: Box) -> tuple[Piece, CoefficientData]:
-            one = _problem(
-                model,
-                K,
-                depends,
-                rv,
-                Pi,
-                family=family,
-                form=form,
-                elevate=elevate,
-                boxes=[box],
-                cache=cache,
-            )
+            one = prepare(boxes=[box])
             return one.pieces[0], one.verify_data[0]
 
         split = _cells_to_split(pr, res.P.vertex_values, _value(res), make)
-        if not split or len(boxes) + len(split) > max_cells:
+        per_cell = pr.n_lmis / len(pr.pieces)
+        grown = len(boxes) + len(split)
+        if not split or grown > max_cells or (max_lmis is not None and grown * per_cell > max_lmis):
             break
         new: list[Box] = []
         for i, box in enumerate(boxes):
@@ -652,13 +642,6 @@ def _finish(
             message=f"the solver's P(θ) does not verify: {ver.message}",
             **fields,
         )
-    if claim.status != "optimal":
-        return PdlfResult(
-            status="inconclusive",
-            message=f"P(θ) verifies, but the solver reported {claim.status}; rerun with "
-            "another --solver to confirm",
-            **fields,
-        )
     head = {
         "brl": f"certified γ = {value:.6g}" if value is not None else "",
         "lq": f"certified J ≤ {value:.6g}·‖x₀‖²" if value is not None else "",
@@ -666,7 +649,8 @@ def _finish(
     }[family]
     return PdlfResult(
         status="certified",
-        message=f"{head}, assuming {rates.describe()}: {ver.message}{note}",
+        message=f"{head}, assuming {rates.describe()}: {ver.message}{note}"
+        + short_of_optimal(claim, upper_bound=family != "lyapunov"),
         **fields,
     )
 

@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from fractions import Fraction
 from typing import Any, Literal
 
 import numpy as np
@@ -43,7 +44,10 @@ __all__ = [
     "SolverClaim",
     "SolverOptions",
     "picos_problem",
+    "short_of_optimal",
     "solve_lmi",
+    "sqrt_up",
+    "summed_term",
     "validate_solver",
 ]
 
@@ -75,6 +79,11 @@ class SolverOptions:
     formulation
         ``"direct"``: Clarabel from the numpy assembly (:mod:`lpvtool.lmi.direct`);
         ``"picos"``: through the PICOS formulation, as every other solver is.
+    gamma_form
+        The form in which γ_min is solved: ``"schur"``, the Schur complement of eq.
+        (23) in P = Q⁻¹ (order n + n_w, linear in γ²; :func:`bounded_real_schur`),
+        with ``"symmetric"`` (:func:`bounded_real_symmetric`, linear in γ) tried when
+        its answer is not certified; or ``"symmetric"`` alone.
     scaling
         Use this conditioning instead of the one chosen from the data.
     fallback_scaling
@@ -91,6 +100,7 @@ class SolverOptions:
     gamma_bumps: tuple[float, ...] = (1e-6, 1e-5, 1e-4)
     infeasible_t: float = 1e-7
     formulation: Literal["direct", "picos"] = "direct"
+    gamma_form: Literal["schur", "symmetric"] = "schur"
     scaling: Scaling | None = field(default=None, compare=False)
     fallback_scaling: Scaling | None = field(default=None, compare=False)
 
@@ -111,6 +121,11 @@ class SolverOptions:
                 f"SolverOptions.gamma_bumps: expected positive numbers, found {self.gamma_bumps!r}"
             )
         object.__setattr__(self, "gamma_bumps", bumps)
+        if self.gamma_form not in ("schur", "symmetric"):
+            raise ValueError(
+                f"SolverOptions.gamma_form: expected 'schur' or 'symmetric', found "
+                f"{self.gamma_form!r}"
+            )
         if self.formulation not in ("direct", "picos"):
             raise ValueError(
                 f"SolverOptions.formulation: expected 'direct' or 'picos', found "
@@ -155,6 +170,24 @@ class LmiResult:
     claim: SolverClaim | None = None
     verification: Verification | None = None
     dual: DualCertificate | None = None
+
+
+def short_of_optimal(claim: SolverClaim, *, upper_bound: bool) -> str:
+    """The note for a verified certificate from a solve that stopped short of optimal.
+
+    The interval verification is the proof, whatever the solver said; its claim stays
+    in the result's ``claim``.  With ``upper_bound`` (an optimised γ or β) the verified
+    value is a certified upper bound, not claimed to be the optimum.  Empty for
+    ``optimal``.
+    """
+    if claim.status == "optimal":
+        return ""
+    said = claim.status + (f" ({claim.vendor_status})" if claim.vendor_status else "")
+    tail = "; the value is a certified upper bound, not claimed to be the minimum"
+    return (
+        f" (the solver stopped with {said}, short of optimal; the certificate does not "
+        f"rest on its word{tail if upper_bound else ''})"
+    )
 
 
 def validate_solver(name: str) -> None:
@@ -203,6 +236,17 @@ def _lyapunov_dual(
     return verify_lyapunov_dual([Tinv.T @ z @ Tinv for z in Zs], terms, data)  # type: ignore[arg-type]
 
 
+def summed_term(
+    term: Sequence[tuple[int, int]], data: Mapping[tuple[int, int], LoopData]
+) -> LoopData:
+    """The data of one term's pairs, summed (float)."""
+    parts = [
+        np.sum([np.asarray(getattr(data[p], f), dtype=float) for p in term], axis=0)
+        for f in LoopData.FIELDS
+    ]
+    return LoopData(*parts)
+
+
 def _trace_bound(family: str, n: int) -> float | None:
     """The normalisation tr Q̃ ≤ n (Lyapunov) or ≤ 10⁶ n (LQ); none for the L2 test."""
     return {"lyapunov": float(n), "lq": 1e6 * n}.get(family)
@@ -217,11 +261,15 @@ def picos_problem(
     gamma: float | None,
     minimise_gamma: bool,
     margin: float = 1e-7,
+    schur: bool = False,
 ) -> tuple[object, object, object | None, object | None, list[object]]:
     """The readable reference formulation: (problem, Q̃, t, g, LMI constraints), in PICOS.
 
     Maximise t s.t. Σ F(Q̃; d) ⪯ −t I per term, Q̃ ⪰ t I and the trace normalisation;
-    or, for γ_min, minimise γ s.t. Σ F(Q̃; d) ⪯ −η I and Q̃ ⪰ η I.
+    or, for γ_min, minimise γ s.t. Σ F(Q̃; d) ⪯ −η I and Q̃ ⪰ η I.  With ``schur``
+    (γ_min only) the variables are P̃ = Q̃⁻¹ (returned in Q̃'s place) and g = γ², and each
+    term is the Schur complement of eq. (23) of its summed data
+    (:func:`lpvtool.lmi.families.bounded_real_schur`).
     """
     import picos
 
@@ -238,7 +286,9 @@ def picos_problem(
     constraints = []
     for term in terms:
         F = None
-        for p in term:
+        if schur and g_var is not None:
+            F = FAMILIES["brl_schur"](PICOS, Qs, summed_term(term, sdata), g=g_var, count=len(term))
+        for p in term if F is None else ():
             Fp = builder(PICOS, Qs, sdata[p], Pi=Pi, g=g_arg)
             F = Fp if F is None else F + Fp
         assert F is not None
@@ -277,6 +327,7 @@ def _solve_picos(
         gamma=gamma,
         minimise_gamma=minimise_gamma,
         margin=options.gamma_margin,
+        schur=_uses_schur(family, minimise_gamma, options),
     )
     extra = _solver_options(options.solver)
     if options.max_iterations is not None:
@@ -288,14 +339,7 @@ def _solve_picos(
             primals=None, duals=None if want_duals else False, verbosity=0, **extra
         )
     except Exception as exc:  # solver trouble is an answer: inconclusive
-        return RawSolve(
-            "failure",
-            "unknown",
-            None,
-            None,
-            time.perf_counter() - start,
-            error=f"{type(exc).__name__}: {exc}",
-        )
+        return RawSolve.failed(exc, time.perf_counter() - start)
     seconds = time.perf_counter() - start
     value = problem.value  # type: ignore[attr-defined]
     y_var = g_var if g_var is not None else t
@@ -372,7 +416,8 @@ def _no_strict_solution(
     if thin is not None and thin.verified:
         return LmiResult(
             "certified",
-            f"{thin.message} (a thin margin: t* = {margin:.3e})",
+            f"{thin.message} (a thin margin: t* = {margin:.3e})"
+            + short_of_optimal(claim, upper_bound=False),
             margin=margin,
             Q=Q,
             gamma=gamma,
@@ -458,10 +503,34 @@ def _dispatch(
             trace_bound=_trace_bound(family, n),
             max_iterations=options.max_iterations,
             duals=family == "lyapunov",
+            schur=_uses_schur(family, minimise_gamma, options),
         )
     return _solve_picos(
         family, terms, sdata, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, options=options
     )
+
+
+def _uses_schur(family: str, minimise_gamma: bool, options: SolverOptions) -> bool:
+    """γ_min is solved in the Schur complement of eq. (23) (``options.gamma_form``)."""
+    return family == "brl" and minimise_gamma and options.gamma_form == "schur"
+
+
+def _from_schur(raw: RawSolve) -> RawSolve:
+    """(P̃, γ²) of the Schur complement of eq. (23) as (Q̂ = γ Q̃, γ), the symmetric form's.
+
+    Q̃ = P̃⁻¹ in float64 is only a candidate: it is verified on (23) itself.  No point
+    when P̃ is not positive definite or γ² ≤ 0.
+    """
+    if raw.Q is None or raw.y is None or not raw.y > 0:
+        return replace(raw, Q=None, y=None)
+    try:
+        chol = np.linalg.cholesky(raw.Q)
+    except np.linalg.LinAlgError:
+        return replace(raw, Q=None, y=None)
+    inv = np.linalg.inv(chol)
+    Q = inv.T @ inv
+    gamma = float(np.sqrt(raw.y))
+    return replace(raw, Q=gamma * 0.5 * (Q + Q.T), y=gamma)
 
 
 def _refused(
@@ -490,6 +559,18 @@ def _refused(
     return None
 
 
+def sqrt_up(g: float) -> float:
+    """The float γ ≥ √g nearest √g, so that γ² ≥ g exactly: a γ verified at γ² = g holds at it.
+
+    (23) at a larger γ is (23) at γ minus a positive semidefinite w-block, so rounding
+    the reported γ upwards keeps the certificate.
+    """
+    root = float(np.sqrt(g))
+    if Fraction(root) ** 2 < Fraction(g):
+        root = float(np.nextafter(root, np.inf))
+    return root
+
+
 def solve_lmi(
     family: Literal["lyapunov", "lq", "brl"],
     terms: Sequence[Sequence[tuple[int, int]]],
@@ -506,7 +587,32 @@ def solve_lmi(
     For ``brl`` give ``gamma`` (feasibility at that γ) or ``minimise_gamma=True``.
     ``enclosure``: interval enclosures of the same data, which verification uses
     (:func:`lpvtool.lmi.data.closed_loop_enclosures`); else ``data`` counts as exact.
+    γ_min is solved in the Schur complement of eq. (23) first (``options.gamma_form``)
+    and, when that answer is not certified, again in the symmetric form; either way
+    the certificate is verified on eq. (23) itself.
     """
+    kw = dict(Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, enclosure=enclosure)
+    first = _solve_once(family, terms, data, options=options, **kw)  # type: ignore[arg-type]
+    if first.status == "certified" or not _uses_schur(family, minimise_gamma, options):
+        return first
+    again = replace(options, gamma_form="symmetric")
+    second = _solve_once(family, terms, data, options=again, **kw)  # type: ignore[arg-type]
+    said = f"in the Schur complement of (23): {first.status}"
+    return replace(second, message=f"{second.message} (solved in the symmetric form; {said})")
+
+
+def _solve_once(
+    family: Literal["lyapunov", "lq", "brl"],
+    terms: Sequence[Sequence[tuple[int, int]]],
+    data: Mapping[tuple[int, int], LoopData],
+    *,
+    Pi: np.ndarray | None = None,
+    gamma: float | None = None,
+    minimise_gamma: bool = False,
+    options: SolverOptions,
+    enclosure: Mapping[tuple[int, int], LoopData] | None = None,
+) -> LmiResult:
+    """One solve of :func:`solve_lmi` in the form ``options`` names, and its verification."""
     check = enclosure if enclosure is not None else data
     if not terms:
         return LmiResult("not_applicable", "no LMI to solve")
@@ -520,6 +626,8 @@ def solve_lmi(
     Pi_s, pi = scaling.lq_weight(Pi) if family == "lq" and Pi is not None else (None, 1.0)
     fixed_gamma = float(gamma) if family == "brl" and not minimise_gamma else None  # type: ignore[arg-type]
     raw = _dispatch(family, terms, sdata, Pi_s, fixed_gamma, minimise_gamma, options)
+    if _uses_schur(family, minimise_gamma, options) and raw.error is None:
+        raw = _from_schur(raw)
     if raw.error is not None:
         claim = SolverClaim(
             options.solver, "failure", "unknown", None, None, raw.seconds, raw.error
@@ -547,10 +655,9 @@ def solve_lmi(
         Q = Q / gamma_val  # Q̂ = γ Q in the symmetric form
     g_val = gamma_val**2 if family == "brl" and gamma_val is not None else None
     margin = raw.y if not minimise_gamma else None
-    optimal = claim.status == "optimal"
     t_floor = options.infeasible_t * (min(gamma_val, 1.0) if gamma_val else 1.0)
     if margin is not None and margin <= t_floor:
-        thin_ok = 0 < margin and optimal
+        thin_ok = 0 < margin
         return _no_strict_solution(
             family,
             margin,
@@ -562,7 +669,7 @@ def solve_lmi(
             infeasible_t=options.infeasible_t,
             thin=verify_certificate(builder, Q, terms, check, Pi=Pi, g=g_val) if thin_ok else None,
             Q=Q,
-            gamma=float(np.sqrt(g_val)) if g_val is not None and g_val > 0 else None,
+            gamma=sqrt_up(g_val) if g_val is not None and g_val > 0 else None,
         )
     verification, g_val, note = _verify_with_bumps(
         builder,
@@ -574,7 +681,7 @@ def solve_lmi(
         gamma=gamma_val if minimise_gamma else None,
         bumps=options.gamma_bumps,
     )
-    gamma_out = float(np.sqrt(g_val)) if g_val is not None and g_val > 0 else None
+    gamma_out = sqrt_up(g_val) if g_val is not None and g_val > 0 else None
     if not verification.verified:
         return LmiResult(
             "inconclusive",
@@ -585,21 +692,9 @@ def solve_lmi(
             claim=claim,
             verification=verification,
         )
-    if not optimal:
-        return LmiResult(
-            "inconclusive",
-            f"Q verifies in float64, but the solver reported {claim.status}"
-            + (f" ({claim.vendor_status})" if claim.vendor_status else "")
-            + "; rerun with another --solver to confirm",
-            margin=margin,
-            Q=Q,
-            gamma=gamma_out,
-            claim=claim,
-            verification=verification,
-        )
     return LmiResult(
         "certified",
-        verification.message + note,
+        verification.message + note + short_of_optimal(claim, upper_bound=minimise_gamma),
         margin=margin,
         Q=Q,
         gamma=gamma_out,
