@@ -27,6 +27,7 @@ PACKAGE = ROOT / "lpvtool"
 
 #: Top to bottom, as in the architecture note (today's module names).
 LAYERS: tuple[frozenset[str], ...] = (
+    frozenset({"__main__"}),
     frozenset({"cli"}),
     frozenset({"render"}),
     frozenset({"batch"}),

@@ -70,7 +70,6 @@ from .results import (
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
 
 
-
 #: What a test is about: the plant, the closed loop (counted in the verdict), the
 #: paper's vertex test (reported), the central point (reported).
 def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> dict[str, object]:
@@ -689,26 +688,8 @@ def run_check(
         notify(progress, "grid", f"frozen-θ stability and H∞ on the grid ({points:,} points)")
         frozen = frozen_analysis(plant, g)
         hinf = frozen_hinf(plant, g, rtol=options.hinf_rtol) if frozen.stable else None
-        if hinf is not None:  # refine the grid's best point by a local search (a lower bound)
-            peak = frozen_peak(
-                plant,
-                K,
-                per_axis=options.grid,
-                starts=1,
-                rtol=options.hinf_rtol,
-                controller=model.polytope,
-                schedule=truth.schedule if truth else None,
-                points=np.array([[hinf.at[n] for n in plant.parameter_names]]),
-            )
-            if peak.stable and peak.lower > hinf.lower:
-                hinf = replace(
-                    hinf,
-                    max_norm=max(peak.lower, hinf.max_norm),
-                    lower=peak.lower,
-                    at=peak.at,
-                    peak_frequency=peak.peak_frequency,
-                    refined=True,
-                )
+        if hinf is not None:
+            hinf = _refined_peak(hinf, plant, model, K, options, truth)
         notify(progress, "verify", "verifying the grid's worst points on interval enclosures")
         refutations = _refutations(model, K, options, truth, frozen, hinf)
         on_grid = [p.name for p in plans if p.role in ("closed_loop", "paper")]
@@ -734,6 +715,37 @@ def run_check(
         hinf,
         truth.covering if truth is not None else None,
         refutations.frozen,
+    )
+
+
+def _refined_peak(
+    hinf: FrozenHinf,
+    plant: LPVModel,
+    model: LPVModel,
+    K: np.ndarray,
+    options: CheckOptions,
+    truth: TruePlant | None,
+) -> FrozenHinf:
+    """The grid's frozen H∞ peak refined by a local search (still an attained lower bound)."""
+    peak = frozen_peak(
+        plant,
+        K,
+        per_axis=options.grid,
+        starts=1,
+        rtol=options.hinf_rtol,
+        controller=model.polytope,
+        schedule=truth.schedule if truth else None,
+        points=np.array([[hinf.at[n] for n in plant.parameter_names]]),
+    )
+    if not (peak.stable and peak.lower > hinf.lower):
+        return hinf
+    return replace(
+        hinf,
+        max_norm=max(peak.lower, hinf.max_norm),
+        lower=peak.lower,
+        at=peak.at,
+        peak_frequency=peak.peak_frequency,
+        refined=True,
     )
 
 
