@@ -78,3 +78,33 @@ def test_no_strict_solution_short_of_optimal_is_not_infeasible(monkeypatch, stat
     res = solve_lmi("lyapunov", ONE, UNSTABLE, options=OPTS)
     assert res.status == "inconclusive"
     assert res.claim is not None and res.claim.status == status
+
+
+def _claims_infeasible(monkeypatch, vendor):
+    from lpvtool.lmi.direct import RawSolve
+
+    fake = RawSolve("infeasible", "infeasible", vendor, None, 0.0)
+    monkeypatch.setattr(solve_module, "solve_direct", lambda *a, **k: fake)
+
+
+@pytest.mark.parametrize("vendor", ["PrimalInfeasible", "AlmostPrimalInfeasible"])
+def test_a_solver_infeasibility_claim_is_no_proof(monkeypatch, vendor):
+    """The review's B1: a stable plant, the solver stubbed to claim infeasibility."""
+    from lpvtool.lmi.settle import solve_settled
+
+    _claims_infeasible(monkeypatch, vendor)
+    cases = [("lyapunov", {}), ("lq", {"Pi": np.eye(2)}), ("brl", {"minimise_gamma": True})]
+    cases.append(("brl", {"gamma": 5.0}))
+    for family, kw in cases:
+        res = solve_settled(family, ONE, STABLE, options=OPTS, enclosure=None, **kw)
+        assert res.status == "inconclusive", (family, kw, res.message)
+        assert "nothing is proven" in res.message or "short of" in res.message or (
+            "Lyapunov" in res.message
+        ), res.message
+
+
+def test_a_claimed_infeasibility_with_a_proof_stays_infeasible(monkeypatch):
+    """An unstable vertex: the eigenvalue proof stands whatever the solver's claim."""
+    _claims_infeasible(monkeypatch, "PrimalInfeasible")
+    res = solve_lmi("lyapunov", ONE, UNSTABLE, options=OPTS)
+    assert res.status == "infeasible" and "Re λ" in res.message, res.message

@@ -546,3 +546,27 @@ def test_only_a_proven_impossibility_exits_1() -> None:
     assert unproven.kind == "no_solution" and exit_code("error", unproven.kind) == 3
     proven = classify(SynthesisInfeasible("an uncontrollable mode", proven=True))
     assert proven.kind == "infeasible" and exit_code("error", proven.kind) == 1
+
+
+NEARLY_UNCONTROLLABLE = """\
+name: nearly
+parameters: {th: [0, 1]}
+states: [x1, x2]
+inputs: [u]
+model:
+  A: [[1, 0], [0, "-1 - th"]]
+  B: [[1e-12], [1]]
+design:
+  method: synthesis
+  objective: feasible
+  region: {decay: 0.5}
+"""
+
+
+def test_a_mode_uncontrollable_only_to_within_rounding_is_no_proof(tmp_path: Path) -> None:
+    """The review's B2: B = [1e-12; 1] moves λ = 1 with K = [2e12, 0], so exit 3, not 1."""
+    path = tmp_path / "nearly.yaml"
+    path.write_text(NEARLY_UNCONTROLLABLE)
+    result = cli("design", path)
+    assert result.exit_code == 3, result.output
+    assert "not proven" in result.output and "proven infeasible" not in result.output

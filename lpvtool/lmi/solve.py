@@ -394,6 +394,40 @@ def _verify_with_bumps(
     return verification, g, ""
 
 
+def _claimed_infeasible(
+    family: str,
+    minimise_gamma: bool,
+    claim: SolverClaim,
+    raw: RawSolve,
+    terms: Sequence[Sequence[tuple[int, int]]],
+    check: object,
+) -> LmiResult:
+    """The solver claims the problem infeasible: say so only where that is not disproved.
+
+    The Lyapunov margin problem (max t) is feasible for all data, so a claim that it is
+    infeasible is a solver failure, and "infeasible" then needs lpvtool's own proof (an
+    LMI matrix with an eigenvalue Re λ > 0 beyond its error bound).  An "Almost"
+    infeasibility claim is short of a certificate and settles nothing.  For (22) and
+    (23) the result stands only through :mod:`lpvtool.lmi.settle`, which proves it on
+    the Lyapunov test those imply, or reports it inconclusive.
+    """
+    what = "no γ gives a common Q" if minimise_gamma else "the LMIs are infeasible"
+    said = f"the solver reports {what} ({raw.vendor_status or claim.status})"
+    if family == "lyapunov":
+        eig_proof = unstable_term(terms, check)  # type: ignore[arg-type]
+        if eig_proof is not None:
+            return LmiResult("infeasible", f"{said}; {eig_proof}", claim=claim)
+        return LmiResult(
+            "inconclusive",
+            f"{said}, but the margin problem of (11) is feasible for all data, so the "
+            "solver failed and nothing is proven",
+            claim=claim,
+        )
+    if (raw.vendor_status or "").startswith("Almost"):
+        return LmiResult("inconclusive", f"{said}: short of a certificate", claim=claim)
+    return LmiResult("infeasible", said, claim=claim)
+
+
 def _no_strict_solution(
     family: str,
     margin: float,
@@ -642,8 +676,7 @@ def _solve_once(
         raw.seconds,
     )
     if raw.problem_status in ("infeasible", "infeasible or unbounded"):
-        what = "no γ gives a common Q" if minimise_gamma else "the LMIs are infeasible"
-        return LmiResult("infeasible", f"the solver reports {what}", claim=claim)
+        return _claimed_infeasible(family, minimise_gamma, claim, raw, terms, check)
     if raw.Q is None:
         return LmiResult("inconclusive", "the solver returned no primal solution", claim=claim)
 

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import eigenvalue_error_bounds
 from ..errors import DesignError, SolverError
 from ..intervals import IV_OPS
 from ..lmi.bernstein import coefficient_pairs
@@ -179,18 +180,76 @@ def uncontrollable_vertex_modes(
     return tuple(out)
 
 
-def _region_refuted(region: Region, modes: tuple[UncontrollableMode, ...]) -> str | None:
+def _distance_outside(region: Region, lam: complex) -> float:
+    """A lower bound on the distance from λ to the region's closure (0 when λ is in it)."""
+    gaps = [0.0]
+    if region.decay is not None:
+        gaps.append(lam.real + region.decay)
+    if region.max_speed is not None:
+        gaps.append(abs(lam) - region.max_speed)
+    if region.damping is not None:  # the cone Re λ ≤ −ζ|λ|: distance to its two edges
+        phi = math.acos(region.damping)
+        edges = [complex(-math.cos(phi), sign * math.sin(phi)) for sign in (1, -1)]
+        inside = lam.real <= -region.damping * abs(lam)
+        if not inside:
+            dists = []
+            for u in edges:
+                t = (lam * u.conjugate()).real
+                dists.append(abs(lam) if t <= 0 else abs(lam - t * u))
+            gaps.append(min(dists))
+    return max(gaps)
+
+
+def _proven_outside(model: LPVModel, region: Region, mode: UncontrollableMode) -> bool:
+    """Whether λ is proven an eigenvalue of A_i − B_i K for every K, outside the region.
+
+    A proof needs B_i = 0 exactly (its interval enclosure is the point 0), and λ
+    outside the region by more than the eigenvalue error bound of A_i on its enclosure
+    (Bauer–Fike / Elsner, :func:`lpvtool._arrays.eigenvalue_error_bounds`).  A mode that
+    is uncontrollable only to within rounding (a small PBH ratio) is no proof: a large
+    enough gain may still move it.
+    """
+    from ..lmi.data import as_interval
+
+    B = as_interval(model.enclose_at_vertices("B")[mode.vertex])
+    if mode.ratio != 0 or np.any(B.mid != 0) or np.any(B.rad != 0):
+        return False
+    A = as_interval(model.enclose_at_vertices("A")[mode.vertex])
+    radius = float(np.linalg.norm(A.rad, 2)) if A.rad.size else 0.0
+    eigs, bounds = eigenvalue_error_bounds(A.mid[None], radius_norm=radius)
+    near = eigs[0][np.argmin(np.abs(eigs[0] - mode.eigenvalue))]
+    return _distance_outside(region, complex(near)) > float(bounds[0]) + abs(near - mode.eigenvalue)
+
+
+def _region_refuted(
+    model: LPVModel, region: Region, modes: tuple[UncontrollableMode, ...]
+) -> tuple[str, bool] | None:
+    """The uncontrollable modes outside the region, and whether that is proven."""
     bad = [mode for mode in modes if not region.contains(mode.eigenvalue)]
     if not bad:
         return None
+    proven = [mode for mode in bad if _proven_outside(model, region, mode)]
+    shown = proven or bad
+    text = (
+        "the uncontrollable vertex mode"
+        + ("s " if len(shown) > 1 else " ")
+        + "; ".join(mode.describe() for mode in shown)
+        + f" lie{'' if len(shown) > 1 else 's'} outside the requested region "
+        f"{_region_text(region)}"
+    )
+    if proven:
+        return (
+            f"proven infeasible: {text}: no gain moves an uncontrollable mode (PBH; B_i = 0 "
+            "exactly, and λ is outside the region by more than its eigenvalue error bound), "
+            "so it is a pole of A_i − B_i K_i for every K_i, and every synthesis condition "
+            "contains that vertex's own closed loop",
+            True,
+        )
     return (
-        "proven infeasible: the uncontrollable vertex mode"
-        + ("s " if len(bad) > 1 else " ")
-        + "; ".join(mode.describe() for mode in bad)
-        + f" lie{'' if len(bad) > 1 else 's'} outside the requested region "
-        f"{_region_text(region)}: no gain moves an uncontrollable mode (PBH), so it is a pole "
-        "of A_i − B_i K_i for every K_i, and every synthesis condition contains that vertex's "
-        "own closed loop"
+        f"{text}, to within rounding (not proven: a nearly uncontrollable mode, or one "
+        "within its error bound of the region's edge, may still be moved by a large enough "
+        "gain): no gains are sought",
+        False,
     )
 
 
@@ -730,9 +789,9 @@ def synthesize(model: LPVModel, options: SynthesisOptions) -> SynthesisResult:
         The solver could not be run.
     """
     st = _setup(model, options)
-    refuted = _region_refuted(options.region, st.modes)
+    refuted = _region_refuted(model, options.region, st.modes)
     if refuted is not None:
-        raise SynthesisInfeasible(refuted, proven=True)
+        raise SynthesisInfeasible(refuted[0], proven=refuted[1])
     if options.objective == "l2_gain":
         return _l2(st)
     if options.objective == "lq_cost":
