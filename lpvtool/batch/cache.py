@@ -18,6 +18,7 @@ ever save work; it never turns a failure into a certificate (see
 
 from __future__ import annotations
 
+import functools
 import hmac
 import json
 import os
@@ -46,6 +47,23 @@ def _digest(value: Any) -> str:
 
     text = json.dumps(value, sort_keys=True, allow_nan=False, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+@functools.cache
+def code_digest() -> str:
+    """The sha256 of lpvtool's own source files: a report is reused only by the same code.
+
+    The version alone would let an edited working tree (same ``__version__``) reuse
+    the reports of the code before the edit.
+    """
+    import hashlib
+
+    package = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode("utf-8") + b"\0")
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def cache_secret() -> bytes:
@@ -115,7 +133,8 @@ class SpecCache:
     """Reports kept in a folder, one JSON file per key.
 
     The key is the sha256 of the spec's path, the sha256 of its bytes, the
-    lpvtool version, :data:`CACHE_VERSION` and :meth:`BatchOptions.result_fields`.
+    lpvtool version and the sha256 of its source files (:func:`code_digest`),
+    :data:`CACHE_VERSION` and :meth:`BatchOptions.result_fields`.
     Only complete results are stored: a verdict, or a ``bad_input`` error;
     timeouts, dead workers and internal errors are run again. Entries are written
     atomically and signed with ``secret`` (:func:`cache_secret` by default); an
@@ -136,6 +155,7 @@ class SpecCache:
         return {
             "cache_version": CACHE_VERSION,
             "lpvtool": __version__,
+            "code": code_digest(),
             "spec": job.path,
             "sha256": job.sha256,
             "options": options.result_fields(),

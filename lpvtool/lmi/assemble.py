@@ -112,8 +112,8 @@ def _svec_batch(F: np.ndarray) -> np.ndarray:
 class ConicProblem:
     """Clarabel's data (P = 0) and how to read x and z back.
 
-    x = (svec Q̃, y); ``extra`` names y: ``"t"`` (maximised margin), ``"g"`` (γ,
-    minimised) or ``"g2"`` (γ², minimised, with x = (svec P̃, γ²) for the Schur
+    x = (svec Q̃, y); ``extra`` names y: ``"t"`` (maximised margin) or ``"g"`` (the
+    minimised γ; for kind ``brl_schur`` it is γ², with x = (svec P̃, γ²), the Schur
     complement of eq. 23).  ``lmi_order`` is the order of every LMI cone, the first
     ``n_lmis`` cones of ``cones``.
     """
@@ -124,7 +124,7 @@ class ConicProblem:
     b: np.ndarray
     cones: tuple[tuple[str, int], ...]
     n: int
-    extra: Literal["t", "g", "g2"]
+    extra: Literal["t", "g"]
     n_lmis: int
     lmi_order: int
 
@@ -359,7 +359,7 @@ def assemble(
     s = sq.shape[-1]
     lmi_cols = np.concatenate([np.swapaxes(sq, 1, 2), np.zeros((L, s, 1))], axis=2)
     b_lmi = -_svec_batch(F0)
-    extra: Literal["t", "g", "g2"] = "g" if minimise_gamma else "t"
+    extra: Literal["t", "g"] = "g" if minimise_gamma else "t"
     if minimise_gamma:
         lmi_cols[:, :, m] = _svec_batch(Fy)
         b_lmi = b_lmi - margin * eye_k[None]
