@@ -307,3 +307,40 @@ def test_hinf_max_over_reports_the_first_unstable_system():
     A = np.stack([-np.eye(2), np.diag([-1.0, 0.5]), np.diag([2.0, -1.0])])
     k, r = hinf_max_over(A, np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1)))
     assert k == 1 and not r.stable and math.isinf(r.norm)
+
+
+def test_the_frozen_peak_searches_find_a_smooth_minimum() -> None:
+    """The two local searches of lpvtool.lmi.frozen_peak, on functions with a known minimum."""
+    from lpvtool.lmi.frozen_peak import golden_section, nelder_mead
+
+    seen: list[float] = []
+
+    def f1(x: float) -> float:
+        seen.append(x)
+        return (x - 0.3) ** 2
+
+    golden_section(f1, 0.0, 1.0, xatol=1e-8, maxiter=200)
+    assert abs(min(seen, key=f1) - 0.3) < 1e-7
+
+    best: list[tuple[float, np.ndarray]] = []
+
+    def f2(x: np.ndarray) -> float:
+        assert np.all((x >= 0) & (x <= 1))  # the points stay in the box
+        value = float((x[0] - 0.2) ** 2 + 3 * (x[1] - 0.7) ** 2 + (x[0] - 0.2) * (x[1] - 0.7))
+        best.append((value, x.copy()))
+        return value
+
+    start = np.array([[0.9, 0.1], [1.0, 0.1], [0.9, 0.2]])
+    nelder_mead(f2, start, xatol=1e-9, fatol=1e-14, maxfev=2000)
+    value, x = min(best, key=lambda b: b[0])
+    assert np.allclose(x, [0.2, 0.7], atol=1e-5) and value < 1e-9
+    # a minimum outside the box ends on its corner
+    edge: list[tuple[float, np.ndarray]] = []
+
+    def f3(x: np.ndarray) -> float:
+        value = float((x[0] - 2) ** 2 + (x[1] + 1) ** 2)
+        edge.append((value, x.copy()))
+        return value
+
+    nelder_mead(f3, start, xatol=1e-9, fatol=1e-14, maxfev=2000)
+    assert np.allclose(min(edge, key=lambda b: b[0])[1], [1.0, 0.0], atol=1e-6)

@@ -7,10 +7,12 @@ point; the peak of θ ↦ ‖G_θ‖∞ usually lies between grid points (the bu
 E ≈ 2 V, R = 0.1 Ω, between the grid's E = 0 and E = 4).  :func:`frozen_peak` refines
 the best grid points by a bounded local search:
 
-- one parameter: bounded Brent / golden-section search (``scipy.optimize.minimize_scalar``)
-  on the grid cell around each start;
-- several: bounded Nelder–Mead (``scipy.optimize.minimize``) from each start, with an
-  initial simplex of one grid step.
+- one parameter: golden-section search (Kiefer 1953) on the grid cell around each start;
+- several: Nelder–Mead (Nelder and Mead 1965, with the standard coefficients 1, 2, ½, ½)
+  from each start, its points kept in the box, with an initial simplex of one grid step.
+
+Both are written here (a few lines each) so that ``check`` does not import
+scipy.optimize, whose import costs more than the search itself.
 
 At each point the norm is computed by the Hamiltonian iteration of :mod:`lpvtool.hinf`
 (Bruinsma–Steinbuch).  The reported ``lower`` is σ_max(G_θ(jω)) actually attained at a
@@ -21,6 +23,7 @@ upper bound.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -30,7 +33,7 @@ from ..hinf import HinfResult, hinf_norm
 from ..model import LPVModel
 from ..polytope import Polytope, box_points
 
-__all__ = ["FrozenPeak", "frozen_peak"]
+__all__ = ["FrozenPeak", "frozen_peak", "golden_section", "nelder_mead"]
 
 
 @dataclass(frozen=True)
@@ -62,8 +65,9 @@ class FrozenPeak:
             "evaluations": self.evaluations,
             "starts": self.starts,
             "stable": self.stable,
-            "algorithm": "grid, then bounded local search (Brent for q = 1, Nelder–Mead "
-            "otherwise) with the Hamiltonian iteration (Bruinsma–Steinbuch) at each point",
+            "algorithm": "grid, then bounded local search (golden section for q = 1, "
+            "Nelder–Mead otherwise) with the Hamiltonian iteration (Bruinsma–Steinbuch) at "
+            "each point",
         }
 
 
@@ -82,6 +86,82 @@ def _closed_loop_norm(
     A = model.evaluate("A", th)[0] - model.evaluate("B", th)[0] @ Kth
     C = model.evaluate("C", th)[0] - model.evaluate("D", th)[0] @ Kth
     return hinf_norm(A, model.evaluate("Bw", th)[0], C, model.evaluate("Dw", th)[0], rtol=rtol)
+
+
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def golden_section(
+    f: Callable[[float], float], a: float, b: float, *, xatol: float, maxiter: int
+) -> None:
+    """Minimise f on [a, b] by golden-section search (the caller keeps the best point)."""
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(maxiter):
+        if b - a <= xatol:
+            break
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = f(d)
+
+
+def nelder_mead(
+    f: Callable[[np.ndarray], float],
+    simplex: np.ndarray,
+    *,
+    xatol: float,
+    fatol: float,
+    maxfev: int,
+    stop: Callable[[], bool] = lambda: False,
+) -> None:
+    """Minimise f over [0, 1]^q by Nelder–Mead from ``simplex`` (q + 1 rows), clipped to the box.
+
+    Reflection 1, expansion 2, contraction ½, shrink ½; stops when the simplex and its
+    values are within ``xatol`` and ``fatol``, after ``maxfev`` evaluations, or when
+    ``stop()`` says so.  The caller keeps the best point (see :func:`frozen_peak`).
+    """
+
+    def box(x: np.ndarray) -> np.ndarray:
+        return np.clip(x, 0.0, 1.0)
+
+    pts = [box(np.asarray(p, dtype=float)) for p in simplex]
+    vals = [f(p) for p in pts]
+    fev = len(pts)
+    while fev < maxfev and not stop():
+        order = np.argsort(vals)
+        pts, vals = [pts[i] for i in order], [vals[i] for i in order]
+        size = max(float(np.max(np.abs(p - pts[0]))) for p in pts[1:])
+        spread = max(abs(v - vals[0]) for v in vals[1:])
+        if size <= xatol and spread <= fatol:
+            break
+        centre = np.mean(pts[:-1], axis=0)
+        xr = box(2.0 * centre - pts[-1])
+        fr = f(xr)
+        fev += 1
+        if fr < vals[0]:
+            xe = box(3.0 * centre - 2.0 * pts[-1])
+            fe = f(xe)
+            fev += 1
+            pts[-1], vals[-1] = (xe, fe) if fe < fr else (xr, fr)
+            continue
+        if fr < vals[-2]:
+            pts[-1], vals[-1] = xr, fr
+            continue
+        xc = box(centre + 0.5 * ((xr if fr < vals[-1] else pts[-1]) - centre))
+        fc = f(xc)
+        fev += 1
+        if fc < min(fr, vals[-1]):
+            pts[-1], vals[-1] = xc, fc
+            continue
+        for k in range(1, len(pts)):
+            pts[k] = box(pts[0] + 0.5 * (pts[k] - pts[0]))
+            vals[k] = f(pts[k])
+            fev += 1
 
 
 def frozen_peak(
@@ -117,8 +197,6 @@ def frozen_peak(
         Start from these θ (rows) instead of the grid, e.g. the best point a grid
         already found (``per_axis`` then only sets the first step of the search).
     """
-    import scipy.optimize  # the local search only: not imported with the module
-
     poly = controller if controller is not None else model.polytope
     lo = np.asarray(model.polytope.lower, dtype=float)
     hi = np.asarray(model.polytope.upper, dtype=float)
@@ -173,11 +251,12 @@ def frozen_peak(
     for idx in order:
         lam0 = (grid[idx] - lo) / np.where(width > 0, width, 1.0)
         if len(names) == 1:
-            scipy.optimize.minimize_scalar(
+            golden_section(
                 lambda s: objective(np.array([s])),
-                bounds=(max(lam0[0] - step, 0.0), min(lam0[0] + step, 1.0)),
-                method="bounded",
-                options={"xatol": 1e-6, "maxiter": max_evaluations},
+                max(lam0[0] - step, 0.0),
+                min(lam0[0] + step, 1.0),
+                xatol=1e-6,
+                maxiter=max_evaluations,
             )
         else:
             simplex = [lam0]
@@ -185,17 +264,13 @@ def frozen_peak(
                 v = lam0.copy()
                 v[k] = v[k] + step if v[k] + step <= 1.0 else v[k] - step
                 simplex.append(v)
-            scipy.optimize.minimize(
+            nelder_mead(
                 objective,
-                lam0,
-                method="Nelder-Mead",
-                bounds=[(0.0, 1.0)] * len(names),
-                options={
-                    "initial_simplex": np.array(simplex),
-                    "xatol": 1e-6,
-                    "fatol": 1e-9 * max(grid_lower, 1e-300),
-                    "maxfev": max_evaluations,
-                },
+                np.array(simplex),
+                xatol=1e-6,
+                fatol=1e-9 * max(grid_lower, 1e-300),
+                maxfev=max_evaluations,
+                stop=lambda: not stable,
             )
         if not stable:
             break

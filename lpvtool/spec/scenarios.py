@@ -156,6 +156,27 @@ class ParameterSignals:
             Callable[..., Any], sympy.lambdify([T_SYMBOL], list(self.expressions), modules="numpy")
         )
 
+    def first_nonfinite(self, times: Sequence[float]) -> tuple[float, int] | None:
+        """The first (t, parameter index) where θ(t) is not a finite number, or None.
+
+        Evaluated with the scalar (math) code, so that loading a spec does not wait for
+        the numpy code of :meth:`on` to compile; a math domain or overflow error counts
+        as not finite, as numpy's nan and inf do.
+        """
+        for t in times:
+            try:
+                values = self.scalar(float(t))
+            except (ArithmeticError, ValueError):
+                values = None
+            for j in range(len(self.names)):
+                try:
+                    ok = values is not None and math.isfinite(float(values[j]))
+                except (TypeError, ValueError, OverflowError):
+                    ok = False
+                if not ok:
+                    return float(t), j
+        return None
+
     def at(self, t: float) -> np.ndarray:
         """θ(t) at one time, shape (q,)."""
         return np.array(self.scalar(float(t)), dtype=float)
@@ -491,13 +512,11 @@ class _Reader:
             texts.append(text)
             exprs.append(expr)
         sig = ParameterSignals(names, tuple(texts), tuple(exprs))
-        grid = np.linspace(0.0, t_final, 2001)
-        values = sig.on(grid)
-        bad = ~np.isfinite(values)
-        if bad.any():
-            i, j = np.argwhere(bad)[0]
+        bad = sig.first_nonfinite(np.linspace(0.0, t_final, 2001).tolist())
+        if bad is not None:
+            t_bad, j = bad
             raise self.fail(
-                f"{names[j]}(t) = {texts[j]!r} is not finite at t = {grid[i]:g}",
+                f"{names[j]}(t) = {texts[j]!r} is not finite at t = {t_bad:g}",
                 f"{path}.{names[j]}",
             )
         return sig
