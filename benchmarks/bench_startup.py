@@ -38,12 +38,21 @@ _RUN = (
 
 
 #: Children run with the environment as given, minus the OpenBLAS thread count that
-#: benchmarks/run.py sets for itself: each version of lpvtool decides on its own.
-_ENV = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+#: benchmarks/run.py sets for itself (each version of lpvtool decides on its own) and
+#: minus PYTHONDONTWRITEBYTECODE: a user's installed lpvtool has its bytecode cached, so
+#: the children may write it (one untimed warm-up run each), in both trees alike.
+_ENV = {
+    k: v
+    for k, v in os.environ.items()
+    if k not in ("OPENBLAS_NUM_THREADS", "PYTHONDONTWRITEBYTECODE")
+}
 
 
 def child_cpu(args: list[str], *, cwd: Path = ROOT, repeat: int = 3) -> float:
     """Median CPU seconds (user + system) of a child process."""
+    subprocess.run(  # warm-up: bytecode and the OS file cache, not timed
+        args, cwd=cwd, env=_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     runs = []
     for _ in range(repeat):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)

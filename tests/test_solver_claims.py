@@ -98,8 +98,10 @@ def test_a_solver_infeasibility_claim_is_no_proof(monkeypatch, vendor):
     for family, kw in cases:
         res = solve_settled(family, ONE, STABLE, options=OPTS, enclosure=None, **kw)
         assert res.status == "inconclusive", (family, kw, res.message)
-        assert "nothing is proven" in res.message or "short of" in res.message or (
-            "Lyapunov" in res.message
+        assert (
+            "nothing is proven" in res.message
+            or "short of" in res.message
+            or ("Lyapunov" in res.message)
         ), res.message
 
 
