@@ -320,7 +320,8 @@ def test_the_frozen_peak_searches_find_a_smooth_minimum() -> None:
         return (x - 0.3) ** 2
 
     golden_section(f1, 0.0, 1.0, xatol=1e-8, maxiter=200)
-    assert abs(min(seen, key=f1) - 0.3) < 1e-7
+    assert len(seen) <= 202
+    assert abs(min(seen, key=lambda x: (x - 0.3) ** 2) - 0.3) < 1e-7
 
     best: list[tuple[float, np.ndarray]] = []
 
