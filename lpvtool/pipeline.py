@@ -138,6 +138,8 @@ class DesignRun:
 
 def synthesis_options(prepared: Prepared, *, solver: str = "clarabel", scale: bool = True) -> Any:
     """The :class:`lpvtool.synth.SynthesisOptions` of a ``method: synthesis`` spec."""
+    import numpy as np
+
     from .lmi.solve import SolverOptions
     from .synth import Region, SynthesisOptions
 
@@ -154,6 +156,7 @@ def synthesis_options(prepared: Prepared, *, solver: str = "clarabel", scale: bo
         region=region,
         Pi=spec.analysis.Pi,
         R=spec.design.R,
+        x0=None if syn.x0 is None else np.array(syn.x0, dtype=float),
         solver=SolverOptions(solver=solver, scale=scale),
     )
 

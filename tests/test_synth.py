@@ -570,3 +570,34 @@ def test_a_mode_uncontrollable_only_to_within_rounding_is_no_proof(tmp_path: Pat
     result = cli("design", path)
     assert result.exit_code == 3, result.output
     assert "not proven" in result.output and "proven infeasible" not in result.output
+
+
+def test_lq_cost_x0_from_the_spec(tmp_path: Path) -> None:
+    """design.x0 (lq_cost only): the synthesis minimises x0ᵀ Q⁻¹ x0, as the Python API does."""
+    path = synth_spec(tmp_path, "  method: synthesis\n  objective: lq_cost\n  x0: [1, 0]")
+    p = prepare(load_spec(path), str(path))
+    assert p.spec.design.synthesis is not None and p.spec.design.synthesis.x0 == (1.0, 0.0)
+    result = cli("design", path, "--json")
+    assert result.exit_code == 0, result.output
+    x0 = np.array([1.0, 0.0])
+    ours = synthesize(p.model, SynthesisOptions(objective="lq_cost", x0=x0))
+    trace = synthesize(p.model, SynthesisOptions(objective="lq_cost"))
+    assert ours.cost is not None and ours.cost == pytest.approx(
+        float(x0 @ np.linalg.inv(ours.Q) @ x0)
+    )
+    assert ours.cost <= float(x0 @ np.linalg.inv(trace.Q) @ x0) * (1 + 1e-6)
+
+
+@pytest.mark.parametrize(
+    ("design", "message"),
+    [
+        ("  method: synthesis\n  x0: [1, 0]", "used only by objective 'lq_cost'"),
+        ("  method: synthesis\n  objective: lq_cost\n  x0: [1]", "expected 2 numbers"),
+        ("  method: lqr\n  x0: [1, 0]", "design.x0"),
+    ],
+)
+def test_lq_cost_x0_errors_are_located(tmp_path: Path, design: str, message: str) -> None:
+    path = synth_spec(tmp_path, design)
+    result = cli("design", path)
+    assert result.exit_code == 2, result.output
+    assert message in result.output and "variant.yaml:" in result.output

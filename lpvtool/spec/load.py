@@ -302,7 +302,7 @@ class _Reader(SectionReader):
 
         entries, method = self.design_method(node)
         if method == "synthesis":
-            return read_synthesis_design(self, entries, m)
+            return read_synthesis_design(self, entries, m, n)
         literal = cast(Literal["lqr", "place", "gains"], method)
         if method == "lqr":
             Q = (

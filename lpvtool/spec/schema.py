@@ -138,7 +138,9 @@ _MODEL: dict[str, Any] = {
     },
 }
 
-_SYNTHESIS_ONLY: dict[str, Any] = {k: False for k in ("objective", "gamma", "max_gain", "region")}
+_SYNTHESIS_ONLY: dict[str, Any] = {
+    k: False for k in ("objective", "gamma", "max_gain", "region", "x0")
+}
 
 _DESIGN: dict[str, Any] = {
     "type": "object",
@@ -186,6 +188,15 @@ _DESIGN: dict[str, Any] = {
         "max_gain": {
             "$ref": "#/$defs/number",
             "description": "synthesis only: κ > 0, a bound on every ‖K_i‖₂.",
+        },
+        "x0": {
+            "type": "array",
+            "items": {"$ref": "#/$defs/number"},
+            "minItems": 1,
+            "description": (
+                "synthesis with lq_cost only: the initial state x0 (n numbers); the synthesis "
+                "then minimises the bound J ≤ x0ᵀ Q⁻¹ x0 instead of tr Q⁻¹."
+            ),
         },
         "region": {
             "type": "object",

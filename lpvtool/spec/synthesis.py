@@ -1,4 +1,4 @@
-"""The ``design:`` block of ``method: synthesis`` (objective, gamma, max_gain, region, R).
+"""The ``design:`` block of ``method: synthesis`` (objective, gamma, max_gain, region, R, x0).
 
 Read with the loader's own located errors: ``reader`` is the loader's node reader
 (:mod:`lpvtool.spec.load`), passed in so that every message carries file, key path,
@@ -20,7 +20,15 @@ from lpvtool.spec.types import DesignSpec, RegionSpec, SynthesisSpec
 __all__ = ["SYNTHESIS_KEYS", "read_synthesis_design"]
 
 #: The design keys ``method: synthesis`` accepts.
-SYNTHESIS_KEYS: tuple[str, ...] = ("method", "objective", "gamma", "max_gain", "region", "R")
+SYNTHESIS_KEYS: tuple[str, ...] = (
+    "method",
+    "objective",
+    "gamma",
+    "max_gain",
+    "region",
+    "R",
+    "x0",
+)
 _REGION_KEYS: tuple[str, ...] = tuple(
     SPEC_SCHEMA["properties"]["design"]["properties"]["region"]["properties"]
 )
@@ -43,7 +51,23 @@ def _positive(
     return value
 
 
-def read_synthesis_design(reader: Any, entries: Mapping[str, Node], m: int) -> DesignSpec:
+def _initial_state(reader: Any, node: Node, n: int) -> tuple[float, ...]:
+    items = reader.sequence(node, "design.x0", what=f"a list of {n} numbers (the initial state)")
+    if len(items) != n:
+        raise reader.error(
+            f"expected {n} numbers (one per state), found {len(items)}", "design.x0", node
+        )
+    x0 = tuple(
+        float(reader.real(item, f"design.x0[{i}]", "a number")) for i, item in enumerate(items)
+    )
+    if not all(math.isfinite(v) for v in x0) or not any(x0):
+        raise reader.error("expected a finite, nonzero initial state", "design.x0", node)
+    return x0
+
+
+def read_synthesis_design(
+    reader: Any, entries: Mapping[str, Node], m: int, n: int | None = None
+) -> DesignSpec:
     """``design:`` with ``method: synthesis`` → :class:`DesignSpec` with its ``synthesis``."""
     for key, node in entries.items():
         if key not in SYNTHESIS_KEYS:
@@ -88,6 +112,20 @@ def read_synthesis_design(reader: Any, entries: Mapping[str, Node], m: int) -> D
     R = None
     if "R" in entries:
         R = reader.weight(entries["R"], "design.R", m, definite=True, label="R", unit="input")
+    x0 = None
+    if "x0" in entries:
+        if objective != "lq_cost":
+            raise reader.error(
+                f"design.x0 is used only by objective 'lq_cost', but this spec has objective "
+                f"'{objective}'; remove it or set objective: lq_cost",
+                "design.x0",
+                entries["x0"],
+            )
+        if n is None:
+            raise reader.error("design.x0 needs the states to be declared", "design.x0")
+        x0 = _initial_state(reader, entries["x0"], n)
     literal = cast(Literal["l2_gain", "lq_cost", "decay", "feasible"], objective)
-    synthesis = SynthesisSpec(objective=literal, gamma=gamma, max_gain=max_gain, region=region)
+    synthesis = SynthesisSpec(
+        objective=literal, gamma=gamma, max_gain=max_gain, region=region, x0=x0
+    )
     return DesignSpec(method="synthesis", R=R, synthesis=synthesis)

@@ -76,6 +76,8 @@ class SynthesisSpec:
     gamma: float | None = None
     max_gain: float | None = None
     region: RegionSpec = field(default_factory=RegionSpec)
+    #: lq_cost only: the initial state of the bound J ≤ x0ᵀ Q⁻¹ x0 (None: tr Q⁻¹).
+    x0: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
