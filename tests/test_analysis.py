@@ -1,5 +1,7 @@
 """The paper's worked examples, the choice of conditions, and known pairs for every LMI."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -266,20 +268,14 @@ def test_gains_with_cover_are_counted_on_the_covering_box():
 
 # --- issue 13: say exactly what was proven ---------------------------------------------
 
-TANAKA = """\
-name: tanaka
-parameters: {theta: [0, 1]}
-states: [x]
-inputs: [u]
-model: {A: [[-1]], B: [["1 - 2*theta"]]}
-design: {method: gains, gains: [[[5]], [[-5]]]}
-"""
+#: Issue 13's example (A = −1, B = 1 − 2θ, K = ±5): QS holds, the pairwise conditions fail.
+TANAKA = Path(__file__).parent / "data" / "bernstein" / "issue13.yaml"
 MAIN = ("closed_loop_qs", "lq_cost", "l2_gain")
 
 
 def test_infeasible_pairwise_conditions_do_not_claim_the_closed_loop_fails():
     """A − B K(θ) = −1 − 5(1 − 2θ)² ≤ −1: Q = 1 proves QS, but G12 + G21 = 8 > 0."""
-    _, model, gains = _setup(TANAKA, text=True)
+    _, model, gains = _setup(TANAKA)
     res = run_check(model, gains, CheckOptions(conditions="pairwise"))
     t = _by_name(res)
     assert res.verdict == "conditions_infeasible"
@@ -293,7 +289,7 @@ def test_infeasible_pairwise_conditions_do_not_claim_the_closed_loop_fails():
 
 
 def test_readme_states_what_each_status_proves_as_the_code_says_it():
-    _, model, gains = _setup(TANAKA, text=True)
+    _, model, gains = _setup(TANAKA)
     options = CheckOptions(conditions="pairwise")
     message = _by_name(run_check(model, gains, options))["closed_loop_qs"].message
     readme = " ".join(open("README.md", encoding="utf-8").read().split())
@@ -428,11 +424,7 @@ def test_a_conservatism_ratio_below_one_says_why():
 
 def test_a_paper_vertex_gamma_below_the_frozen_bound_is_no_bug_report():
     """The paper's vertex test is not a proof with B(θ): its γ below ‖G‖∞ is no contradiction."""
-    from pathlib import Path
-
-    from lpvtool.spec import load_spec
-
-    path = Path(__file__).parent / "data" / "bernstein" / "issue13.yaml"
+    path = TANAKA
     run = check_spec(prepare(load_spec(path), str(path)), grid=11)
     paper = next(t for t in run.result.tests if t.name == "l2_gain.paper_vertex")
     assert paper.status == "vertex_only" and not paper.proof

@@ -314,28 +314,20 @@ def test_check_remark_3_1_2_not_certified() -> None:
     assert tests["central_point"]["A_s_hurwitz"] is False  # det A_s = −0.5 < 0
 
 
-TANAKA = """\
-name: tanaka
-parameters: {theta: [0, 1]}
-states: [x]
-inputs: [u]
-model: {A: [[-1]], B: [["1 - 2*theta"]]}
-design: {method: gains, gains: [[[5]], [[-5]]]}
-"""
+#: Issue 13's example: QS holds, the pairwise conditions fail, elevation 5 proves it.
+ISSUE13 = Path(__file__).resolve().parent / "data" / "bernstein" / "issue13.yaml"
 
 
-def test_infeasible_conditions_exit_3_and_a_refutation_exits_1(tmp_path: Path) -> None:
+def test_infeasible_conditions_exit_3_and_a_refutation_exits_1() -> None:
     """Issue 13.1: a sufficient test that fails disproves nothing, so it is not exit 1.
 
     A − B K(θ) = −1 − 5(1 − 2θ)² ≤ −1 is stable with Q = 1, but its pairwise (Tanaka)
     conditions are infeasible; the default Bernstein test certifies it at elevation 5.
     """
-    spec = tmp_path / "tanaka.yaml"
-    spec.write_text(TANAKA)
-    pairwise = run("check", spec, "--conditions", "pairwise", "--json")
+    pairwise = run("check", ISSUE13, "--conditions", "pairwise", "--json")
     assert pairwise.exit_code == 3, pairwise.output
     assert strict_json(pairwise.stdout)["verdict"] == "conditions_infeasible"
-    elevated = run("check", spec, "--elevate", "5", "--json")
+    elevated = run("check", ISSUE13, "--json")  # the spec asks for elevation 5
     assert elevated.exit_code == 0, elevated.output
     assert strict_json(elevated.stdout)["verdict"] == "certified"
     refuted = run("check", REMARK, "--json")
