@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from .analysis import CheckOptions, CheckResult, TruePlant
     from .augment import AugmentedOptions
     from .design import VertexGains
-    from .lmi.pdlf import LyapunovForm
+    from .lmi.pdlf import LyapunovForm, RateBox
     from .lmi.rate_tests import RateCheck, RateOptions
     from .simulate import SimulationResult
     from .spec.scenarios import Scenario
@@ -407,7 +407,7 @@ def _rate_options(
     if declared.arbitrary_rates and lyapunov is None and not sweep:
         return None
     options = RateOptions(
-        declared,
+        _scheduling_rates(prepared, declared),
         lyapunov=lyapunov or "affine",
         refine=6 if refine is None else refine,
         sweep=tuple(sweep or ()),
@@ -421,6 +421,37 @@ def _rate_options(
     return options
 
 
+def _scheduling_rates(prepared: Prepared, declared: RateBox) -> RateBox:
+    """The rates of the controller's coordinates: θ's own, or those of ξ(θ) by (R1).
+
+    On a covering or declared ``scheduling:`` variables the controller, and P(ξ), are
+    functions of ξ = f(θ); :func:`lpvtool.lmi.rate_map.rates_through` bounds ξ̇ from the
+    declared bounds of θ̇ over the θ box.
+    """
+    if prepared.truth is None:
+        return declared
+    from .lmi.rate_map import rates_through
+
+    truth = prepared.truth
+    plant = truth.model
+    by_name = {f.name: f.expression for f in truth.covering.fictitious}
+    symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
+    expressions = [by_name.get(c, symbols.get(c)) for c in truth.covering.coordinates]
+    if any(e is None for e in expressions):  # cannot happen; assume nothing if it does
+        from .lmi.pdlf import RateBox
+
+        return RateBox.arbitrary(truth.covering.coordinates)
+    order = [symbols[name] for name in declared.names]
+    return rates_through(
+        truth.covering.coordinates,
+        expressions,
+        order,
+        plant.polytope.lower,
+        plant.polytope.upper,
+        declared,
+    )
+
+
 def _rate_check(
     prepared: Prepared, gains: VertexGains, options: CheckOptions, rate_options: RateOptions
 ) -> RateCheck:
@@ -429,11 +460,8 @@ def _rate_check(
     from .lmi.rate_tests import run_rate_check
 
     model = prepared.model
-    scheduled = None
-    if prepared.truth is not None:
-        scheduled = tuple(prepared.truth.covering.coordinates)
-    g = grid_data(model, gains.K, options.grid) if options.grid and scheduled is None else None
-    return run_rate_check(
+    g = grid_data(model, gains.K, options.grid) if options.grid else None
+    check = run_rate_check(
         model,
         gains.K,
         rate_options,
@@ -441,8 +469,17 @@ def _rate_check(
         solver=options.solver,
         grid=(g.theta, (g.A, g.Bw, g.C, g.Dw)) if g is not None else None,
         grid_per_axis=options.grid or 11,
-        scheduled_on=scheduled,
     )
+    if prepared.truth is None:
+        return check
+    coords = ", ".join(prepared.truth.covering.coordinates)
+    note = (
+        f"the controller and P are scheduled on ({coords}); their rates are bounded from the "
+        "declared rates of θ by the chain rule over the θ box (eq. R1 of "
+        "lpvtool.lmi.rate_map), a box that contains every rate θ(t) can produce; the grid "
+        "checks the certificate on the box of the scheduling coordinates"
+    )
+    return replace(check, note=note)
 
 
 def _augmented_check(

@@ -596,11 +596,51 @@ def test_P_depends_only_on_the_rate_bounded_parameters(buck):
     assert res.rates.bounds[1] is None
 
 
-def test_rate_tests_are_not_run_on_a_covering():
+def test_rate_tests_run_on_a_covering_with_the_rates_of_its_coordinates():
+    """--cover: P and K are functions of ξ = f(θ); ξ̇ is bounded by the chain rule (R1)."""
     from lpvtool.pipeline import check_spec, prepare
 
     prepared = prepare(load_spec(BUCK_RATES), BUCK_RATES, cover=True)
     assert prepared.truth is not None
+    coords = list(prepared.truth.covering.coordinates)
     run = check_spec(prepared, grid=0, refine=0)
     rb = run.report["rate_bounded"]
-    assert rb["tests"] == [] and "not run" in rb["note"]
+    assert rb["tests"] and "chain rule" in rb["note"]
+    assert list(rb["rates_assumed"]) == coords  # the rates of ξ, not of θ
+    for t in rb["tests"]:  # whatever they prove, none claims more than its verification
+        assert t["status"] != "certified" or t["verification"]["verified"]
+
+
+def test_rates_through_the_chain_rule_contain_every_rate():
+    """(R1): ξ = (E, 1/R) with |Ė| ≤ 3, |Ṙ| ≤ 2 on R ∈ [0.1, 3]: |d(1/R)/dt| ≤ 2/0.1² = 200."""
+    import sympy
+
+    from lpvtool.lmi.rate_map import rates_through
+
+    E, R = sympy.symbols("E R", real=True)
+    box = rates_through(
+        ("E", "rho"),
+        (E, 1 / R),
+        (E, R),
+        (0.0, 0.1),
+        (40.0, 3.0),
+        RateBox(("E", "R"), ((-3.0, 3.0), (-2.0, 2.0))),
+    )
+    assert box.names == ("E", "rho")
+    (elo, ehi), (rlo, rhi) = box.bounds  # type: ignore[misc]
+    assert elo <= -3.0 and ehi >= 3.0 and abs(elo + 3.0) < 1e-12
+    assert rlo <= -200.0 and rhi >= 200.0 and abs(rhi - 200.0) < 1e-9
+    rng = np.random.default_rng(0)
+    for _ in range(200):  # every rate an admissible trajectory has lies in the box
+        r, r_dot = rng.uniform(0.1, 3.0), rng.uniform(-2.0, 2.0)
+        assert rlo <= -r_dot / r**2 <= rhi
+    # a coordinate that depends on an arbitrarily fast parameter is arbitrarily fast
+    free = rates_through(
+        ("rho",),
+        (1 / R,),
+        (E, R),
+        (0.0, 0.1),
+        (40.0, 3.0),
+        RateBox(("E", "R"), ((-3.0, 3.0), None)),
+    )
+    assert free.bounds == (None,)
