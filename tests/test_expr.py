@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 import sympy
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from lpvtool.spec.expr import (
@@ -246,10 +246,13 @@ def test_arithmetic_is_exact(case: tuple[str, Fraction]) -> None:
 
 @settings(max_examples=200, deadline=None)
 @given(st.floats(allow_nan=False, allow_infinity=False))
+@example(1.242188806476807e-308)  # a subnormal that CI's random draw found
 def test_float_text_reads_back_exactly(value: float) -> None:
     result = parse_expression(repr(value), {})
     assert result == sympy.Rational(repr(value))
-    assert float(result) == value
+    # Fraction → float rounds correctly; sympy's float() of a Rational can be one ulp off
+    # for subnormals (1.242188806476807e-308), which is sympy's conversion, not the parse.
+    assert float(Fraction(int(result.p), int(result.q))) == value
 
 
 @settings(max_examples=300, deadline=None)
