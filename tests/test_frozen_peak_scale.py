@@ -2,33 +2,21 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi.frozen_peak import frozen_peak
 from lpvtool.model import build_model
 from lpvtool.polytope import GRID_POINT_CAP, box_points
-from lpvtool.spec import parse_spec
+from lpvtool.spec import load_spec
 
-NAMES = [f"p{k}" for k in range(10)]
-PARAMS = "\n".join(f"  {n}: [0, 1]" for n in NAMES)
-TEN = f"""
-name: ten
-parameters:
-{PARAMS}
-states: [x1, x2]
-inputs: [u]
-model:
-  A: [[0, 1], ["-1 - {" - ".join(NAMES)}/10", "-1"]]
-  B: [[0], [1]]
-  Bw: [[0], [1]]
-  C: [[1, 0]]
-design: {{method: lqr}}
-"""
+TEN = Path(__file__).parent / "data" / "scale" / "ten_parameters.yaml"
 
 
 def _ten():
-    spec = parse_spec(TEN)
+    spec = load_spec(TEN)
     model = build_model(spec)
     return model, design_at_vertices(model, spec.design).K
 

@@ -12,7 +12,7 @@ from lpvtool.lmi import SolverOptions, solve_lmi, terms_for
 from lpvtool.lmi.data import closed_loop_enclosures
 from lpvtool.model import build_model
 from lpvtool.polytope import alpha_from_theta
-from lpvtool.spec import parse_spec
+from lpvtool.spec import load_spec, parse_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -44,20 +44,8 @@ def test_ten_parameters_with_constant_b_fit_the_default_limits():
     """q = 10, B constant: 1,024 vertex LMIs and a sampled grid, within the defaults."""
     from lpvtool.budget import WorkLimits, check_work, estimate_work
 
-    names = [f"p{k}" for k in range(10)]
-    params = "\n".join(f"  {n}: [0, 1]" for n in names)
-    text = f"""
-name: ten
-parameters:
-{params}
-states: [x1, x2]
-inputs: [u]
-model:
-  A: [[0, 1], ["-1 - {" - ".join(names)}/10", "-1"]]
-  B: [[0], [1]]
-design: {{method: lqr}}
-"""
-    model = build_model(parse_spec(text))
+    ten = Path(__file__).parent / "data" / "scale" / "ten_parameters.yaml"
+    model = build_model(load_spec(ten))
     estimate = estimate_work(model, grid=11)
     assert estimate.n_lmis == 1024 and estimate.conditions.startswith("vertex")
     assert estimate.grid_points == 4096 + 1024 + 10 * 512
