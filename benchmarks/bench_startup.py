@@ -4,7 +4,10 @@
   of the wrong shape, a YAML error), against the bare interpreter (``python -c pass``);
 - ``check specs/buck.yaml --json`` of this tree against commit 7827881 (the state the
   speed issue was measured on), checked out with ``git worktree add`` into a
-  temporary directory and run with the same interpreter and packages.
+  temporary directory and run with the same interpreter and packages;
+- the floor under any ``check``: a child that only imports the packages ``check``
+  cannot run without (:data:`CHECK_IMPORTS`), and the same without sympy, as ratios of
+  the baseline measured in the same run.
 
 CPU time (user + system) of each child, median of ``repeat`` runs.  Prints ratios
 only; asserts nothing.
@@ -66,6 +69,28 @@ def child_cpu(args: list[str], *, cwd: Path = ROOT, repeat: int = 3) -> float:
     return statistics.median(runs)
 
 
+#: What `check` cannot run without: the symbolic model (sympy, with mpmath), numpy with
+#: scipy.linalg (LQR, balancing, eigenvalues) and scipy.sparse (Clarabel's data),
+#: Clarabel, PyYAML, and typer, whose argument coercion imports pydantic, with rich.
+CHECK_IMPORTS = (
+    "numpy",
+    "scipy.linalg",
+    "scipy.sparse",
+    "sympy",
+    "clarabel",
+    "yaml",
+    "typer",
+    "typer._adapters",
+    "rich.console",
+)
+
+
+def import_cmd(modules: tuple[str, ...]) -> list[str]:
+    """A child that imports ``modules`` with OpenBLAS on one thread, as `lpvtool` sets it."""
+    code = "import os\nos.environ['OPENBLAS_NUM_THREADS'] = '1'\nimport " + ", ".join(modules)
+    return [sys.executable, "-c", code]
+
+
 def lpvtool_cmd(*args: str, tree: str = "") -> list[str]:
     return [sys.executable, "-c", _RUN, tree, *args]
 
@@ -97,8 +122,12 @@ def startup(repeat: int = 5) -> dict[str, float]:
     return out
 
 
-def buck_against_baseline(repeat: int = 3) -> tuple[float, float] | None:
-    """(this tree, commit 7827881) CPU seconds of `check specs/buck.yaml --json`."""
+def buck_against_baseline(repeat: int = 3) -> dict[str, float] | None:
+    """CPU seconds of `check specs/buck.yaml --json` here and at commit 7827881, and floors.
+
+    Keys: ``"here"``, ``"baseline"``, ``"imports"`` (a child importing
+    :data:`CHECK_IMPORTS` only) and ``"imports without sympy"``.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         old = Path(tmp) / "baseline"
         made = subprocess.run(
@@ -110,13 +139,20 @@ def buck_against_baseline(repeat: int = 3) -> tuple[float, float] | None:
             return None
         try:
             args = ("check", "specs/buck.yaml", "--json")
-            ours = child_cpu(lpvtool_cmd(*args), repeat=repeat)
-            theirs = child_cpu(lpvtool_cmd(*args, tree=str(old)), cwd=old, repeat=repeat)
+            no_sympy = tuple(m for m in CHECK_IMPORTS if m != "sympy")
+            out = {
+                "here": child_cpu(lpvtool_cmd(*args), repeat=repeat),
+                "baseline": child_cpu(
+                    lpvtool_cmd(*args, tree=str(old)), cwd=old, repeat=repeat
+                ),
+                "imports": child_cpu(import_cmd(CHECK_IMPORTS), repeat=repeat),
+                "imports without sympy": child_cpu(import_cmd(no_sympy), repeat=repeat),
+            }
         finally:
             subprocess.run(
                 ["git", "worktree", "remove", "--force", str(old)], cwd=ROOT, capture_output=True
             )
-    return ours, theirs
+    return out
 
 
 def main(repeat: int = 3) -> None:
@@ -129,11 +165,11 @@ def main(repeat: int = 3) -> None:
     if buck is None:
         print(f"check buck: skipped (no git checkout of {BASELINE} here)")
         return
-    ours, theirs = buck
-    print(
-        f"check specs/buck.yaml: {ours:.2f} s CPU here, {theirs:.2f} s at {BASELINE}: "
-        f"{ours / theirs:.2f}x"
-    )
+    theirs = buck["baseline"]
+    print(f"check specs/buck.yaml, CPU, as a ratio of {BASELINE} ({theirs:.2f} s) in this run:")
+    for label in ("here", "imports", "imports without sympy"):
+        what = "lpvtool check" if label == "here" else f"only the {label}"
+        print(f"  {what:34} {buck[label]:6.2f} s  {buck[label] / theirs:5.2f}x")
 
 
 if __name__ == "__main__":
