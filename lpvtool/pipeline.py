@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import sympy
 
 from .budget import (
+    WorkEstimate,
     WorkLimits,
     check_pdlf_work,
     check_vertices,
@@ -272,6 +273,37 @@ class CheckRun:
     rate_check: RateCheck | None = None
 
 
+def _conditions(
+    prepared: Prepared, conditions: ConditionRequest | None, elevate: int | None
+) -> tuple[ConditionRequest, tuple[int, ...]]:
+    """The conditions request and the Bernstein elevation: the overrides, else the spec's."""
+    from .lmi.conditions import elevation_for
+
+    analysis = prepared.spec.analysis
+    request = conditions if conditions is not None else analysis.conditions
+    chosen = elevate if elevate is not None else analysis.elevate
+    return request, elevation_for(chosen, prepared.model.parameter_names)
+
+
+def work_estimate(
+    prepared: Prepared,
+    *,
+    grid: int = 11,
+    conditions: ConditionRequest | None = None,
+    elevate: int | None = None,
+) -> WorkEstimate:
+    """The LMIs per test and the grid points of :func:`check_spec` with the same options.
+
+    ``check_spec`` refuses above its limits on this estimate; the CLI shows it before
+    a large run. Cheap: the model's classification is already cached.
+    """
+    request, elevation = _conditions(prepared, conditions, elevate)
+    truth_model = prepared.truth.model if prepared.truth is not None else None
+    return estimate_work(
+        prepared.model, grid=grid, truth=truth_model, conditions=request, elevation=elevation
+    )
+
+
 def check_spec(
     prepared: Prepared,
     *,
@@ -303,7 +335,6 @@ def check_spec(
     never prints).
     """
     from .analysis import CheckOptions, run_check
-    from .lmi.conditions import elevation_for
     from .lmi.solve import SolverOptions
     from .report import check_report, rate_check_report
 
@@ -311,15 +342,9 @@ def check_spec(
         notify(progress, "stage", stage)
 
     spec = prepared.spec
-    request = conditions if conditions is not None else spec.analysis.conditions
-    elevation = elevation_for(
-        elevate if elevate is not None else spec.analysis.elevate, prepared.model.parameter_names
-    )
-    truth_model = prepared.truth.model if prepared.truth is not None else None
-    estimate = estimate_work(
-        prepared.model, grid=grid, truth=truth_model, conditions=request, elevation=elevation
-    )
+    request, elevation = _conditions(prepared, conditions, elevate)
     limits = limits if limits is not None else WorkLimits()
+    estimate = work_estimate(prepared, grid=grid, conditions=conditions, elevate=elevate)
     check_work(estimate, limits)
     rate_options = _rate_options(prepared, lyapunov, rates, refine, limits)
     say(f"designing the vertex gains ({prepared.model.polytope.n_vertices} vertices)")

@@ -540,6 +540,30 @@ def test_check_reports_its_stages_to_a_progress_callback() -> None:
 
 
 @pytest.mark.parametrize(
+    ("options", "counted"),
+    [
+        ({}, "up to 8 LMIs per test (Bernstein"),  # the spec's elevation 5: 3 + 5
+        ({"elevate": 1}, "up to 4 LMIs per test (Bernstein"),
+        ({"conditions": "pairwise"}, "up to 3 LMIs per test (pairwise"),
+    ],
+    ids=["spec", "elevate-1", "pairwise"],
+)
+def test_the_cost_line_counts_the_conditions_the_run_will_use(
+    options: dict[str, Any], counted: str
+) -> None:
+    """B varies (Bernstein by default): the line follows the spec and the overrides."""
+    from lpvtool.cli.progress import work_line
+    from lpvtool.pipeline import prepare, work_estimate
+    from lpvtool.spec import load_spec
+
+    path = ROOT / "tests" / "data" / "bernstein" / "issue13.yaml"
+    prepared = prepare(load_spec(path), str(path))
+    line, _ = work_line(prepared, grid=0, **options)
+    assert counted in line
+    assert work_estimate(prepared, grid=0, **options).n_lmis == int(counted.split()[2])
+
+
+@pytest.mark.parametrize(
     "argv",
     [["--help"], ["check", "--help"], ["check", "{bad}"]],
     ids=["help", "check-help", "spec-error"],

@@ -165,7 +165,10 @@ def check(
 
         scalings = rate_scalings(rates)
         _check_plot(plot, scalings)
-        announce_work(loaded, grid=grid_, verbose=verbose, quiet=quiet)
+        request = conditions_request(conditions)
+        announce_work(
+            loaded, grid=grid_, conditions=request, elevate=elevate, verbose=verbose, quiet=quiet
+        )
         with stage_progress(quiet=quiet) as progress:
             run = check_spec(
                 loaded,
@@ -173,7 +176,7 @@ def check(
                 solver=solver_,
                 grid=grid_,
                 scale=not no_scale,
-                conditions=conditions_request(conditions),
+                conditions=request,
                 elevate=elevate,
                 lyapunov=lyapunov_form(lyapunov),  # type: ignore[arg-type]
                 rates=scalings,

@@ -11,12 +11,15 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.text import Text
 
 from ..progress import ProgressEvent, ProgressHook
 from .base import err
+
+if TYPE_CHECKING:
+    from ..spec.types import ConditionRequest
 
 __all__ = ["LARGE_GRID", "LARGE_LMIS", "announce_work", "stage_progress", "work_line"]
 
@@ -25,7 +28,13 @@ LARGE_LMIS = 100
 LARGE_GRID = 2_000
 
 
-def work_line(prepared: Any, *, grid: int) -> tuple[str, bool]:
+def work_line(
+    prepared: Any,
+    *,
+    grid: int,
+    conditions: ConditionRequest | None = None,
+    elevate: int | None = None,
+) -> tuple[str, bool]:
     """What ``check`` will do, in one line, and whether that is large.
 
     Parameters
@@ -34,17 +43,19 @@ def work_line(prepared: Any, *, grid: int) -> tuple[str, bool]:
         A :class:`lpvtool.pipeline.Prepared`.
     grid
         Points per axis of the validation grid.
+    conditions, elevate
+        The overrides given to ``check`` (default: the spec's), so that the line counts
+        the LMIs of the conditions the run will use (:func:`lpvtool.pipeline.work_estimate`).
 
     Returns
     -------
     tuple
         The line, and True when it exceeds :data:`LARGE_LMIS` or :data:`LARGE_GRID`.
     """
-    from ..budget import estimate_work
+    from ..pipeline import work_estimate
 
     model = prepared.model
-    truth = prepared.truth.model if prepared.truth is not None else None
-    est = estimate_work(model, grid=grid, truth=truth)
+    est = work_estimate(prepared, grid=grid, conditions=conditions, elevate=elevate)
     n = len(model.states)
     size = n + len(model.disturbances) + len(model.outputs)
     grid_part = (
@@ -60,11 +71,19 @@ def work_line(prepared: Any, *, grid: int) -> tuple[str, bool]:
     return line, est.n_lmis > LARGE_LMIS or est.grid_points > LARGE_GRID
 
 
-def announce_work(prepared: Any, *, grid: int, verbose: bool, quiet: bool) -> None:
+def announce_work(
+    prepared: Any,
+    *,
+    grid: int,
+    conditions: ConditionRequest | None = None,
+    elevate: int | None = None,
+    verbose: bool,
+    quiet: bool,
+) -> None:
     """Say on stderr what a large ``check`` will cost (every one with ``-v``), before it runs."""
     if quiet:
         return
-    line, large = work_line(prepared, grid=grid)
+    line, large = work_line(prepared, grid=grid, conditions=conditions, elevate=elevate)
     if large or verbose:
         err.print(Text(line, style="dim" if not large else "yellow"))
 
