@@ -5,8 +5,9 @@
 - (b) External packages stay in their rooms: yaml only under ``spec/``, rich only in
   ``render/`` and ``cli/``, typer only in ``cli/``, matplotlib only in ``render/``;
   no ``importlib`` lookups stand in for imports.
-- (c) The core never prints or exits: no ``print(``, ``sys.exit``, ``exit(``,
-  ``raise SystemExit`` or ``typer.Exit`` outside ``cli/``.
+- (c) The core never prints, exits or reads the environment: no ``print(``,
+  ``sys.exit``, ``exit(``, ``raise SystemExit``, ``typer.Exit``, ``os.environ`` or
+  ``os.getenv`` outside ``cli/``.
 - (d) The size ratchet: no module over 900 lines, no function over 120, except the
   offenders listed in :data:`SIZE_RATCHET`, which may only shrink.
 
@@ -173,7 +174,13 @@ def exit_violations() -> set[tuple[str, str, str]]:
                     what = f"{node.func.id}("
             elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
                 pair = (node.value.id, node.attr)
-                if pair in {("sys", "exit"), ("typer", "Exit"), ("os", "_exit")}:
+                if pair in {
+                    ("sys", "exit"),
+                    ("typer", "Exit"),
+                    ("os", "_exit"),
+                    ("os", "environ"),
+                    ("os", "getenv"),
+                }:
                     what = f"{node.value.id}.{node.attr}"
             elif isinstance(node, ast.Raise) and node.exc is not None:
                 exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc

@@ -615,8 +615,12 @@ def test_cache_hits_and_misses(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
     assert run("--gamma", "1.0")["certified.yaml"]["cached"]
 
 
+#: A signing secret for caches built in these tests (the CLI reads the real one).
+TEST_SECRET = b"a secret for the tests of lpvtool's batch cache"
+
+
 def test_cache_key_covers_version_and_options(tmp_path: Path) -> None:
-    cache = SpecCache(tmp_path)
+    cache = SpecCache(tmp_path, secret=TEST_SECRET)
     (job,) = read_jobs([str(BATCH / "certified.yaml")])
     base = cache.key(job, BatchOptions())
     assert cache.key(job, BatchOptions(timeout=5)) == base  # timeout does not change results
@@ -642,7 +646,7 @@ def test_cache_key_covers_version_and_options(tmp_path: Path) -> None:
 
 def test_a_tampered_cache_entry_is_recomputed_never_trusted(tmp_path: Path) -> None:
     """Issue 13.12: editing `outcome` in an entry must not make a failure certified."""
-    cache = SpecCache(tmp_path / "cache")
+    cache = SpecCache(tmp_path / "cache", secret=TEST_SECRET)
     (job,) = read_jobs([str(BATCH / "not_certified.yaml")])
     first = run_batch([job], BatchOptions(grid=0), workers=1, cache=cache).results[0]
     assert first.outcome == "conditions_infeasible"
@@ -846,7 +850,7 @@ def test_the_cache_secret_lives_outside_the_cache(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Issue 13.12: the signing key is created once, private, in the config folder."""
-    from lpvtool.batch.cache import CACHE_KEY_ENV, cache_secret
+    from lpvtool.cli.cache_key import CACHE_KEY_ENV, cache_secret
 
     monkeypatch.delenv(CACHE_KEY_ENV, raising=False)
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
@@ -864,3 +868,5 @@ def test_the_cache_secret_lives_outside_the_cache(
     monkeypatch.setenv("XDG_CONFIG_HOME", str(blocker))
     with pytest.raises(OSError, match=CACHE_KEY_ENV):
         cache_secret()
+    with pytest.raises(ValueError, match="secret"):
+        SpecCache(tmp_path, secret=b"")  # the batch layer never falls back to reading one

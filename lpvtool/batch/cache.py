@@ -8,10 +8,11 @@ does not match is a miss, and the spec runs again.
 
 A content hash only catches accidents: whoever edits an entry can recompute it. So
 every entry is also signed, with HMAC-SHA256 under a secret that does not live in the
-cache folder (:func:`cache_secret`): ``LPVTOOL_CACHE_KEY`` when set (a CI secret, so
-that a cache restored on another machine stays usable), else a random key created
-once, with mode 0600, in ``$XDG_CONFIG_HOME/lpvtool/cache.key``. An entry written
-or edited by anyone who cannot read that secret is a miss. A cache entry can only
+cache folder. The caller gives it: the CLI reads ``LPVTOOL_CACHE_KEY`` when set (a CI
+secret, so that a cache restored on another machine stays usable), else a random key
+created once, with mode 0600, in ``$XDG_CONFIG_HOME/lpvtool/cache.key``
+(:func:`lpvtool.cli.cache_key.cache_secret`; this layer never reads the environment).
+An entry written or edited by anyone who cannot read that secret is a miss. A cache entry can only
 ever save work; it never turns a failure into a certificate (see
 :meth:`SpecCache.lookup`).
 """
@@ -21,7 +22,6 @@ from __future__ import annotations
 import functools
 import hmac
 import json
-import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -29,15 +29,12 @@ from typing import Any
 from .. import __version__
 from .types import BatchOptions, SpecJob, SpecResult
 
-__all__ = ["CACHE_KEY_ENV", "CACHE_VERSION", "SpecCache", "cache_secret"]
+__all__ = ["CACHE_VERSION", "SpecCache"]
 
 #: Bumped whenever the layout of a cache entry changes; older entries are misses.
 #: 3: entries are signed (HMAC-SHA256), and the outcome ``not_certified`` became
 #: ``conditions_infeasible``.
 CACHE_VERSION = 3
-
-#: The environment variable that gives the signing secret (for CI: a secret variable).
-CACHE_KEY_ENV = "LPVTOOL_CACHE_KEY"
 
 _HIT_NOTE = "cached: unchanged since an earlier run (same content, lpvtool version and options)"
 
@@ -64,47 +61,6 @@ def code_digest() -> str:
         digest.update(path.relative_to(package).as_posix().encode("utf-8") + b"\0")
         digest.update(path.read_bytes())
     return digest.hexdigest()
-
-
-def cache_secret() -> bytes:
-    """The secret that signs cache entries; it never lives in the cache folder.
-
-    ``$LPVTOOL_CACHE_KEY`` when set and non-empty; else the contents of
-    ``$XDG_CONFIG_HOME/lpvtool/cache.key`` (``~/.config`` by default), created
-    with 32 random bytes and mode 0600 on first use.
-
-    Returns
-    -------
-    bytes
-        The HMAC key.
-    """
-    from_env = os.environ.get(CACHE_KEY_ENV, "")
-    if from_env:
-        return from_env.encode("utf-8")
-    config = Path(os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config")
-    path = config / "lpvtool" / "cache.key"
-    try:
-        secret = path.read_bytes()
-        if len(secret) >= 16:
-            return secret
-    except (FileNotFoundError, NotADirectoryError):
-        pass
-    import secrets
-
-    fresh = secrets.token_hex(32).encode("ascii")
-    tmp = path.with_name(f".cache.key.{os.getpid()}")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-        with os.fdopen(fd, "wb") as f:
-            f.write(fresh)
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise OSError(
-            f"cannot create the cache signing key {path} ({exc.strerror or exc}); "
-            f"set {CACHE_KEY_ENV} to a secret instead"
-        ) from exc
-    return fresh
 
 
 def _trustworthy(result: SpecResult) -> bool:
@@ -137,12 +93,16 @@ class SpecCache:
     :data:`CACHE_VERSION` and :meth:`BatchOptions.result_fields`.
     Only complete results are stored: a verdict, or a ``bad_input`` error;
     timeouts, dead workers and internal errors are run again. Entries are written
-    atomically and signed with ``secret`` (:func:`cache_secret` by default); an
-    unreadable, altered, unsigned or inconsistent entry is a miss.
+    atomically and signed with the HMAC key ``secret``, which must not be readable from
+    the cache folder; an unreadable, altered, unsigned or inconsistent entry is a miss.
     """
 
     directory: Path
-    secret: bytes = field(default_factory=cache_secret, repr=False)
+    secret: bytes = field(repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.secret:
+            raise ValueError("the cache needs a non-empty signing secret")
 
     def _signature(self, key: dict[str, Any], body: dict[str, Any]) -> str:
         message = json.dumps(

@@ -263,6 +263,7 @@ def _run_with_progress(
     from ..batch.types import count_outcomes
     from ..errors import UsageError
     from ..render.batch import batch_counts_markup
+    from .cache_key import cache_secret
 
     specs = find_specs(paths, exclude=exclude)
     if not specs:
@@ -299,7 +300,7 @@ def _run_with_progress(
             options,
             workers=workers,
             dask=dask,
-            cache=SpecCache(cache) if cache is not None else None,
+            cache=SpecCache(cache, secret=cache_secret()) if cache is not None else None,
             on_result=on_result,
         )
 
