@@ -12,19 +12,27 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner, Result
+from cli_helpers import (
+    BASE,
+    assert_bad_input,
+    edit,
+    flat,
+    leftovers,
+    lpvtool_command,
+    run,
+    strict_json,
+    where,
+)
+from typer.testing import Result
 
 from lpvtool import __version__
-from lpvtool.cli import app
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "specs"
@@ -46,27 +54,8 @@ TEST_KEYS = {
     "hypotheses",
 }
 
-# A self-contained copy of specs/mass_spring.yaml for the bad-input tests, so that
-# line and column numbers do not move when the shipped spec is edited.
-BASE = """\
-name: ms
-constants: {m: 2, b: 0.5}
-parameters:
-  theta: [1, 3]
-states: [z, z_dot]
-inputs: [u]
-model:
-  A: [[0, 1], ["-theta/m", "-b/m"]]
-  B: [[0], ["1/m"]]
-design:
-  method: place
-  poles: [-1, -1]
-"""
 
-_ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
-
-
-# -- helpers -------------------------------------------------------------------
+# -- helpers (those tests/test_output.py needs too are in tests/cli_helpers.py) --------
 
 
 @pytest.fixture(autouse=True)
@@ -78,38 +67,6 @@ def _wide_console(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("COLUMNS", "1000")
 
 
-def run(*args: object) -> Result:
-    """Invoke the CLI in-process; every argument is turned into a string."""
-    return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def flat(text: str) -> str:
-    """Drop ANSI escapes and collapse whitespace (Rich may wrap long lines)."""
-    return " ".join(_ANSI.sub("", text).split())
-
-
-def _no_constant(name: str) -> Any:
-    raise AssertionError(f"non-standard JSON constant {name} in the report")
-
-
-def strict_json(text: str) -> Any:
-    """Parse JSON, refusing NaN, Infinity and -Infinity."""
-    return json.loads(text, parse_constant=_no_constant)
-
-
-def edit(old: str, new: str, text: str = BASE) -> str:
-    assert text.count(old) == 1, f"{old!r} must occur exactly once"
-    return text.replace(old, new)
-
-
-def where(text: str, needle: str, after: str = "") -> tuple[int, int]:
-    """1-based (line, column) of the first ``needle`` in ``text`` (after ``after``)."""
-    index = text.index(needle, text.index(after) + len(after) if after else 0)
-    line = text.count("\n", 0, index) + 1
-    column = index - (text.rfind("\n", 0, index) + 1) + 1
-    return line, column
-
-
 def test_where_helper() -> None:
     assert where(BASE, "theta: [1, 3]") == (4, 3)
     assert where(BASE, '"-theta/m"') == (8, 16)
@@ -117,31 +74,6 @@ def test_where_helper() -> None:
 
 def by_name(report: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return {t["name"]: t for t in report["tests"]}
-
-
-def leftovers(folder: Path, keep: set[str]) -> list[str]:
-    """Files in ``folder`` other than ``keep`` (e.g. temporary files of an atomic write)."""
-    return sorted(p.name for p in folder.iterdir() if p.name not in keep)
-
-
-def assert_bad_input(result: Result, *needles: str) -> str:
-    """Exit 2, nothing on stdout, one ``error:`` message on stderr containing every needle."""
-    message = flat(result.stderr)
-    assert result.exit_code == 2, (result.exit_code, result.output, result.exception)
-    assert isinstance(result.exception, SystemExit), repr(result.exception)
-    assert "Traceback" not in result.output
-    assert result.stdout == ""
-    assert message.startswith("error:"), message
-    count = message.count("error:")  # one error, or several listed then counted (like ruff)
-    assert count == 1 or f"error: {count - 1} errors" in message, message
-    for needle in needles:
-        assert needle in message, f"{needle!r} not in {message!r}"
-    return message
-
-
-def _lpvtool_command() -> list[str]:
-    script = Path(sys.executable).with_name("lpvtool")
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "lpvtool.cli"]
 
 
 def run_subprocess(
@@ -157,7 +89,7 @@ def run_subprocess(
     if columns is not None:
         env["COLUMNS"] = str(columns)
     return subprocess.run(
-        [*_lpvtool_command(), *(str(a) for a in args)],
+        [*lpvtool_command(), *(str(a) for a in args)],
         cwd=cwd,
         env=env,
         stdin=subprocess.DEVNULL,

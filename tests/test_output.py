@@ -16,7 +16,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -25,8 +24,18 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from cli_helpers import (
+    ANSI,
+    BASE,
+    assert_bad_input,
+    edit,
+    flat,
+    lpvtool_command,
+    run,
+    strict_json,
+)
 from rich.console import Console
-from typer.testing import CliRunner, Result
+from typer.testing import CliRunner
 
 from lpvtool.batch import BatchOptions, find_specs, read_jobs, run_batch
 from lpvtool.cli import app
@@ -260,67 +269,12 @@ def test_the_verdict_line_tells_gamma_from_gamma_min() -> None:
 
 BUCK = ROOT / "specs" / "buck.yaml"
 MASS_SPRING = ROOT / "specs" / "mass_spring.yaml"
-ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
-BASE = """\
-name: ms
-constants: {m: 2, b: 0.5}
-parameters:
-  theta: [1, 3]
-states: [z, z_dot]
-inputs: [u]
-model:
-  A: [[0, 1], ["-theta/m", "-b/m"]]
-  B: [[0], ["1/m"]]
-design:
-  method: place
-  poles: [-1, -1]
-"""
 
 
 @pytest.fixture(autouse=True)
 def wide_console(monkeypatch: pytest.MonkeyPatch) -> None:
     """Keep Rich from hard-wrapping messages, so substrings can be matched."""
     monkeypatch.setenv("COLUMNS", "1000")
-
-
-def run(*args: object) -> Result:
-    """Invoke the CLI in-process; every argument is turned into a string."""
-    return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def flat(text: str) -> str:
-    """Drop ANSI escapes and collapse whitespace (Rich may wrap long lines)."""
-    return " ".join(ANSI.sub("", text).split())
-
-
-def strict_json(text: str) -> Any:
-    return json.loads(text)
-
-
-def edit(old: str, new: str, text: str = BASE) -> str:
-    assert text.count(old) == 1, f"{old!r} must occur exactly once"
-    return text.replace(old, new)
-
-
-def leftovers(folder: Path, keep: set[str]) -> list[str]:
-    return sorted(p.name for p in folder.iterdir() if p.name not in keep)
-
-
-def assert_bad_input(result: Result, *needles: str) -> str:
-    """Exit 2, nothing on stdout, one ``error:`` message on stderr containing every needle."""
-    message = flat(result.stderr)
-    assert result.exit_code == 2, (result.exit_code, result.output, result.exception)
-    assert "Traceback" not in result.output
-    assert result.stdout == ""
-    assert message.startswith("error:"), message
-    for needle in needles:
-        assert needle in message, f"{needle!r} not in {message!r}"
-    return message
-
-
-def lpvtool_command() -> list[str]:
-    script = Path(sys.executable).with_name("lpvtool")
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "lpvtool.cli"]
 
 
 COMMANDS = ("vertices", "design", "check", "cover", "schema", "batch", "simulate")
