@@ -4,6 +4,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from plants import (
+    ALL_PAIRS,
+    DIFFERENT,
+    NON_AFFINE_TRAP,
+    PAIRWISE,
+    RATIONAL_SAME_K,
+    VERTEX,
+    conditions_plant,
+)
 
 from lpvtool.analysis import CheckOptions, closed_loop_data, run_check
 from lpvtool.design import design_at_vertices
@@ -118,33 +127,20 @@ def test_buck_needs_all_pairs_and_the_paper_vertex_test_is_labelled():
 
 # --- conditions ------------------------------------------------------------------------
 
-BASE = """
-name: c
-parameters: {{a: [0, 1], b: [1, 2]}}
-states: [x1, x2]
-inputs: [u]
-model:
-  A: {A}
-  B: {B}
-design: {{method: gains, gains: {gains}}}
-"""
-DIFFERENT = "[[[1, 1]], [[2, 1]], [[1, 2]], [[2, 2]]]"
-SAME = "[[[1, 1]], [[1, 1]], [[1, 1]], [[1, 1]]]"
-
 
 @pytest.mark.parametrize(
     ("A", "B", "gains", "expected"),
     [
-        ('[[0, 1], ["-a", "-b"]]', "[[0], [1]]", DIFFERENT, "vertex"),
-        ('[[0, 1], ["-a*b", -1]]', '[[0], ["b"]]', DIFFERENT, "pairwise"),
-        ('[[0, 1], ["-1/b", -1]]', '[[0], ["a/b"]]', DIFFERENT, "all_pairs"),
-        ('[[0, 1], ["-1/b", -1]]', '[[0], ["a/b"]]', SAME, "vertex"),
+        (*VERTEX, "vertex"),
+        (*PAIRWISE, "pairwise"),
+        (*ALL_PAIRS, "all_pairs"),
+        (*RATIONAL_SAME_K, "vertex"),
         ('[[0, 1], ["-a**2", -1]]', "[[0], [1]]", DIFFERENT, "not_applicable"),
         ('[[0, 1], ["-sin(a)", -1]]', "[[0], [1]]", DIFFERENT, "not_applicable"),
     ],
 )
 def test_choice_of_conditions(A, B, gains, expected):
-    _, model, g = _setup(BASE.format(A=A, B=B, gains=gains), text=True)
+    _, model, g = _setup(conditions_plant(A, B, gains), text=True)
     request = expected if expected in ("pairwise", "all_pairs") else "auto"  # auto: Bernstein
     choice = choose_conditions(
         model, g.K, matrices=("A", "B"), gain_matrices=("B",), request=request
@@ -157,7 +153,7 @@ def test_choice_of_conditions(A, B, gains, expected):
 
 
 def test_not_applicable_is_reported_with_its_reason():
-    text = BASE.format(A='[[0, 1], ["-a**2", -1]]', B="[[0], [1]]", gains=DIFFERENT)
+    text = conditions_plant('[[0, 1], ["-a**2", -1]]', "[[0], [1]]", DIFFERENT)
     _, model, g = _setup(text, text=True)
     t = _by_name(run_check(model, g, CheckOptions()))
     assert t["closed_loop_qs"].status == "not_applicable"
@@ -304,7 +300,7 @@ def test_readme_states_what_each_status_proves_as_the_code_says_it():
         "vertex_only",
     ):
         assert f"- `{status}`" in readme
-    _, model, gains = _setup(NON_AFFINE, text=True)
+    _, model, gains = _setup(NON_AFFINE_TRAP, text=True)
     refuted = _by_name(run_check(model, gains, CheckOptions()))["closed_loop_qs"].message
     assert refuted.startswith("refuted: the frozen closed loop A(θ) − B(θ)K(θ) at (")
     assert "it is unstable there, so no LPV certificate can exist" in readme
@@ -313,18 +309,8 @@ def test_readme_states_what_each_status_proves_as_the_code_says_it():
     )
 
 
-NON_AFFINE = """\
-name: trap
-parameters: {theta: [0, 1]}
-states: [x]
-inputs: [u]
-model: {A: [["-1 + 8*theta*(1 - theta)"]], B: [[0]]}
-design: {method: gains, gains: [[[0]], [[0]]]}
-"""
-
-
 def test_a_frozen_instability_proven_on_intervals_refutes():
-    _, model, gains = _setup(NON_AFFINE, text=True)
+    _, model, gains = _setup(NON_AFFINE_TRAP, text=True)
     res = run_check(model, gains, CheckOptions())
     assert res.verdict == "refuted"
     assert res.frozen_refutation is not None and res.frozen_refutation.proven
@@ -389,7 +375,7 @@ def test_gamma_below_the_frozen_norm_is_refuted():
 
 
 def test_marginal_wording_names_the_error_bound():
-    text = NON_AFFINE.replace('"-1 + 8*theta*(1 - theta)"', "0")
+    text = NON_AFFINE_TRAP.replace('"-1 + 8*theta*(1 - theta)"', "0")
     _, model, gains = _setup(text, text=True)
     res = run_check(model, gains, CheckOptions())
     qs = _by_name(res)["closed_loop_qs"]

@@ -19,6 +19,7 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mpmath.libmp import to_rational
+from plants import ALL_PAIRS, PAIRWISE, RATIONAL_SAME_K, VERTEX, conditions_plant
 
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for, verify_certificate
@@ -469,23 +470,6 @@ def test_peer_cvxpy_gives_the_same_bernstein_gamma_on_buck():
 
 # --- the choice of conditions ----------------------------------------------------------------
 
-BASE = """
-name: c
-parameters: {{a: [0, 1], b: [1, 2]}}
-states: [x1, x2]
-inputs: [u]
-model:
-  A: {A}
-  B: {B}
-design: {{method: gains, gains: {gains}}}
-"""
-DIFFERENT = "[[[1, 1]], [[2, 1]], [[1, 2]], [[2, 2]]]"
-SAME = "[[[1, 1]], [[1, 1]], [[1, 1]], [[1, 1]]]"
-VERTEX = ('[[0, 1], ["-a", "-b"]]', "[[0], [1]]", DIFFERENT)
-PAIRWISE = ('[[0, 1], ["-a*b", -1]]', '[[0], ["b"]]', DIFFERENT)
-ALL_PAIRS = ('[[0, 1], ["-1/b", -1]]', '[[0], ["a/b"]]', DIFFERENT)
-RATIONAL_SAME_K = ('[[0, 1], ["-1/b", -1]]', '[[0], ["a/b"]]', SAME)
-
 
 @pytest.mark.parametrize(
     ("plant", "request_", "kind", "n_lmis"),
@@ -508,7 +492,7 @@ def test_choice_of_conditions_with_requests(plant, request_, kind, n_lmis):
     from lpvtool.lmi import choose_conditions
 
     A, B, gains = plant
-    model, K = _setup(BASE.format(A=A, B=B, gains=gains))
+    model, K = _setup(conditions_plant(A, B, gains))
     choice = choose_conditions(
         model, K, matrices=("A", "B"), gain_matrices=("B",), request=request_
     )
@@ -632,7 +616,7 @@ def test_too_many_bernstein_lmis_are_refused_before_any_work():
     from lpvtool.lmi import choose_conditions
 
     A, B, gains = PAIRWISE
-    model, K = _setup(BASE.format(A=A, B=B, gains=gains))
+    model, K = _setup(conditions_plant(A, B, gains))
     with pytest.raises(UsageError, match="LMIs per test, more than the limit"):
         choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",), elevate=300)
 

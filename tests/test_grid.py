@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from plants import NON_AFFINE_TRAP
 
 from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.design import design_at_vertices
@@ -28,16 +29,6 @@ def test_grid_takes_in_vertices_edges_and_interior():
     for v in model.polytope.vertices:
         assert np.any(np.all(np.isclose(th, v), axis=1))
     assert np.any(np.all(np.isclose(th, [20.0, 1.55]), axis=1))  # the centre
-
-
-NON_AFFINE_TRAP = """
-name: trap
-parameters: {theta: [0, 1]}
-states: [x]
-inputs: [u]
-model: {A: [["-1 + 8*theta*(1 - theta)"]], B: [[0]]}
-design: {method: gains, gains: [[[0]], [[0]]]}
-"""
 
 
 def test_non_affine_trap_is_not_certified_and_says_why():

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import sympy
+from plants import exp1_plant
 
 from lpvtool.errors import ModelError
 from lpvtool.model import build_model, classify_entries, common_coordinates
@@ -177,42 +178,12 @@ COLLIDING = [
 ]
 
 
-def _role_spec(name: str, role: str) -> str:
-    if role == "parameter":
-        return f"""
-name: r
-parameters: {{{name}: [1, 2]}}
-states: [x1]
-inputs: [u]
-model: {{A: [["-exp(1)*{name}"]], B: [[1]]}}
-design: {{method: lqr}}
-"""
-    if role == "constant":
-        return f"""
-name: r
-constants: {{{name}: 3}}
-parameters: {{th: [1, 2]}}
-states: [x1]
-inputs: [u]
-model: {{A: [["-exp(1)*{name}*th"]], B: [[1]]}}
-design: {{method: lqr}}
-"""
-    return f"""
-name: r
-parameters: {{th: [1, 2]}}
-states: [{name}]
-inputs: [u]
-model: {{A: [["-exp(1)*th"]], B: [[1]]}}
-design: {{method: lqr}}
-"""
-
-
 @pytest.mark.parametrize("role", ["parameter", "constant", "state"])
 @pytest.mark.parametrize("name", COLLIDING)
 def test_reserved_names_as_parameter_constant_and_state(name, role):
     from lpvtool.errors import SpecError
 
-    text = _role_spec(name, role)
+    text = exp1_plant(name, role)
     if role == "state" and name == "x1":  # pragma: no cover - not in the list
         return
     try:

@@ -11,17 +11,12 @@ import math
 
 import numpy as np
 import pytest
+from plants import exp1_plant
 
 from lpvtool.pipeline import prepare, simulate_spec
 from lpvtool.spec import parse_spec
 
-SPEC = """
-name: r
-parameters: {{{name}: [1, 2]}}
-states: [x1]
-inputs: [u]
-model: {{A: [["-exp(1)*{name}"]], B: [[1]]}}
-design: {{method: lqr}}
+SIMULATION = """\
 simulations:
   decay:
     t_final: 0.5
@@ -33,7 +28,8 @@ simulations:
 
 @pytest.mark.parametrize("name", ["e", "E", "pi_", "inf", "nan", "exp1"])
 def test_simulation_uses_exp_1_not_a_parameter_named_like_it(name: str) -> None:
-    spec = parse_spec(SPEC.format(name=name), file="r.yaml")
+    text = exp1_plant(name, "parameter") + SIMULATION.format(name=name)
+    spec = parse_spec(text, file="r.yaml")
     (result,) = simulate_spec(prepare(spec, "r.yaml"))
     run = result.runs[0]
     # ẋ = a x − K(θ) x with a = −1.5·e and K(θ) = (K_1 + K_2)/2 at θ = 1.5, the
