@@ -14,6 +14,7 @@ import cvxopt
 import numpy as np
 import picos
 import pytest
+from conic_helpers import assert_same_conic_data, random_sizes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -88,14 +89,7 @@ def assert_same_data(kind: str, terms: list[list[LoopData]], **kw: Any) -> None:
     stack, count = summed(terms)
     bound = {"lyapunov": stack.A.shape[1], "lq": 1e6 * stack.A.shape[1]}.get(kind)
     mine = assemble(kind, stack, count, trace_bound=bound, **kw)  # type: ignore[arg-type]
-    scale = max(1.0, float(np.abs(ref["A"]).max()))
-    assert mine.A.shape == ref["A"].shape
-    np.testing.assert_allclose(mine.A.toarray(), ref["A"].toarray(), rtol=0, atol=1e-13 * scale)
-    np.testing.assert_allclose(
-        mine.b, ref["b"], rtol=0, atol=1e-13 * max(1.0, np.abs(ref["b"]).max())
-    )
-    np.testing.assert_array_equal(mine.q, ref["q"])
-    assert [str(c) for c in mine.clarabel_cones()] == [str(c) for c in ref["cones"]]
+    assert_same_conic_data(mine, ref)
 
 
 def random_terms(rng: np.random.Generator, n: int, nw: int, nz: int, widths: list[int]):
@@ -122,8 +116,7 @@ def random_terms(rng: np.random.Generator, n: int, nw: int, nz: int, widths: lis
 )
 def test_assembler_matches_picos_on_random_plants(seed, kind, kw):
     rng = np.random.default_rng(seed)
-    n, nw, nz = int(rng.integers(1, 5)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
-    widths = [int(w) for w in rng.integers(1, 3, size=int(rng.integers(1, 6)))]
+    n, nw, nz, widths = random_sizes(rng)
     terms = random_terms(rng, n, nw, nz, widths)
     if kw.get("Pi") == "pi":
         M = rng.normal(size=(n, n))
@@ -131,19 +124,30 @@ def test_assembler_matches_picos_on_random_plants(seed, kind, kw):
     assert_same_data(kind, terms, **kw)
 
 
-def spec_problems():
+def shipped_spec_loops():
+    """(path, model, K, qs, l2, Bernstein data) of every shipped spec with vertex gains.
+
+    qs and l2 are the conditions check chooses for closed_loop_qs (A, B) and l2_gain (all
+    six matrices); the Bernstein data are (data, enclosure) of the coefficients, per
+    coordinates. A synthesis spec's gains come from an SDP: tests/test_synth.py.
+    """
     for path in SPECS:
         spec = load_spec(path)
-        if spec.design.method == "synthesis":  # its gains come from an SDP: tests/test_synth.py
+        if spec.design.method == "synthesis":
             continue
         model = build_model(spec)
-        gains = design_at_vertices(model, spec.design)
-        data = closed_loop_data(model, gains.K)
-        qs = choose_conditions(model, gains.K, matrices=("A", "B"), gain_matrices=("B",))
+        K = design_at_vertices(model, spec.design).K
+        qs = choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",))
         l2 = choose_conditions(
-            model, gains.K, matrices=("A", "B", "C", "D", "Bw", "Dw"), gain_matrices=("B", "D")
+            model, K, matrices=("A", "B", "C", "D", "Bw", "Dw"), gain_matrices=("B", "D")
         )
-        bern = bernstein_data(model, gains.K, [qs, l2])  # the coefficients' own data
+        bern = bernstein_data(model, K, [qs, l2])  # the coefficients' own data
+        yield path, model, K, qs, l2, bern
+
+
+def spec_problems():
+    for path, model, K, qs, l2, bern in shipped_spec_loops():
+        data = closed_loop_data(model, K)
         for label, choice in (("qs", qs), ("l2", l2)):
             if not choice.terms:
                 continue
@@ -225,19 +229,9 @@ def test_svec_basis_is_orthonormal_and_maps_to_unit_vectors(n):
 def spec_lmi_cases():
     from lpvtool.lmi.data import closed_loop_enclosures
 
-    for path in SPECS:
-        spec = load_spec(path)
-        if spec.design.method == "synthesis":  # its gains come from an SDP: tests/test_synth.py
-            continue
-        model = build_model(spec)
-        gains = design_at_vertices(model, spec.design)
-        enclosure = closed_loop_enclosures(model, gains.K)
-        data = closed_loop_data(model, gains.K)
-        qs = choose_conditions(model, gains.K, matrices=("A", "B"), gain_matrices=("B",))
-        l2 = choose_conditions(
-            model, gains.K, matrices=("A", "B", "C", "D", "Bw", "Dw"), gain_matrices=("B", "D")
-        )
-        bern = bernstein_data(model, gains.K, [qs, l2])  # the coefficients' own data
+    for path, model, K, qs, l2, bern in shipped_spec_loops():
+        enclosure = closed_loop_enclosures(model, K)
+        data = closed_loop_data(model, K)
         n = len(model.states)
         for family, choice, kw in (
             ("lyapunov", qs, {}),

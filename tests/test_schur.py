@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conic_helpers import assert_same_conic_data, random_sizes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -55,28 +56,19 @@ def _picos_data(terms, data) -> dict[str, Any]:
 @pytest.mark.parametrize("seed", range(4))
 def test_schur_assembly_matches_the_picos_formulation(seed):
     rng = np.random.default_rng(seed)
-    n, nw, nz = int(rng.integers(1, 5)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
-    widths = [int(w) for w in rng.integers(1, 3, size=int(rng.integers(1, 6)))]
+    n, nw, nz, widths = random_sizes(rng)
     terms, data = _loops(rng, n, nw, nz, widths)
     ref = _picos_data(terms, data)
     stack, count = stack_terms(terms, data)
     mine = assemble("brl_schur", stack, count, minimise_gamma=True)
-    scale = max(1.0, float(np.abs(ref["A"]).max()))
-    assert mine.A.shape == ref["A"].shape
-    np.testing.assert_allclose(mine.A.toarray(), ref["A"].toarray(), rtol=0, atol=1e-13 * scale)
-    np.testing.assert_allclose(
-        mine.b, ref["b"], rtol=0, atol=1e-13 * max(1.0, np.abs(ref["b"]).max())
-    )
-    np.testing.assert_array_equal(mine.q, ref["q"])
-    assert [str(c) for c in mine.clarabel_cones()] == [str(c) for c in ref["cones"]]
+    assert_same_conic_data(mine, ref)
 
 
 @pytest.mark.parametrize("seed", range(6))
 @pytest.mark.parametrize("formulation", ["direct", "picos"])
 def test_schur_and_symmetric_forms_give_the_same_certified_gamma_min(seed, formulation):
     rng = np.random.default_rng(100 + seed)
-    n, nw, nz = int(rng.integers(1, 5)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
-    widths = [int(w) for w in rng.integers(1, 3, size=int(rng.integers(1, 6)))]
+    n, nw, nz, widths = random_sizes(rng)
     terms, data = _loops(rng, n, nw, nz, widths)
     schur = solve_lmi(
         "brl", terms, data, minimise_gamma=True, options=SolverOptions(formulation=formulation)
