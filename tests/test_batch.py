@@ -26,6 +26,7 @@ import textwrap
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -200,11 +201,15 @@ def case_kinds(suite: ET.Element) -> dict[str, str | None]:
     }
 
 
+def folder_jobs() -> tuple[SpecJob, ...]:
+    """The jobs of the folder's specs that ``EXCLUDES`` keeps (``RUN_SPECS``)."""
+    return read_jobs(find_specs([BATCH], exclude=["drafts/*", "*_wip.yaml"]))
+
+
 @pytest.fixture(scope="module")
 def j1() -> BatchResult:
     """The folder run with one worker (no hooks): the reference for the other backends."""
-    jobs = read_jobs(find_specs([BATCH], exclude=["drafts/*", "*_wip.yaml"]))
-    return run_batch(jobs, BatchOptions(), workers=1)
+    return run_batch(folder_jobs(), BatchOptions(), workers=1)
 
 
 # -- finding specs ---------------------------------------------------------------
@@ -383,8 +388,7 @@ def test_usage_errors(folder: Path) -> None:
 
 
 def test_j1_and_j2_agree(j1: BatchResult) -> None:
-    jobs = read_jobs(find_specs([BATCH], exclude=["drafts/*", "*_wip.yaml"]))
-    j2 = run_batch(jobs, BatchOptions(), workers=2)
+    j2 = run_batch(folder_jobs(), BatchOptions(), workers=2)
     assert j1.workers == 1 and j2.workers == 2
     assert [r.spec for r in j2.results] == [r.spec for r in j1.results]
     assert without_times(batch_summary(j2, BatchOptions())) == without_times(
@@ -400,8 +404,9 @@ def test_j1_and_j2_agree(j1: BatchResult) -> None:
     ]
 
 
-@pytest.fixture(scope="module")
-def dask_cluster() -> Iterator[Any]:
+@contextmanager
+def local_dask_cluster() -> Iterator[Any]:
+    """Two single-threaded worker processes on this machine (skips without distributed)."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
         n_workers=2,
@@ -413,9 +418,14 @@ def dask_cluster() -> Iterator[Any]:
         yield cluster
 
 
+@pytest.fixture(scope="module")
+def dask_cluster() -> Iterator[Any]:
+    with local_dask_cluster() as cluster:
+        yield cluster
+
+
 def test_dask_agrees_with_local_pool(j1: BatchResult, dask_cluster: Any) -> None:
-    jobs = read_jobs(find_specs([BATCH], exclude=["drafts/*", "*_wip.yaml"]))
-    on_dask = run_batch(jobs, BatchOptions(), dask=dask_cluster.scheduler_address)
+    on_dask = run_batch(folder_jobs(), BatchOptions(), dask=dask_cluster.scheduler_address)
     assert on_dask.backend == "dask" and on_dask.workers == 2
     assert without_times(batch_summary(on_dask, BatchOptions())) == without_times(
         batch_summary(j1, BatchOptions())
@@ -434,14 +444,7 @@ def dask_cluster_to_spoil() -> Iterator[Any]:
     The workers run one fast job first, so that a timeout never has to cover their
     first imports.
     """
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-    ) as cluster:
+    with local_dask_cluster() as cluster:
         jobs = read_jobs([str(BATCH / "certified.yaml"), str(BATCH / "not_certified.yaml")])
         run_batch(jobs, BatchOptions(), dask=cluster.scheduler_address, job=fast_job)
         yield cluster
