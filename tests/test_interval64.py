@@ -113,10 +113,10 @@ def test_gamma_bound_is_an_upper_bound():
         assert Fraction(gamma_bound(k)) >= k * u / (1 - k * u)
 
 
-def exactly_positive_definite(M: np.ndarray) -> bool:
-    """LDLᵀ in rational arithmetic: every pivot > 0."""
-    n = M.shape[0]
-    A = [[Fraction(M[i, j]) for j in range(n)] for i in range(n)]
+def exactly_positive_definite_fractions(A: list[list[Fraction]]) -> bool:
+    """LDLᵀ in rational arithmetic: every pivot > 0 (``A`` is left as it is)."""
+    n = len(A)
+    A = [row[:] for row in A]
     for j in range(n):
         if A[j][j] <= 0:
             return False
@@ -125,6 +125,14 @@ def exactly_positive_definite(M: np.ndarray) -> bool:
             for c in range(j, n):
                 A[i][c] -= f * A[j][c]
     return True
+
+
+def exactly_positive_definite(M: np.ndarray) -> bool:
+    """The float matrix ``M``, read exactly, is positive definite."""
+    n = M.shape[0]
+    return exactly_positive_definite_fractions(
+        [[Fraction(M[i, j]) for j in range(n)] for i in range(n)]
+    )
 
 
 @st.composite
@@ -142,19 +150,6 @@ def test_proven_positive_definite_is_exactly_positive_definite(M):
     test = certify_positive_definite(Interval.point(M[None]))
     if test.proven[0]:
         assert exactly_positive_definite(M)
-
-
-def exactly_positive_definite_fractions(A: list[list[Fraction]]) -> bool:
-    n = len(A)
-    A = [row[:] for row in A]
-    for j in range(n):
-        if A[j][j] <= 0:
-            return False
-        for i in range(j + 1, n):
-            f = A[i][j] / A[j][j]
-            for c in range(j, n):
-                A[i][c] -= f * A[j][c]
-    return True
 
 
 @settings(max_examples=80, deadline=None)
