@@ -42,9 +42,14 @@ def _stub(monkeypatch, status, vendor, *, Q=None):
     monkeypatch.setattr(solve_module, "solve_direct", fake)
 
 
-@pytest.mark.parametrize(
+# Two answers short of optimal, as lpvtool's status and Clarabel's: solved to reduced
+# accuracy, and stopped at the iteration limit.
+SHORT_OF_OPTIMAL = pytest.mark.parametrize(
     ("status", "vendor"), [("feasible", "AlmostSolved"), ("premature", "MaxIterations")]
 )
+
+
+@SHORT_OF_OPTIMAL
 def test_verified_lyapunov_certificate_is_certified_short_of_optimal(monkeypatch, status, vendor):
     _stub(monkeypatch, status, vendor)
     res = solve_lmi("lyapunov", ONE, STABLE, options=OPTS)
@@ -70,9 +75,7 @@ def test_unverified_answer_short_of_optimal_stays_inconclusive(monkeypatch):
     assert res.status == "inconclusive"
 
 
-@pytest.mark.parametrize(
-    ("status", "vendor"), [("feasible", "AlmostSolved"), ("premature", "MaxIterations")]
-)
+@SHORT_OF_OPTIMAL
 def test_no_strict_solution_short_of_optimal_is_not_infeasible(monkeypatch, status, vendor):
     _stub(monkeypatch, status, vendor)
     res = solve_lmi("lyapunov", ONE, UNSTABLE, options=OPTS)
