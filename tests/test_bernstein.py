@@ -212,6 +212,27 @@ def _setup(text):
     return model, design_at_vertices(model, spec.design).K
 
 
+def _buck():
+    """The shipped buck converter and its vertex gains."""
+    from lpvtool.spec import load_spec
+
+    spec = load_spec("specs/buck.yaml")
+    model = build_model(spec)
+    return model, design_at_vertices(model, spec.design).K
+
+
+def _gamma_min(loop):
+    """γ_min on ``loop``'s Bernstein coefficients: solved on floats, verified on the intervals."""
+    return solve_lmi(
+        "brl",
+        loop.terms(),
+        loop.to_float().as_mapping(),
+        minimise_gamma=True,
+        options=OPTS,
+        enclosure=loop.as_mapping(),
+    )
+
+
 def _d(model, theta):
     d = common_coordinates(model, ALL).dependence.denominator
     return float(d.subs(dict(zip(model.symbols, theta, strict=True))))
@@ -302,15 +323,7 @@ def test_any_pairwise_certificate_certifies_bernstein(seed, q, rational):
             bounded_real, gm.Q, loop.terms(), loop.as_mapping(), g=gm.gamma**2
         )
         assert check.verified, check.message
-        fl = loop.to_float()
-        ours = solve_lmi(
-            "brl",
-            loop.terms(),
-            fl.as_mapping(),
-            minimise_gamma=True,
-            options=OPTS,
-            enclosure=loop.as_mapping(),
-        )
+        ours = _gamma_min(loop)
         assert ours.status == "certified"
         assert ours.gamma <= gm.gamma * (1 + 2e-4)  # the γ bumps of solve_lmi are ≤ 1e-4
 
@@ -353,22 +366,11 @@ design: {method: gains, gains: [[[5]], [[-5]]]}
 
 def test_elevation_is_monotone_on_buck():
     """A certificate at elevation k verifies at k + 1 (its coefficients are convex combinations)."""
-    from lpvtool.spec import load_spec
-
-    spec = load_spec("specs/buck.yaml")
-    model = build_model(spec)
-    K = design_at_vertices(model, spec.design).K
+    model, K = _buck()
     previous = None
     for k in range(3):
         loop = closed_loop_bernstein(model, K, matrices=ALL, elevate=(k, 0), arithmetic="interval")
-        res = solve_lmi(
-            "brl",
-            loop.terms(),
-            loop.to_float().as_mapping(),
-            minimise_gamma=True,
-            options=OPTS,
-            enclosure=loop.as_mapping(),
-        )
+        res = _gamma_min(loop)
         assert res.status == "certified"
         if previous is not None:
             again = verify_certificate(
@@ -447,23 +449,12 @@ def _peer_bernstein_data(model, K, elevate):
 
 
 def test_peer_cvxpy_gives_the_same_bernstein_gamma_on_buck():
-    from lpvtool.spec import load_spec
-
-    spec = load_spec("specs/buck.yaml")
-    model = build_model(spec)
-    K = design_at_vertices(model, spec.design).K
+    model, K = _buck()
     for k in (0, 2):
         data = _peer_bernstein_data(model, K, k)
         theirs = peer.peer_gamma_min([(p,) for p in data], data)
         loop = closed_loop_bernstein(model, K, matrices=ALL, elevate=k, arithmetic="interval")
-        ours = solve_lmi(
-            "brl",
-            loop.terms(),
-            loop.to_float().as_mapping(),
-            minimise_gamma=True,
-            options=OPTS,
-            enclosure=loop.as_mapping(),
-        )
+        ours = _gamma_min(loop)
         assert ours.status == "certified"
         assert theirs.gamma == pytest.approx(ours.gamma, rel=1e-3), (k, theirs, ours.gamma)
 
@@ -628,26 +619,12 @@ def test_elevation_is_monotone_on_random_plants(seed, rational, k):
     model, K = _setup(random_plant_text(seed, 2, 2, 1, rational=rational))
     low = closed_loop_bernstein(model, K, matrices=ALL, elevate=k, arithmetic="interval")
     high = closed_loop_bernstein(model, K, matrices=ALL, elevate=k + 1, arithmetic="interval")
-    res = solve_lmi(
-        "brl",
-        low.terms(),
-        low.to_float().as_mapping(),
-        minimise_gamma=True,
-        options=OPTS,
-        enclosure=low.as_mapping(),
-    )
+    res = _gamma_min(low)
     if res.status != "certified":
         return
     again = verify_certificate(bounded_real, res.Q, high.terms(), high.as_mapping(), g=res.gamma**2)
     assert again.verified, again.message
-    finer = solve_lmi(
-        "brl",
-        high.terms(),
-        high.to_float().as_mapping(),
-        minimise_gamma=True,
-        options=OPTS,
-        enclosure=high.as_mapping(),
-    )
+    finer = _gamma_min(high)
     assert finer.status == "certified"
     assert finer.gamma <= res.gamma * (1 + 2e-4)  # the γ bumps of solve_lmi are ≤ 1e-4
 
