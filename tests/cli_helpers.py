@@ -1,8 +1,8 @@
 """What the command-line tests share: the in-process runner, its readers and a small spec.
 
-Used by tests/test_cli.py and tests/test_output.py (imported as ``cli_helpers``, like
-``peers_cvxpy``). Each of those files keeps its own autouse fixture that widens the
-console, so the width is set where it is relied on.
+Used by tests/test_cli.py and tests/test_output.py, and by tests/test_spec.py for
+``where`` (imported as ``cli_helpers``, like ``peers_cvxpy``). Each CLI test file keeps
+its own autouse fixture that widens the console, so the width is set where it is relied on.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import sympy
 import yaml
+from cli_helpers import where
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -49,14 +50,6 @@ MODEL_BLOCK = 'model:\n  A: [["-1/(R*C)", "1/C"], ["-1/L", 0]]\n  B: [[0], ["E/L
 def edit(old: str, new: str, text: str = BASE) -> str:
     assert text.count(old) == 1, f"{old!r} must occur once"
     return text.replace(old, new)
-
-
-def where(text: str, needle: str, after: str = "") -> tuple[int, int]:
-    """1-based (line, column) of the first ``needle`` in ``text`` (after ``after``)."""
-    index = text.index(needle, text.index(after) + len(after) if after else 0)
-    line = text.count("\n", 0, index) + 1
-    column = index - (text.rfind("\n", 0, index) + 1) + 1
-    return line, column
 
 
 def load_text(tmp_path: Path, text: str, name: str = "plant.yaml") -> Spec:
