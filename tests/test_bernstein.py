@@ -19,6 +19,7 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mpmath.libmp import to_rational
+from plants import ALL_PAIRS, PAIRWISE, RATIONAL_SAME_K, VERTEX, conditions_plant
 
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for, verify_certificate
@@ -211,6 +212,27 @@ def _setup(text):
     return model, design_at_vertices(model, spec.design).K
 
 
+def _buck():
+    """The shipped buck converter and its vertex gains."""
+    from lpvtool.spec import load_spec
+
+    spec = load_spec("specs/buck.yaml")
+    model = build_model(spec)
+    return model, design_at_vertices(model, spec.design).K
+
+
+def _gamma_min(loop):
+    """γ_min on ``loop``'s Bernstein coefficients: solved on floats, verified on the intervals."""
+    return solve_lmi(
+        "brl",
+        loop.terms(),
+        loop.to_float().as_mapping(),
+        minimise_gamma=True,
+        options=OPTS,
+        enclosure=loop.as_mapping(),
+    )
+
+
 def _d(model, theta):
     d = common_coordinates(model, ALL).dependence.denominator
     return float(d.subs(dict(zip(model.symbols, theta, strict=True))))
@@ -301,15 +323,7 @@ def test_any_pairwise_certificate_certifies_bernstein(seed, q, rational):
             bounded_real, gm.Q, loop.terms(), loop.as_mapping(), g=gm.gamma**2
         )
         assert check.verified, check.message
-        fl = loop.to_float()
-        ours = solve_lmi(
-            "brl",
-            loop.terms(),
-            fl.as_mapping(),
-            minimise_gamma=True,
-            options=OPTS,
-            enclosure=loop.as_mapping(),
-        )
+        ours = _gamma_min(loop)
         assert ours.status == "certified"
         assert ours.gamma <= gm.gamma * (1 + 2e-4)  # the γ bumps of solve_lmi are ≤ 1e-4
 
@@ -352,22 +366,11 @@ design: {method: gains, gains: [[[5]], [[-5]]]}
 
 def test_elevation_is_monotone_on_buck():
     """A certificate at elevation k verifies at k + 1 (its coefficients are convex combinations)."""
-    from lpvtool.spec import load_spec
-
-    spec = load_spec("specs/buck.yaml")
-    model = build_model(spec)
-    K = design_at_vertices(model, spec.design).K
+    model, K = _buck()
     previous = None
     for k in range(3):
         loop = closed_loop_bernstein(model, K, matrices=ALL, elevate=(k, 0), arithmetic="interval")
-        res = solve_lmi(
-            "brl",
-            loop.terms(),
-            loop.to_float().as_mapping(),
-            minimise_gamma=True,
-            options=OPTS,
-            enclosure=loop.as_mapping(),
-        )
+        res = _gamma_min(loop)
         assert res.status == "certified"
         if previous is not None:
             again = verify_certificate(
@@ -446,45 +449,17 @@ def _peer_bernstein_data(model, K, elevate):
 
 
 def test_peer_cvxpy_gives_the_same_bernstein_gamma_on_buck():
-    from lpvtool.spec import load_spec
-
-    spec = load_spec("specs/buck.yaml")
-    model = build_model(spec)
-    K = design_at_vertices(model, spec.design).K
+    model, K = _buck()
     for k in (0, 2):
         data = _peer_bernstein_data(model, K, k)
         theirs = peer.peer_gamma_min([(p,) for p in data], data)
         loop = closed_loop_bernstein(model, K, matrices=ALL, elevate=k, arithmetic="interval")
-        ours = solve_lmi(
-            "brl",
-            loop.terms(),
-            loop.to_float().as_mapping(),
-            minimise_gamma=True,
-            options=OPTS,
-            enclosure=loop.as_mapping(),
-        )
+        ours = _gamma_min(loop)
         assert ours.status == "certified"
         assert theirs.gamma == pytest.approx(ours.gamma, rel=1e-3), (k, theirs, ours.gamma)
 
 
 # --- the choice of conditions ----------------------------------------------------------------
-
-BASE = """
-name: c
-parameters: {{a: [0, 1], b: [1, 2]}}
-states: [x1, x2]
-inputs: [u]
-model:
-  A: {A}
-  B: {B}
-design: {{method: gains, gains: {gains}}}
-"""
-DIFFERENT = "[[[1, 1]], [[2, 1]], [[1, 2]], [[2, 2]]]"
-SAME = "[[[1, 1]], [[1, 1]], [[1, 1]], [[1, 1]]]"
-VERTEX = ('[[0, 1], ["-a", "-b"]]', "[[0], [1]]", DIFFERENT)
-PAIRWISE = ('[[0, 1], ["-a*b", -1]]', '[[0], ["b"]]', DIFFERENT)
-ALL_PAIRS = ('[[0, 1], ["-1/b", -1]]', '[[0], ["a/b"]]', DIFFERENT)
-RATIONAL_SAME_K = ('[[0, 1], ["-1/b", -1]]', '[[0], ["a/b"]]', SAME)
 
 
 @pytest.mark.parametrize(
@@ -508,7 +483,7 @@ def test_choice_of_conditions_with_requests(plant, request_, kind, n_lmis):
     from lpvtool.lmi import choose_conditions
 
     A, B, gains = plant
-    model, K = _setup(BASE.format(A=A, B=B, gains=gains))
+    model, K = _setup(conditions_plant(A, B, gains))
     choice = choose_conditions(
         model, K, matrices=("A", "B"), gain_matrices=("B",), request=request_
     )
@@ -632,7 +607,7 @@ def test_too_many_bernstein_lmis_are_refused_before_any_work():
     from lpvtool.lmi import choose_conditions
 
     A, B, gains = PAIRWISE
-    model, K = _setup(BASE.format(A=A, B=B, gains=gains))
+    model, K = _setup(conditions_plant(A, B, gains))
     with pytest.raises(UsageError, match="LMIs per test, more than the limit"):
         choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",), elevate=300)
 
@@ -644,26 +619,12 @@ def test_elevation_is_monotone_on_random_plants(seed, rational, k):
     model, K = _setup(random_plant_text(seed, 2, 2, 1, rational=rational))
     low = closed_loop_bernstein(model, K, matrices=ALL, elevate=k, arithmetic="interval")
     high = closed_loop_bernstein(model, K, matrices=ALL, elevate=k + 1, arithmetic="interval")
-    res = solve_lmi(
-        "brl",
-        low.terms(),
-        low.to_float().as_mapping(),
-        minimise_gamma=True,
-        options=OPTS,
-        enclosure=low.as_mapping(),
-    )
+    res = _gamma_min(low)
     if res.status != "certified":
         return
     again = verify_certificate(bounded_real, res.Q, high.terms(), high.as_mapping(), g=res.gamma**2)
     assert again.verified, again.message
-    finer = solve_lmi(
-        "brl",
-        high.terms(),
-        high.to_float().as_mapping(),
-        minimise_gamma=True,
-        options=OPTS,
-        enclosure=high.as_mapping(),
-    )
+    finer = _gamma_min(high)
     assert finer.status == "certified"
     assert finer.gamma <= res.gamma * (1 + 2e-4)  # the γ bumps of solve_lmi are ≤ 1e-4
 
