@@ -76,6 +76,7 @@ def augmented_model(model: LPVModel, epsilon: float) -> LPVModel:
         inputs=model.inputs,
         outputs=model.outputs,
         disturbances=model.disturbances,
+        declared=model.declared,
     )
 
 

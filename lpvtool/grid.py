@@ -326,14 +326,21 @@ class FrozenHinf:
     at: dict[str, float]
     peak_frequency: float
     points: int
-    lower: float = 0.0  # σ_max(G(jω)) actually attained there: a lower bound on any γ
+    lower: float = 0.0  # σ_max(G(jω)) attained there, in float64: an estimate of the bound
     refined: bool = False  # the grid's best point was improved by a local search
+    #: The proven lower bound on any γ: ‖G(jω)‖ at ``proven_at`` (the peak moved into the
+    #: declared box) by interval arithmetic, rounded down (:func:`frozen_hinf_lower_bound`);
+    #: None when it was not evaluated.
+    proven: float | None = None
+    proven_at: dict[str, float] | None = None
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {
             "max_norm": self.max_norm,
-            "lower_bound": self.lower,
+            "lower_bound": self.proven,
+            "lower_bound_at": self.proven_at,
+            "attained": self.lower,
             "at": self.at,
             "peak_frequency": self.peak_frequency,
             "points": self.points,

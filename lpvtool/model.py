@@ -33,6 +33,7 @@ __all__ = [
     "LPVModel",
     "ModelOrigin",
     "PlantCoordinates",
+    "admissible_point",
     "build_model",
     "classify_matrix",
     "common_coordinates",
@@ -278,6 +279,10 @@ class LPVModel:
     outputs: tuple[str, ...]
     disturbances: tuple[str, ...]
     origin: ModelOrigin | None = field(default=None, repr=False, compare=False)
+    #: The float box inside the declared bounds, per parameter (lower, upper), where a
+    #: refutation's witness must lie (:meth:`admissible`); None: the polytope's bounds
+    #: are the declared ones.
+    declared: tuple[tuple[float, float], ...] | None = field(default=None, compare=False)
     _compiled: dict[str, Callable[[np.ndarray], np.ndarray]] = field(
         default_factory=dict, repr=False, compare=False
     )
@@ -399,6 +404,25 @@ class LPVModel:
         return self._enclosures[name]
 
 
+def admissible_point(model: LPVModel, theta: np.ndarray) -> np.ndarray | None:
+    """θ moved into the declared parameter box, or None if no float lies in it.
+
+    The polytope's bounds are the declared ones rounded outward (a certificate covers
+    the declared box); a vertex or grid point may therefore lie up to one ulp outside
+    it, at θ that no trajectory reaches. A refutation holds only at a θ of the declared
+    box, so its witness is clipped to :attr:`LPVModel.declared` first (by at most that
+    ulp) and evaluated there.
+    """
+    theta = np.asarray(theta, dtype=float)
+    if model.declared is None:
+        return np.clip(theta, model.polytope.lower, model.polytope.upper)
+    lo = np.array([d[0] for d in model.declared])
+    hi = np.array([d[1] for d in model.declared])
+    if np.any(lo > hi):
+        return None
+    return np.clip(theta, lo, hi)
+
+
 def build_model(spec: Spec) -> LPVModel:
     """Build the :class:`LPVModel` of a validated spec."""
     names = tuple(p.name for p in spec.parameters)
@@ -418,4 +442,7 @@ def build_model(spec: Spec) -> LPVModel:
         outputs=spec.outputs,
         disturbances=spec.disturbances,
         origin=ModelOrigin(spec.file, dict(spec.locations), dict(spec.texts)),
+        declared=tuple(
+            p.declared if p.declared is not None else (p.lower, p.upper) for p in spec.parameters
+        ),
     )

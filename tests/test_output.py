@@ -201,9 +201,11 @@ def test_buck_check_summary_is_short_and_ends_with_the_numbers(batch_result: Any
     last = lines[-1]
     assert last.startswith("verdict: refuted"), last
     l2 = next(t for t in report["tests"] if t["name"] == "l2_gain")
-    gmin = format(l2["gamma_min"], ".4g")
-    for needle in ("γ 0.01 impossible", f"γ_min {gmin} ·", "frozen ≥ 10.04"):
+    for needle in ("γ 0.01 impossible", "γ_min 212.1 ·", "frozen ≥ 10.03"):
         assert needle in last, last
+    # Printed bounds stay bounds: γ_min rounded up, the proven frozen bound down.
+    bound = report["frozen"]["hinf"]["lower_bound"]
+    assert 212.0 < l2["gamma_min"] <= 212.1 and 10.03 <= bound < 10.04
     assert "Vertex gains" not in text and "hypothes" not in text  # behind -v
     assert len(lines[-1]) <= 80
 

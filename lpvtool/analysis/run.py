@@ -52,7 +52,7 @@ from ..lmi.frozen_peak import frozen_peak
 from ..lmi.scaling import choose_scaling
 from ..lmi.settle import certify_at_gamma, solve_settled
 from ..lmi.solve import LmiResult
-from ..model import LPVModel, common_coordinates
+from ..model import LPVModel, admissible_point, common_coordinates
 from ..progress import ProgressHook, notify
 from .results import (
     LQ_MEANING,
@@ -251,6 +251,12 @@ def _frozen_text(
             "interval enclosures of the plant and controller): it is unstable there, so no LPV "
             "certificate can exist"
         )
+        if plan.family == "brl":
+            note += (
+                " (the property of (23) is internal stability together with ‖z‖₂ < γ‖w‖₂; "
+                "the frozen input–output gain may still be finite if the unstable mode is "
+                "hidden from w and z)"
+            )
         if status == "certified":
             return "inconclusive", f"BUG: certified, but {note}. {message}"
         return "refuted", f"{note}; the LMI test: {message}"
@@ -692,6 +698,8 @@ def run_check(
             hinf = _refined_peak(hinf, plant, model, K, options, truth)
         notify(progress, "verify", "verifying the grid's worst points on interval enclosures")
         refutations = _refutations(model, K, options, truth, frozen, hinf)
+        if hinf is not None and refutations.hinf_lower is not None:
+            hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
         on_grid = [p.name for p in plans if p.role in ("closed_loop", "paper")]
         stages = []
         for p, s in zip(plans, solved, strict=True):
@@ -757,19 +765,30 @@ def _refutations(
     frozen: FrozenAnalysis,
     hinf: FrozenHinf | None,
 ) -> _Refutations:
-    """Re-evaluate the grid's worst points on interval enclosures, where they may refute."""
+    """Re-evaluate the grid's worst points on interval enclosures, where they may refute.
+
+    Each point is first moved into the declared box (:func:`lpvtool.model.admissible_point`):
+    the grid's vertices lie on the outward-rounded bounds, up to an ulp outside it, where
+    the plant need not be what any trajectory meets. The frozen H∞ peak is always
+    re-evaluated, so that the lower bound every report shows is a proven one.
+    """
     plant = truth.model if truth is not None else model
     schedule = _schedule_expressions(truth) if truth is not None else None
     kw = dict(controller=model.polytope, schedule=schedule)
+
+    def witness(at: dict[str, float]) -> np.ndarray | None:
+        return admissible_point(plant, np.array([at[n] for n in plant.parameter_names]))
+
     frozen_ref = None
-    if frozen.unstable:
-        point = np.array([frozen.at[n] for n in plant.parameter_names])
+    point = witness(frozen.at) if frozen.unstable else None
+    if point is not None:
         frozen_ref = refute_frozen_stability(plant, point, K, **kw)  # type: ignore[arg-type]
-    if hinf is None or options.gamma is None or not hinf.lower > options.gamma:
+    point = witness(hinf.at) if hinf is not None and np.isfinite(hinf.lower) else None
+    if hinf is None or point is None or not hinf.lower > 0:
         return _Refutations(frozen_ref)
-    point = np.array([hinf.at[n] for n in plant.parameter_names])
     lower = frozen_hinf_lower_bound(plant, point, hinf.peak_frequency, K, **kw)  # type: ignore[arg-type]
-    return _Refutations(frozen_ref, hinf.at, lower, hinf.peak_frequency)
+    at = {n: float(v) for n, v in zip(plant.parameter_names, point, strict=True)}
+    return _Refutations(frozen_ref, at, lower, hinf.peak_frequency)
 
 
 def _schedule_expressions(truth: TruePlant) -> tuple[sympy.Expr, ...]:

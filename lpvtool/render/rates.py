@@ -21,7 +21,7 @@ from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 
-from .tables import STATUS_STYLE, number_text  # noqa: E402
+from .tables import STATUS_STYLE, directed_text, number_text  # noqa: E402
 
 __all__ = ["rate_sweep_figure", "render_rates"]
 
@@ -59,8 +59,9 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
         if peak:
             where = ", ".join(f"{k}={v:.4g}" for k, v in peak["at"].items())
             console.print(
-                f"frozen H∞ peak (grid + local search) = {peak['lower_bound']:.6g} at ({where}): "
-                "a lower bound on every γ",
+                "frozen H∞ peak (grid + local search, float64) ≥ "
+                f"{directed_text(float(peak['lower_bound']), 6, 'down')} at ({where}): "
+                "every γ is at least the true peak",
                 highlight=False,
             )
     sw = report.get("rate_sweep")

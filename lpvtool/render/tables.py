@@ -9,8 +9,10 @@ and the verdict line with the numbers) unless asked for ``verbose`` detail.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
-from typing import Any
+from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
+from typing import Any, Literal
 
 from rich import box
 from rich.console import Console
@@ -58,13 +60,41 @@ def number_text(x: Any, fmt: str = ".4g") -> str:
     return format(x, fmt)
 
 
-def _apart(x: float, *others: float | None) -> str:
-    """``x`` with the fewest significant digits (at least 4) that tell it from ``others``."""
+def directed_text(x: float, digits: int, toward: Literal["down", "up"] | None) -> str:
+    """``x`` to ``digits`` significant digits: to nearest, or rounded down or up.
+
+    A lower bound is printed rounded down and an upper bound rounded up, so that the
+    printed number is still a bound (10.0374 as a lower bound prints as 10.03, not 10.04).
+    """
+    text = format(x, f".{digits}g")
+    if toward is None or not math.isfinite(x) or digits > 15:
+        return text
+    # A text stands for the float it reads back as (0.01 is the float 0.01).
+    if (toward == "down" and float(text) <= x) or (toward == "up" and float(text) >= x):
+        return text
+    step = Decimal(1).scaleb(Decimal(text).adjusted() - digits + 1)
+    moved = Decimal(x).quantize(step, rounding=ROUND_FLOOR if toward == "down" else ROUND_CEILING)
+    return format(float(moved), f".{digits}g")
+
+
+def _apart(
+    x: float,
+    *others: float | None,
+    toward: Literal["down", "up"] | None = None,
+    exact: bool = False,
+) -> str:
+    """``x`` with the fewest significant digits (at least 4) that tell it from ``others``.
+
+    ``toward``: round down (a lower bound) or up (an upper bound) instead of to nearest;
+    ``exact``: only a text that reads back as ``x`` (a number the user gave).
+    """
     rivals = [float(o) for o in others if o is not None and float(o) != float(x)]
     for digits in range(4, 18):
         text = format(x, f".{digits}g")
+        if exact and float(text) != x:
+            continue
         if all(text != format(o, f".{digits}g") for o in rivals):
-            return text
+            return directed_text(x, digits, toward)
     return repr(float(x))
 
 
@@ -270,10 +300,11 @@ def _name_cell(name: str) -> Text:
 
 
 def _result_cell(x: dict[str, Any]) -> str:
+    # rounded so as to stay bounds: γ_min up (an upper bound), a verified margin down
     if x.get("gamma_min") is not None:
-        return f"γ_min {number_text(x['gamma_min'])}"
+        return f"γ_min {directed_text(float(x['gamma_min']), 4, 'up')}"
     if x.get("margin") is not None:
-        return f"margin {number_text(x['margin'], '.3g')}"
+        return f"margin {directed_text(float(x['margin']), 3, 'down')}"
     return "–"
 
 
@@ -353,30 +384,31 @@ def verdict_line(report: dict[str, Any]) -> Text:
     hinf = (report.get("frozen") or {}).get("hinf")
     bound = None
     if hinf:
-        bound = hinf.get("lower_bound")
-        bound = bound if bound is not None else hinf["max_norm"]
+        bound = hinf.get("lower_bound")  # proven (interval arithmetic), or None
     gmin = l2.get("gamma_min") if l2 is not None else None
     asked = l2.get("gamma") if l2 is not None else None
     # Each number gets the digits that tell it from the others on the line (issue 13:
     # γ = 0.50000001 must not print as γ_min's 0.5).
     if asked is not None and asked == gmin:
         asked = None  # no γ was asked: the test reports γ_min as its γ
+    # γ is the user's number, shown exactly; the others are rounded the way that keeps
+    # them true: γ_min up (every larger γ is certified too), the frozen lower bound down.
     if l2 is not None and asked is not None:
         state = {"certified": "certified", "refuted": "impossible"}.get(
             l2["status"], "not excluded"
         )
-        parts.append(f"γ {_apart(asked, gmin, bound)} {state}")
+        parts.append(f"γ {_apart(asked, gmin, bound, exact=True)} {state}")
     if l2 is not None:
         if gmin is not None and l2["status"] == "certified" and asked is not None and asked < gmin:
             # The γ_min SDP stopped above a γ that is itself certified: the certified γ
             # bounds γ_min (the SDP's own value is in the test's line, and with -v).
-            parts.append(f"γ_min ≤ {_apart(asked, gmin, bound)}")
+            parts.append(f"γ_min ≤ {_apart(asked, gmin, bound, toward='up')}")
         elif gmin is not None:
-            parts.append(f"γ_min {_apart(gmin, asked, bound)}")
+            parts.append(f"γ_min {_apart(gmin, asked, bound, toward='up')}")
         else:
             parts.append("no γ certified")
-    if bound is not None:
-        parts.append(f"frozen ≥ {_apart(bound, asked, gmin)}")
+    if bound is not None and bound > 0:
+        parts.append(f"frozen ≥ {_apart(bound, asked, gmin, toward='down')}")
     if not parts:
         parts.append(report["summary"])
     for p in parts:

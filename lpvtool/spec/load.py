@@ -259,9 +259,17 @@ class _Reader(SectionReader):
                 )
             symbol = sympy.Symbol(key, real=True)
             self.symbols[key] = symbol
-            # Round outward: the float box that lpvtool certifies contains the declared one.
+            # Round outward: the float box that lpvtool certifies contains the declared one;
+            # inward: the floats a refutation may use as its witness θ.
             parameters.append(
-                Parameter(key, _float_outward(lower, -1), _float_outward(upper, +1), symbol, rate)
+                Parameter(
+                    key,
+                    _float_outward(lower, -1),
+                    _float_outward(upper, +1),
+                    symbol,
+                    rate,
+                    declared=(_float_outward(lower, +1), _float_outward(upper, -1)),
+                )
             )
         return tuple(parameters)
 

@@ -49,7 +49,11 @@ class Parameter:
     """A scheduling parameter θ_j with its box bounds ``lower < upper``.
 
     ``rate`` is (lo, hi) with lo ≤ dθ_j/dt ≤ hi (units of θ_j per second), or None:
-    arbitrarily fast.
+    arbitrarily fast.  ``lower`` and ``upper`` are the declared bounds rounded outward
+    to floats, so the box that certificates cover contains the declared one;
+    ``declared`` is the float interval inside the declared bounds (rounded inward; the
+    same as (lower, upper) when they are binary floats), where a refutation's witness
+    must lie.  None: (lower, upper) are the declared bounds.
     """
 
     name: str
@@ -57,6 +61,7 @@ class Parameter:
     upper: float
     symbol: sympy.Symbol
     rate: tuple[float, float] | None = None
+    declared: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
