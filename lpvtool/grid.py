@@ -367,16 +367,19 @@ class FrozenRefutation:
 
     The plant's matrices, the controller's α(ξ(θ)) and K(θ) = Σ α_i K_i and the
     product B K are enclosed in intervals (:mod:`lpvtool.intervals`), the same
-    evaluation as the certificates; the eigenvalue error bound of
-    :func:`lpvtool._arrays.eigenvalue_error_bounds` then covers both the enclosure's
-    radius and the eigensolver.  ``proven`` means Re λ > bound for some eigenvalue:
-    a frozen instability, so no LPV certificate can exist.
+    evaluation as the certificates.  ``proven`` means that every matrix of that
+    enclosure has an eigenvalue with Re λ > 0, by the inertia theorem
+    (:func:`lpvtool.interval64.prove_unstable`; ``how`` says how or why not): a frozen
+    instability, so no LPV certificate can exist.  ``max_real_part`` and ``bound`` (the
+    eigenvalue error estimate of :func:`lpvtool._arrays.eigenvalue_error_bounds`) are the
+    float64 picture, for the message only.
     """
 
     proven: bool
     at: dict[str, float]
     max_real_part: float
     bound: float
+    how: str = ""
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -385,6 +388,7 @@ class FrozenRefutation:
             "at": self.at,
             "max_real_part": self.max_real_part,
             "error_bound": self.bound,
+            "proof": self.how,
             "evaluation": "interval enclosures (mpmath iv, 170 bits) of A, B, α and K",
         }
 
@@ -445,6 +449,7 @@ def refute_frozen_stability(
     schedule: Sequence[sympy.Expr] | None = None,
 ) -> FrozenRefutation:
     """Try to prove the frozen closed loop at θ unstable, on interval enclosures."""
+    from .interval64 import Interval, prove_unstable
     from .intervals import mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
@@ -454,7 +459,8 @@ def refute_frozen_stability(
         return FrozenRefutation(False, at, float("nan"), float("inf"))
     eigs, bound = eigenvalue_error_bounds(mid[None], float(np.linalg.norm(rad)))
     worst = float(np.max(eigs[0].real))
-    return FrozenRefutation(bool(worst > bound[0]), at, worst, float(bound[0]))
+    proof = prove_unstable(Interval(mid, rad))
+    return FrozenRefutation(proof.proven, at, worst, float(bound[0]), proof.how)
 
 
 def frozen_hinf_lower_bound(

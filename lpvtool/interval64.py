@@ -37,10 +37,12 @@ __all__ = [
     "TINY",
     "UNIT_ROUNDOFF",
     "DefinitenessTest",
+    "InstabilityProof",
     "Interval",
     "certify_positive_definite",
     "gamma_bound",
     "power_of_two_scaling",
+    "prove_unstable",
     "sum_upper",
     "up",
     "upper_matmul",
@@ -300,3 +302,62 @@ def certify_positive_definite(F: Interval) -> DefinitenessTest:
     needed = up(up(up(rho + up(g * frob2)) + up(EPS * max_x)) + under_x)
     proven = completed & (c > needed) & np.isfinite(c)
     return DefinitenessTest(proven, c, d)
+
+
+@dataclass(frozen=True)
+class InstabilityProof:
+    """Outcome of :func:`prove_unstable`: ``proven``, and how (or why not), in one sentence."""
+
+    proven: bool
+    how: str
+
+
+def prove_unstable(T: Interval) -> InstabilityProof:
+    """Prove that every real matrix in the interval T (n, n) has an eigenvalue with Re λ > 0.
+
+    The main inertia theorem (Ostrowski and Schneider, "Some theorems on the inertia of
+    general matrices", J. Math. Anal. Appl. 4 (1962) 72–84): if X is symmetric and
+    TᵀX + XT ≻ 0, then T has exactly as many eigenvalues with Re λ > 0 as X has positive
+    eigenvalues, and none on the imaginary axis. X is the float solution of
+    mid(T)ᵀX + X mid(T) = I; then TᵀX + XT ≻ 0 is proven for every T in the interval by
+    :func:`certify_positive_definite` on its enclosure, and X ≻ 0 in one direction v by
+    vᵀXv > 0 (a positive diagonal entry of X, which is exact, or the top eigenvector,
+    in interval arithmetic). No eigenvalue error bound is needed, so a computed
+    eigenvalue's sign is never taken on trust.
+    """
+    import warnings
+
+    import scipy.linalg
+
+    M = T.mid
+    n = M.shape[-1]
+    if n == 0 or not (np.all(np.isfinite(M)) and np.all(np.isfinite(T.rad))):
+        return InstabilityProof(False, "the matrix is not finite")
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a near-singular equation: the proof decides
+            X = scipy.linalg.solve_continuous_lyapunov(M.T, np.eye(n))
+    except (np.linalg.LinAlgError, ValueError) as exc:  # eigenvalues λ_i + λ_j = 0
+        return InstabilityProof(False, f"Tᵀ X + X T = I has no solution ({exc})")
+    X = (X + X.T) / 2
+    if not np.all(np.isfinite(X)):
+        return InstabilityProof(False, "Tᵀ X + X T = I has no finite solution")
+    H = T.T.matmul_point(X) + T.rmatmul_point(X)
+    if not bool(certify_positive_definite(H).proven):
+        return InstabilityProof(False, "Tᵀ X + X T ≻ 0 could not be proven")
+    if float(np.max(np.diagonal(X))) > 0:
+        return InstabilityProof(
+            True,
+            "TᵀX + XT ≻ 0 (proven on interval enclosures) with a positive diagonal entry "
+            "of X, so T has an eigenvalue with Re λ > 0 (the inertia theorem)",
+        )
+    _, vecs = np.linalg.eigh(X)
+    v = vecs[:, -1:]
+    quad = Interval.point(v.T).matmul(Interval.point(X)).matmul(Interval.point(v))
+    if float(quad.mid[0, 0] - quad.rad[0, 0]) > 0:
+        return InstabilityProof(
+            True,
+            "TᵀX + XT ≻ 0 (proven on interval enclosures) with vᵀXv > 0, so T has an "
+            "eigenvalue with Re λ > 0 (the inertia theorem)",
+        )
+    return InstabilityProof(False, "X has no proven positive direction: T may be stable")

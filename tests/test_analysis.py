@@ -303,10 +303,10 @@ def test_readme_states_what_each_status_proves_as_the_code_says_it():
     _, model, gains = _setup(NON_AFFINE_TRAP, text=True)
     refuted = _by_name(run_check(model, gains, CheckOptions()))["closed_loop_qs"].message
     assert refuted.startswith("refuted: the frozen closed loop A(θ) − B(θ)K(θ) at (")
-    assert "it is unstable there, so no LPV certificate can exist" in readme
-    assert "(its error bound, on interval enclosures of the plant and controller)" in " ".join(
-        refuted.split()
-    )
+    assert "so no LPV certificate can exist" in readme and "the inertia theorem" in readme
+    flat = " ".join(refuted.split())
+    assert "proven on interval enclosures of the plant and controller" in flat
+    assert "(the inertia theorem)" in flat and "so no LPV certificate can exist" in flat
 
 
 def test_a_frozen_instability_proven_on_intervals_refutes():

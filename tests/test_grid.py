@@ -38,7 +38,7 @@ def test_non_affine_trap_is_not_certified_and_says_why():
     t = _tests(res)
     assert res.verdict == "refuted"
     assert t["closed_loop_qs"].status == "refuted"
-    assert "at (theta=0.5) has max Re λ = 1 >" in t["closed_loop_qs"].message
+    assert "at (theta=0.5) is unstable (max Re λ ≈ 1 in float64" in t["closed_loop_qs"].message
     # the paper's vertex test alone would pass: both vertices are −1
     assert t["closed_loop_qs.paper_vertex"].status == "vertex_only"
     assert t["closed_loop_qs.paper_vertex"].grid.passed is False

@@ -246,10 +246,10 @@ def _frozen_text(
     proof = ref.frozen
     if frozen.unstable and proof is not None and proof.proven:
         note = (
-            f"refuted: the frozen closed loop A(θ) − B(θ)K(θ) at ({_theta_text(proof.at)}) has "
-            f"max Re λ = {proof.max_real_part:.4g} > {proof.bound:.1e} (its error bound, on "
-            "interval enclosures of the plant and controller): it is unstable there, so no LPV "
-            "certificate can exist"
+            f"refuted: the frozen closed loop A(θ) − B(θ)K(θ) at ({_theta_text(proof.at)}) is "
+            f"unstable (max Re λ ≈ {proof.max_real_part:.4g} in float64; proven on interval "
+            f"enclosures of the plant and controller: {proof.how}), so no LPV certificate can "
+            "exist"
         )
         if plan.family == "brl":
             note += (
@@ -262,7 +262,7 @@ def _frozen_text(
         return "refuted", f"{note}; the LMI test: {message}"
     if frozen.unstable:
         found = (
-            f"max Re λ = {proof.max_real_part:.4g}, error bound {proof.bound:.1e}"
+            f"max Re λ ≈ {proof.max_real_part:.4g}; {proof.how}"
             if proof is not None
             else "not evaluated"
         )

@@ -299,19 +299,26 @@ def eigenvalue_error_bound(
 def unstable_term(terms: Sequence[Sequence[tuple[int, int]]], data: Data) -> str | None:
     """A proof that some Lyapunov LMI has no solution, or None.
 
-    The LMI of a term is S Q + Q Sᵀ ≺ 0 with S = Σ G_ij over the term.  If S has
-    an eigenvalue with Re λ > 0 beyond the Bauer–Fike error bound, no Q ≻ 0
-    satisfies it (Lyapunov's theorem), so the test is infeasible.
+    The LMI of a term is S Q + Q Sᵀ ≺ 0 with S = Σ G_ij over the term.  If every S of
+    its interval enclosure (the rounding of the sum included) has an eigenvalue with
+    Re λ > 0, proven by the inertia theorem (:func:`lpvtool.interval64.prove_unstable`),
+    no Q ≻ 0 satisfies it (Lyapunov's theorem), so the test is infeasible.  The float
+    eigenvalues only choose which terms to try.
     """
+    from ..interval64 import prove_unstable
+
     tdata, _ = _terms_data(terms, data)
     for k in range(tdata.size):
         S = tdata.A[k]
-        eigs, bound = eigenvalue_error_bound(S.mid, S.rad)  # the rounding of the sum too
+        eigs, _ = eigenvalue_error_bound(S.mid, S.rad)
         worst = eigs[np.argmax(eigs.real)]
-        if worst.real > bound:
+        if not worst.real > 0:
+            continue
+        proof = prove_unstable(S)
+        if proof.proven:
             return (
-                f"proven infeasible: the matrix of LMI {k + 1} has the eigenvalue "
-                f"{worst.real:.4g}{worst.imag:+.4g}j with Re λ > 0 (error bound {bound:.1e}), "
+                f"proven infeasible: the matrix S of LMI {k + 1} is unstable (eigenvalue "
+                f"≈ {worst.real:.4g}{worst.imag:+.4g}j in float64; proven: {proof.how}), "
                 "so no Q ≻ 0 makes S Q + Q Sᵀ negative (Lyapunov's theorem)"
             )
     return None
