@@ -50,7 +50,7 @@ from ..lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, m
 from ..lmi.families import Family, LoopData
 from ..lmi.frozen_peak import frozen_peak
 from ..lmi.scaling import choose_scaling
-from ..lmi.settle import certify_at_gamma, solve_settled
+from ..lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from ..lmi.solve import LmiResult
 from ..model import LPVModel, admissible_point, common_coordinates
 from ..progress import ProgressHook, notify
@@ -158,14 +158,19 @@ def _solve(
     enclosure: Mapping[tuple[int, int], LoopData],
     options: CheckOptions,
     Pi: np.ndarray,
+    memo: LyapunovMemo | None = None,
 ) -> _Solved:
-    """Stage 1: solve the plan's LMIs (and γ_min for eq. 23), settled through eq. (11)."""
+    """Stage 1: solve the plan's LMIs (and γ_min for eq. 23), settled through eq. (11).
+
+    ``memo`` is the run's: the Lyapunov test (11) of the same terms and data, which
+    (22), γ_min and (23) settle through, is solved once.
+    """
     if plan.choice.kind == "not_applicable":
         return _Solved(None, None, None, f"no finite LMI test applies: {plan.choice.reason}")
     terms = plan.choice.terms
     if any(p not in data for term in terms for p in term):  # e.g. vertex pairs for Bernstein
         raise AssertionError(f"{plan.name}: the data do not match its {plan.choice.kind} LMIs")
-    common = dict(options=options.solver, enclosure=enclosure)
+    common = dict(options=options.solver, enclosure=enclosure, memo=memo)
     if plan.family != "brl":
         res = solve_settled(plan.family, terms, data, Pi=Pi, **common)  # type: ignore[arg-type]
         return _Solved(res, None, None, res.message)
@@ -662,15 +667,16 @@ def run_check(
         total = 1 + len(plans)
         notify(progress, "solve", f"solving {plan.name}", index=i, total=total, test=plan.name)
 
+    memo = LyapunovMemo()
     solving(1, ol_plan)
-    ol_solved = _solve(ol_plan, ol_mid, ol_enclosure, options, Pi)
+    ol_solved = _solve(ol_plan, ol_mid, ol_enclosure, options, Pi, memo)
     solved: list[_Solved] = []
     for i, p in enumerate(plans, start=2):
         solving(i, p)
         solved.append(
-            _solve(p, *bern[p.choice.coordinates.matrices], options, Pi)
+            _solve(p, *bern[p.choice.coordinates.matrices], options, Pi, memo)
             if p.choice.kind == "bernstein"
-            else _solve(p, data, enclosure, options, Pi)
+            else _solve(p, data, enclosure, options, Pi, memo)
         )
     notify(progress, "verify", "verifying the central point A_s (eqs. 24–25)")
     central = _central_point(model, gains, options, Pi)

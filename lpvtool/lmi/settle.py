@@ -12,7 +12,9 @@
   (γ² − γ_min²) on the w-block, so the same Q verifies (checked again, not assumed).
 
 Everything here calls down into :mod:`lpvtool.lmi.solve` and :mod:`lpvtool.lmi.verify`;
-nothing calls back up.
+nothing calls back up.  A :class:`LyapunovMemo` shared by the tests of one run solves
+each Lyapunov test (11) once: (22), γ_min and (23) at γ on the same terms and data all
+settle through it.
 """
 
 from __future__ import annotations
@@ -26,9 +28,40 @@ from .families import FAMILIES, Family, LoopData, lq_criterion
 from .solve import MAX_VERIFIABLE_GAMMA, LmiResult, SolverOptions, solve_lmi
 from .verify import verify_certificate
 
-__all__ = ["certify_at_gamma", "solve_settled"]
+__all__ = ["LyapunovMemo", "certify_at_gamma", "solve_settled"]
 
 Terms = Sequence[Sequence[tuple[int, int]]]
+
+
+class LyapunovMemo:
+    """The Lyapunov results (11) of one run, each solved once per terms, data and options.
+
+    Keys are the identities of the data, enclosure and options objects (with the terms);
+    the memo keeps those objects alive, so an identity cannot be reused while it lives.
+    Solving is deterministic, so a hit returns exactly what a new solve would.
+    """
+
+    def __init__(self) -> None:
+        self._entries: dict[tuple[object, ...], tuple[object, object, object, LmiResult]] = {}
+
+    def lookup(
+        self, terms: Terms, data: object, enclosure: object, options: SolverOptions
+    ) -> tuple[tuple[object, ...], LmiResult | None]:
+        """The key of this solve and its memorised result, if any."""
+        key = (id(data), id(enclosure), id(options), tuple(tuple(t) for t in terms))
+        hit = self._entries.get(key)
+        return key, (hit[3] if hit is not None else None)
+
+    def store(
+        self,
+        key: tuple[object, ...],
+        data: object,
+        enclosure: object,
+        options: SolverOptions,
+        result: LmiResult,
+    ) -> None:
+        """Remember ``result`` under ``key`` (from :meth:`lookup`)."""
+        self._entries[key] = (data, enclosure, options, result)
 
 
 def solve_settled(
@@ -41,8 +74,15 @@ def solve_settled(
     Pi: np.ndarray | None = None,
     gamma: float | None = None,
     minimise_gamma: bool = False,
+    memo: LyapunovMemo | None = None,
 ) -> LmiResult:
-    """:func:`solve_lmi`, then (for ``lq`` and ``brl``) the implication through eq. (11)."""
+    """:func:`solve_lmi`, then (for ``lq`` and ``brl``) the implication through eq. (11).
+
+    ``memo``: the run's Lyapunov results, so that (11) on the same terms and data is
+    solved once for all the tests that settle through it.
+    """
+    if family == "lyapunov":
+        return _lyapunov(terms, data, options, enclosure, memo)
     res = _solve_lmi(
         family,
         terms,
@@ -53,7 +93,7 @@ def solve_settled(
         options=options,
         enclosure=enclosure,
     )
-    if family == "lyapunov" or res.status == "certified":
+    if res.status == "certified":
         return res
     return _implied_by_lyapunov(
         res,
@@ -64,7 +104,25 @@ def solve_settled(
         family=family,
         fixed_gamma=family == "brl" and not minimise_gamma,
         Pi=Pi,
+        memo=memo,
     )
+
+
+def _lyapunov(
+    terms: Terms,
+    data: Mapping[tuple[int, int], LoopData],
+    options: SolverOptions,
+    enclosure: Mapping[tuple[int, int], LoopData] | None,
+    memo: LyapunovMemo | None,
+) -> LmiResult:
+    """The Lyapunov test (11) of ``terms``, from ``memo`` when it was solved already."""
+    if memo is None:
+        return _solve_lmi("lyapunov", terms, data, options=options, enclosure=enclosure)
+    key, hit = memo.lookup(terms, data, enclosure, options)
+    if hit is None:
+        hit = _solve_lmi("lyapunov", terms, data, options=options, enclosure=enclosure)
+        memo.store(key, data, enclosure, options, hit)
+    return hit
 
 
 def _solve_lmi(
@@ -151,9 +209,10 @@ def _implied_by_lyapunov(
     family: Family,
     fixed_gamma: bool,
     Pi: np.ndarray | None,
+    memo: LyapunovMemo | None = None,
 ) -> LmiResult:
     """Settle a (22)/(23) result that is not certified through the Lyapunov test (11)."""
-    qs = _solve_lmi("lyapunov", terms, data, options=options, enclosure=enclosure)
+    qs = _lyapunov(terms, data, options, enclosure, memo)
     if qs.status == "infeasible":
         return LmiResult(
             "infeasible",
