@@ -22,13 +22,13 @@ from lpvtool.cli import app
 from lpvtool.model import admissible_point, build_model
 from lpvtool.spec import parse_spec
 
-# th ∈ [1/3 − 1e-6, 1/3] with D_w = 1 + 1e6 (th − 1/3) ≤ 1, so every frozen gain is ≤ 1
-# < γ = 1.00000000001. The float box ends at 0.33333333333333337 > 1/3, where the gain is
-# above γ: a witness there would be a false refutation.
-OUTSIDE_GAIN = """
-name: outward
+
+def gain_spec(name: str, bounds: str, Dw: str) -> str:
+    """ẋ = −x + 0·w, z = D_w(θ) w, K = 0: the frozen gain z ← w is |D_w(θ)|."""
+    return f"""
+name: {name}
 parameters:
-  th: [1/3 - 1/10**6, 1/3]
+  th: {bounds}
 states: [x]
 inputs: [u]
 disturbances: [w]
@@ -39,9 +39,15 @@ model:
   C: [[0]]
   D: [[0]]
   Bw: [[0]]
-  Dw: [["1 + 10**6*(th - 1/3)"]]
-design: {method: gains, gains: [[[0]], [[0]]]}
+  Dw: [["{Dw}"]]
+design: {{method: gains, gains: [[[0]], [[0]]]}}
 """
+
+
+# th ∈ [1/3 − 1e-6, 1/3] with D_w = 1 + 1e6 (th − 1/3) ≤ 1, so every frozen gain is ≤ 1
+# < γ = 1.00000000001. The float box ends at 0.33333333333333337 > 1/3, where the gain is
+# above γ: a witness there would be a false refutation.
+OUTSIDE_GAIN = gain_spec("outward", "[1/3 - 1/10**6, 1/3]", "1 + 10**6*(th - 1/3)")
 
 # a(θ) = (3θ)^64 − 1 − 5e-15 ≤ −5e-15 on [0.33, 1/3]: stable, with P = 1; at the float
 # bound 0.33333333333333337 it is positive.
@@ -58,23 +64,7 @@ design: {method: gains, gains: [[[0]], [[0]]]}
 """
 
 # D_w = θ², written so that float64 evaluation cancels to garbage: the true peak is 1.
-CANCELLING_DW = """
-name: cancel
-parameters:
-  th: [0, 1]
-states: [x]
-inputs: [u]
-disturbances: [w]
-outputs: [z]
-model:
-  A: [[-1]]
-  B: [[1]]
-  C: [[0]]
-  D: [[0]]
-  Bw: [[0]]
-  Dw: [["(th + 10**8)**2 - 10**16 - 2*10**8*th"]]
-design: {method: gains, gains: [[[0]], [[0]]]}
-"""
+CANCELLING_DW = gain_spec("cancel", "[0, 1]", "(th + 10**8)**2 - 10**16 - 2*10**8*th")
 
 # x1 is unstable but hidden from w and z: the frozen input–output gain is at most 1.
 HIDDEN_MODE = """
