@@ -176,7 +176,10 @@ def design_run(prepared: Prepared, *, solver: str = "clarabel", scale: bool = Tr
     from .design import design_at_vertices
     from .synth import synthesize
 
-    result = synthesize(m, synthesis_options(prepared, solver=solver, scale=scale))
+    covering = prepared.truth.covering if prepared.truth is not None else None
+    result = synthesize(
+        m, synthesis_options(prepared, solver=solver, scale=scale), covering=covering
+    )
     # Each K_i is checked and its poles computed exactly as for ``method: gains``.
     given = design_at_vertices(m, DesignSpec("gains", gains=tuple(result.K)))
     return DesignRun(replace(given, method="synthesis"), result)

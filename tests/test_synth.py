@@ -206,7 +206,7 @@ def test_gamma_001_is_reached_with_large_gains() -> None:
 
 
 def test_decay_100_is_proven_infeasible_by_the_uncontrollable_vertex_mode() -> None:
-    model = prepared("buck_inv_r").model
+    model = prepared("buck").model  # the plant itself: on a covering it is not proven
     modes = uncontrollable_vertex_modes(model)
     assert any(abs(m.eigenvalue - (-10.0005)) < 1e-3 for m in modes)
     with pytest.raises(SynthesisInfeasible, match=r"-10\.000") as err:
@@ -452,12 +452,17 @@ def test_exported_gains_reproduce_the_certificate(tmp_path: Path) -> None:
 
 
 def test_infeasible_synthesis_exits_1_with_the_reason(tmp_path: Path) -> None:
+    """On the plant itself (E, R) the mode is proven; on the covering (E, 1/R) it is not."""
     path = synth_spec(
         tmp_path, "  method: synthesis\n  objective: feasible\n  region: {decay: 100}"
     )
-    result = cli("design", path)
+    plant = tmp_path / "plant.yaml"
+    plant.write_text(path.read_text().replace('scheduling:\n  rho: "1/R"\n', ""))
+    result = cli("design", plant)
     assert result.exit_code == 1
     assert "synthesis infeasible" in result.output and "-10.000" in result.output
+    covered = cli("design", path)
+    assert covered.exit_code == 3 and "corner of the covering box" in covered.output
 
 
 def test_synthesis_solver_failure_exits_3(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -8,6 +8,7 @@ rate-bounded certificate is never shown as holding for arbitrary θ(t).
 from __future__ import annotations
 
 import io
+import math
 from typing import Any, Literal
 
 import matplotlib
@@ -23,7 +24,7 @@ from rich.text import Text  # noqa: E402
 
 from .tables import STATUS_STYLE, directed_text, number_text  # noqa: E402
 
-__all__ = ["rate_sweep_figure", "render_rates"]
+__all__ = ["frozen_peak_text", "rate_sweep_figure", "render_rates"]
 
 
 def render_rates(report: dict[str, Any], console: Console) -> None:
@@ -57,13 +58,7 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
             )
         peak = rb.get("frozen_peak")
         if peak:
-            where = ", ".join(f"{k}={v:.4g}" for k, v in peak["at"].items())
-            console.print(
-                "frozen H∞ peak (grid + local search, float64) ≥ "
-                f"{directed_text(float(peak['lower_bound']), 6, 'down')} at ({where}): "
-                "every γ is at least the true peak",
-                highlight=False,
-            )
+            console.print(frozen_peak_text(peak), highlight=False)
     sw = report.get("rate_sweep")
     if sw:
         t = Table(title="γ against the rate scaling (L2 gain, PDLF)", title_justify="left")
@@ -80,6 +75,36 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
         console.print(t)
         for note in sw.get("notes", []):
             console.print(f"[bold red]{note}[/bold red]", highlight=False)
+
+
+def _point_text(at: Any) -> str:
+    if not isinstance(at, dict):
+        return ""
+    return ", ".join(
+        f"{k}={v:.4g}" if isinstance(v, (int, float)) else f"{k}={v}" for k, v in at.items()
+    )
+
+
+def frozen_peak_text(peak: dict[str, Any]) -> str:
+    """The frozen H∞ peak line of the rate-bounded tests; no number when it has none.
+
+    ``lower_bound`` is None (JSON's form of inf) when a frozen closed loop met is not
+    Hurwitz (``stable: False``): the frozen H∞ norm is then infinite, and no γ exists.
+    """
+    where = _point_text(peak.get("at"))
+    at = f" at ({where})" if where else ""
+    lower = peak.get("lower_bound")
+    if isinstance(lower, (int, float)) and math.isfinite(lower):
+        return (
+            "frozen H∞ peak (grid + local search, float64) ≥ "
+            f"{directed_text(float(lower), 6, 'down')}{at}: every γ is at least the true peak"
+        )
+    if peak.get("stable") is False:
+        return (
+            f"frozen H∞ peak (grid + local search, float64): none{at}: a frozen closed loop "
+            "met is not Hurwitz, so its H∞ norm is infinite and no γ can hold"
+        )
+    return f"frozen H∞ peak (grid + local search, float64): no finite lower bound{at}"
 
 
 def rate_sweep_figure(sweep: dict[str, Any], *, fmt: Literal["png", "svg"] = "png") -> bytes:

@@ -2,9 +2,10 @@
 
 A parameter given as ``[min, max]`` may vary arbitrarily fast.  With ``rate: r`` (r ≥ 0)
 |dθ/dt| ≤ r; with ``rate: [lo, hi]`` lo ≤ dθ/dt ≤ hi, in the parameter's own units per
-second.  The bounds are rounded outward to floats, so the float rate box that lpvtool's
-rate-bounded certificates assume contains the declared one.  Errors are located like
-every other spec error (the reader's ``error``).
+second; the range must contain 0 (lo ≤ 0 ≤ hi), or no θ(t) stays in the bounded range
+for all time.  The bounds are rounded outward to floats, so the float rate box that
+lpvtool's rate-bounded certificates assume contains the declared one.  Errors are
+located like every other spec error (the reader's ``error``).
 """
 
 from __future__ import annotations
@@ -47,6 +48,16 @@ def parameter_entry(
             written = [item.value for item in rnode.value]
             raise reader.error(
                 f"expected lo ≤ hi, found lo = {written[0]} and hi = {written[1]}",
+                rpath,
+                rnode,
+            )
+        if not (lo <= 0 and hi >= 0):
+            written = [item.value for item in rnode.value]
+            raise reader.error(
+                f"expected lo ≤ 0 ≤ hi, found lo = {written[0]} and hi = {written[1]}: a rate "
+                "range without 0 drives every θ(t) out of the bounded range [min, max] in "
+                "finite time, and excludes θ frozen (dθ/dt = 0), so the rate-bounded results "
+                "would hold for no trajectory",
                 rpath,
                 rnode,
             )

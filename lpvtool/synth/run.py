@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from ..lmi.conditions import ConditionChoice, Hypothesis, Term, choose_condition
 from ..lmi.families import LoopData
 from ..lmi.scaling import choose_scaling
 from ..lmi.verify import Verification, verify_certificate
-from ..model import LPVModel
+from ..model import LPVModel, admissible_point
 from .assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
 from .lmis import (
     bounded_real_block,
@@ -35,6 +35,9 @@ from .types import (
     SynthesisResult,
     UncontrollableMode,
 )
+
+if TYPE_CHECKING:
+    from ..cover import Covering
 
 __all__ = [
     "SynthesisConditions",
@@ -200,55 +203,114 @@ def _distance_outside(region: Region, lam: complex) -> float:
     return max(gaps)
 
 
-def _proven_outside(model: LPVModel, region: Region, mode: UncontrollableMode) -> bool:
-    """Whether λ is proven an eigenvalue of A_i − B_i K for every K, outside the region.
+def _unmovable_at(
+    model: LPVModel, region: Region, mode: UncontrollableMode, theta: np.ndarray
+) -> bool:
+    """Whether B(θ) = 0 exactly and A(θ) has the mode's eigenvalue, proven outside the region.
 
-    A proof needs B_i = 0 exactly (its interval enclosure is the point 0), and λ
-    outside the region by more than the eigenvalue error bound of A_i on its enclosure
+    A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0), and λ
+    outside the region by more than the eigenvalue error bound of A(θ) on its enclosure
     (Bauer–Fike / Elsner, :func:`lpvtool._arrays.eigenvalue_error_bounds`).  A mode that
     is uncontrollable only to within rounding (a small PBH ratio) is no proof: a large
     enough gain may still move it.
     """
+    from ..intervals import enclose_matrix_at
     from ..lmi.data import as_interval
 
-    B = as_interval(model.enclose_at_vertices("B")[mode.vertex])
-    if mode.ratio != 0 or np.any(B.mid != 0) or np.any(B.rad != 0):
+    if mode.ratio != 0:
         return False
-    A = as_interval(model.enclose_at_vertices("A")[mode.vertex])
+    point = np.asarray(theta, dtype=float)[None]
+    B = as_interval(enclose_matrix_at(model.matrices["B"], model.symbols, point)[0])
+    if np.any(B.mid != 0) or np.any(B.rad != 0):
+        return False
+    A = as_interval(enclose_matrix_at(model.matrices["A"], model.symbols, point)[0])
     radius = float(np.linalg.norm(A.rad, 2)) if A.rad.size else 0.0
     eigs, bounds = eigenvalue_error_bounds(A.mid[None], radius_norm=radius)
     near = eigs[0][np.argmin(np.abs(eigs[0] - mode.eigenvalue))]
     return _distance_outside(region, complex(near)) > float(bounds[0]) + abs(near - mode.eigenvalue)
 
 
+def _theta_text(model: LPVModel, theta: np.ndarray) -> str:
+    names = model.parameter_names
+    return ", ".join(f"{n}={float(v):.17g}" for n, v in zip(names, theta, strict=True))
+
+
+def _mode_proof(
+    model: LPVModel, region: Region, mode: UncontrollableMode, covering: Covering | None
+) -> tuple[bool, str]:
+    """Whether the mode proves that no gain exists, with the θ of the proof or why not.
+
+    The argument "B(θ) = 0, so λ(A(θ)) is a pole of the frozen closed loop at θ for every
+    controller" needs θ to be a parameter value the plant takes: a vertex of the plant's
+    own box (not of a covering, whose corners no θ need reach), inside the declared
+    bounds (the box is rounded outward, so a vertex may lie an ulp outside them; it is
+    then moved into the declared box, :func:`lpvtool.model.admissible_point`, and the
+    proof is redone there).
+    """
+    if covering is not None:
+        coords = ", ".join(covering.coordinates)
+        return False, (
+            f"{mode.label} is a corner of the covering box ({coords}), which no θ need "
+            "reach: the plant need not have this mode at any θ"
+        )
+    vertex = model.polytope.vertices[mode.vertex]
+    theta = admissible_point(model, vertex)
+    if theta is None:
+        return False, f"{mode.label}: no float θ lies in the declared box"
+    inside = bool(np.array_equal(theta, vertex))
+    if _unmovable_at(model, region, mode, theta):
+        if inside:
+            return True, f"{mode.label} is a θ of the declared box"
+        return True, (
+            f"{mode.label} lies on the outward-rounded bound, outside the declared box; the "
+            f"proof holds at the nearest θ of the declared box ({_theta_text(model, theta)})"
+        )
+    if inside or not _unmovable_at(model, region, mode, vertex):
+        return False, (
+            "to within rounding: a nearly uncontrollable mode, or one within its error bound "
+            "of the region's edge, may still be moved by a large enough gain"
+        )
+    return False, (
+        f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
+        f"the nearest θ of the declared box ({_theta_text(model, theta)}) the mode is not "
+        "proven outside the region"
+    )
+
+
 def _region_refuted(
-    model: LPVModel, region: Region, modes: tuple[UncontrollableMode, ...]
+    model: LPVModel,
+    region: Region,
+    modes: tuple[UncontrollableMode, ...],
+    covering: Covering | None,
 ) -> tuple[str, bool] | None:
     """The uncontrollable modes outside the region, and whether that is proven."""
     bad = [mode for mode in modes if not region.contains(mode.eigenvalue)]
     if not bad:
         return None
-    proven = [mode for mode in bad if _proven_outside(model, region, mode)]
-    shown = proven or bad
+    verdicts = [(mode, *_mode_proof(model, region, mode, covering)) for mode in bad]
+    proven = [(mode, why) for mode, ok, why in verdicts if ok]
+    shown = proven or [(mode, why) for mode, _, why in verdicts]
     text = (
         "the uncontrollable vertex mode"
         + ("s " if len(shown) > 1 else " ")
-        + "; ".join(mode.describe() for mode in shown)
+        + "; ".join(mode.describe() for mode, _ in shown)
         + f" lie{'' if len(shown) > 1 else 's'} outside the requested region "
         f"{_region_text(region)}"
     )
+    reasons = "; ".join(dict.fromkeys(why for _, why in shown))
     if proven:
         return (
-            f"proven infeasible: {text}: no gain moves an uncontrollable mode (PBH; B_i = 0 "
-            "exactly, and λ is outside the region by more than its eigenvalue error bound), "
-            "so it is a pole of A_i − B_i K_i for every K_i, and every synthesis condition "
-            "contains that vertex's own closed loop",
+            f"proven infeasible: {text}: no gain moves an uncontrollable mode (PBH; B = 0 "
+            "exactly there, and λ is outside the region by more than its eigenvalue error "
+            "bound), so it is a pole of the frozen closed loop A(θ) − B(θ)K(θ) there for "
+            "every controller, and every synthesis condition contains that vertex's own "
+            f"closed loop; the model is the plant itself (no covering), and {reasons}",
             True,
         )
     return (
-        f"{text}, to within rounding (not proven: a nearly uncontrollable mode, or one "
-        "within its error bound of the region's edge, may still be moved by a large enough "
-        "gain): no gains are sought",
+        f"{text}, which does not prove that no gain exists (not proven: {reasons}), but "
+        "every synthesis condition contains that vertex's own closed loop: no gains are "
+        "sought",
         False,
     )
 
@@ -762,7 +824,9 @@ def _decay(st: _Setup) -> SynthesisResult:
 FEASIBLE_THEOREM = "Lemma 3.1 eq. (11) with Y_i = K_i Q (quadratic stabilisation), LMI regions"
 
 
-def synthesize(model: LPVModel, options: SynthesisOptions) -> SynthesisResult:
+def synthesize(
+    model: LPVModel, options: SynthesisOptions, *, covering: Covering | None = None
+) -> SynthesisResult:
     """Synthesise vertex gains K_i of K(θ) = Σ α_i(θ) K_i with their certificate Q.
 
     Parameters
@@ -771,6 +835,10 @@ def synthesize(model: LPVModel, options: SynthesisOptions) -> SynthesisResult:
         The plant (or its covering) whose vertices the controller interpolates.
     options
         Objective, γ, gain bound, region, weights, solver.
+    covering
+        The covering (fictitious parameters ξ = f(θ), ``scheduling:`` or ``--cover``)
+        when ``model`` is one, None when it is the plant itself.  On a covering no
+        impossibility is proven: a corner of its box need not be reached by any θ.
 
     Returns
     -------
@@ -784,12 +852,13 @@ def synthesize(model: LPVModel, options: SynthesisOptions) -> SynthesisResult:
         No finite LMI test applies (suggests ``scheduling:`` or ``--cover``).
     SynthesisInfeasible
         The synthesis LMIs have no solution, with the reason (``proven`` when an
-        uncontrollable vertex mode lies outside the requested region).
+        uncontrollable mode, B(θ) = 0 at a vertex of the plant itself that lies in the
+        declared box, lies outside the requested region).
     SolverError
         The solver could not be run.
     """
     st = _setup(model, options)
-    refuted = _region_refuted(model, options.region, st.modes)
+    refuted = _region_refuted(model, options.region, st.modes, covering)
     if refuted is not None:
         raise SynthesisInfeasible(refuted[0], proven=refuted[1])
     if options.objective == "l2_gain":
