@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._arrays import eigenvalue_error_bounds
 from ..errors import DesignError, SolverError
 from ..intervals import IV_OPS
 from ..lmi.bernstein import coefficient_pairs
@@ -183,37 +182,22 @@ def uncontrollable_vertex_modes(
     return tuple(out)
 
 
-def _distance_outside(region: Region, lam: complex) -> float:
-    """A lower bound on the distance from λ to the region's closure (0 when λ is in it)."""
-    gaps = [0.0]
-    if region.decay is not None:
-        gaps.append(lam.real + region.decay)
-    if region.max_speed is not None:
-        gaps.append(abs(lam) - region.max_speed)
-    if region.damping is not None:  # the cone Re λ ≤ −ζ|λ|: distance to its two edges
-        phi = math.acos(region.damping)
-        edges = [complex(-math.cos(phi), sign * math.sin(phi)) for sign in (1, -1)]
-        inside = lam.real <= -region.damping * abs(lam)
-        if not inside:
-            dists = []
-            for u in edges:
-                t = (lam * u.conjugate()).real
-                dists.append(abs(lam) if t <= 0 else abs(lam - t * u))
-            gaps.append(min(dists))
-    return max(gaps)
-
-
 def _unmovable_at(
     model: LPVModel, region: Region, mode: UncontrollableMode, theta: np.ndarray
 ) -> bool:
-    """Whether B(θ) = 0 exactly and A(θ) has the mode's eigenvalue, proven outside the region.
+    """Whether B(θ) = 0 exactly and A(θ) has an eigenvalue proven outside the region.
 
-    A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0), and λ
-    outside the region by more than the eigenvalue error bound of A(θ) on its enclosure
-    (Bauer–Fike / Elsner, :func:`lpvtool._arrays.eigenvalue_error_bounds`).  A mode that
-    is uncontrollable only to within rounding (a small PBH ratio) is no proof: a large
-    enough gain may still move it.
+    A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0): then the
+    frozen closed loop at θ is A(θ) whatever the gain. An eigenvalue of A(θ) outside the
+    region's closure is then proven by the inertia theorem on the enclosure of A(θ)
+    (:func:`lpvtool.interval64.prove_unstable`), shifted so that "outside" reads
+    Re λ > 0: A + aI for ``decay`` a (Re λ > −a), A − rI and −A − rI for ``max_speed`` r
+    (|λ| ≥ |Re λ| > r), and A itself for ``damping`` (Re λ > 0 lies outside every damping
+    cone). A lightly damped stable mode is outside a damping cone but cannot be proven so
+    this way: that case is not proven. A mode that is uncontrollable only to within
+    rounding (a small PBH ratio) is no proof either: a large enough gain may still move it.
     """
+    from ..interval64 import EPS, Interval, prove_unstable, up
     from ..intervals import enclose_matrix_at
     from ..lmi.data import as_interval
 
@@ -224,10 +208,21 @@ def _unmovable_at(
     if np.any(B.mid != 0) or np.any(B.rad != 0):
         return False
     A = as_interval(enclose_matrix_at(model.matrices["A"], model.symbols, point)[0])
-    radius = float(np.linalg.norm(A.rad, 2)) if A.rad.size else 0.0
-    eigs, bounds = eigenvalue_error_bounds(A.mid[None], radius_norm=radius)
-    near = eigs[0][np.argmin(np.abs(eigs[0] - mode.eigenvalue))]
-    return _distance_outside(region, complex(near)) > float(bounds[0]) + abs(near - mode.eigenvalue)
+    eye = np.eye(A.mid.shape[0])
+
+    def shifted(sign: float, c: float) -> Interval:
+        """sign·A + c·I, with the rounding of the shifted diagonal in the radius."""
+        mid = sign * A.mid + c * eye
+        return Interval(mid, A.rad + np.diag(up(EPS * np.abs(np.diag(mid)))))
+
+    tries = []
+    if region.decay is not None:
+        tries.append(shifted(1.0, region.decay))
+    if region.max_speed is not None:
+        tries += [shifted(1.0, -region.max_speed), shifted(-1.0, -region.max_speed)]
+    if region.damping is not None:
+        tries.append(shifted(1.0, 0.0))
+    return any(prove_unstable(T).proven for T in tries)
 
 
 def _theta_text(model: LPVModel, theta: np.ndarray) -> str:
