@@ -193,3 +193,36 @@ design: {method: gains, gains: [[[0]], [[0]]]}
     assert "internal error" not in result.output, result.output
     assert result.exit_code == 1, result.output
     assert "not Hurwitz" in flat(result.output)
+
+
+# B = 0 at θ = 0, where A has the lightly damped modes −0.01 ± j (ζ = 0.01 < 0.5): no
+# gain moves them into the damping cone, but a stable mode outside a cone cannot be
+# proven outside by the inertia theorem, so lpvtool does not claim it (exit 3).
+LIGHTLY_DAMPED = """\
+name: lightly_damped
+parameters:
+  th: [0, 1]
+states: [x1, x2]
+inputs: [u]
+model:
+  A: [[-0.01, 1], [-1, -0.01]]
+  B: [[0], [th]]
+design:
+  method: synthesis
+  objective: feasible
+  region: {damping: 0.5}
+"""
+
+# The same plant with the modes at +0.01 ± j: Re λ > 0 is outside every damping cone.
+GROWING = LIGHTLY_DAMPED.replace("-0.01", "0.01").replace("lightly_damped", "growing")
+
+
+@pytest.mark.parametrize(("text", "code"), [(LIGHTLY_DAMPED, 3), (GROWING, 1)])
+def test_damping_cones_are_proven_only_by_an_unstable_mode(
+    tmp_path: Path, text: str, code: int
+) -> None:
+    spec = tmp_path / "s.yaml"
+    spec.write_text(text, encoding="utf-8")
+    result = run("design", spec)
+    assert result.exit_code == code, result.output
+    assert ("not proven" in flat(result.output)) == (code == 3)
