@@ -337,7 +337,7 @@ def _design_summary(model: LPVModel, gains: VertexGains, result: CheckResult) ->
         "method": gains.method,
         "verdict": result.verdict,
         "gamma_certified": _certified_gamma(result),
-        "gamma_frozen": result.frozen_hinf.max_norm if result.frozen_hinf is not None else None,
+        "gamma_frozen": result.frozen_hinf.proven if result.frozen_hinf is not None else None,
         "vertex_poles": {
             "max_real": float(poles.real.max()),
             "min_real": float(poles.real.min()),

@@ -38,7 +38,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"lmi", "grid", "cover", "augment", "synth", "budget"}),
     frozenset({"design", "model"}),
     frozenset({"spec", "polytope", "hinf", "intervals", "interval64"}),
-    frozenset({"errors", "files", "_arrays", "_exports", "numeric", "progress"}),
+    frozenset({"errors", "files", "_arrays", "_exports", "numeric", "progress", "rounding"}),
 )
 
 #: Where each external package may be imported (top-level components of lpvtool).

@@ -163,7 +163,8 @@ def test_an_unstable_frozen_peak_is_printed_without_a_number() -> None:
     peak = {"lower_bound": None, "at": {"th": 0.0}, "stable": False, "peak_frequency": None}
     assert "not Hurwitz" in frozen_peak_text(peak) and "≥" not in frozen_peak_text(peak)
     assert "no finite lower bound" in frozen_peak_text({"lower_bound": None, "at": None})
-    assert "≥ 10.03" in frozen_peak_text({"lower_bound": 10.0374, "at": {"E": 2.0}})
+    text = frozen_peak_text({"lower_bound": 10.03745, "at": {"E": 2.0}})
+    assert "≈ 10.0374 " in text and "an estimate" in text  # float64: rounded down, not proven
     report = {
         "rate_bounded": {
             "rates_text": "0 ≤ dth/dt ≤ 2",

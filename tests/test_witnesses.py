@@ -164,6 +164,17 @@ def test_a_hidden_unstable_mode_refutes_l2_gain_and_says_what_was_refuted(
     [(10.037383, "down", "10.03"), (212.0056, "up", "212.1"), (0.01, "up", "0.01")],
 )
 def test_directed_rounding_of_printed_bounds(x: float, toward: str, shown: str) -> None:
-    from lpvtool.render.tables import directed_text
+    from lpvtool.rounding import bound_text
 
-    assert directed_text(x, 4, toward) == shown  # type: ignore[arg-type]
+    assert bound_text(x, 4, toward) == shown  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("toward", ["down", "up"])
+def test_a_bound_near_its_rival_keeps_its_side_at_16_digits(toward: str) -> None:
+    """The review's case: 6.3067722008766625 against a rival one ulp away."""
+    from lpvtool.rounding import bound_text
+
+    x = 6.3067722008766625
+    for digits in (16, 17):
+        text = bound_text(x, digits, toward)  # type: ignore[arg-type]
+        assert (float(text) <= x) if toward == "down" else (float(text) >= x)

@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import partial
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import sympy
@@ -54,6 +54,7 @@ from ..lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from ..lmi.solve import LmiResult
 from ..model import LPVModel, admissible_point, common_coordinates
 from ..progress import ProgressHook, notify
+from ..rounding import bound_text
 from .results import (
     LQ_MEANING,
     CentralPoint,
@@ -140,15 +141,23 @@ class _GridStage:
     refutations: _Refutations = field(default_factory=_Refutations)
 
 
-def _gamma_text(gamma: float, other: float | None = None, *, exact: bool = True) -> str:
+def _gamma_text(
+    gamma: float,
+    other: float | None = None,
+    *,
+    exact: bool = True,
+    toward: Literal["down", "up"] | None = None,
+) -> str:
     """γ with the fewest digits (at least 6) that differ from ``other``'s.
 
-    ``exact``: also enough digits to give γ back exactly (a γ the user typed).
+    ``exact``: also enough digits to give γ back exactly (a γ the user typed);
+    ``toward``: a bound, rounded down (a lower bound) or up (an upper bound) at those
+    digits, so that the text is still a bound (:func:`lpvtool.rounding.bound_text`).
     """
     for digits in range(6, 18):
         text = f"{gamma:.{digits}g}"
         if (not exact or float(text) == gamma) and (other is None or text != f"{other:.{digits}g}"):
-            return text
+            return bound_text(gamma, digits, toward)
     return f"{gamma:.17g}"
 
 
@@ -346,7 +355,7 @@ def _hinf_text(
         assert ref.hinf_at is not None and ref.hinf_lower is not None
         note = (
             f"refuted: at θ frozen at ({_theta_text(ref.hinf_at)}) the closed loop has "
-            f"‖G(jω)‖ ≥ {_gamma_text(ref.hinf_lower, gamma, exact=False)} > "
+            f"‖G(jω)‖ ≥ {_gamma_text(ref.hinf_lower, gamma, exact=False, toward='down')} > "
             f"γ = {_gamma_text(gamma)} at ω = {ref.hinf_omega:.4g} rad/s (a lower bound by "
             "interval arithmetic on enclosures of the plant and controller), so no "
             "certificate can give this γ"
@@ -357,24 +366,39 @@ def _hinf_text(
     hinf = stage.hinf
     if hinf is None or gmin is None or gmin.status != "certified" or gmin.gamma is None:
         return status, message
-    if gmin.gamma < hinf.lower * (1 - 1e-9):
-        # θ frozen is admissible: a proof cannot give γ below ‖G‖∞ there; a non-proof may.
+    proven = hinf.proven
+    if proven is not None and gmin.gamma < proven:
+        # θ frozen is admissible: a proof cannot give γ below ‖G(jω)‖ there; a non-proof may.
+        at = hinf.proven_at or hinf.at
         text = (
-            f"γ_min = {_gamma_text(gmin.gamma, hinf.lower, exact=False)} is below the frozen "
-            f"lower bound ‖G(jω)‖ = {_gamma_text(hinf.lower, gmin.gamma, exact=False)} at "
-            f"({_theta_text(hinf.at)}): "
+            f"γ_min = {_gamma_text(gmin.gamma, proven, exact=False, toward='up')} is below the "
+            "proven frozen lower bound ‖G(jω)‖ ≥ "
+            f"{_gamma_text(proven, gmin.gamma, exact=False, toward='down')} "
+            f"at ({_theta_text(at)}): "
         )
         if not (plan.proof and plan.role == "closed_loop"):
             text += "this test is not a proof for this plant, and its γ does not hold for it"
+            return status, f"{message}; {text}"
+        text += "a certificate is wrong (a BUG: please report this)"
+    elif gmin.gamma < hinf.lower * (1 - 1e-9):
+        text = (
+            f"γ_min = {_gamma_text(gmin.gamma, hinf.lower, exact=False, toward='up')} is below "
+            f"the frozen H∞ norm ≈ {_gamma_text(hinf.lower, gmin.gamma, exact=False)} that "
+            f"float64 finds at ({_theta_text(hinf.at)}), which interval arithmetic does not "
+            "confirm: "
+        )
+        if not (plan.proof and plan.role == "closed_loop"):
+            text += "this test is not a proof for this plant, and its γ may not hold for it"
             return status, f"{message}; {text}"
         text += (
             "either a certificate is wrong (a BUG: please report this) or the float64 "
             "evaluation of the plant on the grid is inaccurate there"
         )
-        if status == "certified":
-            return "inconclusive", f"{text}; the certificate is not trusted. {message}"
-        return status, f"{message}; {text}"
-    return status, message
+    else:
+        return status, message
+    if status == "certified":
+        return "inconclusive", f"{text}; the certificate is not trusted. {message}"
+    return status, f"{message}; {text}"
 
 
 def _conservatism(

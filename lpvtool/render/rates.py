@@ -22,7 +22,8 @@ from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 
-from .tables import STATUS_STYLE, directed_text, number_text  # noqa: E402
+from ..rounding import bound_text  # noqa: E402
+from .tables import STATUS_STYLE, number_text  # noqa: E402
 
 __all__ = ["frozen_peak_text", "rate_sweep_figure", "render_rates"]
 
@@ -96,8 +97,9 @@ def frozen_peak_text(peak: dict[str, Any]) -> str:
     lower = peak.get("lower_bound")
     if isinstance(lower, (int, float)) and math.isfinite(lower):
         return (
-            "frozen H∞ peak (grid + local search, float64) ≥ "
-            f"{directed_text(float(lower), 6, 'down')}{at}: every γ is at least the true peak"
+            "frozen H∞ peak (grid + local search) ≈ "
+            f"{bound_text(float(lower), 6, 'down')}{at} in float64, an estimate: every γ is "
+            "at least the true peak"
         )
     if peak.get("stable") is False:
         return (

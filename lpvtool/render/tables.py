@@ -9,15 +9,15 @@ and the verdict line with the numbers) unless asked for ``verbose`` detail.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Sequence
-from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 from typing import Any, Literal
 
 from rich import box
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
+
+from ..rounding import bound_text
 
 __all__ = [
     "STATUS_STYLE",
@@ -60,23 +60,6 @@ def number_text(x: Any, fmt: str = ".4g") -> str:
     return format(x, fmt)
 
 
-def directed_text(x: float, digits: int, toward: Literal["down", "up"] | None) -> str:
-    """``x`` to ``digits`` significant digits: to nearest, or rounded down or up.
-
-    A lower bound is printed rounded down and an upper bound rounded up, so that the
-    printed number is still a bound (10.0374 as a lower bound prints as 10.03, not 10.04).
-    """
-    text = format(x, f".{digits}g")
-    if toward is None or not math.isfinite(x) or digits > 15:
-        return text
-    # A text stands for the float it reads back as (0.01 is the float 0.01).
-    if (toward == "down" and float(text) <= x) or (toward == "up" and float(text) >= x):
-        return text
-    step = Decimal(1).scaleb(Decimal(text).adjusted() - digits + 1)
-    moved = Decimal(x).quantize(step, rounding=ROUND_FLOOR if toward == "down" else ROUND_CEILING)
-    return format(float(moved), f".{digits}g")
-
-
 def _apart(
     x: float,
     *others: float | None,
@@ -94,7 +77,7 @@ def _apart(
         if exact and float(text) != x:
             continue
         if all(text != format(o, f".{digits}g") for o in rivals):
-            return directed_text(x, digits, toward)
+            return bound_text(x, digits, toward)
     return repr(float(x))
 
 
@@ -272,8 +255,8 @@ def _render_comparison(syn: dict[str, Any], console: Console) -> None:
         real_parts = f"{number_text(poles['min_real'])} to {number_text(poles['max_real'])}"
         return {
             "verdict": d["verdict"],
-            "γ certified": number_text(d["gamma_certified"]),
-            "γ frozen": number_text(d["gamma_frozen"]),
+            "γ certified": _bound(d["gamma_certified"], "up"),
+            "γ frozen": _bound(d["gamma_frozen"], "down"),
             "Re λ (vertices)": real_parts,
             "max |λ|": number_text(poles["max_abs"]),
             "‖K_i‖₂": f"{number_text(norms['min'])} to {number_text(norms['max'])}",
@@ -299,12 +282,17 @@ def _name_cell(name: str) -> Text:
     return Text(f"{head}\n  .{tail}" if dot else name)
 
 
+def _bound(x: float | None, toward: Literal["down", "up"]) -> str:
+    """A bound of a report, 4 digits, rounded so that it stays a bound; None as ``–``."""
+    return "–" if x is None else bound_text(float(x), 4, toward)
+
+
 def _result_cell(x: dict[str, Any]) -> str:
     # rounded so as to stay bounds: γ_min up (an upper bound), a verified margin down
     if x.get("gamma_min") is not None:
-        return f"γ_min {directed_text(float(x['gamma_min']), 4, 'up')}"
+        return f"γ_min {bound_text(float(x['gamma_min']), 4, 'up')}"
     if x.get("margin") is not None:
-        return f"margin {directed_text(float(x['margin']), 3, 'down')}"
+        return f"margin {bound_text(float(x['margin']), 3, 'down')}"
     return "–"
 
 
@@ -447,10 +435,16 @@ def _frozen_lines(report: dict[str, Any]) -> list[Text]:
     lines = [first]
     h = fr.get("hinf")
     if h:
-        line = (
-            f"frozen H∞ (z ← w) max = {h['max_norm']:.4g} at ({_theta(h['at'])}): "
-            "a lower bound on any γ"
-        )
+        if h.get("lower_bound"):  # proven on interval enclosures, at a θ of the declared box
+            line = (
+                f"frozen H∞ (z ← w) ≥ {bound_text(float(h['lower_bound']), 4, 'down')} at "
+                f"({_theta(h['lower_bound_at'] or h['at'])}), proven: a lower bound on any γ"
+            )
+        else:
+            line = (
+                f"frozen H∞ (z ← w) max ≈ {h['max_norm']:.4g} at ({_theta(h['at'])}) "
+                "(float64, not proven)"
+            )
         for x in report["tests"]:
             if x.get("conservatism"):
                 line += f"; {x['name']} γ_min / γ_frozen = {x['conservatism']:.3g}"
