@@ -280,7 +280,7 @@ class LPVModel:
     disturbances: tuple[str, ...]
     origin: ModelOrigin | None = field(default=None, repr=False, compare=False)
     #: The float box inside the declared bounds, per parameter (lower, upper), where a
-    #: refutation's witness must lie (:meth:`admissible`); None: the polytope's bounds
+    #: refutation's witness must lie (:func:`admissible_point`); None: the polytope's bounds
     #: are the declared ones.
     declared: tuple[tuple[float, float], ...] | None = field(default=None, compare=False)
     _compiled: dict[str, Callable[[np.ndarray], np.ndarray]] = field(

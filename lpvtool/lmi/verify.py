@@ -33,7 +33,6 @@ from .families import LoopData, bounded_real, lq_criterion, lyapunov
 __all__ = [
     "DualCertificate",
     "Verification",
-    "eigenvalue_error_bound",
     "eigenvalue_error_bounds",
     "strictly_negative",
     "unstable_term",
@@ -283,18 +282,6 @@ def verify_lyapunov_dual(
     return DualCertificate(dual.proven, float(dual.m_min_scaled), float(dual.margin_bound), msg)
 
 
-def eigenvalue_error_bound(
-    A: np.ndarray, radius: np.ndarray | None = None
-) -> tuple[np.ndarray, float]:
-    """Eigenvalues of one matrix A and a bound on their error (:func:`eigenvalue_error_bounds`).
-
-    ``radius`` bounds entrywise how far the true matrix may be from A.
-    """
-    size = float(np.linalg.norm(radius)) if radius is not None else None
-    eigs, bound = eigenvalue_error_bounds(np.asarray(A, dtype=float)[None], size)
-    return eigs[0], float(bound[0])
-
-
 @quiet_float
 def unstable_term(terms: Sequence[Sequence[tuple[int, int]]], data: Data) -> str | None:
     """A proof that some Lyapunov LMI has no solution, or None.
@@ -310,7 +297,7 @@ def unstable_term(terms: Sequence[Sequence[tuple[int, int]]], data: Data) -> str
     tdata, _ = _terms_data(terms, data)
     for k in range(tdata.size):
         S = tdata.A[k]
-        eigs, _ = eigenvalue_error_bound(S.mid, S.rad)
+        eigs = np.linalg.eigvals(S.mid)
         worst = eigs[np.argmax(eigs.real)]
         if not worst.real > 0:
             continue
