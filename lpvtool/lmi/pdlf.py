@@ -487,7 +487,7 @@ def _solve_cells(
     model: LPVModel, pr: _Problem, rates: RateBox, solver: SolverOptions, base: dict[str, Any]
 ) -> PdlfResult:
     """Solve on the prepared cells and verify; recentre if the optimum does not verify."""
-    fields = dict(base, n_lmis=pr.n_lmis, degree=pr.degree, cells=pr.boxes)
+    fields: dict[str, Any] = dict(base, n_lmis=pr.n_lmis, degree=pr.degree, cells=pr.boxes)
     claim, P_orig, value, t_star = _solve_once(pr, MARGIN, solver)
     if P_orig is None:
         msg = (
