@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from ._arrays import readonly as _readonly
-from .design import DesignOptions, GainResult, VertexGains, lqr_gain
-from .errors import DesignError
-from .model import LPVModel
+from lpvtool._arrays import readonly as _readonly
+from lpvtool.design import DesignOptions, GainResult, VertexGains, lqr_gain
+from lpvtool.errors import DesignError
+from lpvtool.model import LPVModel
 
 __all__ = [
     "AugmentedOptions",

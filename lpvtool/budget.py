@@ -17,8 +17,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .errors import UsageError
-from .model import LPVModel
+from lpvtool.errors import UsageError
+from lpvtool.model import LPVModel
 
 __all__ = [
     "DEFAULT_MAX_GRID_POINTS",
@@ -136,7 +136,7 @@ def estimate_work(
     elevation
         The Bernstein elevation per coordinate (default 0).
     """
-    from .grid import grid_point_count
+    from lpvtool.grid import grid_point_count
 
     q = len(model.polytope.names)
     n = 2**q

@@ -31,11 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from .errors import ModelError, SpecError
-from .intervals import IV, enclose
-from .model import LPVModel
-from .numeric import entry_evaluator
-from .polytope import Polytope
+from lpvtool.errors import ModelError, SpecError
+from lpvtool.intervals import IV, enclose
+from lpvtool.model import LPVModel
+from lpvtool.numeric import entry_evaluator
+from lpvtool.polytope import Polytope
 
 __all__ = [
     "Covering",

@@ -26,10 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from ._arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
-from .hinf import hinf_max_over
-from .model import LPVModel
-from .polytope import GRID_POINT_CAP, Polytope, box_points
+from lpvtool._arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
+from lpvtool.hinf import hinf_max_over
+from lpvtool.model import LPVModel
+from lpvtool.polytope import GRID_POINT_CAP, Polytope, box_points
 
 __all__ = [
     "GRID_POINT_CAP",
@@ -406,7 +406,7 @@ def frozen_closed_loop_enclosure(
     ``schedule`` gives ξ(θ) as expressions of the plant's parameters (None: ξ = θ);
     K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.
     """
-    from .intervals import IV, IV_OPS, enclose, enclose_matrix
+    from lpvtool.intervals import IV, IV_OPS, enclose, enclose_matrix
 
     point = np.asarray(theta, dtype=float)
     enc = {n: enclose_matrix(plant.matrices[n], plant.symbols, point) for n in plant.matrices}
@@ -449,8 +449,8 @@ def refute_frozen_stability(
     schedule: Sequence[sympy.Expr] | None = None,
 ) -> FrozenRefutation:
     """Try to prove the frozen closed loop at θ unstable, on interval enclosures."""
-    from .interval64 import Interval, prove_unstable
-    from .intervals import mid_rad
+    from lpvtool.interval64 import Interval, prove_unstable
+    from lpvtool.intervals import mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
     mid, rad = mid_rad(enc["A"])
@@ -480,7 +480,7 @@ def frozen_hinf_lower_bound(
     elimination.  For the real unit vector v of the float SVD, ‖G v‖ ≤ ‖G‖, and its
     lower end is the bound.
     """
-    from .intervals import IV, mid_rad
+    from lpvtool.intervals import IV, mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
     A, Bw, C, Dw = (enc[n] for n in ("A", "Bw", "C", "Dw"))
@@ -517,7 +517,7 @@ def frozen_hinf_lower_bound(
 
 def _interval_solve(M: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
     """Enclose the solution of M X = rhs (interval objects) by Gaussian elimination, or None."""
-    from .intervals import mid_rad
+    from lpvtool.intervals import mid_rad
 
     M, rhs = M.copy(), rhs.copy()
     size = M.shape[0]

@@ -122,7 +122,7 @@ class Interval:
     @classmethod
     def from_object_array(cls, x: np.ndarray) -> Interval:
         """From an object array of mpmath intervals (:mod:`lpvtool.intervals`), rigorously."""
-        from .intervals import mid_rad
+        from lpvtool.intervals import mid_rad
 
         mid, rad = mid_rad(np.asarray(x, dtype=object))
         return cls(mid, rad)

@@ -25,7 +25,7 @@ import numpy as np
 import sympy
 from mpmath.libmp import finf, fnan, fninf, from_float, mpf_add, mpf_shift, mpf_sub, to_float
 
-from .errors import ModelError
+from lpvtool.errors import ModelError
 
 __all__ = [
     "IV",

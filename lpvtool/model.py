@@ -23,10 +23,10 @@ from typing import Literal
 import numpy as np
 import sympy
 
-from .errors import ModelError, SpecError
-from .numeric import entry_evaluator
-from .polytope import Polytope
-from .spec.types import MATRIX_NAMES, Spec
+from lpvtool.errors import ModelError, SpecError
+from lpvtool.numeric import entry_evaluator
+from lpvtool.polytope import Polytope
+from lpvtool.spec.types import MATRIX_NAMES, Spec
 
 __all__ = [
     "Dependence",
@@ -396,7 +396,7 @@ class LPVModel:
         get its sign wrong; verification uses these enclosures instead.
         """
         if name not in self._enclosures:
-            from .intervals import enclose_matrix_at
+            from lpvtool.intervals import enclose_matrix_at
 
             self._enclosures[name] = enclose_matrix_at(
                 self.matrices[name], self.symbols, self.polytope.vertices

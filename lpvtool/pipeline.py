@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import sympy
 
-from .budget import (
+from lpvtool.budget import (
     WorkEstimate,
     WorkLimits,
     check_pdlf_work,
@@ -22,23 +22,23 @@ from .budget import (
     estimate_work,
     pdlf_lmi_bound,
 )
-from .cover import auto_cover, schedule_model
-from .errors import DesignError, ModelError, SolverError, SpecError, UsageError
-from .model import LPVModel, build_model
-from .progress import ProgressHook, notify
-from .spec.types import ConditionRequest, DesignSpec, Spec
+from lpvtool.cover import auto_cover, schedule_model
+from lpvtool.errors import DesignError, ModelError, SolverError, SpecError, UsageError
+from lpvtool.model import LPVModel, build_model
+from lpvtool.progress import ProgressHook, notify
+from lpvtool.spec.types import ConditionRequest, DesignSpec, Spec
 
 # The analysis, the design and the LMI modules are imported by the functions that run
 # them: `lpvtool vertices` and `prepare` need none of PICOS, scipy.signal, scipy.optimize.
 if TYPE_CHECKING:
-    from .analysis import CheckOptions, CheckResult, TruePlant
-    from .augment import AugmentedOptions
-    from .design import VertexGains
-    from .lmi.pdlf import LyapunovForm, RateBox
-    from .lmi.rate_tests import RateCheck, RateOptions
-    from .simulate import SimulationResult
-    from .spec.scenarios import Scenario
-    from .synth import SynthesisResult
+    from lpvtool.analysis import CheckOptions, CheckResult, TruePlant
+    from lpvtool.augment import AugmentedOptions
+    from lpvtool.design import VertexGains
+    from lpvtool.lmi.pdlf import LyapunovForm, RateBox
+    from lpvtool.lmi.rate_tests import RateCheck, RateOptions
+    from lpvtool.simulate import SimulationResult
+    from lpvtool.spec.scenarios import Scenario
+    from lpvtool.synth import SynthesisResult
 
 __all__ = [
     "CheckRun",
@@ -102,7 +102,7 @@ def _prepare(spec: Spec, path: str, *, cover: bool, limits: WorkLimits) -> Prepa
         model, limits, what=f"the covering of {path} ({', '.join(covering.coordinates)})"
     )
     _check_gain_count(spec, path, model, box)
-    from .analysis.results import TruePlant
+    from lpvtool.analysis.results import TruePlant
 
     truth = TruePlant(plant, covering.schedule(plant.parameter_names), covering)
     return Prepared(spec, path, model, truth)
@@ -141,8 +141,8 @@ def synthesis_options(prepared: Prepared, *, solver: str = "clarabel", scale: bo
     """The :class:`lpvtool.synth.SynthesisOptions` of a ``method: synthesis`` spec."""
     import numpy as np
 
-    from .lmi.solve import SolverOptions
-    from .synth import Region, SynthesisOptions
+    from lpvtool.lmi.solve import SolverOptions
+    from lpvtool.synth import Region, SynthesisOptions
 
     spec = prepared.spec
     syn = spec.design.synthesis
@@ -173,8 +173,8 @@ def design_run(prepared: Prepared, *, solver: str = "clarabel", scale: bool = Tr
     m = prepared.model
     if prepared.spec.design.method != "synthesis":
         return DesignRun(design_for(prepared))
-    from .design import design_at_vertices
-    from .synth import synthesize
+    from lpvtool.design import design_at_vertices
+    from lpvtool.synth import synthesize
 
     covering = prepared.truth.covering if prepared.truth is not None else None
     result = synthesize(
@@ -191,7 +191,7 @@ def design_for(prepared: Prepared) -> VertexGains:
     A design error is re-raised with the spec location of the entry concerned: the
     gain of that vertex (``design.gains[i]``), else the ``design`` section.
     """
-    from .design import design_at_vertices
+    from lpvtool.design import design_at_vertices
 
     m = prepared.model
     if prepared.spec.design.method == "synthesis":
@@ -280,7 +280,7 @@ def _conditions(
     prepared: Prepared, conditions: ConditionRequest | None, elevate: int | None
 ) -> tuple[ConditionRequest, tuple[int, ...]]:
     """The conditions request and the Bernstein elevation: the overrides, else the spec's."""
-    from .lmi.conditions import elevation_for
+    from lpvtool.lmi.conditions import elevation_for
 
     analysis = prepared.spec.analysis
     request = conditions if conditions is not None else analysis.conditions
@@ -337,9 +337,9 @@ def check_spec(
     from :func:`lpvtool.analysis.run_check`, as each piece of its work starts (the core
     never prints).
     """
-    from .analysis import CheckOptions, run_check
-    from .lmi.solve import SolverOptions
-    from .report import check_report, rate_check_report
+    from lpvtool.analysis import CheckOptions, run_check
+    from lpvtool.lmi.solve import SolverOptions
+    from lpvtool.report import check_report, rate_check_report
 
     def say(stage: str) -> None:
         notify(progress, "stage", stage)
@@ -391,9 +391,9 @@ def _synthesis_part(
     """The synthesis problem, and its certificate beside that of the spec's LQR design."""
     import numpy as np
 
-    from .analysis import run_check
-    from .design import design_at_vertices
-    from .report import synthesis_report
+    from lpvtool.analysis import run_check
+    from lpvtool.design import design_at_vertices
+    from lpvtool.report import synthesis_report
 
     model = prepared.model
     n, m = len(model.states), len(model.inputs)
@@ -420,8 +420,8 @@ def _rate_options(
     Their first SDP is refused above ``limits`` (:func:`lpvtool.budget.check_pdlf_work`),
     and the refinement stops below them.
     """
-    from .lmi.pdlf import RateBox
-    from .lmi.rate_tests import RateOptions
+    from lpvtool.lmi.pdlf import RateBox
+    from lpvtool.lmi.rate_tests import RateOptions
 
     spec = prepared.spec
     declared = RateBox(
@@ -458,7 +458,7 @@ def _scheduling_rates(prepared: Prepared, declared: RateBox) -> RateBox:
     """
     if prepared.truth is None:
         return declared
-    from .lmi.rate_map import rates_through
+    from lpvtool.lmi.rate_map import rates_through
 
     truth = prepared.truth
     plant = truth.model
@@ -466,7 +466,7 @@ def _scheduling_rates(prepared: Prepared, declared: RateBox) -> RateBox:
     symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
     expressions = [by_name.get(c, symbols.get(c)) for c in truth.covering.coordinates]
     if any(e is None for e in expressions):  # cannot happen; assume nothing if it does
-        from .lmi.pdlf import RateBox
+        from lpvtool.lmi.pdlf import RateBox
 
         return RateBox.arbitrary(truth.covering.coordinates)
     order = [symbols[name] for name in declared.names]
@@ -484,8 +484,8 @@ def _rate_check(
     prepared: Prepared, gains: VertexGains, options: CheckOptions, rate_options: RateOptions
 ) -> RateCheck:
     """The PDLF tests on the plant, held against the true closed loop on the grid."""
-    from .grid import grid_data
-    from .lmi.rate_tests import run_rate_check
+    from lpvtool.grid import grid_data
+    from lpvtool.lmi.rate_tests import run_rate_check
 
     model = prepared.model
     g = grid_data(model, gains.K, options.grid) if options.grid else None
@@ -518,9 +518,9 @@ def _augmented_check(
     Runs when the spec has a ``tracking3`` scenario; reported beside the main tests
     with its own verdict, which does not change the main one (it is another controller).
     """
-    from .analysis import TruePlant, run_check
-    from .augment import augmented_model, augmented_model_vertices
-    from .report import check_report
+    from lpvtool.analysis import TruePlant, run_check
+    from lpvtool.augment import augmented_model, augmented_model_vertices
+    from lpvtool.report import check_report
 
     scenarios = [s for s in prepared.spec.simulations if s.controller == "tracking3"]
     if not scenarios:
@@ -612,8 +612,8 @@ def simulate_spec(
     SpecError
         No scenarios, an unknown name, or a scenario the design cannot run.
     """
-    from .simulate import CoveringSchedule, simulate
-    from .spec.expr import did_you_mean
+    from lpvtool.simulate import CoveringSchedule, simulate
+    from lpvtool.spec.expr import did_you_mean
 
     spec = prepared.spec
     if not spec.simulations:

@@ -8,15 +8,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import __version__
+from lpvtool import __version__
 
 if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
-    from .analysis import CentralPoint, CheckResult, TestResult
-    from .cover import Covering
-    from .design import VertexGains
-    from .lmi.rate_tests import RateCheck
-    from .model import LPVModel
-    from .simulate.results import SimulationResult, Trajectory
+    from lpvtool.analysis import CentralPoint, CheckResult, TestResult
+    from lpvtool.cover import Covering
+    from lpvtool.design import VertexGains
+    from lpvtool.lmi.rate_tests import RateCheck
+    from lpvtool.model import LPVModel
+    from lpvtool.simulate.results import SimulationResult, Trajectory
 
 __all__ = [
     "REPORT_VERSION",
@@ -193,7 +193,7 @@ def _test_part(t: TestResult) -> dict[str, Any]:
 
 
 def _central_part(c: CentralPoint) -> dict[str, Any]:
-    from .analysis import CENTRAL_NOTE
+    from lpvtool.analysis import CENTRAL_NOTE
 
     out: dict[str, Any] = {
         "A_s": c.A_s.tolist(),
@@ -250,7 +250,7 @@ def csv_columns(result: SimulationResult, run: Trajectory | None = None) -> list
     eq. 33, ``x_o.<state>`` of eq. 35, ``loop_i.<state>`` the vertex loops of eq. 28).
     Without ``run`` the columns of a measured run.
     """
-    from .simulate.closed_loop import controller_state_names
+    from lpvtool.simulate.closed_loop import controller_state_names
 
     sc = result.scenario
     units = dict(sc.units)
@@ -295,7 +295,7 @@ def trajectory_csv(result: SimulationResult, run: Trajectory) -> str:
 
 def simulation_report(results: Sequence[SimulationResult], spec_file: str | None) -> dict[str, Any]:
     """JSON-ready report of simulation results (metrics, intervals, solver statistics)."""
-    from .simulate.compare import overlays
+    from lpvtool.simulate.compare import overlays
 
     first = results[0] if results else None
     report: dict[str, Any] = jsonable(

@@ -12,11 +12,11 @@ from __future__ import annotations
 from types import ModuleType
 from typing import TYPE_CHECKING
 
-from .._exports import lazy_exports
+from lpvtool._exports import lazy_exports
 
 if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
-    from .results import *  # noqa: F403
-    from .run import *  # noqa: F403
+    from lpvtool.analysis.results import *  # noqa: F403
+    from lpvtool.analysis.run import *  # noqa: F403
 
 
 def _submodules() -> tuple[ModuleType, ...]:

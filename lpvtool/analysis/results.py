@@ -12,18 +12,13 @@ from typing import Literal
 
 import numpy as np
 
-from ..cover import Covering
-from ..errors import SDP_SOLVERS
-from ..grid import (
-    FrozenAnalysis,
-    FrozenHinf,
-    FrozenRefutation,
-    GridCheck,
-)
-from ..lmi.conditions import ConditionKind, Hypothesis
-from ..lmi.solve import LmiResult, SolverOptions
-from ..model import LPVModel
-from ..spec.types import CONDITION_REQUESTS, ConditionRequest
+from lpvtool.cover import Covering
+from lpvtool.errors import SDP_SOLVERS
+from lpvtool.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
+from lpvtool.lmi.conditions import ConditionKind, Hypothesis
+from lpvtool.lmi.solve import LmiResult, SolverOptions
+from lpvtool.model import LPVModel
+from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
 __all__ = [
     "CENTRAL_NOTE",

@@ -30,8 +30,20 @@ from typing import Any, Literal
 import numpy as np
 import sympy
 
-from ..design import VertexGains
-from ..grid import (
+from lpvtool.analysis.results import (
+    LQ_MEANING,
+    CentralPoint,
+    CheckOptions,
+    CheckResult,
+    Conservatism,
+    Role,
+    TestResult,
+    TestStatus,
+    TruePlant,
+    Verdict,
+)
+from lpvtool.design import VertexGains
+from lpvtool.grid import (
     FrozenAnalysis,
     FrozenHinf,
     FrozenRefutation,
@@ -44,29 +56,17 @@ from ..grid import (
     grid_data,
     refute_frozen_stability,
 )
-from ..lmi.bernstein import bernstein_data
-from ..lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
-from ..lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, midpoints
-from ..lmi.families import Family, LoopData
-from ..lmi.frozen_peak import frozen_peak
-from ..lmi.scaling import choose_scaling
-from ..lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
-from ..lmi.solve import LmiResult
-from ..model import LPVModel, admissible_point, common_coordinates
-from ..progress import ProgressHook, notify
-from ..rounding import bound_text
-from .results import (
-    LQ_MEANING,
-    CentralPoint,
-    CheckOptions,
-    CheckResult,
-    Conservatism,
-    Role,
-    TestResult,
-    TestStatus,
-    TruePlant,
-    Verdict,
-)
+from lpvtool.lmi.bernstein import bernstein_data
+from lpvtool.lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
+from lpvtool.lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, midpoints
+from lpvtool.lmi.families import Family, LoopData
+from lpvtool.lmi.frozen_peak import frozen_peak
+from lpvtool.lmi.scaling import choose_scaling
+from lpvtool.lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
+from lpvtool.lmi.solve import LmiResult
+from lpvtool.model import LPVModel, admissible_point, common_coordinates
+from lpvtool.progress import ProgressHook, notify
+from lpvtool.rounding import bound_text
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
 

@@ -30,15 +30,15 @@ from __future__ import annotations
 from types import ModuleType
 from typing import TYPE_CHECKING
 
-from .._exports import lazy_exports
+from lpvtool._exports import lazy_exports
 
 if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
-    from .cache import *  # noqa: F403
-    from .discover import *  # noqa: F403
-    from .job import *  # noqa: F403
-    from .junit import *  # noqa: F403
-    from .pool import *  # noqa: F403
-    from .types import *  # noqa: F403
+    from lpvtool.batch.cache import *  # noqa: F403
+    from lpvtool.batch.discover import *  # noqa: F403
+    from lpvtool.batch.job import *  # noqa: F403
+    from lpvtool.batch.junit import *  # noqa: F403
+    from lpvtool.batch.pool import *  # noqa: F403
+    from lpvtool.batch.types import *  # noqa: F403
 
 
 def _submodules() -> tuple[ModuleType, ...]:

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
-from .types import BatchOptions, SpecJob, SpecResult
+from lpvtool import __version__
+from lpvtool.batch.types import BatchOptions, SpecJob, SpecResult
 
 __all__ = ["CACHE_VERSION", "SpecCache"]
 
@@ -167,7 +167,7 @@ class SpecCache:
 
     def store(self, job: SpecJob, options: BatchOptions, result: SpecResult) -> bool:
         """Write the entry atomically if the result is cacheable; True if written."""
-        from ..files import write_json_atomic
+        from lpvtool.files import write_json_atomic
 
         if not self.cacheable(result) or job.sha256 is None:
             return False

@@ -7,8 +7,8 @@ import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from ..errors import LpvError, UsageError
-from .types import SpecJob
+from lpvtool.batch.types import SpecJob
+from lpvtool.errors import LpvError, UsageError
 
 __all__ = ["SPEC_SUFFIXES", "find_specs", "read_jobs", "sha256_hex"]
 
@@ -104,7 +104,7 @@ def read_jobs(paths: Iterable[str]) -> tuple[SpecJob, ...]:
         In the same order; a file that cannot be read gets ``read_error`` with
         the message ``lpvtool check`` would give.
     """
-    from ..spec import read_spec_bytes  # here: importing the batch must stay light
+    from lpvtool.spec import read_spec_bytes  # here: importing the batch must stay light
 
     jobs = []
     for path in paths:

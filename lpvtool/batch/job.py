@@ -11,9 +11,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from ..errors import Outcome
-from .discover import sha256_hex
-from .types import (
+from lpvtool.batch.discover import sha256_hex
+from lpvtool.batch.types import (
     NO_SCENARIOS,
     BatchOptions,
     JobFunction,
@@ -21,6 +20,7 @@ from .types import (
     SpecJob,
     SpecResult,
 )
+from lpvtool.errors import Outcome
 
 __all__ = ["execute", "run_job", "run_spec"]
 
@@ -31,8 +31,8 @@ def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any
     Returns the report and the :class:`~lpvtool.pipeline.Prepared` model, so that a
     simulation schedules the controller exactly as the check did (``--cover`` included).
     """
-    from ..pipeline import check_spec, prepare
-    from ..spec import decode_spec, parse_spec
+    from lpvtool.pipeline import check_spec, prepare
+    from lpvtool.spec import decode_spec, parse_spec
 
     spec = parse_spec(decode_spec(data, file=path), file=path)
     run = check_spec(
@@ -53,8 +53,8 @@ def _simulate(prepared: Any, path: str) -> tuple[dict[str, Any] | None, str | No
     ``simulations:`` section gets a note, not an error (``lpvtool simulate`` alone would
     exit 2 on it; a batch folder may mix specs).
     """
-    from ..pipeline import simulate_spec
-    from ..report import jsonable, simulation_report
+    from lpvtool.pipeline import simulate_spec
+    from lpvtool.report import jsonable, simulation_report
 
     if not prepared.spec.simulations:
         return None, NO_SCENARIOS

@@ -9,8 +9,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from .. import __version__
-from .types import BATCH_VERSION, BatchOptions, BatchResult, SpecFailure, SpecResult
+from lpvtool import __version__
+from lpvtool.batch.types import BATCH_VERSION, BatchOptions, BatchResult, SpecFailure, SpecResult
 
 __all__ = ["batch_summary", "junit_xml"]
 

@@ -21,10 +21,17 @@ from dataclasses import replace
 from multiprocessing import connection as mp_connection
 from typing import Any, Literal
 
-from ..errors import UsageError
-from .cache import SpecCache
-from .job import execute, run_job
-from .types import BatchOptions, BatchResult, JobFunction, SpecFailure, SpecJob, SpecResult
+from lpvtool.batch.cache import SpecCache
+from lpvtool.batch.job import execute, run_job
+from lpvtool.batch.types import (
+    BatchOptions,
+    BatchResult,
+    JobFunction,
+    SpecFailure,
+    SpecJob,
+    SpecResult,
+)
+from lpvtool.errors import UsageError
 
 __all__ = ["START_GRACE", "run_batch"]
 

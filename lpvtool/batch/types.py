@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from ..errors import (
+from lpvtool.errors import (
     SDP_SOLVERS,
     Classified,
     FailureKind,

@@ -10,6 +10,6 @@
 
 from __future__ import annotations
 
-from .main import app, main
+from lpvtool.cli.main import app, main
 
 __all__ = ["app", "main"]

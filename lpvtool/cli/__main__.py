@@ -1,5 +1,5 @@
 """``python -m lpvtool.cli``: the same as the ``lpvtool`` script."""
 
-from .main import main
+from lpvtool.cli.main import main
 
 main()

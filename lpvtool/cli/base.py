@@ -20,7 +20,7 @@ from rich.console import Console
 from rich.text import Text
 from typer.core import TyperCommand, TyperGroup
 
-from ..errors import FailureKind, Outcome, SpecErrors, UsageError, classify
+from lpvtool.errors import FailureKind, Outcome, SpecErrors, UsageError, classify
 
 __all__ = [
     "EXIT_BAD_INPUT",
@@ -171,7 +171,7 @@ def find_spec(spec: Path | None, cwd: Path | None = None) -> Path:
 
     See :func:`lpvtool.cli.config.find_spec`.
     """
-    from .config import find_spec as _find
+    from lpvtool.cli.config import find_spec as _find
 
     return _find(spec, cwd)
 
@@ -290,7 +290,7 @@ def emit(
     report: dict[str, Any], *, as_json: bool, output: Path | None, render: Callable[..., None]
 ) -> None:
     """Write the report to ``output`` (atomically), then print it as JSON or rendered."""
-    from ..files import write_json_atomic
+    from lpvtool.files import write_json_atomic
 
     if output is not None:
         write_json_atomic(output, report)

@@ -27,8 +27,8 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 if TYPE_CHECKING:  # the engine is imported when a batch runs, not for --help
-    from ..batch import BatchOptions, BatchResult, SpecResult
-from .base import (
+    from lpvtool.batch import BatchOptions, BatchResult, SpecResult
+from lpvtool.cli.base import (
     LpvCommand,
     check_write_targets,
     epilog,
@@ -38,7 +38,7 @@ from .base import (
     refuse_overwriting,
     run_command,
 )
-from .options import (
+from lpvtool.cli.options import (
     CoverOpt,
     GammaOpt,
     GridOpt,
@@ -213,12 +213,12 @@ def batch(
     """Design and check every spec under PATH...; exit with the worst result (2 > 3 > 1 > 0)."""
 
     def body() -> int:
-        from .config import load_config
+        from lpvtool.cli.config import load_config
 
         check_write_targets(junit=junit, json_file=json_file)
         solver_, grid_ = resolve_run_options(solver=solver, grid=grid)
         validate_run_options(gamma=gamma, solver=solver_)  # before any work
-        from ..batch import BatchOptions
+        from lpvtool.batch import BatchOptions
 
         options = BatchOptions(
             gamma=gamma,
@@ -257,13 +257,13 @@ def _run_with_progress(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.text import Text
 
-    from ..batch.cache import SpecCache
-    from ..batch.discover import find_specs, read_jobs
-    from ..batch.pool import run_batch
-    from ..batch.types import count_outcomes
-    from ..errors import UsageError
-    from ..render.batch import batch_counts_markup
-    from .cache_key import cache_secret
+    from lpvtool.batch.cache import SpecCache
+    from lpvtool.batch.discover import find_specs, read_jobs
+    from lpvtool.batch.pool import run_batch
+    from lpvtool.batch.types import count_outcomes
+    from lpvtool.cli.cache_key import cache_secret
+    from lpvtool.errors import UsageError
+    from lpvtool.render.batch import batch_counts_markup
 
     specs = find_specs(paths, exclude=exclude)
     if not specs:
@@ -316,9 +316,9 @@ def _report(
     """Write the JSON summary and JUnit files, print the table and the totals; the exit code."""
     from rich.text import Text
 
-    from ..batch.junit import batch_summary, junit_xml
-    from ..files import write_atomic, write_json_atomic
-    from ..render.batch import batch_table
+    from lpvtool.batch.junit import batch_summary, junit_xml
+    from lpvtool.files import write_atomic, write_json_atomic
+    from lpvtool.render.batch import batch_table
 
     codes = [spec_exit_code(r) for r in result.results]
     code = worst_exit_code(codes)

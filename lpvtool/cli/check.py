@@ -11,7 +11,7 @@ from typing import Any
 import typer
 from rich.text import Text
 
-from .base import (
+from lpvtool.cli.base import (
     LpvCommand,
     check_write_targets,
     emit,
@@ -22,7 +22,7 @@ from .base import (
     refuse_overwriting,
     run_command,
 )
-from .options import (
+from lpvtool.cli.options import (
     ConditionsOpt,
     CoverOpt,
     ElevateOpt,
@@ -52,7 +52,7 @@ __all__ = ["check", "cover_command", "design", "register", "schema", "vertices"]
 
 def _limits(max_lmis: int | None) -> Any:
     """The work limits of ``--max-lmis`` (None: the defaults of WorkLimits)."""
-    from ..budget import WorkLimits
+    from lpvtool.budget import WorkLimits
 
     return WorkLimits() if max_lmis is None else WorkLimits(max_lmis=max_lmis)
 
@@ -65,13 +65,13 @@ def _load(
     max_lmis: int | None = None,
 ) -> Any:
     """Find and load SPEC, then apply its scheduling variables or --cover's."""
-    from ..spec import load_spec
+    from lpvtool.spec import load_spec
 
     check_write_targets(output=output)
     path = find_spec(spec)
     refuse_overwriting(path, output)
     loaded = load_spec(path)  # a spec error is reported before the pipeline is imported
-    from ..pipeline import prepare
+    from lpvtool.pipeline import prepare
 
     return prepare(loaded, str(path), cover=cover, limits=_limits(max_lmis))
 
@@ -109,8 +109,8 @@ def _spec_report_command(build: Callable[[Any], Report]) -> Callable[..., None]:
 @_spec_report_command
 def vertices(loaded: Any) -> Report:
     """List the 2^q vertices in eq. (8) order and how each matrix depends on θ."""
-    from ..render.tables import render_vertices
-    from ..report import vertices_report
+    from lpvtool.render.tables import render_vertices
+    from lpvtool.report import vertices_report
 
     return vertices_report(loaded.model, loaded.path), render_vertices
 
@@ -118,11 +118,11 @@ def vertices(loaded: Any) -> Report:
 @_spec_report_command
 def design(loaded: Any) -> Report:
     """Design K_i at every vertex: vertices, gains and closed-loop poles."""
-    from ..pipeline import design_run
-    from ..progress import notify
-    from ..render.tables import render_design
-    from ..report import design_report, jsonable
-    from .progress import stage_progress
+    from lpvtool.cli.progress import stage_progress
+    from lpvtool.pipeline import design_run
+    from lpvtool.progress import notify
+    from lpvtool.render.tables import render_design
+    from lpvtool.report import design_report, jsonable
 
     with stage_progress() as progress:
         vertices = loaded.model.polytope.n_vertices
@@ -159,9 +159,9 @@ def check(
         solver_, grid_ = resolve_run_options(solver=solver, grid=grid)
         validate_run_options(gamma=gamma, solver=solver_)
         loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
-        from ..pipeline import check_spec  # after the spec: its errors come before imports
-        from ..render.tables import render_check
-        from .progress import announce_work, stage_progress
+        from lpvtool.cli.progress import announce_work, stage_progress
+        from lpvtool.pipeline import check_spec  # after the spec: its errors come before imports
+        from lpvtool.render.tables import render_check
 
         scalings = rate_scalings(rates)
         _check_plot(plot, scalings)
@@ -185,8 +185,8 @@ def check(
                 progress=progress,
             )
         if plot is not None and "rate_sweep" in run.report:
-            from ..files import write_bytes_atomic
-            from ..render.rates import rate_sweep_figure
+            from lpvtool.files import write_bytes_atomic
+            from lpvtool.render.rates import rate_sweep_figure
 
             fmt = plot.suffix.lower().lstrip(".")
             write_bytes_atomic(plot, rate_sweep_figure(run.report["rate_sweep"], fmt=fmt))  # type: ignore[arg-type]
@@ -203,7 +203,7 @@ def check(
 
 def _check_plot(plot: Path | None, scalings: tuple[float, ...] | None) -> None:
     """``--plot`` draws the rate sweep: it needs ``--rates`` and a .png or .svg name."""
-    from ..errors import UsageError
+    from lpvtool.errors import UsageError
 
     if plot is None:
         return
@@ -224,9 +224,9 @@ def cover_command(
     """Find the non-multi-affine terms and cover them with fictitious parameters."""
 
     def body() -> int:
-        from ..errors import UsageError
-        from ..render.tables import render_cover
-        from ..report import cover_report
+        from lpvtool.errors import UsageError
+        from lpvtool.render.tables import render_cover
+        from lpvtool.report import cover_report
 
         loaded = _load(spec, cover=not _declares_scheduling(spec), output=output, max_lmis=max_lmis)
         if loaded.truth is None:
@@ -239,14 +239,14 @@ def cover_command(
 
 
 def _declares_scheduling(spec: Path | None) -> bool:
-    from ..spec import load_spec
+    from lpvtool.spec import load_spec
 
     return bool(load_spec(find_spec(spec)).scheduling)
 
 
 def schema() -> None:
     """Print the JSON Schema of the spec format."""
-    from ..spec import SPEC_SCHEMA
+    from lpvtool.spec import SPEC_SCHEMA
 
     sys.stdout.write(json.dumps(SPEC_SCHEMA, indent=2) + "\n")
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import UsageError
+from lpvtool.errors import UsageError
 
 __all__ = ["Config", "find_spec", "load_config", "repository_root", "search_folders"]
 

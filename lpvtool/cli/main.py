@@ -13,9 +13,9 @@ from typing import Annotated
 
 import typer
 
-from .. import __version__
-from . import batch, check, simulate
-from .base import EXIT_CODES_HELP, LpvGroup
+from lpvtool import __version__
+from lpvtool.cli import batch, check, simulate
+from lpvtool.cli.base import EXIT_CODES_HELP, LpvGroup
 
 __all__ = ["app", "main"]
 

@@ -7,10 +7,10 @@ from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import typer
 
-from ..errors import SDP_SOLVERS
+from lpvtool.errors import SDP_SOLVERS
 
 if TYPE_CHECKING:
-    from ..spec.types import ConditionRequest
+    from lpvtool.spec.types import ConditionRequest
 
 __all__ = [
     "LyapunovOpt",
@@ -151,7 +151,7 @@ def validate_run_options(*, gamma: float | None, solver: str) -> None:
         If γ is not a finite positive number, or the solver is not available or cannot
         take semidefinite cones (the message lists those that can).
     """
-    from ..errors import UsageError, require_positive
+    from lpvtool.errors import UsageError, require_positive
 
     require_positive(gamma, what="the γ to test", option="gamma")
     if solver == "clarabel":  # the default: checked by the pipeline, without PICOS here
@@ -174,8 +174,8 @@ def validate_run_options(*, gamma: float | None, solver: str) -> None:
 
 
 def _picos_options(solver: str) -> None:
-    from ..errors import UsageError
-    from ..lmi.clarabel_solver import picos_solver_options
+    from lpvtool.errors import UsageError
+    from lpvtool.lmi.clarabel_solver import picos_solver_options
 
     try:
         picos_solver_options(solver)
@@ -212,7 +212,7 @@ def sdp_solvers() -> list[str]:
     """
     import picos
 
-    from ..lmi.clarabel_solver import ClarabelSolver
+    from lpvtool.lmi.clarabel_solver import ClarabelSolver
 
     names = ["clarabel"] if ClarabelSolver.available() else []
     known = picos.solvers.all_solvers()
@@ -233,7 +233,7 @@ def resolve_run_options(*, solver: str | None, grid: int | None) -> tuple[str, i
     tuple
         The solver name and the points per axis.
     """
-    from .config import load_config
+    from lpvtool.cli.config import load_config
 
     config = load_config()
     solver = solver if solver is not None else config.solver or "clarabel"
@@ -249,8 +249,8 @@ def conditions_request(text: str | None) -> ConditionRequest | None:
     lpvtool.errors.UsageError
         If the text is not one of ``CONDITION_REQUESTS``.
     """
-    from ..errors import UsageError
-    from ..spec.types import CONDITION_REQUESTS
+    from lpvtool.errors import UsageError
+    from lpvtool.spec.types import CONDITION_REQUESTS
 
     if text is None:
         return None
@@ -295,7 +295,7 @@ RefineOpt = Annotated[
 
 def rate_scalings(text: str | None) -> tuple[float, ...] | None:
     """``--rates 0,0.5,1,2`` as numbers ≥ 0 (``inf`` allowed)."""
-    from ..errors import UsageError
+    from lpvtool.errors import UsageError
 
     if text is None:
         return None
@@ -315,7 +315,7 @@ def rate_scalings(text: str | None) -> tuple[float, ...] | None:
 
 def lyapunov_form(text: str | None) -> str | None:
     """``--lyapunov`` checked against its choices."""
-    from ..errors import UsageError
+    from lpvtool.errors import UsageError
 
     if text is not None and text not in ("common", "affine", "multiaffine"):
         raise UsageError(f"--lyapunov {text}: expected common, affine or multiaffine")

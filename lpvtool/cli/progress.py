@@ -15,11 +15,11 @@ from typing import TYPE_CHECKING, Any
 
 from rich.text import Text
 
-from ..progress import ProgressEvent, ProgressHook
-from .base import err
+from lpvtool.cli.base import err
+from lpvtool.progress import ProgressEvent, ProgressHook
 
 if TYPE_CHECKING:
-    from ..spec.types import ConditionRequest
+    from lpvtool.spec.types import ConditionRequest
 
 __all__ = ["LARGE_GRID", "LARGE_LMIS", "announce_work", "stage_progress", "work_line"]
 
@@ -52,7 +52,7 @@ def work_line(
     tuple
         The line, and True when it exceeds :data:`LARGE_LMIS` or :data:`LARGE_GRID`.
     """
-    from ..pipeline import work_estimate
+    from lpvtool.pipeline import work_estimate
 
     model = prepared.model
     est = work_estimate(prepared, grid=grid, conditions=conditions, elevate=elevate)

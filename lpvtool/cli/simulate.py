@@ -22,8 +22,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from ..files import write_bytes_atomic
-from .base import (
+from lpvtool.cli.base import (
     LpvCommand,
     check_write_targets,
     emit,
@@ -33,17 +32,18 @@ from .base import (
     refuse_overwriting,
     run_command,
 )
-from .options import JsonOpt, OutOpt, SpecArg
+from lpvtool.cli.options import JsonOpt, OutOpt, SpecArg
+from lpvtool.files import write_bytes_atomic
 
 if TYPE_CHECKING:
-    from ..simulate import SimulationResult
+    from lpvtool.simulate import SimulationResult
 
 __all__ = ["csv_paths", "parse_zoom", "plot_path", "register"]
 
 
 def parse_zoom(text: str) -> str | float:
     """``--zoom``: ``auto``, ``off`` or a window end in the scenario's time unit (> 0)."""
-    from ..errors import UsageError
+    from lpvtool.errors import UsageError
 
     if text in ("auto", "off"):
         return text
@@ -157,8 +157,8 @@ def _write_overlays(
     results: Sequence[SimulationResult], plot: Path, fmt: str, look: _Look, zoom: str | float
 ) -> list[Path]:
     """One overlaid figure per set of comparable scenarios; the paths written."""
-    from ..render.plots import render_overlay
-    from ..simulate.compare import overlays
+    from lpvtool.render.plots import render_overlay
+    from lpvtool.simulate.compare import overlays
 
     written = []
     for group in overlays(results) if look.overlay else ():
@@ -181,13 +181,13 @@ def _simulate(
     from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
     from rich.text import Text
 
-    from ..errors import UsageError
-    from ..files import write_atomic
-    from ..pipeline import prepare, simulate_spec
-    from ..render.plots import PLOT_FORMATS, render_plot
-    from ..render.simulation import render_simulations
-    from ..report import simulation_report, trajectory_csv
-    from ..spec import decode_spec, parse_spec, read_spec_bytes
+    from lpvtool.errors import UsageError
+    from lpvtool.files import write_atomic
+    from lpvtool.pipeline import prepare, simulate_spec
+    from lpvtool.render.plots import PLOT_FORMATS, render_plot
+    from lpvtool.render.simulation import render_simulations
+    from lpvtool.report import simulation_report, trajectory_csv
+    from lpvtool.spec import decode_spec, parse_spec, read_spec_bytes
 
     fmt = None
     if plot is not None:

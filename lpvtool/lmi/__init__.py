@@ -1,10 +1,22 @@
 """LMI formulations (one module per theorem family), the Clarabel bridge, and verification."""
 
-from .bernstein import BernsteinForm, BernsteinLoop, closed_loop_bernstein
-from .conditions import ConditionChoice, Hypothesis, choose_conditions, elevation_for, terms_for
-from .families import LoopData, bounded_real, bounded_real_symmetric, lq_criterion, lyapunov
-from .solve import LmiResult, SolverClaim, SolverOptions, solve_lmi
-from .verify import Verification, verify_certificate
+from lpvtool.lmi.bernstein import BernsteinForm, BernsteinLoop, closed_loop_bernstein
+from lpvtool.lmi.conditions import (
+    ConditionChoice,
+    Hypothesis,
+    choose_conditions,
+    elevation_for,
+    terms_for,
+)
+from lpvtool.lmi.families import (
+    LoopData,
+    bounded_real,
+    bounded_real_symmetric,
+    lq_criterion,
+    lyapunov,
+)
+from lpvtool.lmi.solve import LmiResult, SolverClaim, SolverOptions, solve_lmi
+from lpvtool.lmi.verify import Verification, verify_certificate
 
 __all__ = [
     "BernsteinForm",

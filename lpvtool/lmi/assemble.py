@@ -35,8 +35,8 @@ from typing import Any, Literal
 import numpy as np
 import scipy.sparse
 
-from .._arrays import quiet_float
-from .families import LoopData
+from lpvtool._arrays import quiet_float
+from lpvtool.lmi.families import LoopData
 
 __all__ = [
     "CLARABEL_CLAIMS",

@@ -63,14 +63,14 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import sympy
 
-from ..errors import ModelError
-from ..intervals import IV, IV_OPS, enclose, mid_rad
-from ..model import LPVModel, common_coordinates
-from .data import EnclosedPairs
-from .families import LoopData
+from lpvtool.errors import ModelError
+from lpvtool.intervals import IV, IV_OPS, enclose, mid_rad
+from lpvtool.lmi.data import EnclosedPairs
+from lpvtool.lmi.families import LoopData
+from lpvtool.model import LPVModel, common_coordinates
 
 if TYPE_CHECKING:
-    from .conditions import ConditionChoice
+    from lpvtool.lmi.conditions import ConditionChoice
 
 __all__ = [
     "Arithmetic",

@@ -40,10 +40,10 @@ from typing import Literal, cast
 
 import numpy as np
 
-from ..errors import UsageError
-from ..model import LPVModel, PlantCoordinates, common_coordinates
-from ..spec.types import CONDITION_REQUESTS, ConditionRequest
-from .bernstein import n_coefficients
+from lpvtool.errors import UsageError
+from lpvtool.lmi.bernstein import n_coefficients
+from lpvtool.model import LPVModel, PlantCoordinates, common_coordinates
+from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
 __all__ = [
     "CONDITION_REQUESTS",

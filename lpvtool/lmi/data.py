@@ -11,9 +11,9 @@ from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 
-from ..interval64 import Interval
-from ..model import LPVModel
-from .families import LoopData
+from lpvtool.interval64 import Interval
+from lpvtool.lmi.families import LoopData
+from lpvtool.model import LPVModel
 
 __all__ = [
     "ALL_MATRICES",
@@ -59,7 +59,7 @@ def midpoints(enclosure: Mapping[Pair, LoopData]) -> Mapping[Pair, LoopData]:
     """Float data at the midpoints of the enclosures (accurate where float64 cancels)."""
     if isinstance(enclosure, ClosedLoopPairs):
         return enclosure.midpoints()
-    from ..intervals import mid_rad
+    from lpvtool.intervals import mid_rad
 
     return {
         p: LoopData(*(mid_rad(x)[0] for x in (d.A, d.Bw, d.C, d.Dw))) for p, d in enclosure.items()
@@ -125,7 +125,7 @@ class ClosedLoopPairs(EnclosedPairs):
 
     def __getitem__(self, p: Pair) -> LoopData:
         if p not in self._cache:
-            from ..intervals import IV_OPS
+            from lpvtool.intervals import IV_OPS
 
             i, j = p
             if not (0 <= i < self._N and 0 <= j < self._N):

@@ -16,8 +16,8 @@ from typing import Literal
 
 import numpy as np
 
-from .assemble import assemble
-from .families import LoopData
+from lpvtool.lmi.assemble import assemble
+from lpvtool.lmi.families import LoopData
 
 __all__ = ["RawSolve", "solve_direct", "stack_terms"]
 

@@ -25,10 +25,10 @@ from typing import Literal
 
 import numpy as np
 
-from .._arrays import quiet_float
-from ..interval64 import EPS, Interval, certify_positive_definite, gamma_bound, sum_upper, up
-from .data import EnclosedPairs, as_interval
-from .families import LoopData
+from lpvtool._arrays import quiet_float
+from lpvtool.interval64 import EPS, Interval, certify_positive_definite, gamma_bound, sum_upper, up
+from lpvtool.lmi.data import EnclosedPairs, as_interval
+from lpvtool.lmi.families import LoopData
 
 __all__ = [
     "LmiCheck",

@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..hinf import HinfResult, hinf_norm
-from ..model import LPVModel
-from ..polytope import Polytope, box_points
+from lpvtool.hinf import HinfResult, hinf_norm
+from lpvtool.model import LPVModel
+from lpvtool.polytope import Polytope, box_points
 
 __all__ = ["FrozenPeak", "frozen_peak", "golden_section", "nelder_mead"]
 

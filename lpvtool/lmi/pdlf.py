@@ -61,11 +61,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError
-from ..model import LPVModel
-from .bernstein import BernsteinLoop
-from .families import NUMPY
-from .pdlf_coefficients import (
+from lpvtool.errors import ModelError
+from lpvtool.lmi.bernstein import BernsteinLoop
+from lpvtool.lmi.families import NUMPY
+from lpvtool.lmi.pdlf_coefficients import (
     BALL_OPS,
     STACK_OPS,
     Ball,
@@ -80,8 +79,8 @@ from .pdlf_coefficients import (
     stacked,
     tensor_cells,
 )
-from .pdlf_grid import PdlfGridCheck, check_pdlf_on_grid, pdlf_lmi_on_points
-from .pdlf_types import (
+from lpvtool.lmi.pdlf_grid import PdlfGridCheck, check_pdlf_on_grid, pdlf_lmi_on_points
+from lpvtool.lmi.pdlf_types import (
     THEOREMS,
     LyapunovForm,
     ParameterDependentP,
@@ -89,9 +88,10 @@ from .pdlf_types import (
     PdlfResult,
     RateBox,
 )
-from .scaling import choose_scaling
-from .solve import SolverClaim, SolverOptions, short_of_optimal
-from .verify import Verification, strictly_negative
+from lpvtool.lmi.scaling import choose_scaling
+from lpvtool.lmi.solve import SolverClaim, SolverOptions, short_of_optimal
+from lpvtool.lmi.verify import Verification, strictly_negative
+from lpvtool.model import LPVModel
 
 __all__ = [
     "LyapunovForm",
@@ -300,7 +300,7 @@ def _solve_once(
     """
     import picos  # only the rate-bounded tests use PICOS: imported where they run
 
-    from .clarabel_solver import picos_solver_options
+    from lpvtool.lmi.clarabel_solver import picos_solver_options
 
     family, n = pr.family, pr.n
     loops = [c.loop.to_float() for c in pr.pieces]

@@ -34,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from ..intervals import IV, mid_rad
-from ..model import LPVModel
-from ..polytope import Polytope
-from .bernstein import Arithmetic, BernsteinForm, BernsteinLoop, closed_loop_bernstein
+from lpvtool.intervals import IV, mid_rad
+from lpvtool.lmi.bernstein import Arithmetic, BernsteinForm, BernsteinLoop, closed_loop_bernstein
+from lpvtool.model import LPVModel
+from lpvtool.polytope import Polytope
 
 __all__ = [
     "BALL_OPS",

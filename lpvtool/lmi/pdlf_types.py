@@ -12,8 +12,8 @@ from typing import Literal
 
 import numpy as np
 
-from .solve import SolverClaim
-from .verify import Verification
+from lpvtool.lmi.solve import SolverClaim
+from lpvtool.lmi.verify import Verification
 
 __all__ = [
     "LyapunovForm",

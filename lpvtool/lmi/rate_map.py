@@ -23,9 +23,9 @@ from collections.abc import Sequence
 import numpy as np
 import sympy
 
-from ..errors import ModelError
-from ..intervals import IV, enclose
-from .pdlf_types import RateBox
+from lpvtool.errors import ModelError
+from lpvtool.intervals import IV, enclose
+from lpvtool.lmi.pdlf_types import RateBox
 
 __all__ = ["rates_through"]
 

@@ -17,9 +17,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..model import LPVModel
-from .frozen_peak import FrozenPeak, frozen_peak
-from .pdlf import (
+from lpvtool.lmi.frozen_peak import FrozenPeak, frozen_peak
+from lpvtool.lmi.pdlf import (
     LyapunovForm,
     PdlfFamily,
     PdlfGridCheck,
@@ -28,7 +27,8 @@ from .pdlf import (
     check_pdlf_on_grid,
     solve_pdlf,
 )
-from .solve import SolverOptions
+from lpvtool.lmi.solve import SolverOptions
+from lpvtool.model import LPVModel
 
 __all__ = [
     "RateCheck",

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .._arrays import quiet_float
-from .families import LoopData
+from lpvtool._arrays import quiet_float
+from lpvtool.lmi.families import LoopData
 
 __all__ = ["Scaling", "choose_scaling"]
 

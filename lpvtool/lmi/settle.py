@@ -24,9 +24,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from .families import FAMILIES, Family, LoopData, lq_criterion
-from .solve import MAX_VERIFIABLE_GAMMA, LmiResult, SolverOptions, solve_lmi
-from .verify import verify_certificate
+from lpvtool.lmi.families import FAMILIES, Family, LoopData, lq_criterion
+from lpvtool.lmi.solve import MAX_VERIFIABLE_GAMMA, LmiResult, SolverOptions, solve_lmi
+from lpvtool.lmi.verify import verify_certificate
 
 __all__ = ["LyapunovMemo", "certify_at_gamma", "solve_settled"]
 

@@ -26,11 +26,11 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import UsageError
-from .direct import RawSolve, solve_direct
-from .families import FAMILIES, LoopData
-from .scaling import Scaling, choose_scaling
-from .verify import (
+from lpvtool.errors import UsageError
+from lpvtool.lmi.direct import RawSolve, solve_direct
+from lpvtool.lmi.families import FAMILIES, LoopData
+from lpvtool.lmi.scaling import Scaling, choose_scaling
+from lpvtool.lmi.verify import (
     DualCertificate,
     Verification,
     unstable_term,
@@ -209,7 +209,7 @@ def validate_solver(name: str) -> None:
 
 
 def _solver_options(name: str) -> dict[str, object]:
-    from .clarabel_solver import picos_solver_options
+    from lpvtool.lmi.clarabel_solver import picos_solver_options
 
     return picos_solver_options(name)
 
@@ -273,7 +273,7 @@ def picos_problem(
     """
     import picos
 
-    from .families import PICOS
+    from lpvtool.lmi.families import PICOS
 
     builder = FAMILIES["brl_symmetric"] if family == "brl" else FAMILIES[family]
     n = next(iter(sdata.values())).A.shape[0]

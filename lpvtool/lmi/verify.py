@@ -26,9 +26,15 @@ from typing import Any
 
 import numpy as np
 
-from .._arrays import eigenvalue_error_bounds, quiet_float
-from .enclosure import TermIntervals, check_dual, check_lmis, enclose_lmis, term_intervals
-from .families import LoopData, bounded_real, lq_criterion, lyapunov
+from lpvtool._arrays import eigenvalue_error_bounds, quiet_float
+from lpvtool.lmi.enclosure import (
+    TermIntervals,
+    check_dual,
+    check_lmis,
+    enclose_lmis,
+    term_intervals,
+)
+from lpvtool.lmi.families import LoopData, bounded_real, lq_criterion, lyapunov
 
 __all__ = [
     "DualCertificate",
@@ -175,8 +181,8 @@ def _verify_any_builder(
     ≻ 0 by the shifted Cholesky test of :func:`lpvtool.interval64.certify_positive_definite`.
     Float data cannot be enclosed here, so they are refused rather than trusted.
     """
-    from ..interval64 import Interval, certify_positive_definite
-    from ..intervals import IV_OPS, mid_rad, to_interval
+    from lpvtool.interval64 import Interval, certify_positive_definite
+    from lpvtool.intervals import IV_OPS, mid_rad, to_interval
 
     if isinstance(data, TermIntervals) or not _is_interval(data):
         raise ValueError("verify_certificate: a custom builder needs interval enclosures")
@@ -213,7 +219,7 @@ def _verify_any_builder(
 
 def _is_interval(data: Mapping[tuple[int, int], LoopData]) -> bool:
     """Whether the data are interval enclosures (object arrays or Intervals), not floats."""
-    from ..interval64 import Interval
+    from lpvtool.interval64 import Interval
 
     first = next(iter(data.values()))
     return isinstance(first.A, Interval) or bool(np.asarray(first.A).dtype == object)
@@ -292,7 +298,7 @@ def unstable_term(terms: Sequence[Sequence[tuple[int, int]]], data: Data) -> str
     no Q ≻ 0 satisfies it (Lyapunov's theorem), so the test is infeasible.  The float
     eigenvalues only choose which terms to try.
     """
-    from ..interval64 import prove_unstable
+    from lpvtool.interval64 import prove_unstable
 
     tdata, _ = _terms_data(terms, data)
     for k in range(tdata.size):
@@ -320,7 +326,7 @@ def strictly_negative(F: np.ndarray, E: np.ndarray) -> tuple[bool, float, float]
     Higham Thm 10.3). ``λ`` is λ_max(D F D) for its exact power-of-two scaling D and
     ``bound`` the shift c the proof had to survive, in the same units.
     """
-    from ..interval64 import Interval, certify_positive_definite
+    from lpvtool.interval64 import Interval, certify_positive_definite
 
     F = 0.5 * (F + F.T)
     test = certify_positive_definite(Interval(-F, np.abs(E)))

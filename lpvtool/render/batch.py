@@ -8,8 +8,8 @@ from rich.console import Group, RenderableType
 from rich.padding import Padding
 from rich.text import Text
 
-from ..batch.types import BatchResult, SpecResult
-from .tables import VERDICT_STYLE
+from lpvtool.batch.types import BatchResult, SpecResult
+from lpvtool.render.tables import VERDICT_STYLE
 
 __all__ = ["batch_counts_markup", "batch_table"]
 

@@ -43,9 +43,9 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import EngFormatter  # noqa: E402
 
-from ..simulate import SimulationResult, Trajectory  # noqa: E402
-from ..simulate.compare import Overlay  # noqa: E402
-from ..simulate.metrics import transient_end  # noqa: E402
+from lpvtool.simulate import SimulationResult, Trajectory  # noqa: E402
+from lpvtool.simulate.compare import Overlay  # noqa: E402
+from lpvtool.simulate.metrics import transient_end  # noqa: E402
 
 __all__ = [
     "PLOT_FORMATS",

@@ -9,10 +9,10 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from .tables import borderless_table, number_text
+from lpvtool.render.tables import borderless_table, number_text
 
 if TYPE_CHECKING:
-    from ..simulate import SimulationResult
+    from lpvtool.simulate import SimulationResult
 
 __all__ = ["FLAGS", "render_simulations"]
 

@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from ..rounding import bound_text
+from lpvtool.rounding import bound_text
 
 __all__ = [
     "STATUS_STYLE",
@@ -535,7 +535,7 @@ def render_check(
     if report.get("synthesis"):
         _render_comparison(report["synthesis"], console)
     if report.get("rate_bounded") or report.get("rate_sweep"):
-        from .rates import render_rates
+        from lpvtool.render.rates import render_rates
 
         render_rates(report, console)
     if verbose:

@@ -36,11 +36,11 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name == "DEFAULT_FUNCTIONS":
-        from . import expr
+        from lpvtool.spec import expr
 
         return expr.DEFAULT_FUNCTIONS
     if name in _SCENARIO_TYPES:
-        from . import scenarios
+        from lpvtool.spec import scenarios
 
         return getattr(scenarios, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .types import CONDITION_REQUESTS
+from lpvtool.spec.types import CONDITION_REQUESTS
 
 __all__ = ["DESIGN_METHODS", "SPEC_SCHEMA", "SYNTHESIS_OBJECTIVES"]
 

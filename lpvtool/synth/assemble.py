@@ -30,13 +30,19 @@ from typing import Any, Literal
 import numpy as np
 import picos
 
-from ..errors import SolverError
-from ..lmi.conditions import Term
-from ..lmi.families import PICOS, LoopData
-from ..lmi.scaling import Scaling
-from ..lmi.solve import SolverClaim, SolverOptions
-from .lmis import bounded_real_block, decay_block, disk_block, guaranteed_cost_block, sector_block
-from .types import Region
+from lpvtool.errors import SolverError
+from lpvtool.lmi.conditions import Term
+from lpvtool.lmi.families import PICOS, LoopData
+from lpvtool.lmi.scaling import Scaling
+from lpvtool.lmi.solve import SolverClaim, SolverOptions
+from lpvtool.synth.lmis import (
+    bounded_real_block,
+    decay_block,
+    disk_block,
+    guaranteed_cost_block,
+    sector_block,
+)
+from lpvtool.synth.types import Region
 
 __all__ = ["GainBound", "Scaled", "Sdp", "SdpResult", "scale_plant", "solve_sdp"]
 
@@ -207,7 +213,7 @@ def solve_sdp(sd: Scaled, sdp: Sdp, options: SolverOptions) -> SdpResult | str:
     SolverError
         When the solver cannot be run or crashes.
     """
-    from ..lmi.clarabel_solver import picos_solver_options
+    from lpvtool.lmi.clarabel_solver import picos_solver_options
 
     n, m = sd.n, sd.m
     N = len(sd.A)

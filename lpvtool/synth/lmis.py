@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ..lmi.families import LoopData
+from lpvtool.lmi.families import LoopData
 
 __all__ = [
     "bounded_real_block",

@@ -9,16 +9,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import DesignError, SolverError
-from ..intervals import IV_OPS
-from ..lmi.bernstein import coefficient_pairs
-from ..lmi.conditions import ConditionChoice, Hypothesis, Term, choose_conditions
-from ..lmi.families import LoopData
-from ..lmi.scaling import choose_scaling
-from ..lmi.verify import Verification, verify_certificate
-from ..model import LPVModel, admissible_point
-from .assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
-from .lmis import (
+from lpvtool.errors import DesignError, SolverError
+from lpvtool.intervals import IV_OPS
+from lpvtool.lmi.bernstein import coefficient_pairs
+from lpvtool.lmi.conditions import ConditionChoice, Hypothesis, Term, choose_conditions
+from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.scaling import choose_scaling
+from lpvtool.lmi.verify import Verification, verify_certificate
+from lpvtool.model import LPVModel, admissible_point
+from lpvtool.synth.assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
+from lpvtool.synth.lmis import (
     bounded_real_block,
     closed_loop_builder,
     decay_block,
@@ -26,7 +26,7 @@ from .lmis import (
     guaranteed_cost_block,
     sector_block,
 )
-from .types import (
+from lpvtool.synth.types import (
     Region,
     SynthesisInfeasible,
     SynthesisOptions,
@@ -36,7 +36,7 @@ from .types import (
 )
 
 if TYPE_CHECKING:
-    from ..cover import Covering
+    from lpvtool.cover import Covering
 
 __all__ = [
     "SynthesisConditions",
@@ -197,9 +197,9 @@ def _unmovable_at(
     this way: that case is not proven. A mode that is uncontrollable only to within
     rounding (a small PBH ratio) is no proof either: a large enough gain may still move it.
     """
-    from ..interval64 import EPS, Interval, prove_unstable, up
-    from ..intervals import enclose_matrix_at
-    from ..lmi.data import as_interval
+    from lpvtool.interval64 import EPS, Interval, prove_unstable, up
+    from lpvtool.intervals import enclose_matrix_at
+    from lpvtool.lmi.data import as_interval
 
     if mode.ratio != 0:
         return False

@@ -8,12 +8,12 @@ from typing import Literal
 
 import numpy as np
 
-from .._arrays import readonly
-from ..errors import SynthesisInfeasible
-from ..lmi.conditions import Hypothesis
-from ..lmi.solve import SolverClaim, SolverOptions
-from ..lmi.verify import Verification
-from ..spec.schema import SYNTHESIS_OBJECTIVES
+from lpvtool._arrays import readonly
+from lpvtool.errors import SynthesisInfeasible
+from lpvtool.lmi.conditions import Hypothesis
+from lpvtool.lmi.solve import SolverClaim, SolverOptions
+from lpvtool.lmi.verify import Verification
+from lpvtool.spec.schema import SYNTHESIS_OBJECTIVES
 
 __all__ = [
     "OBJECTIVES",
