@@ -28,13 +28,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lpvtool.interval64 import Interval
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for
 from lpvtool.lmi.assemble import assemble
 from lpvtool.lmi.direct import stack_terms
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.lmi.solve import SolverOptions as _Options
+from lpvtool.numerics.interval64 import Interval
 
 GAMMA_MARGIN = _Options().gamma_margin
 

@@ -63,9 +63,7 @@ def child_cpu(args: list[str], *, cwd: Path = ROOT, repeat: int = 3) -> float:
             args, cwd=cwd, env=_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
         )
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        runs.append(
-            (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-        )
+        runs.append((after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime))
     return statistics.median(runs)
 
 
@@ -142,9 +140,7 @@ def buck_against_baseline(repeat: int = 3) -> dict[str, float] | None:
             no_sympy = tuple(m for m in CHECK_IMPORTS if m != "sympy")
             out = {
                 "here": child_cpu(lpvtool_cmd(*args), repeat=repeat),
-                "baseline": child_cpu(
-                    lpvtool_cmd(*args, tree=str(old)), cwd=old, repeat=repeat
-                ),
+                "baseline": child_cpu(lpvtool_cmd(*args, tree=str(old)), cwd=old, repeat=repeat),
                 "imports": child_cpu(import_cmd(CHECK_IMPORTS), repeat=repeat),
                 "imports without sympy": child_cpu(import_cmd(no_sympy), repeat=repeat),
             }

@@ -27,7 +27,7 @@ _EXPORTS = {
     "check_spec": "lpvtool.pipeline",
     "auto_cover": "lpvtool.cover",
     "schedule_model": "lpvtool.cover",
-    "hinf_norm": "lpvtool.hinf",
+    "hinf_norm": "lpvtool.numerics.hinf",
     "LpvError": "lpvtool.errors",
     "SpecError": "lpvtool.errors",
 }

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from lpvtool._arrays import readonly as _readonly
 from lpvtool.design import DesignOptions, GainResult, VertexGains, lqr_gain
 from lpvtool.errors import DesignError
 from lpvtool.model import LPVModel
+from lpvtool.numerics.arrays import readonly as _readonly
 
 __all__ = [
     "AugmentedOptions",

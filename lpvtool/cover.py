@@ -32,9 +32,9 @@ import numpy as np
 import sympy
 
 from lpvtool.errors import ModelError, SpecError
-from lpvtool.intervals import IV, enclose
 from lpvtool.model import LPVModel
-from lpvtool.numeric import entry_evaluator
+from lpvtool.numerics.evaluate import entry_evaluator
+from lpvtool.numerics.intervals import IV, enclose
 from lpvtool.polytope import Polytope
 
 __all__ = [

@@ -15,7 +15,7 @@ K(θ) = Σ α_i(θ) K_i evaluated exactly as the controller would (eq. 8–9), a
   condition, so a frozen instability means no LPV certificate can exist.
 
 Everything is vectorised over the grid; the frozen H∞ norms are solved only where
-they can exceed the largest found so far (:func:`lpvtool.hinf.hinf_max_over`).
+they can exceed the largest found so far (:func:`lpvtool.numerics.hinf.hinf_max_over`).
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from lpvtool._arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
-from lpvtool.hinf import hinf_max_over
 from lpvtool.model import LPVModel
+from lpvtool.numerics.arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
+from lpvtool.numerics.hinf import hinf_max_over
 from lpvtool.polytope import GRID_POINT_CAP, Polytope, box_points
 
 __all__ = [
@@ -352,9 +352,9 @@ class FrozenHinf:
 def frozen_hinf(model: LPVModel, g: GridData, *, rtol: float = 1e-6) -> FrozenHinf:
     """Largest H∞ norm z ← w of the frozen closed loop over the grid (inf if unstable).
 
-    ``rtol`` is the relative accuracy of each norm (:func:`lpvtool.hinf.hinf_norm`);
+    ``rtol`` is the relative accuracy of each norm (:func:`lpvtool.numerics.hinf.hinf_norm`);
     points that cannot beat the maximum found so far are not solved
-    (:func:`lpvtool.hinf.hinf_max_over`).
+    (:func:`lpvtool.numerics.hinf.hinf_max_over`).
     """
     k, r = hinf_max_over(g.A, g.Bw, g.C, g.Dw, rtol=rtol)
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[k], strict=True)}
@@ -366,12 +366,12 @@ class FrozenRefutation:
     """Whether the frozen closed loop at one θ is proven unstable on interval enclosures.
 
     The plant's matrices, the controller's α(ξ(θ)) and K(θ) = Σ α_i K_i and the
-    product B K are enclosed in intervals (:mod:`lpvtool.intervals`), the same
+    product B K are enclosed in intervals (:mod:`lpvtool.numerics.intervals`), the same
     evaluation as the certificates.  ``proven`` means that every matrix of that
     enclosure has an eigenvalue with Re λ > 0, by the inertia theorem
-    (:func:`lpvtool.interval64.prove_unstable`; ``how`` says how or why not): a frozen
+    (:func:`lpvtool.numerics.interval64.prove_unstable`; ``how`` says how or why not): a frozen
     instability, so no LPV certificate can exist.  ``max_real_part`` and ``bound`` (the
-    eigenvalue error estimate of :func:`lpvtool._arrays.eigenvalue_error_bounds`) are the
+    eigenvalue error estimate of :func:`lpvtool.numerics.arrays.eigenvalue_error_bounds`) are the
     float64 picture, for the message only.
     """
 
@@ -406,7 +406,7 @@ def frozen_closed_loop_enclosure(
     ``schedule`` gives ξ(θ) as expressions of the plant's parameters (None: ξ = θ);
     K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.
     """
-    from lpvtool.intervals import IV, IV_OPS, enclose, enclose_matrix
+    from lpvtool.numerics.intervals import IV, IV_OPS, enclose, enclose_matrix
 
     point = np.asarray(theta, dtype=float)
     enc = {n: enclose_matrix(plant.matrices[n], plant.symbols, point) for n in plant.matrices}
@@ -449,8 +449,8 @@ def refute_frozen_stability(
     schedule: Sequence[sympy.Expr] | None = None,
 ) -> FrozenRefutation:
     """Try to prove the frozen closed loop at θ unstable, on interval enclosures."""
-    from lpvtool.interval64 import Interval, prove_unstable
-    from lpvtool.intervals import mid_rad
+    from lpvtool.numerics.interval64 import Interval, prove_unstable
+    from lpvtool.numerics.intervals import mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
     mid, rad = mid_rad(enc["A"])
@@ -480,7 +480,7 @@ def frozen_hinf_lower_bound(
     elimination.  For the real unit vector v of the float SVD, ‖G v‖ ≤ ‖G‖, and its
     lower end is the bound.
     """
-    from lpvtool.intervals import IV, mid_rad
+    from lpvtool.numerics.intervals import IV, mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
     A, Bw, C, Dw = (enc[n] for n in ("A", "Bw", "C", "Dw"))
@@ -517,7 +517,7 @@ def frozen_hinf_lower_bound(
 
 def _interval_solve(M: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
     """Enclose the solution of M X = rhs (interval objects) by Gaussian elimination, or None."""
-    from lpvtool.intervals import mid_rad
+    from lpvtool.numerics.intervals import mid_rad
 
     M, rhs = M.copy(), rhs.copy()
     size = M.shape[0]

@@ -10,7 +10,7 @@ Dependence classes (reported per matrix):
 - ``other``: anything else (θ², sin θ, 1/(θ_1 θ_2 + θ_1²) …).
 
 Numeric evaluation goes through one collision-free lambdify per matrix
-(:func:`lpvtool.numeric.entry_evaluator`), compiled once.
+(:func:`lpvtool.numerics.evaluate.entry_evaluator`), compiled once.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import numpy as np
 import sympy
 
 from lpvtool.errors import ModelError, SpecError
-from lpvtool.numeric import entry_evaluator
+from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.polytope import Polytope
 from lpvtool.spec.types import MATRIX_NAMES, Spec
 
@@ -396,7 +396,7 @@ class LPVModel:
         get its sign wrong; verification uses these enclosures instead.
         """
         if name not in self._enclosures:
-            from lpvtool.intervals import enclose_matrix_at
+            from lpvtool.numerics.intervals import enclose_matrix_at
 
             self._enclosures[name] = enclose_matrix_at(
                 self.matrices[name], self.symbols, self.polytope.vertices

@@ -20,8 +20,8 @@ from functools import cached_property
 
 import numpy as np
 
-from lpvtool._arrays import readonly
 from lpvtool.errors import ModelError
+from lpvtool.numerics.arrays import readonly
 
 __all__ = ["GRID_POINT_CAP", "Polytope", "alpha_from_theta", "box_points", "vertex_coordinates"]
 

@@ -37,8 +37,9 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"analysis", "simulate"}),
     frozenset({"lmi", "grid", "cover", "augment", "synth", "budget"}),
     frozenset({"design", "model"}),
-    frozenset({"spec", "polytope", "hinf", "intervals", "interval64"}),
-    frozenset({"errors", "files", "_arrays", "_exports", "numeric", "progress", "rounding"}),
+    frozenset({"spec", "polytope"}),
+    frozenset({"numerics"}),
+    frozenset({"errors", "files", "_exports", "progress"}),
 )
 
 #: Where each external package may be imported (top-level components of lpvtool).

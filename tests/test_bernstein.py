@@ -307,8 +307,8 @@ def test_any_pairwise_certificate_certifies_bernstein(seed, q, rational):
     from lpvtool.analysis import closed_loop_enclosures
 
     enc = closed_loop_enclosures(model, K)
-    from lpvtool.intervals import mid_rad
     from lpvtool.lmi import LoopData
+    from lpvtool.numerics.intervals import mid_rad
 
     data = {p: LoopData(*(mid_rad(x)[0] for x in (d.A, d.Bw, d.C, d.Dw))) for p, d in enc.items()}
     terms = terms_for("all_pairs" if rational else "pairwise", N)

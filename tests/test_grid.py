@@ -102,7 +102,7 @@ def test_check_on_grid_matches_pointwise_numpy():
 def test_frozen_hinf_lower_bound_is_rigorous_and_tight_at_a_resonance():
     """A lightly damped mode peaks at ω ≈ 1: the interval bound sits just below ‖G‖∞."""
     from lpvtool.grid import frozen_hinf_lower_bound
-    from lpvtool.hinf import hinf_norm
+    from lpvtool.numerics.hinf import hinf_norm
 
     spec = parse_spec(
         "name: r\nparameters: {theta: [0, 1]}\nstates: [x, v]\ninputs: [u]\n"

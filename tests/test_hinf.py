@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lpvtool.errors import ModelError, SolverError
-from lpvtool.hinf import HinfResult, hinf_norm, hinf_norm_batch, sigma_max
+from lpvtool.numerics.hinf import HinfResult, hinf_norm, hinf_norm_batch, sigma_max
 
 PEER_RTOL = 1e-6
 
@@ -282,7 +282,7 @@ def _first_max(results):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_hinf_max_over_equals_the_first_maximum_of_the_batch(seed):
-    from lpvtool.hinf import hinf_max_over
+    from lpvtool.numerics.hinf import hinf_max_over
 
     rng = np.random.default_rng(seed)
     M, n = 40, int(rng.integers(1, 5))
@@ -302,7 +302,7 @@ def test_hinf_max_over_equals_the_first_maximum_of_the_batch(seed):
 
 
 def test_hinf_max_over_reports_the_first_unstable_system():
-    from lpvtool.hinf import hinf_max_over
+    from lpvtool.numerics.hinf import hinf_max_over
 
     A = np.stack([-np.eye(2), np.diag([-1.0, 0.5]), np.diag([2.0, -1.0])])
     k, r = hinf_max_over(A, np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1)))

@@ -1,4 +1,4 @@
-"""The instability proof by the inertia theorem (lpvtool.interval64.prove_unstable).
+"""The instability proof by the inertia theorem (lpvtool.numerics.interval64.prove_unstable).
 
 It replaces "a float eigenvalue with Re λ beyond its error bound": that bound rested
 on an assumed eigensolver backward error and on Bauer–Fike, which bounds the true
@@ -13,7 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from lpvtool.interval64 import Interval, prove_unstable
+from lpvtool.numerics.interval64 import Interval, prove_unstable
 
 
 def point(M: list[list[float]] | np.ndarray, rad: float = 0.0) -> Interval:

@@ -14,14 +14,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from lpvtool.interval64 import (
+from lpvtool.lmi.enclosure import VertexEnclosure, check_lmis, enclose_lmis
+from lpvtool.numerics.interval64 import (
     Interval,
     certify_positive_definite,
     gamma_bound,
     sum_upper,
     upper_matmul,
 )
-from lpvtool.lmi.enclosure import VertexEnclosure, check_lmis, enclose_lmis
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False, width=64)
 radius = st.floats(0, 1e-3, allow_nan=False, allow_infinity=False)
@@ -216,8 +216,8 @@ def test_outward_rounding_refuses_a_certificate_that_plain_float64_accepts():
 def test_compiled_enclosures_equal_the_tree_walk_on_every_shipped_spec():
     from pathlib import Path
 
-    from lpvtool.intervals import enclose_matrix, enclose_matrix_at
     from lpvtool.model import build_model
+    from lpvtool.numerics.intervals import enclose_matrix, enclose_matrix_at
     from lpvtool.spec import load_spec
 
     for path in sorted(Path("specs").glob("*.yaml")):

@@ -101,7 +101,7 @@ import json  # noqa: E402
 import keyword  # noqa: E402
 import math  # noqa: E402
 
-from lpvtool.numeric import entry_evaluator, lambdify_safe  # noqa: E402
+from lpvtool.numerics.evaluate import entry_evaluator, lambdify_safe  # noqa: E402
 from lpvtool.pipeline import check_spec, design_for, prepare  # noqa: E402
 
 

@@ -1,4 +1,4 @@
-"""Simulation evaluates the plant with collision-free compiled code (lpvtool.numeric).
+"""Simulation evaluates the plant with collision-free compiled code (lpvtool.numerics.evaluate).
 
 A parameter named ``e`` (or ``pi``'s neighbours in numpy and math) must not replace
 exp(1) in the simulated plant, its denominators or its events, as tests/test_model.py

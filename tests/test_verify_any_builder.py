@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lpvtool.intervals import IV_OPS
 from lpvtool.lmi.families import LoopData, lyapunov
 from lpvtool.lmi.verify import verify_certificate
+from lpvtool.numerics.intervals import IV_OPS
 
 
 def wrapped(ops, Q, d, *, Pi=None, g=None):  # not the same object as families.lyapunov

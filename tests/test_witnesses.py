@@ -102,7 +102,7 @@ def statuses(report: dict[str, Any]) -> dict[str, str]:
 
 def test_the_declared_box_is_kept_inside_the_outward_float_box() -> None:
     model = build_model(parse_spec(OUTSIDE_GAIN))
-    (lo, hi), = model.declared or ()
+    ((lo, hi),) = model.declared or ()
     assert float(model.polytope.upper[0]) > 1 / 3 >= hi  # outward: the float above 1/3
     assert hi == np.nextafter(model.polytope.upper[0], -np.inf)  # inward: one ulp below
     assert lo >= float(model.polytope.lower[0])
@@ -164,7 +164,7 @@ def test_a_hidden_unstable_mode_refutes_l2_gain_and_says_what_was_refuted(
     [(10.037383, "down", "10.03"), (212.0056, "up", "212.1"), (0.01, "up", "0.01")],
 )
 def test_directed_rounding_of_printed_bounds(x: float, toward: str, shown: str) -> None:
-    from lpvtool.rounding import bound_text
+    from lpvtool.numerics.rounding import bound_text
 
     assert bound_text(x, 4, toward) == shown  # type: ignore[arg-type]
 
@@ -172,7 +172,7 @@ def test_directed_rounding_of_printed_bounds(x: float, toward: str, shown: str) 
 @pytest.mark.parametrize("toward", ["down", "up"])
 def test_a_bound_near_its_rival_keeps_its_side_at_16_digits(toward: str) -> None:
     """The review's case: 6.3067722008766625 against a rival one ulp away."""
-    from lpvtool.rounding import bound_text
+    from lpvtool.numerics.rounding import bound_text
 
     x = 6.3067722008766625
     for digits in (16, 17):

@@ -65,8 +65,8 @@ from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.solve import LmiResult
 from lpvtool.model import LPVModel, admissible_point, common_coordinates
+from lpvtool.numerics.rounding import bound_text
 from lpvtool.progress import ProgressHook, notify
-from lpvtool.rounding import bound_text
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
 
@@ -152,7 +152,7 @@ def _gamma_text(
 
     ``exact``: also enough digits to give γ back exactly (a γ the user typed);
     ``toward``: a bound, rounded down (a lower bound) or up (an upper bound) at those
-    digits, so that the text is still a bound (:func:`lpvtool.rounding.bound_text`).
+    digits, so that the text is still a bound (:func:`lpvtool.numerics.rounding.bound_text`).
     """
     for digits in range(6, 18):
         text = f"{gamma:.{digits}g}"

@@ -13,9 +13,9 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from lpvtool._arrays import real_matrix
 from lpvtool.design.results import DesignOptions
 from lpvtool.errors import DesignError
+from lpvtool.numerics.arrays import real_matrix
 
 __all__ = [
     "EPS",

@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from lpvtool._arrays import real_matrix
 from lpvtool.design.checks import check_plant, fmt_poles, is_hurwitz, sorted_poles
 from lpvtool.design.lqr import lqr_gain
 from lpvtool.design.place import place_gain
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult, VertexGains
 from lpvtool.errors import DesignError
+from lpvtool.numerics.arrays import real_matrix
 from lpvtool.spec.types import DesignSpec
 
 __all__ = ["design_at_vertices", "design_gains"]

@@ -8,7 +8,6 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from lpvtool._arrays import real_matrix
 from lpvtool.design.checks import (
     check_plant,
     describe_modes,
@@ -22,6 +21,7 @@ from lpvtool.design.checks import (
 )
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult
 from lpvtool.errors import DesignError, SolverError
+from lpvtool.numerics.arrays import real_matrix
 
 __all__ = ["lqr_gain"]
 

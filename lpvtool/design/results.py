@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lpvtool._arrays import readonly
+from lpvtool.numerics.arrays import readonly
 
 __all__ = ["DEFAULT_OPTIONS", "DesignOptions", "GainResult", "VertexGains"]
 

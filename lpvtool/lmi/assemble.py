@@ -35,8 +35,8 @@ from typing import Any, Literal
 import numpy as np
 import scipy.sparse
 
-from lpvtool._arrays import quiet_float
 from lpvtool.lmi.families import LoopData
+from lpvtool.numerics.arrays import quiet_float
 
 __all__ = [
     "CLARABEL_CLAIMS",

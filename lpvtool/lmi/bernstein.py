@@ -43,7 +43,7 @@ For the closed loop of Lemma 3.1 and Theorem 3.2 (see :func:`closed_loop_bernste
 
 Coefficients are computed in one of three arithmetics: ``float`` (float64, for the
 solver), ``exact`` (sympy rationals from the symbolic model) and ``interval``
-(:mod:`lpvtool.intervals`, for rigorous verification: every weight of (B2)–(B4) is an
+(:mod:`lpvtool.numerics.intervals`, for rigorous verification: every weight of (B2)–(B4) is an
 enclosed rational, so the interval coefficients contain the exact ones).
 
 References: J. Garloff, "Convergent bounds for the range of multivariate polynomials",
@@ -64,10 +64,10 @@ import numpy as np
 import sympy
 
 from lpvtool.errors import ModelError
-from lpvtool.intervals import IV, IV_OPS, enclose, mid_rad
 from lpvtool.lmi.data import EnclosedPairs
 from lpvtool.lmi.families import LoopData
 from lpvtool.model import LPVModel, common_coordinates
+from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
 
 if TYPE_CHECKING:
     from lpvtool.lmi.conditions import ConditionChoice

@@ -11,9 +11,9 @@ from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 
-from lpvtool.interval64 import Interval
 from lpvtool.lmi.families import LoopData
 from lpvtool.model import LPVModel
+from lpvtool.numerics.interval64 import Interval
 
 __all__ = [
     "ALL_MATRICES",
@@ -59,7 +59,7 @@ def midpoints(enclosure: Mapping[Pair, LoopData]) -> Mapping[Pair, LoopData]:
     """Float data at the midpoints of the enclosures (accurate where float64 cancels)."""
     if isinstance(enclosure, ClosedLoopPairs):
         return enclosure.midpoints()
-    from lpvtool.intervals import mid_rad
+    from lpvtool.numerics.intervals import mid_rad
 
     return {
         p: LoopData(*(mid_rad(x)[0] for x in (d.A, d.Bw, d.C, d.Dw))) for p, d in enclosure.items()
@@ -70,7 +70,7 @@ class EnclosedPairs(Mapping[Pair, LoopData]):
     """Interval enclosures of LMI data (170-bit object arrays), keyed by pair.
 
     :meth:`intervals` converts a pair's data to float64
-    :class:`~lpvtool.interval64.Interval` once and keeps it, so the many verifications
+    :class:`~lpvtool.numerics.interval64.Interval` once and keeps it, so the many verifications
     of one run (every solve, fallback and γ bump) do not convert the same data again.
     One object per run: nothing is shared between runs.
     """
@@ -110,9 +110,9 @@ class ClosedLoopPairs(EnclosedPairs):
     """Enclosures of the closed-loop terms G_ij, formed only for the pairs asked for.
 
     ``pairs[(i, j)]`` is LoopData(A_i − B_i K_j, B_w,i, C_i − D_i K_j, D_w,i) as object
-    arrays of 170-bit intervals (:mod:`lpvtool.intervals`), computed on first access
+    arrays of 170-bit intervals (:mod:`lpvtool.numerics.intervals`), computed on first access
     from the vertex enclosures and cached; :meth:`intervals` gives the same as float64
-    :class:`~lpvtool.interval64.Interval` (converted once), :meth:`midpoints` the float
+    :class:`~lpvtool.numerics.interval64.Interval` (converted once), :meth:`midpoints` the float
     midpoints the solver sees.  Vertex conditions touch N pairs, never all N².
     """
 
@@ -125,7 +125,7 @@ class ClosedLoopPairs(EnclosedPairs):
 
     def __getitem__(self, p: Pair) -> LoopData:
         if p not in self._cache:
-            from lpvtool.intervals import IV_OPS
+            from lpvtool.numerics.intervals import IV_OPS
 
             i, j = p
             if not (0 <= i < self._N and 0 <= j < self._N):

@@ -1,7 +1,7 @@
 """Rigorous float64 enclosures of the LMI matrices of :mod:`lpvtool.lmi.families`, batched.
 
 The same three matrices as the builders of :mod:`lpvtool.lmi.families`, evaluated on
-interval data (:class:`lpvtool.interval64.Interval`, outward rounded) for all LMIs at
+interval data (:class:`lpvtool.numerics.interval64.Interval`, outward rounded) for all LMIs at
 once:
 
 - Lyapunov (Theorem 2.1 eq. 3; Lemma 3.1 eq. 11): S Q + Q Sᵀ;
@@ -25,10 +25,17 @@ from typing import Literal
 
 import numpy as np
 
-from lpvtool._arrays import quiet_float
-from lpvtool.interval64 import EPS, Interval, certify_positive_definite, gamma_bound, sum_upper, up
 from lpvtool.lmi.data import EnclosedPairs, as_interval
 from lpvtool.lmi.families import LoopData
+from lpvtool.numerics.arrays import quiet_float
+from lpvtool.numerics.interval64 import (
+    EPS,
+    Interval,
+    certify_positive_definite,
+    gamma_bound,
+    sum_upper,
+    up,
+)
 
 __all__ = [
     "LmiCheck",
@@ -250,7 +257,7 @@ class DualCheck:
 
     ``exact``: M ⪰ 0 was decided in rational arithmetic (point data, small problems),
     which also proves a singular M ⪰ 0 (e.g. M = 0); otherwise M ≻ 0 was proven in
-    float64 by :func:`lpvtool.interval64.certify_positive_definite`.
+    float64 by :func:`lpvtool.numerics.interval64.certify_positive_definite`.
     """
 
     proven: bool

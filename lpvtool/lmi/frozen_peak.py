@@ -14,7 +14,7 @@ the best grid points by a bounded local search:
 Both are written here (a few lines each) so that ``check`` does not import
 scipy.optimize, whose import costs more than the search itself.
 
-At each point the norm is computed by the Hamiltonian iteration of :mod:`lpvtool.hinf`
+At each point the norm is computed by the Hamiltonian iteration of :mod:`lpvtool.numerics.hinf`
 (Bruinsma–Steinbuch).  The reported ``lower`` is σ_max(G_θ(jω)) actually attained at a
 kept (θ, ω): a lower bound whatever the search does; the search only makes it tighter.
 The search is local, so the result is a lower bound on the true frozen peak, never an
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lpvtool.hinf import HinfResult, hinf_norm
 from lpvtool.model import LPVModel
+from lpvtool.numerics.hinf import HinfResult, hinf_norm
 from lpvtool.polytope import Polytope, box_points
 
 __all__ = ["FrozenPeak", "frozen_peak", "golden_section", "nelder_mead"]

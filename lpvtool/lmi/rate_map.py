@@ -7,7 +7,7 @@ function P(ξ) needs the rates of ξ, not of θ.  By the chain rule,
     ξ̇_k = Σ_j (∂f_k/∂θ_j)(θ) θ̇_j ∈ Σ_j D_kj · [θ̇_j,lower, θ̇_j,upper],      (R1)
 
 with D_kj an interval enclosure of ∂f_k/∂θ_j over the whole θ box
-(:func:`lpvtool.intervals.enclose`, outward rounded).  So the box of (R1) contains
+(:func:`lpvtool.numerics.intervals.enclose`, outward rounded).  So the box of (R1) contains
 every ξ̇ that an admissible θ(t) can produce, and the LMIs of Theorem 3.2 with
 P(ξ), imposed at every vertex of that rate box, hold along every admissible
 trajectory: the box is larger than the true set of rates (the coordinates' rates are
@@ -24,8 +24,8 @@ import numpy as np
 import sympy
 
 from lpvtool.errors import ModelError
-from lpvtool.intervals import IV, enclose
 from lpvtool.lmi.pdlf_types import RateBox
+from lpvtool.numerics.intervals import IV, enclose
 
 __all__ = ["rates_through"]
 

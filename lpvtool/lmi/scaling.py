@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from lpvtool._arrays import quiet_float
 from lpvtool.lmi.families import LoopData
+from lpvtool.numerics.arrays import quiet_float
 
 __all__ = ["Scaling", "choose_scaling"]
 

@@ -6,13 +6,13 @@ enclosed rigorously, including the evaluation of the spec's expressions and
 the subtraction A_i − B_i K_j (170-bit mpmath, for the pairs the conditions use);
 with plain float data the data are taken as exact.  The LMI matrices are then
 enclosed in float64 with outward rounding, for all LMIs at once
-(:mod:`lpvtool.lmi.enclosure`, :mod:`lpvtool.interval64`).
+(:mod:`lpvtool.lmi.enclosure`, :mod:`lpvtool.numerics.interval64`).
 
 A strict LMI F ≺ 0 counts as verified when a floating-point Cholesky
 factorisation proves −D F D − ρI ≻ 0 for an exact diagonal scaling D by powers of
 two (which preserves definiteness and costs no rounding) and ρ ≥ ‖D rad(F) D‖₂,
 with Rump's a-priori shift for the rounding of the factorisation itself
-(:func:`lpvtool.interval64.certify_positive_definite`; bounds derived in the README).
+(:func:`lpvtool.numerics.interval64.certify_positive_definite`; bounds derived in the README).
 Q ≻ 0 is verified the same way.  Eigenvalues are computed for the report only: the
 reported worst eigenvalue is λ_max(F) of the unscaled midpoint matrix.  Nothing is
 certified on the solver's word alone.
@@ -26,7 +26,6 @@ from typing import Any
 
 import numpy as np
 
-from lpvtool._arrays import eigenvalue_error_bounds, quiet_float
 from lpvtool.lmi.enclosure import (
     TermIntervals,
     check_dual,
@@ -35,6 +34,7 @@ from lpvtool.lmi.enclosure import (
     term_intervals,
 )
 from lpvtool.lmi.families import LoopData, bounded_real, lq_criterion, lyapunov
+from lpvtool.numerics.arrays import eigenvalue_error_bounds, quiet_float
 
 __all__ = [
     "DualCertificate",
@@ -176,13 +176,14 @@ def _verify_any_builder(
 ) -> Verification:
     """The same proof for a builder the batched encloser does not know (e.g. synthesis).
 
-    The builder runs in interval arithmetic (:data:`lpvtool.intervals.IV_OPS`) on
+    The builder runs in interval arithmetic (:data:`lpvtool.numerics.intervals.IV_OPS`) on
     interval data, so its value encloses every F(Q; data_ij); each −F is then proven
-    ≻ 0 by the shifted Cholesky test of :func:`lpvtool.interval64.certify_positive_definite`.
+    ≻ 0 by the shifted Cholesky test of
+    :func:`lpvtool.numerics.interval64.certify_positive_definite`.
     Float data cannot be enclosed here, so they are refused rather than trusted.
     """
-    from lpvtool.interval64 import Interval, certify_positive_definite
-    from lpvtool.intervals import IV_OPS, mid_rad, to_interval
+    from lpvtool.numerics.interval64 import Interval, certify_positive_definite
+    from lpvtool.numerics.intervals import IV_OPS, mid_rad, to_interval
 
     if isinstance(data, TermIntervals) or not _is_interval(data):
         raise ValueError("verify_certificate: a custom builder needs interval enclosures")
@@ -219,7 +220,7 @@ def _verify_any_builder(
 
 def _is_interval(data: Mapping[tuple[int, int], LoopData]) -> bool:
     """Whether the data are interval enclosures (object arrays or Intervals), not floats."""
-    from lpvtool.interval64 import Interval
+    from lpvtool.numerics.interval64 import Interval
 
     first = next(iter(data.values()))
     return isinstance(first.A, Interval) or bool(np.asarray(first.A).dtype == object)
@@ -294,11 +295,11 @@ def unstable_term(terms: Sequence[Sequence[tuple[int, int]]], data: Data) -> str
 
     The LMI of a term is S Q + Q Sᵀ ≺ 0 with S = Σ G_ij over the term.  If every S of
     its interval enclosure (the rounding of the sum included) has an eigenvalue with
-    Re λ > 0, proven by the inertia theorem (:func:`lpvtool.interval64.prove_unstable`),
+    Re λ > 0, proven by the inertia theorem (:func:`lpvtool.numerics.interval64.prove_unstable`),
     no Q ≻ 0 satisfies it (Lyapunov's theorem), so the test is infeasible.  The float
     eigenvalues only choose which terms to try.
     """
-    from lpvtool.interval64 import prove_unstable
+    from lpvtool.numerics.interval64 import prove_unstable
 
     tdata, _ = _terms_data(terms, data)
     for k in range(tdata.size):
@@ -322,11 +323,11 @@ def strictly_negative(F: np.ndarray, E: np.ndarray) -> tuple[bool, float, float]
     """Is every symmetric matrix within E (entrywise) of F ≺ 0?  (verified, λ, bound).
 
     The same proof as every verification here: −F ± E is proven ≻ 0 by the shifted
-    Cholesky test of :func:`lpvtool.interval64.certify_positive_definite` (Rump 2006;
+    Cholesky test of :func:`lpvtool.numerics.interval64.certify_positive_definite` (Rump 2006;
     Higham Thm 10.3). ``λ`` is λ_max(D F D) for its exact power-of-two scaling D and
     ``bound`` the shift c the proof had to survive, in the same units.
     """
-    from lpvtool.interval64 import Interval, certify_positive_definite
+    from lpvtool.numerics.interval64 import Interval, certify_positive_definite
 
     F = 0.5 * (F + F.T)
     test = certify_positive_definite(Interval(-F, np.abs(E)))

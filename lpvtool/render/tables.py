@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from lpvtool.rounding import bound_text
+from lpvtool.numerics.rounding import bound_text
 
 __all__ = [
     "STATUS_STYLE",

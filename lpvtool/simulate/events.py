@@ -16,7 +16,7 @@ import numpy as np
 import sympy
 
 from lpvtool.model import LPVModel
-from lpvtool.numeric import lambdify_safe
+from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.polytope import BOX_TOLERANCE
 from lpvtool.spec.scenarios import ParameterSignals, Scenario, sign_change_roots
 

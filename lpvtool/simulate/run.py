@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 import scipy.integrate
 
-from lpvtool._arrays import readonly as _readonly
 from lpvtool.augment import AugmentedOptions
 from lpvtool.design import VertexGains
 from lpvtool.errors import SpecError
 from lpvtool.model import LPVModel
-from lpvtool.numeric import lambdify_safe
+from lpvtool.numerics.arrays import readonly as _readonly
+from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.polytope import BOX_TOLERANCE
 from lpvtool.simulate.checks import (
     GoalCheck,

@@ -306,7 +306,7 @@ class _Reader(SectionReader):
     def read_design(self, node: Node, n: int, m: int, q: int | None) -> DesignSpec:
         import numpy as np
 
-        from lpvtool._arrays import readonly
+        from lpvtool.numerics.arrays import readonly
 
         entries, method = self.design_method(node)
         if method == "synthesis":
@@ -348,7 +348,7 @@ class _Reader(SectionReader):
         """Read 'identity', c (c·I) or a size×size symmetric (semi)definite matrix."""
         import numpy as np
 
-        from lpvtool._arrays import readonly
+        from lpvtool.numerics.arrays import readonly
 
         kind = "positive definite" if definite else "positive semidefinite"
         if isinstance(node, ScalarNode):

@@ -22,8 +22,8 @@ import numpy as np
 import sympy
 from yaml.nodes import MappingNode, Node, SequenceNode
 
-from lpvtool._arrays import readonly as _readonly
 from lpvtool.errors import SpecError, raise_spec_errors
+from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.spec.expr import DEFAULT_FUNCTIONS, ExpressionError, did_you_mean, parse_expression
 
 __all__ = [

@@ -259,7 +259,7 @@ class SectionReader(NodeReader):
 
     def read_gains(self, node: Node, n: int, m: int, q: int | None) -> tuple[np.ndarray, ...]:
         """Read the given K_i (m×n each); their count is checked when q is given."""
-        from lpvtool._arrays import readonly
+        from lpvtool.numerics.arrays import readonly
 
         path = "design.gains"
         count = "one gain matrix per vertex" if q is None else f"{2**q} gain matrices"

@@ -10,13 +10,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lpvtool.errors import DesignError, SolverError
-from lpvtool.intervals import IV_OPS
 from lpvtool.lmi.bernstein import coefficient_pairs
 from lpvtool.lmi.conditions import ConditionChoice, Hypothesis, Term, choose_conditions
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.lmi.verify import Verification, verify_certificate
 from lpvtool.model import LPVModel, admissible_point
+from lpvtool.numerics.intervals import IV_OPS
 from lpvtool.synth.assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
 from lpvtool.synth.lmis import (
     bounded_real_block,
@@ -190,16 +190,16 @@ def _unmovable_at(
     A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0): then the
     frozen closed loop at θ is A(θ) whatever the gain. An eigenvalue of A(θ) outside the
     region's closure is then proven by the inertia theorem on the enclosure of A(θ)
-    (:func:`lpvtool.interval64.prove_unstable`), shifted so that "outside" reads
+    (:func:`lpvtool.numerics.interval64.prove_unstable`), shifted so that "outside" reads
     Re λ > 0: A + aI for ``decay`` a (Re λ > −a), A − rI and −A − rI for ``max_speed`` r
     (|λ| ≥ |Re λ| > r), and A itself for ``damping`` (Re λ > 0 lies outside every damping
     cone). A lightly damped stable mode is outside a damping cone but cannot be proven so
     this way: that case is not proven. A mode that is uncontrollable only to within
     rounding (a small PBH ratio) is no proof either: a large enough gain may still move it.
     """
-    from lpvtool.interval64 import EPS, Interval, prove_unstable, up
-    from lpvtool.intervals import enclose_matrix_at
     from lpvtool.lmi.data import as_interval
+    from lpvtool.numerics.interval64 import EPS, Interval, prove_unstable, up
+    from lpvtool.numerics.intervals import enclose_matrix_at
 
     if mode.ratio != 0:
         return False

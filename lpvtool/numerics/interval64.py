@@ -22,7 +22,7 @@ dimensions.  Rounding is accounted for with round-to-nearest arithmetic only:
 interval matrices by one floating-point Cholesky factorisation each (after Rump,
 "Verification of positive definiteness", BIT 46 (2006) 433–452), with the bound
 derived in the README ("Verification in float64").  Only the exact evaluation of the
-spec's expressions keeps mpmath (:mod:`lpvtool.intervals`).
+spec's expressions keeps mpmath (:mod:`lpvtool.numerics.intervals`).
 """
 
 from __future__ import annotations
@@ -121,8 +121,11 @@ class Interval:
 
     @classmethod
     def from_object_array(cls, x: np.ndarray) -> Interval:
-        """From an object array of mpmath intervals (:mod:`lpvtool.intervals`), rigorously."""
-        from lpvtool.intervals import mid_rad
+        """From an object array of mpmath intervals (:mod:`~lpvtool.numerics.intervals`).
+
+        Rigorously: each bound is rounded outward.
+        """
+        from lpvtool.numerics.intervals import mid_rad
 
         mid, rad = mid_rad(np.asarray(x, dtype=object))
         return cls(mid, rad)

@@ -59,8 +59,8 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from lpvtool._arrays import real_matrix
 from lpvtool.errors import ModelError, SolverError
+from lpvtool.numerics.arrays import real_matrix
 
 __all__ = [
     "IMAG_EPS_FACTOR",
