@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from lpvtool.design import design_at_vertices
-from lpvtool.model import build_model
+from lpvtool.plant.model import build_model
 from lpvtool.simulate import simulate
 from lpvtool.spec import load_spec
 

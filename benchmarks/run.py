@@ -33,7 +33,7 @@ from lpvtool.design import design_at_vertices  # noqa: E402
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for  # noqa: E402
 from lpvtool.lmi.data import closed_loop_data  # noqa: E402
 from lpvtool.lmi.scaling import choose_scaling  # noqa: E402
-from lpvtool.model import build_model  # noqa: E402
+from lpvtool.plant.model import build_model  # noqa: E402
 from lpvtool.spec import load_spec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

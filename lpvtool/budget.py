@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from lpvtool.errors import UsageError
-from lpvtool.model import LPVModel
+from lpvtool.plant.model import LPVModel
 
 __all__ = [
     "DEFAULT_MAX_GRID_POINTS",

@@ -26,10 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from lpvtool.model import LPVModel
 from lpvtool.numerics.arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
 from lpvtool.numerics.hinf import hinf_max_over
-from lpvtool.polytope import GRID_POINT_CAP, Polytope, box_points
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.polytope import GRID_POINT_CAP, Polytope, box_points
 
 __all__ = [
     "GRID_POINT_CAP",

@@ -22,9 +22,9 @@ from lpvtool.budget import (
     estimate_work,
     pdlf_lmi_bound,
 )
-from lpvtool.cover import auto_cover, schedule_model
 from lpvtool.errors import DesignError, ModelError, SolverError, SpecError, UsageError
-from lpvtool.model import LPVModel, build_model
+from lpvtool.plant.cover import auto_cover, schedule_model
+from lpvtool.plant.model import LPVModel, build_model
 from lpvtool.progress import ProgressHook, notify
 from lpvtool.spec.types import ConditionRequest, DesignSpec, Spec
 
@@ -32,8 +32,8 @@ from lpvtool.spec.types import ConditionRequest, DesignSpec, Spec
 # them: `lpvtool vertices` and `prepare` need none of PICOS, scipy.signal, scipy.optimize.
 if TYPE_CHECKING:
     from lpvtool.analysis import CheckOptions, CheckResult, TruePlant
-    from lpvtool.augment import AugmentedOptions
     from lpvtool.design import VertexGains
+    from lpvtool.design.augment import AugmentedOptions
     from lpvtool.lmi.pdlf import LyapunovForm, RateBox
     from lpvtool.lmi.rate_tests import RateCheck, RateOptions
     from lpvtool.simulate import SimulationResult
@@ -519,7 +519,7 @@ def _augmented_check(
     with its own verdict, which does not change the main one (it is another controller).
     """
     from lpvtool.analysis import TruePlant, run_check
-    from lpvtool.augment import augmented_model, augmented_model_vertices
+    from lpvtool.design.augment import augmented_model, augmented_model_vertices
     from lpvtool.report import check_report
 
     scenarios = [s for s in prepared.spec.simulations if s.controller == "tracking3"]

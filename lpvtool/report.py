@@ -12,10 +12,10 @@ from lpvtool import __version__
 
 if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
     from lpvtool.analysis import CentralPoint, CheckResult, TestResult
-    from lpvtool.cover import Covering
     from lpvtool.design import VertexGains
     from lpvtool.lmi.rate_tests import RateCheck
-    from lpvtool.model import LPVModel
+    from lpvtool.plant.cover import Covering
+    from lpvtool.plant.model import LPVModel
     from lpvtool.simulate.results import SimulationResult, Trajectory
 
 __all__ = [

@@ -35,9 +35,10 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"pipeline"}),
     frozenset({"report"}),
     frozenset({"analysis", "simulate"}),
-    frozenset({"lmi", "grid", "cover", "augment", "synth", "budget"}),
-    frozenset({"design", "model"}),
-    frozenset({"spec", "polytope"}),
+    frozenset({"lmi", "grid", "synth", "budget"}),
+    frozenset({"design"}),
+    frozenset({"plant"}),
+    frozenset({"spec"}),
     frozenset({"numerics"}),
     frozenset({"errors", "files", "_exports", "progress"}),
 )
@@ -252,10 +253,12 @@ def test_size_ratchet() -> None:
 def test_the_checks_catch_what_they_are_for(tmp_path: Path) -> None:
     """Each check fails on a module that breaks its rule (the checks are not vacuous)."""
     source = (
-        "import yaml\ndef f():\n    from .cli import app\n    print('x')\n    raise SystemExit(2)\n"
+        "import yaml\ndef f():\n"
+        "    from ..cli import app\n    print('x')\n    raise SystemExit(2)\n"
     )
     tree = ast.parse(source)
-    targets = {t for t, _ in imported("lpvtool.model", PACKAGE / "model.py", tree)}
+    model = PACKAGE / "plant" / "model.py"
+    targets = {t for t, _ in imported("lpvtool.plant.model", model, tree)}
     assert {"yaml", "lpvtool.cli", "lpvtool.cli.app"} <= targets
     assert [n for n, length in function_lengths(tree)] == ["f"]
-    assert rank("cli") > rank("model") > rank("errors") > rank("")  # type: ignore[operator]
+    assert rank("cli") > rank("plant") > rank("errors") > rank("")  # type: ignore[operator]

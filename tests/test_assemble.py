@@ -28,7 +28,7 @@ from lpvtool.lmi.conditions import choose_conditions
 from lpvtool.lmi.data import closed_loop_data
 from lpvtool.lmi.families import FAMILIES, PICOS, LoopData
 from lpvtool.lmi.scaling import choose_scaling
-from lpvtool.model import build_model
+from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent

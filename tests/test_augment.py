@@ -3,9 +3,9 @@
 import numpy as np
 import sympy
 
-from lpvtool.augment import augmented_model, augmented_model_vertices
-from lpvtool.model import build_model
+from lpvtool.design.augment import augmented_model, augmented_model_vertices
 from lpvtool.pipeline import check_spec, prepare
+from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 
 MASS_SPRING_TRACKING = (
@@ -55,7 +55,7 @@ def test_check_reports_the_augmented_tests(tmp_path):
 def test_the_relaxed_hurwitz_margin_is_an_option():
     import pytest
 
-    from lpvtool.augment import AugmentedOptions
+    from lpvtool.design.augment import AugmentedOptions
 
     model = build_model(load_spec("specs/buck.yaml"))
     assert AugmentedOptions().hurwitz_rtol == 1e-14

@@ -34,7 +34,7 @@ from lpvtool.lmi.bernstein import (
     normalised_coordinates,
 )
 from lpvtool.lmi.families import bounded_real, lyapunov
-from lpvtool.model import build_model, common_coordinates
+from lpvtool.plant.model import build_model, common_coordinates
 from lpvtool.spec import parse_spec
 
 OPTS = SolverOptions()
@@ -169,7 +169,7 @@ def test_expansion_and_elevation_evaluate_back(seed, degree, k):
 def test_vertex_values_products_and_sums(seed, q):
     rng = np.random.default_rng(seed)
     lower, upper = np.array([-1.0, 0.5, 2.0])[:q], np.array([1.0, 3.0, 2.5])[:q]
-    from lpvtool.polytope import Polytope
+    from lpvtool.plant.polytope import Polytope
 
     box = Polytope(tuple(f"p{k}" for k in range(q)), lower, upper)
     A, B, K = (
@@ -634,7 +634,7 @@ def test_elevation_is_monotone_on_random_plants(seed, rational, k):
 def test_coefficient_pairs_reproduce_the_quadratic_form(q: int, seed: int) -> None:
     """Σ_c B²_c(λ) · mean of X_ij over the group of c = Σ_ij α_i α_j X_ij, at random θ."""
     from lpvtool.lmi.bernstein import bernstein_basis, coefficient_pairs, normalised_coordinates
-    from lpvtool.polytope import Polytope
+    from lpvtool.plant.polytope import Polytope
 
     rng = np.random.default_rng(seed)
     lower = rng.uniform(-2, 1, q)

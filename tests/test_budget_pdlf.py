@@ -8,8 +8,8 @@ from lpvtool.budget import WorkLimits, pdlf_lmi_bound
 from lpvtool.design import design_at_vertices
 from lpvtool.errors import UsageError
 from lpvtool.lmi.pdlf import RateBox, solve_pdlf
-from lpvtool.model import build_model
 from lpvtool.pipeline import check_spec, prepare
+from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
 BUCK_RATES = "tests/data/pdlf/buck_rates.yaml"

@@ -7,17 +7,17 @@ from typer.testing import CliRunner
 
 from lpvtool.analysis import CheckOptions, TruePlant, run_check
 from lpvtool.cli import app
-from lpvtool.cover import (
+from lpvtool.design import design_at_vertices
+from lpvtool.errors import ModelError
+from lpvtool.plant.cover import (
     affine_image,
     auto_cover,
     interval_bounds,
     nonmultiaffine_factors,
     schedule_model,
 )
-from lpvtool.design import design_at_vertices
-from lpvtool.errors import ModelError
-from lpvtool.model import build_model
-from lpvtool.polytope import Polytope
+from lpvtool.plant.model import build_model
+from lpvtool.plant.polytope import Polytope
 from lpvtool.spec import load_spec, parse_spec
 
 E, R, TH = sympy.symbols("E R theta", real=True)

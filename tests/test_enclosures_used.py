@@ -7,7 +7,7 @@ import pytest
 import lpvtool.analysis.run as run_module
 from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.design import design_at_vertices
-from lpvtool.model import build_model
+from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
 

@@ -8,8 +8,8 @@ import numpy as np
 
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi.frozen_peak import frozen_peak
-from lpvtool.model import build_model
-from lpvtool.polytope import GRID_POINT_CAP, box_points
+from lpvtool.plant.model import build_model
+from lpvtool.plant.polytope import GRID_POINT_CAP, box_points
 from lpvtool.spec import load_spec
 
 TEN = Path(__file__).parent / "data" / "scale" / "ten_parameters.yaml"

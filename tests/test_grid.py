@@ -8,7 +8,7 @@ from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.design import design_at_vertices
 from lpvtool.grid import check_on_grid, frozen_analysis, grid_data, theta_grid
 from lpvtool.lmi.conditions import ConditionChoice
-from lpvtool.model import build_model
+from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 
 

@@ -216,8 +216,8 @@ def test_outward_rounding_refuses_a_certificate_that_plain_float64_accepts():
 def test_compiled_enclosures_equal_the_tree_walk_on_every_shipped_spec():
     from pathlib import Path
 
-    from lpvtool.model import build_model
     from lpvtool.numerics.intervals import enclose_matrix, enclose_matrix_at
+    from lpvtool.plant.model import build_model
     from lpvtool.spec import load_spec
 
     for path in sorted(Path("specs").glob("*.yaml")):

@@ -6,7 +6,7 @@ import sympy
 from plants import exp1_plant
 
 from lpvtool.errors import ModelError
-from lpvtool.model import build_model, classify_entries, common_coordinates
+from lpvtool.plant.model import build_model, classify_entries, common_coordinates
 from lpvtool.spec import load_spec, parse_spec
 
 E, R = sympy.symbols("E R", real=True)

@@ -11,8 +11,8 @@ from lpvtool.batch import BatchOptions
 from lpvtool.cli.options import SDP_SOLVERS_HELP, sdp_solvers
 from lpvtool.errors import SDP_SOLVERS, ModelError, UsageError
 from lpvtool.lmi import SolverOptions
-from lpvtool.model import LPVModel
-from lpvtool.polytope import Polytope
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.polytope import Polytope
 
 
 @pytest.mark.parametrize("solver", ["nosuch", SolverOptions(solver="nosuch")])

@@ -36,7 +36,7 @@ from lpvtool.lmi.pdlf import (
     verify_pdlf,
 )
 from lpvtool.lmi.pdlf_coefficients import Ball
-from lpvtool.model import build_model
+from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 
 ALL = ("A", "B", "C", "D", "Bw", "Dw")

@@ -32,7 +32,7 @@ from lpvtool.design import design_at_vertices
 from lpvtool.lmi.conditions import terms_for
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.solve import LmiResult, SolverOptions, solve_lmi
-from lpvtool.model import build_model
+from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"

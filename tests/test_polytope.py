@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lpvtool.errors import ModelError
-from lpvtool.polytope import Polytope, alpha_from_theta, vertex_coordinates
+from lpvtool.plant.polytope import Polytope, alpha_from_theta, vertex_coordinates
 
 
 @st.composite

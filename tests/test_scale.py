@@ -10,8 +10,8 @@ import numpy as np
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for
 from lpvtool.lmi.data import closed_loop_enclosures
-from lpvtool.model import build_model
-from lpvtool.polytope import alpha_from_theta
+from lpvtool.plant.model import build_model
+from lpvtool.plant.polytope import alpha_from_theta
 from lpvtool.spec import load_spec, parse_spec
 
 ROOT = Path(__file__).resolve().parent.parent

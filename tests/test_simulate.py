@@ -17,13 +17,13 @@ import pytest
 import scipy.linalg
 from typer.testing import CliRunner
 
-from lpvtool.augment import augmented_model_vertices
 from lpvtool.cli import app
 from lpvtool.cli.simulate import register
 from lpvtool.design import design_at_vertices
+from lpvtool.design.augment import augmented_model_vertices
 from lpvtool.errors import SpecError
-from lpvtool.model import build_model
 from lpvtool.pipeline import prepare, simulate_spec
+from lpvtool.plant.model import build_model
 from lpvtool.report import csv_columns, simulation_report, trajectory_csv
 from lpvtool.simulate.closed_loop import assemble
 from lpvtool.simulate.dynamics import Dynamics, plant_functions

@@ -19,7 +19,7 @@ import pytest
 from typer.testing import CliRunner
 
 from lpvtool.cli import app
-from lpvtool.model import admissible_point, build_model
+from lpvtool.plant.model import admissible_point, build_model
 from lpvtool.spec import parse_spec
 
 

@@ -12,12 +12,12 @@ from typing import Literal
 
 import numpy as np
 
-from lpvtool.cover import Covering
 from lpvtool.errors import SDP_SOLVERS
 from lpvtool.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
 from lpvtool.lmi.conditions import ConditionKind, Hypothesis
 from lpvtool.lmi.solve import LmiResult, SolverOptions
-from lpvtool.model import LPVModel
+from lpvtool.plant.cover import Covering
+from lpvtool.plant.model import LPVModel
 from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
 __all__ = [

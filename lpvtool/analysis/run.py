@@ -64,8 +64,8 @@ from lpvtool.lmi.frozen_peak import frozen_peak
 from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.solve import LmiResult
-from lpvtool.model import LPVModel, admissible_point, common_coordinates
 from lpvtool.numerics.rounding import bound_text
+from lpvtool.plant.model import LPVModel, admissible_point, common_coordinates
 from lpvtool.progress import ProgressHook, notify
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
@@ -797,7 +797,7 @@ def _refutations(
 ) -> _Refutations:
     """Re-evaluate the grid's worst points on interval enclosures, where they may refute.
 
-    Each point is first moved into the declared box (:func:`lpvtool.model.admissible_point`):
+    Each point is first moved into the declared box (:func:`lpvtool.plant.model.admissible_point`):
     the grid's vertices lie on the outward-rounded bounds, up to an ulp outside it, where
     the plant need not be what any trajectory meets. The frozen H∞ peak is always
     re-evaluated, so that the lower bound every report shows is a proven one.

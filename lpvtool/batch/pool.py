@@ -42,7 +42,7 @@ START_GRACE = 120.0
 _PRELOAD = (
     "lpvtool.batch",
     "lpvtool.spec",
-    "lpvtool.model",
+    "lpvtool.plant.model",
     "lpvtool.design",
     "lpvtool.lmi.solve",
     "lpvtool.lmi.clarabel_solver",

@@ -66,8 +66,8 @@ import sympy
 from lpvtool.errors import ModelError
 from lpvtool.lmi.data import EnclosedPairs
 from lpvtool.lmi.families import LoopData
-from lpvtool.model import LPVModel, common_coordinates
 from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
+from lpvtool.plant.model import LPVModel, common_coordinates
 
 if TYPE_CHECKING:
     from lpvtool.lmi.conditions import ConditionChoice

@@ -42,7 +42,7 @@ import numpy as np
 
 from lpvtool.errors import UsageError
 from lpvtool.lmi.bernstein import n_coefficients
-from lpvtool.model import LPVModel, PlantCoordinates, common_coordinates
+from lpvtool.plant.model import LPVModel, PlantCoordinates, common_coordinates
 from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
 __all__ = [

@@ -12,8 +12,8 @@ from collections.abc import Iterator, Mapping, Sequence
 import numpy as np
 
 from lpvtool.lmi.families import LoopData
-from lpvtool.model import LPVModel
 from lpvtool.numerics.interval64 import Interval
+from lpvtool.plant.model import LPVModel
 
 __all__ = [
     "ALL_MATRICES",

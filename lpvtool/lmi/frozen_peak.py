@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lpvtool.model import LPVModel
 from lpvtool.numerics.hinf import HinfResult, hinf_norm
-from lpvtool.polytope import Polytope, box_points
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.polytope import Polytope, box_points
 
 __all__ = ["FrozenPeak", "frozen_peak", "golden_section", "nelder_mead"]
 

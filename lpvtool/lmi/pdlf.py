@@ -91,7 +91,7 @@ from lpvtool.lmi.pdlf_types import (
 from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.lmi.solve import SolverClaim, SolverOptions, short_of_optimal
 from lpvtool.lmi.verify import Verification, strictly_negative
-from lpvtool.model import LPVModel
+from lpvtool.plant.model import LPVModel
 
 __all__ = [
     "LyapunovForm",

@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 
 from lpvtool.lmi.bernstein import Arithmetic, BernsteinForm, BernsteinLoop, closed_loop_bernstein
-from lpvtool.model import LPVModel
 from lpvtool.numerics.intervals import IV, mid_rad
-from lpvtool.polytope import Polytope
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.polytope import Polytope
 
 __all__ = [
     "BALL_OPS",

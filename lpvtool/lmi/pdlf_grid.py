@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from lpvtool.lmi.pdlf_types import PdlfFamily, PdlfResult
-from lpvtool.model import LPVModel
 from lpvtool.numerics.arrays import scaled_top_eigenvalues
+from lpvtool.plant.model import LPVModel
 
 __all__ = ["PdlfGridCheck", "check_pdlf_on_grid", "pdlf_lmi_on_points"]
 

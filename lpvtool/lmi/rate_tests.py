@@ -28,7 +28,7 @@ from lpvtool.lmi.pdlf import (
     solve_pdlf,
 )
 from lpvtool.lmi.solve import SolverOptions
-from lpvtool.model import LPVModel
+from lpvtool.plant.model import LPVModel
 
 __all__ = [
     "RateCheck",

@@ -2,7 +2,7 @@
 
 Two uses:
 
-- bounds of fictitious parameters over the box (:mod:`lpvtool.cover`);
+- bounds of fictitious parameters over the box (:mod:`lpvtool.plant.cover`);
 - verification: the vertex matrices, the closed-loop terms G_ij = A_i − B_i K_j
   and the LMI matrices F(Q) are enclosed in intervals, so that neither the
   evaluation of the spec's expressions in float64 nor the subtraction

@@ -30,7 +30,7 @@ one figure overlays) and :mod:`~lpvtool.simulate.results`. JSON and CSV
 are built by :mod:`lpvtool.report`. This package is pure: it neither prints nor writes.
 """
 
-from lpvtool.augment import AugmentedOptions, AugmentedVertices, augmented_model_vertices
+from lpvtool.design.augment import AugmentedOptions, AugmentedVertices, augmented_model_vertices
 from lpvtool.simulate.checks import GoalCheck, InputRange
 from lpvtool.simulate.compare import Overlay, overlays, paper_label
 from lpvtool.simulate.results import Metrics, SimulationResult, SolverStats, Trajectory

@@ -11,7 +11,7 @@
 ``tracking3``
     LPV control 3, eqs. (35)–(36): an integrator ẋ_o = x_d − x, LQR gains
     [K_o,i K_i] redesigned on the ε-augmented vertex systems
-    (:func:`lpvtool.augment.augmented_model_vertices`), u = −K_o(α)x_o − K(α)x.
+    (:func:`lpvtool.design.augment.augmented_model_vertices`), u = −K_o(α)x_o − K(α)x.
 
 With ``estimated`` or ``nearest`` scheduling the vertex LTI closed loops (eq. 28) run
 alongside the plant; their states are part of the controller state z.
@@ -24,10 +24,10 @@ from typing import Literal
 
 import numpy as np
 
-from lpvtool.augment import AugmentedOptions, augmented_model_vertices
 from lpvtool.design import VertexGains
+from lpvtool.design.augment import AugmentedOptions, augmented_model_vertices
 from lpvtool.errors import DesignError
-from lpvtool.model import LPVModel
+from lpvtool.plant.model import LPVModel
 from lpvtool.spec.scenarios import Scenario, Scheduling
 from lpvtool.spec.types import DesignSpec
 

@@ -19,8 +19,8 @@ from typing import Any, cast
 
 import numpy as np
 
-from lpvtool.model import LPVModel
 from lpvtool.numerics.evaluate import lambdify_safe
+from lpvtool.plant.model import LPVModel
 from lpvtool.simulate.closed_loop import ClosedLoop, least_squares_ud
 from lpvtool.spec.scenarios import AlphaVariant, Scenario, Scheduling
 

@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 import sympy
 
-from lpvtool.model import LPVModel
 from lpvtool.numerics.evaluate import lambdify_safe
-from lpvtool.polytope import BOX_TOLERANCE
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.polytope import BOX_TOLERANCE
 from lpvtool.spec.scenarios import ParameterSignals, Scenario, sign_change_roots
 
 __all__ = [

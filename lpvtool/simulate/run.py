@@ -17,13 +17,13 @@ from typing import Any
 import numpy as np
 import scipy.integrate
 
-from lpvtool.augment import AugmentedOptions
 from lpvtool.design import VertexGains
+from lpvtool.design.augment import AugmentedOptions
 from lpvtool.errors import SpecError
-from lpvtool.model import LPVModel
 from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.numerics.evaluate import lambdify_safe
-from lpvtool.polytope import BOX_TOLERANCE
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.polytope import BOX_TOLERANCE
 from lpvtool.simulate.checks import (
     GoalCheck,
     GoalContext,

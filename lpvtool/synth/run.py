@@ -15,8 +15,8 @@ from lpvtool.lmi.conditions import ConditionChoice, Hypothesis, Term, choose_con
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.lmi.verify import Verification, verify_certificate
-from lpvtool.model import LPVModel, admissible_point
 from lpvtool.numerics.intervals import IV_OPS
+from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.synth.assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
 from lpvtool.synth.lmis import (
     bounded_real_block,
@@ -36,7 +36,7 @@ from lpvtool.synth.types import (
 )
 
 if TYPE_CHECKING:
-    from lpvtool.cover import Covering
+    from lpvtool.plant.cover import Covering
 
 __all__ = [
     "SynthesisConditions",
@@ -239,7 +239,7 @@ def _mode_proof(
     controller" needs θ to be a parameter value the plant takes: a vertex of the plant's
     own box (not of a covering, whose corners no θ need reach), inside the declared
     bounds (the box is rounded outward, so a vertex may lie an ulp outside them; it is
-    then moved into the declared box, :func:`lpvtool.model.admissible_point`, and the
+    then moved into the declared box, :func:`lpvtool.plant.model.admissible_point`, and the
     proof is redone there).
     """
     if covering is not None:

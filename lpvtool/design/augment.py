@@ -19,8 +19,8 @@ import sympy
 
 from lpvtool.design import DesignOptions, GainResult, VertexGains, lqr_gain
 from lpvtool.errors import DesignError
-from lpvtool.model import LPVModel
 from lpvtool.numerics.arrays import readonly as _readonly
+from lpvtool.plant.model import LPVModel
 
 __all__ = [
     "AugmentedOptions",

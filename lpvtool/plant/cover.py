@@ -32,10 +32,10 @@ import numpy as np
 import sympy
 
 from lpvtool.errors import ModelError, SpecError
-from lpvtool.model import LPVModel
 from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.numerics.intervals import IV, enclose
-from lpvtool.polytope import Polytope
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.polytope import Polytope
 
 __all__ = [
     "Covering",

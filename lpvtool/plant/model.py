@@ -25,7 +25,7 @@ import sympy
 
 from lpvtool.errors import ModelError, SpecError
 from lpvtool.numerics.evaluate import entry_evaluator
-from lpvtool.polytope import Polytope
+from lpvtool.plant.polytope import Polytope
 from lpvtool.spec.types import MATRIX_NAMES, Spec
 
 __all__ = [
