@@ -1,7 +1,7 @@
 """Progress of a long run, as events the core sends to a callback it is given.
 
 The core never prints: :func:`lpvtool.analysis.run_check` and
-:func:`lpvtool.pipeline.check_spec` take ``progress: ProgressHook | None`` (keyword,
+:func:`lpvtool.pipeline.run.check_spec` take ``progress: ProgressHook | None`` (keyword,
 default None: nothing is sent) and call it with a :class:`ProgressEvent` as each piece
 of work starts. :mod:`lpvtool.cli.progress` renders them on stderr; a test records them.
 """

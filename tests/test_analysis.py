@@ -18,7 +18,7 @@ from lpvtool.analysis import CheckOptions, closed_loop_data, run_check
 from lpvtool.design import design_at_vertices
 from lpvtool.errors import ModelError, SpecError
 from lpvtool.lmi import LoopData, SolverOptions, choose_conditions, solve_lmi, terms_for
-from lpvtool.pipeline import check_spec, prepare
+from lpvtool.pipeline.run import check_spec, prepare
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 

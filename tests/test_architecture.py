@@ -35,12 +35,12 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"pipeline"}),
     frozenset({"report"}),
     frozenset({"analysis", "simulate"}),
-    frozenset({"lmi", "grid", "synth", "budget"}),
+    frozenset({"lmi", "synth"}),
     frozenset({"design"}),
     frozenset({"plant"}),
     frozenset({"spec"}),
     frozenset({"numerics"}),
-    frozenset({"errors", "files", "_exports", "progress"}),
+    frozenset({"errors", "_exports", "progress"}),
 )
 
 #: Where each external package may be imported (top-level components of lpvtool).

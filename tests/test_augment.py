@@ -4,7 +4,7 @@ import numpy as np
 import sympy
 
 from lpvtool.design.augment import augmented_model, augmented_model_vertices
-from lpvtool.pipeline import check_spec, prepare
+from lpvtool.pipeline.run import check_spec, prepare
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 

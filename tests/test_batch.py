@@ -730,7 +730,7 @@ def test_a_tampered_cache_entry_is_recomputed_never_trusted(tmp_path: Path) -> N
 
 
 def test_a_failing_simulation_is_contained(monkeypatch: pytest.MonkeyPatch) -> None:
-    import lpvtool.pipeline
+    import lpvtool.pipeline.run
 
     path = str(BATCH / "certified.yaml")
     data = Path(path).read_bytes() + b"\nsimulations:\n  a: {t_final: 1, parameters: {theta: 2}}\n"
@@ -738,7 +738,7 @@ def test_a_failing_simulation_is_contained(monkeypatch: pytest.MonkeyPatch) -> N
     def broken(prepared: Any, **options: Any) -> Any:
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(lpvtool.pipeline, "simulate_spec", broken)
+    monkeypatch.setattr(lpvtool.pipeline.run, "simulate_spec", broken)
     r = run_spec(path, data, BatchOptions(simulate=True, grid=0))
     assert r.outcome == "error" and r.report is not None  # the check report is kept
     assert r.error is not None and r.error.kind == "internal" and "boom" in r.error.message
@@ -760,8 +760,8 @@ simulations:
 
 def test_simulate_gives_what_lpvtool_simulate_json_gives(tmp_path: Path) -> None:
     """The batch simulates through pipeline.simulate_spec, as `lpvtool simulate SPEC --json`."""
-    from lpvtool.pipeline import prepare, simulate_spec
-    from lpvtool.report import simulation_report
+    from lpvtool.pipeline.run import prepare, simulate_spec
+    from lpvtool.report.build import simulation_report
     from lpvtool.spec import load_spec
 
     spec = tmp_path / "simulated.yaml"

@@ -7,10 +7,10 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from lpvtool.budget import DEFAULT_MAX_LMIS, WorkLimits, estimate_work
 from lpvtool.cli import app
 from lpvtool.errors import UsageError
-from lpvtool.pipeline import check_spec, prepare
+from lpvtool.pipeline.budget import DEFAULT_MAX_LMIS, WorkLimits, estimate_work
+from lpvtool.pipeline.run import check_spec, prepare
 from lpvtool.spec import parse_spec
 
 

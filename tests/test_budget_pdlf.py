@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from lpvtool.budget import WorkLimits, pdlf_lmi_bound
 from lpvtool.design import design_at_vertices
 from lpvtool.errors import UsageError
 from lpvtool.lmi.pdlf import RateBox, solve_pdlf
-from lpvtool.pipeline import check_spec, prepare
+from lpvtool.pipeline.budget import WorkLimits, pdlf_lmi_bound
+from lpvtool.pipeline.run import check_spec, prepare
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 

@@ -22,7 +22,7 @@ from lpvtool.design import (
     place_gain,
 )
 from lpvtool.errors import DesignError, SolverError
-from lpvtool.pipeline import design_for, prepare
+from lpvtool.pipeline.run import design_for, prepare
 from lpvtool.spec import parse_spec
 from lpvtool.spec.types import DesignSpec
 

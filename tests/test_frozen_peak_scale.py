@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.design import design_at_vertices
-from lpvtool.lmi.frozen_peak import frozen_peak
 from lpvtool.plant.model import build_model
 from lpvtool.plant.polytope import GRID_POINT_CAP, box_points
 from lpvtool.spec import load_spec

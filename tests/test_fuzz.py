@@ -36,7 +36,7 @@ from typer.testing import CliRunner
 
 from lpvtool.cli import app
 from lpvtool.errors import DesignError, ModelError, SpecError, UsageError
-from lpvtool.pipeline import design_for, prepare
+from lpvtool.pipeline.run import design_for, prepare
 from lpvtool.spec import SPEC_SCHEMA, load_spec
 from lpvtool.spec.schema import DESIGN_METHODS
 

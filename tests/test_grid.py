@@ -5,8 +5,8 @@ import pytest
 from plants import NON_AFFINE_TRAP
 
 from lpvtool.analysis import CheckOptions, run_check
+from lpvtool.analysis.grid import check_on_grid, frozen_analysis, grid_data, theta_grid
 from lpvtool.design import design_at_vertices
-from lpvtool.grid import check_on_grid, frozen_analysis, grid_data, theta_grid
 from lpvtool.lmi.conditions import ConditionChoice
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
@@ -101,7 +101,7 @@ def test_check_on_grid_matches_pointwise_numpy():
 
 def test_frozen_hinf_lower_bound_is_rigorous_and_tight_at_a_resonance():
     """A lightly damped mode peaks at ω ≈ 1: the interval bound sits just below ‖G‖∞."""
-    from lpvtool.grid import frozen_hinf_lower_bound
+    from lpvtool.analysis.grid import frozen_hinf_lower_bound
     from lpvtool.numerics.hinf import hinf_norm
 
     spec = parse_spec(
@@ -124,7 +124,7 @@ def test_frozen_hinf_lower_bound_is_rigorous_and_tight_at_a_resonance():
 
 
 def test_above_the_cap_the_grid_is_a_sobol_sample_plus_vertices_and_edge_midpoints():
-    from lpvtool.grid import theta_points
+    from lpvtool.analysis.grid import theta_points
 
     model, gains = _setup(load_spec("specs/buck.yaml"))
     th, sampling = theta_points(model, 11, max_points=64)

@@ -310,8 +310,8 @@ def test_hinf_max_over_reports_the_first_unstable_system():
 
 
 def test_the_frozen_peak_searches_find_a_smooth_minimum() -> None:
-    """The two local searches of lpvtool.lmi.frozen_peak, on functions with a known minimum."""
-    from lpvtool.lmi.frozen_peak import golden_section, nelder_mead
+    """The two local searches of lpvtool.analysis.frozen_peak, on functions with a known minimum."""
+    from lpvtool.analysis.frozen_peak import golden_section, nelder_mead
 
     seen: list[float] = []
 

@@ -102,7 +102,7 @@ import keyword  # noqa: E402
 import math  # noqa: E402
 
 from lpvtool.numerics.evaluate import entry_evaluator, lambdify_safe  # noqa: E402
-from lpvtool.pipeline import check_spec, design_for, prepare  # noqa: E402
+from lpvtool.pipeline.run import check_spec, design_for, prepare  # noqa: E402
 
 
 def _reserved_names() -> list[str]:

@@ -40,7 +40,7 @@ from typer.testing import CliRunner
 from lpvtool.batch import BatchOptions, find_specs, read_jobs, run_batch
 from lpvtool.cli import app
 from lpvtool.cli.batch import spec_exit_code
-from lpvtool.pipeline import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare, simulate_spec
 from lpvtool.render.batch import batch_table
 from lpvtool.render.simulation import render_simulations
 from lpvtool.render.tables import (
@@ -482,7 +482,7 @@ def test_the_refusal_of_a_large_job_says_how_to_raise_the_limit() -> None:
 
 def test_check_reports_its_stages_to_a_progress_callback() -> None:
     from lpvtool.cli.progress import work_line
-    from lpvtool.pipeline import check_spec, prepare
+    from lpvtool.pipeline.run import check_spec, prepare
     from lpvtool.spec import load_spec
 
     prepared = prepare(load_spec(MASS_SPRING), str(MASS_SPRING))
@@ -509,7 +509,7 @@ def test_the_cost_line_counts_the_conditions_the_run_will_use(
 ) -> None:
     """B varies (Bernstein by default): the line follows the spec and the overrides."""
     from lpvtool.cli.progress import work_line
-    from lpvtool.pipeline import prepare, work_estimate
+    from lpvtool.pipeline.run import prepare, work_estimate
     from lpvtool.spec import load_spec
 
     path = ROOT / "tests" / "data" / "bernstein" / "issue13.yaml"

@@ -25,9 +25,9 @@ import peers_cvxpy as peer
 import pytest
 import sympy
 
+from lpvtool.analysis.frozen_peak import frozen_peak
+from lpvtool.analysis.grid import grid_data
 from lpvtool.design import design_at_vertices
-from lpvtool.grid import grid_data
-from lpvtool.lmi.frozen_peak import frozen_peak
 from lpvtool.lmi.pdlf import (
     ParameterDependentP,
     RateBox,
@@ -476,7 +476,7 @@ def test_spec_rate_errors_are_located(entry, message):
 
 
 def test_simulate_warns_when_theta_breaks_the_declared_rates():
-    from lpvtool.pipeline import prepare, simulate_spec
+    from lpvtool.pipeline.run import prepare, simulate_spec
 
     spec = load_spec(BUCK_RATES)
     prepared = prepare(spec, BUCK_RATES)
@@ -598,7 +598,7 @@ def test_P_depends_only_on_the_rate_bounded_parameters(buck):
 
 def test_rate_tests_run_on_a_covering_with_the_rates_of_its_coordinates():
     """--cover: P and K are functions of ξ = f(θ); ξ̇ is bounded by the chain rule (R1)."""
-    from lpvtool.pipeline import check_spec, prepare
+    from lpvtool.pipeline.run import check_spec, prepare
 
     prepared = prepare(load_spec(BUCK_RATES), BUCK_RATES, cover=True)
     assert prepared.truth is not None

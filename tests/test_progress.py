@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.cli import app
 from lpvtool.design import design_at_vertices
-from lpvtool.pipeline import check_spec, prepare
+from lpvtool.pipeline.run import check_spec, prepare
 from lpvtool.progress import ProgressEvent, notify
 from lpvtool.spec import load_spec
 

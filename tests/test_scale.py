@@ -42,7 +42,7 @@ def test_vertex_conditions_form_only_the_diagonal_pairs():
 
 def test_ten_parameters_with_constant_b_fit_the_default_limits():
     """q = 10, B constant: 1,024 vertex LMIs and a sampled grid, within the defaults."""
-    from lpvtool.budget import WorkLimits, check_work, estimate_work
+    from lpvtool.pipeline.budget import WorkLimits, check_work, estimate_work
 
     ten = Path(__file__).parent / "data" / "scale" / "ten_parameters.yaml"
     model = build_model(load_spec(ten))

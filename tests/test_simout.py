@@ -24,9 +24,9 @@ from typer.testing import CliRunner
 from lpvtool.cli import app
 from lpvtool.cli.simulate import register
 from lpvtool.errors import SpecError
-from lpvtool.pipeline import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare, simulate_spec
 from lpvtool.render.plots import overlay_figure, render_plot, simulation_figure, zoom_windows
-from lpvtool.report import csv_columns, simulation_report, trajectory_csv
+from lpvtool.report.build import csv_columns, simulation_report, trajectory_csv
 from lpvtool.simulate.compare import overlays
 from lpvtool.simulate.metrics import transient_end
 from lpvtool.spec import SPEC_SCHEMA, load_spec, parse_spec

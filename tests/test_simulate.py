@@ -22,9 +22,9 @@ from lpvtool.cli.simulate import register
 from lpvtool.design import design_at_vertices
 from lpvtool.design.augment import augmented_model_vertices
 from lpvtool.errors import SpecError
-from lpvtool.pipeline import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare, simulate_spec
 from lpvtool.plant.model import build_model
-from lpvtool.report import csv_columns, simulation_report, trajectory_csv
+from lpvtool.report.build import csv_columns, simulation_report, trajectory_csv
 from lpvtool.simulate.closed_loop import assemble
 from lpvtool.simulate.dynamics import Dynamics, plant_functions
 from lpvtool.spec import load_spec, parse_spec

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from plants import exp1_plant
 
-from lpvtool.pipeline import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare, simulate_spec
 from lpvtool.spec import parse_spec
 
 SIMULATION = """\

@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lpvtool.errors import ModelError, SpecError, SpecErrors
-from lpvtool.pipeline import design_for, prepare
+from lpvtool.pipeline.run import design_for, prepare
 from lpvtool.spec import MATRIX_NAMES, SPEC_SCHEMA, Spec, load_spec, parse_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"

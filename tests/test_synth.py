@@ -22,7 +22,7 @@ from lpvtool.analysis import CheckOptions, CheckResult, run_check
 from lpvtool.design import GainResult, VertexGains, closed_loop_poles, design_gains
 from lpvtool.errors import DesignError, SolverError
 from lpvtool.lmi import terms_for
-from lpvtool.pipeline import Prepared, prepare
+from lpvtool.pipeline.run import Prepared, prepare
 from lpvtool.plant.model import LPVModel, build_model
 from lpvtool.spec import load_spec, parse_spec
 from lpvtool.spec.types import DesignSpec

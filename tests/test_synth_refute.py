@@ -17,7 +17,7 @@ from cli_helpers import flat, run
 from rich.console import Console
 
 from lpvtool.errors import SpecError, SynthesisInfeasible, classify
-from lpvtool.pipeline import design_run, prepare
+from lpvtool.pipeline.run import design_run, prepare
 from lpvtool.render.rates import frozen_peak_text, render_rates
 from lpvtool.spec import parse_spec
 

@@ -1,6 +1,6 @@
 """The results and options of ``check``: typed statuses, one :class:`TestResult` per test.
 
-Built once, final, by :mod:`lpvtool.analysis.run`; :mod:`lpvtool.report` decides their
+Built once, final, by :mod:`lpvtool.analysis.run`; :mod:`lpvtool.report.build` decides their
 JSON shape.
 """
 
@@ -12,8 +12,8 @@ from typing import Literal
 
 import numpy as np
 
+from lpvtool.analysis.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
 from lpvtool.errors import SDP_SOLVERS
-from lpvtool.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
 from lpvtool.lmi.conditions import ConditionKind, Hypothesis
 from lpvtool.lmi.solve import LmiResult, SolverOptions
 from lpvtool.plant.cover import Covering

@@ -16,7 +16,7 @@ Tests, with the names used in reports:
   concerns θ frozen at the centre of the box only.
 
 Each test is computed in stages — the LMI solve (:mod:`lpvtool.lmi.settle`), the
-grid checks of its certificate (:mod:`lpvtool.grid`), the frozen-θ comparison — and
+grid checks of its certificate (:mod:`lpvtool.analysis.grid`), the frozen-θ comparison — and
 its :class:`TestResult` is then built once from them, by :func:`_decide`.
 """
 
@@ -30,6 +30,20 @@ from typing import Any, Literal
 import numpy as np
 import sympy
 
+from lpvtool.analysis.frozen_peak import frozen_peak
+from lpvtool.analysis.grid import (
+    FrozenAnalysis,
+    FrozenHinf,
+    FrozenRefutation,
+    GridCheck,
+    GridData,
+    check_on_grid,
+    frozen_analysis,
+    frozen_hinf,
+    frozen_hinf_lower_bound,
+    grid_data,
+    refute_frozen_stability,
+)
 from lpvtool.analysis.results import (
     LQ_MEANING,
     CentralPoint,
@@ -43,24 +57,10 @@ from lpvtool.analysis.results import (
     Verdict,
 )
 from lpvtool.design import VertexGains
-from lpvtool.grid import (
-    FrozenAnalysis,
-    FrozenHinf,
-    FrozenRefutation,
-    GridCheck,
-    GridData,
-    check_on_grid,
-    frozen_analysis,
-    frozen_hinf,
-    frozen_hinf_lower_bound,
-    grid_data,
-    refute_frozen_stability,
-)
 from lpvtool.lmi.bernstein import bernstein_data
 from lpvtool.lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, midpoints
 from lpvtool.lmi.families import Family, LoopData
-from lpvtool.lmi.frozen_peak import frozen_peak
 from lpvtool.lmi.scaling import choose_scaling
 from lpvtool.lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.solve import LmiResult

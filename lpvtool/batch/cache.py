@@ -167,7 +167,7 @@ class SpecCache:
 
     def store(self, job: SpecJob, options: BatchOptions, result: SpecResult) -> bool:
         """Write the entry atomically if the result is cacheable; True if written."""
-        from lpvtool.files import write_json_atomic
+        from lpvtool.report.files import write_json_atomic
 
         if not self.cacheable(result) or job.sha256 is None:
             return False

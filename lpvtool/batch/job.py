@@ -28,10 +28,10 @@ __all__ = ["execute", "run_job", "run_spec"]
 def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any], Any]:
     """``lpvtool check PATH --json``, on the given bytes: the same pipeline function.
 
-    Returns the report and the :class:`~lpvtool.pipeline.Prepared` model, so that a
+    Returns the report and the :class:`~lpvtool.pipeline.run.Prepared` model, so that a
     simulation schedules the controller exactly as the check did (``--cover`` included).
     """
-    from lpvtool.pipeline import check_spec, prepare
+    from lpvtool.pipeline.run import check_spec, prepare
     from lpvtool.spec import decode_spec, parse_spec
 
     spec = parse_spec(decode_spec(data, file=path), file=path)
@@ -48,13 +48,13 @@ def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any
 def _simulate(prepared: Any, path: str) -> tuple[dict[str, Any] | None, str | None]:
     """Run the spec's scenarios as ``lpvtool simulate SPEC --json`` does.
 
-    Through :func:`lpvtool.pipeline.simulate_spec` on the check's own ``Prepared``, so
+    Through :func:`lpvtool.pipeline.run.simulate_spec` on the check's own ``Prepared``, so
     declared scheduling variables and ``--cover`` reach the controller. A spec without a
     ``simulations:`` section gets a note, not an error (``lpvtool simulate`` alone would
     exit 2 on it; a batch folder may mix specs).
     """
-    from lpvtool.pipeline import simulate_spec
-    from lpvtool.report import jsonable, simulation_report
+    from lpvtool.pipeline.run import simulate_spec
+    from lpvtool.report.build import jsonable, simulation_report
 
     if not prepared.spec.simulations:
         return None, NO_SCENARIOS

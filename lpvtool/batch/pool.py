@@ -47,7 +47,7 @@ _PRELOAD = (
     "lpvtool.lmi.solve",
     "lpvtool.lmi.clarabel_solver",
     "lpvtool.analysis",
-    "lpvtool.report",
+    "lpvtool.report.build",
 )
 
 Task = tuple[int, SpecJob]

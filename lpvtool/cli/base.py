@@ -290,7 +290,7 @@ def emit(
     report: dict[str, Any], *, as_json: bool, output: Path | None, render: Callable[..., None]
 ) -> None:
     """Write the report to ``output`` (atomically), then print it as JSON or rendered."""
-    from lpvtool.files import write_json_atomic
+    from lpvtool.report.files import write_json_atomic
 
     if output is not None:
         write_json_atomic(output, report)

@@ -317,8 +317,8 @@ def _report(
     from rich.text import Text
 
     from lpvtool.batch.junit import batch_summary, junit_xml
-    from lpvtool.files import write_atomic, write_json_atomic
     from lpvtool.render.batch import batch_table
+    from lpvtool.report.files import write_atomic, write_json_atomic
 
     codes = [spec_exit_code(r) for r in result.results]
     code = worst_exit_code(codes)

@@ -52,7 +52,7 @@ __all__ = ["check", "cover_command", "design", "register", "schema", "vertices"]
 
 def _limits(max_lmis: int | None) -> Any:
     """The work limits of ``--max-lmis`` (None: the defaults of WorkLimits)."""
-    from lpvtool.budget import WorkLimits
+    from lpvtool.pipeline.budget import WorkLimits
 
     return WorkLimits() if max_lmis is None else WorkLimits(max_lmis=max_lmis)
 
@@ -71,7 +71,7 @@ def _load(
     path = find_spec(spec)
     refuse_overwriting(path, output)
     loaded = load_spec(path)  # a spec error is reported before the pipeline is imported
-    from lpvtool.pipeline import prepare
+    from lpvtool.pipeline.run import prepare
 
     return prepare(loaded, str(path), cover=cover, limits=_limits(max_lmis))
 
@@ -110,7 +110,7 @@ def _spec_report_command(build: Callable[[Any], Report]) -> Callable[..., None]:
 def vertices(loaded: Any) -> Report:
     """List the 2^q vertices in eq. (8) order and how each matrix depends on θ."""
     from lpvtool.render.tables import render_vertices
-    from lpvtool.report import vertices_report
+    from lpvtool.report.build import vertices_report
 
     return vertices_report(loaded.model, loaded.path), render_vertices
 
@@ -119,10 +119,10 @@ def vertices(loaded: Any) -> Report:
 def design(loaded: Any) -> Report:
     """Design K_i at every vertex: vertices, gains and closed-loop poles."""
     from lpvtool.cli.progress import stage_progress
-    from lpvtool.pipeline import design_run
+    from lpvtool.pipeline.run import design_run
     from lpvtool.progress import notify
     from lpvtool.render.tables import render_design
-    from lpvtool.report import design_report, jsonable
+    from lpvtool.report.build import design_report, jsonable
 
     with stage_progress() as progress:
         vertices = loaded.model.polytope.n_vertices
@@ -160,7 +160,9 @@ def check(
         validate_run_options(gamma=gamma, solver=solver_)
         loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
         from lpvtool.cli.progress import announce_work, stage_progress
-        from lpvtool.pipeline import check_spec  # after the spec: its errors come before imports
+        from lpvtool.pipeline.run import (
+            check_spec,  # after the spec: its errors come before imports
+        )
         from lpvtool.render.tables import render_check
 
         scalings = rate_scalings(rates)
@@ -185,8 +187,8 @@ def check(
                 progress=progress,
             )
         if plot is not None and "rate_sweep" in run.report:
-            from lpvtool.files import write_bytes_atomic
             from lpvtool.render.rates import rate_sweep_figure
+            from lpvtool.report.files import write_bytes_atomic
 
             fmt = plot.suffix.lower().lstrip(".")
             write_bytes_atomic(plot, rate_sweep_figure(run.report["rate_sweep"], fmt=fmt))  # type: ignore[arg-type]
@@ -226,7 +228,7 @@ def cover_command(
     def body() -> int:
         from lpvtool.errors import UsageError
         from lpvtool.render.tables import render_cover
-        from lpvtool.report import cover_report
+        from lpvtool.report.build import cover_report
 
         loaded = _load(spec, cover=not _declares_scheduling(spec), output=output, max_lmis=max_lmis)
         if loaded.truth is None:

@@ -1,6 +1,6 @@
 """Progress and cost on stderr for ``check`` and ``design``; the core only calls back.
 
-The core never prints: :func:`lpvtool.pipeline.check_spec` accepts a ``progress``
+The core never prints: :func:`lpvtool.pipeline.run.check_spec` accepts a ``progress``
 hook and calls it with a :class:`lpvtool.progress.ProgressEvent` as each stage, and
 each solve, verification and grid check of the analysis, starts. Here that hook
 drives a rich status line on stderr (shown only in a terminal), and
@@ -40,19 +40,19 @@ def work_line(
     Parameters
     ----------
     prepared
-        A :class:`lpvtool.pipeline.Prepared`.
+        A :class:`lpvtool.pipeline.run.Prepared`.
     grid
         Points per axis of the validation grid.
     conditions, elevate
         The overrides given to ``check`` (default: the spec's), so that the line counts
-        the LMIs of the conditions the run will use (:func:`lpvtool.pipeline.work_estimate`).
+        the LMIs of the conditions the run will use (:func:`lpvtool.pipeline.run.work_estimate`).
 
     Returns
     -------
     tuple
         The line, and True when it exceeds :data:`LARGE_LMIS` or :data:`LARGE_GRID`.
     """
-    from lpvtool.pipeline import work_estimate
+    from lpvtool.pipeline.run import work_estimate
 
     model = prepared.model
     est = work_estimate(prepared, grid=grid, conditions=conditions, elevate=elevate)

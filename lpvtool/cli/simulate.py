@@ -33,7 +33,7 @@ from lpvtool.cli.base import (
     run_command,
 )
 from lpvtool.cli.options import JsonOpt, OutOpt, SpecArg
-from lpvtool.files import write_bytes_atomic
+from lpvtool.report.files import write_bytes_atomic
 
 if TYPE_CHECKING:
     from lpvtool.simulate import SimulationResult
@@ -182,11 +182,11 @@ def _simulate(
     from rich.text import Text
 
     from lpvtool.errors import UsageError
-    from lpvtool.files import write_atomic
-    from lpvtool.pipeline import prepare, simulate_spec
+    from lpvtool.pipeline.run import prepare, simulate_spec
     from lpvtool.render.plots import PLOT_FORMATS, render_plot
     from lpvtool.render.simulation import render_simulations
-    from lpvtool.report import simulation_report, trajectory_csv
+    from lpvtool.report.build import simulation_report, trajectory_csv
+    from lpvtool.report.files import write_atomic
     from lpvtool.spec import decode_spec, parse_spec, read_spec_bytes
 
     fmt = None

@@ -406,7 +406,7 @@ def solve_pdlf(
     then bisect the cells whose LMIs bind at the optimum, along the axis of largest second
     differences of their Bernstein coefficients (the excess of the enclosure), while the
     cells number at most ``max_cells`` and the LMIs of one SDP at most ``max_lmis`` (the
-    first SDP is not refused here: :func:`lpvtool.budget.check_pdlf_work` does that before
+    first SDP is not refused here: :func:`lpvtool.pipeline.budget.check_pdlf_work` does that before
     a command starts); the best certified result is returned.
     """
     solver = solver or SolverOptions()

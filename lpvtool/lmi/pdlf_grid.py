@@ -102,7 +102,7 @@ def check_pdlf_on_grid(
     """Evaluate a certified PDLF on the true closed loop (A_cl, B_w, C_cl, D_w) at ``theta``.
 
     ``theta`` (M, q) and the closed loop at those points are what
-    :func:`lpvtool.grid.grid_data` gives; ``rates`` (R, q) default to the vertices of the
+    :func:`lpvtool.analysis.grid.grid_data` gives; ``rates`` (R, q) default to the vertices of the
     result's rate box.  A certified result that fails here beyond rounding is a bug.
     """
     if result.P is None:

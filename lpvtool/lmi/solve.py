@@ -578,7 +578,7 @@ def _refused(
     """Refuse before any work: no γ > 0 (raises), or γ² not representable in float64.
 
     (How many LMIs a command may impose is decided before it starts, by
-    :mod:`lpvtool.budget`.)
+    :mod:`lpvtool.pipeline.budget`.)
     """
     if family != "brl" or minimise_gamma:
         return None

@@ -1,7 +1,7 @@
 """Rate-bounded tests and the rate sweep: a rich table each, and the sweep's figure.
 
 Input is the check report (``report["rate_bounded"]``, ``report["rate_sweep"]``, built by
-:func:`lpvtool.report.check_report`).  Every row says which rate bounds it assumes: a
+:func:`lpvtool.report.build.check_report`).  Every row says which rate bounds it assumes: a
 rate-bounded certificate is never shown as holding for arbitrary θ(t).
 """
 

@@ -2,8 +2,8 @@
 
 :func:`simulate` receives the model the controller is designed on, its vertex gains and
 one :class:`~lpvtool.spec.scenarios.Scenario` (``Spec.simulations``), never a spec or
-YAML; :func:`lpvtool.pipeline.simulate_spec` runs a spec's scenarios after
-:func:`lpvtool.pipeline.prepare`, so declared ``scheduling:`` variables and ``--cover``
+YAML; :func:`lpvtool.pipeline.run.simulate_spec` runs a spec's scenarios after
+:func:`lpvtool.pipeline.run.prepare`, so declared ``scheduling:`` variables and ``--cover``
 reach the controller exactly as in ``check``.
 
 Scheduling (where α comes from):
@@ -27,7 +27,7 @@ The modules: :mod:`~lpvtool.simulate.run` (mode loop, segment integration),
 :mod:`~lpvtool.simulate.metrics`, :mod:`~lpvtool.simulate.checks` (does a run reach its
 target, does u stay in ``input_bounds``), :mod:`~lpvtool.simulate.compare` (which runs
 one figure overlays) and :mod:`~lpvtool.simulate.results`. JSON and CSV
-are built by :mod:`lpvtool.report`. This package is pure: it neither prints nor writes.
+are built by :mod:`lpvtool.report.build`. This package is pure: it neither prints nor writes.
 """
 
 from lpvtool.design.augment import AugmentedOptions, AugmentedVertices, augmented_model_vertices

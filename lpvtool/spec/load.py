@@ -204,7 +204,7 @@ class _Reader(SectionReader):
             if "Bw" in given
             else f"model.Bw is not given, so Bw = B has {_count(l_dist, 'column')}",
         )
-        # The number of gains is checked once, by lpvtool.pipeline.prepare, against the
+        # The number of gains is checked once, by lpvtool.pipeline.run.prepare, against the
         # box the controller is scheduled on (declared parameters, scheduling, covering).
         design = self.read_design(top["design"], len(states), len(inputs), None)
         analysis = (

@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import sympy
 
-from lpvtool.budget import (
+from lpvtool.errors import DesignError, ModelError, SolverError, SpecError, UsageError
+from lpvtool.pipeline.budget import (
     WorkEstimate,
     WorkLimits,
     check_pdlf_work,
@@ -22,7 +23,6 @@ from lpvtool.budget import (
     estimate_work,
     pdlf_lmi_bound,
 )
-from lpvtool.errors import DesignError, ModelError, SolverError, SpecError, UsageError
 from lpvtool.plant.cover import auto_cover, schedule_model
 from lpvtool.plant.model import LPVModel, build_model
 from lpvtool.progress import ProgressHook, notify
@@ -32,10 +32,10 @@ from lpvtool.spec.types import ConditionRequest, DesignSpec, Spec
 # them: `lpvtool vertices` and `prepare` need none of PICOS, scipy.signal, scipy.optimize.
 if TYPE_CHECKING:
     from lpvtool.analysis import CheckOptions, CheckResult, TruePlant
+    from lpvtool.analysis.rate_tests import RateCheck, RateOptions
     from lpvtool.design import VertexGains
     from lpvtool.design.augment import AugmentedOptions
     from lpvtool.lmi.pdlf import LyapunovForm, RateBox
-    from lpvtool.lmi.rate_tests import RateCheck, RateOptions
     from lpvtool.simulate import SimulationResult
     from lpvtool.spec.scenarios import Scenario
     from lpvtool.synth import SynthesisResult
@@ -69,7 +69,7 @@ def prepare(
     """Apply the spec's declared scheduling variables, or the automatic covering's (``cover``).
 
     The vertex count of the plant and of its covering is checked against ``limits``
-    (default :class:`~lpvtool.budget.WorkLimits`) before any vertex is built, and the
+    (default :class:`~lpvtool.pipeline.budget.WorkLimits`) before any vertex is built, and the
     number of given gains (``method: gains``) is checked here, once, against the box the
     controller is really scheduled on.
     """
@@ -327,7 +327,7 @@ def check_spec(
     ``gamma``, ``conditions`` and ``elevate`` override ``analysis.gamma``,
     ``analysis.conditions`` and ``analysis.elevate``.  The LMIs per test and the grid
     points are estimated first and refused above ``limits`` (default
-    :class:`~lpvtool.budget.WorkLimits`). The solver name is validated once, where the
+    :class:`~lpvtool.pipeline.budget.WorkLimits`). The solver name is validated once, where the
     options are built (``lpvtool.cli.options.validate_run_options``, for ``check`` and
     ``batch``); an unknown name given here fails at the first solve.  The rate-bounded
     (PDLF) tests run when the spec declares rate bounds or ``lyapunov`` is given; ``rates``
@@ -339,7 +339,7 @@ def check_spec(
     """
     from lpvtool.analysis import CheckOptions, run_check
     from lpvtool.lmi.solve import SolverOptions
-    from lpvtool.report import check_report, rate_check_report
+    from lpvtool.report.build import check_report, rate_check_report
 
     def say(stage: str) -> None:
         notify(progress, "stage", stage)
@@ -393,7 +393,7 @@ def _synthesis_part(
 
     from lpvtool.analysis import run_check
     from lpvtool.design import design_at_vertices
-    from lpvtool.report import synthesis_report
+    from lpvtool.report.build import synthesis_report
 
     model = prepared.model
     n, m = len(model.states), len(model.inputs)
@@ -417,11 +417,11 @@ def _rate_options(
 ) -> RateOptions | None:
     """The rate-bounded tests run when the spec declares rates, or when asked for.
 
-    Their first SDP is refused above ``limits`` (:func:`lpvtool.budget.check_pdlf_work`),
+    Their first SDP is refused above ``limits`` (:func:`lpvtool.pipeline.budget.check_pdlf_work`),
     and the refinement stops below them.
     """
+    from lpvtool.analysis.rate_tests import RateOptions
     from lpvtool.lmi.pdlf import RateBox
-    from lpvtool.lmi.rate_tests import RateOptions
 
     spec = prepared.spec
     declared = RateBox(
@@ -484,8 +484,8 @@ def _rate_check(
     prepared: Prepared, gains: VertexGains, options: CheckOptions, rate_options: RateOptions
 ) -> RateCheck:
     """The PDLF tests on the plant, held against the true closed loop on the grid."""
-    from lpvtool.grid import grid_data
-    from lpvtool.lmi.rate_tests import run_rate_check
+    from lpvtool.analysis.grid import grid_data
+    from lpvtool.analysis.rate_tests import run_rate_check
 
     model = prepared.model
     g = grid_data(model, gains.K, options.grid) if options.grid else None
@@ -520,7 +520,7 @@ def _augmented_check(
     """
     from lpvtool.analysis import TruePlant, run_check
     from lpvtool.design.augment import augmented_model, augmented_model_vertices
-    from lpvtool.report import check_report
+    from lpvtool.report.build import check_report
 
     scenarios = [s for s in prepared.spec.simulations if s.controller == "tracking3"]
     if not scenarios:

@@ -2,7 +2,7 @@
 
 For θ frozen at any point of the box (an admissible trajectory), the closed loop is LTI and
 its H∞ norm ‖G_θ‖∞ is a lower bound on every γ that any certificate, quadratic or
-parameter-dependent, can give.  :func:`lpvtool.grid.frozen_hinf` takes the best grid
+parameter-dependent, can give.  :func:`lpvtool.analysis.grid.frozen_hinf` takes the best grid
 point; the peak of θ ↦ ‖G_θ‖∞ usually lies between grid points (the buck converter's at
 E ≈ 2 V, R = 0.1 Ω, between the grid's E = 0 and E = 4).  :func:`frozen_peak` refines
 the best grid points by a bounded local search:
@@ -184,7 +184,7 @@ def frozen_peak(
         The true plant.
     K
         Vertex gains K_i, interpolated over ``controller`` (default: the plant's box) at
-        ξ = ``schedule``(θ) (default ξ = θ), exactly as :func:`lpvtool.grid.grid_data`.
+        ξ = ``schedule``(θ) (default ξ = θ), exactly as :func:`lpvtool.analysis.grid.grid_data`.
     per_axis
         Grid points per axis (endpoints included); a sample above the cap (:func:`box_points`).
     starts

@@ -73,7 +73,7 @@ class WorkEstimate:
     ``n_lmis`` is an upper bound per test for the requested conditions: N when B and D
     are free of θ and no plant matrix is rational (vertex conditions, exact whatever the
     gains), else Π (3 + k) for the Bernstein relaxation, N² for all pairs, N(N+1)/2 for
-    pairwise ones. ``grid_points`` counts the points :func:`lpvtool.grid.theta_points`
+    pairwise ones. ``grid_points`` counts the points :func:`lpvtool.analysis.grid.theta_points`
     will use.
     """
 
@@ -136,7 +136,7 @@ def estimate_work(
     elevation
         The Bernstein elevation per coordinate (default 0).
     """
-    from lpvtool.grid import grid_point_count
+    from lpvtool.analysis.grid import grid_point_count
 
     q = len(model.polytope.names)
     n = 2**q
@@ -158,7 +158,8 @@ def estimate_work(
         n_lmis, text = bernstein, "Bernstein, Π (3 + k)"
     grid_model = truth if truth is not None else model
     q_grid = len(grid_model.polytope.names)
-    # Above lpvtool.grid.GRID_POINT_CAP the grid is a Sobol' sample plus vertices and edges.
+    # Above lpvtool.analysis.grid.GRID_POINT_CAP the grid is a Sobol' sample plus vertices
+    # and edges.
     points = grid_point_count(q_grid, grid) if grid > 0 else 0
     return WorkEstimate(q, n, n_lmis, text, points, grid, q_grid)
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from lpvtool.lmi.frozen_peak import FrozenPeak, frozen_peak
+from lpvtool.analysis.frozen_peak import FrozenPeak, frozen_peak
 from lpvtool.lmi.pdlf import (
     LyapunovForm,
     PdlfFamily,
@@ -155,7 +155,7 @@ def rate_tests(
     """The three PDLF tests at the declared rates, each checked on ``grid`` when given.
 
     ``grid`` is (θ points, (A_cl, B_w, C_cl, D_w) of the true closed loop there), as
-    :func:`lpvtool.grid.grid_data` gives them.
+    :func:`lpvtool.analysis.grid.grid_data` gives them.
     """
     solver = solver or SolverOptions()
     out = []

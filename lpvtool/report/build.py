@@ -1,4 +1,4 @@
-"""Results → JSON-ready dicts (versioned).  No I/O here; see :mod:`lpvtool.files`."""
+"""Results → JSON-ready dicts (versioned).  No I/O here; see :mod:`lpvtool.report.files`."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from lpvtool import __version__
 
 if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
     from lpvtool.analysis import CentralPoint, CheckResult, TestResult
+    from lpvtool.analysis.rate_tests import RateCheck
     from lpvtool.design import VertexGains
-    from lpvtool.lmi.rate_tests import RateCheck
     from lpvtool.plant.cover import Covering
     from lpvtool.plant.model import LPVModel
     from lpvtool.simulate.results import SimulationResult, Trajectory
