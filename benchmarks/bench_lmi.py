@@ -29,11 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for
-from lpvtool.lmi.assemble import assemble
-from lpvtool.lmi.direct import stack_terms
+from lpvtool.lmi.conic.assemble import assemble
+from lpvtool.lmi.conic.direct import stack_terms
+from lpvtool.lmi.conic.scaling import choose_scaling
+from lpvtool.lmi.conic.solve import SolverOptions as _Options
 from lpvtool.lmi.families import LoopData
-from lpvtool.lmi.scaling import choose_scaling
-from lpvtool.lmi.solve import SolverOptions as _Options
 from lpvtool.numerics.interval64 import Interval
 
 GAMMA_MARGIN = _Options().gamma_margin

@@ -31,8 +31,8 @@ from bench_simulate import timeit  # noqa: E402
 
 from lpvtool.design import design_at_vertices  # noqa: E402
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for  # noqa: E402
+from lpvtool.lmi.conic.scaling import choose_scaling  # noqa: E402
 from lpvtool.lmi.data import closed_loop_data  # noqa: E402
-from lpvtool.lmi.scaling import choose_scaling  # noqa: E402
 from lpvtool.plant.model import build_model  # noqa: E402
 from lpvtool.spec import load_spec  # noqa: E402
 

@@ -1,6 +1,6 @@
 """An independent CVXPY peer of lpvtool's LMI tests (test-only helper, not a test module).
 
-Nothing here imports lpvtool.lmi.families, lpvtool.lmi.solve or lpvtool.lmi.scaling:
+Nothing here imports lpvtool.lmi.families, lpvtool.lmi.conic.solve or lpvtool.lmi.conic.scaling:
 the conditioning, the LMI blocks and the solver calls are written from scratch,
 so that an agreement between lpvtool and this module is evidence, not an echo.
 

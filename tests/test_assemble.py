@@ -1,7 +1,7 @@
 """The direct numpy assembly of Clarabel's data against PICOS's own conversion.
 
 PICOS builds the same problems from the readable builders of lpvtool.lmi.families;
-lpvtool.lmi.clarabel_solver converts them into (P, q, A, b, cones). The direct
+lpvtool.lmi.conic.clarabel converts them into (P, q, A, b, cones). The direct
 assembler must hand Clarabel the same data, on random plants and on every shipped spec.
 """
 
@@ -21,13 +21,13 @@ from hypothesis.extra.numpy import arrays
 from picos.expressions.vectorizations import SymmetricVectorization
 
 from lpvtool.design import design_at_vertices
-from lpvtool.lmi.assemble import CLARABEL_CLAIMS, assemble, svec_basis, svec_rows
-from lpvtool.lmi.bernstein import bernstein_data
-from lpvtool.lmi.clarabel_solver import CLARABEL_STATUSES, ClarabelSolver, smat, svec
-from lpvtool.lmi.conditions import choose_conditions
+from lpvtool.lmi.conic.assemble import CLARABEL_CLAIMS, assemble, svec_basis, svec_rows
+from lpvtool.lmi.conic.clarabel import CLARABEL_STATUSES, ClarabelSolver, smat, svec
+from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.data import closed_loop_data
 from lpvtool.lmi.families import FAMILIES, PICOS, LoopData
-from lpvtool.lmi.scaling import choose_scaling
+from lpvtool.lmi.relaxations.bernstein import bernstein_data
+from lpvtool.lmi.relaxations.conditions import choose_conditions
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
@@ -43,7 +43,7 @@ def picos_conic_data(
     gamma: float | None = None,
     minimise_gamma: bool = False,
 ) -> dict[str, Any]:
-    """The problem of lpvtool.lmi.solve written with PICOS, converted by ClarabelSolver."""
+    """The problem of lpvtool.lmi.conic.solve written with PICOS, converted by ClarabelSolver."""
     captured: dict[str, Any] = {}
 
     class Capture(ClarabelSolver):
@@ -252,7 +252,7 @@ def spec_lmi_cases():
 def test_direct_and_picos_paths_give_the_same_verdict_and_optimum(
     family, terms, data, enclosure, kw
 ):
-    from lpvtool.lmi.solve import SolverOptions, solve_lmi
+    from lpvtool.lmi.conic.solve import SolverOptions, solve_lmi
 
     results = [
         solve_lmi(

@@ -1,4 +1,6 @@
-"""Tensor Bernstein forms (lpvtool.lmi.bernstein): identities, closed loops, and the relaxation.
+"""Tensor Bernstein forms (lpvtool.lmi.relaxations.bernstein).
+
+Their identities, closed loops, and the relaxation:
 
 - the expansion evaluates back to the polynomial (Σ_c B_c(λ) F_c = F(θ)), for forms built from
   power coefficients, vertex values, products, and for the closed loops of random plants;
@@ -23,7 +25,8 @@ from plants import ALL_PAIRS, PAIRWISE, RATIONAL_SAME_K, VERTEX, conditions_plan
 
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for, verify_certificate
-from lpvtool.lmi.bernstein import (
+from lpvtool.lmi.families import bounded_real, lyapunov
+from lpvtool.lmi.relaxations.bernstein import (
     bernstein_basis,
     closed_loop_bernstein,
     constant_form,
@@ -33,7 +36,6 @@ from lpvtool.lmi.bernstein import (
     n_coefficients,
     normalised_coordinates,
 )
-from lpvtool.lmi.families import bounded_real, lyapunov
 from lpvtool.plant.model import build_model, common_coordinates
 from lpvtool.spec import parse_spec
 
@@ -633,7 +635,11 @@ def test_elevation_is_monotone_on_random_plants(seed, rational, k):
 @given(st.integers(1, 3), st.integers(0, 10_000))
 def test_coefficient_pairs_reproduce_the_quadratic_form(q: int, seed: int) -> None:
     """Σ_c B²_c(λ) · mean of X_ij over the group of c = Σ_ij α_i α_j X_ij, at random θ."""
-    from lpvtool.lmi.bernstein import bernstein_basis, coefficient_pairs, normalised_coordinates
+    from lpvtool.lmi.relaxations.bernstein import (
+        bernstein_basis,
+        coefficient_pairs,
+        normalised_coordinates,
+    )
     from lpvtool.plant.polytope import Polytope
 
     rng = np.random.default_rng(seed)

@@ -6,7 +6,7 @@ import pytest
 
 from lpvtool.design import design_at_vertices
 from lpvtool.errors import UsageError
-from lpvtool.lmi.pdlf import RateBox, solve_pdlf
+from lpvtool.lmi.pdlf.solve import RateBox, solve_pdlf
 from lpvtool.pipeline.budget import WorkLimits, pdlf_lmi_bound
 from lpvtool.pipeline.run import check_spec, prepare
 from lpvtool.plant.model import build_model

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from lpvtool.errors import UsageError
-from lpvtool.lmi.clarabel_solver import (
+from lpvtool.lmi.conic.clarabel import (
     CLARABEL_STATUSES,
     ClarabelSolver,
     picos_solver_options,

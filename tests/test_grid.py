@@ -7,7 +7,7 @@ from plants import NON_AFFINE_TRAP
 from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.analysis.grid import check_on_grid, frozen_analysis, grid_data, theta_grid
 from lpvtool.design import design_at_vertices
-from lpvtool.lmi.conditions import ConditionChoice
+from lpvtool.lmi.relaxations.conditions import ConditionChoice
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from lpvtool.lmi.conic.settle import LyapunovMemo, solve_settled
+from lpvtool.lmi.conic.solve import SolverOptions
 from lpvtool.lmi.families import LoopData
-from lpvtool.lmi.settle import LyapunovMemo, solve_settled
-from lpvtool.lmi.solve import SolverOptions
 
 TERMS = [((0, 0),)]
 

@@ -28,14 +28,14 @@ import sympy
 from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.analysis.grid import grid_data
 from lpvtool.design import design_at_vertices
-from lpvtool.lmi.pdlf import (
+from lpvtool.lmi.pdlf.coefficients import Ball
+from lpvtool.lmi.pdlf.solve import (
     ParameterDependentP,
     RateBox,
     check_pdlf_on_grid,
     solve_pdlf,
     verify_pdlf,
 )
-from lpvtool.lmi.pdlf_coefficients import Ball
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 
@@ -564,7 +564,7 @@ def test_check_rate_options_are_usage_errors(args, message):
 
 def test_fast_ball_data_enclose_the_interval_coefficients(buck):
     """The verification's float enclosures contain the 170-bit interval coefficients."""
-    from lpvtool.lmi import pdlf_coefficients as pc
+    from lpvtool.lmi.pdlf import coefficients as pc
 
     model, K = buck
     rv = np.array([[a, b] for a in RATES[0] for b in RATES[1]])
@@ -615,7 +615,7 @@ def test_rates_through_the_chain_rule_contain_every_rate():
     """(R1): ξ = (E, 1/R) with |Ė| ≤ 3, |Ṙ| ≤ 2 on R ∈ [0.1, 3]: |d(1/R)/dt| ≤ 2/0.1² = 200."""
     import sympy
 
-    from lpvtool.lmi.rate_map import rates_through
+    from lpvtool.lmi.pdlf.rate_map import rates_through
 
     E, R = sympy.symbols("E R", real=True)
     box = rates_through(

@@ -29,9 +29,9 @@ from hypothesis import strategies as st
 from lpvtool.analysis import CheckOptions, CheckResult, closed_loop_data, run_check
 from lpvtool.analysis import TestResult as CheckTest
 from lpvtool.design import design_at_vertices
-from lpvtool.lmi.conditions import terms_for
+from lpvtool.lmi.conic.solve import LmiResult, SolverOptions, solve_lmi
 from lpvtool.lmi.families import LoopData
-from lpvtool.lmi.solve import LmiResult, SolverOptions, solve_lmi
+from lpvtool.lmi.relaxations.conditions import terms_for
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 

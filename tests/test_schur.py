@@ -15,11 +15,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lpvtool.lmi import LoopData, SolverOptions, solve_lmi
-from lpvtool.lmi.assemble import assemble
-from lpvtool.lmi.clarabel_solver import ClarabelSolver
-from lpvtool.lmi.direct import stack_terms
+from lpvtool.lmi.conic.assemble import assemble
+from lpvtool.lmi.conic.clarabel import ClarabelSolver
+from lpvtool.lmi.conic.direct import stack_terms
+from lpvtool.lmi.conic.solve import picos_problem, sqrt_up, summed_term
 from lpvtool.lmi.families import NUMPY, bounded_real, bounded_real_schur
-from lpvtool.lmi.solve import picos_problem, sqrt_up, summed_term
 
 
 def _loops(rng, n, nw, nz, widths, *, stable=True):

@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-import lpvtool.lmi.solve as solve_module
+import lpvtool.lmi.conic.solve as solve_module
 from lpvtool.lmi import LoopData, SolverOptions, solve_lmi, terms_for
 
 OPTS = SolverOptions()
@@ -84,7 +84,7 @@ def test_no_strict_solution_short_of_optimal_is_not_infeasible(monkeypatch, stat
 
 
 def _claims_infeasible(monkeypatch, vendor):
-    from lpvtool.lmi.direct import RawSolve
+    from lpvtool.lmi.conic.direct import RawSolve
 
     fake = RawSolve("infeasible", "infeasible", vendor, None, 0.0)
     monkeypatch.setattr(solve_module, "solve_direct", lambda *a, **k: fake)
@@ -93,7 +93,7 @@ def _claims_infeasible(monkeypatch, vendor):
 @pytest.mark.parametrize("vendor", ["PrimalInfeasible", "AlmostPrimalInfeasible"])
 def test_a_solver_infeasibility_claim_is_no_proof(monkeypatch, vendor):
     """The review's B1: a stable plant, the solver stubbed to claim infeasibility."""
-    from lpvtool.lmi.settle import solve_settled
+    from lpvtool.lmi.conic.settle import solve_settled
 
     _claims_infeasible(monkeypatch, vendor)
     cases = [("lyapunov", {}), ("lq", {"Pi": np.eye(2)}), ("brl", {"minimise_gamma": True})]

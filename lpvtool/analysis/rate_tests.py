@@ -1,12 +1,12 @@
 """Rate-bounded tests of ``check``: the PDLF conditions, their grid validation, the rate sweep.
 
-The conditions and their proof are in :mod:`lpvtool.lmi.pdlf`.  This module runs them on a
+The conditions and their proof are in :mod:`lpvtool.lmi.pdlf.solve`.  This module runs them on a
 designed controller: the three tests (stability, LQ bound, L2 gain) at the spec's declared
 rate bounds, each held against the true closed loop on the validation grid at every grid
 point × every vertex of the rate box, and the sweep of γ against a scaling of the rates,
 from frozen θ (scaling 0) to arbitrarily fast θ (a common P).
 
-Every result carries the rate bounds it assumes (:class:`lpvtool.lmi.pdlf.RateBox`); one
+Every result carries the rate bounds it assumes (:class:`lpvtool.lmi.pdlf.solve.RateBox`); one
 that assumes rates is never presented as holding for arbitrary θ(t).
 """
 
@@ -18,7 +18,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from lpvtool.analysis.frozen_peak import FrozenPeak, frozen_peak
-from lpvtool.lmi.pdlf import (
+from lpvtool.lmi.conic.solve import SolverOptions
+from lpvtool.lmi.pdlf.solve import (
     LyapunovForm,
     PdlfFamily,
     PdlfGridCheck,
@@ -27,7 +28,6 @@ from lpvtool.lmi.pdlf import (
     check_pdlf_on_grid,
     solve_pdlf,
 )
-from lpvtool.lmi.solve import SolverOptions
 from lpvtool.plant.model import LPVModel
 
 __all__ = [
@@ -56,7 +56,7 @@ class RateOptions:
 
     ``rates`` are the declared bounds (a parameter without one is arbitrarily fast);
     ``lyapunov`` the form of P(θ); ``cells``, ``refine``, ``max_cells`` and ``elevate``
-    the relaxation (:func:`lpvtool.lmi.pdlf.solve_pdlf`); ``max_lmis`` stops the
+    the relaxation (:func:`lpvtool.lmi.pdlf.solve.solve_pdlf`); ``max_lmis`` stops the
     refinement before an SDP with more LMIs (None: no limit); ``sweep`` the rate
     scalings of the sweep (empty: no sweep).
     """

@@ -14,8 +14,8 @@ import numpy as np
 
 from lpvtool.analysis.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
 from lpvtool.errors import SDP_SOLVERS
-from lpvtool.lmi.conditions import ConditionKind, Hypothesis
-from lpvtool.lmi.solve import LmiResult, SolverOptions
+from lpvtool.lmi.conic.solve import LmiResult, SolverOptions
+from lpvtool.lmi.relaxations.conditions import ConditionKind, Hypothesis
 from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel
 from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
@@ -85,7 +85,7 @@ class CheckOptions:
         is vertex where exact, else the Bernstein relaxation.
     elevate
         The Bernstein degree elevation: one integer for every parameter, one per
-        parameter, or a mapping name → k (:func:`lpvtool.lmi.conditions.elevation_for`).
+        parameter, or a mapping name → k (:func:`lpvtool.lmi.relaxations.conditions.elevation_for`).
     """
 
     gamma: float | None = None

@@ -4,8 +4,8 @@ Tests, with the names used in reports:
 
 - ``open_loop_qs`` — Theorem 2.1, eq. (3) (Remark 2.1.1 in the rational case).
 - ``closed_loop_qs`` — Lemma 3.1, eq. (11), under the conditions of
-  :mod:`lpvtool.lmi.conditions` (vertex where exact, else by default the Bernstein
-  relaxation of :mod:`lpvtool.lmi.bernstein`; pairwise or all pairs on request).
+  :mod:`lpvtool.lmi.relaxations.conditions` (vertex where exact, else by default the Bernstein
+  relaxation of :mod:`lpvtool.lmi.relaxations.bernstein`; pairwise or all pairs on request).
 - ``lq_cost`` — Theorem 3.2, eq. (22), with Π, same choice of conditions.
 - ``l2_gain`` — Theorem 3.2, eq. (23): feasibility at the requested γ, and
   always the smallest certified γ (γ² a decision variable, one SDP).
@@ -15,7 +15,7 @@ Tests, with the names used in reports:
   under the hypotheses the paper states (B, D θ-free, plant multi-affine); it
   concerns θ frozen at the centre of the box only.
 
-Each test is computed in stages — the LMI solve (:mod:`lpvtool.lmi.settle`), the
+Each test is computed in stages — the LMI solve (:mod:`lpvtool.lmi.conic.settle`), the
 grid checks of its certificate (:mod:`lpvtool.analysis.grid`), the frozen-θ comparison — and
 its :class:`TestResult` is then built once from them, by :func:`_decide`.
 """
@@ -57,13 +57,13 @@ from lpvtool.analysis.results import (
     Verdict,
 )
 from lpvtool.design import VertexGains
-from lpvtool.lmi.bernstein import bernstein_data
-from lpvtool.lmi.conditions import ConditionChoice, Hypothesis, choose_conditions
+from lpvtool.lmi.conic.scaling import choose_scaling
+from lpvtool.lmi.conic.settle import LyapunovMemo, certify_at_gamma, solve_settled
+from lpvtool.lmi.conic.solve import LmiResult
 from lpvtool.lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, midpoints
 from lpvtool.lmi.families import Family, LoopData
-from lpvtool.lmi.scaling import choose_scaling
-from lpvtool.lmi.settle import LyapunovMemo, certify_at_gamma, solve_settled
-from lpvtool.lmi.solve import LmiResult
+from lpvtool.lmi.relaxations.bernstein import bernstein_data
+from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel, admissible_point, common_coordinates
 from lpvtool.progress import ProgressHook, notify

@@ -44,8 +44,8 @@ _PRELOAD = (
     "lpvtool.spec",
     "lpvtool.plant.model",
     "lpvtool.design",
-    "lpvtool.lmi.solve",
-    "lpvtool.lmi.clarabel_solver",
+    "lpvtool.lmi.conic.solve",
+    "lpvtool.lmi.conic.clarabel",
     "lpvtool.analysis",
     "lpvtool.report.build",
 )

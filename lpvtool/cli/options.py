@@ -175,7 +175,7 @@ def validate_run_options(*, gamma: float | None, solver: str) -> None:
 
 def _picos_options(solver: str) -> None:
     from lpvtool.errors import UsageError
-    from lpvtool.lmi.clarabel_solver import picos_solver_options
+    from lpvtool.lmi.conic.clarabel import picos_solver_options
 
     try:
         picos_solver_options(solver)
@@ -212,7 +212,7 @@ def sdp_solvers() -> list[str]:
     """
     import picos
 
-    from lpvtool.lmi.clarabel_solver import ClarabelSolver
+    from lpvtool.lmi.conic.clarabel import ClarabelSolver
 
     names = ["clarabel"] if ClarabelSolver.available() else []
     known = picos.solvers.all_solvers()

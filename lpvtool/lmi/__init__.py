@@ -1,13 +1,6 @@
 """LMI formulations (one module per theorem family), the Clarabel bridge, and verification."""
 
-from lpvtool.lmi.bernstein import BernsteinForm, BernsteinLoop, closed_loop_bernstein
-from lpvtool.lmi.conditions import (
-    ConditionChoice,
-    Hypothesis,
-    choose_conditions,
-    elevation_for,
-    terms_for,
-)
+from lpvtool.lmi.conic.solve import LmiResult, SolverClaim, SolverOptions, solve_lmi
 from lpvtool.lmi.families import (
     LoopData,
     bounded_real,
@@ -15,7 +8,14 @@ from lpvtool.lmi.families import (
     lq_criterion,
     lyapunov,
 )
-from lpvtool.lmi.solve import LmiResult, SolverClaim, SolverOptions, solve_lmi
+from lpvtool.lmi.relaxations.bernstein import BernsteinForm, BernsteinLoop, closed_loop_bernstein
+from lpvtool.lmi.relaxations.conditions import (
+    ConditionChoice,
+    Hypothesis,
+    choose_conditions,
+    elevation_for,
+    terms_for,
+)
 from lpvtool.lmi.verify import Verification, verify_certificate
 
 __all__ = [

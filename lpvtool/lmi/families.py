@@ -18,7 +18,7 @@ verified is exactly what was solved.
 Every builder is affine in the data (A, B_w, C, D_w) for fixed Q and γ², with
 constant blocks (Π, −γ² I, −I).  Hence for weights w_ij ≥ 0 with Σ w_ij = 1,
 Σ w_ij F(Q; data_ij) = F(Q; Σ w_ij data_ij): this is what makes the vertex,
-pairwise and all-pairs conditions of :mod:`lpvtool.lmi.conditions` proofs.
+pairwise and all-pairs conditions of :mod:`lpvtool.lmi.relaxations.conditions` proofs.
 """
 
 from __future__ import annotations

@@ -146,7 +146,7 @@ def estimate_work(
     # Classification evaluates d(θ) at the N vertices: cheap once N is within the limits.
     rational = any(model.dependence[name].is_rational for name in _RATIONAL_MATRICES)
     # B and D free of θ (and nothing rational): the vertex conditions apply whatever
-    # the gains are (lpvtool.lmi.conditions), one LMI per vertex.
+    # the gains are (lpvtool.lmi.relaxations.conditions), one LMI per vertex.
     vertex = _vertex_class(model)
     if vertex and conditions in (None, "auto", "vertex"):
         n_lmis, text = n, "vertex, N"
@@ -209,10 +209,10 @@ def _vertex_class(model: LPVModel) -> bool:
 def pdlf_lmi_bound(model: LPVModel, *, depends: Sequence[int], elevate: int, cells: int) -> int:
     """Most coefficient LMIs of one SDP of a rate-bounded (PDLF) test, from the model alone.
 
-    Per cell, the Bernstein coefficients of the conditions of :mod:`lpvtool.lmi.pdlf`:
+    Per cell, the Bernstein coefficients of the conditions of :mod:`lpvtool.lmi.pdlf.solve`:
     degree d_k + [k ∈ depends] + elevate in each θ_k, with d_k = 1 for a multi-affine
     closed loop (B, D θ-free, nothing rational) and 2 otherwise (the degree of
-    :mod:`lpvtool.lmi.conditions`), so Π_k (d_k + 1 + [k ∈ depends] + elevate)
+    :mod:`lpvtool.lmi.relaxations.conditions`), so Π_k (d_k + 1 + [k ∈ depends] + elevate)
     coefficients; times the 2^|depends| vertices of the rate box; times ``cells``.
     """
     top = 1 if _vertex_class(model) else 2
@@ -226,7 +226,7 @@ def check_pdlf_work(n_lmis: int, limits: WorkLimits, *, cells: int) -> None:
     """Refuse rate-bounded tests whose first SDP (``n_lmis``, on ``cells`` cells) is too big.
 
     The adaptive refinement then stops where the next round would exceed the limit
-    (:func:`lpvtool.lmi.pdlf.solve_pdlf`, ``max_lmis``).
+    (:func:`lpvtool.lmi.pdlf.solve.solve_pdlf`, ``max_lmis``).
 
     Raises
     ------

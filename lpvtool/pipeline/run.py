@@ -35,7 +35,7 @@ if TYPE_CHECKING:
     from lpvtool.analysis.rate_tests import RateCheck, RateOptions
     from lpvtool.design import VertexGains
     from lpvtool.design.augment import AugmentedOptions
-    from lpvtool.lmi.pdlf import LyapunovForm, RateBox
+    from lpvtool.lmi.pdlf.solve import LyapunovForm, RateBox
     from lpvtool.simulate import SimulationResult
     from lpvtool.spec.scenarios import Scenario
     from lpvtool.synth import SynthesisResult
@@ -141,7 +141,7 @@ def synthesis_options(prepared: Prepared, *, solver: str = "clarabel", scale: bo
     """The :class:`lpvtool.synth.SynthesisOptions` of a ``method: synthesis`` spec."""
     import numpy as np
 
-    from lpvtool.lmi.solve import SolverOptions
+    from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.synth import Region, SynthesisOptions
 
     spec = prepared.spec
@@ -280,7 +280,7 @@ def _conditions(
     prepared: Prepared, conditions: ConditionRequest | None, elevate: int | None
 ) -> tuple[ConditionRequest, tuple[int, ...]]:
     """The conditions request and the Bernstein elevation: the overrides, else the spec's."""
-    from lpvtool.lmi.conditions import elevation_for
+    from lpvtool.lmi.relaxations.conditions import elevation_for
 
     analysis = prepared.spec.analysis
     request = conditions if conditions is not None else analysis.conditions
@@ -338,7 +338,7 @@ def check_spec(
     never prints).
     """
     from lpvtool.analysis import CheckOptions, run_check
-    from lpvtool.lmi.solve import SolverOptions
+    from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.report.build import check_report, rate_check_report
 
     def say(stage: str) -> None:
@@ -421,7 +421,7 @@ def _rate_options(
     and the refinement stops below them.
     """
     from lpvtool.analysis.rate_tests import RateOptions
-    from lpvtool.lmi.pdlf import RateBox
+    from lpvtool.lmi.pdlf.solve import RateBox
 
     spec = prepared.spec
     declared = RateBox(
@@ -453,12 +453,12 @@ def _scheduling_rates(prepared: Prepared, declared: RateBox) -> RateBox:
     """The rates of the controller's coordinates: θ's own, or those of ξ(θ) by (R1).
 
     On a covering or declared ``scheduling:`` variables the controller, and P(ξ), are
-    functions of ξ = f(θ); :func:`lpvtool.lmi.rate_map.rates_through` bounds ξ̇ from the
+    functions of ξ = f(θ); :func:`lpvtool.lmi.pdlf.rate_map.rates_through` bounds ξ̇ from the
     declared bounds of θ̇ over the θ box.
     """
     if prepared.truth is None:
         return declared
-    from lpvtool.lmi.rate_map import rates_through
+    from lpvtool.lmi.pdlf.rate_map import rates_through
 
     truth = prepared.truth
     plant = truth.model
@@ -466,7 +466,7 @@ def _scheduling_rates(prepared: Prepared, declared: RateBox) -> RateBox:
     symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
     expressions = [by_name.get(c, symbols.get(c)) for c in truth.covering.coordinates]
     if any(e is None for e in expressions):  # cannot happen; assume nothing if it does
-        from lpvtool.lmi.pdlf import RateBox
+        from lpvtool.lmi.pdlf.solve import RateBox
 
         return RateBox.arbitrary(truth.covering.coordinates)
     order = [symbols[name] for name in declared.names]
@@ -504,7 +504,7 @@ def _rate_check(
     note = (
         f"the controller and P are scheduled on ({coords}); their rates are bounded from the "
         "declared rates of θ by the chain rule over the θ box (eq. R1 of "
-        "lpvtool.lmi.rate_map), a box that contains every rate θ(t) can produce; the grid "
+        "lpvtool.lmi.pdlf.rate_map), a box that contains every rate θ(t) can produce; the grid "
         "checks the certificate on the box of the scheduling coordinates"
     )
     return replace(check, note=note)

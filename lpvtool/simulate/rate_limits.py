@@ -1,6 +1,6 @@
 """Where a scenario's θ(t) breaks the spec's declared rate bounds (as box exits are flagged).
 
-A rate-bounded certificate (:mod:`lpvtool.lmi.pdlf`) covers only trajectories with
+A rate-bounded certificate (:mod:`lpvtool.lmi.pdlf.solve`) covers only trajectories with
 lo_k ≤ dθ_k/dt ≤ hi_k.  dθ/dt is differentiated symbolically from the scenario's
 expressions; a step (Heaviside) is a jump, an infinite rate.  The derivative is then
 evaluated on a scan of the run, so a violation narrower than the scan step can be missed

@@ -32,7 +32,7 @@ __all__ = [
 #: The plant matrices of a spec, in report order.
 MATRIX_NAMES: tuple[str, ...] = ("A", "B", "C", "D", "Bw", "Dw")
 
-#: The LMI conditions a check may ask for (lpvtool.lmi.conditions): ``auto`` is vertex
+#: The LMI conditions a check may ask for (lpvtool.lmi.relaxations.conditions): ``auto`` is vertex
 #: where exact, else the Bernstein relaxation.
 ConditionRequest = Literal["auto", "vertex", "pairwise", "all_pairs", "bernstein"]
 CONDITION_REQUESTS: tuple[ConditionRequest, ...] = (

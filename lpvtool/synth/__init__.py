@@ -5,13 +5,13 @@ parallel distributed compensation of Tanaka and Wang: with Y_i = K_i Q and one c
 Q ≻ 0 the closed-loop conditions of Lemma 3.1 (eq. 11) and Theorem 3.2 — the
 bounded-real form of eq. (23) and the guaranteed-cost form of eq. (22) — become linear
 in (Q, Y_1 … Y_N).  They are imposed under the conditions analysis would choose
-(:mod:`lpvtool.lmi.conditions`): vertex conditions when B and D are θ-free (exact for
+(:mod:`lpvtool.lmi.relaxations.conditions`): vertex conditions when B and D are θ-free (exact for
 the interpolated controller K(θ) = Σ α_i K_i), the pairwise G_ii, G_ij + G_ji
 conditions for a multi-affine plant with varying B, all pairs in β-coordinates for a
 rational plant with one common denominator; any other plant is refused.  LMI regions
 follow Chilali and Gahinet (1996), the gain bound and the guaranteed cost Boyd, El
 Ghaoui, Feron and Balakrishnan (1994, §7).  The state and time scaling of
-:mod:`lpvtool.lmi.scaling` conditions every SDP; every result is re-verified on
+:mod:`lpvtool.lmi.conic.scaling` conditions every SDP; every result is re-verified on
 interval enclosures of the original data, and certified only by ``check``.
 """
 

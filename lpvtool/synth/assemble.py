@@ -2,7 +2,7 @@
 
 The variables are (Q̃, Ỹ_1 … Ỹ_N), the blocks those of :mod:`lpvtool.synth.lmis`.
 
-Scaling (:mod:`lpvtool.lmi.scaling`): with x = T x̃ and τ = c t the data become
+Scaling (:mod:`lpvtool.lmi.conic.scaling`): with x = T x̃ and τ = c t the data become
 Ã = T⁻¹AT/c, B̃ = T⁻¹B/c, B̃_w = T⁻¹B_w/c, C̃ = CT, D̃ = D, D̃_w = D_w, the gain
 K̃ = K T, and Q = c T Q̃ T, Y = K Q = c Ỹ T.  Each LMI of the original data is a
 congruence of its scaled form (S = diag(cT, I, I)), regions scale as λ̃ = λ/c.
@@ -31,10 +31,10 @@ import numpy as np
 import picos
 
 from lpvtool.errors import SolverError
-from lpvtool.lmi.conditions import Term
+from lpvtool.lmi.conic.scaling import Scaling
+from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
 from lpvtool.lmi.families import PICOS, LoopData
-from lpvtool.lmi.scaling import Scaling
-from lpvtool.lmi.solve import SolverClaim, SolverOptions
+from lpvtool.lmi.relaxations.conditions import Term
 from lpvtool.synth.lmis import (
     bounded_real_block,
     decay_block,
@@ -46,7 +46,7 @@ from lpvtool.synth.types import Region
 
 __all__ = ["GainBound", "Scaled", "Sdp", "SdpResult", "scale_plant", "solve_sdp"]
 
-#: Margin η of every strict LMI (scaled units), as in :mod:`lpvtool.lmi.solve`.
+#: Margin η of every strict LMI (scaled units), as in :mod:`lpvtool.lmi.conic.solve`.
 MARGIN = 1e-7
 
 Mode = Literal["min_gamma", "min_gain", "min_cost", "max_margin"]
@@ -213,7 +213,7 @@ def solve_sdp(sd: Scaled, sdp: Sdp, options: SolverOptions) -> SdpResult | str:
     SolverError
         When the solver cannot be run or crashes.
     """
-    from lpvtool.lmi.clarabel_solver import picos_solver_options
+    from lpvtool.lmi.conic.clarabel import picos_solver_options
 
     n, m = sd.n, sd.m
     N = len(sd.A)

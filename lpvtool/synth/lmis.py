@@ -21,7 +21,7 @@ original data), so what is verified is what was solved.
 
 Each block is affine in (Z, W) with constant parts that depend on Q alone, so for
 weights w_ij ≥ 0 summing to one, Σ w_ij F(Z_ij, W_ij) = F(Σ w_ij Z_ij, Σ w_ij W_ij):
-the vertex, pairwise and all-pairs conditions of :mod:`lpvtool.lmi.conditions` are
+the vertex, pairwise and all-pairs conditions of :mod:`lpvtool.lmi.relaxations.conditions` are
 proofs for these blocks exactly as for the analysis ones.
 """
 

@@ -10,10 +10,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lpvtool.errors import DesignError, SolverError
-from lpvtool.lmi.bernstein import coefficient_pairs
-from lpvtool.lmi.conditions import ConditionChoice, Hypothesis, Term, choose_conditions
+from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.families import LoopData
-from lpvtool.lmi.scaling import choose_scaling
+from lpvtool.lmi.relaxations.bernstein import coefficient_pairs
+from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, Term, choose_conditions
 from lpvtool.lmi.verify import Verification, verify_certificate
 from lpvtool.numerics.intervals import IV_OPS
 from lpvtool.plant.model import LPVModel, admissible_point
@@ -122,7 +122,7 @@ def as_terms(choice: ConditionChoice, model: LPVModel) -> SynthesisConditions:
     Where the pairwise conditions apply (multi-affine plant, B or D depending on θ), the
     synthesis imposes instead one LMI per degree-2 Bernstein coefficient of
     Σ α_i α_j F(Q, Y_j; data_i), the sum of the pair terms of that coefficient
-    (:func:`lpvtool.lmi.bernstein.coefficient_pairs`): 3^q LMIs instead of
+    (:func:`lpvtool.lmi.relaxations.bernstein.coefficient_pairs`): 3^q LMIs instead of
     2^(q−1)(2^q + 1), each implied by the pairwise ones, so never more conservative.
     ``check`` then certifies the gains with its own (Bernstein) conditions.
     """
@@ -132,8 +132,8 @@ def as_terms(choice: ConditionChoice, model: LPVModel) -> SynthesisConditions:
     groups = coefficient_pairs(box.vertices, box.lower, box.upper)
     reason = (
         f"{choice.reason}; the pairwise terms are grouped by Bernstein coefficient "
-        f"(degree 2 in each parameter, eq. (B2) of lpvtool.lmi.bernstein): {len(groups)} "
-        f"LMIs instead of {choice.n_lmis}, implied by the pairwise conditions"
+        "(degree 2 in each parameter, eq. (B2) of lpvtool.lmi.relaxations.bernstein): "
+        f"{len(groups)} LMIs instead of {choice.n_lmis}, implied by the pairwise conditions"
     )
     return SynthesisConditions("bernstein", groups, reason, choice.hypotheses)
 

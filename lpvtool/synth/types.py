@@ -9,8 +9,8 @@ from typing import Literal
 import numpy as np
 
 from lpvtool.errors import SynthesisInfeasible
-from lpvtool.lmi.conditions import Hypothesis
-from lpvtool.lmi.solve import SolverClaim, SolverOptions
+from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
+from lpvtool.lmi.relaxations.conditions import Hypothesis
 from lpvtool.lmi.verify import Verification
 from lpvtool.numerics.arrays import readonly
 from lpvtool.spec.schema import SYNTHESIS_OBJECTIVES

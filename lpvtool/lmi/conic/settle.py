@@ -11,7 +11,7 @@
 - A certified γ_min certifies every γ ≥ γ_min: (23) at γ is (23) at γ_min minus
   (γ² − γ_min²) on the w-block, so the same Q verifies (checked again, not assumed).
 
-Everything here calls down into :mod:`lpvtool.lmi.solve` and :mod:`lpvtool.lmi.verify`;
+Everything here calls down into :mod:`lpvtool.lmi.conic.solve` and :mod:`lpvtool.lmi.verify`;
 nothing calls back up.  A :class:`LyapunovMemo` shared by the tests of one run solves
 each Lyapunov test (11) once: (22), γ_min and (23) at γ on the same terms and data all
 settle through it.
@@ -24,8 +24,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from lpvtool.lmi.conic.solve import MAX_VERIFIABLE_GAMMA, LmiResult, SolverOptions, solve_lmi
 from lpvtool.lmi.families import FAMILIES, Family, LoopData, lq_criterion
-from lpvtool.lmi.solve import MAX_VERIFIABLE_GAMMA, LmiResult, SolverOptions, solve_lmi
 from lpvtool.lmi.verify import verify_certificate
 
 __all__ = ["LyapunovMemo", "certify_at_gamma", "solve_settled"]

@@ -1,6 +1,6 @@
 """A PDLF certificate held against the true closed loop on a grid of θ × rate vertices.
 
-The certificate of :mod:`lpvtool.lmi.pdlf` is a proof over Bernstein coefficients of the
+The certificate of :mod:`lpvtool.lmi.pdlf.solve` is a proof over Bernstein coefficients of the
 vertex data; this check evaluates its condition, (S), (LQ) or (L2) with P(θ) and Ṗ, on
 the true closed loop A(θ) − B(θ)K(θ) at every grid point and every vertex of the rate
 box (or any given rates).  A certified result that fails here beyond rounding is a bug.
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lpvtool.lmi.pdlf_types import PdlfFamily, PdlfResult
+from lpvtool.lmi.pdlf.types import PdlfFamily, PdlfResult
 from lpvtool.numerics.arrays import scaled_top_eigenvalues
 from lpvtool.plant.model import LPVModel
 

@@ -24,7 +24,7 @@ import numpy as np
 import sympy
 
 from lpvtool.errors import ModelError
-from lpvtool.lmi.pdlf_types import RateBox
+from lpvtool.lmi.pdlf.types import RateBox
 from lpvtool.numerics.intervals import IV, enclose
 
 __all__ = ["rates_through"]

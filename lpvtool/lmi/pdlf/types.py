@@ -1,6 +1,6 @@
 """Types of the PDLF tests: rate bounds, the parameter-dependent P(θ), the result.
 
-See :mod:`lpvtool.lmi.pdlf` for the conditions and references.
+See :mod:`lpvtool.lmi.pdlf.solve` for the conditions and references.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from typing import Literal
 
 import numpy as np
 
-from lpvtool.lmi.solve import SolverClaim
+from lpvtool.lmi.conic.solve import SolverClaim
 from lpvtool.lmi.verify import Verification
 
 __all__ = [

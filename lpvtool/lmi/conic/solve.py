@@ -5,7 +5,7 @@ Strict LMIs are solved with a margin: maximise t subject to
 that keeps t bounded (trace Q̃ ≤ n for the homogeneous Lyapunov test,
 trace Q̃ ≤ 10⁶ n for the LQ test; the −γ² I block bounds t in the L2 test).
 With the default solver (Clarabel) the problem goes straight to Clarabel, assembled
-with numpy (:mod:`lpvtool.lmi.direct`); any other ``--solver`` goes through the
+with numpy (:mod:`lpvtool.lmi.conic.direct`); any other ``--solver`` goes through the
 readable PICOS formulation (:func:`picos_problem`), and both hand Clarabel the same
 data.  The smallest γ is one SDP, no bisection: γ is a decision variable of the
 equivalent form of (23) that is linear in γ (:func:`bounded_real_symmetric`,
@@ -27,9 +27,9 @@ from typing import Any, Literal
 import numpy as np
 
 from lpvtool.errors import UsageError
-from lpvtool.lmi.direct import RawSolve, solve_direct
+from lpvtool.lmi.conic.direct import RawSolve, solve_direct
+from lpvtool.lmi.conic.scaling import Scaling, choose_scaling
 from lpvtool.lmi.families import FAMILIES, LoopData
-from lpvtool.lmi.scaling import Scaling, choose_scaling
 from lpvtool.lmi.verify import (
     DualCertificate,
     Verification,
@@ -66,7 +66,7 @@ class SolverOptions:
     solver
         PICOS solver name (``clarabel`` by default).
     scale
-        Rescale states and time before solving (:mod:`lpvtool.lmi.scaling`).
+        Rescale states and time before solving (:mod:`lpvtool.lmi.conic.scaling`).
     max_iterations
         Passed to the solver; None keeps its default.
     gamma_margin
@@ -77,7 +77,7 @@ class SolverOptions:
         A best margin t* ≤ this (normalised units; t ≤ 1 for the Lyapunov test,
         t ≤ γ² for the L2 test) means no strict solution of the conditions.
     formulation
-        ``"direct"``: Clarabel from the numpy assembly (:mod:`lpvtool.lmi.direct`);
+        ``"direct"``: Clarabel from the numpy assembly (:mod:`lpvtool.lmi.conic.direct`);
         ``"picos"``: through the PICOS formulation, as every other solver is.
     gamma_form
         The form in which γ_min is solved: ``"schur"``, the Schur complement of eq.
@@ -88,7 +88,7 @@ class SolverOptions:
         Use this conditioning instead of the one chosen from the data.
     fallback_scaling
         A second conditioning, tried when the first answer is not certified
-        (:func:`lpvtool.lmi.settle.solve_settled`). ``run_check`` sets the plant's own
+        (:func:`lpvtool.lmi.conic.settle.solve_settled`). ``run_check`` sets the plant's own
         (open-loop) scaling: with large gains (10⁶ on the synthesised buck converter)
         the closed-loop data balance badly.
     """
@@ -196,7 +196,7 @@ def validate_solver(name: str) -> None:
     Raises
     ------
     lpvtool.errors.UsageError
-        As :func:`lpvtool.lmi.clarabel_solver.picos_solver_options` does.
+        As :func:`lpvtool.lmi.conic.clarabel.picos_solver_options` does.
     """
     if name == "clarabel":
         try:
@@ -209,7 +209,7 @@ def validate_solver(name: str) -> None:
 
 
 def _solver_options(name: str) -> dict[str, object]:
-    from lpvtool.lmi.clarabel_solver import picos_solver_options
+    from lpvtool.lmi.conic.clarabel import picos_solver_options
 
     return picos_solver_options(name)
 
@@ -408,7 +408,7 @@ def _claimed_infeasible(
     infeasible is a solver failure, and "infeasible" then needs lpvtool's own proof (an
     LMI matrix with an eigenvalue Re λ > 0 beyond its error bound).  An "Almost"
     infeasibility claim is short of a certificate and settles nothing.  For (22) and
-    (23) the result stands only through :mod:`lpvtool.lmi.settle`, which proves it on
+    (23) the result stands only through :mod:`lpvtool.lmi.conic.settle`, which proves it on
     the Lyapunov test those imply, or reports it inconclusive.
     """
     what = "no γ gives a common Q" if minimise_gamma else "the LMIs are infeasible"

@@ -70,7 +70,7 @@ from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
 from lpvtool.plant.model import LPVModel, common_coordinates
 
 if TYPE_CHECKING:
-    from lpvtool.lmi.conditions import ConditionChoice
+    from lpvtool.lmi.relaxations.conditions import ConditionChoice
 
 __all__ = [
     "Arithmetic",
@@ -395,7 +395,7 @@ class BernsteinLoop:
         return len(self.indices)
 
     def as_mapping(self) -> dict[tuple[int, int], LoopData]:
-        """Data keyed (k, k) for :func:`lpvtool.lmi.solve.solve_lmi`, one term ((k, k),) each."""
+        """Data keyed (k, k) for :func:`~lpvtool.lmi.conic.solve.solve_lmi`, one term each."""
         return {(k, k): d for k, d in enumerate(self.data)}
 
     def terms(self) -> tuple[tuple[tuple[int, int], ...], ...]:

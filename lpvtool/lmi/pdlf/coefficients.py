@@ -1,4 +1,4 @@
-"""The Bernstein coefficients of the PDLF conditions of :mod:`lpvtool.lmi.pdlf`.
+"""The Bernstein coefficients of the PDLF conditions of :mod:`lpvtool.lmi.pdlf.solve`.
 
 On a sub-box Θ_s of the parameter box (the box itself, or one cell of a subdivision),
 with the plant's common denominator d of sign s (d = 1 for a multi-affine plant) and
@@ -9,7 +9,7 @@ Bernstein coefficient at c of s·d(θ)·(A_clᵀP + P A_cl + Ṗ) is
     Σ_b [N_cbᵀ P_b + P_b N_cb + s_cb(θ̇) P_b],
 
 N_cb the coefficient of E_b·(s d A_cl) and s_cb that of s d Σ_k θ̇_k ∂E_b/∂θ_k (products
-by (B2), degree elevation by (B3) of :mod:`lpvtool.lmi.bernstein`).  The L2 blocks add
+by (B2), degree elevation by (B3) of :mod:`lpvtool.lmi.relaxations.bernstein`).  The L2 blocks add
 M_cb (of E_b·s d B_w), (s d C_cl)_c, (s d D_w)_c and (s d)_c.
 
 **Subdivision.** The box is cut into cells at breakpoints per axis; every cell gets its
@@ -34,7 +34,12 @@ from typing import Any
 
 import numpy as np
 
-from lpvtool.lmi.bernstein import Arithmetic, BernsteinForm, BernsteinLoop, closed_loop_bernstein
+from lpvtool.lmi.relaxations.bernstein import (
+    Arithmetic,
+    BernsteinForm,
+    BernsteinLoop,
+    closed_loop_bernstein,
+)
 from lpvtool.numerics.intervals import IV, mid_rad
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import Polytope

@@ -1,6 +1,6 @@
-r"""Clarabel's conic data for the LMIs of :mod:`lpvtool.lmi.solve`, assembled with numpy.
+r"""Clarabel's conic data for the LMIs of :mod:`lpvtool.lmi.conic.solve`, assembled with numpy.
 
-The problems of :func:`lpvtool.lmi.solve.solve_lmi` (Lemma 3.1 eq. 11, Theorem 3.2
+The problems of :func:`lpvtool.lmi.conic.solve.solve_lmi` (Lemma 3.1 eq. 11, Theorem 3.2
 eqs. 22–23, via the builders of :mod:`lpvtool.lmi.families`) are, for every LMI l
 and the decision vector x = (svec Q, y) with y = t (the margin) or y = γ,
 
@@ -20,9 +20,9 @@ with ``einsum``: A E_k + E_k Aᵀ, E_k Cᵀ and C E_k.
 LMIs of order n + n_w instead of n + n_w + n_z, with F_{l,0} = [S_C S_D]ᵀ[S_C S_D]/c.
 
 Variables, constraints and their order are those of the PICOS formulation
-(:func:`lpvtool.lmi.solve.picos_problem`), so both paths hand Clarabel the same
+(:func:`lpvtool.lmi.conic.solve.picos_problem`), so both paths hand Clarabel the same
 problem; tests compare the data with what PICOS's conversion produces
-(:mod:`lpvtool.lmi.clarabel_solver`).
+(:mod:`lpvtool.lmi.conic.clarabel`).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ Kind = Literal["lyapunov", "lq", "brl", "brl_schur"]
 _SQRT2 = math.sqrt(2.0)
 
 #: Clarabel status → (primal, dual, problem) claims, in PICOS's words (the same as
-#: :data:`lpvtool.lmi.clarabel_solver.CLARABEL_STATUSES`, without importing PICOS).
+#: :data:`lpvtool.lmi.conic.clarabel.CLARABEL_STATUSES`, without importing PICOS).
 CLARABEL_CLAIMS: dict[str, tuple[str, str, str]] = {
     "Solved": ("optimal", "optimal", "feasible"),
     "AlmostSolved": ("feasible", "feasible", "feasible"),

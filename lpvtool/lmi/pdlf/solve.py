@@ -33,9 +33,9 @@ uncertain systems", IEEE TCST 6(1) (1998) 21–32 (the same conditions, relaxed 
    its vertex values P_b (eq. 8), so P ≻ 0 on the box ⟺ P_b ≻ 0 at every vertex.
    With the plant rational with one common denominator d(θ) of one sign s (Remark 2.1.1;
    d = 1 for a multi-affine plant), s·d(θ) times each condition is a matrix polynomial in
-   θ of degree (that of :func:`lpvtool.lmi.bernstein.closed_loop_bernstein`) + 1 in each
+   θ of degree (that of :func:`lpvtool.lmi.relaxations.bernstein.closed_loop_bernstein`) + 1 in each
    θ_k on which P depends.  Its Bernstein coefficients are linear in the P_b (and in γ);
-   all of them ≺ 0 proves the condition on the box (:mod:`lpvtool.lmi.bernstein`, (B1)).
+   all of them ≺ 0 proves the condition on the box (:mod:`lpvtool.lmi.relaxations.bernstein`, (B1)).
    Coefficient at c:  Σ_b [N_cbᵀ P_b + P_b N_cb + s_cb(θ̇) P_b] (+ d_c Π, or the L2 blocks),
    where N_cb is the coefficient of E_b·(s d A_cl) and s_cb that of s d Σ_k θ̇_k ∂E_b/∂θ_k,
    E_b the Bernstein basis polynomial of vertex b.
@@ -44,11 +44,11 @@ uncertain systems", IEEE TCST 6(1) (1998) 21–32 (the same conditions, relaxed 
    conditions are those of the Bernstein relaxation in P-form, coefficient by coefficient
    equivalent (a congruence by P) to the Q-form.
 
-The same builder (:func:`lpvtool.lmi.pdlf_coefficients.coefficient_lmi`) runs on numpy
+The same builder (:func:`lpvtool.lmi.pdlf.coefficients.coefficient_lmi`) runs on numpy
 stacks that become PICOS constraints (to solve, on scaled data) and on midpoint-radius
 enclosures of the original data (to verify the returned P rigorously, with
 :func:`lpvtool.lmi.verify.strictly_negative`).  Cells (a subdivision of the box, adaptive
-with ``refine``) are in :mod:`lpvtool.lmi.pdlf_coefficients`.
+with ``refine``) are in :mod:`lpvtool.lmi.pdlf.coefficients`.
 """
 
 from __future__ import annotations
@@ -62,9 +62,10 @@ from typing import Any
 import numpy as np
 
 from lpvtool.errors import ModelError
-from lpvtool.lmi.bernstein import BernsteinLoop
+from lpvtool.lmi.conic.scaling import choose_scaling
+from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions, short_of_optimal
 from lpvtool.lmi.families import NUMPY
-from lpvtool.lmi.pdlf_coefficients import (
+from lpvtool.lmi.pdlf.coefficients import (
     BALL_OPS,
     STACK_OPS,
     Ball,
@@ -79,8 +80,8 @@ from lpvtool.lmi.pdlf_coefficients import (
     stacked,
     tensor_cells,
 )
-from lpvtool.lmi.pdlf_grid import PdlfGridCheck, check_pdlf_on_grid, pdlf_lmi_on_points
-from lpvtool.lmi.pdlf_types import (
+from lpvtool.lmi.pdlf.grid import PdlfGridCheck, check_pdlf_on_grid, pdlf_lmi_on_points
+from lpvtool.lmi.pdlf.types import (
     THEOREMS,
     LyapunovForm,
     ParameterDependentP,
@@ -88,8 +89,7 @@ from lpvtool.lmi.pdlf_types import (
     PdlfResult,
     RateBox,
 )
-from lpvtool.lmi.scaling import choose_scaling
-from lpvtool.lmi.solve import SolverClaim, SolverOptions, short_of_optimal
+from lpvtool.lmi.relaxations.bernstein import BernsteinLoop
 from lpvtool.lmi.verify import Verification, strictly_negative
 from lpvtool.plant.model import LPVModel
 
@@ -300,7 +300,7 @@ def _solve_once(
     """
     import picos  # only the rate-bounded tests use PICOS: imported where they run
 
-    from lpvtool.lmi.clarabel_solver import picos_solver_options
+    from lpvtool.lmi.conic.clarabel import picos_solver_options
 
     family, n = pr.family, pr.n
     loops = [c.loop.to_float() for c in pr.pieces]

@@ -1,8 +1,8 @@
-"""The default solve path: the LMIs of :mod:`lpvtool.lmi.solve` straight to Clarabel.
+"""The default solve path: the LMIs of :mod:`lpvtool.lmi.conic.solve` straight to Clarabel.
 
-:func:`lpvtool.lmi.solve.solve_lmi` formulates its problems once with PICOS (the
+:func:`lpvtool.lmi.conic.solve.solve_lmi` formulates its problems once with PICOS (the
 readable reference, used for every other ``--solver``) and once here, assembled with
-numpy (:mod:`lpvtool.lmi.assemble`): the same variables, constraints and order, so
+numpy (:mod:`lpvtool.lmi.conic.assemble`): the same variables, constraints and order, so
 Clarabel receives the same data either way (``tests/test_assemble.py``).  PICOS is
 not imported on this path.
 """
@@ -16,7 +16,7 @@ from typing import Literal
 
 import numpy as np
 
-from lpvtool.lmi.assemble import assemble
+from lpvtool.lmi.conic.assemble import assemble
 from lpvtool.lmi.families import LoopData
 
 __all__ = ["RawSolve", "solve_direct", "stack_terms"]

@@ -21,7 +21,7 @@ combination of the A_cl,i.  In general, with the G_ij = A_i − B_i K_j:
 - **bernstein** — the default for the two classes above: the closed-loop LMI, multiplied
   by the positive (or negative) denominator, is a matrix polynomial of degree ≤ 2 in each
   θ_k; every coefficient of its tensor Bernstein expansion, elevated by k, must be ≺ 0
-  (:mod:`lpvtool.lmi.bernstein`).  The basis is ≥ 0 and sums to 1, so this is a proof;
+  (:mod:`lpvtool.lmi.relaxations.bernstein`).  The basis is ≥ 0 and sums to 1, so this is a proof;
   each coefficient is a convex combination of the G_ii and (G_ij + G_ji)/2 (of the G_ij in
   the rational case), so it is implied by the pairwise (all-pairs) conditions and never
   more conservative, with Π_k (3 + k) LMIs instead of 2^{q−1}(2^q + 1) (2^{2q}).
@@ -41,7 +41,7 @@ from typing import Literal, cast
 import numpy as np
 
 from lpvtool.errors import UsageError
-from lpvtool.lmi.bernstein import n_coefficients
+from lpvtool.lmi.relaxations.bernstein import n_coefficients
 from lpvtool.plant.model import LPVModel, PlantCoordinates, common_coordinates
 from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
