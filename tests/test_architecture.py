@@ -8,6 +8,9 @@
 - (c) The core never prints, exits or reads the environment: no ``print(``,
   ``sys.exit``, ``exit(``, ``raise SystemExit``, ``typer.Exit``, ``os.environ`` or
   ``os.getenv`` outside ``cli/``.
+- (e) Siblings of one layer are independent (``analysis`` and ``simulate`` never import
+  each other), and no import circle exists between the modules of the package, lazy
+  imports and ``TYPE_CHECKING`` ones included.
 - (d) The size ratchet: no module over 900 lines, no function over 120, except the
   offenders listed in :data:`SIZE_RATCHET`, which may only shrink.
 
@@ -35,7 +38,8 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"pipeline"}),
     frozenset({"report"}),
     frozenset({"analysis", "simulate"}),
-    frozenset({"lmi", "synth"}),
+    frozenset({"synth"}),
+    frozenset({"lmi"}),
     frozenset({"design"}),
     frozenset({"plant"}),
     frozenset({"spec"}),
@@ -147,6 +151,71 @@ def layer_violations() -> set[tuple[str, str, str]]:
     return found
 
 
+def sibling_violations() -> set[tuple[str, str, str]]:
+    """Imports between two different components of one layer (independent siblings)."""
+    found = set()
+    for module, path in modules():
+        mine = component(module)
+        for target, _ in imported(module, path, parse(path)):
+            if target.split(".")[0] != "lpvtool" or not exists(target):
+                continue
+            theirs = component(target)
+            if theirs not in {mine, ""} and rank(theirs) == rank(mine):
+                found.add(("siblings", module, theirs))
+    return found
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module → the product modules it imports (a package's import counts as its own)."""
+    names = {m for m, _ in modules()}
+    graph: dict[str, set[str]] = {m: set() for m in names}
+    for module, path in modules():
+        for target, _ in imported(module, path, parse(path)):
+            if target in names and target != module:
+                graph[module].add(target)
+    return graph
+
+
+def import_circles() -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), sorted.
+
+    A package's ``__init__`` that re-exports its own submodules is not a circle of
+    modules: the edges from a submodule to its own package are left out.
+    """
+    graph = {m: {t for t in ts if not m.startswith(t + ".")} for m, ts in import_graph().items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    circles: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            scc = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                scc.append(w)
+                if w == v:
+                    break
+            if len(scc) > 1:
+                circles.append(sorted(scc))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(circles)
+
+
 def unknown_components() -> set[str]:
     return {component(m) for m, _ in modules() if rank(component(m)) is None}
 
@@ -232,6 +301,7 @@ def test_every_module_is_in_a_layer() -> None:
         ("layers", layer_violations),
         ("rooms", room_violations),
         ("exit", exit_violations),
+        ("siblings", sibling_violations),
     ],
 )
 def test_rule(rule: str, check: Callable[[], set[tuple[str, str, str]]]) -> None:
@@ -240,6 +310,10 @@ def test_rule(rule: str, check: Callable[[], set[tuple[str, str, str]]]) -> None
     allowed = {a for a in ALLOWED if a[0] in kinds}
     assert found - allowed == set(), f"{rule}: new violations (fix them; do not allowlist)"
     assert allowed - found == set(), f"{rule}: fixed; remove these entries from ALLOWED"
+
+
+def test_no_import_circle() -> None:
+    assert import_circles() == [], "modules that import each other, directly or round a loop"
 
 
 def test_size_ratchet() -> None:

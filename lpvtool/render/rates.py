@@ -23,7 +23,7 @@ from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 
 from lpvtool.numerics.rounding import bound_text  # noqa: E402
-from lpvtool.render.tables import STATUS_STYLE, number_text  # noqa: E402
+from lpvtool.render.style import STATUS_STYLE, number_text  # noqa: E402
 
 __all__ = ["frozen_peak_text", "rate_sweep_figure", "render_rates"]
 

@@ -9,7 +9,8 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from lpvtool.render.tables import borderless_table, number_text
+from lpvtool.render.style import number_text
+from lpvtool.render.tables import borderless_table
 
 if TYPE_CHECKING:
     from lpvtool.simulate import SimulationResult

@@ -18,12 +18,11 @@ from rich.table import Table
 from rich.text import Text
 
 from lpvtool.numerics.rounding import bound_text
+from lpvtool.render.style import STATUS_STYLE, number_text
 
 __all__ = [
-    "STATUS_STYLE",
     "VERDICT_STYLE",
     "borderless_table",
-    "number_text",
     "render_check",
     "render_cover",
     "render_design",
@@ -32,32 +31,12 @@ __all__ = [
     "verdict_line",
 ]
 
-STATUS_STYLE = {
-    "certified": "bold green",
-    "conditions_infeasible": "bold red",
-    "refuted": "bold red",
-    "inconclusive": "bold yellow",
-    "not_applicable": "dim",
-    "vertex_only": "yellow",
-}
 VERDICT_STYLE = {
     "certified": "bold green",
     "conditions_infeasible": "bold yellow",
     "refuted": "bold red",
     "inconclusive": "bold yellow",
 }
-
-
-def number_text(x: Any, fmt: str = ".4g") -> str:
-    """A number of a report (a complex one as ``{"re", "im"}``) as text; None as ``–``."""
-    if x is None:
-        return "–"
-    if isinstance(x, dict) and "re" in x:
-        re, im = x["re"], x["im"]
-        if im is None or abs(im) < 1e-12 * max(1.0, abs(re or 0)):
-            return format(re, fmt)
-        return f"{re:{fmt}}{im:+{fmt}}j"
-    return format(x, fmt)
 
 
 def _apart(

@@ -58,7 +58,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from math import comb
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 import sympy
@@ -66,11 +66,9 @@ import sympy
 from lpvtool.errors import ModelError
 from lpvtool.lmi.data import EnclosedPairs
 from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.relaxations.conditions import ConditionChoice, n_coefficients
 from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
 from lpvtool.plant.model import LPVModel, common_coordinates
-
-if TYPE_CHECKING:
-    from lpvtool.lmi.relaxations.conditions import ConditionChoice
 
 __all__ = [
     "Arithmetic",
@@ -113,11 +111,6 @@ def _convert(values: Any, arithmetic: Arithmetic) -> np.ndarray:
         flat = [sympy.Rational(float(x)) for x in np.asarray(arr, dtype=float).ravel()]
         return np.array(flat, dtype=object).reshape(arr.shape)
     return arr
-
-
-def n_coefficients(degree: Sequence[int]) -> int:
-    """Number of Bernstein coefficients Π_k (d_k + 1), i.e. LMIs of the relaxation."""
-    return int(np.prod([d + 1 for d in degree], dtype=np.int64)) if degree else 1
 
 
 def _elevation_matrix(d: int, k: int) -> list[list[Fraction]]:

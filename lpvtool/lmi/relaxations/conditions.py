@@ -41,7 +41,6 @@ from typing import Literal, cast
 import numpy as np
 
 from lpvtool.errors import UsageError
-from lpvtool.lmi.relaxations.bernstein import n_coefficients
 from lpvtool.plant.model import LPVModel, PlantCoordinates, common_coordinates
 from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
@@ -53,6 +52,7 @@ __all__ = [
     "Term",
     "choose_conditions",
     "elevation_for",
+    "n_coefficients",
     "terms_for",
 ]
 
@@ -62,6 +62,11 @@ ConditionKind = Literal["vertex", "pairwise", "all_pairs", "bernstein", "not_app
 MAX_BERNSTEIN_LMIS = 50_000
 #: One LMI: the sum of F(Q; data_ij) over its (i, j) pairs must be ≺ 0.
 Term = tuple[tuple[int, int], ...]
+
+
+def n_coefficients(degree: Sequence[int]) -> int:
+    """Number of Bernstein coefficients Π_k (d_k + 1), i.e. LMIs of the relaxation."""
+    return int(np.prod([d + 1 for d in degree], dtype=np.int64)) if degree else 1
 
 
 @dataclass(frozen=True)
