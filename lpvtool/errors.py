@@ -24,6 +24,7 @@ __all__ = [
     "SolverError",
     "SpecError",
     "SynthesisInfeasible",
+    "UnsupportedDomain",
     "UsageError",
     "classify",
     "require_positive",
@@ -121,6 +122,14 @@ class SpecError(LpvError):
 
 class ModelError(LpvError):
     """The model cannot be built or evaluated (e.g. θ outside the box)."""
+
+
+class UnsupportedDomain(ModelError):
+    """A part of lpvtool that handles one time domain was handed a plant of another.
+
+    The message names the part and the domain, e.g. ``the frozen H∞ norm handles
+    continuous-time plants; this plant is discrete (Ts = 0.001 s)``.
+    """
 
 
 class DesignError(LpvError):
