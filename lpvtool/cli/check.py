@@ -22,6 +22,16 @@ from lpvtool.cli.base import (
     refuse_overwriting,
     run_command,
 )
+from lpvtool.cli.baseline import (
+    AllowStaleOpt,
+    BaselineOpt,
+    BaselineRun,
+    ToleranceOpt,
+    UpdateBaselineOpt,
+    baseline_outcome,
+    prepare_baseline,
+    print_comparison,
+)
 from lpvtool.cli.options import (
     ConditionsOpt,
     CoverOpt,
@@ -152,13 +162,25 @@ def check(
     max_lmis: MaxLmisOpt = None,
     verbose: VerboseOpt = False,
     quiet: QuietOpt = False,
+    baseline: BaselineOpt = None,
+    update_baseline: UpdateBaselineOpt = False,
+    tolerance: ToleranceOpt = None,
+    allow_stale_baseline: AllowStaleOpt = False,
 ) -> None:
     """Run every LMI test: a line per test, then the verdict line with γ (-v: all detail)."""
 
     def body() -> int:
+        base = BaselineRun.of(
+            baseline, update=update_baseline, tolerance=tolerance, allow_stale=allow_stale_baseline
+        )
         solver_, grid_ = resolve_run_options(solver=solver, grid=grid)
         validate_run_options(gamma=gamma, solver=solver_)
         loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
+        held = (
+            prepare_baseline(base, base.path, Path(loaded.path).read_bytes())
+            if base is not None
+            else None
+        )
         from lpvtool.cli.progress import announce_work, stage_progress
         from lpvtool.pipeline.run import (
             check_spec,  # after the spec: its errors come before imports
@@ -198,6 +220,10 @@ def check(
             render_check(report, console, verbose=verbose, quiet=quiet)
 
         emit(run.report, as_json=as_json, output=output, render=render)
+        if held is not None:
+            code, lines = baseline_outcome(held, run.report)
+            print_comparison(lines)
+            return code
         return exit_code(run.result.verdict)
 
     run_command(body)
