@@ -151,3 +151,33 @@ def test_check_refuses_a_stale_or_missing_baseline(spec: Path, tmp_path: Path) -
 def test_baseline_options_need_a_baseline(spec: Path) -> None:
     assert_bad_input(check(spec, "--update-baseline"), "need --baseline")
     assert_bad_input(check(spec, "--baseline", spec, "--tolerance", -1), "--tolerance")
+
+
+def test_batch_records_compares_and_fails_in_junit(tmp_path: Path) -> None:
+    specs = tmp_path / "specs"
+    specs.mkdir()
+    (specs / "ms.yaml").write_text(BASE)
+    folder = tmp_path / "baselines"
+    args = ("batch", specs, "-j", 1, "--grid", 3)
+    result = run(*args, "--baseline", folder, "--update-baseline")
+    assert result.exit_code == 0, result.output
+    (stored,) = folder.rglob("*.json")
+    assert stored.name == "ms.json"
+    result = run(*args, "--baseline", folder)
+    assert result.exit_code == 0, result.output
+    document = json.loads(stored.read_text())
+    target = next(t for t in document["report"]["tests"] if t.get("gamma_min") is not None)
+    target["gamma_min"] *= 0.5
+    stored.write_text(json.dumps(document))
+    junit = tmp_path / "junit.xml"
+    result = run(*args, "--baseline", folder, "--junit", junit)
+    assert result.exit_code == 1, result.output
+    assert "regression:" in flat(result.stderr)
+    xml = junit.read_text()
+    assert 'name="baseline"' in xml and 'type="baseline_regression"' in xml
+
+
+def test_batch_without_a_baseline_folder_is_bad_input(tmp_path: Path) -> None:
+    (tmp_path / "ms.yaml").write_text(BASE)
+    missing = tmp_path / "nowhere"
+    assert_bad_input(run("batch", tmp_path, "--baseline", missing), "no such folder")

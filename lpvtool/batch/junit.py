@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import re
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -122,7 +122,12 @@ def _cases(r: SpecResult) -> list[_Case]:
     return cases
 
 
-def junit_xml(results: Sequence[SpecResult], *, seconds: float | None = None) -> str:
+def junit_xml(
+    results: Sequence[SpecResult],
+    *,
+    seconds: float | None = None,
+    baselines: Mapping[str, tuple[bool, str]] | None = None,
+) -> str:
     """JUnit XML (Ant/Jenkins ``junit-10.xsd`` form) for CI systems.
 
     One ``<testsuite>`` per spec (name = spec path) and one ``<testcase>`` per
@@ -151,6 +156,10 @@ def junit_xml(results: Sequence[SpecResult], *, seconds: float | None = None) ->
         The results, in the order to list them.
     seconds
         The root's ``time``; default: the sum of the suites' times.
+    baselines
+        Spec path → (passed, message) of its ``--baseline`` comparison: a testcase
+        ``baseline`` per spec, a ``<failure type="baseline_regression">`` when it
+        did not pass.
 
     Returns
     -------
@@ -163,6 +172,13 @@ def junit_xml(results: Sequence[SpecResult], *, seconds: float | None = None) ->
     suites = []
     for r in results:
         cases = _cases(r)
+        if baselines and r.spec in baselines:
+            passed, message = baselines[r.spec]
+            cases.append(
+                _Case("baseline", out=message)
+                if passed
+                else _Case("baseline", 0.0, "failure", "baseline_regression", message, message)
+            )
         counts = {
             "tests": len(cases),
             "failures": sum(c.kind == "failure" for c in cases),

@@ -25,6 +25,7 @@ __all__ = [
     "BaselineRun",
     "ToleranceOpt",
     "UpdateBaselineOpt",
+    "baseline_file",
     "baseline_outcome",
     "prepare_baseline",
     "print_comparison",
@@ -162,7 +163,18 @@ class BaselineCheck:
     notes: tuple[str, ...] = ()
 
 
-def prepare_baseline(options: BaselineRun, file: Path, spec_data: bytes) -> BaselineCheck:
+def baseline_file(folder: Path, spec: str) -> Path:
+    """The baseline of ``spec`` in a batch's ``--baseline`` folder: its path, as ``.json``.
+
+    ``specs/buck.yaml`` → ``FOLDER/specs/buck.json``; an absolute path loses its root.
+    """
+    rel = Path(spec)
+    if rel.is_absolute():
+        rel = Path(*rel.parts[1:])
+    return folder / rel.with_suffix(".json")
+
+
+def prepare_baseline(options: BaselineRun, file: Path, spec_sha: str) -> BaselineCheck:
     """Read ``file`` (unless it is to be written) and refuse it when stale, before work.
 
     Raises
@@ -171,9 +183,9 @@ def prepare_baseline(options: BaselineRun, file: Path, spec_data: bytes) -> Base
         If the file cannot be read as a baseline, or is stale without ``allow_stale``.
     """
     from lpvtool import __version__
-    from lpvtool.report.baseline import baseline_report, spec_sha256, staleness
+    from lpvtool.report.baseline import baseline_report, staleness
 
-    digest = spec_sha256(spec_data)
+    digest = spec_sha
     if options.update:
         return BaselineCheck(options, file, digest, None)
     if not file.is_file():
@@ -204,6 +216,7 @@ def baseline_outcome(check: BaselineCheck, report: dict[str, Any]) -> tuple[int,
 
     if check.document is None:
         document = baseline_document(report, spec_sha=check.spec_sha, version=__version__)
+        check.file.parent.mkdir(parents=True, exist_ok=True)
         write_json_atomic(check.file, document)
         return 0, [f"wrote the baseline {check.file}"]
     result = compare(baseline_report(check.document), report, tolerance=check.options.tolerance)

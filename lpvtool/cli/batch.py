@@ -38,6 +38,17 @@ from lpvtool.cli.base import (
     refuse_overwriting,
     run_command,
 )
+from lpvtool.cli.baseline import (
+    AllowStaleOpt,
+    BaselineOpt,
+    BaselineRun,
+    ToleranceOpt,
+    UpdateBaselineOpt,
+    baseline_file,
+    baseline_outcome,
+    prepare_baseline,
+    print_comparison,
+)
 from lpvtool.cli.options import (
     CoverOpt,
     GammaOpt,
@@ -209,6 +220,10 @@ def batch(
     grid: GridOpt = None,
     cover: CoverOpt = False,
     no_scale: NoScaleOpt = False,
+    baseline: BaselineOpt = None,
+    update_baseline: UpdateBaselineOpt = False,
+    tolerance: ToleranceOpt = None,
+    allow_stale_baseline: AllowStaleOpt = False,
 ) -> None:
     """Design and check every spec under PATH...; exit with the worst result (2 > 3 > 1 > 0)."""
 
@@ -216,6 +231,13 @@ def batch(
         from lpvtool.cli.config import load_config
 
         check_write_targets(junit=junit, json_file=json_file)
+        base = BaselineRun.of(
+            baseline,
+            update=update_baseline,
+            tolerance=tolerance,
+            allow_stale=allow_stale_baseline,
+            folder=True,
+        )
         solver_, grid_ = resolve_run_options(solver=solver, grid=grid)
         validate_run_options(gamma=gamma, solver=solver_)  # before any work
         from lpvtool.batch import BatchOptions
@@ -238,7 +260,9 @@ def batch(
             cache=cache,
             outputs=(junit, json_file),
         )
-        return _report(result, options, junit=junit, json_file=json_file, as_json=as_json)
+        return _report(
+            result, options, junit=junit, json_file=json_file, as_json=as_json, baseline=base
+        )
 
     run_command(body)
 
@@ -312,8 +336,13 @@ def _report(
     junit: Path | None,
     json_file: Path | None,
     as_json: bool,
+    baseline: BaselineRun | None = None,
 ) -> int:
-    """Write the JSON summary and JUnit files, print the table and the totals; the exit code."""
+    """Write the JSON summary and JUnit files, print the table and the totals; the exit code.
+
+    With ``--baseline`` a spec's code is its comparison's (0, or 1 on a regression), or
+    2 when its baseline is missing or stale; a spec without a report keeps its own.
+    """
     from rich.text import Text
 
     from lpvtool.batch.junit import batch_summary, junit_xml
@@ -321,6 +350,9 @@ def _report(
     from lpvtool.report.files import write_atomic, write_json_atomic
 
     codes = [spec_exit_code(r) for r in result.results]
+    compared: dict[str, tuple[bool, str]] = {}
+    if baseline is not None:
+        codes, compared = _compare_baselines(result.results, codes, baseline)
     code = worst_exit_code(codes)
     summary = batch_summary(result, options)
     summary["exit_code"] = code
@@ -330,7 +362,7 @@ def _report(
         write_json_atomic(json_file, summary)
         err.print(Text(f"wrote {json_file}"), soft_wrap=True, highlight=False)
     if junit is not None:
-        write_atomic(junit, junit_xml(result.results, seconds=result.seconds))
+        write_atomic(junit, junit_xml(result.results, seconds=result.seconds, baselines=compared))
         err.print(Text(f"wrote {junit}"), soft_wrap=True, highlight=False)
     if as_json:
         sys.stdout.write(json.dumps(summary, indent=2, allow_nan=False) + "\n")
@@ -348,6 +380,28 @@ def _report(
         highlight=False,
     )
     return code
+
+
+def _compare_baselines(
+    results: Sequence[SpecResult], codes: list[int], options: BaselineRun
+) -> tuple[list[int], dict[str, tuple[bool, str]]]:
+    """Each spec's code against its baseline, and (passed, message) for the JUnit file."""
+    from lpvtool.errors import UsageError
+
+    new_codes = list(codes)
+    compared: dict[str, tuple[bool, str]] = {}
+    for i, r in enumerate(results):
+        if r.report is None or r.sha256 is None:
+            continue
+        file = baseline_file(options.path, r.spec)
+        try:
+            held = prepare_baseline(options, file, r.sha256)
+            new_codes[i], lines = baseline_outcome(held, r.report)
+        except UsageError as exc:
+            new_codes[i], lines = 2, [f"error: {exc}"]
+        print_comparison([f"{r.spec}: {lines[0]}", *lines[1:]])
+        compared[r.spec] = (new_codes[i] == 0, "\n".join(lines))
+    return new_codes, compared
 
 
 def register(app: typer.Typer) -> None:

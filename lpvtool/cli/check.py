@@ -56,6 +56,7 @@ from lpvtool.cli.options import (
     resolve_run_options,
     validate_run_options,
 )
+from lpvtool.report.baseline import spec_sha256
 
 __all__ = ["check", "cover_command", "design", "register", "schema", "vertices"]
 
@@ -177,7 +178,7 @@ def check(
         validate_run_options(gamma=gamma, solver=solver_)
         loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
         held = (
-            prepare_baseline(base, base.path, Path(loaded.path).read_bytes())
+            prepare_baseline(base, base.path, spec_sha256(Path(loaded.path).read_bytes()))
             if base is not None
             else None
         )
