@@ -261,6 +261,7 @@ def schedule_model(
         outputs=model.outputs,
         disturbances=model.disturbances,
         origin=model.origin,
+        domain=model.domain,
     )
     covering = Covering(
         tuple(fict),

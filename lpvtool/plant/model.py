@@ -26,6 +26,7 @@ import sympy
 from lpvtool.errors import ModelError, SpecError
 from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.plant.polytope import Polytope
+from lpvtool.plant.time import CONTINUOUS, TimeDomain
 from lpvtool.spec.types import MATRIX_NAMES, Spec
 
 __all__ = [
@@ -268,7 +269,13 @@ class ModelOrigin:
 
 @dataclass(frozen=True)
 class LPVModel:
-    """Symbolic plant matrices over the parameter box, with compiled evaluators."""
+    """Symbolic plant matrices over the parameter box, with compiled evaluators.
+
+    ``domain`` is the plant's time domain (:mod:`lpvtool.plant.time`): ẋ = A x + B u
+    in continuous time (the default, and the only one a spec declares today), or
+    x[k+1] = A x[k] + B u[k] with a sample time. Every model derived from this one
+    (a covering, the eq. (35) augmentation) keeps it.
+    """
 
     name: str
     polytope: Polytope
@@ -283,6 +290,8 @@ class LPVModel:
     #: refutation's witness must lie (:func:`admissible_point`); None: the polytope's bounds
     #: are the declared ones.
     declared: tuple[tuple[float, float], ...] | None = field(default=None, compare=False)
+    #: The time domain: continuous (ẋ = A x + B u), or discrete with a sample time.
+    domain: TimeDomain = CONTINUOUS
     _compiled: dict[str, Callable[[np.ndarray], np.ndarray]] = field(
         default_factory=dict, repr=False, compare=False
     )
@@ -294,6 +303,10 @@ class LPVModel:
     )
 
     def __post_init__(self) -> None:
+        if not isinstance(self.domain, TimeDomain):
+            raise ModelError(
+                f"LPVModel {self.name}: expected a TimeDomain as domain, found {self.domain!r}"
+            )
         if len(self.symbols) != len(self.polytope.names):
             raise ModelError(
                 f"LPVModel {self.name}: expected one symbol per parameter "
@@ -423,8 +436,12 @@ def admissible_point(model: LPVModel, theta: np.ndarray) -> np.ndarray | None:
     return np.clip(theta, lo, hi)
 
 
-def build_model(spec: Spec) -> LPVModel:
-    """Build the :class:`LPVModel` of a validated spec."""
+def build_model(spec: Spec, *, domain: TimeDomain = CONTINUOUS) -> LPVModel:
+    """Build the :class:`LPVModel` of a validated spec, in the time domain ``domain``.
+
+    The spec format has no time domain yet, so every spec describes a continuous-time
+    plant; ``domain`` is how a caller builds the same matrices as another domain.
+    """
     names = tuple(p.name for p in spec.parameters)
     polytope = Polytope(
         names,
@@ -445,4 +462,5 @@ def build_model(spec: Spec) -> LPVModel:
         declared=tuple(
             p.declared if p.declared is not None else (p.lower, p.upper) for p in spec.parameters
         ),
+        domain=domain,
     )
