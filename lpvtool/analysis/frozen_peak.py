@@ -85,7 +85,8 @@ def _closed_loop_norm(
     Kth = controller.interpolate(K, xi)[0]
     A = model.evaluate("A", th)[0] - model.evaluate("B", th)[0] @ Kth
     C = model.evaluate("C", th)[0] - model.evaluate("D", th)[0] @ Kth
-    return hinf_norm(A, model.evaluate("Bw", th)[0], C, model.evaluate("Dw", th)[0], rtol=rtol)
+    Bw, Dw = model.evaluate("Bw", th)[0], model.evaluate("Dw", th)[0]
+    return hinf_norm(A, Bw, C, Dw, rtol=rtol, sample_time=model.domain.sample_time)
 
 
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -196,6 +197,12 @@ def frozen_peak(
     points
         Start from these θ (rows) instead of the grid, e.g. the best point a grid
         already found (``per_axis`` then only sets the first step of the search).
+
+    Raises
+    ------
+    UnsupportedDomain
+        A discrete-time model: the norm is taken on the imaginary axis
+        (:func:`lpvtool.numerics.hinf.hinf_norm` with the model's sample time).
     """
     poly = controller if controller is not None else model.polytope
     lo = np.asarray(model.polytope.lower, dtype=float)

@@ -16,6 +16,11 @@ K(θ) = Σ α_i(θ) K_i evaluated exactly as the controller would (eq. 8–9), a
 
 Everything is vectorised over the grid; the frozen H∞ norms are solved only where
 they can exceed the largest found so far (:func:`lpvtool.numerics.hinf.hinf_max_over`).
+
+The closed loop on the grid is the same in every time domain (:class:`GridData` records
+the plant's); its tests are continuous-time ones (the LMIs of ``check``, Re λ < 0, the
+norm on the imaginary axis), so each refuses a discrete plant
+(:func:`lpvtool.plant.time.require_domain`).
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from lpvtool.numerics.arrays import eigenvalue_error_bounds, scaled_top_eigenval
 from lpvtool.numerics.hinf import hinf_max_over
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import GRID_POINT_CAP, Polytope, box_points
+from lpvtool.plant.time import CONTINUOUS, TimeDomain, require_domain
 
 __all__ = [
     "GRID_POINT_CAP",
@@ -126,7 +132,10 @@ def theta_points(
 
 @dataclass(frozen=True)
 class GridData:
-    """The true closed loop on the grid: A_cl = A − B K(θ), C_cl = C − D K(θ), B_w, D_w."""
+    """The true closed loop on the grid: A_cl = A − B K(θ), C_cl = C − D K(θ), B_w, D_w.
+
+    ``domain`` is the plant's time domain: A_cl maps x to ẋ or to x[k+1].
+    """
 
     theta: np.ndarray
     per_axis: int
@@ -135,6 +144,7 @@ class GridData:
     C: np.ndarray
     Dw: np.ndarray
     sampling: GridSampling | None = None
+    domain: TimeDomain = CONTINUOUS
 
 
 def grid_data(
@@ -159,7 +169,14 @@ def grid_data(
     A = model.evaluate("A", th) - model.evaluate("B", th) @ Kth
     C = model.evaluate("C", th) - model.evaluate("D", th) @ Kth
     return GridData(
-        th, per_axis, A, model.evaluate("Bw", th), C, model.evaluate("Dw", th), sampling
+        th,
+        per_axis,
+        A,
+        model.evaluate("Bw", th),
+        C,
+        model.evaluate("Dw", th),
+        sampling,
+        model.domain,
     )
 
 
@@ -252,6 +269,7 @@ def check_on_grid(
     gamma: float | None = None,
 ) -> GridCheck:
     """Evaluate a certificate's LMI at every grid point of the true closed loop."""
+    require_domain(model.domain, supported=("continuous",), what="the grid check of an LMI")
     F, Mg = _lmi_on_grid(family, g, Q, Pi, gamma)
     F, lam, bound = scaled_top_eigenvalues(F, Mg, terms=4)
     worst = int(np.argmax(lam + bound))
@@ -301,6 +319,9 @@ class FrozenAnalysis:
 
 def frozen_analysis(model: LPVModel, g: GridData) -> FrozenAnalysis:
     """Worst real part of the eigenvalues of the frozen closed loop over the grid."""
+    require_domain(
+        model.domain, supported=("continuous",), what="the frozen-θ stability analysis (Re λ)"
+    )
     eig, tol = eigenvalue_error_bounds(g.A)
     re = eig.real.max(axis=1)
     worst = int(np.argmax(re))
@@ -356,7 +377,7 @@ def frozen_hinf(model: LPVModel, g: GridData, *, rtol: float = 1e-6) -> FrozenHi
     points that cannot beat the maximum found so far are not solved
     (:func:`lpvtool.numerics.hinf.hinf_max_over`).
     """
-    k, r = hinf_max_over(g.A, g.Bw, g.C, g.Dw, rtol=rtol)
+    k, r = hinf_max_over(g.A, g.Bw, g.C, g.Dw, rtol=rtol, sample_time=model.domain.sample_time)
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[k], strict=True)}
     return FrozenHinf(float(r.norm), at, float(r.peak_frequency), int(len(g.theta)), float(r.lower))
 
@@ -449,6 +470,9 @@ def refute_frozen_stability(
     schedule: Sequence[sympy.Expr] | None = None,
 ) -> FrozenRefutation:
     """Try to prove the frozen closed loop at θ unstable, on interval enclosures."""
+    require_domain(
+        plant.domain, supported=("continuous",), what="the frozen-θ instability proof (Re λ > 0)"
+    )
     from lpvtool.numerics.interval64 import Interval, prove_unstable
     from lpvtool.numerics.intervals import mid_rad
 
@@ -480,6 +504,9 @@ def frozen_hinf_lower_bound(
     elimination.  For the real unit vector v of the float SVD, ‖G v‖ ≤ ‖G‖, and its
     lower end is the bound.
     """
+    require_domain(
+        plant.domain, supported=("continuous",), what="the frozen H∞ lower bound (G(jω))"
+    )
     from lpvtool.numerics.intervals import IV, mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)

@@ -48,6 +48,11 @@ Stability: the L2 gain of a system with an eigenvalue of A in the closed right
 half plane is unbounded (a hidden unstable mode included), so such a system
 gets ``norm = inf`` and ``stable = False``; A is taken as Hurwitz when
 max Re λ(A) < −STABILITY_RTOL · ρ(A).
+
+Time domain: every entry point takes ``sample_time`` as python-control's ``dt`` does:
+None for continuous time (the only domain implemented; the norm on the imaginary
+axis), or Ts > 0 seconds for a discrete-time system, whose norm lies on the unit circle
+and is refused with :class:`~lpvtool.errors.UnsupportedDomain` until it is written.
 """
 
 from __future__ import annotations
@@ -59,7 +64,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from lpvtool.errors import ModelError, SolverError
+from lpvtool.errors import ModelError, SolverError, UnsupportedDomain
 from lpvtool.numerics.arrays import real_matrix
 
 __all__ = [
@@ -213,6 +218,8 @@ def sigma_max(
     C: npt.ArrayLike,
     D: npt.ArrayLike,
     omegas: npt.ArrayLike,
+    *,
+    sample_time: float | None = None,
 ) -> FloatArray:
     """Largest singular value of G(jω) = C(jωI − A)⁻¹B + D at many frequencies.
 
@@ -222,6 +229,8 @@ def sigma_max(
         Realization, shapes (n, n), (n, m), (p, n), (p, m).
     omegas
         Frequencies ω in rad/s, any shape; ``inf`` gives σ_max(D).
+    sample_time
+        None: continuous time, the only domain handled (a Ts refuses the system).
 
     Returns
     -------
@@ -234,6 +243,7 @@ def sigma_max(
     One batched solve of (jωI − A)X = B over all ω, after balancing A (a similarity,
     so G is unchanged), then one batched SVD.
     """
+    _require_continuous(sample_time, "sigma_max")
     A_, B_, C_, D_ = _check_system(A, B, C, D, "sigma_max")
     w = np.asarray(omegas, dtype=np.float64)
     if np.any(np.isnan(w)):
@@ -318,6 +328,19 @@ def _midpoints(crossings: FloatArray) -> FloatArray:
 # --- public entry points ----------------------------------------------------------------
 
 
+def _require_continuous(sample_time: float | None, where: str) -> None:
+    """Refuse a discrete-time system (``sample_time`` Ts > 0) with UnsupportedDomain."""
+    if sample_time is None:
+        return
+    Ts = float(sample_time)
+    if not (math.isfinite(Ts) and Ts > 0):
+        raise ModelError(f"{where}: expected a sample time Ts > 0 (or None), found {Ts!r}.")
+    raise UnsupportedDomain(
+        f"{where}: the frozen H∞ norm handles continuous-time systems; this system is "
+        f"discrete (Ts = {Ts:g} s)"
+    )
+
+
 def _check_options(rtol: float, max_iterations: int, where: str) -> None:
     if not (0.0 < rtol < 1.0):
         raise ModelError(f"{where}: expected 0 < rtol < 1, found rtol={rtol}.")
@@ -337,6 +360,7 @@ def hinf_norm(
     max_iterations: int = 100,
     stability_rtol: float = STABILITY_RTOL,
     imag_rtol: float = IMAG_RTOL,
+    sample_time: float | None = None,
 ) -> HinfResult:
     """‖G‖∞ of G(s) = C(sI − A)⁻¹B + D by the Bruinsma–Steinbuch two-step algorithm.
 
@@ -355,6 +379,9 @@ def hinf_norm(
     imag_rtol
         Relative part of the tolerance for "λ(H) is on the imaginary axis"
         (default :data:`IMAG_RTOL`).
+    sample_time
+        The time domain: None for continuous time, the only one handled; a discrete
+        system's Ts > 0 raises :class:`~lpvtool.errors.UnsupportedDomain`.
 
     Returns
     -------
@@ -365,6 +392,8 @@ def hinf_norm(
     ------
     ModelError
         Malformed matrices or options.
+    UnsupportedDomain
+        A discrete-time system (``sample_time`` given).
     SolverError
         The iteration did not stop within ``max_iterations`` (numerical trouble).
 
@@ -372,6 +401,7 @@ def hinf_norm(
     -----
     See the module docstring for the algorithm, its scaling and its tolerances.
     """
+    _require_continuous(sample_time, "hinf_norm")
     A_, B_, C_, D_ = _check_system(A, B, C, D, "hinf_norm")
     _check_options(rtol, max_iterations, "hinf_norm")
 
@@ -461,6 +491,7 @@ def hinf_norm_batch(
     *,
     rtol: float = 1e-8,
     max_iterations: int = 100,
+    sample_time: float | None = None,
 ) -> list[HinfResult]:
     """:func:`hinf_norm` of each system of a stack, e.g. frozen-parameter vertices.
 
@@ -470,7 +501,7 @@ def hinf_norm_batch(
         Stack of shape (M, n, n).
     B, C, D
         Stacks with leading dimension M, or single 2-D matrices shared by all systems.
-    rtol, max_iterations
+    rtol, max_iterations, sample_time
         As in :func:`hinf_norm`.
 
     Returns
@@ -478,6 +509,7 @@ def hinf_norm_batch(
     list of HinfResult
         One per system, in stack order.
     """
+    _require_continuous(sample_time, "hinf_norm_batch")
     A_ = np.asarray(A, dtype=np.float64)
     if A_.ndim != 3:
         raise ModelError(f"hinf_norm_batch: expected A of shape (M, n, n), found {A_.shape}.")
@@ -581,6 +613,7 @@ def hinf_max_over(
     *,
     rtol: float = 1e-8,
     max_iterations: int = 100,
+    sample_time: float | None = None,
 ) -> tuple[int, HinfResult]:
     """The system of a stack with the largest ‖G_k‖∞, and its :func:`hinf_norm`.
 
@@ -595,11 +628,14 @@ def hinf_max_over(
        imaginary eigenvalue has ‖G_k‖∞ < γ* and is dropped — one batched eigenvalue
        problem instead of one iteration per system.
 
+    ``sample_time`` is the time domain, as in :func:`hinf_norm` (None: continuous).
+
     Returns
     -------
     (int, HinfResult)
         Index of the maximising system and its result.
     """
+    _require_continuous(sample_time, "hinf_max_over")
     A_ = np.asarray(A, dtype=np.float64)
     if A_.ndim != 3 or A_.shape[0] == 0:
         raise ModelError(f"hinf_max_over: expected A of shape (M, n, n), M ≥ 1, found {A_.shape}.")
