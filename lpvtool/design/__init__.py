@@ -28,6 +28,10 @@ one of three methods (``DesignSpec.method``):
     reports such a design as not certified).
 
 Every check runs in float64; the tolerances travel in :class:`DesignOptions`.
+
+All three are continuous-time designs (the CARE, Hurwitz poles): each takes the plant's
+time domain (``domain``, :mod:`lpvtool.plant.time`) and refuses a discrete one with
+:class:`~lpvtool.errors.UnsupportedDomain`.
 """
 
 from lpvtool.design.checks import closed_loop_poles

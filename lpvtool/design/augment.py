@@ -8,6 +8,10 @@ z_out = [0, C(θ)] z + D(θ) u), and the disturbance enters as it does in the pl
 redesign at the vertices of this model (:func:`augmented_model_vertices`); ``check``
 runs the same tests on this closed loop and ``simulate`` integrates it. This module is
 the one place where eq. (35) is built.
+
+Eq. (35) is a continuous-time construction (ẋ_o = x_d − x integrates the error): both
+entry points refuse a discrete plant (:func:`lpvtool.plant.time.require_domain`), and
+the augmented model carries the plant's domain.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from lpvtool.design import DesignOptions, GainResult, VertexGains, lqr_gain
 from lpvtool.errors import DesignError
 from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.plant.model import LPVModel
+from lpvtool.plant.time import require_domain
 
 __all__ = [
     "AugmentedOptions",
@@ -50,7 +55,10 @@ class AugmentedOptions:
 
 
 def augmented_model(model: LPVModel, epsilon: float) -> LPVModel:
-    """The model of eq. (35) with ε (exact as its decimal text)."""
+    """The model of eq. (35) with ε (exact as its decimal text), in the plant's time domain."""
+    require_domain(
+        model.domain, supported=("continuous",), what="the integral-action model of eq. (35)"
+    )
     n = len(model.states)
     eps = sympy.Rational(repr(float(epsilon)))
     M = model.matrices
@@ -77,6 +85,7 @@ def augmented_model(model: LPVModel, epsilon: float) -> LPVModel:
         outputs=model.outputs,
         disturbances=model.disturbances,
         declared=model.declared,
+        domain=model.domain,
     )
 
 
@@ -143,6 +152,8 @@ def augmented_model_vertices(
     ------
     DesignError
         If a vertex cannot be designed even with the relaxed Hurwitz margin.
+    UnsupportedDomain
+        If the plant is not continuous-time (eq. 35 and the CARE are).
     """
     if not epsilon > 0:
         raise DesignError(f"augmented design: expected ε > 0, found {epsilon!r}")
@@ -171,7 +182,7 @@ def augmented_model_vertices(
                 f"margin of {rtol:g}·‖A_cl‖, below the design default"
             )
         results.append(g)
-    gains = VertexGains(method="lqr", gains=tuple(results), labels=labels)
+    gains = VertexGains(method="lqr", gains=tuple(results), labels=labels, domain=model.domain)
     K_aug = gains.K
     B_ref = np.vstack([eye, zero])
     return AugmentedVertices(

@@ -14,6 +14,7 @@ from lpvtool.design.place import place_gain
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult, VertexGains
 from lpvtool.errors import DesignError
 from lpvtool.numerics.arrays import real_matrix
+from lpvtool.plant.time import CONTINUOUS, TimeDomain, require_domain
 from lpvtool.spec.types import DesignSpec
 
 __all__ = ["design_at_vertices", "design_gains"]
@@ -24,8 +25,17 @@ __all__ = ["design_at_vertices", "design_gains"]
 
 
 def _given_gain(
-    A: np.ndarray, B: np.ndarray, K: npt.ArrayLike, *, label: str, options: DesignOptions
+    A: np.ndarray,
+    B: np.ndarray,
+    K: npt.ArrayLike,
+    *,
+    label: str,
+    options: DesignOptions,
+    domain: TimeDomain,
 ) -> GainResult:
+    require_domain(
+        domain, supported=("continuous",), what=f"{label}: the given gains' Hurwitz check"
+    )
     A, B = check_plant(A, B, label)
     n, m = B.shape
     shape = np.shape(np.asarray(K, dtype=object))
@@ -48,12 +58,13 @@ def _given_gain(
 
 
 def design_at_vertices(model: Any, design: DesignSpec) -> VertexGains:
-    """:func:`design_gains` on an LPV model's vertex matrices (A_i, B_i), with its labels."""
+    """:func:`design_gains` on an LPV model's vertex matrices (A_i, B_i), labels and domain."""
     return design_gains(
         model.at_vertices("A"),
         model.at_vertices("B"),
         design,
         vertex_labels=model.polytope.labels,
+        domain=model.domain,
     )
 
 
@@ -64,6 +75,7 @@ def design_gains(
     *,
     vertex_labels: Sequence[str],
     options: DesignOptions = DEFAULT_OPTIONS,
+    domain: TimeDomain = CONTINUOUS,
 ) -> VertexGains:
     """Design the vertex gains K_i of u = −K(θ) x.
 
@@ -78,17 +90,21 @@ def design_gains(
         message and note.
     options
         Tolerances of the checks.
+    domain
+        The plant's time domain; every method is a continuous-time one today.
 
     Returns
     -------
     VertexGains
-        One :class:`GainResult` per vertex, in vertex order.
+        One :class:`GainResult` per vertex, in vertex order, with ``domain``.
 
     Raises
     ------
     DesignError
         If the shapes do not agree, the method's data are missing, or a
         vertex cannot be designed (see :func:`lqr_gain`, :func:`place_gain`).
+    UnsupportedDomain
+        If ``domain`` is not continuous (named by the method that cannot handle it).
     """
     if np.iscomplexobj(A) or np.iscomplexobj(B):
         raise DesignError("design: expected real vertex matrices A_i, B_i, found complex ones.")
@@ -124,7 +140,15 @@ def design_gains(
             )
         for i in range(N):
             results.append(
-                lqr_gain(A_[i], B_[i], design.Q, design.R, label=labels[i], options=options)
+                lqr_gain(
+                    A_[i],
+                    B_[i],
+                    design.Q,
+                    design.R,
+                    label=labels[i],
+                    options=options,
+                    domain=domain,
+                )
             )
     elif design.method == "place":
         if design.poles is None:
@@ -132,7 +156,11 @@ def design_gains(
                 f"design: method place needs {n} poles, found none. Try adding design.poles."
             )
         for i in range(N):
-            results.append(place_gain(A_[i], B_[i], design.poles, label=labels[i], options=options))
+            results.append(
+                place_gain(
+                    A_[i], B_[i], design.poles, label=labels[i], options=options, domain=domain
+                )
+            )
     elif design.method == "gains":
         if design.gains is None:
             raise DesignError(
@@ -146,8 +174,15 @@ def design_gains(
             )
         for i in range(N):
             results.append(
-                _given_gain(A_[i], B_[i], design.gains[i], label=labels[i], options=options)
+                _given_gain(
+                    A_[i],
+                    B_[i],
+                    design.gains[i],
+                    label=labels[i],
+                    options=options,
+                    domain=domain,
+                )
             )
     else:
         raise DesignError(f"design: expected method lqr, place or gains, found {design.method!r}.")
-    return VertexGains(method=design.method, gains=tuple(results), labels=labels)
+    return VertexGains(method=design.method, gains=tuple(results), labels=labels, domain=domain)

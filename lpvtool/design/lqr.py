@@ -22,6 +22,7 @@ from lpvtool.design.checks import (
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult
 from lpvtool.errors import DesignError, SolverError
 from lpvtool.numerics.arrays import real_matrix
+from lpvtool.plant.time import CONTINUOUS, TimeDomain, require_domain
 
 __all__ = ["lqr_gain"]
 
@@ -104,6 +105,7 @@ def lqr_gain(
     *,
     label: str,
     options: DesignOptions = DEFAULT_OPTIONS,
+    domain: TimeDomain = CONTINUOUS,
 ) -> GainResult:
     """LQR gain K = R⁻¹ Bᵀ P of one LTI system, P the stabilising CARE solution.
 
@@ -117,6 +119,8 @@ def lqr_gain(
         Names the system in every message, e.g. ``"vertex 3 (E=0, R=0.1)"``.
     options
         Tolerances of the checks.
+    domain
+        The system's time domain; only continuous time is handled (the CARE).
 
     Returns
     -------
@@ -129,7 +133,10 @@ def lqr_gain(
         If (A, B) is not stabilisable (naming the mode), if a mode on the
         imaginary axis is not seen by Q, if the CARE solver fails, or if the
         gain it returns does not make A − BK Hurwitz.
+    UnsupportedDomain
+        If ``domain`` is not continuous.
     """
+    require_domain(domain, supported=("continuous",), what=f"{label}: the LQR design (CARE)")
     A, B = check_plant(A, B, label)
     n, m = B.shape
     Q, R = _check_weights(Q, R, n, m, label)

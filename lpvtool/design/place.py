@@ -29,6 +29,7 @@ from lpvtool.design.checks import (
 )
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult
 from lpvtool.errors import DesignError
+from lpvtool.plant.time import CONTINUOUS, TimeDomain, require_domain
 
 __all__ = ["place_gain"]
 
@@ -253,6 +254,7 @@ def place_gain(
     *,
     label: str,
     options: DesignOptions = DEFAULT_OPTIONS,
+    domain: TimeDomain = CONTINUOUS,
 ) -> GainResult:
     """Gain K with eig(A − B K) = ``poles`` for one LTI system.
 
@@ -266,6 +268,8 @@ def place_gain(
         Names the system in every message.
     options
         Tolerances of the checks.
+    domain
+        The system's time domain; only continuous time is handled (Hurwitz poles).
 
     Returns
     -------
@@ -279,6 +283,8 @@ def place_gain(
         If the poles are not n or not in conjugate pairs, if (A, B) is not
         controllable (naming the mode), or if the achieved poles are not the
         requested ones.
+    UnsupportedDomain
+        If ``domain`` is not continuous.
 
     Notes
     -----
@@ -288,6 +294,7 @@ def place_gain(
     K = F + v kᵀ (Heymann's lemma). The closed loop then has a Jordan block
     at that pole, whose computed eigenvalues spread by about ε^{1/k}.
     """
+    require_domain(domain, supported=("continuous",), what=f"{label}: pole placement")
     A, B = check_plant(A, B, label)
     n, m = B.shape
     requested = _check_poles(poles, n, label)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lpvtool.numerics.arrays import readonly
+from lpvtool.plant.time import CONTINUOUS, TimeDomain
 
 __all__ = ["DEFAULT_OPTIONS", "DesignOptions", "GainResult", "VertexGains"]
 
@@ -142,11 +143,15 @@ class VertexGains:
         One :class:`GainResult` per vertex.
     labels
         The vertex labels used in the notes (may be empty).
+    domain
+        The time domain of the plant the gains were designed for (u = −K x is the
+        same law in both; what "stabilising" means is not).
     """
 
     method: str
     gains: tuple[GainResult, ...]
     labels: tuple[str, ...] = field(default=())
+    domain: TimeDomain = CONTINUOUS
 
     def __post_init__(self) -> None:
         if not self.gains:
