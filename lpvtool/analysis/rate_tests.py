@@ -8,6 +8,10 @@ from frozen θ (scaling 0) to arbitrarily fast θ (a common P).
 
 Every result carries the rate bounds it assumes (:class:`lpvtool.lmi.pdlf.solve.RateBox`); one
 that assumes rates is never presented as holding for arbitrary θ(t).
+
+The rates are per second (|dθ/dt| ≤ ρ) and P(θ) enters through dP/dt, so these are
+continuous-time tests: each entry point refuses a discrete plant, whose rates would be
+per step (:func:`lpvtool.plant.time.require_domain`).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from lpvtool.lmi.pdlf.solve import (
     solve_pdlf,
 )
 from lpvtool.plant.model import LPVModel
+from lpvtool.plant.time import require_domain
 
 __all__ = [
     "RateCheck",
@@ -117,6 +122,14 @@ class RateTest:
         return self.result.message
 
 
+def _require_continuous(model: LPVModel) -> None:
+    require_domain(
+        model.domain,
+        supported=("continuous",),
+        what="the rate-bounded tests (rates per second, dP/dt)",
+    )
+
+
 def _solve(
     model: LPVModel,
     K: np.ndarray,
@@ -157,6 +170,7 @@ def rate_tests(
     ``grid`` is (θ points, (A_cl, B_w, C_cl, D_w) of the true closed loop there), as
     :func:`lpvtool.analysis.grid.grid_data` gives them.
     """
+    _require_continuous(model)
     solver = solver or SolverOptions()
     out = []
     for name, family in RATE_TESTS:
@@ -227,6 +241,7 @@ def rate_sweep(
     s = 0 is frozen θ (the rates 0, P still θ-dependent); s = inf is arbitrarily fast θ
     (a constant P; the point is added when absent, as the end of the curve).
     """
+    _require_continuous(model)
     solver = solver or SolverOptions()
     scales = sorted(set(options.sweep) | {float("inf")})
     points = []
@@ -294,6 +309,7 @@ def run_rate_check(
     own parameters (a covering): the declared rates are those of θ, not of ξ(θ), so the
     tests are not run.  A certified γ below the frozen peak is withdrawn as a bug.
     """
+    _require_continuous(model)
     if scheduled_on is not None:
         return RateCheck(
             options.rates,

@@ -18,6 +18,7 @@ from lpvtool.lmi.conic.solve import LmiResult, SolverOptions
 from lpvtool.lmi.relaxations.conditions import ConditionKind, Hypothesis
 from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel
+from lpvtool.plant.time import CONTINUOUS, TimeDomain
 from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
 __all__ = [
@@ -190,7 +191,11 @@ class TestResult:
 
 @dataclass(frozen=True)
 class CheckResult:
-    """All tests of ``check`` and the overall verdict."""
+    """All tests of ``check`` and the overall verdict.
+
+    ``domain`` is the time domain of the plant the tests hold for: continuous, the only
+    one :func:`lpvtool.analysis.run_check` accepts today (it refuses any other).
+    """
 
     tests: tuple[TestResult, ...]
     verdict: Verdict
@@ -199,6 +204,7 @@ class CheckResult:
     frozen_hinf: FrozenHinf | None = None
     covering: Covering | None = None
     frozen_refutation: FrozenRefutation | None = None
+    domain: TimeDomain = CONTINUOUS
 
 
 @dataclass(frozen=True)

@@ -66,6 +66,7 @@ from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel, admissible_point, common_coordinates
+from lpvtool.plant.time import require_domain
 from lpvtool.progress import ProgressHook, notify
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
@@ -658,7 +659,10 @@ def run_check(
     ``model`` is what the LMIs and the controller use (the plant, or its covering
     over fictitious parameters); ``truth`` is the real plant for the grid checks.
     ``progress`` gets a :class:`~lpvtool.progress.ProgressEvent` as each piece of work starts.
+    A plant that is not continuous-time is refused (UnsupportedDomain): the LMIs are.
     """
+    for checked in (model,) if truth is None else (model, truth.model):
+        require_domain(checked.domain, supported=("continuous",), what="check's LMI tests")
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from lpvtool.plant.time import CONTINUOUS, TimeDomain
 from lpvtool.simulate.checks import GoalCheck, InputRange
 from lpvtool.spec.scenarios import AlphaVariant, Scenario, Scheduling
 
@@ -195,6 +196,8 @@ class SimulationResult:
         One :class:`Trajectory` per scheduling mode, in ``scheduling`` order.
     notes, warnings
         Scenario-wide notes (controller design, conventions) and warnings.
+    domain
+        The simulated plant's time domain (continuous: t in seconds, an ODE).
     """
 
     scenario: Scenario
@@ -207,6 +210,7 @@ class SimulationResult:
     runs: tuple[Trajectory, ...]
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    domain: TimeDomain = CONTINUOUS
 
     @property
     def all_warnings(self) -> tuple[str, ...]:

@@ -24,6 +24,7 @@ from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
+from lpvtool.plant.time import require_domain
 from lpvtool.simulate.checks import (
     GoalCheck,
     GoalContext,
@@ -610,14 +611,19 @@ def simulate(
         If the controller needs what the design does not give (tracking1 needs LQR).
     DesignError
         If the augmented design of tracking3 fails.
+    UnsupportedDomain
+        If the model or the simulated plant is not continuous-time: the integrator is an
+        ODE solver (``solve_ivp``), not a difference equation.
     """
+    plant = covering.plant if covering is not None else model
+    for m in (model, plant):
+        require_domain(m.domain, supported=("continuous",), what="simulation (the ODE integrator)")
     if scenario.controller == "tracking1" and any(g.P is None for g in gains.gains):
         raise SpecError(
             "controller tracking1 needs the Riccati solutions P_i of an LQR vertex design "
             f"(design.method: lqr); found design.method: {design.method}",
             path=f"simulations.{scenario.name}.controller",
         )
-    plant = covering.plant if covering is not None else model
     plant_fns = plant_functions(plant)
     notes = controller_notes(model, gains, design, scenario)
     if covering is not None:
@@ -650,6 +656,7 @@ def simulate(
         progress(1.0)
     p = plant.polytope
     return SimulationResult(
+        domain=plant.domain,
         scenario=scenario,
         model_name=plant.name,
         states=tuple(plant.states),
