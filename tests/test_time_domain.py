@@ -139,6 +139,7 @@ def test_a_shipped_spec_builds_a_continuous_model(name: str) -> None:
 def test_the_builder_and_replace_give_a_discrete_model(model: LPVModel, sampled: LPVModel) -> None:
     assert sampled.domain == discrete(TS)
     assert dataclasses.replace(model, domain=discrete(TS)).domain == discrete(TS)
+    assert dataclasses.replace(model) == model
     assert sampled != model  # the domain is part of what the model is
     assert np.array_equal(sampled.at_vertices("A"), model.at_vertices("A"))
 
