@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SPEC ?= specs/buck.yaml
 
-.PHONY: demo test check bench install clean
+.PHONY: demo test check bench docs install clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -26,7 +26,7 @@ install: $(VENV)/.installed
 
 # The main job on the buck converter: the vertex gains, then the check, whose last
 # line is the verdict with the numbers (γ asked, γ_min certified, the frozen bound).
-# `check` exits 1 there (γ = 0.01 is proven impossible, see the README): an honest
+# `check` exits 1 there (γ = 0.01 is proven impossible, see docs/examples.md): an honest
 # answer, so only exit codes 2 (bad input) and 3 (inconclusive) fail the demo.
 demo: install
 	@mkdir -p build
@@ -45,6 +45,10 @@ check: $(VENV)/.installed-dev
 
 bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run.py
+
+# docs/cli.md from every command's --help (tests/test_docs.py checks it is up to date).
+docs: install
+	$(BIN)/python docs/gen_cli.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

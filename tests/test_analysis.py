@@ -284,11 +284,11 @@ def test_infeasible_pairwise_conditions_do_not_claim_the_closed_loop_fails():
     assert res.frozen is not None and res.frozen.stable
 
 
-def test_readme_states_what_each_status_proves_as_the_code_says_it():
+def test_the_docs_state_what_each_status_proves_as_the_code_says_it():
     _, model, gains = _setup(TANAKA)
     options = CheckOptions(conditions="pairwise")
     message = _by_name(run_check(model, gains, options))["closed_loop_qs"].message
-    readme = " ".join(open("README.md", encoding="utf-8").read().split())
+    readme = " ".join(open("docs/statuses.md", encoding="utf-8").read().split())
     claim = message.split(" (")[0].replace("the pairwise LMI", "the {kind} LMI")
     assert f'"{claim}"' in readme
     for status in (
