@@ -109,7 +109,7 @@ def _run(path, *, cover=False, gamma=None, conditions="auto", elevate=0):
 
 
 def test_buck_three_ways():
-    """The README's table: (E, R) all pairs; (E, 1/R) pairwise; the paper's vertex test."""
+    """docs/examples.md's table: (E, R) all pairs; (E, 1/R) pairwise; the paper's vertex test."""
     on_r, _ = _run("specs/buck.yaml", conditions="all_pairs")
     on_rho, res_rho = _run("specs/buck_inv_r.yaml", conditions="pairwise")
     assert on_r["closed_loop_qs"].conditions == "all_pairs"
@@ -131,7 +131,7 @@ def test_buck_three_ways():
 
 @pytest.mark.parametrize(("elevate", "expected"), [(0, 212.0), ({"E": 30}, 24.38)])
 def test_buck_three_ways_bernstein_rows(elevate, expected):
-    """The README's Bernstein rows: the default (degree 2) and elevation 30 in E."""
+    """The Bernstein rows of docs/examples.md: the default (degree 2) and elevation 30 in E."""
     for path in ("specs/buck.yaml", "specs/buck_inv_r.yaml"):
         t, _ = _run(path, elevate=elevate)
         qs, l2 = t["closed_loop_qs"], t["l2_gain"]

@@ -93,7 +93,7 @@ def test_check_on_grid_matches_pointwise_numpy():
     g = grid_data(model, gains.K, 4)
     Q = np.array([[170.79, 2.881], [2.881, 1.144]])  # eq. (32)
     chk = check_on_grid(model, g, "lyapunov", Q)
-    assert chk.passed is False  # eq. (32) is not a Lyapunov certificate (README)
+    assert chk.passed is False  # eq. (32) is not a Lyapunov certificate (docs/examples.md)
     worst = max(np.linalg.eigvalsh(A @ Q + Q @ A.T)[-1] for A in g.A)
     assert worst > 0
     assert frozen_analysis(model, g).stable

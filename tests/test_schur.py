@@ -1,6 +1,6 @@
 """γ_min in the Schur complement of eq. (23): the same LMIs, the same optimum, verified on (23).
 
-See the README, "γ_min in the Schur complement of eq. (23)", for the equivalence.
+See docs/theory.md, "γ_min in the Schur complement of eq. (23)", for the equivalence.
 """
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ __all__ = [
 ]
 
 Role = Literal["plant", "closed_loop", "paper", "central"]
-#: The status of one test; README, "What each status proves", says what each one proves.
+#: The status of one test; docs/statuses.md, "What each status proves", says what each one proves.
 TestStatus = Literal[
     "certified",
     "vertex_only",

@@ -147,7 +147,7 @@ def bounded_real_schur(
     ``d`` holds the data summed over the ``count`` pairs of one LMI (S_A, S_B, S_C, S_D):
     [[S_Aᵀ P + P S_A + S_Cᵀ S_C / c, P S_B + S_Cᵀ S_D / c], [·, S_Dᵀ S_D / c − c γ² I]].
 
-    Equivalence with (23) (README, "γ_min in the Schur complement of eq. (23)"): the sum
+    Equivalence with (23) (docs/theory.md, "γ_min in the Schur complement of eq. (23)"): the sum
     of (23) over the c pairs is c·F(Q; d̄) with d̄ the mean data, since F is affine in
     the data with constant blocks −γ² I, −I.  The congruence diag(P, I, I), P = Q⁻¹ ≻ 0,
     maps F(Q; d̄) to [[Āᵀ P + P Ā, P B̄, C̄ᵀ], [B̄ᵀ P, −γ² I, D̄ᵀ], [C̄, D̄, −I]], and

@@ -12,7 +12,7 @@ A strict LMI F ≺ 0 counts as verified when a floating-point Cholesky
 factorisation proves −D F D − ρI ≻ 0 for an exact diagonal scaling D by powers of
 two (which preserves definiteness and costs no rounding) and ρ ≥ ‖D rad(F) D‖₂,
 with Rump's a-priori shift for the rounding of the factorisation itself
-(:func:`lpvtool.numerics.interval64.certify_positive_definite`; bounds derived in the README).
+(:func:`lpvtool.numerics.interval64.certify_positive_definite`; bounds derived in docs/numerics.md).
 Q ≻ 0 is verified the same way.  Eigenvalues are computed for the report only: the
 reported worst eigenvalue is λ_max(F) of the unscaled midpoint matrix.  Nothing is
 certified on the solver's word alone.

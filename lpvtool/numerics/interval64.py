@@ -21,7 +21,7 @@ dimensions.  Rounding is accounted for with round-to-nearest arithmetic only:
 :func:`certify_positive_definite` proves X ≻ 0 for every symmetric X in a batch of
 interval matrices by one floating-point Cholesky factorisation each (after Rump,
 "Verification of positive definiteness", BIT 46 (2006) 433–452), with the bound
-derived in the README ("Verification in float64").  Only the exact evaluation of the
+derived in docs/numerics.md ("Verification in float64").  Only the exact evaluation of the
 spec's expressions keeps mpmath (:mod:`lpvtool.numerics.intervals`).
 """
 

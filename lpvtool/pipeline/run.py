@@ -619,7 +619,7 @@ def simulate_spec(
     if not spec.simulations:
         raise SpecError(
             "the spec has no simulations; add a simulations: mapping of scenarios "
-            "(see the README's table of scenario keys)",
+            "(see the table of scenario keys in docs/simulation.md)",
             file=spec.file,
             path="simulations",
         )

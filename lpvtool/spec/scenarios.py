@@ -59,7 +59,7 @@ SCHEDULING_MODES: tuple[Scheduling, ...] = ("measured", "estimated", "nearest")
 CONTROLLERS: tuple[ControllerKind, ...] = ("regulation", "tracking1", "tracking2", "tracking3")
 METHODS: tuple[Method, ...] = ("Radau", "BDF", "LSODA")
 
-#: Keys a scenario may have (see the README's table).
+#: Keys a scenario may have (see the table in docs/simulation.md).
 SCENARIO_KEYS: tuple[str, ...] = (
     "description",
     "t_final",

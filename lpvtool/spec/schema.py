@@ -433,7 +433,9 @@ SPEC_SCHEMA: dict[str, Any] = {
         },
         "simulations": {
             "type": "object",
-            "description": "Scenarios for lpvtool simulate, validated by the loader (see README).",
+            "description": (
+                "Scenarios for lpvtool simulate, validated by the loader (see docs/simulation.md)."
+            ),
         },
     },
     "$defs": _DEFS,

@@ -8,7 +8,7 @@ K̃ = K T, and Q = c T Q̃ T, Y = K Q = c Ỹ T.  Each LMI of the original data 
 congruence of its scaled form (S = diag(cT, I, I)), regions scale as λ̃ = λ/c.
 
 Gain bound ‖K‖₂ ≤ κ, i.e. KᵀK ⪯ κ² I, ⇔ ỸᵀỸ ⪯ κ² (TQ̃)ᵀ(TQ̃) (Y = K Q), imposed
-through one of two sufficient LMIs (derivations in the README):
+through one of two sufficient LMIs (derivations in docs/synthesis.md):
 
 - ``initial`` — Q ⪰ μ I and [[κ²μ I, Y], [Yᵀ, Q]] ⪰ 0 (μ a variable): then
   Y Q⁻¹ Yᵀ ⪯ κ²μ I and ‖K‖² = ‖Q^{-1/2}(Q^{-1/2}YᵀYQ^{-1/2})Q^{-1/2}‖ ≤ κ²μ/μ;
