@@ -57,8 +57,7 @@ def commands() -> list[str]:
 
     from lpvtool.cli import app
 
-    group = typer.main.get_command(app)
-    return list(group.commands)  # type: ignore[attr-defined]
+    return list(typer.main.get_group(app).commands)
 
 
 def render() -> str:
