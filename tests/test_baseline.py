@@ -150,7 +150,9 @@ def test_check_refuses_a_stale_or_missing_baseline(spec: Path, tmp_path: Path) -
 
 def test_baseline_options_need_a_baseline(spec: Path) -> None:
     assert_bad_input(check(spec, "--update-baseline"), "need --baseline")
-    assert_bad_input(check(spec, "--baseline", spec, "--tolerance", -1), "--tolerance")
+    assert_bad_input(
+        check(spec, "--baseline", spec, "--baseline-tolerance", -1), "--baseline-tolerance"
+    )
 
 
 def test_batch_records_compares_and_fails_in_junit(tmp_path: Path) -> None:

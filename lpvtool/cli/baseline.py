@@ -1,4 +1,4 @@
-"""``--baseline``, ``--update-baseline``, ``--tolerance`` and ``--allow-stale-baseline``.
+"""The options ``--baseline``, ``--update-baseline``, ``--baseline-tolerance``, and so on.
 
 ``check`` compares its report with a stored one (:mod:`lpvtool.report.baseline`) and
 exits 1 on a regression, 0 otherwise; ``--update-baseline`` writes the baseline
@@ -49,7 +49,7 @@ UpdateBaselineOpt = Annotated[
 ToleranceOpt = Annotated[
     float | None,
     typer.Option(
-        "--tolerance",
+        "--baseline-tolerance",
         metavar="REL",
         help="Relative growth of γ_min, or shrinking of a margin, that counts as a "
         "regression (default 0.01).",
@@ -100,20 +100,21 @@ class BaselineRun:
         Raises
         ------
         UsageError
-            For ``--update-baseline`` or ``--tolerance`` without ``--baseline``, a
+            For ``--update-baseline`` or ``--baseline-tolerance`` without ``--baseline``, a
             negative or non-finite tolerance, or an unwritable baseline to update.
         """
         if path is None:
             if update or tolerance is not None or allow_stale:
                 raise UsageError(
-                    "--update-baseline, --tolerance and --allow-stale-baseline need --baseline FILE"
+                    "--update-baseline, --baseline-tolerance and --allow-stale-baseline "
+                    "need --baseline FILE"
                 )
             return None
         from lpvtool.report.baseline import DEFAULT_TOLERANCE
 
         tol = DEFAULT_TOLERANCE if tolerance is None else tolerance
         if not (0 <= tol < float("inf")):
-            raise UsageError(f"--tolerance {tolerance}: expected a finite number ≥ 0")
+            raise UsageError(f"--baseline-tolerance {tolerance}: expected a finite number ≥ 0")
         if folder:
             if path.exists() and not path.is_dir():
                 raise UsageError(f"--baseline {path}: expected a folder of baselines")
