@@ -12,11 +12,13 @@ from lpvtool import __version__
 
 if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
     from lpvtool.analysis import CentralPoint, CheckResult, TestResult
+    from lpvtool.analysis.companions import AugmentedCheck, SynthesisCheck
     from lpvtool.analysis.rate_tests import RateCheck
     from lpvtool.design import VertexGains
     from lpvtool.plant.cover import Covering
     from lpvtool.plant.model import LPVModel
     from lpvtool.simulate.results import SimulationResult, Trajectory
+    from lpvtool.synth import SynthesisResult
 
 __all__ = [
     "REPORT_VERSION",
@@ -119,12 +121,23 @@ def _gains_part(model: LPVModel, gains: VertexGains) -> dict[str, Any]:
     }
 
 
-def design_report(model: LPVModel, gains: VertexGains, spec_file: str | None) -> dict[str, Any]:
-    """Vertices, dependence, gains and closed-loop poles."""
+def design_report(
+    model: LPVModel,
+    gains: VertexGains,
+    spec_file: str | None,
+    *,
+    synthesis: SynthesisResult | None = None,
+) -> dict[str, Any]:
+    """Vertices, dependence, gains and closed-loop poles.
+
+    With ``synthesis`` (``method: synthesis``), also the synthesis problem behind the gains.
+    """
     out = _header(model, spec_file)
     out["dependence"] = {n: d.as_dict() for n, d in model.dependence.items()}
     out["design"] = _gains_part(model, gains)
     out["gains"] = [g.K for g in gains.gains]
+    if synthesis is not None:
+        out["synthesis"] = synthesis.as_dict()
     return jsonable(out)
 
 
@@ -209,9 +222,21 @@ def _central_part(c: CentralPoint) -> dict[str, Any]:
 
 
 def check_report(
-    model: LPVModel, gains: VertexGains, result: CheckResult, spec_file: str | None
+    model: LPVModel,
+    gains: VertexGains,
+    result: CheckResult,
+    spec_file: str | None,
+    *,
+    augmented: AugmentedCheck | None = None,
+    rate_check: RateCheck | None = None,
+    synthesis: SynthesisCheck | None = None,
 ) -> dict[str, Any]:
-    """The full ``check`` report."""
+    """The full ``check`` report, built once.
+
+    Beside the main tests: ``augmented`` (key ``augmented``), the rate-bounded tests
+    (keys of :func:`rate_check_report`) and ``synthesis`` (key ``synthesis``, from
+    :func:`synthesis_report`), each when given.
+    """
     out = design_report(model, gains, spec_file)
     out["tests"] = [_test_part(t) for t in result.tests]
     frozen = result.frozen.as_dict() if result.frozen else None
@@ -228,7 +253,50 @@ def check_report(
     out["verdict"] = result.verdict
     out["summary"] = result.summary
     out["verdict_rule"] = VERDICT_RULE
+    if augmented is not None:
+        out["augmented"] = _augmented_part(augmented)
+    if rate_check is not None:
+        out.update(rate_check_report(rate_check))
+    if synthesis is not None:
+        lqr = synthesis.lqr_failure
+        out["synthesis"] = synthesis_report(
+            model,
+            synthesis.synthesis,
+            (gains, result),
+            lqr if lqr is not None else _pair(synthesis.lqr_gains, synthesis.lqr_result),
+        )
     return jsonable(out)
+
+
+def _pair(gains: VertexGains | None, result: CheckResult | None) -> tuple[VertexGains, CheckResult]:
+    assert gains is not None and result is not None  # SynthesisCheck: both, or a failure
+    return gains, result
+
+
+def _augmented_part(aug: AugmentedCheck) -> dict[str, Any]:
+    """LPV control 3 (eqs. 35–36): reported beside the main tests, with its own verdict."""
+    if aug.failure is not None:
+        return {
+            "scenario": aug.scenario,
+            "epsilon": aug.epsilon,
+            "counts_toward_verdict": False,
+            "verdict": "inconclusive",
+            "summary": f"the augmented design failed: {aug.failure}",
+            "tests": [],
+            "gains": [],
+            "design_notes": [],
+        }
+    assert aug.gains is not None and aug.result is not None  # AugmentedCheck: all, or a failure
+    return {
+        "scenario": aug.scenario,
+        "epsilon": aug.epsilon,
+        "design_notes": list(aug.notes),
+        "counts_toward_verdict": False,
+        "tests": [_test_part(t) for t in aug.result.tests],
+        "gains": [g.K for g in aug.gains.gains],
+        "verdict": aug.result.verdict,
+        "summary": aug.result.summary,
+    }
 
 
 # ---------------------------------------------------------------------------
@@ -349,14 +417,13 @@ def _design_summary(model: LPVModel, gains: VertexGains, result: CheckResult) ->
 
 def synthesis_report(
     model: LPVModel,
-    synthesis: Any,
+    synthesis: SynthesisResult,
     synthesised: tuple[VertexGains, CheckResult],
     lqr: tuple[VertexGains, CheckResult] | str,
 ) -> dict[str, Any]:
     """The synthesis problem and result, and its certificate beside the LQR design's.
 
-    ``synthesis`` is a :class:`lpvtool.synth.SynthesisResult`; both certificates come
-    from ``check`` (the same tests, conditions and options).
+    Both certificates come from ``check`` (the same tests, conditions and options).
     """
     out: dict[str, Any] = {
         "problem": synthesis.problem.as_dict(),
