@@ -18,7 +18,7 @@ from lpvtool.analysis import CheckOptions, closed_loop_data, run_check
 from lpvtool.design import design_at_vertices
 from lpvtool.errors import ModelError, SpecError
 from lpvtool.lmi import LoopData, SolverOptions, choose_conditions, solve_lmi, terms_for
-from lpvtool.pipeline.run import check_spec, prepare
+from lpvtool.pipeline.run import check_options, check_spec, prepare
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
 
@@ -392,7 +392,8 @@ def test_model_errors_carry_the_spec_location_of_the_parameter():
         file="pole.yaml",
     )
     with pytest.raises(ModelError) as info:
-        check_spec(prepare(spec, "pole.yaml"), grid=3)
+        prepared = prepare(spec, "pole.yaml")
+        check_spec(prepared, check_options(prepared, grid=3))
     # Located at the entry itself (line 5 is the model), with the text as written.
     assert str(info.value).startswith("pole.yaml:5:")
     assert "model.A[0][0]: A[0][0] = '-1 + sin(1/theta)' is not finite at (theta=0)" in str(
@@ -411,7 +412,7 @@ def test_a_conservatism_ratio_below_one_says_why():
 def test_a_paper_vertex_gamma_below_the_frozen_bound_is_no_bug_report():
     """The paper's vertex test is not a proof with B(θ): its γ below ‖G‖∞ is no contradiction."""
     path = TANAKA
-    run = check_spec(prepare(load_spec(path), str(path)), grid=11)
+    run = check_spec(prepare(load_spec(path), str(path)))
     paper = next(t for t in run.result.tests if t.name == "l2_gain.paper_vertex")
     assert paper.status == "vertex_only" and not paper.proof
     assert "BUG" not in paper.message and "please report" not in paper.message

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from lpvtool.cli import app
 from lpvtool.errors import UsageError
 from lpvtool.pipeline.budget import DEFAULT_MAX_LMIS, WorkLimits, estimate_work
-from lpvtool.pipeline.run import check_spec, prepare
+from lpvtool.pipeline.run import check_options, check_spec, prepare
 from lpvtool.spec import parse_spec
 
 
@@ -61,14 +61,14 @@ def test_lmis_per_test_are_estimated_from_the_conditions():
     assert estimate_work(rational.model, grid=3).n_lmis == 16
     assert estimate_work(rational.model, grid=3).grid_points == 9
     with pytest.raises(UsageError, match=r"2,080 LMIs per test .*limit on LMIs to 2080"):
-        check_spec(pairwise, grid=0, conditions="pairwise")
+        check_spec(pairwise, check_options(pairwise, grid=0, conditions="pairwise"))
     # the default Bernstein relaxation needs 3^6 = 729 LMIs per test (Π (3 + k) elevated)
     assert estimate_work(pairwise.model, grid=0, conditions="auto").n_lmis == 729
     assert (
         estimate_work(pairwise.model, grid=0, conditions="auto", elevation=(1,) * 6).n_lmis == 4096
     )
     with pytest.raises(UsageError, match=r"4,096 LMIs per test .*Bernstein"):
-        check_spec(pairwise, grid=0, elevate=1)
+        check_spec(pairwise, check_options(pairwise, grid=0, elevate=1))
 
 
 def test_the_grid_is_refused_with_a_smaller_grid_suggested():
@@ -77,9 +77,11 @@ def test_the_grid_is_refused_with_a_smaller_grid_suggested():
     prepared = prepare(parse_spec(_spec_text(5), file="q5.yaml"), "q5.yaml")
     assert estimate_work(prepared.model, grid=11).grid_points == 4096 + 32 + 80
     with pytest.raises(UsageError, match=r"4,208 \(a Sobol' sample.*use 3 points per axis"):
-        check_spec(prepared, grid=11, limits=WorkLimits(max_grid_points=1000))
+        check_spec(prepared, check_options(prepared), limits=WorkLimits(max_grid_points=1000))
     with pytest.raises(UsageError, match=r"4\^5 = 1,024 points.*use 3 points per axis"):
-        check_spec(prepared, grid=4, limits=WorkLimits(max_grid_points=1000))
+        check_spec(
+            prepared, check_options(prepared, grid=4), limits=WorkLimits(max_grid_points=1000)
+        )
 
 
 @pytest.mark.parametrize("bad", [0, -1, True, 2.5])

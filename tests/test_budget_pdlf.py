@@ -8,7 +8,7 @@ from lpvtool.design import design_at_vertices
 from lpvtool.errors import UsageError
 from lpvtool.lmi.pdlf.solve import RateBox, solve_pdlf
 from lpvtool.pipeline.budget import WorkLimits, pdlf_lmi_bound
-from lpvtool.pipeline.run import check_spec, prepare
+from lpvtool.pipeline.run import check_options, check_spec, prepare
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
@@ -47,7 +47,7 @@ def test_the_refinement_stops_below_max_lmis(buck):
 def test_check_refuses_rate_bounded_tests_above_max_lmis_before_any_work():
     prepared = prepare(load_spec(BUCK_RATES), BUCK_RATES)
     with pytest.raises(UsageError) as info:
-        check_spec(prepared, grid=0, limits=WorkLimits(max_lmis=32))
+        check_spec(prepared, check_options(prepared, grid=0), limits=WorkLimits(max_lmis=32))
     message = str(info.value)
     assert info.value.option == "max_lmis"
     assert "rate-bounded" in message and "above the limit of 32" in message

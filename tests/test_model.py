@@ -102,7 +102,7 @@ import keyword  # noqa: E402
 import math  # noqa: E402
 
 from lpvtool.numerics.evaluate import entry_evaluator, lambdify_safe  # noqa: E402
-from lpvtool.pipeline.run import check_spec, design_for, prepare  # noqa: E402
+from lpvtool.pipeline.run import check_options, check_spec, design_for, prepare  # noqa: E402
 
 
 def _reserved_names() -> list[str]:
@@ -201,7 +201,7 @@ def test_reserved_names_as_parameter_constant_and_state(name, role):
     np.testing.assert_allclose(K, a + np.sqrt(a**2 + 1), rtol=1e-8)
     # check proves the same plant: its interval enclosures use exp(1), not the name,
     # so a valid certificate is neither withdrawn nor reported as a bug (issue 13, 3).
-    report = check_spec(prepared, grid=2).report
+    report = check_spec(prepared, check_options(prepared, grid=2)).report
     assert report["verdict"] == "certified", report["summary"]
     assert "BUG" not in json.dumps(report, ensure_ascii=False)
 

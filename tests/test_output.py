@@ -482,15 +482,15 @@ def test_the_refusal_of_a_large_job_says_how_to_raise_the_limit() -> None:
 
 def test_check_reports_its_stages_to_a_progress_callback() -> None:
     from lpvtool.cli.progress import work_line
-    from lpvtool.pipeline.run import check_spec, prepare
+    from lpvtool.pipeline.run import check_options, check_spec, prepare
     from lpvtool.spec import load_spec
 
     prepared = prepare(load_spec(MASS_SPRING), str(MASS_SPRING))
     events: list[Any] = []
-    check_spec(prepared, grid=2, progress=events.append)
+    check_spec(prepared, check_options(prepared, grid=2), progress=events.append)
     stages = [e.message for e in events if e.kind == "stage"]
     assert any("vertex gains" in s for s in stages) and any("LMI" in s for s in stages)
-    line, large = work_line(prepared, grid=11)
+    line, large = work_line(prepared, check_options(prepared, grid=11))
     assert "2 vertices" in line and "LMIs per test" in line and "11 points" in line
     assert not large
 
@@ -509,14 +509,15 @@ def test_the_cost_line_counts_the_conditions_the_run_will_use(
 ) -> None:
     """B varies (Bernstein by default): the line follows the spec and the overrides."""
     from lpvtool.cli.progress import work_line
-    from lpvtool.pipeline.run import prepare, work_estimate
+    from lpvtool.pipeline.run import check_options, prepare, work_estimate
     from lpvtool.spec import load_spec
 
     path = ROOT / "tests" / "data" / "bernstein" / "issue13.yaml"
     prepared = prepare(load_spec(path), str(path))
-    line, _ = work_line(prepared, grid=0, **options)
+    chosen = check_options(prepared, grid=0, **options)
+    line, _ = work_line(prepared, chosen)
     assert counted in line
-    assert work_estimate(prepared, grid=0, **options).n_lmis == int(counted.split()[2])
+    assert work_estimate(prepared, chosen).n_lmis == int(counted.split()[2])
 
 
 @pytest.mark.parametrize(

@@ -598,12 +598,12 @@ def test_P_depends_only_on_the_rate_bounded_parameters(buck):
 
 def test_rate_tests_run_on_a_covering_with_the_rates_of_its_coordinates():
     """--cover: P and K are functions of ξ = f(θ); ξ̇ is bounded by the chain rule (R1)."""
-    from lpvtool.pipeline.run import check_spec, prepare
+    from lpvtool.pipeline.run import RateRequest, check_options, check_spec, prepare
 
     prepared = prepare(load_spec(BUCK_RATES), BUCK_RATES, cover=True)
     assert prepared.truth is not None
     coords = list(prepared.truth.covering.coordinates)
-    run = check_spec(prepared, grid=0, refine=0)
+    run = check_spec(prepared, check_options(prepared, grid=0), rates=RateRequest(refine=0))
     rb = run.report["rate_bounded"]
     assert rb["tests"] and "chain rule" in rb["note"]
     assert list(rb["rates_assumed"]) == coords  # the rates of ξ, not of θ

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.cli import app
 from lpvtool.design import design_at_vertices
-from lpvtool.pipeline.run import check_spec, prepare
+from lpvtool.pipeline.run import check_options, check_spec, prepare
 from lpvtool.progress import ProgressEvent, notify
 from lpvtool.spec import load_spec
 
@@ -79,7 +79,7 @@ def test_no_grid_no_grid_events(mass_spring: tuple[object, object]) -> None:
 def test_check_spec_sends_its_stages_around_the_analysis() -> None:
     prepared = prepare(load_spec(MASS_SPRING), str(MASS_SPRING))
     events: list[ProgressEvent] = []
-    check_spec(prepared, grid=0, progress=events.append)
+    check_spec(prepared, check_options(prepared, grid=0), progress=events.append)
     assert [e.kind for e in events[:2]] == ["stage", "stage"]
     assert "vertex gains" in events[0].message
     assert events[2].kind == "build"

@@ -9,7 +9,7 @@ the same pipeline function as the command.
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from lpvtool.batch.discover import sha256_hex
 from lpvtool.batch.types import (
@@ -22,30 +22,39 @@ from lpvtool.batch.types import (
 )
 from lpvtool.errors import Outcome
 
+if TYPE_CHECKING:
+    from lpvtool.pipeline.run import Prepared
+
 __all__ = ["execute", "run_job", "run_spec"]
 
 
-def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any], Any]:
-    """``lpvtool check PATH --json``, on the given bytes: the same pipeline function.
+def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any], Prepared]:
+    """``lpvtool check PATH --json``, on the given bytes: the same pipeline functions.
 
-    Returns the report and the :class:`~lpvtool.pipeline.run.Prepared` model, so that a
-    simulation schedules the controller exactly as the check did (``--cover`` included).
+    The check's options are built by the constructor ``lpvtool check`` uses
+    (:func:`lpvtool.pipeline.run.check_options`), from the batch's validated options.
+    Returns the report and the prepared spec, so that a simulation schedules the
+    controller exactly as the check did (``--cover`` included).
     """
-    from lpvtool.pipeline.run import check_spec, prepare
+    from lpvtool.pipeline.run import check_options, check_spec, prepare
     from lpvtool.spec import decode_spec, parse_spec
 
     spec = parse_spec(decode_spec(data, file=path), file=path)
+    prepared = prepare(spec, path, cover=options.cover)
     run = check_spec(
-        prepare(spec, path, cover=options.cover),
-        gamma=options.gamma,
-        solver=options.solver,
-        grid=options.grid,
-        scale=options.scale,
+        prepared,
+        check_options(
+            prepared,
+            gamma=options.gamma,
+            solver=options.solver,
+            grid=options.grid,
+            scale=options.scale,
+        ),
     )
     return run.report, run.prepared
 
 
-def _simulate(prepared: Any, path: str) -> tuple[dict[str, Any] | None, str | None]:
+def _simulate(prepared: Prepared, path: str) -> tuple[dict[str, Any] | None, str | None]:
     """Run the spec's scenarios as ``lpvtool simulate SPEC --json`` does.
 
     Through :func:`lpvtool.pipeline.run.simulate_spec` on the check's own ``Prepared``, so

@@ -6,7 +6,7 @@ import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 from rich.text import Text
@@ -40,17 +40,21 @@ from lpvtool.cli.options import (
     SolverOpt,
     SpecArg,
     VerboseOpt,
-    conditions_request,
-    lyapunov_form,
+    check_options,
+    rate_request,
     rate_scalings,
     resolve_run_options,
     validate_run_options,
 )
 
+if TYPE_CHECKING:
+    from lpvtool.pipeline.budget import WorkLimits
+    from lpvtool.pipeline.run import Prepared
+
 __all__ = ["check", "cover_command", "design", "register", "schema", "vertices"]
 
 
-def _limits(max_lmis: int | None) -> Any:
+def _limits(max_lmis: int | None) -> WorkLimits:
     """The work limits of ``--max-lmis`` (None: the defaults of WorkLimits)."""
     from lpvtool.pipeline.budget import WorkLimits
 
@@ -63,7 +67,7 @@ def _load(
     cover: bool = False,
     output: Path | None = None,
     max_lmis: int | None = None,
-) -> Any:
+) -> Prepared:
     """Find and load SPEC, then apply its scheduling variables or --cover's."""
     from lpvtool.spec import load_spec
 
@@ -80,7 +84,7 @@ def _load(
 Report = tuple[dict[str, Any], Callable[[dict[str, Any], Any], None]]
 
 
-def _spec_report_command(build: Callable[[Any], Report]) -> Callable[..., None]:
+def _spec_report_command(build: Callable[[Prepared], Report]) -> Callable[..., None]:
     """The command ``SPEC [--cover] [--json] [-o FILE] [--max-lmis N]`` of ``build``'s report.
 
     ``build`` receives the prepared spec and returns the report and its renderer; its
@@ -107,7 +111,7 @@ def _spec_report_command(build: Callable[[Any], Report]) -> Callable[..., None]:
 
 
 @_spec_report_command
-def vertices(loaded: Any) -> Report:
+def vertices(loaded: Prepared) -> Report:
     """List the 2^q vertices in eq. (8) order and how each matrix depends on θ."""
     from lpvtool.render.tables import render_vertices
     from lpvtool.report.build import vertices_report
@@ -116,21 +120,19 @@ def vertices(loaded: Any) -> Report:
 
 
 @_spec_report_command
-def design(loaded: Any) -> Report:
+def design(loaded: Prepared) -> Report:
     """Design K_i at every vertex: vertices, gains and closed-loop poles."""
     from lpvtool.cli.progress import stage_progress
     from lpvtool.pipeline.run import design_run
     from lpvtool.progress import notify
     from lpvtool.render.tables import render_design
-    from lpvtool.report.build import design_report, jsonable
+    from lpvtool.report.build import design_report
 
     with stage_progress() as progress:
         vertices = loaded.model.polytope.n_vertices
         notify(progress, "stage", f"designing the vertex gains ({vertices} vertices)")
         designed = design_run(loaded)
-    report = design_report(loaded.model, designed.gains, loaded.path)
-    if designed.synthesis is not None:  # the synthesis problem behind the gains
-        report["synthesis"] = jsonable(designed.synthesis.as_dict())
+    report = design_report(loaded.model, designed.gains, loaded.path, synthesis=designed.synthesis)
     return report, render_design
 
 
@@ -167,24 +169,20 @@ def check(
 
         scalings = rate_scalings(rates)
         _check_plot(plot, scalings)
-        request = conditions_request(conditions)
-        announce_work(
-            loaded, grid=grid_, conditions=request, elevate=elevate, verbose=verbose, quiet=quiet
+        options = check_options(
+            loaded,
+            gamma=gamma,
+            solver=solver_,
+            grid=grid_,
+            scale=not no_scale,
+            conditions=conditions,
+            elevate=elevate,
         )
+        rate_req = rate_request(lyapunov=lyapunov, rates=scalings, refine=refine)
+        announce_work(loaded, options, verbose=verbose, quiet=quiet)
         with stage_progress(quiet=quiet) as progress:
             run = check_spec(
-                loaded,
-                gamma=gamma,
-                solver=solver_,
-                grid=grid_,
-                scale=not no_scale,
-                conditions=request,
-                elevate=elevate,
-                lyapunov=lyapunov_form(lyapunov),  # type: ignore[arg-type]
-                rates=scalings,
-                refine=refine,
-                limits=_limits(max_lmis),
-                progress=progress,
+                loaded, options, rates=rate_req, limits=_limits(max_lmis), progress=progress
             )
         if plot is not None and "rate_sweep" in run.report:
             from lpvtool.render.rates import rate_sweep_figure

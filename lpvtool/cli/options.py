@@ -10,6 +10,9 @@ import typer
 from lpvtool.errors import SDP_SOLVERS
 
 if TYPE_CHECKING:
+    from lpvtool.analysis import CheckOptions
+    from lpvtool.lmi.pdlf.types import LyapunovForm
+    from lpvtool.pipeline.run import Prepared, RateRequest
     from lpvtool.spec.types import ConditionRequest
 
 __all__ = [
@@ -33,7 +36,9 @@ __all__ = [
     "SolverOpt",
     "SpecArg",
     "VerboseOpt",
+    "check_options",
     "conditions_request",
+    "rate_request",
     "resolve_run_options",
     "sdp_solvers",
     "validate_run_options",
@@ -320,3 +325,64 @@ def lyapunov_form(text: str | None) -> str | None:
     if text is not None and text not in ("common", "affine", "multiaffine"):
         raise UsageError(f"--lyapunov {text}: expected common, affine or multiaffine")
     return text
+
+
+def check_options(
+    prepared: Prepared,
+    *,
+    gamma: float | None,
+    solver: str,
+    grid: int,
+    scale: bool,
+    conditions: str | None,
+    elevate: int | None,
+) -> CheckOptions:
+    """``check``'s options from its flags, built and validated here, at the edge.
+
+    Through the one constructor, :func:`lpvtool.pipeline.run.check_options` (the batch
+    builds its jobs' options there too), after :func:`resolve_run_options` and
+    :func:`validate_run_options`.
+
+    Raises
+    ------
+    lpvtool.errors.UsageError
+        An unknown ``--conditions``, an elevation that does not fit the parameters, or a
+        value the options refuse (``--grid 1``).
+    """
+    from lpvtool.errors import UsageError
+    from lpvtool.pipeline.run import check_options as build
+
+    request = conditions_request(conditions)
+    try:
+        return build(
+            prepared,
+            gamma=gamma,
+            solver=solver,
+            grid=grid,
+            scale=scale,
+            conditions=request,
+            elevate=elevate,
+        )
+    except ValueError as exc:  # the options refuse it: the flag's fault, not a bug
+        name, sep, rest = str(exc).partition(": ")
+        if sep and name.startswith("CheckOptions."):  # "CheckOptions.grid: expected …"
+            raise UsageError(rest, option=name.removeprefix("CheckOptions.")) from exc
+        raise UsageError(str(exc)) from exc
+
+
+def rate_request(
+    *, lyapunov: str | None, rates: tuple[float, ...] | None, refine: int | None
+) -> RateRequest:
+    """What ``--lyapunov``, ``--rates`` and ``--refine`` ask of the rate-bounded tests.
+
+    ``rates`` are the scalings of :func:`rate_scalings`.
+
+    Raises
+    ------
+    lpvtool.errors.UsageError
+        An unknown ``--lyapunov``.
+    """
+    from lpvtool.pipeline.run import RateRequest
+
+    form = lyapunov_form(lyapunov)
+    return RateRequest(lyapunov=cast("LyapunovForm | None", form), sweep=rates or (), refine=refine)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from rich.text import Text
 
@@ -19,7 +19,8 @@ from lpvtool.cli.base import err
 from lpvtool.progress import ProgressEvent, ProgressHook
 
 if TYPE_CHECKING:
-    from lpvtool.spec.types import ConditionRequest
+    from lpvtool.analysis import CheckOptions
+    from lpvtool.pipeline.run import Prepared
 
 __all__ = ["LARGE_GRID", "LARGE_LMIS", "announce_work", "stage_progress", "work_line"]
 
@@ -28,24 +29,17 @@ LARGE_LMIS = 100
 LARGE_GRID = 2_000
 
 
-def work_line(
-    prepared: Any,
-    *,
-    grid: int,
-    conditions: ConditionRequest | None = None,
-    elevate: int | None = None,
-) -> tuple[str, bool]:
+def work_line(prepared: Prepared, options: CheckOptions | None = None) -> tuple[str, bool]:
     """What ``check`` will do, in one line, and whether that is large.
 
     Parameters
     ----------
     prepared
-        A :class:`lpvtool.pipeline.run.Prepared`.
-    grid
-        Points per axis of the validation grid.
-    conditions, elevate
-        The overrides given to ``check`` (default: the spec's), so that the line counts
-        the LMIs of the conditions the run will use (:func:`lpvtool.pipeline.run.work_estimate`).
+        The prepared spec.
+    options
+        The options ``check`` will run with (:func:`lpvtool.pipeline.run.check_options`;
+        default: the spec's), so that the line counts the LMIs of the conditions the run
+        will use (:func:`lpvtool.pipeline.run.work_estimate`).
 
     Returns
     -------
@@ -55,7 +49,7 @@ def work_line(
     from lpvtool.pipeline.run import work_estimate
 
     model = prepared.model
-    est = work_estimate(prepared, grid=grid, conditions=conditions, elevate=elevate)
+    est = work_estimate(prepared, options)
     n = len(model.states)
     size = n + len(model.disturbances) + len(model.outputs)
     grid_part = (
@@ -72,18 +66,16 @@ def work_line(
 
 
 def announce_work(
-    prepared: Any,
+    prepared: Prepared,
+    options: CheckOptions,
     *,
-    grid: int,
-    conditions: ConditionRequest | None = None,
-    elevate: int | None = None,
     verbose: bool,
     quiet: bool,
 ) -> None:
     """Say on stderr what a large ``check`` will cost (every one with ``-v``), before it runs."""
     if quiet:
         return
-    line, large = work_line(prepared, grid=grid, conditions=conditions, elevate=elevate)
+    line, large = work_line(prepared, options)
     if large or verbose:
         err.print(Text(line, style="dim" if not large else "yellow"))
 

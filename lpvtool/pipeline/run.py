@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, get_args
 
 import sympy
 
@@ -32,18 +32,22 @@ from lpvtool.spec.types import ConditionRequest, DesignSpec, Spec
 # them: `lpvtool vertices` and `prepare` need none of PICOS, scipy.signal, scipy.optimize.
 if TYPE_CHECKING:
     from lpvtool.analysis import CheckOptions, CheckResult, TruePlant
+    from lpvtool.analysis.companions import AugmentedCheck, SynthesisCheck
     from lpvtool.analysis.rate_tests import RateCheck, RateOptions
     from lpvtool.design import VertexGains
     from lpvtool.design.augment import AugmentedOptions
+    from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.lmi.pdlf.solve import LyapunovForm, RateBox
     from lpvtool.simulate import SimulationResult
     from lpvtool.spec.scenarios import Scenario
-    from lpvtool.synth import SynthesisResult
+    from lpvtool.synth import SynthesisOptions, SynthesisResult
 
 __all__ = [
     "CheckRun",
     "DesignRun",
     "Prepared",
+    "RateRequest",
+    "check_options",
     "check_spec",
     "design_for",
     "design_run",
@@ -137,8 +141,10 @@ class DesignRun:
     synthesis: SynthesisResult | None = None
 
 
-def synthesis_options(prepared: Prepared, *, solver: str = "clarabel", scale: bool = True) -> Any:
-    """The :class:`lpvtool.synth.SynthesisOptions` of a ``method: synthesis`` spec."""
+def synthesis_options(
+    prepared: Prepared, *, solver: SolverOptions | None = None
+) -> SynthesisOptions:
+    """The options of a ``method: synthesis`` spec, solved with ``solver`` (default: Clarabel)."""
     import numpy as np
 
     from lpvtool.lmi.conic.solve import SolverOptions
@@ -158,11 +164,11 @@ def synthesis_options(prepared: Prepared, *, solver: str = "clarabel", scale: bo
         Pi=spec.analysis.Pi,
         R=spec.design.R,
         x0=None if syn.x0 is None else np.array(syn.x0, dtype=float),
-        solver=SolverOptions(solver=solver, scale=scale),
+        solver=solver if solver is not None else SolverOptions(),
     )
 
 
-def design_run(prepared: Prepared, *, solver: str = "clarabel", scale: bool = True) -> DesignRun:
+def design_run(prepared: Prepared, *, solver: SolverOptions | None = None) -> DesignRun:
     """Design (or synthesise) the vertex gains K_i at the vertices of the scheduling box.
 
     Raises
@@ -177,9 +183,7 @@ def design_run(prepared: Prepared, *, solver: str = "clarabel", scale: bool = Tr
     from lpvtool.synth import synthesize
 
     covering = prepared.truth.covering if prepared.truth is not None else None
-    result = synthesize(
-        m, synthesis_options(prepared, solver=solver, scale=scale), covering=covering
-    )
+    result = synthesize(m, synthesis_options(prepared, solver=solver), covering=covering)
     # Each K_i is checked and its poles computed exactly as for ``method: gains``.
     given = design_at_vertices(m, DesignSpec("gains", gains=tuple(result.K)))
     return DesignRun(replace(given, method="synthesis"), result)
@@ -266,48 +270,60 @@ def _model_path(spec: Spec, message: str) -> str:
 
 @dataclass(frozen=True)
 class CheckRun:
-    """Everything ``check`` produced: the gains, the result and the JSON-ready report."""
+    """Everything ``check`` produced: the typed results and the report built from them once."""
 
     prepared: Prepared
     gains: VertexGains
     result: CheckResult
-    report: dict[str, Any]
+    report: dict[str, Any]  # JSON: built by lpvtool.report.build.check_report, never patched
     synthesis: SynthesisResult | None = None
     rate_check: RateCheck | None = None
+    augmented: AugmentedCheck | None = None
+    synthesis_check: SynthesisCheck | None = None
 
 
-def _conditions(
-    prepared: Prepared, conditions: ConditionRequest | None, elevate: int | None
-) -> tuple[ConditionRequest, tuple[int, ...]]:
-    """The conditions request and the Bernstein elevation: the overrides, else the spec's."""
-    from lpvtool.lmi.relaxations.conditions import elevation_for
+@dataclass(frozen=True)
+class RateRequest:
+    """What is asked of the rate-bounded (PDLF) tests, validated on construction.
 
-    analysis = prepared.spec.analysis
-    request = conditions if conditions is not None else analysis.conditions
-    chosen = elevate if elevate is not None else analysis.elevate
-    return request, elevation_for(chosen, prepared.model.parameter_names)
+    :func:`check_spec` turns it into :class:`lpvtool.analysis.rate_tests.RateOptions`
+    with the spec's declared rate bounds.
 
-
-def work_estimate(
-    prepared: Prepared,
-    *,
-    grid: int = 11,
-    conditions: ConditionRequest | None = None,
-    elevate: int | None = None,
-) -> WorkEstimate:
-    """The LMIs per test and the grid points of :func:`check_spec` with the same options.
-
-    ``check_spec`` refuses above its limits on this estimate; the CLI shows it before
-    a large run. Cheap: the model's classification is already cached.
+    Attributes
+    ----------
+    lyapunov
+        The form of P(θ) (``--lyapunov``); None: affine, and the tests run only when the
+        spec declares rate bounds.
+    sweep
+        Scalings ≥ 0 of the declared rate bounds for the sweep of γ (``--rates``).
+    refine
+        Adaptive subdivision rounds; None: 6.
     """
-    request, elevation = _conditions(prepared, conditions, elevate)
-    truth_model = prepared.truth.model if prepared.truth is not None else None
-    return estimate_work(
-        prepared.model, grid=grid, truth=truth_model, conditions=request, elevation=elevation
-    )
+
+    lyapunov: LyapunovForm | None = None
+    sweep: tuple[float, ...] = ()
+    refine: int | None = None
+
+    def __post_init__(self) -> None:
+        from lpvtool.lmi.pdlf.types import LyapunovForm
+
+        forms = get_args(LyapunovForm)
+        if self.lyapunov is not None and self.lyapunov not in forms:
+            raise ValueError(
+                f"RateRequest.lyapunov: expected one of {', '.join(forms)}, found {self.lyapunov!r}"
+            )
+        sweep = tuple(self.sweep)
+        if not all(isinstance(x, (int, float)) and x >= 0 for x in sweep):
+            raise ValueError(f"RateRequest.sweep: expected scalings ≥ 0, found {sweep!r}")
+        object.__setattr__(self, "sweep", tuple(float(x) for x in sweep))
+        refine = self.refine
+        if refine is not None and (isinstance(refine, bool) or not isinstance(refine, int)):
+            raise ValueError(f"RateRequest.refine: expected an integer ≥ 0, found {refine!r}")
+        if refine is not None and refine < 0:
+            raise ValueError(f"RateRequest.refine: expected an integer ≥ 0, found {refine}")
 
 
-def check_spec(
+def check_options(
     prepared: Prepared,
     *,
     gamma: float | None = None,
@@ -316,51 +332,96 @@ def check_spec(
     scale: bool = True,
     conditions: ConditionRequest | None = None,
     elevate: int | None = None,
-    lyapunov: LyapunovForm | None = None,
-    rates: Sequence[float] | None = None,
-    refine: int | None = None,
+) -> CheckOptions:
+    """The options of ``check`` on ``prepared``: the one place they are built.
+
+    ``gamma``, ``conditions`` and ``elevate`` override ``analysis.gamma``,
+    ``analysis.conditions`` and ``analysis.elevate``; Π is the spec's. The CLI (``check``)
+    and the batch jobs build their options here, from their validated flags.
+
+    Raises
+    ------
+    ValueError
+        A value :class:`lpvtool.analysis.CheckOptions` refuses (``grid`` = 1, say).
+    lpvtool.errors.SpecError, lpvtool.errors.UsageError
+        An elevation that does not fit the parameters.
+    """
+    from lpvtool.analysis import CheckOptions
+    from lpvtool.lmi.conic.solve import SolverOptions
+    from lpvtool.lmi.relaxations.conditions import elevation_for
+
+    analysis = prepared.spec.analysis
+    chosen = elevate if elevate is not None else analysis.elevate
+    return CheckOptions(
+        gamma=gamma if gamma is not None else analysis.gamma,
+        Pi=analysis.Pi,
+        solver=SolverOptions(solver=solver, scale=scale),
+        grid=grid,
+        conditions=conditions if conditions is not None else analysis.conditions,
+        elevate=elevation_for(chosen, prepared.model.parameter_names),
+    )
+
+
+def work_estimate(prepared: Prepared, options: CheckOptions | None = None) -> WorkEstimate:
+    """The LMIs per test and the grid points of :func:`check_spec` with the same options.
+
+    ``check_spec`` refuses above its limits on this estimate; the CLI shows it before
+    a large run. Cheap: the model's classification is already cached.
+    """
+    options = options if options is not None else check_options(prepared)
+    truth_model = prepared.truth.model if prepared.truth is not None else None
+    return estimate_work(
+        prepared.model,
+        grid=options.grid,
+        truth=truth_model,
+        conditions=options.conditions,
+        elevation=_elevation(options),
+    )
+
+
+def _elevation(options: CheckOptions) -> tuple[int, ...]:
+    """The elevation per parameter that :func:`check_options` put in ``options``."""
+    elevate = options.elevate
+    if isinstance(elevate, int) or not isinstance(elevate, tuple):
+        raise ValueError("expected CheckOptions from lpvtool.pipeline.run.check_options")
+    return elevate
+
+
+def check_spec(
+    prepared: Prepared,
+    options: CheckOptions | None = None,
+    *,
+    rates: RateRequest | None = None,
     limits: WorkLimits | None = None,
     progress: ProgressHook | None = None,
 ) -> CheckRun:
-    """Design and run every LMI test.
+    """Design and run every LMI test, then build the report once.
 
-    ``gamma``, ``conditions`` and ``elevate`` override ``analysis.gamma``,
-    ``analysis.conditions`` and ``analysis.elevate``.  The LMIs per test and the grid
-    points are estimated first and refused above ``limits`` (default
-    :class:`~lpvtool.pipeline.budget.WorkLimits`). The solver name is validated once, where the
-    options are built (``lpvtool.cli.options.validate_run_options``, for ``check`` and
-    ``batch``); an unknown name given here fails at the first solve.  The rate-bounded
-    (PDLF) tests run when the spec declares rate bounds or ``lyapunov`` is given; ``rates``
-    are scalings of the declared bounds for the sweep of γ; ``refine`` the adaptive
-    subdivision rounds. ``progress``, when given, is called with a
-    :class:`~lpvtool.progress.ProgressEvent` as each stage starts (kind ``stage``) and,
-    from :func:`lpvtool.analysis.run_check`, as each piece of its work starts (the core
-    never prints).
+    ``options`` come from :func:`check_options` (default: the spec's own analysis
+    options); their solver name is validated where the flags are read
+    (``lpvtool.cli.options.validate_run_options``, for ``check`` and ``batch``). The LMIs
+    per test and the grid points are estimated first and refused above ``limits`` (default
+    :class:`~lpvtool.pipeline.budget.WorkLimits`). The rate-bounded (PDLF) tests run when
+    the spec declares rate bounds or ``rates.lyapunov`` is given (see :class:`RateRequest`).
+    ``progress``, when given, is called with a :class:`~lpvtool.progress.ProgressEvent` as
+    each stage starts (kind ``stage``) and, from :func:`lpvtool.analysis.run_check`, as each
+    piece of its work starts (the core never prints).
     """
-    from lpvtool.analysis import CheckOptions, run_check
-    from lpvtool.lmi.conic.solve import SolverOptions
-    from lpvtool.report.build import check_report, rate_check_report
+    from lpvtool.analysis import run_check
+    from lpvtool.report.build import check_report
 
     def say(stage: str) -> None:
         notify(progress, "stage", stage)
 
     spec = prepared.spec
-    request, elevation = _conditions(prepared, conditions, elevate)
+    options = options if options is not None else check_options(prepared)
     limits = limits if limits is not None else WorkLimits()
-    estimate = work_estimate(prepared, grid=grid, conditions=conditions, elevate=elevate)
+    estimate = work_estimate(prepared, options)
     check_work(estimate, limits)
-    rate_options = _rate_options(prepared, lyapunov, rates, refine, limits)
+    rate_options = _rate_options(prepared, rates or RateRequest(), limits)
     say(f"designing the vertex gains ({prepared.model.polytope.n_vertices} vertices)")
-    designed = design_run(prepared, solver=solver, scale=scale)
+    designed = design_run(prepared, solver=options.solver)
     gains = designed.gains
-    options = CheckOptions(
-        gamma=gamma if gamma is not None else spec.analysis.gamma,
-        Pi=spec.analysis.Pi,
-        solver=SolverOptions(solver=solver, scale=scale),
-        grid=grid,
-        conditions=request,
-        elevate=elevation,
-    )
     say(
         f"building and solving the LMI tests (up to {estimate.n_lmis:,} LMIs each), "
         f"verifying them, then the grid ({estimate.grid_points:,} points)"
@@ -370,50 +431,52 @@ def check_spec(
     except ModelError as exc:
         where = _model_path(spec, str(exc))
         raise ModelError(_located(spec, prepared.path, str(exc), where)) from exc
-    report = check_report(prepared.model, gains, result, prepared.path)
     if any(s.controller == "tracking3" for s in spec.simulations):
         say("the augmented loop of eq. (35) (LPV control 3)")
     augmented = _augmented_check(prepared, options, progress)
-    if augmented is not None:
-        report["augmented"] = augmented
     rate_check = None
     if rate_options is not None:
         rate_check = _rate_check(prepared, gains, options, rate_options)
-        report.update(rate_check_report(rate_check))
+    synthesis = None
     if designed.synthesis is not None:
-        report["synthesis"] = _synthesis_part(prepared, designed, result, options)
-    return CheckRun(prepared, gains, result, report, designed.synthesis, rate_check)
+        synthesis = _synthesis_check(prepared, designed.synthesis, options)
+    report = check_report(
+        prepared.model,
+        gains,
+        result,
+        prepared.path,
+        augmented=augmented,
+        rate_check=rate_check,
+        synthesis=synthesis,
+    )
+    return CheckRun(
+        prepared, gains, result, report, designed.synthesis, rate_check, augmented, synthesis
+    )
 
 
-def _synthesis_part(
-    prepared: Prepared, designed: DesignRun, result: CheckResult, options: CheckOptions
-) -> dict[str, Any]:
-    """The synthesis problem, and its certificate beside that of the spec's LQR design."""
+def _synthesis_check(
+    prepared: Prepared, synthesis: SynthesisResult, options: CheckOptions
+) -> SynthesisCheck:
+    """The synthesis, and beside it the certificate of the spec's LQR design (Q = I, R)."""
     import numpy as np
 
     from lpvtool.analysis import run_check
+    from lpvtool.analysis.companions import SynthesisCheck
     from lpvtool.design import design_at_vertices
-    from lpvtool.report.build import synthesis_report
 
     model = prepared.model
     n, m = len(model.states), len(model.inputs)
     R = prepared.spec.design.R if prepared.spec.design.R is not None else np.eye(m)
-    lqr: tuple[VertexGains, CheckResult] | str
     try:
         lqr_gains = design_at_vertices(model, DesignSpec("lqr", Q=np.eye(n), R=R))
-        lqr = (lqr_gains, run_check(model, lqr_gains, options, truth=prepared.truth))
+        lqr_result = run_check(model, lqr_gains, options, truth=prepared.truth)
     except DesignError as exc:
-        lqr = f"the LQR design (Q = I, R) failed: {exc}"
-    assert designed.synthesis is not None
-    return synthesis_report(model, designed.synthesis, (designed.gains, result), lqr)
+        return SynthesisCheck(synthesis, lqr_failure=f"the LQR design (Q = I, R) failed: {exc}")
+    return SynthesisCheck(synthesis, lqr_gains, lqr_result)
 
 
 def _rate_options(
-    prepared: Prepared,
-    lyapunov: LyapunovForm | None,
-    sweep: Sequence[float] | None,
-    refine: int | None,
-    limits: WorkLimits,
+    prepared: Prepared, request: RateRequest, limits: WorkLimits
 ) -> RateOptions | None:
     """The rate-bounded tests run when the spec declares rates, or when asked for.
 
@@ -427,6 +490,7 @@ def _rate_options(
     declared = RateBox(
         tuple(p.name for p in spec.parameters), tuple(p.rate for p in spec.parameters)
     )
+    sweep, lyapunov = request.sweep, request.lyapunov
     if sweep and declared.arbitrary_rates:
         raise UsageError(
             "--rates scales the declared rate bounds, but the spec declares none: give a "
@@ -437,8 +501,8 @@ def _rate_options(
     options = RateOptions(
         _scheduling_rates(prepared, declared),
         lyapunov=lyapunov or "affine",
-        refine=6 if refine is None else refine,
-        sweep=tuple(sweep or ()),
+        refine=6 if request.refine is None else request.refine,
+        sweep=sweep,
         max_lmis=limits.max_lmis,
     )
     cells = options.cells ** len(prepared.model.parameter_names)
@@ -512,15 +576,15 @@ def _rate_check(
 
 def _augmented_check(
     prepared: Prepared, options: CheckOptions, progress: ProgressHook | None = None
-) -> dict[str, Any] | None:
+) -> AugmentedCheck | None:
     """LPV control 3 (eqs. 35–36): certify the ε-augmented closed loop with the same tests.
 
     Runs when the spec has a ``tracking3`` scenario; reported beside the main tests
     with its own verdict, which does not change the main one (it is another controller).
     """
     from lpvtool.analysis import TruePlant, run_check
+    from lpvtool.analysis.companions import AugmentedCheck
     from lpvtool.design.augment import augmented_model, augmented_model_vertices
-    from lpvtool.report.build import check_report
 
     scenarios = [s for s in prepared.spec.simulations if s.controller == "tracking3"]
     if not scenarios:
@@ -532,16 +596,7 @@ def _augmented_check(
         design = augmented_model_vertices(prepared.model, eps, R=R)
     except (DesignError, SolverError) as exc:
         # Another controller than the main one: its failure must not stop the main check.
-        return {
-            "scenario": scenarios[0].name,
-            "epsilon": eps,
-            "counts_toward_verdict": False,
-            "verdict": "inconclusive",
-            "summary": f"the augmented design failed: {exc}",
-            "tests": [],
-            "gains": [],
-            "design_notes": [],
-        }
+        return AugmentedCheck(scenarios[0].name, eps, failure=str(exc))
     truth = None
     if prepared.truth is not None:
         truth = TruePlant(
@@ -551,7 +606,6 @@ def _augmented_check(
         )
     aug_options = replace(options, Pi=None)  # the spec's Π is n×n, not the augmented size
     result = run_check(model, design.gains, aug_options, truth=truth, progress=progress)
-    report = check_report(model, design.gains, result, prepared.path)
     notes = list(design.notes)
     if not scenarios[0].epsilon_in_plant:
         notes.append(
@@ -566,16 +620,7 @@ def _augmented_check(
             "certified with the controller scheduled on the covering "
             f"({', '.join(prepared.truth.covering.coordinates)}), as simulate runs it"
         )
-    return {
-        "scenario": scenarios[0].name,
-        "epsilon": eps,
-        "design_notes": notes,
-        "counts_toward_verdict": False,
-        "tests": report["tests"],
-        "gains": report["gains"],
-        "verdict": result.verdict,
-        "summary": result.summary,
-    }
+    return AugmentedCheck(scenarios[0].name, eps, tuple(notes), model, design.gains, result)
 
 
 def simulate_spec(
