@@ -52,7 +52,7 @@ class BatchOptions:
     solver
         The solver name, one of :data:`lpvtool.errors.SDP_SOLVERS` (``--solver``).
     grid
-        Points per axis of the validation grid (``--grid``; 0 turns it off).
+        Points per axis of the validation grid (``--grid``; 0 turns it off, else ≥ 2).
     scale
         Rescale states and time before solving (``--no-scale`` sets False).
     cover
@@ -79,9 +79,9 @@ class BatchOptions:
                 f"got {self.solver!r}",
                 option="solver",
             )
-        if self.grid < 0:
+        if self.grid < 0 or self.grid == 1:  # refused here, not by every job's CheckOptions
             raise UsageError(
-                f"the validation grid must have 0 or more points per axis, got {self.grid}",
+                f"the validation grid must have 0 (off) or ≥ 2 points per axis, got {self.grid}",
                 option="grid",
             )
         require_positive(self.timeout, what="the timeout of one spec (seconds)", option="timeout")
