@@ -24,7 +24,14 @@ from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.analysis.companions import AugmentedCheck, SynthesisCheck
 from lpvtool.batch import BatchOptions
 from lpvtool.errors import UsageError
-from lpvtool.pipeline.run import Prepared, RateRequest, check_options, design_for, prepare
+from lpvtool.pipeline.run import (
+    Prepared,
+    RateRequest,
+    check_options,
+    design_for,
+    prepare,
+    work_estimate,
+)
 from lpvtool.report.build import check_report
 from lpvtool.spec import load_spec
 
@@ -211,3 +218,9 @@ def test_batch_options_refuse_a_grid_no_job_could_run(grid: int) -> None:
 def test_batch_refuses_a_grid_of_one_point_before_any_job() -> None:
     result = run("batch", MASS_SPRING, "--grid", "1")
     assert_bad_input(result, "--grid:", "≥ 2 points per axis")
+
+
+def test_the_work_estimate_takes_options_built_directly_too(mass_spring: Prepared) -> None:
+    built = check_options(mass_spring, grid=0, conditions="auto", elevate=0)
+    direct = CheckOptions(grid=0)  # elevate=0: one integer for every parameter
+    assert work_estimate(mass_spring, direct) == work_estimate(mass_spring, built)

@@ -368,6 +368,8 @@ def work_estimate(prepared: Prepared, options: CheckOptions | None = None) -> Wo
     ``check_spec`` refuses above its limits on this estimate; the CLI shows it before
     a large run. Cheap: the model's classification is already cached.
     """
+    from lpvtool.lmi.relaxations.conditions import elevation_for
+
     options = options if options is not None else check_options(prepared)
     truth_model = prepared.truth.model if prepared.truth is not None else None
     return estimate_work(
@@ -375,16 +377,8 @@ def work_estimate(prepared: Prepared, options: CheckOptions | None = None) -> Wo
         grid=options.grid,
         truth=truth_model,
         conditions=options.conditions,
-        elevation=_elevation(options),
+        elevation=elevation_for(options.elevate, prepared.model.parameter_names),
     )
-
-
-def _elevation(options: CheckOptions) -> tuple[int, ...]:
-    """The elevation per parameter that :func:`check_options` put in ``options``."""
-    elevate = options.elevate
-    if isinstance(elevate, int) or not isinstance(elevate, tuple):
-        raise ValueError("expected CheckOptions from lpvtool.pipeline.run.check_options")
-    return elevate
 
 
 def check_spec(
