@@ -25,6 +25,7 @@ _EXPORTS = {
     "run_check": "lpvtool.analysis",
     "prepare": "lpvtool.pipeline.run",
     "check_spec": "lpvtool.pipeline.run",
+    "check_options": "lpvtool.pipeline.run",
     "auto_cover": "lpvtool.plant.cover",
     "schedule_model": "lpvtool.plant.cover",
     "hinf_norm": "lpvtool.numerics.hinf",
