@@ -106,6 +106,17 @@ def test_P_interpolates_and_its_rate_term_is_the_time_derivative(seed):
     assert P.rate_term(many, rate).shape == (2, 3, 3)
 
 
+def test_a_common_P_is_affine_with_no_slopes():
+    """A P that depends on no parameter (--lyapunov common) reports as constant, not a crash."""
+    P0 = np.array([[2.0, 0.5], [0.5, 1.0]])
+    P = ParameterDependentP(
+        ("E", "R"), np.array([0.0, 0.1]), np.array([40.0, 3.0]), (), P0[None], "common"
+    )
+    P0_got, slopes = P.affine_coefficients()
+    assert np.array_equal(P0_got, P0) and slopes == {}
+    assert P.as_dict()["depends_on"] == []
+
+
 def test_affine_coefficients_round_trip():
     rng = np.random.default_rng(7)
     lo, hi = np.array([0.0, 0.1]), np.array([40.0, 3.0])

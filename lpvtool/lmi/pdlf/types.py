@@ -177,6 +177,8 @@ class ParameterDependentP:
         """(P₀, {θ_k: P_k}) with P(θ) = P₀ + Σ θ_k P_k, when P is affine; else None."""
         S = list(self.depends)
         V = self.vertex_values
+        if not S:  # a common P: constant, so affine with no slopes
+            return V[0].copy(), {}
         lo = np.asarray(self.lower)[S]
         width = np.asarray(self.upper)[S] - lo
         slopes = {self.names[k]: (V[1 << j] - V[0]) / width[j] for j, k in enumerate(S)}
