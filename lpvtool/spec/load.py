@@ -232,6 +232,7 @@ class _Reader(SectionReader):
             scheduling=scheduling,
             simulations=simulations,
             entry_texts=self.entry_texts,
+            input_bounds=self.input_bounds,
         )
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:

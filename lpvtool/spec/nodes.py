@@ -72,6 +72,7 @@ class NodeReader:
         self.constants: dict[str, sympy.Expr] = {}
         self.symbols: dict[str, sympy.Symbol] = {}
         self.entry_texts: dict[str, tuple[tuple[str, ...], ...]] = {}
+        self.input_bounds: tuple[np.ndarray, np.ndarray] | None = None  # top-level key
         # Only for turning scalar nodes into Python values with YAML's own rules.
         self.constructor = yaml.SafeLoader("")
 

@@ -50,6 +50,7 @@ class SectionReader(NodeReader):
         from lpvtool.spec.scenarios import read_input_bounds, read_scenarios, record_positions
 
         bounds = read_input_bounds(top, data, inputs, self)  # checked even without scenarios
+        self.input_bounds = bounds  # the Spec keeps them too: export saturates with them
         if "simulations" not in top:
             return ()
         self.any_mapping(top["simulations"], "simulations", what="a mapping of simulations")

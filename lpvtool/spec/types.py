@@ -147,6 +147,10 @@ class Spec:
     simulations: tuple[Scenario, ...] = ()
     #: The entry texts of the given matrices as written (``model.A[r][c]``), for messages.
     entry_texts: Mapping[str, tuple[tuple[str, ...], ...]] = field(default_factory=dict)
+    #: The top-level ``input_bounds`` (lower, upper), shape (m,) each, ±inf for an open
+    #: side; None without the key. The LMI tests do not use them; ``simulate`` warns and
+    #: ``export --saturate`` clips u to them.
+    input_bounds: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def n_states(self) -> int:
