@@ -35,6 +35,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"cli"}),
     frozenset({"render"}),
     frozenset({"batch"}),
+    frozenset({"export"}),
     frozenset({"pipeline"}),
     frozenset({"report"}),
     frozenset({"analysis", "simulate"}),

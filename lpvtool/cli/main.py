@@ -14,7 +14,7 @@ from typing import Annotated
 import typer
 
 from lpvtool import __version__
-from lpvtool.cli import batch, check, simulate
+from lpvtool.cli import batch, check, export, simulate
 from lpvtool.cli.base import EXIT_CODES_HELP, LpvGroup
 
 __all__ = ["app", "main"]
@@ -49,6 +49,7 @@ def _root(
 check.register(app)
 batch.register(app)
 simulate.register(app)
+export.register(app)
 
 
 def main() -> None:

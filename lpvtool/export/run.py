@@ -1,0 +1,169 @@
+"""From a check to the exported files: what ``lpvtool export`` computes (no I/O here).
+
+:func:`refuse_unsupported` runs before any work; :func:`export_check` takes the
+:class:`~lpvtool.pipeline.run.CheckRun` of ``check`` with the same options and returns
+the files' names and texts, which the CLI writes atomically.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from lpvtool import __version__
+from lpvtool.errors import UsageError
+from lpvtool.export.c_source import Precision, c_identifier, c_source
+from lpvtool.export.identity import CertificateIdentity, identity_of, report_text
+from lpvtool.export.law import OperationCount, OutOfBoxPolicy, ScheduledLaw
+from lpvtool.export.lookup import lookup_document
+from lpvtool.export.python_source import python_source
+from lpvtool.pipeline.run import CheckRun, Prepared
+
+__all__ = ["ExportFormat", "ExportOptions", "Exported", "export_check", "refuse_unsupported"]
+
+ExportFormat = Literal["c", "json", "python"]
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """What to write: the format, the arithmetic of C, the out-of-box policy, saturation."""
+
+    format: ExportFormat = "c"
+    precision: Precision = "double"
+    policy: OutOfBoxPolicy = "clip"
+    saturate: bool = False
+    allow_uncertified: bool = False
+
+    def __post_init__(self) -> None:
+        for name, value, allowed in (
+            ("format", self.format, ("c", "json", "python")),
+            ("precision", self.precision, ("double", "float")),
+            ("policy", self.policy, ("clip", "flag")),
+        ):
+            if value not in allowed:
+                raise UsageError(
+                    f"--{name.replace('policy', 'out-of-box')}: expected one of "
+                    f"{', '.join(allowed)}, found {value!r}"
+                )
+        if self.precision == "float" and self.format != "c":
+            raise UsageError(
+                f"--precision float applies to --format c only; {self.format} is double"
+            )
+
+
+@dataclass(frozen=True)
+class Exported:
+    """The files to write, (name, text) in order, and what they hold."""
+
+    prefix: str
+    law: ScheduledLaw
+    identity: CertificateIdentity
+    files: tuple[tuple[str, str], ...]
+    operations: OperationCount
+
+
+def refuse_unsupported(prepared: Prepared, options: ExportOptions) -> None:
+    """Refuse, before the check runs, what this export cannot write faithfully.
+
+    Raises
+    ------
+    UsageError
+        The controller is scheduled on declared scheduling variables or a covering
+        (their computation from θ is not exported yet), or ``--saturate`` without the
+        spec's ``input_bounds``.
+    """
+    spec = prepared.spec
+    if prepared.truth is not None:
+        coords = ", ".join(prepared.truth.covering.coordinates)
+        raise UsageError(
+            f"{prepared.path}: the controller is scheduled on ({coords}), computed from θ by "
+            "the spec's scheduling variables or --cover's fictitious parameters; export "
+            "writes only controllers scheduled on the declared parameters θ for now. Export "
+            "a spec without scheduling: (and without --cover)"
+        )
+    if options.saturate and spec.input_bounds is None:
+        raise UsageError(
+            f"--saturate clips u to the spec's input_bounds, but {prepared.path} declares none; "
+            "add input_bounds: {<input>: [min, max]} or drop --saturate"
+        )
+
+
+def _law(run: CheckRun, options: ExportOptions) -> ScheduledLaw:
+    model = run.prepared.model
+    poly = model.polytope
+    bounds = run.prepared.spec.input_bounds if options.saturate else None
+    return ScheduledLaw(
+        parameters=poly.names,
+        states=model.states,
+        inputs=model.inputs,
+        lower=poly.lower,
+        upper=poly.upper,
+        K=np.asarray(run.gains.K, dtype=float),
+        policy=options.policy,
+        saturate=options.saturate,
+        input_lower=None if bounds is None else bounds[0],
+        input_upper=None if bounds is None else bounds[1],
+    )
+
+
+def export_check(
+    run: CheckRun,
+    *,
+    spec_bytes: bytes,
+    check_options: Mapping[str, Any],
+    options: ExportOptions,
+) -> Exported:
+    """The files of the export of ``run``: the controller, and the report it rests on.
+
+    Parameters
+    ----------
+    run
+        ``check_spec``'s result with ``check_options``.
+    spec_bytes
+        The spec file's bytes, for its sha256.
+    check_options
+        The options of the check, JSON-ready, as canonicalised into the identity.
+    options
+        The export's own options.
+
+    Raises
+    ------
+    UsageError
+        The verdict is not ``certified`` and ``allow_uncertified`` is false.
+    """
+    spec = run.prepared.spec
+    verdict = str(run.report.get("verdict"))
+    if verdict != "certified" and not options.allow_uncertified:
+        raise UsageError(
+            f"{run.prepared.path}: the check's verdict is {verdict}, so no certificate covers "
+            f"these gains ({run.report.get('summary', '')}); nothing was written. Pass "
+            "--allow-uncertified to export them anyway (every file then says so on its "
+            "first line)"
+        )
+    prefix = c_identifier(spec.name) + "_controller"
+    report_file = f"{prefix}_report.json"
+    identity = identity_of(
+        spec_bytes=spec_bytes,
+        spec_file=run.prepared.path,
+        options=check_options,
+        report=run.report,
+        report_file=report_file,
+        rates=[(p.name, p.rate) for p in spec.parameters],
+        version=__version__,
+    )
+    law = _law(run, options)
+    files: list[tuple[str, str]] = []
+    if options.format == "c":
+        code = c_source(law, identity, prefix=prefix, precision=options.precision)
+        files += [(f"{prefix}.h", code.header), (f"{prefix}.c", code.source)]
+    elif options.format == "python":
+        files.append((f"{prefix}.py", python_source(law, identity)))
+    else:
+        doc = lookup_document(law, identity)
+        files.append((f"{prefix}.json", json.dumps(doc, indent=2, allow_nan=False) + "\n"))
+    files.append((report_file, report_text(run.report)))
+    return Exported(prefix, law, identity, tuple(files), law.operations())
