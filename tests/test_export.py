@@ -81,7 +81,7 @@ def _identity(verdict: str = "certified") -> Any:
         "tests": [{"name": "l2_gain", "status": verdict, "gamma": 2.0}],
     }
     return identity_of(
-        spec_bytes=b"name: t\n",
+        spec_sha256=hashlib.sha256(b"name: t\n").hexdigest(),
         spec_file="t.yaml",
         options={"gamma": 2.0},
         report=report,
@@ -420,6 +420,9 @@ def test_export_c_end_to_end_carries_the_certificate_identity(tmp_path: Path) ->
     report_bytes = (tmp_path / "mass_spring_controller_report.json").read_bytes()
     report = json.loads(report_bytes)
     assert report["verdict"] == "certified"
+    # the report names the spec and carries the model, so a third party can re-verify it
+    assert report["spec_sha256"] == hashlib.sha256(spec.read_bytes()).hexdigest()
+    assert report["matrices"]["A"] == [["0", "1"], ["-theta/2", "-1/4"]]
     for text in (header, source):
         assert hashlib.sha256(spec.read_bytes()).hexdigest() in text
         assert hashlib.sha256(report_bytes).hexdigest() in text

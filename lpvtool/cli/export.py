@@ -133,7 +133,6 @@ def export(
         request = conditions_request(conditions)
         form = lyapunov_form(lyapunov)
         path = find_spec(spec)
-        spec_bytes = path.read_bytes()
         from lpvtool.spec import load_spec
 
         loaded = load_spec(path)
@@ -173,9 +172,7 @@ def export(
                 limits=_limits(max_lmis),
                 progress=progress,
             )
-        exported = export_check(
-            run, spec_bytes=spec_bytes, check_options=check_options, options=options
-        )
+        exported = export_check(run, check_options=check_options, options=options)
         from lpvtool.report.files import write_atomic
 
         for name, text in exported.files:

@@ -153,7 +153,7 @@ def _rate_text(rate: tuple[float, float] | None) -> str:
 
 def identity_of(
     *,
-    spec_bytes: bytes,
+    spec_sha256: str,
     spec_file: str,
     options: Mapping[str, Any],
     report: Mapping[str, Any],
@@ -161,7 +161,7 @@ def identity_of(
     rates: Sequence[tuple[str, tuple[float, float] | None]],
     version: str,
 ) -> CertificateIdentity:
-    """The identity of the check behind an export (pure: the caller read the spec file)."""
+    """The identity of the check behind an export (``spec_sha256``: of the file's bytes)."""
     options_text = canonical_options(options)
     tests = tuple(
         (str(t["name"]), str(t["status"]), t.get("gamma")) for t in report.get("tests", [])
@@ -171,7 +171,7 @@ def identity_of(
         name=str(report.get("name", "")),
         version=version,
         spec_file=spec_file,
-        spec_sha256=_sha256(spec_bytes),
+        spec_sha256=spec_sha256,
         options=options_text,
         options_sha256=_sha256(options_text.encode("utf-8")),
         report_file=report_file,

@@ -113,7 +113,6 @@ def _law(run: CheckRun, options: ExportOptions) -> ScheduledLaw:
 def export_check(
     run: CheckRun,
     *,
-    spec_bytes: bytes,
     check_options: Mapping[str, Any],
     options: ExportOptions,
 ) -> Exported:
@@ -123,8 +122,6 @@ def export_check(
     ----------
     run
         ``check_spec``'s result with ``check_options``.
-    spec_bytes
-        The spec file's bytes, for its sha256.
     check_options
         The options of the check, JSON-ready, as canonicalised into the identity.
     options
@@ -136,6 +133,8 @@ def export_check(
         The verdict is not ``certified`` and ``allow_uncertified`` is false.
     """
     spec = run.prepared.spec
+    if spec.sha256 is None:
+        raise UsageError("export needs a spec read from a file (its sha256 names it)")
     verdict = str(run.report.get("verdict"))
     if verdict != "certified" and not options.allow_uncertified:
         raise UsageError(
@@ -147,7 +146,7 @@ def export_check(
     prefix = c_identifier(spec.name) + "_controller"
     report_file = f"{prefix}_report.json"
     identity = identity_of(
-        spec_bytes=spec_bytes,
+        spec_sha256=spec.sha256,
         spec_file=run.prepared.path,
         options=check_options,
         report=run.report,

@@ -370,7 +370,7 @@ def check_spec(
     except ModelError as exc:
         where = _model_path(spec, str(exc))
         raise ModelError(_located(spec, prepared.path, str(exc), where)) from exc
-    report = check_report(prepared.model, gains, result, prepared.path)
+    report = check_report(prepared.model, gains, result, prepared.path, spec_sha256=spec.sha256)
     if any(s.controller == "tracking3" for s in spec.simulations):
         say("the augmented loop of eq. (35) (LPV control 3)")
     augmented = _augmented_check(prepared, options, progress)

@@ -209,10 +209,25 @@ def _central_part(c: CentralPoint) -> dict[str, Any]:
 
 
 def check_report(
-    model: LPVModel, gains: VertexGains, result: CheckResult, spec_file: str | None
+    model: LPVModel,
+    gains: VertexGains,
+    result: CheckResult,
+    spec_file: str | None,
+    *,
+    spec_sha256: str | None = None,
 ) -> dict[str, Any]:
-    """The full ``check`` report."""
+    """The full ``check`` report.
+
+    It names the spec by its sha256 and writes out the model's matrices (the model the
+    tests ran on: with scheduling variables or a covering, the rewritten one), so that
+    a third party holding the spec can re-verify the certificate and know that it is
+    the same spec.
+    """
     out = design_report(model, gains, spec_file)
+    out["spec_sha256"] = spec_sha256
+    out["matrices"] = {
+        n: [[str(e) for e in row] for row in m.tolist()] for n, m in model.matrices.items()
+    }
     out["tests"] = [_test_part(t) for t in result.tests]
     frozen = result.frozen.as_dict() if result.frozen else None
     if frozen is not None:

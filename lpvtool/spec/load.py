@@ -77,8 +77,13 @@ def load_spec(path: str | Path) -> Spec:
         When the file cannot be read or the spec is malformed; the message gives
         the file, line, column and key path, what was expected and what was found.
     """
+    import hashlib
+    from dataclasses import replace
+
     file = str(path)
-    return parse_spec(decode_spec(read_spec_bytes(file), file=file), file=file)
+    data = read_spec_bytes(file)
+    spec = parse_spec(decode_spec(data, file=file), file=file)
+    return replace(spec, sha256=hashlib.sha256(data).hexdigest())
 
 
 def _float_outward(x: sympy.Expr, direction: int) -> float:

@@ -151,6 +151,9 @@ class Spec:
     #: side; None without the key. The LMI tests do not use them; ``simulate`` warns and
     #: ``export --saturate`` clips u to them.
     input_bounds: tuple[np.ndarray, np.ndarray] | None = None
+    #: sha256 of the file's bytes as read (:func:`lpvtool.spec.load_spec`); None for a
+    #: spec parsed from text.
+    sha256: str | None = None
 
     @property
     def n_states(self) -> int:
