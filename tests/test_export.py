@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import sympy
 from cli_helpers import assert_bad_input, flat, run
 
 from lpvtool.export import (
@@ -40,6 +41,8 @@ from lpvtool.export import (
     python_source,
 )
 from lpvtool.export.identity import TIMING_KEYS, untimed_report_text
+from lpvtool.export.schedule import Scheduling
+from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.plant.polytope import Polytope, alpha_from_theta
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -382,11 +385,15 @@ def test_an_unwritable_dir_is_exit_2(tmp_path: Path) -> None:
         target.chmod(0o700)
 
 
-def test_scheduling_variables_and_saturation_without_bounds_are_refused(tmp_path: Path) -> None:
-    result = run("export", SPECS / "buck_inv_r.yaml", "-o", tmp_path)
-    assert_bad_input(result, "scheduled on (E, rho)", "export writes only controllers scheduled")
+def test_saturation_without_input_bounds_is_refused_before_the_check(tmp_path: Path) -> None:
     result = run("export", SPECS / "mass_spring.yaml", "--saturate", "-o", tmp_path)
     assert_bad_input(result, "--saturate", "declares none")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_float_for_a_controller_scheduled_on_xi_is_refused(tmp_path: Path) -> None:
+    result = run("export", SPECS / "buck_inv_r.yaml", "--precision", "float", "-o", tmp_path)
+    assert_bad_input(result, "--precision float", "(E, rho) = f(θ)")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -452,3 +459,152 @@ def test_export_c_end_to_end_carries_the_certificate_identity(tmp_path: Path) ->
             == 0
         )
         assert K.tolist() == report["gains"][i][0]
+
+
+# -- controllers scheduled on ξ = f(θ) (scheduling: variables, --cover) -------------
+
+
+def _scheduled_law(policy: str = "flag") -> ScheduledLaw:
+    """θ = (E, R, T); ξ = (E, 1/R, 2E/R − 1/(3T), (E + 1)/(R T)): 16 vertices, m = 1, n = 2."""
+    E, R, T = (sympy.Symbol(n, real=True) for n in ("E", "R", "T"))
+    exprs = (E, 1 / R, 2 * E / R - sympy.Rational(1, 3) / T, (E + 1) / (R * T))
+    scheduling = Scheduling(
+        parameters=("E", "R", "T"),
+        lower=np.array([0.0, 0.1, 0.5]),
+        upper=np.array([40.0, 3.0, 2.0]),
+        coordinates=("E", "rho", "mu", "nu"),
+        expressions=exprs,
+    )
+    K = np.random.default_rng(22).normal(size=(16, 1, 2)) * np.array([0.01, 3.0])
+    return ScheduledLaw(
+        parameters=("E", "rho", "mu", "nu"),
+        states=("v", "i"),
+        inputs=("u",),
+        lower=np.array([0.0, 1 / 3, -1.0, 0.2]),  # mu, nu narrower than their range:
+        upper=np.array([40.0, 10.0, 600.0, 700.0]),  # ξ gets clipped too
+        K=K,
+        policy=policy,  # type: ignore[arg-type]
+        scheduling=scheduling,
+    )
+
+
+def _theta_scheduled(count: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array([0.0, 0.1, 0.5]), np.array([40.0, 3.0, 2.0])
+    w = hi - lo
+    return lo - w / 4 + rng.random((count, 3)) * 1.5 * w
+
+
+@needs_cc
+def test_c_scheduled_on_xi_is_bit_exact_and_xi_matches_lpvtools_own(tmp_path: Path) -> None:
+    law = _scheduled_law()
+    lib, prefix = _compile(tmp_path, law)
+    theta = _theta_scheduled(POINTS, seed=10)
+    K, status = _c_many(lib, prefix, law, theta)
+    assert _bits_equal(K, law.gain(theta))
+    assert np.array_equal(status, law.status(theta))
+    assert np.any(status == Status.OUT_OF_BOX) and np.any(status == Status.OK)
+    # ξ against lpvtool's own evaluator (sympy.lambdify, as Covering.schedule): 1/R and
+    # E/R come out bit for bit; the other orders of products differ by a few ulp at most
+    assert sch_agrees(law, theta)
+
+
+def sch_agrees(law: ScheduledLaw, theta: np.ndarray) -> bool:
+    sch = law.scheduling
+    assert sch is not None
+    clipped = np.clip(theta, sch.lower, sch.upper)
+    ours = sch.evaluate(clipped)
+    theirs = entry_evaluator(sch.symbols, list(sch.expressions))(clipped)
+    assert _bits_equal(ours[:, :2], theirs[:, :2])
+    ulp = np.spacing(np.abs(theirs))
+    return bool(np.all(np.abs(ours - theirs) <= 4 * ulp))
+
+
+def test_python_and_json_scheduled_on_xi_are_bit_exact(tmp_path: Path) -> None:
+    jsonschema = pytest.importorskip("jsonschema")
+    law = _scheduled_law()
+    module = _module(tmp_path, law)
+    theta = _theta_scheduled(POINTS // 5, seed=11)
+    gains = np.array([module.gain(t.tolist())[1] for t in theta])
+    assert _bits_equal(gains, law.gain(theta))
+    doc = json.loads(json.dumps(lookup_document(law, _identity())))
+    jsonschema.validate(doc, lookup_schema())
+    assert doc["scheduling"]["coordinates"][1] == {
+        "name": "rho",
+        "expression": "1/R",
+        "python": "(1.0 / (t[1]))",
+        "c": "(0x1.0000000000000p+0 / (t[1]))",
+    }
+    back = law_from_lookup(doc)
+    assert _bits_equal(back.gain(theta), law.gain(theta))
+
+
+def test_a_scheduling_expression_with_a_function_is_refused() -> None:
+    R = sympy.Symbol("R", real=True)
+    with pytest.raises(Exception, match=r"scheduling coordinate s = sin\(R\).*found sin\(R\)"):
+        Scheduling(
+            parameters=("R",),
+            lower=np.array([0.1]),
+            upper=np.array([3.0]),
+            coordinates=("s",),
+            expressions=(sympy.sin(R),),
+        )
+
+
+@needs_cc
+def test_export_of_declared_scheduling_variables_equals_the_simulated_controller(
+    tmp_path: Path,
+) -> None:
+    from lpvtool.pipeline.run import design_for, prepare
+    from lpvtool.spec import load_spec
+
+    spec = SPECS / "buck_inv_r.yaml"  # rho = 1/R; its check is refuted at γ = 0.01
+    result = run("export", spec, "-o", tmp_path, "-q", "--allow-uncertified")
+    assert result.exit_code == 1, result.output
+    source = (tmp_path / "buck_inv_r_controller.c").read_text()
+    assert source.startswith("/* UNCERTIFIED: ") and "rho = 1/R" in source
+    lib = tmp_path / "libinv.so"
+    subprocess.run(
+        [
+            CC,
+            "-std=c99",
+            "-shared",
+            "-fPIC",
+            "-o",
+            str(lib),
+            str(tmp_path / "buck_inv_r_controller.c"),
+            "-lm",
+        ],
+        check=True,
+    )
+    dll = ctypes.CDLL(str(lib))
+    prepared = prepare(load_spec(spec), str(spec))
+    assert prepared.truth is not None
+    gains = design_for(prepared)
+    plant_box = prepared.truth.model.polytope
+    theta = np.random.default_rng(12).random((POINTS, 2)) * [60.0, 4.0] + [-10.0, -0.4]
+    theta[:, 1] = np.where(theta[:, 1] == 0.0, 0.5, theta[:, 1])
+    th = np.ascontiguousarray(theta)
+    K = np.empty((POINTS, 2))
+    status = np.empty(POINTS, dtype=np.intc)
+    dll.buck_inv_r_controller_gain_many(
+        ctypes.c_size_t(POINTS),
+        _ptr(th, ctypes.c_double),
+        _ptr(K, ctypes.c_double),
+        _ptr(status, ctypes.c_int),
+    )
+    assert np.all(status == Status.OK)  # policy clip
+    # what simulate computes: ξ = schedule(θ clipped onto the θ box), α(ξ), Σ α_i K_i (BLAS)
+    clipped = np.clip(theta, plant_box.lower, plant_box.upper)
+    xi = prepared.truth.schedule(clipped)
+    poly = prepared.model.polytope
+    ours = poly.alpha(xi)
+    expected = np.tensordot(ours, gains.K, axes=(1, 0)).reshape(POINTS, 2)
+    gamma = 4 * 2.0**-53 / (1 - 4 * 2.0**-53)
+    bound = 2 * gamma * np.tensordot(ours, np.abs(gains.K), axes=(1, 0)).reshape(POINTS, 2)
+    assert np.all(np.abs(K - expected) <= bound)
+    # and bit for bit the fixed order of lpvtool.export.law, on lpvtool's own α
+    fixed = ours[:, 0, None] * gains.K[0].reshape(1, 2)
+    for i in range(1, 4):
+        fixed = fixed + ours[:, i, None] * gains.K[i].reshape(1, 2)
+    assert _bits_equal(K, fixed)

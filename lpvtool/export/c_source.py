@@ -97,7 +97,7 @@ def _law_lines(law: ScheduledLaw, prefix: str, precision: Precision) -> list[str
         "",
         "The law: u = -K(theta) x, K(theta) = sum_i alpha_i(theta) K_i (eqs. 8-10 of the paper),",
         f"with the {law.n_vertices} vertex gains in the order of eq. (8) (theta_1 varies fastest).",
-        f"theta = ({', '.join(law.parameters)}); x = ({', '.join(law.states)}); "
+        f"theta = ({', '.join(law.measured[0])}); x = ({', '.join(law.states)}); "
         f"u = ({', '.join(law.inputs)}).",
         f"Out of the box: policy {law.policy}: theta is clipped onto the box"
         + (
@@ -114,6 +114,15 @@ def _law_lines(law: ScheduledLaw, prefix: str, precision: Precision) -> list[str
         ),
         f"Arithmetic: {precision}; " + "; ".join(ops.lines(prefix)) + ".",
     ]
+    if law.scheduling is not None:
+        lines.append(
+            f"The gains are scheduled on ({', '.join(law.parameters)}), computed from theta "
+            "clipped onto its box (spec scheduling: or --cover, Remark 2.1.1):"
+        )
+        lines += [
+            f"  {name} = {expr}"
+            for name, expr in zip(law.parameters, law.scheduling.expressions, strict=True)
+        ]
     if precision == "double":
         lines.append(
             "In double, with FLT_EVAL_METHOD == 0 and no fused multiply-add (gcc -std=c99), "
@@ -130,7 +139,20 @@ def _law_lines(law: ScheduledLaw, prefix: str, precision: Precision) -> list[str
 def c_source(
     law: ScheduledLaw, identity: CertificateIdentity, *, prefix: str, precision: Precision
 ) -> CSource:
-    """The header and the source of the law, each opening with the certificate's identity."""
+    """The header and the source of the law, each opening with the certificate's identity.
+
+    Raises
+    ------
+    UsageError
+        ``float`` for a law scheduled on ξ = f(θ) (no float bound is derived for f), or
+        a constant that overflows float32.
+    """
+    if precision == "float" and law.scheduling is not None:
+        raise UsageError(
+            "--precision float: the controller is scheduled on "
+            f"({', '.join(law.parameters)}) = f(θ), and no float32 error bound is derived "
+            "for f; export it in double"
+        )
     comment = _comment(identity.comment_lines() + _law_lines(law, prefix, precision))
     header = _header(law, identity, comment, prefix=prefix, precision=precision)
     source = _constants(law, identity, comment, prefix=prefix, precision=precision)
@@ -156,7 +178,8 @@ def _header(
 
 #include <stddef.h>
 
-#define {P}_N_PARAMETERS {q}
+#define {P}_N_PARAMETERS {len(law.measured[0])}
+#define {P}_N_COORDINATES {q}
 #define {P}_N_VERTICES {N}
 #define {P}_N_STATES {n}
 #define {P}_N_INPUTS {m}
@@ -209,10 +232,19 @@ def _constants(
     gains = ",\n    ".join(_array(law.K[i], precision) for i in range(N))
     assert law.input_lower is not None and law.input_upper is not None
     saturation = ""
+    if law.scheduling is not None:
+        sch = law.scheduling
+        saturation += (
+            f"/* the box of theta ({', '.join(sch.parameters)}) */\n"
+            f"static const {real} TH_LOWER[{len(sch.parameters)}] = "
+            f"{_array(sch.lower, precision)};\n"
+            f"static const {real} TH_UPPER[{len(sch.parameters)}] = "
+            f"{_array(sch.upper, precision)};\n"
+        )
     if law.saturate:
         lo = ", ".join(_bound(float(v), precision) for v in law.input_lower)
         hi = ", ".join(_bound(float(v), precision) for v in law.input_upper)
-        saturation = (
+        saturation += (
             f"static const {real} U_LOWER[{m}] = {{{lo}}};\n"
             f"static const {real} U_UPPER[{m}] = {{{hi}}};\n"
         )
@@ -246,9 +278,57 @@ static const {real} GAINS[{N}][{m * n}] = {{
 """
 
 
+def _coordinates_block(law: ScheduledLaw, *, prefix: str, precision: Precision) -> str:
+    """θ checked and clipped (with its status), then s_j of the controller's coordinates."""
+    P = prefix.upper()
+    real = f"{prefix}_real"
+    q, qm = len(law.parameters), len(law.measured[0])
+    head = f"""    {real} s[{q}];
+    int status = {P}_OK;
+    size_t j, k, half;
+    for (j = 0; j < {qm}; ++j) {{
+        if (!isfinite(theta[j])) return {P}_NOT_FINITE;
+    }}
+"""
+    if law.scheduling is None:
+        return (
+            head
+            + f"""    for (j = 0; j < {q}; ++j) {{
+        {real} t = theta[j];
+        if (t < LOWER[j]) {{ t = LOWER[j]; status = {P}_OUT_OF_BOX; }}
+        if (t > UPPER[j]) {{ t = UPPER[j]; status = {P}_OUT_OF_BOX; }}
+        s[j] = (t - LOWER[j]) / WIDTH[j];
+    }}
+"""
+        )
+    xi = "".join(
+        f"    xi[{k}] = {code.c};  /* {name} */\n"
+        for k, (name, code) in enumerate(zip(law.parameters, law.scheduling.codes, strict=True))
+    )
+    return (
+        head
+        + f"""    {real} t[{qm}];
+    {real} xi[{q}];
+    for (j = 0; j < {qm}; ++j) {{
+        t[j] = theta[j];
+        if (t[j] < TH_LOWER[j]) {{ t[j] = TH_LOWER[j]; status = {P}_OUT_OF_BOX; }}
+        if (t[j] > TH_UPPER[j]) {{ t[j] = TH_UPPER[j]; status = {P}_OUT_OF_BOX; }}
+    }}
+    /* the controller's coordinates xi = f(theta), then clipped onto their box */
+{xi}    for (j = 0; j < {q}; ++j) {{
+        {real} v = xi[j];
+        if (v < LOWER[j]) v = LOWER[j];
+        if (v > UPPER[j]) v = UPPER[j];
+        s[j] = (v - LOWER[j]) / WIDTH[j];
+    }}
+"""
+    )
+
+
 def _functions(law: ScheduledLaw, *, prefix: str, precision: Precision) -> str:
     P = prefix.upper()
     q, N = len(law.parameters), law.n_vertices
+    qm = len(law.measured[0])
     m, n = len(law.inputs), len(law.states)
     real = f"{prefix}_real"
     one = _literal(1.0, precision)
@@ -263,18 +343,7 @@ def _functions(law: ScheduledLaw, *, prefix: str, precision: Precision) -> str:
     return f"""\
 int {prefix}_alpha(const {real} theta[{P}_N_PARAMETERS], {real} alpha[{P}_N_VERTICES])
 {{
-    {real} s[{q}];
-    int status = {P}_OK;
-    size_t j, k, half;
-    for (j = 0; j < {q}; ++j) {{
-        if (!isfinite(theta[j])) return {P}_NOT_FINITE;
-    }}
-    for (j = 0; j < {q}; ++j) {{
-        {real} t = theta[j];
-        if (t < LOWER[j]) {{ t = LOWER[j]; status = {P}_OUT_OF_BOX; }}
-        if (t > UPPER[j]) {{ t = UPPER[j]; status = {P}_OUT_OF_BOX; }}
-        s[j] = (t - LOWER[j]) / WIDTH[j];
-    }}
+{_coordinates_block(law, prefix=prefix, precision=precision)}\
     /* eq. (8) axis by axis: the weights over axes 1..j-1 times (1 - s_j), then times s_j */
     alpha[0] = {one};
     for (j = 0, half = 1; j < {q}; ++j, half *= 2) {{
@@ -324,7 +393,7 @@ void {prefix}_gain_many(size_t count, const {real} *theta, {real} *K, int *statu
 {{
     size_t p;
     for (p = 0; p < count; ++p)
-        status[p] = {prefix}_gain(theta + p * {q}, K + p * {m * n});
+        status[p] = {prefix}_gain(theta + p * {qm}, K + p * {m * n});
 }}
 
 void {prefix}_control_many(size_t count, const {real} *theta, const {real} *x, {real} *u,
@@ -332,6 +401,6 @@ void {prefix}_control_many(size_t count, const {real} *theta, const {real} *x, {
 {{
     size_t p;
     for (p = 0; p < count; ++p)
-        status[p] = {prefix}_control(theta + p * {q}, x + p * {n}, u + p * {m});
+        status[p] = {prefix}_control(theta + p * {qm}, x + p * {n}, u + p * {m});
 }}
 """

@@ -31,6 +31,7 @@ from typing import Literal
 import numpy as np
 
 from lpvtool.errors import ModelError
+from lpvtool.export.schedule import Scheduling
 from lpvtool.numerics.arrays import readonly
 from lpvtool.plant.polytope import alpha_from_theta
 
@@ -85,8 +86,11 @@ class OperationCount:
 class ScheduledLaw:
     """The box, the vertex gains in eq. (8) order, the out-of-box policy and input bounds.
 
-    ``K`` has shape (N, m, n) with N = 2^q; ``input_lower``/``input_upper`` (shape (m,),
-    −inf/+inf for an open side) are applied only when ``saturate`` is true.
+    ``parameters``, ``lower`` and ``upper`` are the box of the controller's coordinates:
+    θ itself, or ξ = f(θ) when ``scheduling`` is given (θ is then clipped onto
+    ``scheduling``'s box, ξ computed from it, and clipped onto this box, as ``simulate``
+    does). ``K`` has shape (N, m, n) with N = 2^q; ``input_lower``/``input_upper``
+    (shape (m,), −inf/+inf for an open side) are applied only when ``saturate`` is true.
     """
 
     parameters: tuple[str, ...]
@@ -99,6 +103,7 @@ class ScheduledLaw:
     saturate: bool = False
     input_lower: np.ndarray | None = None
     input_upper: np.ndarray | None = None
+    scheduling: Scheduling | None = None
 
     def __post_init__(self) -> None:
         lower = readonly(np.asarray(self.lower, dtype=float).ravel())
@@ -126,6 +131,11 @@ class ScheduledLaw:
                 f"ScheduledLaw: expected {m} input bounds with min < max, found "
                 f"{lo.tolist()} and {hi.tolist()}"
             )
+        if self.scheduling is not None and self.scheduling.coordinates != self.parameters:
+            raise ModelError(
+                f"ScheduledLaw: the scheduling computes {self.scheduling.coordinates}, but "
+                f"the gains are scheduled on {self.parameters}"
+            )
         for name, value in (("lower", lower), ("upper", upper), ("K", K)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "input_lower", lo)
@@ -141,20 +151,33 @@ class ScheduledLaw:
         """N = 2^q."""
         return int(self.K.shape[0])
 
+    @property
+    def measured(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+        """The names and box of what the functions take: θ (the scheduling's, if any)."""
+        if self.scheduling is None:
+            return self.parameters, self.lower, self.upper
+        return self.scheduling.parameters, self.scheduling.lower, self.scheduling.upper
+
     def status(self, theta: np.ndarray) -> np.ndarray:
         """The status code of each θ (shape (M,)), as the generated functions return it."""
+        _, lower, upper = self.measured
         th = np.atleast_2d(np.asarray(theta, dtype=float))
         code = np.zeros(th.shape[0], dtype=int)
         if self.policy == "flag":
-            outside = np.any((th < self.lower) | (th > self.upper), axis=1)
+            outside = np.any((th < lower) | (th > upper), axis=1)
             code[outside] = Status.OUT_OF_BOX
         code[~np.all(np.isfinite(th), axis=1)] = Status.NOT_FINITE
         return code
 
+    def coordinates(self, theta: np.ndarray) -> np.ndarray:
+        """The controller's coordinates at θ clipped onto its box: θ, or ξ = f(θ)."""
+        _, lower, upper = self.measured
+        th = np.clip(np.atleast_2d(np.asarray(theta, dtype=float)), lower, upper)
+        return th if self.scheduling is None else self.scheduling.evaluate(th)
+
     def alpha(self, theta: np.ndarray) -> np.ndarray:
-        """α(θ) of eq. (8) at θ clipped onto the box, shape (M, N); θ must be finite."""
-        th = np.atleast_2d(np.asarray(theta, dtype=float))
-        clipped = np.clip(th, self.lower, self.upper)
+        """α of eq. (8) at the coordinates clipped onto the box, shape (M, N); θ finite."""
+        clipped = np.clip(self.coordinates(theta), self.lower, self.upper)
         return np.asarray(alpha_from_theta(clipped, self.lower, self.upper, names=self.parameters))
 
     def gain(self, theta: np.ndarray) -> np.ndarray:
@@ -182,16 +205,20 @@ class ScheduledLaw:
     def operations(self) -> OperationCount:
         """Operations per call of the generated gain and control functions.
 
-        K(θ): per axis a subtraction, a division and 1 − s_j (3q); α: 2(N − 1)
+        K(θ): ξ = f(θ) when scheduled (the operations of its expressions); per axis
+        a subtraction, a division and 1 − s_j (3q); α: 2(N − 1)
         products; K: mn (N products and N − 1 sums). u: mn products, m(n − 1) sums and
-        m negations on top. Comparisons: two per axis for the box, two per input for
-        saturation.
+        m negations on top. Comparisons: two per axis for the box (and per θ_j when
+        scheduled), two per input for saturation.
         """
         q, N = len(self.parameters), self.n_vertices
         m, n = len(self.inputs), len(self.states)
         gain = 3 * q + 2 * (N - 1) + m * n * (2 * N - 1)
+        if self.scheduling is not None:
+            gain += sum(code.flops for code in self.scheduling.codes)
         control = gain + m * n + m * (n - 1) + m
-        return OperationCount(gain, 2 * q, control, 2 * q + (2 * m if self.saturate else 0))
+        compare = 2 * q + (2 * len(self.measured[0]) if self.scheduling is not None else 0)
+        return OperationCount(gain, compare, control, compare + (2 * m if self.saturate else 0))
 
     def float_error_factor(self) -> float:
         """The c of |K_float(θ) − K(θ)| ≤ c · u · max_i |K_i| per entry, u = 2⁻²⁴, θ float32.

@@ -17,10 +17,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import sympy
 
 from lpvtool.errors import UsageError
 from lpvtool.export.identity import CertificateIdentity
 from lpvtool.export.law import ScheduledLaw, Status
+from lpvtool.export.schedule import Scheduling
 
 __all__ = ["LOOKUP_FORMAT", "law_from_lookup", "lookup_document", "lookup_schema"]
 
@@ -30,7 +32,11 @@ _SCHEMA_FILE = Path(__file__).with_name("lookup.schema.json")
 EVALUATION = (
     "1. For each parameter j: if theta_j is NaN or infinite, return status not_finite and "
     "no value. Clip theta_j onto [min_j, max_j] (with policy flag, a clipped theta returns "
-    "status out_of_box); s_j = (theta_j - min_j) / width_j.",
+    "status out_of_box); s_j = (theta_j - min_j) / width_j. With scheduling, theta is "
+    "clipped onto scheduling.parameters' box instead, the coordinates xi_j are computed "
+    "from it by scheduling.coordinates[j].python (t[k] is the clipped theta_k; the same "
+    "operations in the same order as .c), clipped onto [min_j, max_j] of parameters, and "
+    "s_j = (xi_j - min_j) / width_j.",
     "2. alpha of eq. (8): start from the list [1]; for j = 1..q replace it by its entries "
     "times (1 - s_j) followed by its entries times s_j. Vertex i (1-based) then has "
     "alpha_i = product over j of (s_j if bit j-1 of i-1 is set, else 1 - s_j).",
@@ -49,6 +55,43 @@ def lookup_schema() -> dict[str, Any]:
 
 def _bounds(values: np.ndarray) -> list[float | None]:
     return [float(v) if np.isfinite(v) else None for v in values]
+
+
+def _scheduling_part(law: ScheduledLaw) -> dict[str, Any] | None:
+    sch = law.scheduling
+    if sch is None:
+        return None
+    return {
+        "parameters": [
+            {"name": n, "min": float(lo), "max": float(hi)}
+            for n, lo, hi in zip(sch.parameters, sch.lower, sch.upper, strict=True)
+        ],
+        "coordinates": [
+            {"name": n, "expression": str(e), "python": code.python, "c": code.c}
+            for n, e, code in zip(sch.coordinates, sch.expressions, sch.codes, strict=True)
+        ],
+    }
+
+
+def _scheduling_from(part: Mapping[str, Any] | None) -> Scheduling | None:
+    """The scheduling of a lookup document, its expressions read by lpvtool's safe parser."""
+    if part is None:
+        return None
+    from lpvtool.spec.expr import parse_expression
+
+    names = [p["name"] for p in part["parameters"]]
+    symbols = {n: sympy.Symbol(n, real=True) for n in names}
+    scheduling = Scheduling(
+        parameters=tuple(names),
+        lower=np.array([p["min"] for p in part["parameters"]], dtype=float),
+        upper=np.array([p["max"] for p in part["parameters"]], dtype=float),
+        coordinates=tuple(c["name"] for c in part["coordinates"]),
+        expressions=tuple(parse_expression(c["expression"], symbols) for c in part["coordinates"]),
+    )
+    written = [c["python"] for c in part["coordinates"]]
+    if [code.python for code in scheduling.codes] != written:
+        raise UsageError("the scheduling expressions do not give the written code")
+    return scheduling
 
 
 def lookup_document(law: ScheduledLaw, identity: CertificateIdentity) -> dict[str, Any]:
@@ -93,6 +136,7 @@ def lookup_document(law: ScheduledLaw, identity: CertificateIdentity) -> dict[st
             if law.saturate
             else None
         ),
+        "scheduling": _scheduling_part(law),
         "operations": {
             "gain_flops": ops.gain_flops,
             "gain_comparisons": ops.gain_comparisons,
@@ -139,4 +183,5 @@ def law_from_lookup(doc: Mapping[str, Any]) -> ScheduledLaw:
         input_upper=None
         if sat is None
         else np.array([inf if v is None else v for v in sat["upper"]]),
+        scheduling=_scheduling_from(doc.get("scheduling")),
     )

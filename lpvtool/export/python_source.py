@@ -28,8 +28,14 @@ def _tuple(values: np.ndarray) -> str:
 
 def python_source(law: ScheduledLaw, identity: CertificateIdentity) -> str:
     """The module's text; its first line says whether a certificate covers it."""
-    q, N = len(law.parameters), law.n_vertices
-    m, n = len(law.inputs), len(law.states)
+    N = law.n_vertices
+    names, theta_lower, theta_upper = law.measured
+    schedule_note = ""
+    if law.scheduling is not None:
+        schedule_note = "".join(
+            f"\n#   {name} = {expr}"
+            for name, expr in zip(law.parameters, law.scheduling.expressions, strict=True)
+        )
     lines = identity.comment_lines()
     ops = law.operations()
     docstring = "\n".join(
@@ -66,10 +72,13 @@ REPORT_UNTIMED_SHA256 = {identity.report_untimed_sha256!r}
 OK, OUT_OF_BOX, NOT_FINITE = {Status.OK}, {Status.OUT_OF_BOX}, {Status.NOT_FINITE}
 POLICY = {law.policy!r}
 SATURATES = {law.saturate!r}
-PARAMETERS = {tuple(law.parameters)!r}
+PARAMETERS = {tuple(names)!r}  # theta, what the functions take
+THETA_LOWER = {_tuple(theta_lower)}
+THETA_UPPER = {_tuple(theta_upper)}
+COORDINATES = {tuple(law.parameters)!r}  # what the gains are scheduled on{schedule_note}
 STATES = {tuple(law.states)!r}
 INPUTS = {tuple(law.inputs)!r}
-LOWER = {_tuple(law.lower)}
+LOWER = {_tuple(law.lower)}  # the box of COORDINATES
 UPPER = {_tuple(law.upper)}
 WIDTH = {_tuple(law.width)}  # upper - lower, rounded once, as lpvtool computes it
 INPUT_LOWER = {_tuple(law.input_lower)}
@@ -79,22 +88,42 @@ GAINS = (
     {gains},
 )
 
+''' + _functions(law)
 
-def alpha(theta):
+
+def _functions(law: ScheduledLaw) -> str:
+    """alpha, gain and control: the operations of :mod:`lpvtool.export.law`, in order."""
+    q, N = len(law.parameters), law.n_vertices
+    m, n = len(law.inputs), len(law.states)
+    qm = len(law.measured[0])
+    if law.scheduling is None:
+        xi = "t"
+    else:
+        xi = "[" + ", ".join(code.python for code in law.scheduling.codes) + "]"
+    return f'''def alpha(theta):
     """(status, alpha(theta) of eq. (8) at theta clipped onto the box)."""
-    if len(theta) != {q}:
-        raise ValueError("expected {q} values of " + ", ".join(PARAMETERS))
-    if not all(math.isfinite(t) for t in theta):
+    if len(theta) != {qm}:
+        raise ValueError("expected {qm} values of " + ", ".join(PARAMETERS))
+    if not all(math.isfinite(v) for v in theta):
         return NOT_FINITE, None
     status = OK
+    t = []
+    for j in range({qm}):
+        v = float(theta[j])
+        if v < THETA_LOWER[j]:
+            v, status = THETA_LOWER[j], OUT_OF_BOX
+        if v > THETA_UPPER[j]:
+            v, status = THETA_UPPER[j], OUT_OF_BOX
+        t.append(v)
+    xi = {xi}
     s = []
     for j in range({q}):
-        t = float(theta[j])
-        if t < LOWER[j]:
-            t, status = LOWER[j], OUT_OF_BOX
-        if t > UPPER[j]:
-            t, status = UPPER[j], OUT_OF_BOX
-        s.append((t - LOWER[j]) / WIDTH[j])
+        v = xi[j]
+        if v < LOWER[j]:
+            v = LOWER[j]
+        if v > UPPER[j]:
+            v = UPPER[j]
+        s.append((v - LOWER[j]) / WIDTH[j])
     weights = [1.0]
     for sj in s:  # eq. (8) axis by axis: times (1 - s_j), then times s_j
         rj = 1.0 - sj

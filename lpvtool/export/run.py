@@ -1,5 +1,8 @@
 """From a check to the exported files: what ``lpvtool export`` computes (no I/O here).
 
+With declared ``scheduling:`` variables or ``--cover`` the gains are scheduled on
+ξ = f(θ); the files then compute ξ from θ (:mod:`lpvtool.export.schedule`).
+
 :func:`refuse_unsupported` runs before any work; :func:`export_check` takes the
 :class:`~lpvtool.pipeline.run.CheckRun` of ``check`` with the same options and returns
 the files' names and texts, which the CLI writes atomically.
@@ -21,9 +24,17 @@ from lpvtool.export.identity import CertificateIdentity, identity_of, report_tex
 from lpvtool.export.law import OperationCount, OutOfBoxPolicy, ScheduledLaw
 from lpvtool.export.lookup import lookup_document
 from lpvtool.export.python_source import python_source
+from lpvtool.export.schedule import Scheduling
 from lpvtool.pipeline.run import CheckRun, Prepared
 
-__all__ = ["ExportFormat", "ExportOptions", "Exported", "export_check", "refuse_unsupported"]
+__all__ = [
+    "ExportFormat",
+    "ExportOptions",
+    "Exported",
+    "export_check",
+    "refuse_unsupported",
+    "scheduling_of",
+]
 
 ExportFormat = Literal["c", "json", "python"]
 
@@ -66,24 +77,56 @@ class Exported:
     operations: OperationCount
 
 
+def scheduling_of(prepared: Prepared) -> Scheduling | None:
+    """ξ = f(θ) of declared scheduling variables or a covering, None without them.
+
+    Raises
+    ------
+    UsageError
+        An expression that cannot be exported (a function, a non-integer power).
+    """
+    if prepared.truth is None:
+        return None
+    covering = prepared.truth.covering
+    plant = prepared.truth.model
+    by_name = {f.name: f.expression for f in covering.fictitious}
+    symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
+    coordinates = prepared.model.parameter_names
+    if tuple(covering.coordinates) != tuple(coordinates):  # pragma: no cover - one order
+        raise UsageError(
+            f"{prepared.path}: the covering's coordinates {covering.coordinates} are not "
+            f"the controller's {coordinates}; export cannot order them"
+        )
+    expressions = tuple(by_name.get(c, symbols.get(c)) for c in coordinates)
+    if any(e is None for e in expressions):  # pragma: no cover - kept θ or a ρ_k
+        raise UsageError(f"{prepared.path}: a scheduling coordinate has no expression in θ")
+    poly = plant.polytope
+    return Scheduling(
+        parameters=poly.names,
+        lower=poly.lower,
+        upper=poly.upper,
+        coordinates=tuple(coordinates),
+        expressions=tuple(e for e in expressions if e is not None),
+    )
+
+
 def refuse_unsupported(prepared: Prepared, options: ExportOptions) -> None:
     """Refuse, before the check runs, what this export cannot write faithfully.
 
     Raises
     ------
     UsageError
-        The controller is scheduled on declared scheduling variables or a covering
-        (their computation from θ is not exported yet), or ``--saturate`` without the
-        spec's ``input_bounds``.
+        A scheduling expression that cannot be exported, ``--precision float`` for a
+        controller scheduled on ξ = f(θ), or ``--saturate`` without the spec's
+        ``input_bounds``.
     """
     spec = prepared.spec
-    if prepared.truth is not None:
-        coords = ", ".join(prepared.truth.covering.coordinates)
+    scheduling = scheduling_of(prepared)
+    if scheduling is not None and options.precision == "float":
         raise UsageError(
-            f"{prepared.path}: the controller is scheduled on ({coords}), computed from θ by "
-            "the spec's scheduling variables or --cover's fictitious parameters; export "
-            "writes only controllers scheduled on the declared parameters θ for now. Export "
-            "a spec without scheduling: (and without --cover)"
+            f"--precision float: {prepared.path} schedules the controller on "
+            f"({', '.join(scheduling.coordinates)}) = f(θ), and no float32 error bound is "
+            "derived for f; export it in double"
         )
     if options.saturate and spec.input_bounds is None:
         raise UsageError(
@@ -107,6 +150,7 @@ def _law(run: CheckRun, options: ExportOptions) -> ScheduledLaw:
         saturate=options.saturate,
         input_lower=None if bounds is None else bounds[0],
         input_upper=None if bounds is None else bounds[1],
+        scheduling=scheduling_of(run.prepared),
     )
 
 

@@ -1,0 +1,175 @@
+"""ξ = f(θ): the controller's coordinates computed from the measured parameters θ.
+
+With declared ``scheduling:`` variables or ``--cover``'s fictitious parameters the
+controller interpolates over ξ = (kept θ, ρ_1, …) (Remark 2.1.1,
+:class:`lpvtool.plant.cover.Covering`), so the exported code computes ξ from θ first.
+
+Each expression is written out once, by :func:`expression_code`, as one tree of
++, −, ×, ÷ in a fixed order, for C and for Python alike: a product is its
+numerator's factors multiplied left to right, divided by its denominator's; an
+integer power is a repeated product; a rational p/q is the division of two exact
+doubles (correctly rounded, as ``float(p/q)``). Numpy evaluates the very Python text
+(:meth:`Scheduling.evaluate`), so C, Python and lpvtool's reference give the same
+bits. lpvtool's own ξ (``Covering.schedule``, through ``sympy.lambdify``) may order
+a product of three or more factors differently; the tests compare the two on the
+shipped specs. Anything else (functions, non-integer powers, floats) is refused.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import sympy
+
+from lpvtool.errors import UsageError
+from lpvtool.numerics.arrays import readonly
+
+__all__ = ["ExpressionCode", "Scheduling", "expression_code"]
+
+Language = Literal["c", "python"]
+
+#: Integers above this are not all exact doubles.
+_EXACT_INTEGER = 2**53
+
+
+@dataclass(frozen=True)
+class ExpressionCode:
+    """One expression as C and as Python text (the same tree), and its operation count."""
+
+    c: str
+    python: str
+    flops: int
+
+
+class _Printer:
+    """The fixed tree of one expression; θ_j is ``t[j]`` in both languages."""
+
+    def __init__(self, symbols: Sequence[sympy.Symbol], what: str) -> None:
+        self.index = {s: j for j, s in enumerate(symbols)}
+        self.what = what
+        self.flops = 0
+
+    def refuse(self, part: sympy.Basic) -> UsageError:
+        return UsageError(
+            f"{self.what}: export writes scheduling expressions of +, −, ×, ÷, integer "
+            f"powers and exact numbers only; found {part} (export the spec without this "
+            "scheduling variable, or write it without functions or non-integer powers)"
+        )
+
+    def number(self, value: int, lang: Language) -> str:
+        if abs(value) > _EXACT_INTEGER:
+            raise UsageError(f"{self.what}: the integer {value} is not exact in double")
+        x = float(value)
+        return x.hex() if lang == "c" else repr(x)
+
+    def emit(self, e: sympy.Basic, lang: Language) -> str:
+        if isinstance(e, sympy.Symbol):
+            if e not in self.index:
+                raise self.refuse(e)
+            return f"t[{self.index[e]}]"
+        if isinstance(e, sympy.Integer):
+            return "(" + self.number(int(e), lang) + ")"
+        if isinstance(e, sympy.Rational):
+            self.flops += 1
+            return f"({self.number(int(e.p), lang)} / {self.number(int(e.q), lang)})"
+        if isinstance(e, sympy.Add):
+            terms = [self.emit(a, lang) for a in e.args]
+            self.flops += len(terms) - 1
+            return "(" + " + ".join(terms) + ")"
+        if isinstance(e, sympy.Mul):
+            return self.product(e.args, lang)
+        if isinstance(e, sympy.Pow) and e.exp.is_Integer:
+            return self.product((e,), lang)
+        raise self.refuse(e)
+
+    def power(self, base: sympy.Basic, n: int, lang: Language) -> list[str]:
+        if n > 64:
+            raise self.refuse(base**n)
+        return [self.emit(base, lang)] * n
+
+    def product(self, factors: Sequence[sympy.Basic], lang: Language) -> str:
+        num: list[str] = []
+        den: list[str] = []
+        for f in factors:
+            if isinstance(f, sympy.Pow) and f.exp.is_Integer:
+                n = int(f.exp)
+                (num if n > 0 else den).extend(self.power(f.base, abs(n), lang))
+            else:
+                num.append(self.emit(f, lang))
+        one = self.number(1, lang)
+        self.flops += max(len(num) - 1, 0) + max(len(den) - 1, 0) + (1 if den else 0)
+        top = " * ".join(num) if num else one
+        if not den:
+            return f"({top})"
+        return f"({top} / ({' * '.join(den)}))"
+
+
+def expression_code(
+    expr: sympy.Expr, symbols: Sequence[sympy.Symbol], *, what: str
+) -> ExpressionCode:
+    """The C and Python text of ``expr`` in θ_j = ``t[j]`` (``symbols`` in θ order).
+
+    Raises
+    ------
+    UsageError
+        If ``expr`` has a function, a non-integer power, a float or a symbol that is
+        not among ``symbols``; the message names ``what``.
+    """
+    if expr.atoms(sympy.Float):
+        raise _Printer(symbols, what).refuse(next(iter(expr.atoms(sympy.Float))))
+    c_printer = _Printer(symbols, what)
+    c = c_printer.emit(expr, "c")
+    py_printer = _Printer(symbols, what)
+    py = py_printer.emit(expr, "python")
+    return ExpressionCode(c, py, c_printer.flops)
+
+
+@dataclass(frozen=True, eq=False)
+class Scheduling:
+    """θ's names and box, and ξ_k = expressions[k](θ) for the controller's coordinates."""
+
+    parameters: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    coordinates: tuple[str, ...]
+    expressions: tuple[sympy.Expr, ...]
+    #: The C and Python text of every ξ_k (:func:`expression_code`).
+    codes: tuple[ExpressionCode, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        lower = readonly(np.asarray(self.lower, dtype=float).ravel())
+        upper = readonly(np.asarray(self.upper, dtype=float).ravel())
+        q = len(self.parameters)
+        if lower.shape != (q,) or upper.shape != (q,) or not np.all(lower < upper):
+            raise UsageError(f"Scheduling: expected {q} bounds with min < max")
+        if len(self.coordinates) != len(self.expressions):
+            raise UsageError("Scheduling: expected one expression per coordinate")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+        object.__setattr__(self, "expressions", tuple(sympy.sympify(e) for e in self.expressions))
+        # fails early, with the variable's name, on what cannot be exported
+        object.__setattr__(
+            self, "codes", tuple(self._code(k) for k in range(len(self.coordinates)))
+        )
+
+    @property
+    def symbols(self) -> tuple[sympy.Symbol, ...]:
+        """θ as sympy symbols (real), in order."""
+        return tuple(sympy.Symbol(n, real=True) for n in self.parameters)
+
+    def _code(self, k: int) -> ExpressionCode:
+        what = f"scheduling coordinate {self.coordinates[k]} = {self.expressions[k]}"
+        return expression_code(self.expressions[k], self.symbols, what=what)
+
+    def evaluate(self, theta: np.ndarray) -> np.ndarray:
+        """ξ at θ (M, q) already clipped onto the box: the Python text, run by numpy."""
+        t = [np.asarray(col, dtype=float) for col in np.atleast_2d(theta).T]
+        columns = []
+        with np.errstate(all="ignore"):
+            for code in self.codes:
+                value = eval(code.python, {"__builtins__": {}}, {"t": t})  # noqa: S307 - our own text
+                columns.append(np.broadcast_to(np.asarray(value, dtype=float), t[0].shape))
+        return np.stack(columns, axis=-1)
