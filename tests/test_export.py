@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import pytest
 import sympy
-from cli_helpers import assert_bad_input, flat, run
+from cli_helpers import BASE, assert_bad_input, flat, run
 
 from lpvtool.export import (
     ExportOptions,
@@ -608,3 +608,11 @@ def test_export_of_declared_scheduling_variables_equals_the_simulated_controller
     for i in range(1, 4):
         fixed = fixed + ours[:, i, None] * gains.K[i].reshape(1, 2)
     assert _bits_equal(K, fixed)
+
+
+def test_an_export_file_that_would_overwrite_the_spec_is_refused(tmp_path: Path) -> None:
+    spec = tmp_path / "ms_controller.py"
+    spec.write_text(BASE)  # name: ms
+    result = run("export", spec, "-f", "python", "-o", tmp_path)
+    assert_bad_input(result, "is the input spec")
+    assert spec.read_text() == BASE

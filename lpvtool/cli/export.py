@@ -14,7 +14,15 @@ from typing import Annotated, Any
 import typer
 from rich.text import Text
 
-from lpvtool.cli.base import LpvCommand, epilog, err, exit_code, find_spec, run_command
+from lpvtool.cli.base import (
+    LpvCommand,
+    epilog,
+    err,
+    exit_code,
+    find_spec,
+    refuse_overwriting,
+    run_command,
+)
 from lpvtool.cli.options import (
     ConditionsOpt,
     CoverOpt,
@@ -67,7 +75,10 @@ PolicyOpt = Annotated[
 ]
 SaturateOpt = Annotated[
     bool,
-    typer.Option("--saturate", help="Clip u to the spec's input_bounds (not certified: see -h)."),
+    typer.Option(
+        "--saturate",
+        help="Clip u to the spec's input_bounds (the certificates assume no saturation).",
+    ),
 ]
 AllowOpt = Annotated[
     bool,
@@ -137,7 +148,11 @@ def export(
 
         loaded = load_spec(path)
         from lpvtool.cli.check import _limits
-        from lpvtool.export.run import export_check, refuse_unsupported
+        from lpvtool.export.run import export_check, file_names, refuse_unsupported
+
+        refuse_overwriting(
+            path, *(output / name for name in file_names(loaded.name, options.format))
+        )
         from lpvtool.pipeline.run import check_spec, prepare
 
         prepared = prepare(loaded, str(path), cover=cover, limits=_limits(max_lmis))

@@ -108,7 +108,8 @@ def _law_lines(law: ScheduledLaw, prefix: str, precision: Precision) -> list[str
         "A NaN or infinite theta returns " + f"{prefix.upper()}_NOT_FINITE and writes nothing.",
         "Input saturation: "
         + (
-            "u is clipped to the spec's input_bounds."
+            "u is clipped to the spec's input_bounds; the certificates assume no "
+            "saturation, so they do not cover a clipped u."
             if law.saturate
             else "none (u is not clipped; the certificates assume no saturation)."
         ),

@@ -47,7 +47,12 @@ def python_source(law: ScheduledLaw, identity: CertificateIdentity) -> str:
             "OK; OUT_OF_BOX (policy flag: theta was clipped onto the box, which no",
             "certificate covers outside it); NOT_FINITE (value None).",
             f"Out-of-box policy: {law.policy}. Input saturation: "
-            + ("the spec's input_bounds." if law.saturate else "none."),
+            + (
+                "the spec's input_bounds (the certificates assume no saturation, so they "
+                "do not cover a clipped u)."
+                if law.saturate
+                else "none."
+            ),
             *(f"{line}." for line in ops.lines("module")),
         ]
     ).replace('"""', "'''")

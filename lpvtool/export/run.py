@@ -32,6 +32,7 @@ __all__ = [
     "ExportOptions",
     "Exported",
     "export_check",
+    "file_names",
     "refuse_unsupported",
     "scheduling_of",
 ]
@@ -75,6 +76,15 @@ class Exported:
     identity: CertificateIdentity
     files: tuple[tuple[str, str], ...]
     operations: OperationCount
+
+
+def file_names(spec_name: str, fmt: ExportFormat) -> tuple[str, ...]:
+    """The names of the files an export writes, in order: the code, then the report."""
+    prefix = c_identifier(spec_name) + "_controller"
+    code = {"c": (f"{prefix}.h", f"{prefix}.c"), "json": (f"{prefix}.json",)}.get(
+        fmt, (f"{prefix}.py",)
+    )
+    return (*code, f"{prefix}_report.json")
 
 
 def scheduling_of(prepared: Prepared) -> Scheduling | None:
@@ -209,4 +219,5 @@ def export_check(
         doc = lookup_document(law, identity)
         files.append((f"{prefix}.json", json.dumps(doc, indent=2, allow_nan=False) + "\n"))
     files.append((report_file, report_text(run.report)))
+    assert tuple(name for name, _ in files) == file_names(spec.name, options.format)
     return Exported(prefix, law, identity, tuple(files), law.operations())
