@@ -31,10 +31,14 @@ def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any
     Returns the report and the :class:`~lpvtool.pipeline.run.Prepared` model, so that a
     simulation schedules the controller exactly as the check did (``--cover`` included).
     """
+    import hashlib
+
     from lpvtool.pipeline.run import check_spec, prepare
     from lpvtool.spec import decode_spec, parse_spec
 
-    spec = parse_spec(decode_spec(data, file=path), file=path)
+    spec = parse_spec(
+        decode_spec(data, file=path), file=path, sha256=hashlib.sha256(data).hexdigest()
+    )
     run = check_spec(
         prepare(spec, path, cover=options.cover),
         gamma=options.gamma,

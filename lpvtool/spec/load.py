@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, cast
 
@@ -78,12 +79,12 @@ def load_spec(path: str | Path) -> Spec:
         the file, line, column and key path, what was expected and what was found.
     """
     import hashlib
-    from dataclasses import replace
 
     file = str(path)
     data = read_spec_bytes(file)
-    spec = parse_spec(decode_spec(data, file=file), file=file)
-    return replace(spec, sha256=hashlib.sha256(data).hexdigest())
+    return parse_spec(
+        decode_spec(data, file=file), file=file, sha256=hashlib.sha256(data).hexdigest()
+    )
 
 
 def _float_outward(x: sympy.Expr, direction: int) -> float:
@@ -100,7 +101,7 @@ def _float_outward(x: sympy.Expr, direction: int) -> float:
     return f
 
 
-def parse_spec(text: str, *, file: str = "<string>") -> Spec:
+def parse_spec(text: str, *, file: str = "<string>", sha256: str | None = None) -> Spec:
     """Validate a plant spec given as YAML text.
 
     Parameters
@@ -109,6 +110,9 @@ def parse_spec(text: str, *, file: str = "<string>") -> Spec:
         The YAML text.
     file
         The name to report in errors and to store in :attr:`Spec.file`.
+    sha256
+        The sha256 of the file's bytes the text was decoded from, stored in
+        :attr:`Spec.sha256` (the JSON report names the spec by it).
 
     Returns
     -------
@@ -126,7 +130,8 @@ def parse_spec(text: str, *, file: str = "<string>") -> Spec:
             "the spec is empty; expected a mapping with the keys " + ", ".join(_TOP_REQUIRED),
             file=file,
         )
-    return _Reader(file).spec(root)
+    spec = _Reader(file).spec(root)
+    return replace(spec, sha256=sha256) if sha256 is not None else spec
 
 
 class _Reader(SectionReader):
