@@ -616,3 +616,27 @@ def test_an_export_file_that_would_overwrite_the_spec_is_refused(tmp_path: Path)
     result = run("export", spec, "-f", "python", "-o", tmp_path)
     assert_bad_input(result, "is the input spec")
     assert spec.read_text() == BASE
+
+
+def test_export_json_with_cover_round_trips_to_the_simulated_controller(tmp_path: Path) -> None:
+    jsonschema = pytest.importorskip("jsonschema")
+    from lpvtool.pipeline.run import design_for, prepare
+    from lpvtool.spec import load_spec
+
+    spec = SPECS / "buck.yaml"  # --cover: rho_1 = 1/R; certified at γ = 500
+    result = run("export", spec, "--cover", "--gamma", "500", "-f", "json", "-o", tmp_path, "-q")
+    assert result.exit_code == 0, result.output
+    doc = json.loads((tmp_path / "buck_controller.json").read_text())
+    jsonschema.validate(doc, lookup_schema())
+    assert doc["certificate"]["options"]["cover"] is True
+    assert [c["expression"] for c in doc["scheduling"]["coordinates"]] == ["E", "1/R"]
+    law = law_from_lookup(doc)
+    prepared = prepare(load_spec(spec), str(spec), cover=True)
+    assert prepared.truth is not None
+    gains = design_for(prepared)
+    theta = np.random.default_rng(13).random((POINTS, 2)) * [40.0, 2.9] + [0.0, 0.1]
+    alpha = prepared.model.polytope.alpha(prepared.truth.schedule(theta))
+    fixed = alpha[:, 0, None, None] * gains.K[0]
+    for i in range(1, alpha.shape[1]):
+        fixed = fixed + alpha[:, i, None, None] * gains.K[i]
+    assert _bits_equal(law.gain(theta), fixed)
