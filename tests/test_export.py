@@ -640,3 +640,18 @@ def test_export_json_with_cover_round_trips_to_the_simulated_controller(tmp_path
     for i in range(1, alpha.shape[1]):
         fixed = fixed + alpha[:, i, None, None] * gains.K[i]
     assert _bits_equal(law.gain(theta), fixed)
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "needle"),
+    [
+        ("--format", "rust", "--format: expected one of c, json, python, found 'rust'"),
+        ("--out-of-box", "wrap", "--out-of-box: expected one of clip, flag"),
+        ("--precision", "half", "--precision: expected one of double, float"),
+    ],
+)
+def test_a_bad_choice_is_exit_2_before_the_spec_is_read(
+    tmp_path: Path, flag: str, value: str, needle: str
+) -> None:
+    result = run("export", tmp_path / "absent.yaml", flag, value, "-o", tmp_path)
+    assert_bad_input(result, needle)
