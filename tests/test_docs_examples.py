@@ -101,12 +101,15 @@ def examples() -> list[Example]:
 
 
 def in_tmp(args: tuple[str, ...], tmp: Path) -> list[str]:
-    """The arguments, with every written path moved into ``tmp`` (same file name)."""
+    """The arguments, with every written path moved into ``tmp`` (same file name).
+
+    A folder (a path that ends with ``/``, as ``export -o build/``) becomes ``tmp``.
+    """
     out: list[str] = []
     moved = False
     for word in args:
         if moved:
-            out.append(str(tmp / Path(word).name))
+            out.append(str(tmp) if word.endswith("/") else str(tmp / Path(word).name))
             moved = False
         elif word in WRITES:
             out.append(word)
@@ -160,6 +163,7 @@ def test_written_paths_move_into_the_temporary_folder(tmp_path: Path) -> None:
         "--grid",
         "0",
     ]
+    assert in_tmp(("export", "x.yaml", "-o", "build/"), tmp_path)[-1] == str(tmp_path)
 
 
 def test_comments_state_codes_and_skips() -> None:

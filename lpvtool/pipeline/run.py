@@ -442,6 +442,7 @@ def check_spec(
         augmented=augmented,
         rate_check=rate_check,
         synthesis=synthesis,
+        spec_sha256=spec.sha256,
     )
     return CheckRun(
         prepared, gains, result, report, designed.synthesis, rate_check, augmented, synthesis

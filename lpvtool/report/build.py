@@ -230,14 +230,22 @@ def check_report(
     augmented: AugmentedCheck | None = None,
     rate_check: RateCheck | None = None,
     synthesis: SynthesisCheck | None = None,
+    spec_sha256: str | None = None,
 ) -> dict[str, Any]:
     """The full ``check`` report, built once.
 
     Beside the main tests: ``augmented`` (key ``augmented``), the rate-bounded tests
     (keys of :func:`rate_check_report`) and ``synthesis`` (key ``synthesis``, from
-    :func:`synthesis_report`), each when given.
+    :func:`synthesis_report`), each when given. It names the spec by its sha256 and
+    writes out the model's matrices (the model the tests ran on: with scheduling
+    variables or a covering, the rewritten one), so that a third party holding the spec
+    can re-verify the certificate and know that it is the same spec.
     """
     out = design_report(model, gains, spec_file)
+    out["spec_sha256"] = spec_sha256
+    out["matrices"] = {
+        n: [[str(e) for e in row] for row in m.tolist()] for n, m in model.matrices.items()
+    }
     out["tests"] = [_test_part(t) for t in result.tests]
     frozen = result.frozen.as_dict() if result.frozen else None
     if frozen is not None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, cast
 
@@ -77,8 +78,13 @@ def load_spec(path: str | Path) -> Spec:
         When the file cannot be read or the spec is malformed; the message gives
         the file, line, column and key path, what was expected and what was found.
     """
+    import hashlib
+
     file = str(path)
-    return parse_spec(decode_spec(read_spec_bytes(file), file=file), file=file)
+    data = read_spec_bytes(file)
+    return parse_spec(
+        decode_spec(data, file=file), file=file, sha256=hashlib.sha256(data).hexdigest()
+    )
 
 
 def _float_outward(x: sympy.Expr, direction: int) -> float:
@@ -95,7 +101,7 @@ def _float_outward(x: sympy.Expr, direction: int) -> float:
     return f
 
 
-def parse_spec(text: str, *, file: str = "<string>") -> Spec:
+def parse_spec(text: str, *, file: str = "<string>", sha256: str | None = None) -> Spec:
     """Validate a plant spec given as YAML text.
 
     Parameters
@@ -104,6 +110,9 @@ def parse_spec(text: str, *, file: str = "<string>") -> Spec:
         The YAML text.
     file
         The name to report in errors and to store in :attr:`Spec.file`.
+    sha256
+        The sha256 of the file's bytes the text was decoded from, stored in
+        :attr:`Spec.sha256` (the JSON report names the spec by it).
 
     Returns
     -------
@@ -121,7 +130,8 @@ def parse_spec(text: str, *, file: str = "<string>") -> Spec:
             "the spec is empty; expected a mapping with the keys " + ", ".join(_TOP_REQUIRED),
             file=file,
         )
-    return _Reader(file).spec(root)
+    spec = _Reader(file).spec(root)
+    return replace(spec, sha256=sha256) if sha256 is not None else spec
 
 
 class _Reader(SectionReader):
@@ -232,6 +242,7 @@ class _Reader(SectionReader):
             scheduling=scheduling,
             simulations=simulations,
             entry_texts=self.entry_texts,
+            input_bounds=self.input_bounds,
         )
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:
