@@ -17,9 +17,11 @@ shipped specs. Anything else (functions, non-integer powers, floats) is refused.
 
 from __future__ import annotations
 
+import functools
+import operator
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import sympy
@@ -149,7 +151,8 @@ class Scheduling:
             raise UsageError("Scheduling: expected one expression per coordinate")
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
-        object.__setattr__(self, "expressions", tuple(sympy.sympify(e) for e in self.expressions))
+        if not all(isinstance(e, sympy.Expr) for e in self.expressions):
+            raise UsageError("Scheduling: expected parsed expressions (never text)")
         # fails early, with the variable's name, on what cannot be exported
         object.__setattr__(
             self, "codes", tuple(self._code(k) for k in range(len(self.coordinates)))
@@ -165,11 +168,41 @@ class Scheduling:
         return expression_code(self.expressions[k], self.symbols, what=what)
 
     def evaluate(self, theta: np.ndarray) -> np.ndarray:
-        """ξ at θ (M, q) already clipped onto the box: the Python text, run by numpy."""
+        """ξ at θ (M, q) already clipped onto the box, by numpy, in the written code's order.
+
+        :func:`_value` walks the tree that :class:`_Printer` writes, operation by
+        operation (sums and products left to right, one division by the product of the
+        denominators), so the result is the generated code's, bit for bit; no text is
+        evaluated.
+        """
         t = [np.asarray(col, dtype=float) for col in np.atleast_2d(theta).T]
+        index = {s: j for j, s in enumerate(self.symbols)}
         columns = []
         with np.errstate(all="ignore"):
-            for code in self.codes:
-                value = eval(code.python, {"__builtins__": {}}, {"t": t})  # noqa: S307 - our own text
+            for e in self.expressions:
+                value = _value(e, t, index)
                 columns.append(np.broadcast_to(np.asarray(value, dtype=float), t[0].shape))
         return np.stack(columns, axis=-1)
+
+
+def _value(e: sympy.Basic, t: Sequence[np.ndarray], index: dict[sympy.Symbol, int]) -> Any:
+    """The value of ``e`` at θ = ``t``, in the operation order of :meth:`_Printer.emit`."""
+    if isinstance(e, sympy.Symbol):
+        return t[index[e]]
+    if isinstance(e, sympy.Integer):
+        return float(int(e))
+    if isinstance(e, sympy.Rational):
+        return float(int(e.p)) / float(int(e.q))
+    if isinstance(e, sympy.Add):
+        return functools.reduce(operator.add, (_value(a, t, index) for a in e.args))
+    factors = e.args if isinstance(e, sympy.Mul) else (e,)
+    num: list[Any] = []
+    den: list[Any] = []
+    for f in factors:
+        if isinstance(f, sympy.Pow) and f.exp.is_Integer:
+            n = int(f.exp)
+            (num if n > 0 else den).extend([_value(f.base, t, index)] * abs(n))
+        else:
+            num.append(_value(f, t, index))
+    top = functools.reduce(operator.mul, num) if num else 1.0
+    return top / functools.reduce(operator.mul, den) if den else top
