@@ -31,7 +31,7 @@ from lpvtool.simulate.compare import overlays
 from lpvtool.simulate.metrics import transient_end
 from lpvtool.spec import SPEC_SCHEMA, load_spec, parse_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 _BUCK = (ROOT / "specs" / "buck.yaml").read_text()
 #: specs/buck.yaml up to its simulations, with its input_bounds {u: [0, 1]}.
 BUCK = _BUCK[: _BUCK.index("\nsimulations:")]

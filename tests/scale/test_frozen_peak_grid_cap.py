@@ -12,7 +12,7 @@ from lpvtool.plant.model import build_model
 from lpvtool.plant.polytope import GRID_POINT_CAP, box_points
 from lpvtool.spec import load_spec
 
-TEN = Path(__file__).parent / "data" / "scale" / "ten_parameters.yaml"
+TEN = Path(__file__).parents[1] / "data" / "scale" / "ten_parameters.yaml"
 
 
 def _ten():

@@ -20,7 +20,7 @@ from lpvtool.errors import ModelError, SpecError, SpecErrors
 from lpvtool.pipeline.run import design_for, prepare
 from lpvtool.spec import MATRIX_NAMES, SPEC_SCHEMA, Spec, load_spec, parse_spec
 
-SPECS = Path(__file__).resolve().parent.parent / "specs"
+SPECS = Path(__file__).resolve().parents[2] / "specs"
 SHIPPED = ["buck.yaml", "mass_spring.yaml", "remark_3_1_2.yaml"]
 
 BASE = """\

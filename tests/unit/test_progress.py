@@ -20,7 +20,7 @@ from lpvtool.pipeline.run import check_spec, prepare
 from lpvtool.progress import ProgressEvent, notify
 from lpvtool.spec import load_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 MASS_SPRING = ROOT / "specs" / "mass_spring.yaml"
 
 

@@ -277,7 +277,7 @@ FORBIDDEN = re.compile(r"sympify\(|parse_expr\(|eval\(|\bexec\(|sympy\.S\(")
 
 
 def test_no_eval_in_package_source() -> None:
-    package = Path(__file__).resolve().parent.parent / "lpvtool"
+    package = Path(__file__).resolve().parents[2] / "lpvtool"
     offenders = []
     for source in sorted(package.rglob("*.py")):
         for number, line in enumerate(source.read_text(encoding="utf-8").splitlines(), 1):

@@ -53,7 +53,7 @@ from lpvtool.cli import app
 from lpvtool.cli.batch import spec_exit_code, worst_exit_code
 from lpvtool.errors import UsageError
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 BATCH = DATA / "batch"
 XSD = DATA / "junit.xsd"
 EXCLUDES = ("--exclude", "drafts/*", "--exclude", "*_wip.yaml")

@@ -14,7 +14,7 @@ from lpvtool.plant.model import build_model
 from lpvtool.plant.polytope import alpha_from_theta
 from lpvtool.spec import load_spec, parse_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 THREE_PARAMETERS = """
 name: three
@@ -44,7 +44,7 @@ def test_ten_parameters_with_constant_b_fit_the_default_limits():
     """q = 10, B constant: 1,024 vertex LMIs and a sampled grid, within the defaults."""
     from lpvtool.pipeline.budget import WorkLimits, check_work, estimate_work
 
-    ten = Path(__file__).parent / "data" / "scale" / "ten_parameters.yaml"
+    ten = Path(__file__).parents[1] / "data" / "scale" / "ten_parameters.yaml"
     model = build_model(load_spec(ten))
     estimate = estimate_work(model, grid=11)
     assert estimate.n_lmis == 1024 and estimate.conditions.startswith("vertex")

@@ -29,7 +29,7 @@ from lpvtool.simulate.closed_loop import assemble
 from lpvtool.simulate.dynamics import Dynamics, plant_functions
 from lpvtool.spec import load_spec, parse_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SPECS = ROOT / "specs"
 # specs/buck.yaml without its own simulations section (the tests append theirs).
 _FULL_BUCK = (SPECS / "buck.yaml").read_text()

@@ -36,7 +36,7 @@ from lpvtool.synth import (
     uncontrollable_vertex_modes,
 )
 
-SPECS = Path(__file__).resolve().parent.parent / "specs"
+SPECS = Path(__file__).resolve().parents[2] / "specs"
 #: The issue's table: κ on every ‖K_i‖₂ → certified γ (buck on (E, 1/R); the pairwise
 #: terms grouped into Bernstein coefficients).
 KAPPA_TABLE = ((1.0, 10.05), (3.0, 5.80), (10.0, 3.18), (100.0, 1.005), (1000.0, 0.318))

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BUCK = ROOT / "specs" / "buck.yaml"
 
 #: What ``lpvtool vertices`` must not wait for (issue 9, "Start-up").

@@ -265,7 +265,7 @@ def test_gains_with_cover_are_counted_on_the_covering_box():
 # --- issue 13: say exactly what was proven ---------------------------------------------
 
 #: Issue 13's example (A = −1, B = 1 − 2θ, K = ±5): QS holds, the pairwise conditions fail.
-TANAKA = Path(__file__).parent / "data" / "bernstein" / "issue13.yaml"
+TANAKA = Path(__file__).parents[1] / "data" / "bernstein" / "issue13.yaml"
 MAIN = ("closed_loop_qs", "lq_cost", "l2_gain")
 
 

@@ -130,7 +130,7 @@ def test_a_vertex_of_the_declared_box_of_the_plant_proves_it(tmp_path: Path) -> 
 
 def test_the_proof_is_redone_inside_the_declared_box() -> None:
     """R = 0.1 is rounded outward; at the float inside, the mode is still far outside."""
-    buck = Path(__file__).resolve().parent.parent / "specs" / "buck_synth.yaml"
+    buck = Path(__file__).resolve().parents[2] / "specs" / "buck_synth.yaml"
     text = buck.read_text(encoding="utf-8").replace('scheduling:\n  rho: "1/R"\n', "")
     head, _, rest = text.partition("design:")
     _, _, tail = rest.partition("analysis:")

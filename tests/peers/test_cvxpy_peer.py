@@ -35,7 +35,7 @@ from lpvtool.lmi.relaxations.conditions import terms_for
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
-SPECS = Path(__file__).resolve().parent.parent / "specs"
+SPECS = Path(__file__).resolve().parents[2] / "specs"
 KINDS = ("vertex", "pairwise", "all_pairs")
 SEEDS = tuple(range(15))
 OPTS = SolverOptions()

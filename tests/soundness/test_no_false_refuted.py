@@ -138,7 +138,7 @@ def test_the_reported_frozen_bound_is_proven_not_a_float_estimate(tmp_path: Path
 
 
 def test_printed_bounds_are_rounded_the_safe_way(tmp_path: Path) -> None:
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     result = CliRunner().invoke(app, ["check", str(root / "specs" / "buck.yaml"), "--json"])
     report = json.loads(result.output)
     line = CliRunner().invoke(app, ["check", str(root / "specs" / "buck.yaml"), "-q"]).output

@@ -53,7 +53,7 @@ from lpvtool.render.tables import (
 )
 from lpvtool.spec import load_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SPECS = sorted((ROOT / "specs").glob("*.yaml"))
 MALFORMED = ROOT / "tests" / "data" / "batch" / "malformed.yaml"
 WIDTHS = (80, 120)

@@ -31,7 +31,7 @@ from lpvtool.lmi.relaxations.conditions import choose_conditions
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SPECS = sorted((ROOT / "specs").glob("*.yaml"))
 
 

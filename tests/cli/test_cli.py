@@ -34,7 +34,7 @@ from typer.testing import Result
 
 from lpvtool import __version__
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SPECS = ROOT / "specs"
 BUCK = SPECS / "buck.yaml"
 MASS_SPRING = SPECS / "mass_spring.yaml"
@@ -247,7 +247,7 @@ def test_check_remark_3_1_2_not_certified() -> None:
 
 
 #: Issue 13's example: QS holds, the pairwise conditions fail, elevation 5 proves it.
-ISSUE13 = Path(__file__).resolve().parent / "data" / "bernstein" / "issue13.yaml"
+ISSUE13 = Path(__file__).resolve().parents[1] / "data" / "bernstein" / "issue13.yaml"
 
 
 def test_infeasible_conditions_exit_3_and_a_refutation_exits_1() -> None:
