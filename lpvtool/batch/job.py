@@ -9,7 +9,8 @@ the same pipeline function as the command.
 from __future__ import annotations
 
 import time
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from lpvtool.batch.discover import sha256_hex
 from lpvtool.batch.types import (
@@ -21,6 +22,10 @@ from lpvtool.batch.types import (
     SpecResult,
 )
 from lpvtool.errors import Outcome
+
+if TYPE_CHECKING:
+    from lpvtool.pipeline.run import Prepared
+    from lpvtool.simulate import SimulationResult
 
 __all__ = ["execute", "run_job", "run_spec"]
 
@@ -45,23 +50,36 @@ def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any
     return run.report, run.prepared
 
 
-def _simulate(prepared: Any, path: str) -> tuple[dict[str, Any] | None, str | None]:
+def _simulate(
+    prepared: Any,
+    path: str,
+    simulate: Callable[[Prepared], Sequence[SimulationResult]] | None,
+) -> tuple[dict[str, Any] | None, str | None]:
     """Run the spec's scenarios as ``lpvtool simulate SPEC --json`` does.
 
-    Through :func:`lpvtool.pipeline.run.simulate_spec` on the check's own ``Prepared``, so
-    declared scheduling variables and ``--cover`` reach the controller. A spec without a
-    ``simulations:`` section gets a note, not an error (``lpvtool simulate`` alone would
-    exit 2 on it; a batch folder may mix specs).
+    Through :func:`lpvtool.pipeline.run.simulate_spec` (unless ``simulate`` replaces it)
+    on the check's own ``Prepared``, so declared scheduling variables and ``--cover``
+    reach the controller. A spec without a ``simulations:`` section gets a note, not an
+    error (``lpvtool simulate`` alone would exit 2 on it; a batch folder may mix specs).
     """
-    from lpvtool.pipeline.run import simulate_spec
     from lpvtool.report.build import jsonable, simulation_report
 
     if not prepared.spec.simulations:
         return None, NO_SCENARIOS
-    return jsonable(simulation_report(simulate_spec(prepared), path)), None
+    if simulate is None:
+        from lpvtool.pipeline.run import simulate_spec
+
+        simulate = simulate_spec
+    return jsonable(simulation_report(simulate(prepared), path)), None
 
 
-def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
+def run_spec(
+    path: str,
+    data: bytes,
+    options: BatchOptions,
+    *,
+    simulate: Callable[[Prepared], Sequence[SimulationResult]] | None = None,
+) -> SpecResult:
     """Design and check one spec (and simulate it), containing every error.
 
     Parameters
@@ -72,6 +90,9 @@ def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
         The spec file's bytes.
     options
         What to run.
+    simulate
+        Runs the prepared spec's scenarios; None is
+        :func:`lpvtool.pipeline.run.simulate_spec`, what ``lpvtool simulate`` runs.
 
     Returns
     -------
@@ -90,7 +111,7 @@ def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
     try:
         report, prepared = _check(path, data, options)
         if options.simulate:
-            simulation, note = _simulate(prepared, path)
+            simulation, note = _simulate(prepared, path, simulate)
             if note:
                 notes.append(note)
     except Exception as exc:  # contained: reported as this spec's error

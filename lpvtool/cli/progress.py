@@ -19,6 +19,8 @@ from lpvtool.cli.base import err
 from lpvtool.progress import ProgressEvent, ProgressHook
 
 if TYPE_CHECKING:
+    from rich.console import Console
+
     from lpvtool.spec.types import ConditionRequest
 
 __all__ = ["LARGE_GRID", "LARGE_LMIS", "announce_work", "stage_progress", "work_line"]
@@ -89,7 +91,9 @@ def announce_work(
 
 
 @contextmanager
-def stage_progress(*, quiet: bool = False) -> Iterator[ProgressHook | None]:
+def stage_progress(
+    *, quiet: bool = False, console: Console | None = None
+) -> Iterator[ProgressHook | None]:
     """A progress hook (:mod:`lpvtool.progress`) that shows the work under way on stderr.
 
     In a terminal it is a transient status line with a spinner: the current stage,
@@ -97,11 +101,15 @@ def stage_progress(*, quiet: bool = False) -> Iterator[ProgressHook | None]:
     of lq_cost (1/3)``); it disappears when the run ends, so a short run leaves no
     trace. Piped or quiet, the hook is None and nothing is shown (logs and ``--json``
     output stay clean: it only ever writes to stderr).
+
+    ``console`` is where the status line goes: stderr's console
+    (:data:`lpvtool.cli.base.err`) unless another is given, a test's say.
     """
-    if quiet or not err.is_terminal:
+    out = err if console is None else console
+    if quiet or not out.is_terminal:
         yield None
         return
-    with err.status("starting", spinner="dots") as status:
+    with out.status("starting", spinner="dots") as status:
         stage = ["starting"]
 
         def progress(event: ProgressEvent) -> None:

@@ -729,17 +729,14 @@ def test_a_tampered_cache_entry_is_recomputed_never_trusted(tmp_path: Path) -> N
 # -- simulation ------------------------------------------------------------------------------
 
 
-def test_a_failing_simulation_is_contained(monkeypatch: pytest.MonkeyPatch) -> None:
-    import lpvtool.pipeline.run
-
+def test_a_failing_simulation_is_contained() -> None:
     path = str(BATCH / "certified.yaml")
     data = Path(path).read_bytes() + b"\nsimulations:\n  a: {t_final: 1, parameters: {theta: 2}}\n"
 
-    def broken(prepared: Any, **options: Any) -> Any:
+    def broken(prepared: Any) -> Any:
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(lpvtool.pipeline.run, "simulate_spec", broken)
-    r = run_spec(path, data, BatchOptions(simulate=True, grid=0))
+    r = run_spec(path, data, BatchOptions(simulate=True, grid=0), simulate=broken)
     assert r.outcome == "error" and r.report is not None  # the check report is kept
     assert r.error is not None and r.error.kind == "internal" and "boom" in r.error.message
     root = validate_junit(junit_xml([r]))

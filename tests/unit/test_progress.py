@@ -96,22 +96,18 @@ def test_an_event_reads_as_one_line_and_checks_its_count() -> None:
     notify(None, "stage", "nobody listens")  # no hook: nothing happens
 
 
-def test_the_terminal_shows_the_events_and_a_pipe_gets_none(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    from lpvtool.cli import progress as cli_progress
+def test_the_terminal_shows_the_events_and_a_pipe_gets_none() -> None:
+    from lpvtool.cli.progress import stage_progress
 
     piped = Console(file=io.StringIO(), force_terminal=False)
-    monkeypatch.setattr(cli_progress, "err", piped)
-    with cli_progress.stage_progress() as hook:
+    with stage_progress(console=piped) as hook:
         assert hook is None
     terminal = Console(file=io.StringIO(), force_terminal=True, width=80)
-    monkeypatch.setattr(cli_progress, "err", terminal)
-    with cli_progress.stage_progress() as hook:
+    with stage_progress(console=terminal) as hook:
         assert hook is not None
         hook(ProgressEvent("stage", "building and solving the LMI tests"))
         hook(ProgressEvent("solve", "solving l2_gain", 2, 4, "l2_gain"))
-    with cli_progress.stage_progress(quiet=True) as hook:
+    with stage_progress(quiet=True, console=terminal) as hook:
         assert hook is None
 
 
