@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SPEC ?= specs/buck.yaml
 
-.PHONY: demo test check bench install clean
+.PHONY: demo test test-fast check bench install clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -37,6 +37,11 @@ demo: install
 
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest
+
+# The edit loop: the unit, property, golden and cli folders of tests/, without the
+# tests tests/conftest.py lists as slow (peers, scale and soundness run in `make test`).
+test-fast: $(VENV)/.installed-test
+	$(BIN)/python -m pytest -m "(unit or property or golden or cli) and not slow"
 
 check: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
