@@ -1,8 +1,9 @@
 """What the command-line tests share: the in-process runner, its readers and a small spec.
 
-Used by tests/test_cli.py and tests/test_output.py, and by tests/test_spec.py for
-``where`` (imported as ``cli_helpers``, like ``peers_cvxpy``). Each CLI test file keeps
-its own autouse fixture that widens the console, so the width is set where it is relied on.
+Used by tests/cli/test_cli.py and tests/cli/test_human_output.py, and by
+tests/unit/test_spec.py for ``where`` (imported as ``cli_helpers``, like ``peers_cvxpy``).
+Each CLI test file keeps its own autouse fixture that widens the console, so the width
+is set where it is relied on.
 """
 
 from __future__ import annotations

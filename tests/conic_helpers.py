@@ -1,4 +1,4 @@
-"""What the tests of the direct Clarabel assembly share (tests/test_assemble.py, test_schur.py).
+"""What the tests of the direct Clarabel assembly share (peers/test_assemble, unit/test_schur).
 
 Imported as ``conic_helpers`` (like ``peers_cvxpy``).
 """

@@ -3,7 +3,7 @@
 :func:`lpvtool.lmi.conic.solve.solve_lmi` formulates its problems once with PICOS (the
 readable reference, used for every other ``--solver``) and once here, assembled with
 numpy (:mod:`lpvtool.lmi.conic.assemble`): the same variables, constraints and order, so
-Clarabel receives the same data either way (``tests/test_assemble.py``).  PICOS is
+Clarabel receives the same data either way (``tests/peers/test_assemble.py``).  PICOS is
 not imported on this path.
 """
 
