@@ -39,9 +39,10 @@ test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest
 
 # The edit loop: the unit, property, golden and cli folders of tests/, without the
-# tests tests/conftest.py lists as slow (peers, scale and soundness run in `make test`).
+# tests tests/conftest.py lists as slow (peers, scale and soundness run in `make test`);
+# the other folders are not even collected.
 test-fast: $(VENV)/.installed-test
-	$(BIN)/python -m pytest -m "(unit or property or golden or cli) and not slow"
+	$(BIN)/python -m pytest -m "not slow" tests/unit tests/property tests/golden tests/cli
 
 check: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
