@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SPEC ?= specs/buck.yaml
 
-.PHONY: demo test check bench docs install clean
+.PHONY: demo test test-fast check bench docs install clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -37,6 +37,12 @@ demo: install
 
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest
+
+# The edit loop: the unit, property, golden and cli folders of tests/, without the
+# tests tests/conftest.py lists as slow (peers, scale and soundness run in `make test`);
+# the other folders are not even collected.
+test-fast: $(VENV)/.installed-test
+	$(BIN)/python -m pytest -m "not slow" tests/unit tests/property tests/golden tests/cli
 
 check: $(VENV)/.installed-dev
 	$(BIN)/ruff check .

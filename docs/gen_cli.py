@@ -1,7 +1,7 @@
 """Write docs/cli.md from every command's ``--help``, so the CLI reference cannot drift.
 
 ``python docs/gen_cli.py`` (or ``make docs``) rewrites the file; ``--check`` only compares
-and exits 1 when the file is out of date (``tests/test_docs.py`` runs the comparison).
+and exits 1 when the file is out of date (``tests/cli/test_docs.py`` runs the comparison).
 The help is rendered in-process by typer's rich formatter at a fixed width and without
 colour, so the text does not depend on the terminal it is generated in.
 """
@@ -19,7 +19,7 @@ HEADER = """\
 # CLI reference
 
 Generated from each command's `--help` by `docs/gen_cli.py` (`make docs`); do not edit
-by hand. `tests/test_docs.py` fails when this file is out of date. The options, shared
+by hand. `tests/cli/test_docs.py` fails when this file is out of date. The options, shared
 behaviours (SPEC discovery, `--json`, `-o`, progress) and project defaults are explained
 in [usage.md](usage.md).
 """

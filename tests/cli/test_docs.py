@@ -1,7 +1,7 @@
 """The documentation against the code: spec keys, the CLI reference, links, the README's size.
 
 Each check fails with what to do: name the key in docs/spec.md, run ``make docs``, fix the
-link. The shell examples are run by tests/test_docs_examples.py.
+link. The shell examples are run by tests/cli/test_docs_examples.py.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any
 
 from cli_helpers import run
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)")
 

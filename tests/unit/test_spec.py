@@ -20,7 +20,7 @@ from lpvtool.errors import ModelError, SpecError, SpecErrors
 from lpvtool.pipeline.run import design_for, prepare
 from lpvtool.spec import MATRIX_NAMES, SPEC_SCHEMA, Spec, load_spec, parse_spec
 
-SPECS = Path(__file__).resolve().parent.parent / "specs"
+SPECS = Path(__file__).resolve().parents[2] / "specs"
 SHIPPED = ["buck.yaml", "mass_spring.yaml", "remark_3_1_2.yaml"]
 
 BASE = """\
@@ -870,7 +870,8 @@ def test_texts_keep_entries_as_written(tmp_path: Path) -> None:
 
 
 def test_poles_whose_polynomial_overflows_are_located(tmp_path: Path) -> None:
-    # Found by tests/test_fuzz.py: repeated poles at -1e308 crashed the design (exit 3).
+    # Found by tests/property/test_hostile_specs.py: repeated poles at -1e308 crashed the
+    # design (exit 3).
     text = edit(LQR_DESIGN, '  method: place\n  poles: ["-1e308", "-1e308"]\n')
     err = spec_error(tmp_path, text)
     check(err, path="design.poles", at=None, words=("float64", "smaller magnitude"))

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 from cli_helpers import run
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PROGRAMS = ("lpvtool", ".venv/bin/lpvtool")
 #: Options whose value is a file or folder the command writes.
 WRITES = {"-o", "--output", "--plot", "--csv", "--junit", "--json-file", "--cache"}

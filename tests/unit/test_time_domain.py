@@ -45,7 +45,7 @@ from lpvtool.spec import load_spec, parse_spec
 from lpvtool.spec.types import DesignSpec, Spec
 from lpvtool.synth import SynthesisOptions, synthesize
 
-SPECS = Path(__file__).resolve().parent.parent / "specs"
+SPECS = Path(__file__).resolve().parents[2] / "specs"
 TS = 1e-3
 SAYS_TS = "Ts = 0.001 s"
 

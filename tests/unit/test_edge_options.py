@@ -35,7 +35,7 @@ from lpvtool.pipeline.run import (
 from lpvtool.report.build import check_report
 from lpvtool.spec import load_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 MASS_SPRING = ROOT / "specs" / "mass_spring.yaml"
 ANY = re.compile(r"\bAny\b")
 

@@ -1,7 +1,7 @@
 """Simulation evaluates the plant with collision-free compiled code (lpvtool.numerics.evaluate).
 
 A parameter named ``e`` (or ``pi``'s neighbours in numpy and math) must not replace
-exp(1) in the simulated plant, its denominators or its events, as tests/test_model.py
+exp(1) in the simulated plant, its denominators or its events, as tests/unit/test_model.py
 checks for the model itself.
 """
 

@@ -45,7 +45,7 @@ from lpvtool.export.schedule import Scheduling
 from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.plant.polytope import Polytope, alpha_from_theta
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SPECS = ROOT / "specs"
 CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(

@@ -31,7 +31,7 @@ from lpvtool.lmi.relaxations.conditions import choose_conditions
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SPECS = sorted((ROOT / "specs").glob("*.yaml"))
 
 
@@ -129,7 +129,7 @@ def shipped_spec_loops():
 
     qs and l2 are the conditions check chooses for closed_loop_qs (A, B) and l2_gain (all
     six matrices); the Bernstein data are (data, enclosure) of the coefficients, per
-    coordinates. A synthesis spec's gains come from an SDP: tests/test_synth.py.
+    coordinates. A synthesis spec's gains come from an SDP: tests/unit/test_synth.py.
     """
     for path in SPECS:
         spec = load_spec(path)
