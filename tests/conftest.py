@@ -56,6 +56,11 @@ KINDS = {
 SLOW: frozenset[str] = frozenset(
     {
         "cli/test_batch.py",
+        "cli/test_docs_examples.py::test_example_runs",
+        "cli/test_export.py",
+        "cli/test_baseline.py::test_batch_records_compares_and_fails_in_junit",
+        "cli/test_baseline.py::test_check_fails_on_a_regression",
+        "cli/test_baseline.py::test_check_refuses_a_stale_or_missing_baseline",
         "cli/test_cli.py::test_check_buck_gamma_500_certified",
         "cli/test_cli.py::test_check_buck_l2_gain_not_certifiable_at_paper_gamma",
         "cli/test_cli.py::test_check_buck_subprocess_exit_and_clean_stdout",
