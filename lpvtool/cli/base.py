@@ -70,6 +70,7 @@ _FLAGS = {
     "dask": "--dask",
     "solver": "--solver",
     "max_lmis": "--max-lmis",
+    "max_memory": "--max-memory",
 }
 
 #: The exit codes, as every command's help lists them.

@@ -41,6 +41,7 @@ from lpvtool.cli.options import (
     JsonOpt,
     LyapunovOpt,
     MaxLmisOpt,
+    MaxMemoryOpt,
     NoScaleOpt,
     OutOpt,
     QuietOpt,
@@ -61,11 +62,14 @@ from lpvtool.report.baseline import spec_sha256
 __all__ = ["check", "cover_command", "design", "register", "schema", "vertices"]
 
 
-def _limits(max_lmis: int | None) -> Any:
-    """The work limits of ``--max-lmis`` (None: the defaults of WorkLimits)."""
+def _limits(max_lmis: int | None, max_memory: float | None = None) -> Any:
+    """The work limits of ``--max-lmis`` and ``--max-memory`` in GiB (None: the defaults)."""
     from lpvtool.pipeline.budget import WorkLimits
 
-    return WorkLimits() if max_lmis is None else WorkLimits(max_lmis=max_lmis)
+    given: dict[str, int] = {} if max_lmis is None else {"max_lmis": max_lmis}
+    if max_memory is not None:
+        given["max_memory"] = max(int(max_memory * 2**30), 1)
+    return WorkLimits(**given)
 
 
 def _load(
@@ -74,14 +78,26 @@ def _load(
     cover: bool = False,
     output: Path | None = None,
     max_lmis: int | None = None,
+    budget: Callable[[Any], object] | None = None,
 ) -> Any:
-    """Find and load SPEC, then apply its scheduling variables or --cover's."""
+    """Find and load SPEC, then apply its scheduling variables or --cover's.
+
+    The vertex count, then ``budget`` (given the spec's outline), are checked while the
+    spec is read, before any expression is parsed (:mod:`lpvtool.pipeline.spec_budget`).
+    """
+    from lpvtool.pipeline.spec_budget import check_spec_vertices
     from lpvtool.spec import load_spec
 
     check_write_targets(output=output)
     path = find_spec(spec)
     refuse_overwriting(path, output)
-    loaded = load_spec(path)  # a spec error is reported before the pipeline is imported
+
+    def outline(found: Any) -> None:
+        check_spec_vertices(found, _limits(max_lmis), what=str(path))
+        if budget is not None:
+            budget(found)
+
+    loaded = load_spec(path, outline=outline)  # spec errors come before the pipeline's imports
     from lpvtool.pipeline.run import prepare
 
     return prepare(loaded, str(path), cover=cover, limits=_limits(max_lmis))
@@ -161,6 +177,7 @@ def check(
     refine: RefineOpt = None,
     plot: RatePlotOpt = None,
     max_lmis: MaxLmisOpt = None,
+    max_memory: MaxMemoryOpt = None,
     verbose: VerboseOpt = False,
     quiet: QuietOpt = False,
     baseline: BaselineOpt = None,
@@ -176,7 +193,24 @@ def check(
         )
         solver_, grid_ = resolve_run_options(solver=solver, grid=grid)
         validate_run_options(gamma=gamma, solver=solver_)
-        loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis)
+        limits = _limits(max_lmis, max_memory)
+
+        def budget(outline: Any) -> object:  # before the model is built
+            from lpvtool.pipeline.spec_budget import check_spec_work
+
+            if cover:  # the covering's coordinates are known only from the model
+                return None
+            request = conditions_request(conditions)
+            return check_spec_work(
+                outline,
+                limits,
+                what=outline.file,
+                conditions=request,
+                elevate=elevate,
+                solver=solver_,
+            )
+
+        loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis, budget=budget)
         held = (
             prepare_baseline(base, base.path, spec_sha256(Path(loaded.path).read_bytes()))
             if base is not None
@@ -206,7 +240,7 @@ def check(
                 lyapunov=lyapunov_form(lyapunov),  # type: ignore[arg-type]
                 rates=scalings,
                 refine=refine,
-                limits=_limits(max_lmis),
+                limits=limits,
                 progress=progress,
             )
         if plot is not None and "rate_sweep" in run.report:

@@ -26,6 +26,7 @@ __all__ = [
     "GridOpt",
     "JsonOpt",
     "MaxLmisOpt",
+    "MaxMemoryOpt",
     "NoScaleOpt",
     "OutOpt",
     "QuietOpt",
@@ -131,6 +132,17 @@ MaxLmisOpt = Annotated[
         min=1,
         metavar="N",
         help="Refuse jobs with more LMIs per test (or vertices) than N (default 1024).",
+    ),
+]
+MaxMemoryOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--max-memory",
+        min=0.001,
+        metavar="GIB",
+        help="Refuse checks whose LMI data would take more than GIB gibibytes (default 2), "
+        "as bounded from the spec before its model is built.",
+        show_default=False,
     ),
 ]
 

@@ -16,20 +16,26 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from lpvtool.errors import UsageError
-from lpvtool.plant.model import LPVModel
+
+if TYPE_CHECKING:  # the checks of lpvtool.pipeline.spec_budget run before the model is built
+    from lpvtool.plant.model import LPVModel
 
 __all__ = [
     "DEFAULT_MAX_GRID_POINTS",
     "DEFAULT_MAX_LMIS",
+    "DEFAULT_MAX_MEMORY",
     "WorkEstimate",
     "WorkLimits",
     "check_pdlf_work",
     "check_vertices",
     "check_work",
     "estimate_work",
+    "lmi_count",
     "pdlf_lmi_bound",
+    "vertex_count_message",
 ]
 
 #: Default largest number of LMIs in one test (also bounds the vertex count N, since
@@ -38,6 +44,9 @@ __all__ = [
 DEFAULT_MAX_LMIS = 1024
 #: Default largest number of points of the validation grid (per_axis^q).
 DEFAULT_MAX_GRID_POINTS = 20_000
+#: Default largest memory, in bytes, that the LMI data of one test may take (2 GiB): a
+#: lower bound of it is computed from the spec (lpvtool.pipeline.spec_budget).
+DEFAULT_MAX_MEMORY = 2 * 2**30
 
 _RATIONAL_MATRICES = ("A", "B", "C", "D")
 
@@ -54,13 +63,18 @@ class WorkLimits:
     max_grid_points
         Largest number of points of the validation grid, per_axis^q (``--grid``
         sets per_axis; ``--grid 0`` turns the grid off).
+    max_memory
+        Largest number of bytes the conic data of one LMI test may take, refused on the
+        lower bound :func:`lpvtool.pipeline.spec_budget.lyapunov_assembly_bytes` before the
+        model is built. The command line's ``--max-memory`` sets it (in GiB).
     """
 
     max_lmis: int = DEFAULT_MAX_LMIS
     max_grid_points: int = DEFAULT_MAX_GRID_POINTS
+    max_memory: int = DEFAULT_MAX_MEMORY
 
     def __post_init__(self) -> None:
-        for name in ("max_lmis", "max_grid_points"):
+        for name in ("max_lmis", "max_grid_points", "max_memory"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise UsageError(f"{name} must be a positive integer, got {value!r}")
@@ -86,7 +100,8 @@ class WorkEstimate:
     grid_parameters: int
 
 
-def _vertex_count_message(q: int, what: str, limits: WorkLimits) -> str:
+def vertex_count_message(q: int, what: str, limits: WorkLimits) -> str:
+    """The refusal of q coordinates, 2^q vertices, above ``limits.max_lmis``."""
     n = 2**q
     return (
         f"{what} has q = {q} scheduling coordinates, so 2^{q} = {n:,} vertices, and every "
@@ -106,7 +121,7 @@ def check_vertices(model: LPVModel, limits: WorkLimits, *, what: str = "the mode
     """
     q = len(model.polytope.names)
     if q >= 63 or 2**q > limits.max_lmis:
-        raise UsageError(_vertex_count_message(q, what, limits), option="max_lmis")
+        raise UsageError(vertex_count_message(q, what, limits), option="max_lmis")
 
 
 def estimate_work(
@@ -148,20 +163,31 @@ def estimate_work(
     # B and D free of θ (and nothing rational): the vertex conditions apply whatever
     # the gains are (lpvtool.lmi.relaxations.conditions), one LMI per vertex.
     vertex = _vertex_class(model)
-    if vertex and conditions in (None, "auto", "vertex"):
-        n_lmis, text = n, "vertex, N"
-    elif conditions == "all_pairs" or (conditions is None and rational):
-        n_lmis, text = n * n, "all-pairs, N²"
-    elif conditions is None or (conditions == "pairwise" and not rational):
-        n_lmis, text = n * (n + 1) // 2, "pairwise, N(N+1)/2"
-    else:  # a pairwise request for a rational plant falls back to Bernstein, too
-        n_lmis, text = bernstein, "Bernstein, Π (3 + k)"
+    n_lmis, text = lmi_count(n, bernstein, vertex=vertex, rational=rational, conditions=conditions)
     grid_model = truth if truth is not None else model
     q_grid = len(grid_model.polytope.names)
     # Above lpvtool.analysis.grid.GRID_POINT_CAP the grid is a Sobol' sample plus vertices
     # and edges.
     points = grid_point_count(q_grid, grid) if grid > 0 else 0
     return WorkEstimate(q, n, n_lmis, text, points, grid, q_grid)
+
+
+def lmi_count(
+    n_vertices: int, bernstein: int, *, vertex: bool, rational: bool, conditions: str | None
+) -> tuple[int, str]:
+    """LMIs per test, and how they are counted, for one classification of the plant.
+
+    ``vertex``: B and D free of θ and nothing rational; ``bernstein``: Π_k (3 + k_k).
+    """
+    n = n_vertices
+    if vertex and conditions in (None, "auto", "vertex"):
+        return n, "vertex, N"
+    if conditions == "all_pairs" or (conditions is None and rational):
+        return n * n, "all-pairs, N²"
+    if conditions is None or (conditions == "pairwise" and not rational):
+        return n * (n + 1) // 2, "pairwise, N(N+1)/2"
+    # a pairwise request for a rational plant falls back to Bernstein, too
+    return bernstein, "Bernstein, Π (3 + k)"
 
 
 def check_work(estimate: WorkEstimate, limits: WorkLimits) -> None:

@@ -23,6 +23,7 @@ from lpvtool.pipeline.budget import (
     estimate_work,
     pdlf_lmi_bound,
 )
+from lpvtool.pipeline.spec_budget import check_spec_vertices
 from lpvtool.plant.cover import auto_cover, schedule_model
 from lpvtool.plant.model import LPVModel, build_model
 from lpvtool.progress import ProgressHook, notify
@@ -81,6 +82,9 @@ def prepare(
 
 
 def _prepare(spec: Spec, path: str, *, cover: bool, limits: WorkLimits) -> Prepared:
+    check_spec_vertices(
+        spec.outline(), limits, what=path
+    )  # before the classification of build_model
     plant = build_model(spec)
     check_vertices(plant, limits, what=path)
     if spec.scheduling and cover:

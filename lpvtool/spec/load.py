@@ -13,11 +13,11 @@ Every error is a :class:`~lpvtool.errors.SpecError` rendered as
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, cast
 
-from yaml.nodes import Node, ScalarNode, SequenceNode
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from lpvtool.errors import SpecError
 from lpvtool.spec.analysis import read_analysis
@@ -32,7 +32,15 @@ from lpvtool.spec.rates import parameter_entry
 from lpvtool.spec.schema import DESIGN_METHODS, SPEC_SCHEMA
 from lpvtool.spec.sections import SectionReader
 from lpvtool.spec.synthesis import read_synthesis_design
-from lpvtool.spec.types import AnalysisSpec, DesignSpec, Parameter, Spec
+from lpvtool.spec.types import (
+    CONDITION_REQUESTS,
+    AnalysisSpec,
+    ConditionRequest,
+    DesignSpec,
+    Parameter,
+    Spec,
+    SpecOutline,
+)
 
 if TYPE_CHECKING:  # imported where values are built: structural errors come first
     import numpy as np
@@ -57,13 +65,22 @@ _SYMMETRY_RTOL = 1e-12
 _DEFINITE_RTOL = 1e-12
 
 
-def load_spec(path: str | Path) -> Spec:
+#: Called with the spec's outline before any value is built; it may raise to refuse the job.
+OutlineHook = Callable[[SpecOutline], object]
+
+
+def load_spec(path: str | Path, *, outline: OutlineHook | None = None) -> Spec:
     """Read and validate a YAML plant spec.
 
     Parameters
     ----------
     path
         The spec file.
+    outline
+        Called with the :class:`~lpvtool.spec.types.SpecOutline` once the model's
+        structure is checked and before any expression is parsed (a work budget's
+        hook: what it raises propagates). Not called when ``analysis.conditions`` or
+        ``analysis.elevate`` is not plainly readable (the loader reports that error).
 
     Returns
     -------
@@ -78,7 +95,7 @@ def load_spec(path: str | Path) -> Spec:
         the file, line, column and key path, what was expected and what was found.
     """
     file = str(path)
-    return parse_spec(decode_spec(read_spec_bytes(file), file=file), file=file)
+    return parse_spec(decode_spec(read_spec_bytes(file), file=file), file=file, outline=outline)
 
 
 def _float_outward(x: sympy.Expr, direction: int) -> float:
@@ -95,7 +112,7 @@ def _float_outward(x: sympy.Expr, direction: int) -> float:
     return f
 
 
-def parse_spec(text: str, *, file: str = "<string>") -> Spec:
+def parse_spec(text: str, *, file: str = "<string>", outline: OutlineHook | None = None) -> Spec:
     """Validate a plant spec given as YAML text.
 
     Parameters
@@ -104,6 +121,8 @@ def parse_spec(text: str, *, file: str = "<string>") -> Spec:
         The YAML text.
     file
         The name to report in errors and to store in :attr:`Spec.file`.
+    outline
+        As for :func:`load_spec`.
 
     Returns
     -------
@@ -121,11 +140,67 @@ def parse_spec(text: str, *, file: str = "<string>") -> Spec:
             "the spec is empty; expected a mapping with the keys " + ", ".join(_TOP_REQUIRED),
             file=file,
         )
-    return _Reader(file).spec(root)
+    return _Reader(file, outline).spec(root)
+
+
+def _plain_analysis(node: Node | None) -> tuple[ConditionRequest, int | dict[str, int]] | None:
+    """``analysis``'s conditions and elevation if plainly written, else None."""
+    conditions: ConditionRequest = "auto"
+    elevate: int | dict[str, int] = 0
+    if node is None:
+        return conditions, elevate
+    if not isinstance(node, MappingNode):
+        return None
+    for key, value in node.value:
+        if key.value == "conditions":
+            if not isinstance(value, ScalarNode) or value.value not in CONDITION_REQUESTS:
+                return None
+            conditions = cast("ConditionRequest", value.value)
+        elif key.value == "elevate":
+            if isinstance(value, ScalarNode) and value.value.isdigit():
+                elevate = int(value.value)
+            elif isinstance(value, MappingNode) and all(
+                isinstance(v, ScalarNode) and v.value.isdigit() for _, v in value.value
+            ):
+                elevate = {str(k.value): int(v.value) for k, v in value.value}
+            else:
+                return None
+    return conditions, elevate
 
 
 class _Reader(SectionReader):
     """One pass over a composed YAML tree, building a :class:`Spec`."""
+
+    def __init__(self, file: str, outline: OutlineHook | None = None) -> None:
+        super().__init__(file)
+        self.outline_hook = outline
+
+    def call_outline(
+        self,
+        top: Mapping[str, Node],
+        parameters: tuple[str, ...],
+        states: tuple[str, ...],
+        inputs: tuple[str, ...],
+    ) -> None:
+        """Hand the outline to the hook, once the model's structure is known to be good."""
+        analysis = _plain_analysis(top.get("analysis"))
+        if self.outline_hook is None or analysis is None:
+            return
+        model = top["model"]
+        assert isinstance(model, MappingNode)  # check_model_structure has passed
+        texts = {
+            str(key.value): tuple(
+                tuple(str(e.value) for e in row) for row in self.rows(value, f"model.{key.value}")
+            )
+            for key, value in model.value
+        }
+        node = top.get("scheduling")
+        scheduling = (
+            tuple(str(k.value) for k, _ in node.value) if isinstance(node, MappingNode) else ()
+        )
+        self.outline_hook(
+            SpecOutline(self.file, parameters, scheduling, states, inputs, texts, *analysis)
+        )
 
     # -- the spec, section by section -----------------------------------------
 
@@ -177,6 +252,7 @@ class _Reader(SectionReader):
             top["model"], states, inputs, [*constant_nodes, *parameter_nodes]
         )  # all of the model's structural errors at once, before sympy is imported
         self.design_method(top["design"])  # and the design's method and keys
+        self.call_outline(top, tuple(parameter_nodes), states, inputs)
         self.read_constants({key: value for key, (_, value) in constant_nodes.items()})
         parameters = self.read_parameters(
             {key: value for key, (_, value) in parameter_nodes.items()}

@@ -26,6 +26,7 @@ __all__ = [
     "Parameter",
     "RegionSpec",
     "Spec",
+    "SpecOutline",
     "SynthesisSpec",
 ]
 
@@ -117,6 +118,29 @@ class AnalysisSpec:
 
 
 @dataclass(frozen=True)
+class SpecOutline:
+    """What a spec says about the size of its job, read before any expression is parsed.
+
+    The loader hands it to ``load_spec(..., outline=...)`` once the model's keys, shapes
+    and entry syntax are checked, and before any value is built (no sympy yet), so that a
+    job over the work limits is refused in the time the YAML takes to read
+    (:mod:`lpvtool.pipeline.spec_budget`). :meth:`Spec.outline` gives the same of a
+    loaded spec. ``entry_texts`` holds the matrices given, their entries as written
+    (absent ones take the loader's defaults: C = I, D = 0, Bw = B, Dw = D);
+    ``conditions`` and ``elevate`` are ``analysis``'s (defaults: ``auto``, 0).
+    """
+
+    file: str
+    parameters: tuple[str, ...]
+    scheduling: tuple[str, ...]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    entry_texts: Mapping[str, tuple[tuple[str, ...], ...]]
+    conditions: ConditionRequest = "auto"
+    elevate: int | Mapping[str, int] = 0
+
+
+@dataclass(frozen=True)
 class Spec:
     """A validated plant spec.
 
@@ -157,6 +181,19 @@ class Spec:
     def n_inputs(self) -> int:
         """m, the number of control inputs."""
         return len(self.inputs)
+
+    def outline(self) -> SpecOutline:
+        """The :class:`SpecOutline` of this spec (what the loader's ``outline`` hook saw)."""
+        return SpecOutline(
+            file=self.file,
+            parameters=tuple(p.name for p in self.parameters),
+            scheduling=tuple(self.scheduling),
+            states=self.states,
+            inputs=self.inputs,
+            entry_texts=self.entry_texts,
+            conditions=self.analysis.conditions,
+            elevate=self.analysis.elevate,
+        )
 
     def where(self, path: str) -> tuple[int | None, int | None]:
         """(line, column) of a key path, or (None, None)."""
