@@ -1,7 +1,8 @@
 """Benchmark: the LMI stage against Clarabel's own time and against CVXPY + Clarabel.
 
 For N vertices (n = 4 states, vertex conditions, one LMI per vertex) of a random
-plant with a common Lyapunov function, measured in the same run (CPU time, median):
+plant with a common Lyapunov function, measured in the same run (CPU time, the least of
+interleaved runs: :mod:`timing`):
 
 - **stage**: :func:`lpvtool.lmi.solve_lmi` — scaling, the numpy assembly, Clarabel,
   and the float64 interval verification of the certificate on enclosures;
@@ -21,12 +22,11 @@ bench``), which puts OpenBLAS on one thread as the ``lpvtool`` command does.
 
 from __future__ import annotations
 
-import statistics
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from timing import interleaved_min
 
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for
 from lpvtool.lmi.conic.assemble import assemble
@@ -40,14 +40,8 @@ GAMMA_MARGIN = _Options().gamma_margin
 
 
 def cpu_time(fn: Callable[[], object], repeat: int = 3) -> float:
-    """Median process CPU time of ``fn`` over ``repeat`` runs, after one warm-up."""
-    fn()
-    runs = []
-    for _ in range(repeat):
-        start = time.process_time()
-        fn()
-        runs.append(time.process_time() - start)
-    return statistics.median(runs)
+    """Least process CPU time of ``fn`` over ``repeat`` runs, after one warm-up."""
+    return interleaved_min({"fn": fn}, repeat)["fn"]
 
 
 def vertex_data(N: int, n: int, seed: int = 0) -> dict[tuple[int, int], LoopData]:
@@ -169,15 +163,25 @@ def run(sizes: tuple[int, ...] = (16, 1024), n: int = 4, repeat: int = 3) -> lis
                 )
 
             status = stage().status
-            reps = repeat if N > 64 else 5 * repeat  # milliseconds: more runs for the median
-            t_stage = cpu_time(stage, reps)
+            reps = repeat if N > 64 else 5 * repeat  # milliseconds: more runs for the minimum
             solved = "brl_schur" if family == "brl" else family
-            t_clarabel = cpu_time(clarabel_alone(solved, terms, data), reps)
-            t_23 = cpu_time(clarabel_alone("brl", terms, data), reps) if family == "brl" else None
+            fns: dict[str, Callable[[], object]] = {
+                "stage": stage,
+                "clarabel": clarabel_alone(solved, terms, data),
+            }
+            if family == "brl":
+                fns["clarabel_23"] = clarabel_alone("brl", terms, data)
             peer = cvxpy_peer(family, terms, data)
-            t_cvxpy = cpu_time(peer, max(1, repeat - 2)) if peer is not None else None
             speer = cvxpy_peer(family, terms, data, schur=True) if family == "brl" else None
-            t_schur = cpu_time(speer, max(1, repeat - 2)) if speer is not None else None
+            for name, fn in (("cvxpy", peer), ("cvxpy_schur", speer)):
+                if fn is not None:
+                    fns[name] = fn
+            slow = max(1, repeat - 2)  # CVXPY takes part in the first rounds only
+            rounds = {k: slow if k.startswith("cvxpy") else reps for k in fns}
+            times = interleaved_min(fns, rounds)  # a load spike falls on every contender
+            t_stage, t_clarabel = times["stage"], times["clarabel"]
+            t_23 = times.get("clarabel_23")
+            t_cvxpy, t_schur = times.get("cvxpy"), times.get("cvxpy_schur")
             rows.append(Row(family, N, t_stage, t_clarabel, t_cvxpy, status, t_23, t_schur))
     return rows
 
@@ -204,7 +208,7 @@ def main(sizes: tuple[int, ...] = (16, 1024)) -> list[Row]:
             f"{r.over_clarabel:14.2f}x {cv}   ({r.status}{extra})"
         )
     print(
-        "(CPU time, median of 3 runs, 15 below 64 vertices; "
+        "(CPU time, least of 3 interleaved runs, 15 below 64 vertices, 1 for CVXPY; "
         "stage = assemble + Clarabel + verification on enclosures)"
     )
     return rows

@@ -12,19 +12,19 @@ symbolic plant, E = 20 + 18 sin(40πt), R = 1.55 + 1.3 sin(40πt), x0 = [10, 0.5
    Jacobian, so scipy differences it).
 
 Both produce 1001 uniform output samples (lpvtool also keeps its own steps and
-computes u, α and the metrics). Prints the ratio, measured in this run, and the
-largest difference between the two trajectories; asserts nothing.
+computes u, α and the metrics). Prints the ratio of CPU times measured in this run
+(interleaved runs, the least of each: :mod:`timing`), and the largest difference between
+the two trajectories; asserts nothing.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import statistics
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from timing import interleaved_min
 
 from lpvtool.design import design_at_vertices
 from lpvtool.plant.model import build_model
@@ -36,13 +36,8 @@ SPEC = ROOT / "specs" / "buck.yaml"
 
 
 def timeit(fn: Callable[[], object], repeat: int = 5) -> float:
-    fn()  # warm-up
-    runs = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        runs.append(time.perf_counter() - t0)
-    return statistics.median(runs)
+    """Least CPU time of ``fn`` over ``repeat`` runs, after a warm-up."""
+    return interleaved_min({"fn": fn}, repeat)["fn"]
 
 
 def main() -> None:
@@ -106,15 +101,25 @@ def main() -> None:
     x_ours = np.array([np.interp(T, run.t, run.x[:, j]) for j in range(2)])
     diff = float(np.max(np.abs(x_ours - x_peer)))
 
-    t_ours = timeit(ours("LSODA"))
-    t_ours_radau = timeit(ours("Radau"))
+    # Interleaved, so that a load spike falls on every contender alike (benchmarks/timing.py).
+    times = interleaved_min(
+        {
+            "ours": ours("LSODA"),
+            "ours_radau": ours("Radau"),
+            "rk45": peer("RK45"),
+            "radau": peer("Radau"),
+            "lsoda": peer("LSODA"),
+        },
+        {"ours": 5, "ours_radau": 5, "rk45": 3, "radau": 5, "lsoda": 5},
+    )
+    t_ours, t_ours_radau = times["ours"], times["ours_radau"]
     rows = [
-        ("python-control, default solver (RK45)", timeit(peer("RK45"), repeat=3)),
-        ("python-control, Radau", timeit(peer("Radau"))),
-        ("python-control, LSODA", timeit(peer("LSODA"))),
+        ("python-control, default solver (RK45)", times["rk45"]),
+        ("python-control, Radau", times["radau"]),
+        ("python-control, LSODA", times["lsoda"]),
     ]
     print(f"buck regulation, measured α, {t_final:g} s, rtol={rtol:g}, atol={atol:g}")
-    print(f"{'integrator':40} {'time [ms]':>10} {'vs lpvtool LSODA':>17} {'vs lpvtool Radau':>17}")
+    print(f"{'integrator':40} {'CPU [ms]':>10} {'vs lpvtool LSODA':>17} {'vs lpvtool Radau':>17}")
     print(f"{'lpvtool simulate, LSODA (default)':40} {t_ours * 1e3:10.1f}")
     print(f"{'lpvtool simulate, Radau':40} {t_ours_radau * 1e3:10.1f}")
     for label, t_peer in rows:
@@ -127,8 +132,8 @@ def main() -> None:
         f"max |x_lpvtool - x_python-control (Radau)| = {diff:.2e}"
     )
     print(
-        "(lpvtool times include the box and singularity scans, u and α at every sample "
-        "and the metrics)"
+        "(CPU time, least of 5 interleaved runs, 3 for RK45; lpvtool times include the box "
+        "and singularity scans, u and α at every sample and the metrics)"
     )
 
 
