@@ -114,14 +114,19 @@ def _reserved_names() -> list[str]:
 
 
 def test_lambdify_safe_with_every_reserved_name_as_an_argument():
+    # Every reserved name is an argument of some call, beside 63 others and the names the
+    # printer itself writes (e, pi, the generated function's own name): the same proof as
+    # one call with all ~1,600 arguments, whose printing alone took 43 s of CPU.
     names = _reserved_names()
-    symbols = [sympy.Symbol(n, real=True) for n in names]
-    entries = [2 * s + sympy.exp(1) + sympy.pi for s in symbols]
-    values = np.linspace(1.0, 2.0, len(names))
-    got = lambdify_safe(symbols, entries)(*values)
-    np.testing.assert_allclose(got, 2 * values + math.e + math.pi, rtol=1e-15)
-    scalar = lambdify_safe(symbols, entries[0], modules="math")(*values)
-    assert scalar == pytest.approx(2 * values[0] + math.e + math.pi, rel=1e-15)
+    chunk = 64
+    for start in range(0, len(names), chunk):
+        symbols = [sympy.Symbol(n, real=True) for n in names[start : start + chunk]]
+        entries = [2 * s + sympy.exp(1) + sympy.pi for s in symbols]
+        values = np.linspace(1.0, 2.0, len(symbols))
+        got = lambdify_safe(symbols, entries)(*values)
+        np.testing.assert_allclose(got, 2 * values + math.e + math.pi, rtol=1e-15)
+        scalar = lambdify_safe(symbols, entries[-1], modules="math")(*values)
+        assert scalar == pytest.approx(2 * values[-1] + math.e + math.pi, rel=1e-15)
 
 
 def test_entry_evaluator_broadcasts_constants_and_names_the_shape():
