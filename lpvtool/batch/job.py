@@ -31,10 +31,16 @@ def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any
     Returns the report and the :class:`~lpvtool.pipeline.run.Prepared` model, so that a
     simulation schedules the controller exactly as the check did (``--cover`` included).
     """
+    from lpvtool.pipeline.budget import WorkLimits
     from lpvtool.pipeline.run import check_spec, prepare
+    from lpvtool.pipeline.spec_budget import check_spec_work
     from lpvtool.spec import decode_spec, parse_spec
 
-    spec = parse_spec(decode_spec(data, file=path), file=path)
+    def budget(outline: Any) -> None:  # as check does, before the model is built
+        if not options.cover:
+            check_spec_work(outline, WorkLimits(), what=path, solver=options.solver)
+
+    spec = parse_spec(decode_spec(data, file=path), file=path, outline=budget)
     run = check_spec(
         prepare(spec, path, cover=options.cover),
         gamma=options.gamma,
