@@ -145,3 +145,13 @@ def test_the_loader_hands_the_hook_the_outline_before_any_value_is_built():
 def test_the_memory_limit_validates_itself(bad):
     with pytest.raises(UsageError, match="positive integer"):
         WorkLimits(max_memory=bad)
+
+
+def test_a_batch_job_is_refused_from_the_outline_as_check_is():
+    from lpvtool.batch.job import run_spec
+    from lpvtool.batch.types import BatchOptions
+
+    data = _chain_spec(120, 1).encode()
+    result = run_spec("n120.yaml", data, BatchOptions())
+    assert result.outcome == "error" and result.error is not None
+    assert result.error.kind == "bad_input" and "at least 4.3 GiB" in result.error.message
