@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 
 from lpvtool.analysis.frozen_peak import frozen_peak
-from lpvtool.design import design_at_vertices
 from lpvtool.plant.model import build_model
 from lpvtool.plant.polytope import GRID_POINT_CAP, box_points
 from lpvtool.spec import load_spec
@@ -16,9 +15,13 @@ TEN = Path(__file__).parent / "data" / "scale" / "ten_parameters.yaml"
 
 
 def _ten():
-    spec = load_spec(TEN)
-    model = build_model(spec)
-    return model, design_at_vertices(model, spec.design).K
+    """The q = 10 plant, and one gain K_i = [1 1] at each of its 1,024 vertices.
+
+    What is at stake is the size of the grid, not the gains: 1,024 LQR designs took 15 s
+    of CPU, and K = [1 1] keeps A − BK = [[0, 1], [−2 − Σp, −2]] stable on the box.
+    """
+    model = build_model(load_spec(TEN))
+    return model, np.tile(np.array([[1.0, 1.0]]), (model.polytope.n_vertices, 1, 1))
 
 
 def test_frozen_peak_from_given_points_with_ten_parameters():
@@ -28,8 +31,8 @@ def test_frozen_peak_from_given_points_with_ten_parameters():
 
 
 def test_box_points_sample_above_the_cap_and_keep_the_tensor_grid_below():
-    model, _ = _ten()
-    th, sample = box_points(model.polytope, 11)
+    polytope = build_model(load_spec(TEN)).polytope
+    th, sample = box_points(polytope, 11)
     assert sample is not None and th.shape[0] == sum(sample) <= GRID_POINT_CAP + 1024 + 10 * 512
-    th2, sample2 = box_points(model.polytope, 2)
+    th2, sample2 = box_points(polytope, 2)
     assert sample2 is None and th2.shape == (1024, 10)
