@@ -163,13 +163,13 @@ def test_buck_rate_zero_proves_gamma_below_11(buck):
     names = model.parameter_names
     res = solve_pdlf(model, K, RateBox.frozen(names), family="brl", form="affine", cells=(16, 1))
     assert res.status == "certified", res.message
+    peak = frozen_peak(model, K).lower
     assert res.gamma is not None and res.gamma <= 11.0
-    assert res.gamma >= frozen_peak(model, K).lower  # below the frozen peak would be a bug
+    assert res.gamma >= peak  # below the frozen peak would be a bug
     assert "E constant, R constant" in res.message
     again = verify_pdlf(model, K, res.rates, res.P, family="brl", gamma=res.gamma, cells=res.cells)
     assert again.verified
     # soundness: below the frozen peak no P(θ) can verify, this one included
-    peak = frozen_peak(model, K).lower
     low = verify_pdlf(model, K, res.rates, res.P, family="brl", gamma=0.95 * peak, cells=res.cells)
     assert not low.verified
 
