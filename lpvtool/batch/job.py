@@ -40,11 +40,20 @@ def _check(path: str, data: bytes, options: BatchOptions) -> tuple[dict[str, Any
     """
     import hashlib
 
+    from lpvtool.pipeline.budget import WorkLimits
     from lpvtool.pipeline.run import check_options, check_spec, prepare
+    from lpvtool.pipeline.spec_budget import check_spec_work
     from lpvtool.spec import decode_spec, parse_spec
 
+    def budget(outline: Any) -> None:  # as check does, before the model is built
+        if not options.cover:
+            check_spec_work(outline, WorkLimits(), what=path, solver=options.solver)
+
     spec = parse_spec(
-        decode_spec(data, file=path), file=path, sha256=hashlib.sha256(data).hexdigest()
+        decode_spec(data, file=path),
+        file=path,
+        sha256=hashlib.sha256(data).hexdigest(),
+        outline=budget,
     )
     prepared = prepare(spec, path, cover=options.cover)
     run = check_spec(
