@@ -8,10 +8,46 @@ import numpy as np
 
 from lpvtool.simulate.results import Metrics
 
-__all__ = ["TRANSIENT_BAND", "transient_end", "trajectory_metrics"]
+__all__ = [
+    "SETTLING_FLOOR",
+    "SETTLING_FRACTION",
+    "TRANSIENT_BAND",
+    "settling_band",
+    "transient_end",
+    "trajectory_metrics",
+]
 
 #: The band of :func:`transient_end`, relative to the signal's range.
 TRANSIENT_BAND = 0.02
+
+#: The settling band, as a fraction of the largest distance to the final value.
+SETTLING_FRACTION = 0.02
+
+#: The absolute floor of the settling band, relative to max(1, max_t |x_j(t)|):
+#: below it a state is numerically at rest.
+SETTLING_FLOOR = 1e-9
+
+
+def settling_floor(y: np.ndarray) -> float:
+    """The absolute floor of the settling band of y (M,): float64 noise, not motion."""
+    peak = float(np.max(np.abs(y))) if y.size else 0.0
+    return SETTLING_FLOOR * max(1.0, peak if np.isfinite(peak) else 1.0)
+
+
+def settling_band(y: np.ndarray) -> float:
+    """The 2 % settling band of y (M,) around its final value y[-1].
+
+    2 % of the largest error max_t |y(t) − y(t_end)| (the convention of MATLAB's
+    ``lsiminfo`` for responses that are not steps), with the absolute floor
+    :func:`settling_floor`. The error is measured from the final value, so a state
+    that starts at 0, swings and returns to 0 gets a band of 2 % of its swing, not
+    2 % of |y(t_end) − y(0)| ≈ 0.
+    """
+    error = np.abs(y - y[-1])
+    largest = float(error.max()) if error.size else 0.0
+    if not np.isfinite(largest):
+        largest = 0.0
+    return max(SETTLING_FRACTION * largest, settling_floor(y))
 
 
 def trajectory_metrics(
@@ -40,17 +76,20 @@ def trajectory_metrics(
     for j in range(n):
         y = x[:, j]
         final, start = float(y[-1]), float(y[0])
+        band = settling_band(y)
+        settling.append(settle(y, final, band))
         span = abs(final - start)
-        if span == 0.0:
-            settling.append(None if np.any(y != final) else float(t[0]))
+        if span <= band:
+            # The state ends where it started (a state excited through coupling
+            # and regulated back to 0): there is no step to overshoot.
             overshoot.append(None)
         else:
-            settling.append(settle(y, final, 0.02 * span))
             beyond = (y - final) * np.sign(final - start)
             overshoot.append(float(max(0.0, float(beyond.max())) / span * 100.0))
         if x_d is not None:
             ref_span = abs(float(x_d[j]) - start) or abs(float(x_d[j]))
-            settling_ref.append(settle(y, float(x_d[j]), 0.02 * ref_span) if ref_span else None)
+            ref_band = max(SETTLING_FRACTION * ref_span, settling_floor(y))
+            settling_ref.append(settle(y, float(x_d[j]), ref_band) if ref_span else None)
     sse = x[-1] - (x_d if x_d is not None else 0.0)
     outside = float(sum(b - a for a, b in intervals))
     return Metrics(

@@ -41,13 +41,15 @@ class Metrics:
     peak_abs_u
         max |u_k(t)| per input.
     settling_time
-        Per state: the time after which x_j stays within 2 % of |x_j(t_end) − x_j(0)|
-        of its final value x_j(t_end) (None if it never moves).
+        Per state: the time after which x_j stays within 2 % of max_t |x_j(t) − x_j(t_end)|
+        of its final value x_j(t_end), with an absolute floor
+        (:func:`lpvtool.simulate.metrics.settling_band`).
     settling_time_reference
         Per state (tracking only): the same band around x_d,j; None if x_j does not
         end inside it.
     overshoot
-        Per state, in percent of |x_j(t_end) − x_j(0)| beyond the final value.
+        Per state, in percent of |x_j(t_end) − x_j(0)| beyond the final value; None for
+        a state that ends inside the settling band around where it started (no step).
     steady_state_error
         x(t_end) − x_d (tracking) or x(t_end) (regulation).
     time_outside_box
@@ -66,7 +68,7 @@ class Metrics:
         out: dict[str, Any] = {
             "peak_abs_u": dict(zip(inputs, self.peak_abs_u, strict=True)),
             "settling_time": dict(zip(states, self.settling_time, strict=True)),
-            "settling_band": "2 % of |x(t_end) - x(0)| around x(t_end)",
+            "settling_band": "2 % of max |x(t) - x(t_end)| around x(t_end)",
             "overshoot_percent": dict(zip(states, self.overshoot, strict=True)),
             "steady_state_error": dict(zip(states, self.steady_state_error, strict=True)),
             "time_outside_box": self.time_outside_box,
