@@ -3,7 +3,7 @@
 :func:`register` adds the command to the typer app of :mod:`lpvtool.cli`. Errors go
 through the one error-to-exit-code mapping of :mod:`lpvtool.cli.base`: 0 ok (also
 when θ(t) leaves the box or a run stops early; both are warned about), 2 bad input
-or usage.
+or usage, 3 when ``--timeout`` stopped a run.
 
 File naming: with one scenario, ``--plot FILE`` and ``--csv FILE`` are used as given.
 With several, each scenario gets ``STEM_NAME.ext`` beside FILE. A scenario that
@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from lpvtool.cli.base import (
+    EXIT_INCONCLUSIVE,
     LpvCommand,
     check_write_targets,
     emit,
@@ -136,12 +137,31 @@ def register(app: typer.Typer) -> None:
                 "θ(t), reference and t_final (STEM_overlay_A_B.ext), as Figs. 9–11.",
             ),
         ] = True,
+        max_evaluations: Annotated[
+            int | None,
+            typer.Option(
+                "--max-evaluations",
+                metavar="N",
+                help="Stop a run after N right-hand-side evaluations of the integrator "
+                "(a partial trajectory, with a warning). Default: 2,000,000.",
+            ),
+        ] = None,
+        timeout: Annotated[
+            float | None,
+            typer.Option(
+                "--timeout",
+                metavar="S",
+                help="Stop the runs still integrating after S seconds (partial "
+                "trajectories, exit 3).",
+            ),
+        ] = None,
         as_json: JsonOpt = False,
         output: OutOpt = None,
     ) -> None:
         """Simulate the closed loop of each scenario (Section 4): metrics, plots, CSV."""
         look = _Look(zoom=zoom, time=time_axis, overlay=overlay)
-        run_command(lambda: _simulate(spec, scenario, plot, csv, as_json, output, look))
+        limits = _Limits(max_evaluations=max_evaluations, timeout=timeout)
+        run_command(lambda: _simulate(spec, scenario, plot, csv, as_json, output, look, limits))
 
 
 @dataclass(frozen=True)
@@ -151,6 +171,30 @@ class _Look:
     zoom: str
     time: str
     overlay: bool
+
+
+@dataclass(frozen=True)
+class _Limits:
+    """What the runs may spend (``--max-evaluations``, ``--timeout``)."""
+
+    max_evaluations: int | None
+    timeout: float | None
+
+
+class _Deadline:
+    """``--timeout``: a clock read at the CLI edge, asked by the runs every so often."""
+
+    def __init__(self, seconds: float | None) -> None:
+        import time
+
+        self._clock = time.monotonic
+        self._end = None if seconds is None else self._clock() + seconds
+        self.fired = False
+
+    def __call__(self) -> bool:
+        if self._end is not None and self._clock() > self._end:
+            self.fired = True
+        return self.fired
 
 
 def _write_overlays(
@@ -177,16 +221,18 @@ def _simulate(
     as_json: bool,
     output: Path | None,
     look: _Look,
+    limits: _Limits,
 ) -> int:
     from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
     from rich.text import Text
 
-    from lpvtool.errors import UsageError
+    from lpvtool.errors import UsageError, require_positive
     from lpvtool.pipeline.run import prepare, simulate_spec
     from lpvtool.render.plots import PLOT_FORMATS, render_plot
     from lpvtool.render.simulation import render_simulations
     from lpvtool.report.build import simulation_report, trajectory_csv
     from lpvtool.report.files import write_atomic
+    from lpvtool.simulate import MAX_EVALUATIONS, RunBudget
     from lpvtool.spec import decode_spec, parse_spec, read_spec_bytes
 
     fmt = None
@@ -197,6 +243,7 @@ def _simulate(
                 f"--plot {plot}: expected a .png or .svg file name, found {plot.suffix or 'none'}"
             )
     check_write_targets(output=output, plot=plot, csv=csv)
+    require_positive(limits.timeout, what="the time limit", option="timeout")
     zoom = parse_zoom(look.zoom)
     if look.time not in ("linear", "log"):
         raise UsageError(f"--time {look.time}: expected linear or log")
@@ -222,7 +269,14 @@ def _simulate(
             bar.update(tasks[name], completed=fraction)
 
         callback: Callable[[str, float], None] = progress
-        results = simulate_spec(prepared, names=scenario or None, progress=callback)
+        deadline = _Deadline(limits.timeout)
+        budget = RunBudget(
+            max_evaluations=MAX_EVALUATIONS
+            if limits.max_evaluations is None
+            else limits.max_evaluations,
+            should_stop=deadline if limits.timeout is not None else None,
+        )
+        results = simulate_spec(prepared, names=scenario or None, progress=callback, budget=budget)
 
     def say(line: str, style: str = "") -> None:
         err.print(Text(line, style=style), soft_wrap=True, highlight=False)
@@ -258,4 +312,4 @@ def _simulate(
         output=output,
         render=lambda _report, console: render_simulations(results, console),
     )
-    return 0
+    return EXIT_INCONCLUSIVE if deadline.fired else 0

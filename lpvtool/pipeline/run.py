@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from lpvtool.design import VertexGains
     from lpvtool.design.augment import AugmentedOptions
     from lpvtool.lmi.pdlf.solve import LyapunovForm, RateBox
-    from lpvtool.simulate import SimulationResult
+    from lpvtool.simulate import RunBudget, SimulationResult
     from lpvtool.spec.scenarios import Scenario
     from lpvtool.synth import SynthesisResult
 
@@ -584,6 +584,7 @@ def simulate_spec(
     names: Sequence[str] | None = None,
     progress: Callable[[str, float], None] | None = None,
     augmented: AugmentedOptions | None = None,
+    budget: RunBudget | None = None,
 ) -> tuple[SimulationResult, ...]:
     """Run the spec's scenarios (all, or those named) on the prepared model.
 
@@ -601,6 +602,8 @@ def simulate_spec(
         Called with (scenario name, fraction done).
     augmented
         Options of the eq. (35) redesign of ``tracking3`` scenarios.
+    budget
+        What each run may spend (evaluations, a stop request); None: the default.
 
     Returns
     -------
@@ -667,6 +670,7 @@ def simulate_spec(
                 augmented=augmented,
                 progress=cb,
                 rates=tuple(p.rate for p in spec.parameters),
+                budget=budget,
             )
         )
     return tuple(results)

@@ -18,7 +18,9 @@ Scheduling (where α comes from):
     α may be negative); ``alpha: normalised`` clips at 0 and scales to Σα = 1,
     falling back to the nearest vertex when every α_i clips to 0.
 ``nearest``
-    eq. (29): the one-hot α of the vertex with the smallest 1 − α_i.
+    eq. (29): the one-hot α of the vertex with the smallest 1 − α_i, held with a
+    hysteresis (:data:`~lpvtool.simulate.dynamics.NEAREST_HYSTERESIS`): each switch
+    is a terminal event of the integration, so the integrator never chatters on it.
 
 The modules: :mod:`~lpvtool.simulate.run` (mode loop, segment integration),
 :mod:`~lpvtool.simulate.closed_loop` (the controllers of eqs. 9–10 and 33–36),
@@ -34,7 +36,7 @@ from lpvtool.design.augment import AugmentedOptions, AugmentedVertices, augmente
 from lpvtool.simulate.checks import GoalCheck, InputRange
 from lpvtool.simulate.compare import Overlay, overlays, paper_label
 from lpvtool.simulate.results import Metrics, SimulationResult, SolverStats, Trajectory
-from lpvtool.simulate.run import CoveringSchedule, simulate
+from lpvtool.simulate.run import MAX_EVALUATIONS, CoveringSchedule, RunBudget, simulate
 from lpvtool.spec.scenarios import (
     SCENARIO_KEYS,
     STEP_FUNCTIONS,
@@ -44,6 +46,7 @@ from lpvtool.spec.scenarios import (
 )
 
 __all__ = [
+    "MAX_EVALUATIONS",
     "SCENARIO_KEYS",
     "STEP_FUNCTIONS",
     "AugmentedOptions",
@@ -54,6 +57,7 @@ __all__ = [
     "Metrics",
     "Overlay",
     "ParameterSignals",
+    "RunBudget",
     "Scenario",
     "SimulationResult",
     "SolverSettings",

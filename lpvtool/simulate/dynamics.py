@@ -24,7 +24,14 @@ from lpvtool.plant.model import LPVModel
 from lpvtool.simulate.closed_loop import ClosedLoop, least_squares_ud
 from lpvtool.spec.scenarios import AlphaVariant, Scenario, Scheduling
 
-__all__ = ["Dynamics", "Singular", "StateOverflow", "plant_functions"]
+__all__ = [
+    "NEAREST_HYSTERESIS",
+    "BudgetExhausted",
+    "Dynamics",
+    "Singular",
+    "StateOverflow",
+    "plant_functions",
+]
 
 
 class Singular(Exception):
@@ -43,6 +50,21 @@ class StateOverflow(Exception):
     def __init__(self, t: float) -> None:
         super().__init__(f"the state is not finite at t = {t:.6g}")
         self.t = t
+
+
+class BudgetExhausted(Exception):
+    """The run used its right-hand-side budget, or its caller asked it to stop."""
+
+    def __init__(self, t: float, why: str) -> None:
+        super().__init__(f"{why} at t = {t:.6g}")
+        self.t = t
+        self.why = why
+
+
+#: The hysteresis of ``nearest`` (eq. 29): the held vertex i gives way to j only when
+#: ‖x_j − x‖ < (1 − h)‖x_i − x‖, so that the vertex held is piecewise constant and the
+#: integrator never sees α chatter on the surface ‖x_i − x‖ = ‖x_j − x‖.
+NEAREST_HYSTERESIS = 1e-2
 
 
 @dataclass
@@ -117,6 +139,11 @@ class Dynamics:
         self.progress_next = 0.0
         self.progress_span = (0.0, 1.0)
         self.preferred = scenario.initial_vertex
+        #: ``nearest``: the vertex held on the current piece (None: the plain eq. 29).
+        self.held: int | None = None
+        self.evaluations = 0
+        self.max_evaluations: int | None = None
+        self.should_stop: Callable[[], bool] | None = None
 
     # -- time-only quantities ------------------------------------------------
 
@@ -211,11 +238,58 @@ class Dynamics:
     # -- the scheduling estimate ----------------------------------------------
 
     def nearest(self, dist: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """One-hot α of eq. (29) for each row of ``dist`` (M, N); ties go to ``preferred``."""
+        """One-hot α of eq. (29) for each row of ``dist`` (M, N); ties go to ``preferred``.
+
+        With a vertex :attr:`held` (``nearest`` while integrating a piece), α is that
+        vertex's unit vector: the switches are events of the integration.
+        """
+        if self.held is not None and self.mode == "nearest":
+            return (np.arange(self.N) == self.held).astype(float) * np.ones_like(dist)
         scale = 1e-12 * (1.0 + np.max(np.abs(x), axis=-1, keepdims=True))
         tie = dist <= dist.min(axis=-1, keepdims=True) + scale
         pick = np.where(tie[..., self.preferred], self.preferred, np.argmax(tie, axis=-1))
         return (np.arange(self.N) == pick[..., None]).astype(float)
+
+    def distances(self, s: np.ndarray) -> np.ndarray:
+        """‖x_i − x‖ of the vertex loops of eq. (28) at one state s, shape (N,)."""
+        idx = self.sys.estimate_index
+        assert idx is not None
+        e = s[idx] - s[: self.n]
+        return np.sqrt(np.einsum("ij,ij->i", e, e))
+
+    def hold_nearest(self, s: np.ndarray, *, switched: bool) -> int:
+        """The vertex ``nearest`` holds from state s on: eq. (29) with hysteresis.
+
+        The first pick is eq. (29) itself (ties to ``preferred``). After a switch event
+        (another vertex came nearer by the fraction :data:`NEAREST_HYSTERESIS` of the
+        held one's distance) the nearest of the other vertices is held; otherwise
+        the vertex held so far stays.
+        """
+        dist = self.distances(s)
+        if self.held is None or self.N < 2:
+            pick = int(np.argmax(self.nearest(dist[None, :], s[None, : self.n])[0]))
+        elif not switched:  # a new segment of θ(t): the hold carries over
+            pick = self.held
+        else:
+            others = dist.copy()
+            others[self.held] = np.inf
+            pick = int(np.argmin(others))
+        self.held = pick
+        return pick
+
+    def switch_gap(self, t: float, s: np.ndarray) -> float:
+        """Event function of a ``nearest`` switch: > 0 once another vertex is nearer.
+
+        ‖x_held − x‖ (1 − h) − min_{j ≠ held} ‖x_j − x‖ − ε, with ε the tie scale of
+        :meth:`nearest`; continuous in s, so the integrator can locate its zero.
+        """
+        assert self.held is not None
+        dist = self.distances(s)
+        if self.N < 2:
+            return -1.0
+        others = np.delete(dist, self.held)
+        tie = 1e-12 * (1.0 + float(np.max(np.abs(s[: self.n]))))
+        return float(dist[self.held] * (1.0 - NEAREST_HYSTERESIS) - others.min() - tie)
 
     def alpha_rule(self, raw: np.ndarray, dist: np.ndarray, x: np.ndarray) -> np.ndarray:
         """α of the mode and variant from eq. (28)'s raw values, rows (M, N)."""
@@ -384,6 +458,13 @@ class Dynamics:
 
     def fun(self, t: float, s: np.ndarray) -> np.ndarray:
         """ds/dt for ``solve_ivp``."""
+        self.evaluations += 1
+        if self.max_evaluations is not None and self.evaluations > self.max_evaluations:
+            raise BudgetExhausted(
+                t, f"the run used its budget of {self.max_evaluations} right-hand-side evaluations"
+            )
+        if self.should_stop is not None and self.evaluations % 64 == 0 and self.should_stop():
+            raise BudgetExhausted(t, "the run was stopped by its time limit")
         self.report_progress(t)
         if not math.isfinite(float(np.abs(s).max(initial=0.0))):
             raise StateOverflow(t)

@@ -19,7 +19,7 @@ import scipy.integrate
 
 from lpvtool.design import VertexGains
 from lpvtool.design.augment import AugmentedOptions
-from lpvtool.errors import SpecError
+from lpvtool.errors import SpecError, UsageError
 from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.plant.model import LPVModel
@@ -32,7 +32,14 @@ from lpvtool.simulate.checks import (
     input_range_check,
 )
 from lpvtool.simulate.closed_loop import ClosedLoop, assemble, controller_notes
-from lpvtool.simulate.dynamics import Dynamics, Singular, StateOverflow, plant_functions
+from lpvtool.simulate.dynamics import (
+    NEAREST_HYSTERESIS,
+    BudgetExhausted,
+    Dynamics,
+    Singular,
+    StateOverflow,
+    plant_functions,
+)
 from lpvtool.simulate.events import (
     Denominator,
     box_crossings,
@@ -49,12 +56,47 @@ from lpvtool.simulate.results import SimulationResult, SolverStats, Trajectory
 from lpvtool.spec.scenarios import Scenario, Scheduling
 from lpvtool.spec.types import DesignSpec
 
-__all__ = ["DENSE_SAMPLES", "SCAN_POINTS", "CoveringSchedule", "simulate"]
+__all__ = [
+    "DENSE_SAMPLES",
+    "MAX_EVALUATIONS",
+    "SCAN_POINTS",
+    "CoveringSchedule",
+    "RunBudget",
+    "simulate",
+]
 
 #: Uniform output times added to the solver's steps when a scenario sets no ``samples``.
 DENSE_SAMPLES = 1001
 #: Points of the θ(t) scans for box crossings and poles of the plant.
 SCAN_POINTS = 20001
+
+
+#: Right-hand-side evaluations one run may use before it stops (a count, not a time).
+MAX_EVALUATIONS = 2_000_000
+
+
+@dataclass(frozen=True)
+class RunBudget:
+    """What one run may spend before it stops, with a partial trajectory and a warning.
+
+    Attributes
+    ----------
+    max_evaluations
+        Right-hand-side evaluations of the integrator per run (≥ 1).
+    should_stop
+        Asked every 64 evaluations; True stops the run (the CLI's ``--timeout``).
+    """
+
+    max_evaluations: int = MAX_EVALUATIONS
+    should_stop: Callable[[], bool] | None = None
+
+    def __post_init__(self) -> None:
+        """Refuse a budget below one evaluation."""
+        if isinstance(self.max_evaluations, bool) or self.max_evaluations < 1:
+            raise UsageError(
+                f"the evaluation budget must be a positive integer, got {self.max_evaluations}",
+                option="max_evaluations",
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,6 +136,8 @@ class _Integration:
     seg_of: list[np.ndarray] = field(default_factory=list)
     crossings: list[float] = field(default_factory=list)
     clamps: list[float] = field(default_factory=list)
+    helds: list[int | None] = field(default_factory=list)
+    nearest_switches: int = 0
     nfev: int = 0
     njev: int = 0
     nlu: int = 0
@@ -180,7 +224,11 @@ def _solve_segment(
     t_eval: np.ndarray | None,
     run: _Integration,
 ) -> tuple[Any, bool]:
-    """Integrate [a, b]; on a pole of the plant, redo it up to just before. (sol, halted)."""
+    """Integrate [a, b]; on a pole of the plant, redo it up to just before. (sol, halted).
+
+    With a ``nearest`` vertex held, the switch to another vertex is a terminal event
+    (the last of ``sol.t_events``): the piece ends there and ``sol.status`` is 1.
+    """
     settings = scenario.solver
     T = scenario.t_final
     names = dyn.plant.parameter_names
@@ -202,15 +250,26 @@ def _solve_segment(
             rtol=settings.rtol,
             atol=settings.atol,
             max_step=settings.max_step,
-            events=ev.box + ev.singular if with_singular else ev.box,
+            events=ev.box + (ev.singular if with_singular else []) + switch,
             t_eval=None if t_eval is None else t_eval[t_eval <= stop],
             dense_output=t_eval is None,
         )
 
+    switch: list[Callable[[float, np.ndarray], float]] = []
+    if dyn.held is not None:
+
+        def gap(t: float, s: np.ndarray) -> float:
+            return dyn.switch_gap(t, s)
+
+        gap.terminal = True  # type: ignore[attr-defined]
+        gap.direction = 1.0  # type: ignore[attr-defined]
+        switch.append(gap)
     n_box = len(ev.box) - 1
     try:
         sol = solve(b, True)
-        hits = [float(v[0]) for v in sol.t_events[n_box + 1 :] if v.size]
+        hits = [
+            float(v[0]) for v in sol.t_events[n_box + 1 : n_box + 1 + len(ev.singular)] if v.size
+        ]
         if not hits:
             return sol, False
         t_hit = min(hits)  # the step crossed a pole of the plant: redo the segment up to it
@@ -231,8 +290,11 @@ def _solve_segment(
         stop = exc.t - 1e-9 * T
         try:
             return (solve(stop, False) if stop > a else None), True
-        except (Singular, StateOverflow):
+        except (Singular, StateOverflow, BudgetExhausted):
             return None, True
+    except BudgetExhausted as exc:
+        run.stopped = f"{exc.why}; the integration stopped there and the trajectory is partial."
+        return None, True
     except StateOverflow as exc:
         run.stopped = (
             f"the state overflowed the float range near t = {exc.t:.6g}: the closed loop "
@@ -252,8 +314,8 @@ def _integrate(
     settings = scenario.solver
     T = scenario.t_final
     ev = _events(dyn, scenario, dens)
-    n_box = len(ev.box) - 1
     s0 = np.concatenate([scenario.x0, system.z0])
+    dyn.held = None
     run.message = "no integration was needed" if run.t_end == 0 else ""
     points = [0.0, *run.switches, run.t_end]
     # samples: the uniform grid only; else the solver's steps plus a uniform grid of
@@ -262,55 +324,98 @@ def _integrate(
     for a, b in _segments(points):
         dyn.clamp = float(np.nextafter(b, -np.inf)) if b in run.switches else math.inf
         dyn.cache.clear()
-        run.clamps.append(dyn.clamp)
-        t_eval = None
-        if settings.samples:
-            t_eval = np.unique(
-                np.concatenate([[a], out_grid[(out_grid > a) & (out_grid < b)], [b]])
-            )
-        sol, halted = _solve_segment(dyn, scenario, ev, dens, a, b, s0, t_eval, run)
-        if sol is None:
-            break
-        run.n_segments += 1
-        run.nfev += int(sol.nfev)
-        run.njev += int(sol.njev)
-        run.nlu += int(sol.nlu)
-        run.status, run.message = int(sol.status), str(sol.message)
-        t_seg, y_seg = sol.t, sol.y
-        if t_eval is None and sol.sol is not None and t_seg.size > 1:
-            extra = out_grid[(out_grid > t_seg[0]) & (out_grid < t_seg[-1])]
-            extra = extra[~np.isin(extra, t_seg)]
-            t_all = np.concatenate([t_seg, extra])
-            order = np.argsort(t_all, kind="stable")
-            t_seg = t_all[order]
-            y_seg = np.concatenate([y_seg, sol.sol(extra)], axis=1)[:, order]
-        good = np.all(np.isfinite(y_seg), axis=0)
-        run.ts.append(t_seg[good])
-        run.ys.append(y_seg[:, good])
-        run.seg_of.append(np.full(int(good.sum()), len(run.clamps) - 1))
-        for e in range(n_box):
-            run.crossings.extend(float(v) for v in sol.t_events[e])
-        if sol.t_events[n_box].size:
-            run.t_end = float(sol.t_events[n_box][0])
-            run.stopped = (
-                f"the state grew beyond {ev.scale:.3g} at t = {run.t_end:.6g}: the closed loop "
-                "diverged; the integration stopped there."
-            )
-            break
-        if sol.status < 0:
-            run.t_end = float(sol.t[good][-1]) if good.any() else a
-            run.stopped = f"the solver failed at t = {run.t_end:.6g}: {sol.message}"
-            break
-        if halted:
-            break
-        s0 = sol.y[:, -1]
+        start, switched = a, False
+        while True:  # the pieces of [a, b] between switches of a held nearest vertex
+            if dyn.mode == "nearest":
+                dyn.hold_nearest(s0, switched=switched)
+            piece = _integrate_piece(dyn, scenario, ev, dens, (start, b), s0, out_grid, run)
+            if piece is None:
+                return _finish(run, s0)
+            sol, switched = piece
+            s0 = sol.y[:, -1]
+            if not switched:
+                break
+            run.nearest_switches += 1
+            start = float(sol.t[-1])
+    _finish(run, s0)
+
+
+def _integrate_piece(
+    dyn: Dynamics,
+    scenario: Scenario,
+    ev: _Events,
+    dens: Sequence[Denominator],
+    span: tuple[float, float],
+    s0: np.ndarray,
+    out_grid: np.ndarray,
+    run: _Integration,
+) -> tuple[Any, bool] | None:
+    """One piece of a segment: (sol, whether it ended on a nearest switch), None to stop."""
+    a, b = span
+    n_box = len(ev.box) - 1
+    run.clamps.append(dyn.clamp)
+    run.helds.append(dyn.held)
+    t_eval = None
+    if scenario.solver.samples:
+        t_eval = np.unique(np.concatenate([[a], out_grid[(out_grid > a) & (out_grid < b)], [b]]))
+    sol, halted = _solve_segment(dyn, scenario, ev, dens, a, b, s0, t_eval, run)
+    if sol is None:
+        return None
+    run.n_segments += 1
+    run.nfev += int(sol.nfev)
+    run.njev += int(sol.njev)
+    run.nlu += int(sol.nlu)
+    run.status, run.message = int(sol.status), str(sol.message)
+    t_seg, y_seg = sol.t, sol.y
+    extra = np.empty(0)
+    if t_eval is None and sol.sol is not None and t_seg.size > 1:
+        extra = out_grid[(out_grid > t_seg[0]) & (out_grid < t_seg[-1])]
+        extra = extra[~np.isin(extra, t_seg)]
+    if extra.size:  # a short piece (between nearest switches) may hold no grid point
+        t_all = np.concatenate([t_seg, extra])
+        order = np.argsort(t_all, kind="stable")
+        t_seg = t_all[order]
+        y_seg = np.concatenate([y_seg, sol.sol(extra)], axis=1)[:, order]
+    good = np.all(np.isfinite(y_seg), axis=0)
+    run.ts.append(t_seg[good])
+    run.ys.append(y_seg[:, good])
+    run.seg_of.append(np.full(int(good.sum()), len(run.clamps) - 1))
+    for e in range(n_box):
+        run.crossings.extend(float(v) for v in sol.t_events[e])
+    if sol.t_events[n_box].size:
+        run.t_end = float(sol.t_events[n_box][0])
+        run.stopped = (
+            f"the state grew beyond {ev.scale:.3g} at t = {run.t_end:.6g}: the closed loop "
+            "diverged; the integration stopped there."
+        )
+        return None
+    if sol.status < 0:
+        run.t_end = float(sol.t[good][-1]) if good.any() else a
+        run.stopped = f"the solver failed at t = {run.t_end:.6g}: {sol.message}"
+        return None
+    if halted:
+        return None
+    switched = dyn.held is not None and sol.status == 1 and float(sol.t[-1]) < b
+    if switched:
+        run.status, run.message = 0, "a nearest-vertex switch (eq. 29) ended the piece"
+    return sol, switched
+
+
+def _finish(run: _Integration, s0: np.ndarray) -> None:
+    """The initial point only when nothing was integrated (singular at t = 0)."""
     if not run.ts:  # nothing integrated (singular at t = 0): the initial point only
         run.ts, run.ys, run.seg_of = [np.array([0.0])], [s0[:, None]], [np.array([0])]
         run.clamps = run.clamps or [math.inf]
+        run.helds = run.helds or [None]
 
 
 def _outputs(
-    dyn: Dynamics, t: np.ndarray, Y: np.ndarray, seg: np.ndarray, clamps: Sequence[float]
+    dyn: Dynamics,
+    t: np.ndarray,
+    Y: np.ndarray,
+    seg: np.ndarray,
+    clamps: Sequence[float],
+    helds: Sequence[int | None],
 ) -> dict[str, Any]:
     """u, α, eq. (28), θ and the u_d residual at every sample, with its segment's θ limit."""
     M = t.size
@@ -325,6 +430,7 @@ def _outputs(
     for k in np.unique(seg):
         rows = seg == k
         dyn.clamp = clamps[int(k)]
+        dyn.held = helds[int(k)]
         info = dyn.signals(t[rows], Y[rows])
         for key, array in out.items():
             if array is not None:
@@ -424,7 +530,9 @@ def _estimate_notes(
         notes.append(
             f"nearest (eq. 29) used vertices {used} with {changes} switch(es); ties "
             f"(at t = 0 every vertex loop starts at x0) go to vertex "
-            f"{scenario.initial_vertex + 1} (initial_vertex)"
+            f"{scenario.initial_vertex + 1} (initial_vertex); a held vertex gives way only "
+            f"to one nearer by {NEAREST_HYSTERESIS:.0%} of its distance (hysteresis, so that "
+            "each switch is an event of the integration, not a chatter inside its steps)"
         )
     return notes
 
@@ -467,7 +575,7 @@ def _run(
     Y = np.concatenate(run.ys, axis=1).T
     seg = np.concatenate(run.seg_of)
     t_end = float(t[-1]) if run.stopped is not None else T
-    out = _outputs(dyn, t, Y, seg, run.clamps)
+    out = _outputs(dyn, t, Y, seg, run.clamps, run.helds)
     intervals, crossing_times = _box_report(
         dyn, scenario, run, grid, theta_grid, t_end, notes, warnings
     )
@@ -573,6 +681,7 @@ def simulate(
     augmented: AugmentedOptions | None = None,
     progress: Callable[[float], None] | None = None,
     rates: Sequence[tuple[float, float] | None] | None = None,
+    budget: RunBudget | None = None,
 ) -> SimulationResult:
     """Simulate one scenario, once per scheduling mode.
 
@@ -598,6 +707,9 @@ def simulate(
     rates
         The spec's declared rate bounds per parameter (None: arbitrarily fast); a θ(t)
         that breaks them is warned about, as a box exit is.
+    budget
+        What each run may spend (default :class:`RunBudget`): a run over it stops with
+        a partial trajectory and a warning.
 
     Returns
     -------
@@ -643,6 +755,8 @@ def simulate(
             plant=plant,
             schedule=covering.schedule if covering is not None else None,
         )
+        dyn.max_evaluations = (budget or RunBudget()).max_evaluations
+        dyn.should_stop = (budget or RunBudget()).should_stop
         runs.append(
             _run(dyn, scenario, mode, dens=dens, progress=progress, span=(i / k, (i + 1) / k))
         )
