@@ -59,7 +59,8 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
             )
         peak = rb.get("frozen_peak")
         if peak:
-            console.print(frozen_peak_text(peak), highlight=False)
+            proven = ((report.get("frozen") or {}).get("hinf") or {}).get("lower_bound")
+            console.print(frozen_peak_text(peak, proven=proven), highlight=False)
     sw = report.get("rate_sweep")
     if sw:
         t = Table(title="γ against the rate scaling (L2 gain, PDLF)", title_justify="left")
@@ -86,21 +87,28 @@ def _point_text(at: Any) -> str:
     )
 
 
-def frozen_peak_text(peak: dict[str, Any]) -> str:
+def frozen_peak_text(peak: dict[str, Any], *, proven: float | None = None) -> str:
     """The frozen H∞ peak line of the rate-bounded tests; no number when it has none.
 
     ``lower_bound`` is None (JSON's form of inf) when a frozen closed loop met is not
     Hurwitz (``stable: False``): the frozen H∞ norm is then infinite, and no γ exists.
+    The peak is a float64 estimate; ``proven`` is the check's frozen H∞ lower bound
+    proven by interval arithmetic (the verdict line's ``frozen ≥``), said as proven.
     """
     where = _point_text(peak.get("at"))
     at = f" at ({where})" if where else ""
     lower = peak.get("lower_bound")
     if isinstance(lower, (int, float)) and math.isfinite(lower):
-        return (
+        text = (
             "frozen H∞ peak (grid + local search) ≈ "
-            f"{bound_text(float(lower), 6, 'down')}{at} in float64, an estimate: every γ is "
-            "at least the true peak"
+            f"{bound_text(float(lower), 6, 'down')}{at} in float64, an estimate"
         )
+        if isinstance(proven, (int, float)) and math.isfinite(proven) and proven > 0:
+            return (
+                f"{text}; proven by interval arithmetic: every γ ≥ "
+                f"{bound_text(float(proven), 4, 'down')} (the verdict's frozen bound)"
+            )
+        return f"{text}, not proven: every γ is at least the true peak"
     if peak.get("stable") is False:
         return (
             f"frozen H∞ peak (grid + local search, float64): none{at}: a frozen closed loop "

@@ -1,0 +1,40 @@
+"""Numbers and words that agree with what is proven (issue 23, section 4).
+
+Rendering only: each test builds the few report keys it draws.
+"""
+
+from __future__ import annotations
+
+import io
+from typing import Any
+
+from rich.console import Console
+
+from lpvtool.render.rates import frozen_peak_text, render_rates
+from lpvtool.render.tables import verdict_line
+
+
+def _text(draw: Any) -> str:
+    buf = io.StringIO()
+    draw(Console(file=buf, width=200, color_system=None))
+    return buf.getvalue()
+
+
+def test_the_frozen_peak_line_says_proven_when_the_verdict_prints_its_bound() -> None:
+    peak = {"lower_bound": 10.03745, "at": {"E": 2.0}}
+    text = frozen_peak_text(peak, proven=10.0371)
+    assert "≈ 10.0374 " in text and "proven" in text and "≥ 10.03 " in text
+    assert "not proven" not in text
+    report = {
+        "verdict": "refuted",
+        "summary": "",
+        "tests": [{"name": "l2_gain", "status": "refuted", "gamma": 0.01, "gamma_min": 212.1}],
+        "frozen": {"hinf": {"lower_bound": 10.0371}},
+        "rate_bounded": {"rates_text": "|dE/dt| ≤ 1/s", "tests": [], "frozen_peak": peak},
+    }
+    assert "frozen ≥ 10.03" in verdict_line(report).plain
+    body = _text(lambda c: render_rates(report, c))
+    assert "proven" in body and "not proven" not in body
+    # without a proven bound the verdict prints none, and the body says "not proven"
+    alone = frozen_peak_text(peak)
+    assert "an estimate" in alone and "not proven" in alone
