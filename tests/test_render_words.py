@@ -38,3 +38,15 @@ def test_the_frozen_peak_line_says_proven_when_the_verdict_prints_its_bound() ->
     # without a proven bound the verdict prints none, and the body says "not proven"
     alone = frozen_peak_text(peak)
     assert "an estimate" in alone and "not proven" in alone
+
+
+def test_a_hidden_unstable_mode_is_named_not_called_gamma_impossible() -> None:
+    report = {
+        "verdict": "refuted",
+        "summary": "",
+        "tests": [{"name": "l2_gain", "status": "refuted", "gamma": 2.0, "gamma_min": None}],
+        "frozen": {"stable": False, "unstable": True, "at": {"theta": 2.0}, "hinf": None},
+    }
+    line = verdict_line(report).plain
+    assert "impossible" not in line and "unstable at frozen (theta=2)" in line
+

@@ -329,9 +329,11 @@ def verdict_line(report: dict[str, Any]) -> Text:
 
     ``verdict: V · γ G certified | impossible | not excluded · γ_min M · frozen ≥ B``:
     the γ asked; whether it is certified, proven impossible (the L2 test is refuted) or
-    neither; the smallest certified γ (``γ_min ≤ G`` when the γ_min SDP stopped above
-    the certified γ asked); and the frozen-θ H∞ lower bound that no certificate can
-    beat. Each number has the digits that tell it from the others; it fits 80 columns.
+    neither (``unstable at frozen (θ)`` instead when a frozen closed loop is unstable,
+    which refutes the L2 test whatever γ is); the smallest certified γ (``γ_min ≤ G``
+    when the γ_min SDP stopped above the certified γ asked); and the frozen-θ H∞ lower
+    bound that no certificate can beat. Each number has the digits that tell it from
+    the others; it fits 80 columns.
 
     Parameters
     ----------
@@ -360,7 +362,13 @@ def verdict_line(report: dict[str, Any]) -> Text:
         asked = None  # no γ was asked: the test reports γ_min as its γ
     # γ is the user's number, shown exactly; the others are rounded the way that keeps
     # them true: γ_min up (every larger γ is certified too), the frozen lower bound down.
-    if l2 is not None and asked is not None:
+    frozen = report.get("frozen") or {}
+    if l2 is not None and l2["status"] == "refuted" and frozen.get("unstable"):
+        # "γ impossible" means the frozen H∞ norm exceeds γ; here a frozen closed loop
+        # is unstable (possibly in a mode hidden from w and z): say that instead.
+        at = frozen.get("at")
+        parts.append(f"unstable at frozen ({_theta(at)})" if at else "unstable at a frozen θ")
+    elif l2 is not None and asked is not None:
         state = {"certified": "certified", "refuted": "impossible"}.get(
             l2["status"], "not excluded"
         )
