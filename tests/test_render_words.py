@@ -11,7 +11,7 @@ from typing import Any
 from rich.console import Console
 
 from lpvtool.render.rates import frozen_peak_text, render_rates
-from lpvtool.render.tables import verdict_line
+from lpvtool.render.tables import summary_table, verdict_line
 
 
 def _text(draw: Any) -> str:
@@ -50,3 +50,12 @@ def test_a_hidden_unstable_mode_is_named_not_called_gamma_impossible() -> None:
     line = verdict_line(report).plain
     assert "impossible" not in line and "unstable at frozen (theta=2)" in line
 
+
+def test_a_refuted_row_prints_no_positive_margin() -> None:
+    rows = [
+        {"name": "a", "conditions": "vertex", "status": "refuted", "margin": 4.28e-10},
+        {"name": "b", "conditions": "vertex", "status": "refuted", "margin": -0.5},
+        {"name": "c", "conditions": "vertex", "status": "certified", "margin": 0.0174},
+    ]
+    text = _text(lambda c: c.print(summary_table(rows)))
+    assert "4.28e-10" not in text and "margin -0.5" in text and "margin 0.0174" in text

@@ -270,8 +270,11 @@ def _result_cell(x: dict[str, Any]) -> str:
     # rounded so as to stay bounds: γ_min up (an upper bound), a verified margin down
     if x.get("gamma_min") is not None:
         return f"γ_min {bound_text(float(x['gamma_min']), 4, 'up')}"
-    if x.get("margin") is not None:
-        return f"margin {bound_text(float(x['margin']), 3, 'down')}"
+    margin = x.get("margin")
+    if margin is not None:
+        if margin > 0 and x["status"] not in ("certified", "vertex_only"):
+            return "–"  # a positive margin of an unverified or refuted test is solver noise
+        return f"margin {bound_text(float(margin), 3, 'down')}"
     return "–"
 
 
