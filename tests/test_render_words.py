@@ -59,3 +59,52 @@ def test_a_refuted_row_prints_no_positive_margin() -> None:
     ]
     text = _text(lambda c: c.print(summary_table(rows)))
     assert "4.28e-10" not in text and "margin -0.5" in text and "margin 0.0174" in text
+
+
+def test_the_rate_tables_round_certified_bounds_up_and_print_none_for_the_rest() -> None:
+    report = {
+        "rate_bounded": {
+            "rates_text": "|dE/dt| ≤ 1/s",
+            "tests": [
+                {
+                    "name": "l2_gain.rate_bounded",
+                    "lyapunov": "affine",
+                    "status": "certified",
+                    "gamma": 1.62701,
+                    "theorem": "T",
+                    "message": "m",
+                },
+                {
+                    "name": "lq_cost.rate_bounded",
+                    "lyapunov": "affine",
+                    "status": "inconclusive",
+                    "cost_bound": 0.0,
+                    "theorem": "T",
+                    "message": "m",
+                },
+            ],
+        },
+        "rate_sweep": {
+            "points": [
+                {
+                    "scale": 1.0,
+                    "rates_text": "x",
+                    "status": "certified",
+                    "gamma": 1.62701,
+                    "cells": 3,
+                },
+                {
+                    "scale": 2.0,
+                    "rates_text": "x",
+                    "status": "inconclusive",
+                    "gamma": 0.0,
+                    "cells": 3,
+                },
+            ]
+        },
+    }
+    text = _text(lambda c: render_rates(report, c))
+    assert "1.628" in text and "1.627" not in text  # up, as the verdict line's γ_min
+    # an inconclusive row's γ = 0 is not a bound: its γ / β cell is empty
+    rows = [line for line in text.splitlines() if "inconclusive" in line]
+    assert len(rows) == 2 and all("inconclusive │ –" in line for line in rows)

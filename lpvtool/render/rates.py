@@ -23,7 +23,7 @@ from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 
 from lpvtool.numerics.rounding import bound_text  # noqa: E402
-from lpvtool.render.style import STATUS_STYLE, number_text  # noqa: E402
+from lpvtool.render.style import STATUS_STYLE  # noqa: E402
 
 __all__ = ["frozen_peak_text", "rate_sweep_figure", "render_rates"]
 
@@ -46,7 +46,7 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
                 x["name"],
                 x["lyapunov"],
                 Text(x["status"], style=STATUS_STYLE.get(x["status"], "")),
-                number_text(value),
+                _certified_bound(value, x["status"]),
                 str(len(x.get("cells") or [])),
                 str(x.get("n_lmis", 0)),
                 cell,
@@ -71,12 +71,22 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
                 str(p["scale"]),
                 p["rates_text"],
                 Text(p["status"], style=STATUS_STYLE.get(p["status"], "")),
-                number_text(p.get("gamma")),
+                _certified_bound(p.get("gamma"), p["status"]),
                 str(p.get("cells", 0)),
             )
         console.print(t)
         for note in sw.get("notes", []):
             console.print(f"[bold red]{note}[/bold red]", highlight=False)
+
+
+def _certified_bound(value: Any, status: str) -> str:
+    """A certified γ or β, an upper bound: rounded up, as the verdict line rounds γ_min.
+
+    An uncertified test has no bound to print (its solver's γ is not one).
+    """
+    if value is None or status != "certified":
+        return "–"
+    return bound_text(float(value), 4, "up")
 
 
 def _point_text(at: Any) -> str:

@@ -91,6 +91,7 @@ from lpvtool.lmi.pdlf.types import (
 )
 from lpvtool.lmi.relaxations.bernstein import BernsteinLoop
 from lpvtool.lmi.verify import Verification, strictly_negative
+from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel
 
 __all__ = [
@@ -642,9 +643,11 @@ def _finish(
             message=f"the solver's P(θ) does not verify: {ver.message}",
             **fields,
         )
+    # rounded up, as every certified γ and β is printed: a larger γ is certified too
+    shown = bound_text(float(value), 6, "up") if value is not None else ""
     head = {
-        "brl": f"certified γ = {value:.6g}" if value is not None else "",
-        "lq": f"certified J ≤ {value:.6g}·‖x₀‖²" if value is not None else "",
+        "brl": f"certified γ = {shown}" if value is not None else "",
+        "lq": f"certified J ≤ {shown}·‖x₀‖²" if value is not None else "",
         "lyapunov": "certified stable",
     }[family]
     return PdlfResult(
