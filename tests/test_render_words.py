@@ -108,3 +108,22 @@ def test_the_rate_tables_round_certified_bounds_up_and_print_none_for_the_rest()
     # an inconclusive row's γ = 0 is not a bound: its γ / β cell is empty
     rows = [line for line in text.splitlines() if "inconclusive" in line]
     assert len(rows) == 2 and all("inconclusive │ –" in line for line in rows)
+
+
+def test_the_rate_sweep_plot_of_a_flat_gamma_has_plain_tick_labels() -> None:
+    import matplotlib
+
+    from lpvtool.render.rates import rate_sweep_figure
+
+    sweep = {
+        "points": [
+            {"scale": s, "status": "certified", "gamma": 0.2000001 + 1e-9 * k}
+            for k, s in enumerate((0.0, 0.5, 1.0, 2.0))
+        ]
+        + [{"scale": "inf", "status": "certified", "gamma": 0.2000001}],
+        "frozen_lower_bound": 0.2000001,
+    }
+    with matplotlib.rc_context({"svg.fonttype": "none"}):
+        svg = rate_sweep_figure(sweep, fmt="svg").decode()
+    assert "+2.000001" not in svg and "×10" not in svg and "1e−7" not in svg
+    assert "0.21" in svg and "0.19" in svg  # round ticks of a ±5 % window

@@ -127,6 +127,20 @@ def frozen_peak_text(peak: dict[str, Any], *, proven: float | None = None) -> st
     return f"frozen H∞ peak (grid + local search, float64): no finite lower bound{at}"
 
 
+def _readable_gamma_axis(ax: Any) -> None:
+    """Plain γ tick labels: no offset (``1e-7+2.000001e-1``) when γ is flat.
+
+    A curve flat to a few parts in 10⁶ gets a window of ±5 % around it, so that the
+    ticks are a few round numbers rather than the digits of solver noise.
+    """
+    low, high = ax.get_ylim()
+    middle = 0.5 * (low + high)
+    if math.isfinite(middle) and high - low <= 1e-6 * max(abs(middle), 1e-300):
+        half = 0.05 * abs(middle) if middle != 0 else 1.0
+        ax.set_ylim(middle - half, middle + half)
+    ax.ticklabel_format(axis="y", style="plain", useOffset=False)
+
+
 def rate_sweep_figure(sweep: dict[str, Any], *, fmt: Literal["png", "svg"] = "png") -> bytes:
     """γ against the rate scaling: the curve from frozen θ to arbitrarily fast θ.
 
@@ -154,6 +168,7 @@ def rate_sweep_figure(sweep: dict[str, Any], *, fmt: Literal["png", "svg"] = "pn
             label="frozen H∞ peak (lower bound)",
         )
     ax.set_xscale("symlog", linthresh=0.1)
+    _readable_gamma_axis(ax)
     ax.set_xlabel("rate scaling s (rates s·ρ of the declared ρ)")
     ax.set_ylabel("γ")
     ax.grid(True, which="both", alpha=0.3)
