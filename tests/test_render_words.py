@@ -6,6 +6,7 @@ Rendering only: each test builds the few report keys it draws.
 from __future__ import annotations
 
 import io
+import re
 from typing import Any
 
 from rich.console import Console
@@ -107,7 +108,7 @@ def test_the_rate_tables_round_certified_bounds_up_and_print_none_for_the_rest()
     assert "1.628" in text and "1.627" not in text  # up, as the verdict line's γ_min
     # an inconclusive row's γ = 0 is not a bound: its γ / β cell is empty
     rows = [line for line in text.splitlines() if "inconclusive" in line]
-    assert len(rows) == 2 and all("inconclusive │ –" in line for line in rows)
+    assert len(rows) == 2 and all(re.search(r"inconclusive\W+–", line) for line in rows)
 
 
 def test_the_rate_sweep_plot_of_a_flat_gamma_has_plain_tick_labels() -> None:

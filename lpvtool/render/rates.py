@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from rich import box  # noqa: E402
 from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
@@ -28,31 +29,66 @@ from lpvtool.render.style import STATUS_STYLE  # noqa: E402
 __all__ = ["frozen_peak_text", "rate_sweep_figure", "render_rates"]
 
 
-def render_rates(report: dict[str, Any], console: Console) -> None:
-    """The rate-bounded tests and, when run, the sweep γ against the rate scaling."""
+def _table(console: Console, title: str, *columns: str) -> Table:
+    """The title on its own line, then the layout of the check's own table.
+
+    A header rule, no edges, cells that fold: the rate-bounded tables fit 80 columns as
+    the summary does (a boxed table cut its cells to ``certi…``), and the title is not
+    wrapped to the table's width.
+    """
+    console.print(Text(title, style="bold"))
+    t = Table(
+        box=box.SIMPLE_HEAD,
+        show_edge=False,
+        pad_edge=False,
+        padding=(0, 1, 0, 0),
+        header_style="bold",
+    )
+    for c in columns:
+        t.add_column(c, overflow="fold")
+    return t
+
+
+def _stacked(name: str) -> str:
+    """``family.variant`` on two lines, as the summary table stacks its names."""
+    head, dot, tail = name.partition(".")
+    return f"{head}\n  .{tail}" if dot else name
+
+
+def render_rates(report: dict[str, Any], console: Console, *, verbose: bool = False) -> None:
+    """The rate-bounded tests and, when run, the sweep γ against the rate scaling.
+
+    Each test's theorem and message are printed with ``verbose`` only (``check -v``),
+    as the summary's are; the frozen peak line always.
+    """
     rb = report.get("rate_bounded")
     if rb:
-        t = Table(
-            title=f"Rate-bounded tests (assume {rb['rates_text']}; not for arbitrary θ(t))",
-            title_justify="left",
+        t = _table(
+            console,
+            f"Rate-bounded tests (assume {rb['rates_text']}; not for arbitrary θ(t))",
+            "test",
+            "P(θ)",
+            "status",
+            "γ / β",
+            "cells",
+            "LMIs",
+            "grid θ×θ̇",
         )
-        for c in ("test", "P(θ)", "status", "γ / β", "cells", "LMIs", "grid θ×θ̇"):
-            t.add_column(c, no_wrap=c == "test")
         for x in rb["tests"]:
             grid = x.get("grid")
             cell = "–" if not grid else ("passes" if grid["passed"] else "FAILS")
             value = x.get("gamma") if x.get("gamma") is not None else x.get("cost_bound")
             t.add_row(
-                x["name"],
+                _stacked(x["name"]),
                 x["lyapunov"],
-                Text(x["status"], style=STATUS_STYLE.get(x["status"], "")),
+                Text(x["status"].replace("_", " "), style=STATUS_STYLE.get(x["status"], "")),
                 _certified_bound(value, x["status"]),
                 str(len(x.get("cells") or [])),
                 str(x.get("n_lmis", 0)),
                 cell,
             )
         console.print(t)
-        for x in rb["tests"]:
+        for x in rb["tests"] if verbose else ():
             console.print(
                 f"[bold]{x['name']}[/bold] [dim]({x['theorem']})[/dim]: {x['message']}",
                 highlight=False,
@@ -63,14 +99,20 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
             console.print(frozen_peak_text(peak, proven=proven), highlight=False)
     sw = report.get("rate_sweep")
     if sw:
-        t = Table(title="γ against the rate scaling (L2 gain, PDLF)", title_justify="left")
-        for c in ("scaling", "rates assumed", "status", "γ", "cells"):
-            t.add_column(c)
+        t = _table(
+            console,
+            "γ against the rate scaling (L2 gain, PDLF)",
+            "scaling",
+            "rates assumed",
+            "status",
+            "γ",
+            "cells",
+        )
         for p in sw["points"]:
             t.add_row(
                 str(p["scale"]),
                 p["rates_text"],
-                Text(p["status"], style=STATUS_STYLE.get(p["status"], "")),
+                Text(p["status"].replace("_", " "), style=STATUS_STYLE.get(p["status"], "")),
                 _certified_bound(p.get("gamma"), p["status"]),
                 str(p.get("cells", 0)),
             )

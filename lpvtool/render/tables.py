@@ -527,7 +527,7 @@ def render_check(
     if report.get("rate_bounded") or report.get("rate_sweep"):
         from lpvtool.render.rates import render_rates
 
-        render_rates(report, console)
+        render_rates(report, console, verbose=verbose)
     if verbose:
         console.print(Text(report["summary"], style="dim"))
     console.print(verdict_line(report))
