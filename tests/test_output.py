@@ -291,9 +291,10 @@ def test_help_has_no_python_types_one_example_and_the_exit_codes(command: str) -
         assert python not in text, (python, text)
     assert text.count("Example:") == 1, text
     shown = flat(text)
-    assert "Exit codes" in shown
-    for code in ("0 certified", "1 not certified", "2 bad input or usage", "3 inconclusive"):
-        assert code in shown, (code, shown)
+    assert "Exit codes" in shown and "2 bad input or usage" in shown
+    if command in ("", "check", "batch"):  # the others list their own (issue 23)
+        for code in ("0 certified", "1 not certified", "3 inconclusive"):
+            assert code in shown, (code, shown)
 
 
 def test_root_help_offers_shell_completion() -> None:

@@ -80,8 +80,8 @@ EXIT_CODES_HELP = (
 )
 
 
-def epilog(example: str, *, codes: str = EXIT_CODES_HELP) -> str:
-    """The help epilog of a command: one example, then the exit codes."""
+def epilog(example: str, *, codes: str) -> str:
+    """The help epilog of a command: one example, then that command's own exit codes."""
     return f"Example: {example}\n\n{codes}"
 
 

@@ -12,6 +12,7 @@ import typer
 from rich.text import Text
 
 from lpvtool.cli.base import (
+    EXIT_CODES_HELP,
     LpvCommand,
     check_write_targets,
     emit,
@@ -268,4 +269,17 @@ def register(app: typer.Typer) -> None:
         ("cover", cover_command, "lpvtool cover specs/buck.yaml"),
         ("schema", schema, "lpvtool schema > spec.schema.json"),
     ):
-        app.command(name, cls=LpvCommand, epilog=epilog(example))(fn)
+        app.command(name, cls=LpvCommand, epilog=epilog(example, codes=_CODES[name]))(fn)
+
+
+#: Each command's own exit codes, as its help lists them.
+_CODES = {
+    "vertices": "Exit codes: 0 vertices listed · 2 bad input or usage · 3 internal error.",
+    "design": "Exit codes: 0 gains designed · 1 a synthesis proved that no gain exists · "
+    "2 bad input or usage · 3 the synthesis LMIs found no gains (which disproves "
+    "nothing), solver failure or internal error.",
+    "check": EXIT_CODES_HELP,
+    "cover": "Exit codes: 0 covering built · 2 bad input or usage · 3 solver failure or "
+    "internal error.",
+    "schema": "Exit codes: 0 schema printed · 2 bad input or usage.",
+}

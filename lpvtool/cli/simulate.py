@@ -82,7 +82,12 @@ def register(app: typer.Typer) -> None:
     @app.command(
         "simulate",
         cls=LpvCommand,
-        epilog=epilog("lpvtool simulate specs/buck.yaml -s regulation --plot run.png"),
+        epilog=epilog(
+            "lpvtool simulate specs/buck.yaml -s regulation --plot run.png",
+            codes="Exit codes: 0 simulated (also when θ(t) leaves the box or a run stops "
+            "early; both are warned about) · 2 bad input or usage · 3 --timeout stopped a "
+            "run, or an internal error.",
+        ),
     )
     def simulate_command(
         spec: SpecArg = None,
