@@ -34,3 +34,17 @@ def test_check_keeps_its_exit_codes() -> None:
 
 def test_design_says_it_exits_1_when_no_gain_exists() -> None:
     assert "1 a synthesis proved that no gain exists" in _help("design")
+
+
+@pytest.mark.parametrize(
+    ("flag", "metavar"),
+    [
+        ("--conditions", "KIND"),
+        ("--lyapunov", "common|affine|multiaffine"),
+        ("--rates", "S,S,..."),
+    ],
+)
+def test_choice_options_show_their_values_not_text(flag: str, metavar: str) -> None:
+    text = _help("check")
+    assert f"{flag} {metavar}" in text
+    assert f"{flag} TEXT" not in text

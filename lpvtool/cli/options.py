@@ -108,6 +108,7 @@ ConditionsOpt = Annotated[
     str | None,
     typer.Option(
         "--conditions",
+        metavar="KIND",
         help="LMI conditions: auto (vertex where exact, else bernstein), vertex, pairwise, "
         "all_pairs, bernstein (overrides analysis.conditions).",
         show_default=False,
@@ -263,6 +264,7 @@ LyapunovOpt = Annotated[
     str | None,
     typer.Option(
         "--lyapunov",
+        metavar="common|affine|multiaffine",
         help="Run the rate-bounded tests with P(θ): common, affine or multiaffine "
         "(default affine when the spec declares rate bounds).",
         show_default=False,
@@ -272,6 +274,7 @@ RatesOpt = Annotated[
     str | None,
     typer.Option(
         "--rates",
+        metavar="S,S,...",
         help="Sweep γ against scalings of the declared rate bounds, e.g. 0,0.5,1,2 "
         "(arbitrarily fast θ is always added as the end of the curve).",
         show_default=False,
