@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import re
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from lpvtool.cli import app
 
+ROOT = Path(__file__).resolve().parent.parent
+MASS_SPRING = str(ROOT / "specs" / "mass_spring.yaml")
 ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 
 
@@ -48,3 +52,22 @@ def test_choice_options_show_their_values_not_text(flag: str, metavar: str) -> N
     text = _help("check")
     assert f"{flag} {metavar}" in text
     assert f"{flag} TEXT" not in text
+
+
+def test_batch_writes_its_summary_with_output_and_keeps_json_file_hidden(
+    tmp_path: Path,
+) -> None:
+    text = _help("batch")
+    assert "--output" in text and "-o" in text and "--json-file" not in text
+    out = tmp_path / "s.json"
+    result = CliRunner().invoke(app, ["batch", MASS_SPRING, "-j", "1", "--output", str(out)])
+    assert result.exit_code == 0, result.output
+    assert json.loads(out.read_text())
+    old = tmp_path / "old.json"
+    result = CliRunner().invoke(app, ["batch", MASS_SPRING, "-j", "1", "--json-file", str(old)])
+    assert result.exit_code == 0 and json.loads(old.read_text())
+    assert "--json-file is deprecated" in result.stderr
+    both = CliRunner().invoke(
+        app, ["batch", MASS_SPRING, "-j", "1", "-o", str(out), "--json-file", str(old)]
+    )
+    assert both.exit_code == 2

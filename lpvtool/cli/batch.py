@@ -167,9 +167,13 @@ def batch(
             "--json", help="Print the JSON summary (every report) on stdout, and nothing else."
         ),
     ] = False,
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", help="Write the JSON summary with every report to FILE."),
+    ] = None,
     json_file: Annotated[
         Path | None,
-        typer.Option("--json-file", "-o", help="Write the JSON summary with every report to FILE."),
+        typer.Option("--json-file", hidden=True, help="Deprecated name of --output."),
     ] = None,
     simulate: Annotated[
         bool, typer.Option("--simulate", help="Also run each spec's simulation scenarios.")
@@ -215,7 +219,12 @@ def batch(
     def body() -> int:
         from lpvtool.cli.config import load_config
 
-        check_write_targets(junit=junit, json_file=json_file)
+        summary_file = _summary_file(output, json_file)
+        if json_file is not None:
+            check_write_targets(junit=junit, json_file=json_file)
+            _deprecated("--json-file is deprecated; use --output/-o")
+        else:
+            check_write_targets(junit=junit, output=output)
         solver_, grid_ = resolve_run_options(solver=solver, grid=grid)
         validate_run_options(gamma=gamma, solver=solver_)  # before any work
         from lpvtool.batch import BatchOptions
@@ -236,9 +245,9 @@ def batch(
             workers=jobs,
             dask=dask,
             cache=cache,
-            outputs=(junit, json_file),
+            outputs=(junit, summary_file),
         )
-        return _report(result, options, junit=junit, json_file=json_file, as_json=as_json)
+        return _report(result, options, junit=junit, json_file=summary_file, as_json=as_json)
 
     run_command(body)
 
@@ -303,6 +312,25 @@ def _run_with_progress(
             cache=SpecCache(cache, secret=cache_secret()) if cache is not None else None,
             on_result=on_result,
         )
+
+
+def _summary_file(output: Path | None, json_file: Path | None) -> Path | None:
+    """``--output/-o``, or its deprecated name ``--json-file``."""
+    from lpvtool.errors import UsageError
+
+    if json_file is None:
+        return output
+    if output is not None:
+        raise UsageError("--json-file is the old name of --output/-o: give one of them")
+    return json_file
+
+
+def _deprecated(text: str) -> None:
+    from rich.text import Text
+
+    line = Text("warning: ", style="bold yellow")
+    line.append(text)
+    err.print(line, soft_wrap=True, highlight=False)
 
 
 def _report(
