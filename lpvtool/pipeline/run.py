@@ -282,10 +282,26 @@ def _conditions(
     """The conditions request and the Bernstein elevation: the overrides, else the spec's."""
     from lpvtool.lmi.relaxations.conditions import elevation_for
 
-    analysis = prepared.spec.analysis
+    spec = prepared.spec
+    analysis = spec.analysis
     request = conditions if conditions is not None else analysis.conditions
     chosen = elevate if elevate is not None else analysis.elevate
-    return request, elevation_for(chosen, prepared.model.parameter_names)
+    names = prepared.model.parameter_names
+    if elevate is None and isinstance(chosen, dict):
+        # The spec's own mapping: a name the LMIs do not use is located in the spec.
+        unknown = [k for k in chosen if k not in names]
+        if unknown:
+            path = f"analysis.elevate.{unknown[0]}"
+            line, column = spec.where(path)
+            raise SpecError(
+                f"{', '.join(unknown)} is not a parameter of the LMIs, which use "
+                f"({', '.join(names)}) (the scheduling coordinates); elevate those instead",
+                file=spec.file,
+                path=path,
+                line=line,
+                column=column,
+            )
+    return request, elevation_for(chosen, names)
 
 
 def work_estimate(
