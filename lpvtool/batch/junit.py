@@ -78,9 +78,9 @@ def _test_case(test: dict[str, Any]) -> _Case:
     status = str(test.get("status"))
     message = str(test.get("message") or "")
     out = "\n".join(
-        f"{k}: {test.get(k)}"
+        f"{k}: {test[k]}"
         for k in ("theorem", "conditions", "status", "margin", "gamma", "gamma_min")
-        if k in test
+        if test.get(k) is not None  # JSON's null is no value, not Python's "None"
     )
     seconds = _solver_seconds(test)
     name = str(test.get("name"))
