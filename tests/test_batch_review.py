@@ -1,10 +1,11 @@
-"""batch: JUnit text without Python's None.
+"""batch: JUnit text without Python's None, a proven-impossible synthesis labelled refuted.
 
 Issue 23, section 4.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from typer.testing import CliRunner
@@ -12,6 +13,22 @@ from typer.testing import CliRunner
 from lpvtool.cli import app
 
 ROOT = Path(__file__).resolve().parent.parent
+
+# B = 0 at E = 0, a θ of the declared box, and A = 1 there: no gain meets decay 0.1.
+IMPOSSIBLE = """\
+name: synth_plant
+parameters:
+  E: [0, 1]
+states: [x]
+inputs: [u]
+model:
+  A: [[1]]
+  B: [["E"]]
+design:
+  method: synthesis
+  objective: feasible
+  region: {decay: 0.1}
+"""
 
 
 def test_the_junit_file_has_no_python_none(tmp_path: Path) -> None:
@@ -21,3 +38,17 @@ def test_the_junit_file_has_no_python_none(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     text = junit.read_text()
     assert "<testcase" in text and "None" not in text
+
+
+def test_a_synthesis_proven_impossible_is_refuted_not_an_error(tmp_path: Path) -> None:
+    spec = tmp_path / "synth_plant.yaml"
+    spec.write_text(IMPOSSIBLE)
+    junit = tmp_path / "j.xml"
+    result = CliRunner().invoke(
+        app, ["batch", str(spec), "-j", "1", "--json", "--junit", str(junit)]
+    )
+    assert result.exit_code == 1, result.output
+    (entry,) = json.loads(result.stdout)["specs"]
+    assert entry["outcome"] == "refuted"
+    text = junit.read_text()
+    assert "<failure" in text and "<error" not in text

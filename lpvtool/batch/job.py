@@ -77,7 +77,8 @@ def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
     -------
     SpecResult
         The ``check`` report and its verdict, or an ``error`` outcome with the
-        message ``lpvtool check`` would print. With ``options.simulate``, the
+        message ``lpvtool check`` would print (``refuted``, with that message, when a
+        synthesis proved that no gain exists). With ``options.simulate``, the
         scenarios run after the check, as ``lpvtool simulate SPEC --json`` runs
         them; a spec without scenarios gets a note. A failing simulation makes
         the outcome ``error`` but keeps the check report.
@@ -96,6 +97,8 @@ def run_spec(path: str, data: bytes, options: BatchOptions) -> SpecResult:
     except Exception as exc:  # contained: reported as this spec's error
         failure = SpecFailure.of(exc)
     outcome: Outcome = "error" if failure or report is None else report["verdict"]
+    if report is None and failure is not None and failure.kind == "infeasible":
+        outcome = "refuted"  # a synthesis proved that no gain exists: exit 1, as check
     return SpecResult(
         spec=path,
         sha256=sha256_hex(data),

@@ -104,7 +104,8 @@ def _cases(r: SpecResult) -> list[_Case]:
     cases = [_test_case(t) for t in (r.report or {}).get("tests", [])]
     if r.report is None:
         e = r.error or SpecFailure("internal", "no report")
-        cases.append(_Case("check", r.seconds, "error", e.kind, e.message, e.detail or e.message))
+        kind: Literal["failure", "error"] = "failure" if e.kind == "infeasible" else "error"
+        cases.append(_Case("check", r.seconds, kind, e.kind, e.message, e.detail or e.message))
         return cases
     if r.error is not None:
         cases.append(

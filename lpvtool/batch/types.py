@@ -162,11 +162,13 @@ class SpecResult:
     sha256
         The sha256 of the file's bytes (None when it could not be read).
     outcome
-        The verdict of ``check``, or ``error``.
+        The verdict of ``check``, or ``error`` (``refuted`` when a synthesis proved
+        that no gain exists: ``error`` then holds the proof).
     report
         The report of ``lpvtool check SPEC --json``, or None when there is none.
     error
-        Why the outcome is ``error``; None otherwise.
+        Why the outcome is ``error`` (or the proof of a ``refuted`` synthesis); None
+        otherwise.
     simulation
         The simulation report, with ``--simulate`` (see :func:`run_spec`).
     notes
