@@ -52,3 +52,12 @@ def test_a_synthesis_proven_impossible_is_refuted_not_an_error(tmp_path: Path) -
     assert entry["outcome"] == "refuted"
     text = junit.read_text()
     assert "<failure" in text and "<error" not in text
+
+
+def test_a_piped_batch_prints_no_progress_line() -> None:
+    spec = str(ROOT / "specs" / "mass_spring.yaml")
+    result = CliRunner().invoke(app, ["batch", spec, "-j", "1"])
+    assert result.exit_code == 0, result.output
+    lines = result.stderr.splitlines()
+    assert not any(line.startswith(("batch", "ba…")) for line in lines), result.stderr
+    assert "━" not in result.stderr and "…" not in result.stderr

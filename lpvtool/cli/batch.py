@@ -289,6 +289,7 @@ def _run_with_progress(
         TextColumn("{task.fields[counts]}"),
         TimeElapsedColumn(),
         console=err,
+        disable=not err.is_terminal,  # piped: no bar (rich would print it, cut, once)
     )
     with stop_workers_on_signals(), progress:
         task = progress.add_task(
