@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 SPEC ?= specs/buck.yaml
 
-.PHONY: demo test check bench install clean
+.PHONY: demo test check bench install install-dask clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -23,6 +23,10 @@ $(VENV)/.installed-dev: pyproject.toml | $(BIN)/python
 	touch $@ $(VENV)/.installed-test $(VENV)/.installed
 
 install: $(VENV)/.installed
+
+# `lpvtool batch --dask ADDRESS` needs Dask's distributed scheduler (the dask extra).
+install-dask: $(VENV)/.installed
+	$(BIN)/python -m pip install -q -e '.[dask]'
 
 # The main job on the buck converter: the vertex gains, then the check, whose last
 # line is the verdict with the numbers (γ asked, γ_min certified, the frozen bound).

@@ -6,8 +6,10 @@ Issue 23, section 4.
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from lpvtool.cli import app
@@ -61,3 +63,14 @@ def test_a_piped_batch_prints_no_progress_line() -> None:
     lines = result.stderr.splitlines()
     assert not any(line.startswith(("batch", "ba…")) for line in lines), result.stderr
     assert "━" not in result.stderr and "…" not in result.stderr
+
+
+def test_dask_missing_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    # None in sys.modules makes `import distributed` raise ImportError, as without the extra
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    spec = str(ROOT / "specs" / "mass_spring.yaml")
+    result = CliRunner().invoke(app, ["batch", spec, "--dask", "tcp://127.0.0.1:1"])
+    assert result.exit_code == 2, result.output
+    message = " ".join(result.stderr.split())
+    assert "--dask" in message and "make install" in message
+    assert f"{sys.executable} -m pip install" in message and "make install-dask" in message

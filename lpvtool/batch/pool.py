@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -255,8 +256,10 @@ def _run_dask(
         from distributed import wait as dask_wait
     except ImportError:
         raise UsageError(
-            "running on a Dask cluster needs Dask's distributed scheduler, an optional "
-            "extra: pip install 'lpvtool[dask]'",
+            "running on a Dask cluster needs Dask's distributed scheduler, the optional "
+            "dask extra, which `make install` does not install: install it into the Python "
+            f"that runs lpvtool with {sys.executable} -m pip install 'dask[distributed]>=2024.1' "
+            "(from a checkout: make install-dask)",
             option="dask",
         ) from None
     try:
