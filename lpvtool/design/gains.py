@@ -148,6 +148,13 @@ def design_gains(
             results.append(
                 _given_gain(A_[i], B_[i], design.gains[i], label=labels[i], options=options)
             )
+    elif design.method == "none":  # no feedback: A_cl,i = A_i, the closed loop as given
+        for i in range(N):
+            results.append(
+                _given_gain(A_[i], B_[i], np.zeros((m, n)), label=labels[i], options=options)
+            )
     else:
-        raise DesignError(f"design: expected method lqr, place or gains, found {design.method!r}.")
+        raise DesignError(
+            f"design: expected method lqr, place, gains or none, found {design.method!r}."
+        )
     return VertexGains(method=design.method, gains=tuple(results), labels=labels)

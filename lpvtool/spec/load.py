@@ -50,6 +50,7 @@ _METHOD_KEYS: Mapping[str, tuple[str, ...]] = {
     "lqr": ("Q", "R"),
     "place": ("poles",),
     "gains": ("gains",),
+    "none": (),
 }
 
 # Relative tolerance of the symmetry and definiteness checks of Q, R and Π.
@@ -311,6 +312,8 @@ class _Reader(SectionReader):
         entries, method = self.design_method(node)
         if method == "synthesis":
             return read_synthesis_design(self, entries, m, n)
+        if method == "none":
+            return DesignSpec(method="none")
         literal = cast(Literal["lqr", "place", "gains"], method)
         if method == "lqr":
             Q = (

@@ -25,7 +25,7 @@ from lpvtool.spec.types import CONDITION_REQUESTS
 __all__ = ["DESIGN_METHODS", "SPEC_SCHEMA", "SYNTHESIS_OBJECTIVES"]
 
 #: The design methods a spec may ask for.
-DESIGN_METHODS: tuple[str, ...] = ("lqr", "place", "gains", "synthesis")
+DESIGN_METHODS: tuple[str, ...] = ("lqr", "place", "gains", "synthesis", "none")
 #: What ``method: synthesis`` optimises (lpvtool.synth).
 SYNTHESIS_OBJECTIVES: tuple[str, ...] = ("l2_gain", "lq_cost", "decay", "feasible")
 
@@ -153,7 +153,8 @@ _DESIGN: dict[str, Any] = {
             "description": (
                 "lqr: an LQR design at each vertex with weights Q and R; place: pole "
                 "placement at each vertex; gains: the K_i are given; synthesis: the K_i "
-                "and their certificate from one convex problem (Y_i = K_i Q)."
+                "and their certificate from one convex problem (Y_i = K_i Q); none: no "
+                "feedback, K_i = 0 (analysis of a closed loop given as A(θ))."
             ),
         },
         "Q": {
@@ -252,6 +253,18 @@ _DESIGN: dict[str, Any] = {
             "then": {
                 "required": ["gains"],
                 "properties": {"Q": False, "R": False, "poles": False, **_SYNTHESIS_ONLY},
+            },
+        },
+        {
+            "if": {"properties": {"method": {"const": "none"}}},
+            "then": {
+                "properties": {
+                    "Q": False,
+                    "R": False,
+                    "poles": False,
+                    "gains": False,
+                    **_SYNTHESIS_ONLY,
+                },
             },
         },
         {

@@ -91,10 +91,11 @@ class DesignSpec:
 
     ``Q`` (n×n) and ``R`` (m×m) are set for ``lqr``; ``poles`` (n values) for
     ``place``; ``gains`` (2^q matrices m×n, in vertex order) for ``gains``;
-    ``synthesis`` (and ``R``, the input weight of ``lq_cost``) for ``synthesis``.
+    ``synthesis`` (and ``R``, the input weight of ``lq_cost``) for ``synthesis``;
+    nothing for ``none`` (K_i = 0: the spec's A(θ) is the closed loop analysed).
     """
 
-    method: Literal["lqr", "place", "gains", "synthesis"]
+    method: Literal["lqr", "place", "gains", "synthesis", "none"]
     Q: np.ndarray | None = None
     R: np.ndarray | None = None
     poles: tuple[complex, ...] | None = None
