@@ -78,9 +78,9 @@ def _test_case(test: dict[str, Any]) -> _Case:
     status = str(test.get("status"))
     message = str(test.get("message") or "")
     out = "\n".join(
-        f"{k}: {test.get(k)}"
+        f"{k}: {test[k]}"
         for k in ("theorem", "conditions", "status", "margin", "gamma", "gamma_min")
-        if k in test
+        if test.get(k) is not None  # JSON's null is no value, not Python's "None"
     )
     seconds = _solver_seconds(test)
     name = str(test.get("name"))
@@ -104,7 +104,8 @@ def _cases(r: SpecResult) -> list[_Case]:
     cases = [_test_case(t) for t in (r.report or {}).get("tests", [])]
     if r.report is None:
         e = r.error or SpecFailure("internal", "no report")
-        cases.append(_Case("check", r.seconds, "error", e.kind, e.message, e.detail or e.message))
+        kind: Literal["failure", "error"] = "failure" if e.kind == "infeasible" else "error"
+        cases.append(_Case("check", r.seconds, kind, e.kind, e.message, e.detail or e.message))
         return cases
     if r.error is not None:
         cases.append(

@@ -68,6 +68,23 @@ def design_at_vertices(model: Any, design: DesignSpec) -> VertexGains:
     )
 
 
+def _given_matrices(design: DesignSpec, N: int, m: int, n: int) -> list[npt.ArrayLike]:
+    """The K_i of ``method: gains`` (checked: one per vertex), or N zeros for ``none``."""
+    if design.method == "none":
+        return [np.zeros((m, n))] * N
+    if design.gains is None:
+        raise DesignError(
+            f"design: method gains needs {N} matrices K_i ({m}×{n}, one per vertex), "
+            "found none. Try adding design.gains."
+        )
+    if len(design.gains) != N:
+        raise DesignError(
+            f"design: method gains expected {N} matrices K_i (one per vertex, in vertex "
+            f"order), found {len(design.gains)}."
+        )
+    return list(design.gains)
+
+
 def design_gains(
     A: np.ndarray,
     B: np.ndarray,
@@ -161,28 +178,14 @@ def design_gains(
                     A_[i], B_[i], design.poles, label=labels[i], options=options, domain=domain
                 )
             )
-    elif design.method == "gains":
-        if design.gains is None:
-            raise DesignError(
-                f"design: method gains needs {N} matrices K_i ({m}×{n}, one per vertex), "
-                "found none. Try adding design.gains."
-            )
-        if len(design.gains) != N:
-            raise DesignError(
-                f"design: method gains expected {N} matrices K_i (one per vertex, in vertex "
-                f"order), found {len(design.gains)}."
-            )
+    elif design.method in ("gains", "none"):  # none: no feedback, A_cl,i = A_i as given
+        given = _given_matrices(design, N, m, n)
         for i in range(N):
             results.append(
-                _given_gain(
-                    A_[i],
-                    B_[i],
-                    design.gains[i],
-                    label=labels[i],
-                    options=options,
-                    domain=domain,
-                )
+                _given_gain(A_[i], B_[i], given[i], label=labels[i], options=options, domain=domain)
             )
     else:
-        raise DesignError(f"design: expected method lqr, place or gains, found {design.method!r}.")
+        raise DesignError(
+            f"design: expected method lqr, place, gains or none, found {design.method!r}."
+        )
     return VertexGains(method=design.method, gains=tuple(results), labels=labels, domain=domain)

@@ -7,7 +7,7 @@ batch report is exactly what the single command gives.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, get_args
 
@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from lpvtool.design.augment import AugmentedOptions
     from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.lmi.pdlf.solve import LyapunovForm, RateBox
-    from lpvtool.simulate import SimulationResult
+    from lpvtool.simulate import RunBudget, SimulationResult
     from lpvtool.spec.scenarios import Scenario
     from lpvtool.synth import SynthesisOptions, SynthesisResult
 
@@ -356,6 +356,8 @@ def check_options(
 
     analysis = prepared.spec.analysis
     chosen = elevate if elevate is not None else analysis.elevate
+    if elevate is None and isinstance(chosen, dict):
+        _locate_unknown_elevation(prepared.spec, chosen, prepared.model.parameter_names)
     return CheckOptions(
         gamma=gamma if gamma is not None else analysis.gamma,
         Pi=analysis.Pi,
@@ -364,6 +366,22 @@ def check_options(
         conditions=conditions if conditions is not None else analysis.conditions,
         elevate=elevation_for(chosen, prepared.model.parameter_names),
     )
+
+
+def _locate_unknown_elevation(spec: Spec, chosen: Mapping[str, int], names: Sequence[str]) -> None:
+    """The spec's own ``analysis.elevate`` mapping: a name the LMIs do not use, located."""
+    unknown = [k for k in chosen if k not in names]
+    if unknown:
+        path = f"analysis.elevate.{unknown[0]}"
+        line, column = spec.where(path)
+        raise SpecError(
+            f"{', '.join(unknown)} is not a parameter of the LMIs, which use "
+            f"({', '.join(names)}) (the scheduling coordinates); elevate those instead",
+            file=spec.file,
+            path=path,
+            line=line,
+            column=column,
+        )
 
 
 def work_estimate(prepared: Prepared, options: CheckOptions | None = None) -> WorkEstimate:
@@ -628,6 +646,7 @@ def simulate_spec(
     names: Sequence[str] | None = None,
     progress: Callable[[str, float], None] | None = None,
     augmented: AugmentedOptions | None = None,
+    budget: RunBudget | None = None,
 ) -> tuple[SimulationResult, ...]:
     """Run the spec's scenarios (all, or those named) on the prepared model.
 
@@ -645,6 +664,8 @@ def simulate_spec(
         Called with (scenario name, fraction done).
     augmented
         Options of the eq. (35) redesign of ``tracking3`` scenarios.
+    budget
+        What each run may spend (evaluations, a stop request); None: the default.
 
     Returns
     -------
@@ -711,6 +732,7 @@ def simulate_spec(
                 augmented=augmented,
                 progress=cb,
                 rates=tuple(p.rate for p in spec.parameters),
+                budget=budget,
             )
         )
     return tuple(results)
