@@ -21,8 +21,9 @@ from hypothesis.extra.numpy import arrays
 from picos.expressions.vectorizations import SymmetricVectorization
 
 from lpvtool.design import design_at_vertices
-from lpvtool.lmi.conic.assemble import CLARABEL_CLAIMS, assemble, svec_basis, svec_rows
-from lpvtool.lmi.conic.clarabel import CLARABEL_STATUSES, ClarabelSolver, smat, svec
+from lpvtool.lmi.conic.assemble import assemble
+from lpvtool.lmi.conic.clarabel import ClarabelSolver
+from lpvtool.lmi.conic.cones import smat, svec, svec_basis, svec_rows
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.data import closed_loop_data
 from lpvtool.lmi.families import FAMILIES, PICOS, LoopData
@@ -188,10 +189,6 @@ def test_the_direct_solve_gives_picos_optimum():
     # Q at the γ optimum is accurate to about √(solver tolerance) only (module docstring
     # of clarabel_solver), so it is compared loosely.
     np.testing.assert_allclose(sol.Q(), np.array(Q.value), rtol=1e-2, atol=1e-3)
-
-
-def test_status_claims_match_the_picos_bridge():
-    assert CLARABEL_CLAIMS == dict(CLARABEL_STATUSES)
 
 
 # -- svec, both directions, against PICOS's own symmetric vectorisation --------------

@@ -18,16 +18,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from lpvtool.errors import UsageError
-from lpvtool.lmi.conic.clarabel import (
-    CLARABEL_STATUSES,
-    ClarabelSolver,
-    picos_solver_options,
-    smat,
-    solve_with,
-    svec,
-    svec_operator,
-    svec_upper_colwise,
-)
+from lpvtool.lmi.conic.clarabel import ClarabelSolver, picos_solver_options, solve_with
+from lpvtool.lmi.conic.cones import CLARABEL_CLAIMS, smat, svec, svec_operator, svec_rows
 
 TOL = 1e-6
 
@@ -46,7 +38,7 @@ def symmetric_matrices(max_n: int = 6) -> st.SearchStrategy[np.ndarray]:
 
 
 def test_svec_order_is_upper_triangle_column_by_column() -> None:
-    rows, cols, scale = svec_upper_colwise(3)
+    rows, cols, scale = svec_rows(3)
     assert list(zip(rows.tolist(), cols.tolist(), strict=True)) == [
         (0, 0),
         (0, 1),
@@ -78,7 +70,7 @@ def test_svec_and_smat_refuse_bad_shapes() -> None:
     with pytest.raises(ValueError, match=r"n\(n\+1\)/2, got length 4"):
         smat(np.zeros(4))
     with pytest.raises(ValueError, match="n >= 0"):
-        svec_upper_colwise(-1)
+        svec_rows(-1)
 
 
 @given(symmetric_matrices())
@@ -517,10 +509,10 @@ def test_status_table_covers_every_clarabel_status() -> None:
     import clarabel
 
     names = {n for n in dir(clarabel.SolverStatus) if not n.startswith("_")}
-    assert names <= set(CLARABEL_STATUSES)
-    assert CLARABEL_STATUSES["Solved"] == ("optimal", "optimal", "feasible")
-    assert CLARABEL_STATUSES["AlmostSolved"][0] == "feasible"
-    assert CLARABEL_STATUSES["NumericalError"][0] == "failure"
+    assert names <= set(CLARABEL_CLAIMS)
+    assert CLARABEL_CLAIMS["Solved"] == ("optimal", "optimal", "feasible")
+    assert CLARABEL_CLAIMS["AlmostSolved"][0] == "feasible"
+    assert CLARABEL_CLAIMS["NumericalError"][0] == "failure"
 
 
 # --------------------------------------------------------------------------
@@ -596,3 +588,19 @@ def test_switching_solvers_on_one_problem() -> None:
         solution = solve_with(p, solver=name)
         assert solution.solver == name
         assert x.value == pytest.approx(2.0, abs=TOL)
+
+
+def test_status_claims_are_picos_status_words() -> None:
+    """The table is written in plain strings; they are PICOS's SS_*/PS_* constants."""
+    from picos.modeling import solution as picos_solution
+
+    words = {
+        getattr(picos_solution, name)
+        for name in dir(picos_solution)
+        if name.startswith(("SS_", "PS_"))
+    }
+    for primal, dual, problem in CLARABEL_CLAIMS.values():
+        assert {primal, dual, problem} <= words
+    assert picos_solution.SS_OPTIMAL == "optimal"
+    assert picos_solution.PS_FEASIBLE == "feasible"
+    assert picos_solution.PS_UNBOUNDED == "unbounded"

@@ -27,7 +27,6 @@ problem; tests compare the data with what PICOS's conversion produces
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -35,77 +34,23 @@ from typing import Any, Literal
 import numpy as np
 import scipy.sparse
 
+from lpvtool.lmi.conic.cones import (
+    CERTIFICATE_STATUSES,
+    CLARABEL_CLAIMS,
+    svec_basis,
+    svec_batch,
+    svec_rows,
+)
 from lpvtool.lmi.families import LoopData
 from lpvtool.numerics.arrays import quiet_float
 
 __all__ = [
-    "CLARABEL_CLAIMS",
     "ConicProblem",
     "ConicSolution",
     "assemble",
-    "svec_basis",
-    "svec_rows",
 ]
 
 Kind = Literal["lyapunov", "lq", "brl", "brl_schur"]
-
-_SQRT2 = math.sqrt(2.0)
-
-#: Clarabel status → (primal, dual, problem) claims, in PICOS's words (the same as
-#: :data:`lpvtool.lmi.conic.clarabel.CLARABEL_STATUSES`, without importing PICOS).
-CLARABEL_CLAIMS: dict[str, tuple[str, str, str]] = {
-    "Solved": ("optimal", "optimal", "feasible"),
-    "AlmostSolved": ("feasible", "feasible", "feasible"),
-    "PrimalInfeasible": ("infeasible", "unknown", "infeasible"),
-    "AlmostPrimalInfeasible": ("infeasible", "unknown", "infeasible"),
-    "DualInfeasible": ("unknown", "infeasible", "unbounded"),
-    "AlmostDualInfeasible": ("unknown", "infeasible", "unbounded"),
-    "MaxIterations": ("premature", "premature", "unknown"),
-    "MaxTime": ("premature", "premature", "unknown"),
-    "CallbackTerminated": ("premature", "premature", "unknown"),
-    "NumericalError": ("failure", "failure", "unstable"),
-    "InsufficientProgress": ("failure", "failure", "unstable"),
-    "Unsolved": ("failure", "failure", "unknown"),
-}
-_CERTIFICATE = frozenset(
-    {"PrimalInfeasible", "AlmostPrimalInfeasible", "DualInfeasible", "AlmostDualInfeasible"}
-)
-
-
-@functools.lru_cache(maxsize=64)
-def svec_rows(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(rows, cols, scale) of svec order n: entry k is scale[k]·M[rows[k], cols[k]].
-
-    Read-only arrays, shared between calls.
-    """
-    lower_rows, lower_cols = np.tril_indices(n)
-    rows, cols = lower_cols, lower_rows  # the lower triangle row-wise is the upper column-wise
-    out = (rows, cols, np.where(rows == cols, 1.0, _SQRT2))
-    for a in out:
-        a.flags.writeable = False
-    return out
-
-
-def svec_basis(n: int) -> np.ndarray:
-    """The orthonormal basis E_k of symmetric matrices with Q = Σ_k svec(Q)_k E_k, (m, n, n)."""
-    rows, cols, _ = svec_rows(n)
-    m = rows.size
-    E = np.zeros((m, n, n))
-    k = np.arange(m)
-    w = np.where(rows == cols, 1.0, 1.0 / _SQRT2)
-    E[k, rows, cols] = w
-    E[k, cols, rows] = w
-    return E
-
-
-def _svec_batch(F: np.ndarray) -> np.ndarray:
-    """Svec of the last two axes, symmetrised as PICOS does: √2 (F_ij + F_ji)/2 off the diagonal."""
-    n = F.shape[-1]
-    rows, cols, _ = svec_rows(n)
-    off = rows != cols
-    out = F[..., rows, cols].copy()
-    out[..., off] = (_SQRT2 / 2.0) * (F[..., rows[off], cols[off]] + F[..., cols[off], rows[off]])
-    return out
 
 
 @dataclass(frozen=True)
@@ -176,7 +121,7 @@ class ConicSolution:
     @property
     def meaningful(self) -> bool:
         """x, z are points, not an infeasibility certificate."""
-        return self.status not in _CERTIFICATE
+        return self.status not in CERTIFICATE_STATUSES
 
     @property
     def claims(self) -> tuple[str, str, str]:
@@ -353,15 +298,15 @@ def assemble(
     )
     L, m, k, _ = FQ.shape
     n = d.A.shape[-1]
-    eye_k = _svec_batch(np.eye(k))
-    eye_n = _svec_batch(np.eye(n))
-    sq = _svec_batch(FQ)  # (L, m, s)
+    eye_k = svec_batch(np.eye(k))
+    eye_n = svec_batch(np.eye(n))
+    sq = svec_batch(FQ)  # (L, m, s)
     s = sq.shape[-1]
     lmi_cols = np.concatenate([np.swapaxes(sq, 1, 2), np.zeros((L, s, 1))], axis=2)
-    b_lmi = -_svec_batch(F0)
+    b_lmi = -svec_batch(F0)
     extra: Literal["t", "g"] = "g" if minimise_gamma else "t"
     if minimise_gamma:
-        lmi_cols[:, :, m] = _svec_batch(Fy)
+        lmi_cols[:, :, m] = svec_batch(Fy)
         b_lmi = b_lmi - margin * eye_k[None]
     else:
         lmi_cols[:, :, m] = eye_k[None]  # + t I

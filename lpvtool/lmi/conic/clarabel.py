@@ -50,7 +50,6 @@ certificates with a margin rather than trusting the last digits.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -60,7 +59,7 @@ import cvxopt
 import numpy as np
 import picos
 import scipy.sparse
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 from picos.constraints import (
     AffineConstraint,
     DummyConstraint,
@@ -71,81 +70,32 @@ from picos.constraints import (
 from picos.expressions import AffineExpression, RealVariable, SymmetricVariable
 from picos.modeling.footprint import Specification
 from picos.modeling.solution import (
-    PS_FEASIBLE,
-    PS_INFEASIBLE,
-    PS_UNBOUNDED,
     PS_UNKNOWN,
-    PS_UNSTABLE,
-    SS_FAILURE,
-    SS_FEASIBLE,
-    SS_INFEASIBLE,
-    SS_OPTIMAL,
-    SS_PREMATURE,
     SS_UNKNOWN,
     Solution,
 )
 from picos.solvers.solver import Solver
 
 from lpvtool.errors import UsageError
+from lpvtool.lmi.conic.cones import (
+    CERTIFICATE_STATUSES,
+    CLARABEL_CLAIMS,
+    smat,
+    svec_rows_of_vec,
+)
 
 if TYPE_CHECKING:
     import clarabel
 
 __all__ = [
     "CLARABEL",
-    "CLARABEL_STATUSES",
     "ClarabelSolver",
     "picos_solver_options",
-    "smat",
     "solve_with",
-    "svec",
-    "svec_operator",
-    "svec_upper_colwise",
 ]
 
 CLARABEL = "clarabel"
 """The name under which :func:`picos_solver_options` selects Clarabel."""
-
-_SQRT2 = math.sqrt(2.0)
-
-CLARABEL_STATUSES: Mapping[str, tuple[str, str, str]] = MappingProxyType(
-    {
-        "Solved": (SS_OPTIMAL, SS_OPTIMAL, PS_FEASIBLE),
-        # Only the reduced tolerances (reduced_tol_*) were met. PICOS has no
-        # "almost" status; "optimal" would let PICOS's default primals=True
-        # accept a low-accuracy answer silently, so claim feasibility only.
-        "AlmostSolved": (SS_FEASIBLE, SS_FEASIBLE, PS_FEASIBLE),
-        # The Almost* infeasibility claims map like the exact ones (as PICOS's
-        # ECOS and QICS interfaces do): PICOS has no weaker infeasibility
-        # claim, and no primal point is returned either way.
-        "PrimalInfeasible": (SS_INFEASIBLE, SS_UNKNOWN, PS_INFEASIBLE),
-        "AlmostPrimalInfeasible": (SS_INFEASIBLE, SS_UNKNOWN, PS_INFEASIBLE),
-        "DualInfeasible": (SS_UNKNOWN, SS_INFEASIBLE, PS_UNBOUNDED),
-        "AlmostDualInfeasible": (SS_UNKNOWN, SS_INFEASIBLE, PS_UNBOUNDED),
-        "MaxIterations": (SS_PREMATURE, SS_PREMATURE, PS_UNKNOWN),
-        "MaxTime": (SS_PREMATURE, SS_PREMATURE, PS_UNKNOWN),
-        "CallbackTerminated": (SS_PREMATURE, SS_PREMATURE, PS_UNKNOWN),
-        "NumericalError": (SS_FAILURE, SS_FAILURE, PS_UNSTABLE),
-        "InsufficientProgress": (SS_FAILURE, SS_FAILURE, PS_UNSTABLE),
-        "Unsolved": (SS_FAILURE, SS_FAILURE, PS_UNKNOWN),
-    }
-)
-"""Clarabel status name → PICOS ``(primal, dual, problem)`` status claims.
-
-Any status not listed (a future Clarabel release) maps to
-``("unknown", "unknown", "unknown")``.
-"""
-
-# For these statuses Clarabel's x and z are infeasibility certificates (or
-# meaningless), not primal and dual points; they stay in Solution.info only.
-_CERTIFICATE_STATUSES = frozenset(
-    {
-        "PrimalInfeasible",
-        "AlmostPrimalInfeasible",
-        "DualInfeasible",
-        "AlmostDualInfeasible",
-    }
-)
 
 # PICOS options that have no meaning for a continuous conic interior-point
 # solver; setting them warns (or raises, with strict_options).
@@ -160,139 +110,6 @@ _UNSUPPORTED_OPTIONS = (
     "pool_rel_gap",
     "markowitz_tol",
 )
-
-
-# --------------------------------------------------------------------------
-# The svec mapping of Clarabel's PSDTriangleConeT.
-# --------------------------------------------------------------------------
-
-
-def svec_upper_colwise(
-    n: int,
-) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
-    r"""Index map of Clarabel's triangular PSD cone of order ``n``.
-
-    Entry ``k`` of :math:`\operatorname{svec}(M)` is
-    ``scale[k] * M[rows[k], cols[k]]``: the upper triangle, column by column,
-    i.e. for ``n = 3`` the order (0,0), (0,1), (1,1), (0,2), (1,2), (2,2),
-    with off-diagonal entries scaled by :math:`\sqrt 2`.
-
-    Parameters
-    ----------
-    n
-        Order of the symmetric matrix, ``n >= 0``.
-
-    Returns
-    -------
-    rows, cols : numpy.ndarray
-        Row and column of each svec entry, ``rows <= cols``, length
-        ``n (n + 1) / 2``.
-    scale : numpy.ndarray
-        1 on the diagonal, :math:`\sqrt 2` off it.
-    """
-    if n < 0:
-        raise ValueError(f"svec needs a matrix order n >= 0, got n = {n}.")
-    # The lower triangle row by row, transposed, is the upper column by column.
-    lower_rows, lower_cols = np.tril_indices(n)
-    rows = lower_cols.astype(np.intp)
-    cols = lower_rows.astype(np.intp)
-    scale = np.where(rows == cols, 1.0, _SQRT2)
-    return rows, cols, scale
-
-
-def svec(matrix: ArrayLike) -> NDArray[np.float64]:
-    r"""Vectorise a symmetric matrix in Clarabel's PSD-cone format.
-
-    Parameters
-    ----------
-    matrix
-        A symmetric ``n × n`` matrix. Only its upper triangle is read.
-
-    Returns
-    -------
-    numpy.ndarray
-        :math:`\operatorname{svec}(M)` of length ``n (n + 1) / 2``; see
-        :func:`svec_upper_colwise` for the order and scaling.
-    """
-    m = np.asarray(matrix, dtype=np.float64)
-    if m.ndim != 2 or m.shape[0] != m.shape[1]:
-        raise ValueError(f"svec needs a square matrix, got shape {m.shape}.")
-    rows, cols, scale = svec_upper_colwise(m.shape[0])
-    return np.asarray(scale * m[rows, cols], dtype=np.float64)
-
-
-def smat(vector: ArrayLike) -> NDArray[np.float64]:
-    r"""Rebuild the symmetric matrix whose :func:`svec` is ``vector``.
-
-    Parameters
-    ----------
-    vector
-        A vector of length ``n (n + 1) / 2`` for some ``n``.
-
-    Returns
-    -------
-    numpy.ndarray
-        The symmetric ``n × n`` matrix :math:`M` with
-        :math:`\operatorname{svec}(M)` equal to ``vector``.
-    """
-    v = np.asarray(vector, dtype=np.float64).ravel()
-    n = (math.isqrt(8 * v.size + 1) - 1) // 2
-    if n * (n + 1) // 2 != v.size:
-        raise ValueError(
-            f"smat needs a vector of length n(n+1)/2, got length {v.size}; "
-            f"the nearest valid lengths are {n * (n + 1) // 2} and "
-            f"{(n + 1) * (n + 2) // 2}."
-        )
-    rows, cols, scale = svec_upper_colwise(n)
-    m = np.zeros((n, n))
-    m[rows, cols] = v / scale
-    m[cols, rows] = v / scale
-    return m
-
-
-def svec_operator(n: int) -> scipy.sparse.csc_matrix:
-    r"""Sparse map from the column-major vectorisation to :func:`svec`.
-
-    Returns :math:`S` with :math:`S \operatorname{vec}(M) =
-    \operatorname{svec}(M)` for every symmetric :math:`M`, where
-    :math:`\operatorname{vec}` stacks columns (PICOS's internal order:
-    entry ``(i, j)`` at position ``i + j n``). Off-diagonal rows average the
-    two mirror entries, :math:`\sqrt 2 (M_{ij} + M_{ji}) / 2`, so an
-    expression that PICOS accepted as symmetric up to round-off is
-    symmetrised rather than read from one triangle.
-
-    Parameters
-    ----------
-    n
-        Order of the matrix.
-
-    Returns
-    -------
-    scipy.sparse.csc_matrix
-        Shape ``(n (n + 1) / 2, n²)``.
-    """
-    target, weight = _svec_rows_of_vec(n)
-    return scipy.sparse.csc_matrix(
-        (weight, (target, np.arange(n * n))), shape=(n * (n + 1) // 2, n * n)
-    )
-
-
-@functools.lru_cache(maxsize=64)
-def _svec_rows_of_vec(n: int) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
-    """For each column-major index k = i + j n: its svec row and weight.
-
-    The svec row of (i, j) is that of (min, max), j (j + 1) / 2 + i for
-    i ≤ j; the weight is 1 on the diagonal and √2 / 2 off it, so that the two
-    mirror entries together contribute √2 (M_ij + M_ji) / 2. Read-only arrays,
-    shared between calls.
-    """
-    i, j = np.divmod(np.arange(n * n), n)[::-1]
-    lo, hi = np.minimum(i, j), np.maximum(i, j)
-    target = (hi * (hi + 1) // 2 + lo).astype(np.intp)
-    weight = np.where(i == j, 1.0, _SQRT2 / 2.0)
-    target.flags.writeable = False
-    weight.flags.writeable = False
-    return target, weight
 
 
 class _AffineRows:
@@ -332,7 +149,7 @@ class _AffineRows:
 
     def svec(self, order: int) -> _AffineRows:
         """Map column-major ``vec(M)`` rows to ``svec(M)`` rows (see svec_operator)."""
-        target, weight = _svec_rows_of_vec(order)
+        target, weight = svec_rows_of_vec(order)
         assert self.size == order * order
         h: NDArray[np.float64] = np.bincount(
             target, weights=weight * self.h, minlength=order * (order + 1) // 2
@@ -385,7 +202,7 @@ class ClarabelSolver(Solver):
     ``"clarabel_solve_time"`` (seconds, as timed by Clarabel) and
     ``"clarabel_solution"`` (the raw ``clarabel.DefaultSolution``, whose
     ``x`` and ``z`` hold the infeasibility certificate when there is one).
-    See :data:`CLARABEL_STATUSES` for how statuses map to PICOS claims.
+    See :data:`~lpvtool.lmi.conic.cones.CLARABEL_CLAIMS` for how statuses map to PICOS claims.
     LMI duals are symmetric matrices, affine duals have the constraint's
     shape, both in PICOS's sign convention.
     """
@@ -685,12 +502,12 @@ class ClarabelSolver(Solver):
             result = solver.solve()
 
         status = str(result.status)
-        primal_status, dual_status, problem_status = CLARABEL_STATUSES.get(
+        primal_status, dual_status, problem_status = CLARABEL_CLAIMS.get(
             status, (SS_UNKNOWN, SS_UNKNOWN, PS_UNKNOWN)
         )
         x = np.asarray(result.x, dtype=np.float64)
         z = np.asarray(result.z, dtype=np.float64)
-        meaningful = status not in _CERTIFICATE_STATUSES
+        meaningful = status not in CERTIFICATE_STATUSES
 
         primals: dict[Any, list[float]] = {}
         if self.ext.options.primals is not False and meaningful and np.all(np.isfinite(x)):
