@@ -33,7 +33,7 @@ from lpvtool.lmi.conic.assemble import assemble
 from lpvtool.lmi.conic.direct import stack_terms
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.solve import SolverOptions as _Options
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.families import LoopData, get
 from lpvtool.numerics.interval64 import Interval
 
 GAMMA_MARGIN = _Options().gamma_margin
@@ -74,13 +74,16 @@ def clarabel_alone(family: str, terms, data) -> Callable[[], object]:
     sdata = {p: scaling.data(data[p]) for t in terms for p in t}
     stack, count = stack_terms(terms, sdata)
     n = stack.A.shape[-1]
+    schur = family.endswith("_schur")
+    fam = get(family.removesuffix("_schur"))
     problem = assemble(
-        family,  # type: ignore[arg-type]
+        fam,
         stack,
         count,
-        minimise_gamma=family.startswith("brl"),
+        schur=schur,
+        minimise_gamma=fam.has_gamma,
         margin=GAMMA_MARGIN,
-        trace_bound=float(n) if family == "lyapunov" else None,
+        trace_bound=fam.trace_bound(n) if not fam.has_gamma else None,
     )
     return problem.solve
 

@@ -26,7 +26,7 @@ from lpvtool.lmi.conic.clarabel import ClarabelSolver
 from lpvtool.lmi.conic.cones import smat, svec, svec_basis, svec_rows
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.data import closed_loop_data
-from lpvtool.lmi.families import FAMILIES, PICOS, LoopData
+from lpvtool.lmi.families import BRL, PICOS, LoopData, bounded_real_symmetric, get
 from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import choose_conditions
 from lpvtool.plant.model import build_model
@@ -56,7 +56,7 @@ def picos_conic_data(
     problem = picos.Problem()
     Q = picos.SymmetricVariable("Q", n)
     y = picos.RealVariable("g" if minimise_gamma else "t")
-    builder = FAMILIES["brl_symmetric" if kind == "brl" else kind]
+    builder = get(kind).solve_form
     g = y if minimise_gamma else gamma
     for term in terms:
         F = None
@@ -89,7 +89,7 @@ def assert_same_data(kind: str, terms: list[list[LoopData]], **kw: Any) -> None:
     ref = picos_conic_data(kind, terms, **kw)
     stack, count = summed(terms)
     bound = {"lyapunov": stack.A.shape[1], "lq": 1e6 * stack.A.shape[1]}.get(kind)
-    mine = assemble(kind, stack, count, trace_bound=bound, **kw)  # type: ignore[arg-type]
+    mine = assemble(get(kind), stack, count, trace_bound=bound, **kw)
     assert_same_conic_data(mine, ref)
 
 
@@ -174,12 +174,12 @@ def test_the_direct_solve_gives_picos_optimum():
     rng = np.random.default_rng(7)
     terms = random_terms(rng, 3, 1, 2, [1, 1, 2])
     stack, count = summed(terms)
-    sol = assemble("brl", stack, count, minimise_gamma=True).solve()
+    sol = assemble(BRL, stack, count, minimise_gamma=True).solve()
     problem = picos.Problem()
     Q = picos.SymmetricVariable("Q", 3)
     g = picos.RealVariable("g")
     for term in terms:
-        F = sum(FAMILIES["brl_symmetric"](PICOS, Q, d, g=g) for d in term)
+        F = sum(bounded_real_symmetric(PICOS, Q, d, g=g) for d in term)
         problem.add_constraint(F << -1e-7 * picos.Constant(np.eye(6)))
     problem.add_constraint(Q >> 1e-7 * picos.Constant(np.eye(3)))
     problem.set_objective("min", g)

@@ -25,7 +25,7 @@ from plants import ALL_PAIRS, PAIRWISE, RATIONAL_SAME_K, VERTEX, conditions_plan
 
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for, verify_certificate
-from lpvtool.lmi.families import bounded_real, lyapunov
+from lpvtool.lmi.families import bounded_real, lyapunov_lmi
 from lpvtool.lmi.relaxations.bernstein import (
     bernstein_basis,
     closed_loop_bernstein,
@@ -317,7 +317,7 @@ def test_any_pairwise_certificate_certifies_bernstein(seed, q, rational):
     loop = closed_loop_bernstein(model, K, matrices=ALL, arithmetic="interval")
     qs = solve_lmi("lyapunov", terms, data, options=OPTS, enclosure=enc)
     if qs.status == "certified":
-        check = verify_certificate(lyapunov, qs.Q, loop.terms(), loop.as_mapping())
+        check = verify_certificate(lyapunov_lmi, qs.Q, loop.terms(), loop.as_mapping())
         assert check.verified, check.message
     gm = solve_lmi("brl", terms, data, minimise_gamma=True, options=OPTS, enclosure=enc)
     if gm.status == "certified":

@@ -7,6 +7,7 @@ from plants import NON_AFFINE_TRAP
 from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.analysis.grid import check_on_grid, frozen_analysis, grid_data, theta_grid
 from lpvtool.design import design_at_vertices
+from lpvtool.lmi.families import LYAPUNOV
 from lpvtool.lmi.relaxations.conditions import ConditionChoice
 from lpvtool.plant.model import build_model
 from lpvtool.spec import load_spec, parse_spec
@@ -92,7 +93,7 @@ def test_check_on_grid_matches_pointwise_numpy():
     model, gains = _setup(load_spec("specs/buck.yaml"))
     g = grid_data(model, gains.K, 4)
     Q = np.array([[170.79, 2.881], [2.881, 1.144]])  # eq. (32)
-    chk = check_on_grid(model, g, "lyapunov", Q)
+    chk = check_on_grid(model, g, LYAPUNOV, Q)
     assert chk.passed is False  # eq. (32) is not a Lyapunov certificate (README)
     worst = max(np.linalg.eigvalsh(A @ Q + Q @ A.T)[-1] for A in g.A)
     assert worst > 0

@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from lpvtool.lmi.enclosure import VertexEnclosure, check_lmis, enclose_lmis
+from lpvtool.lmi.families import LYAPUNOV
 from lpvtool.numerics.interval64 import (
     Interval,
     certify_positive_definite,
@@ -209,7 +210,7 @@ def test_outward_rounding_refuses_a_certificate_that_plain_float64_accepts():
     )
     terms = enc.terms([((0, 0),)])
     assert terms.A.mid[0, 0, 0] + terms.A.rad[0, 0, 0] >= 1  # the true value +1 is inside
-    check = check_lmis(enclose_lmis("lyapunov", Q, terms), Q)
+    check = check_lmis(enclose_lmis(LYAPUNOV, Q, terms), Q)
     assert not check.verified
 
 

@@ -19,7 +19,7 @@ from lpvtool.lmi.conic.assemble import assemble
 from lpvtool.lmi.conic.clarabel import ClarabelSolver
 from lpvtool.lmi.conic.direct import stack_terms
 from lpvtool.lmi.conic.solve import picos_problem, sqrt_up, summed_term
-from lpvtool.lmi.families import NUMPY, bounded_real, bounded_real_schur
+from lpvtool.lmi.families import BRL, NUMPY, bounded_real, bounded_real_schur
 
 
 def _loops(rng, n, nw, nz, widths, *, stable=True):
@@ -47,7 +47,7 @@ def _picos_data(terms, data) -> dict[str, Any]:
             captured.update(self.int)
 
     problem, *_ = picos_problem(
-        "brl", terms, data, Pi=None, gamma=None, minimise_gamma=True, schur=True
+        BRL, terms, data, Pi=None, gamma=None, minimise_gamma=True, schur=True
     )
     problem.solve(ad_hoc_solver=Capture, primals=None, duals=None, verbosity=0)  # type: ignore[attr-defined]
     return captured
@@ -60,7 +60,7 @@ def test_schur_assembly_matches_the_picos_formulation(seed):
     terms, data = _loops(rng, n, nw, nz, widths)
     ref = _picos_data(terms, data)
     stack, count = stack_terms(terms, data)
-    mine = assemble("brl_schur", stack, count, minimise_gamma=True)
+    mine = assemble(BRL, stack, count, schur=True, minimise_gamma=True)
     assert_same_conic_data(mine, ref)
 
 

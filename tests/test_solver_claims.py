@@ -11,6 +11,7 @@ import pytest
 
 import lpvtool.lmi.conic.solve as solve_module
 from lpvtool.lmi import LoopData, SolverOptions, solve_lmi, terms_for
+from lpvtool.lmi.families import get
 
 OPTS = SolverOptions()
 ONE = terms_for("vertex", 1)
@@ -99,7 +100,7 @@ def test_a_solver_infeasibility_claim_is_no_proof(monkeypatch, vendor):
     cases = [("lyapunov", {}), ("lq", {"Pi": np.eye(2)}), ("brl", {"minimise_gamma": True})]
     cases.append(("brl", {"gamma": 5.0}))
     for family, kw in cases:
-        res = solve_settled(family, ONE, STABLE, options=OPTS, enclosure=None, **kw)
+        res = solve_settled(get(family), ONE, STABLE, options=OPTS, enclosure=None, **kw)
         assert res.status == "inconclusive", (family, kw, res.message)
         assert (
             "nothing is proven" in res.message

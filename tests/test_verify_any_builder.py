@@ -9,13 +9,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lpvtool.lmi.families import LoopData, lyapunov
+from lpvtool.lmi.families import LoopData, lyapunov_lmi
 from lpvtool.lmi.verify import verify_certificate
 from lpvtool.numerics.intervals import IV_OPS
 
 
-def wrapped(ops, Q, d, *, Pi=None, g=None):  # not the same object as families.lyapunov
-    return lyapunov(ops, Q, d, Pi=Pi, g=g)
+def wrapped(ops, Q, d, *, Pi=None, g=None):  # not the same object as families.lyapunov_lmi
+    return lyapunov_lmi(ops, Q, d, Pi=Pi, g=g)
 
 
 def enclosed(A: np.ndarray) -> dict[tuple[int, int], LoopData]:

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
+from lpvtool.lmi.families import Family
+from lpvtool.lmi.families.ops import Magnitude, MagnitudeArith
 from lpvtool.numerics.arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
 from lpvtool.numerics.hinf import hinf_max_over
 from lpvtool.plant.model import LPVModel
@@ -164,47 +166,34 @@ def grid_data(
 
 
 def _lmi_on_grid(
-    family: str, g: GridData, Q: np.ndarray, Pi: np.ndarray | None, gamma: float | None
+    family: Family, g: GridData, Q: np.ndarray, Pi: np.ndarray | None, gamma: float | None
 ) -> tuple[np.ndarray, np.ndarray]:
     """LMI matrices F(θ) and entrywise magnitudes for the rounding bound, (M, k, k)."""
     AQ = g.A @ Q
     F11 = AQ + np.swapaxes(AQ, 1, 2)
     aAQ = np.abs(g.A) @ np.abs(Q)
     M11 = aAQ + np.swapaxes(aAQ, 1, 2)
-    if family == "lyapunov":
-        return F11, M11
-    if family == "lq":
-        assert Pi is not None
-        return F11 + Pi, M11 + np.abs(Pi)
-    assert gamma is not None
-    m_pts, n, _ = g.A.shape
-    nw, nz = g.Bw.shape[2], g.C.shape[1]
-    k = n + nw + nz
-    F = np.zeros((m_pts, k, k))
-    Mg = np.zeros((m_pts, k, k))
-    CQ = g.C @ Q
-    blocks = {
-        (0, 0): (F11, M11),
-        (0, 1): (g.Bw, np.abs(g.Bw)),
-        (0, 2): (np.swapaxes(CQ, 1, 2), np.swapaxes(np.abs(g.C) @ np.abs(Q), 1, 2)),
-        (1, 2): (np.swapaxes(g.Dw, 1, 2), np.abs(np.swapaxes(g.Dw, 1, 2))),
-    }
-    cuts = [0, n, n + nw, k]
-    for (r, c), (val, mag) in blocks.items():
-        F[:, cuts[r] : cuts[r + 1], cuts[c] : cuts[c + 1]] = val
-        Mg[:, cuts[r] : cuts[r + 1], cuts[c] : cuts[c + 1]] = mag
-        if r != c:
-            F[:, cuts[c] : cuts[c + 1], cuts[r] : cuts[r + 1]] = np.swapaxes(val, 1, 2)
-            Mg[:, cuts[c] : cuts[c + 1], cuts[r] : cuts[r + 1]] = np.swapaxes(mag, 1, 2)
-    idx_w = np.arange(n, n + nw)
-    idx_z = np.arange(n + nw, k)
-    # (23) only gets easier as γ grows: checking at a γ capped below float overflow is
-    # a sufficient test for every larger γ.
-    g2 = min(gamma, 1e150) ** 2
-    F[:, idx_w, idx_w] = -g2
-    F[:, idx_z, idx_z] = -1.0
-    Mg[:, idx_w, idx_w] = g2
-    Mg[:, idx_z, idx_z] = 1.0
+    m_pts = g.A.shape[0]
+
+    def eye(size: int, weight: float | None) -> Magnitude:
+        w = 1.0 if weight is None else weight
+        F, M = np.zeros((m_pts, size, size)), np.zeros((m_pts, size, size))
+        idx = np.arange(size)
+        F[:, idx, idx] = -w
+        M[:, idx, idx] = w
+        return Magnitude(F, M)
+
+    X12 = W = Dw = None
+    g2 = None
+    if family.has_gamma:
+        assert gamma is not None
+        X12 = Magnitude(g.Bw, np.abs(g.Bw))
+        W = Magnitude(g.C @ Q, np.abs(g.C) @ np.abs(Q))
+        Dw = Magnitude(g.Dw, np.abs(g.Dw))
+        # (23) only gets easier as γ grows: checking at a γ capped below float overflow is
+        # a sufficient test for every larger γ.
+        g2 = min(gamma, 1e150) ** 2
+    F, Mg = family.tail(MagnitudeArith(eye), Magnitude(F11, M11), X12, W, Dw, Pi=Pi, g=g2)
     return F, Mg
 
 
@@ -245,7 +234,7 @@ class GridCheck:
 def check_on_grid(
     model: LPVModel,
     g: GridData,
-    family: str,
+    family: Family,
     Q: np.ndarray,
     *,
     Pi: np.ndarray | None = None,

@@ -19,9 +19,9 @@ import numpy as np
 
 from lpvtool.analysis.frozen_peak import FrozenPeak, frozen_peak
 from lpvtool.lmi.conic.solve import SolverOptions
+from lpvtool.lmi.families import BRL, LQ, LYAPUNOV, Family
 from lpvtool.lmi.pdlf.solve import (
     LyapunovForm,
-    PdlfFamily,
     PdlfGridCheck,
     PdlfResult,
     RateBox,
@@ -43,10 +43,8 @@ __all__ = [
 ]
 
 #: The PDLF tests, in report order: (name, family).
-RATE_TESTS: tuple[tuple[str, PdlfFamily], ...] = (
-    ("closed_loop_qs.rate_bounded", "lyapunov"),
-    ("lq_cost.rate_bounded", "lq"),
-    ("l2_gain.rate_bounded", "brl"),
+RATE_TESTS: tuple[tuple[str, Family], ...] = tuple(
+    (f"{f.test_name}.rate_bounded", f) for f in (LYAPUNOV, LQ, BRL)
 )
 
 
@@ -121,7 +119,7 @@ def _solve(
     model: LPVModel,
     K: np.ndarray,
     rates: RateBox,
-    family: PdlfFamily,
+    family: Family,
     options: RateOptions,
     *,
     Pi: np.ndarray | None,
@@ -235,7 +233,7 @@ def rate_sweep(
             rates = options.rates.scaled(s)
         else:
             rates = RateBox.arbitrary(options.rates.names)
-        res = _solve(model, K, rates, "brl", options, Pi=None, solver=solver)
+        res = _solve(model, K, rates, BRL, options, Pi=None, solver=solver)
         points.append(
             SweepPoint(
                 float(s),

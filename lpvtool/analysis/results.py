@@ -15,6 +15,7 @@ import numpy as np
 from lpvtool.analysis.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
 from lpvtool.errors import SDP_SOLVERS
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions
+from lpvtool.lmi.families import Family
 from lpvtool.lmi.relaxations.conditions import ConditionKind, Hypothesis
 from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel
@@ -22,13 +23,11 @@ from lpvtool.spec.types import CONDITION_REQUESTS, ConditionRequest
 
 __all__ = [
     "CENTRAL_NOTE",
-    "LQ_MEANING",
     "CentralPoint",
     "CheckOptions",
     "CheckResult",
     "Conservatism",
     "Role",
-    "TestFamily",
     "TestResult",
     "TestStatus",
     "TruePlant",
@@ -47,16 +46,6 @@ TestStatus = Literal[
 ]
 #: The verdict of ``check`` over the closed-loop tests (see :func:`verdict_of`).
 Verdict = Literal["certified", "refuted", "conditions_infeasible", "inconclusive"]
-#: The LMI family of a test, or the central-point results (eqs. 12, 24, 25).
-TestFamily = Literal["lyapunov", "lq", "brl", "central"]
-
-#: What eq. (22) proves, stated precisely (the paper says only "satisfies the LQ criterion").
-LQ_MEANING = (
-    "with P = Q⁻¹, (22) gives d/dt xᵀPx ≤ −xᵀPΠPx along every admissible θ(t), hence "
-    "∫ xᵀ(PΠP)x dt ≤ x0ᵀPx0 and quadratic stability; J = ∫ xᵀΠx dt is then finite. "
-    "(22) is feasible exactly when (11) is (scale Q up), so it bounds J only through Q"
-)
-
 CENTRAL_NOTE = (
     "concerns θ frozen at the centre of the box (α_1 = … = α_N); "
     "it says nothing about time-varying θ"
@@ -160,7 +149,7 @@ class TestResult:
     name: str
     theorem: str
     role: Role
-    family: TestFamily
+    family: Family | None  # None: the central-point results (eqs. 12, 24, 25)
     conditions: ConditionKind
     proof: bool
     status: TestStatus

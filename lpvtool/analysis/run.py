@@ -45,7 +45,6 @@ from lpvtool.analysis.grid import (
     refute_frozen_stability,
 )
 from lpvtool.analysis.results import (
-    LQ_MEANING,
     CentralPoint,
     CheckOptions,
     CheckResult,
@@ -61,7 +60,7 @@ from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.conic.solve import LmiResult
 from lpvtool.lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, midpoints
-from lpvtool.lmi.families import Family, LoopData
+from lpvtool.lmi.families import BRL, CHECKED, LQ, LYAPUNOV, Family, LoopData
 from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
@@ -180,10 +179,11 @@ def _solve(
     if any(p not in data for term in terms for p in term):  # e.g. vertex pairs for Bernstein
         raise AssertionError(f"{plan.name}: the data do not match its {plan.choice.kind} LMIs")
     common = dict(options=options.solver, enclosure=enclosure, memo=memo)
-    if plan.family != "brl":
-        res = solve_settled(plan.family, terms, data, Pi=Pi, **common)  # type: ignore[arg-type]
+    family = plan.family
+    if not family.has_gamma:
+        res = solve_settled(family, terms, data, Pi=Pi, **common)  # type: ignore[arg-type]
         return _Solved(res, None, None, res.message)
-    gmin = solve_settled("brl", terms, data, minimise_gamma=True, **common)  # type: ignore[arg-type]
+    gmin = solve_settled(family, terms, data, minimise_gamma=True, **common)  # type: ignore[arg-type]
     certified_gamma = gmin.gamma if gmin.status == "certified" else None
     gamma = options.gamma
     if gamma is None:
@@ -198,7 +198,7 @@ def _solve(
     res = (
         shortcut
         if shortcut is not None
-        else solve_settled("brl", terms, data, gamma=gamma, **common)  # type: ignore[arg-type]
+        else solve_settled(family, terms, data, gamma=gamma, **common)  # type: ignore[arg-type]
     )
     msg = f"at γ = {_gamma_text(gamma, certified_gamma)}: {res.message}"
     if certified_gamma is not None:
@@ -226,11 +226,11 @@ def _grid_stage(
         and res.Q is not None
         and _status_of(res, plan.proof) in ("certified", "vertex_only")
     ):
-        gamma = res.gamma if plan.family == "brl" else None
+        gamma = res.gamma if plan.family.has_gamma else None
         grid = check_on_grid(plant, g, plan.family, res.Q, Pi=Pi, gamma=gamma)
-    if plan.family == "brl" and gmin is not None and gmin.Q is not None:
+    if plan.family.has_gamma and gmin is not None and gmin.Q is not None:
         if gmin.status == "certified":
-            grid_gmin = check_on_grid(plant, g, "brl", gmin.Q, Pi=Pi, gamma=gmin.gamma)
+            grid_gmin = check_on_grid(plant, g, plan.family, gmin.Q, Pi=Pi, gamma=gmin.gamma)
     return _GridStage(frozen, hinf, grid, grid_gmin, refutations)
 
 
@@ -265,7 +265,7 @@ def _frozen_text(
             f"enclosures of the plant and controller: {proof.how}), so no LPV certificate can "
             "exist"
         )
-        if plan.family == "brl":
+        if plan.family.has_gamma:
             note += (
                 " (the property of (23) is internal stability together with ‖z‖₂ < γ‖w‖₂; "
                 "the frozen input–output gain may still be finite if the unstable mode is "
@@ -335,7 +335,7 @@ def _decide(
             message += (
                 f"; the Q of γ_min = {gmin.gamma:.4g} fails on the true closed loop at ({at})"
             )
-    if plan.family == "brl":
+    if plan.family.has_gamma:
         status, message = _hinf_text(plan, solved, stage, status, message, gmin)
     return status, message, gmin
 
@@ -451,13 +451,13 @@ def _build(
         lmi=solved.res,
         gamma=solved.gamma,
         gamma_min=gmin,
-        meaning=LQ_MEANING if plan.family == "lq" and plan.role == "closed_loop" else None,
+        meaning=plan.family.meaning if plan.role == "closed_loop" else None,
         grid=stage.grid,
         grid_gamma_min=stage.grid_gamma_min,
         conservatism=_conservatism(
             gmin, stage.hinf, options.hinf_rtol, proof=plan.proof and plan.role == "closed_loop"
         )
-        if plan.family == "brl"
+        if plan.family.has_gamma
         else None,
         degree=plan.choice.degree,
         elevation=plan.choice.elevation,
@@ -496,7 +496,7 @@ def _central_point(
         name="central_point",
         theorem="Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)",
         role="central",
-        family="central",
+        family=None,
         conditions="vertex",
         hypotheses=hyps,
     )
@@ -517,7 +517,7 @@ def _central_point(
     center_data = {(0, 0): LoopData(A_s, mats["B"][0], C_s, mats["D"][0])}
     center_enc = {(0, 0): LoopData(A_s_iv, encB[0], C_s_iv, encD[0])}
     lq = solve_settled(
-        "lq", one, center_data, Pi=N * Pi, options=options.solver, enclosure=center_enc
+        LQ, one, center_data, Pi=N * Pi, options=options.solver, enclosure=center_enc
     )
     eq_24: dict[str, object] = {"status": lq.status, "message": lq.message}
     parts.append(f"eq. (24): {lq.status}")
@@ -532,7 +532,7 @@ def _central_point(
         encBw, encDw = model.enclose_at_vertices("Bw"), model.enclose_at_vertices("Dw")
         center_iv = {(0, 0): LoopData(A_s_iv / N, _total(encBw) / N, C_s_iv / N, _total(encDw) / N)}
         l2 = solve_settled(
-            "brl",
+            BRL,
             one,
             center,
             gamma=options.gamma,
@@ -571,8 +571,12 @@ def _plans(
     """The closed-loop tests and the paper's vertex test of each, in report order."""
     N = model.polytope.n_vertices
     kw: dict[str, Any] = dict(request=options.conditions, elevate=options.elevate)
-    qs_choice = choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",), **kw)
-    l2_choice = choose_conditions(model, K, matrices=ALL_MATRICES, gain_matrices=("B", "D"), **kw)
+    choices: dict[tuple[tuple[str, ...], tuple[str, ...]], ConditionChoice] = {}
+    for f in CHECKED:  # one choice per set of matrices, in report order
+        key = (f.matrices, f.gain_matrices)
+        if key not in choices:
+            choices[key] = choose_conditions(model, K, matrices=key[0], gain_matrices=key[1], **kw)
+    qs_choice = choices[(LYAPUNOV.matrices, LYAPUNOV.gain_matrices)]
     hurwitz = _hurwitz_hypothesis(data, N, model.polytope.labels)
     pi_ok = Hypothesis("Π is symmetric positive definite", bool(np.all(np.linalg.eigvalsh(Pi) > 0)))
     paper = ConditionChoice(
@@ -584,15 +588,14 @@ def _plans(
     )
     main = [
         _Plan(
-            "closed_loop_qs",
-            "Lemma 3.1, eq. (11)",
+            f.test_name,
+            f.theorem,
             "closed_loop",
-            "lyapunov",
-            qs_choice,
-            (hurwitz,),
-        ),
-        _Plan("lq_cost", "Theorem 3.2, eq. (22)", "closed_loop", "lq", qs_choice, (hurwitz, pi_ok)),
-        _Plan("l2_gain", "Theorem 3.2, eq. (23)", "closed_loop", "brl", l2_choice, (hurwitz,)),
+            f,
+            choices[(f.matrices, f.gain_matrices)],
+            (hurwitz, pi_ok) if f.uses_Pi else (hurwitz,),
+        )
+        for f in CHECKED
     ]
     vertex = []
     for p in main:
@@ -677,7 +680,7 @@ def run_check(
         "open_loop_qs",
         "Theorem 2.1, eq. (3)" + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
         "plant",
-        "lyapunov",
+        LYAPUNOV,
         ol_choice,
         (),
     )

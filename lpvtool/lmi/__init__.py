@@ -6,7 +6,7 @@ from lpvtool.lmi.families import (
     bounded_real,
     bounded_real_symmetric,
     lq_criterion,
-    lyapunov,
+    lyapunov_lmi,
 )
 from lpvtool.lmi.relaxations.bernstein import BernsteinForm, BernsteinLoop, closed_loop_bernstein
 from lpvtool.lmi.relaxations.conditions import (
@@ -34,7 +34,7 @@ __all__ = [
     "closed_loop_bernstein",
     "elevation_for",
     "lq_criterion",
-    "lyapunov",
+    "lyapunov_lmi",
     "solve_lmi",
     "terms_for",
     "verify_certificate",

@@ -21,12 +21,11 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Literal
 
 import numpy as np
 
 from lpvtool.lmi.data import EnclosedPairs, as_interval
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.families import Family, LoopData
 from lpvtool.numerics.arrays import quiet_float
 from lpvtool.numerics.interval64 import (
     EPS,
@@ -47,7 +46,6 @@ __all__ = [
     "term_intervals",
 ]
 
-Kind = Literal["lyapunov", "lq", "brl"]
 Pair = tuple[int, int]
 
 
@@ -169,9 +167,34 @@ def _identity_blocks(size: int, diag: Interval) -> Interval:
     )
 
 
+class _IntervalArith:
+    """The :class:`~lpvtool.lmi.families.Arith` of batched interval64 LMIs, count-scaled."""
+
+    def __init__(self, count: np.ndarray) -> None:
+        self.count = count
+
+    def T(self, x: Interval) -> Interval:  # noqa: N802 - numpy's name
+        return x.T
+
+    def block(self, rows: list[list[Interval]]) -> Interval:
+        mid = np.concatenate([np.concatenate([b.mid for b in r], axis=-1) for r in rows], axis=-2)
+        rad = np.concatenate([np.concatenate([b.rad for b in r], axis=-1) for r in rows], axis=-2)
+        return Interval(mid, rad)
+
+    def weighted(self, X11: Interval, Pi: np.ndarray) -> Interval:
+        pi = Interval.point(np.asarray(Pi, dtype=np.float64)[None])
+        return X11 + pi.scale(self.count[:, None, None])
+
+    def eye_block(self, size: int, weight: float | None) -> Interval:
+        if weight is None:
+            return _identity_blocks(size, Interval.point(-self.count))
+        L = self.count.shape[0]
+        return _identity_blocks(size, Interval.point(np.full(L, -float(weight))).scale(self.count))
+
+
 @quiet_float
 def enclose_lmis(
-    kind: Kind,
+    family: Family,
     Q: np.ndarray,
     t: TermIntervals,
     *,
@@ -180,34 +203,14 @@ def enclose_lmis(
 ) -> Interval:
     """Enclosures of every LMI matrix Σ_p F(Q; d_p), shape (L, k, k), for exact float Q, Π, g.
 
-    ``g`` is γ² of eq. (23) for ``brl``.
+    ``g`` is γ² of eq. (23) for a family with γ.
     """
     Q = np.asarray(Q, dtype=np.float64)
     count = t.count.astype(np.float64)
     SQ = t.A.matmul_point(Q)
     F11 = SQ.symmetric_part_of_sum()  # S Q + Q Sᵀ = S Q + (S Q)ᵀ, Q = Qᵀ exactly
-    if kind == "lyapunov":
-        return F11
-    if kind == "lq":
-        if Pi is None:
-            raise ValueError("the LQ criterion needs Π")
-        pi = Interval.point(np.asarray(Pi, dtype=np.float64)[None]).scale(count[:, None, None])
-        return F11 + pi
-    if g is None:
-        raise ValueError("the bounded-real LMI needs γ²")
-    L, n, nw = t.Bw.shape
-    nz = t.C.shape[1]
-    CQ = t.C.matmul_point(Q)
-    w = _identity_blocks(nw, Interval.point(np.full(L, -float(g))).scale(count))
-    z = _identity_blocks(nz, Interval.point(-count))
-    rows = [
-        [F11, t.Bw, CQ.T],
-        [t.Bw.T, w, t.Dw.T],
-        [CQ, t.Dw, z],
-    ]
-    mid = np.concatenate([np.concatenate([b.mid for b in r], axis=-1) for r in rows], axis=-2)
-    rad = np.concatenate([np.concatenate([b.rad for b in r], axis=-1) for r in rows], axis=-2)
-    return Interval(mid, rad)
+    CQ = t.C.matmul_point(Q) if family.has_gamma else None
+    return family.tail(_IntervalArith(count), F11, t.Bw, CQ, t.Dw, Pi=Pi, g=g)
 
 
 @dataclass(frozen=True)

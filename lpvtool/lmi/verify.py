@@ -33,7 +33,7 @@ from lpvtool.lmi.enclosure import (
     enclose_lmis,
     term_intervals,
 )
-from lpvtool.lmi.families import LoopData, bounded_real, lq_criterion, lyapunov
+from lpvtool.lmi.families import BY_BUILDER, LoopData
 from lpvtool.numerics.arrays import eigenvalue_error_bounds, quiet_float
 
 __all__ = [
@@ -82,8 +82,6 @@ class Verification:
         }
 
 
-_KIND = {lyapunov: "lyapunov", lq_criterion: "lq", bounded_real: "brl"}
-
 Data = Mapping[tuple[int, int], LoopData] | TermIntervals
 
 
@@ -108,17 +106,17 @@ def verify_certificate(
 ) -> Verification:
     """Prove every LMI Σ_{(i,j) ∈ term} F(Q; data_ij) ≺ 0 and Q ≻ 0 (batched, float64).
 
-    ``builder`` names the family (:func:`~lpvtool.lmi.families.lyapunov`,
-    :func:`~lpvtool.lmi.families.lq_criterion` or
-    :func:`~lpvtool.lmi.families.bounded_real`, with ``g`` = γ²); the matrices are
-    the same ones, enclosed by :func:`lpvtool.lmi.enclosure.enclose_lmis`.
+    ``builder`` is a registered family's equation (``Family.lmi``: eq. 11, 22, or 23
+    with ``g`` = γ²); the matrices are the same ones, enclosed by
+    :func:`lpvtool.lmi.enclosure.enclose_lmis`.  Any other builder is run in interval
+    arithmetic term by term.
     """
-    kind = _KIND.get(builder)
-    if kind is None:
+    family = BY_BUILDER.get(builder)
+    if family is None:
         return _verify_any_builder(builder, Q, terms, data, Pi=Pi, g=g)
     Q = 0.5 * (Q + Q.T)
     tdata, interval = _terms_data(terms, data)
-    F = enclose_lmis(kind, Q, tdata, Pi=Pi, g=g)  # type: ignore[arg-type]
+    F = enclose_lmis(family, Q, tdata, Pi=Pi, g=g)
     check = check_lmis(F, Q)
     q_eigs = check.q_eigenvalues
     q_cond = float(q_eigs[-1] / q_eigs[0]) if q_eigs[0] > 0 else float("inf")

@@ -30,6 +30,8 @@ __all__ = ["frozen_peak_text", "rate_sweep_figure", "render_rates"]
 
 def render_rates(report: dict[str, Any], console: Console) -> None:
     """The rate-bounded tests and, when run, the sweep γ against the rate scaling."""
+    from lpvtool.lmi.families import FORM_KEY
+
     rb = report.get("rate_bounded")
     if rb:
         t = Table(
@@ -44,7 +46,7 @@ def render_rates(report: dict[str, Any], console: Console) -> None:
             value = x.get("gamma") if x.get("gamma") is not None else x.get("cost_bound")
             t.add_row(
                 x["name"],
-                x["lyapunov"],
+                x[FORM_KEY],
                 Text(x["status"], style=STATUS_STYLE.get(x["status"], "")),
                 number_text(value),
                 str(len(x.get("cells") or [])),

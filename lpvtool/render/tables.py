@@ -317,9 +317,11 @@ def summary_table(tests: Sequence[dict[str, Any]]) -> Table:
 
 
 def _l2_test(report: dict[str, Any]) -> dict[str, Any] | None:
+    from lpvtool.lmi.families import BRL
+
     tests = report.get("tests", [])
     for x in tests:
-        if x["name"] == "l2_gain":
+        if x["name"] == BRL.test_name:
             return x
     return next((x for x in tests if x.get("proof") and x.get("gamma_min") is not None), None)
 

@@ -172,7 +172,7 @@ def _test_part(t: TestResult) -> dict[str, Any]:
             "elevation": list(t.elevation),
             "n_coefficients": t.n_lmis,
         }
-    if t.family == "brl":
+    if t.family is not None and t.family.has_gamma:
         g = t.gamma_min
         out["gamma_min"] = g.gamma if g is not None and g.status == "certified" else None
         out["gamma_min_result"] = _lmi_part(g)
@@ -318,7 +318,9 @@ def simulation_report(results: Sequence[SimulationResult], spec_file: str | None
 
 def _certified_gamma(result: CheckResult) -> float | None:
     """The best γ ``check`` certified: γ_min, or the requested γ when that is smaller."""
-    test = next((t for t in result.tests if t.name == "l2_gain"), None)
+    from lpvtool.lmi.families import BRL
+
+    test = next((t for t in result.tests if t.name == BRL.test_name), None)
     if test is None:
         return None
     found = []

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.families import LoopData, bounded_real_layout
 
 __all__ = [
     "bounded_real_block",
@@ -53,12 +53,8 @@ def bounded_real_block(ops: Any, Z: Any, W: Any, Q: Any, d: LoopData, *, w: Any,
     """[[Z + Zᵀ, B_w, Wᵀ], [B_wᵀ, −w I, D_wᵀ], [W, D_w, −z I]] (Theorem 3.2, eq. 23)."""
     Bw, Dw = ops.const(d.Bw), ops.const(d.Dw)
     nw, nz = d.Bw.shape[1], d.C.shape[0]
-    return ops.block(
-        [
-            [Z + Z.T, Bw, W.T],
-            [Bw.T, _eye(ops, nw) * (-w), Dw.T],
-            [W, Dw, _eye(ops, nz) * (-z)],
-        ]
+    return bounded_real_layout(
+        ops.block, Z + Z.T, Bw, W, Dw, _eye(ops, nw) * (-w), _eye(ops, nz) * (-z)
     )
 
 

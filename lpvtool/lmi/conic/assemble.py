@@ -15,7 +15,7 @@ E_k = (e_i e_jᵀ + e_j e_iᵀ)/√2 (E_k = e_i e_iᵀ on the diagonal) under th
 maps of :mod:`lpvtool.lmi.families`, computed for every LMI and basis matrix at once
 with ``einsum``: A E_k + E_k Aᵀ, E_k Cᵀ and C E_k.
 
-γ_min is solved by default in the **Schur complement of eq. (23)** (``"brl_schur"``,
+γ_min is solved by default in the **Schur complement of eq. (23)** (``schur=True``,
 :func:`lpvtool.lmi.families.bounded_real_schur`): x = (svec P̃, γ²) with P̃ = Q̃⁻¹, and
 LMIs of order n + n_w instead of n + n_w + n_z, with F_{l,0} = [S_C S_D]ᵀ[S_C S_D]/c.
 
@@ -41,7 +41,7 @@ from lpvtool.lmi.conic.cones import (
     svec_batch,
     svec_rows,
 )
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.families import Family, LoopData
 from lpvtool.numerics.arrays import quiet_float
 
 __all__ = [
@@ -50,15 +50,13 @@ __all__ = [
     "assemble",
 ]
 
-Kind = Literal["lyapunov", "lq", "brl", "brl_schur"]
-
 
 @dataclass(frozen=True)
 class ConicProblem:
     """Clarabel's data (P = 0) and how to read x and z back.
 
     x = (svec Q̃, y); ``extra`` names y: ``"t"`` (maximised margin) or ``"g"`` (the
-    minimised γ; for kind ``brl_schur`` it is γ², with x = (svec P̃, γ²), the Schur
+    minimised γ; in the Schur complement of eq. 23 it is γ², with x = (svec P̃, γ²), the Schur
     complement of eq. 23).  ``lmi_order`` is the order of every LMI cone, the first
     ``n_lmis`` cones of ``cones``.
     """
@@ -211,9 +209,37 @@ def _schur_coefficients(
     return FP, Ft, F0
 
 
+class _CoefficientArith:
+    """The :class:`~lpvtool.lmi.families.Arith` of one coefficient of the solved form.
+
+    F_Q (batch (L, m), one per svec basis matrix) holds the Q-linear blocks, F_0 the
+    constant ones (Π and, at a fixed γ, the γ blocks), F_y the coefficient of γ.
+    """
+
+    def __init__(self, prefix: tuple[int, ...], cnt: np.ndarray, *, pi: bool, eye: bool) -> None:
+        self.prefix, self.cnt, self.pi, self.eye = prefix, cnt, pi, eye
+
+    def T(self, x: np.ndarray) -> np.ndarray:  # noqa: N802 - numpy's name
+        return np.swapaxes(x, -1, -2)
+
+    def block(self, rows: list[list[np.ndarray]]) -> np.ndarray:
+        return np.block(rows)
+
+    def weighted(self, X11: np.ndarray, Pi: np.ndarray) -> np.ndarray:
+        return self.cnt * np.asarray(Pi)[None] if self.pi else X11
+
+    def eye_block(self, size: int, weight: float | None) -> np.ndarray:
+        out = np.zeros((*self.prefix, size, size))
+        if self.eye:
+            idx = np.arange(size)
+            out[..., idx, idx] = -self.cnt[:, :, 0] * float(1.0 if weight is None else weight)
+        return out
+
+
 @quiet_float
 def _lmi_coefficients(
-    kind: Kind,
+    family: Family,
+    schur: bool,
     d: LoopData,
     count: np.ndarray,
     *,
@@ -223,49 +249,71 @@ def _lmi_coefficients(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(F_Q (L, m, k, k), F_y (L, k, k), F_0 (L, k, k)) of the solved form.
 
-    ``brl`` is the form linear in γ (:func:`lpvtool.lmi.families.bounded_real_symmetric`).
-    F_y is the coefficient of y: the margin's identity is added by the caller.
+    A family with γ is solved in its form linear in γ (``Family.solve_form``,
+    :func:`lpvtool.lmi.families.bounded_real_symmetric`); each coefficient is the
+    family's ``tail`` of its own core.  F_y is the coefficient of y: the margin's
+    identity is added by the caller.
     """
-    if kind == "brl_schur":
+    if schur:
         return _schur_coefficients(d, count)
     S = np.asarray(d.A, dtype=np.float64)
     L, n, _ = S.shape
     E = svec_basis(n)
+    m = E.shape[0]
     SE = np.einsum("lij,kjm->lkim", S, E)
     FQ11 = SE + np.swapaxes(SE, -1, -2)
     cnt = count.astype(np.float64)[:, None, None]
-    if kind in ("lyapunov", "lq"):
-        F0 = np.zeros((L, n, n)) if kind == "lyapunov" else cnt * np.asarray(Pi)[None]
-        return FQ11, np.zeros((L, n, n)), F0
-    Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.Bw, d.C, d.Dw))
-    nw, nz = Bw.shape[2], C.shape[1]
-    k = n + nw + nz
-    m = E.shape[0]
-    w, z = slice(n, n + nw), slice(n + nw, k)
-    FQ = np.zeros((L, m, k, k))
-    FQ[:, :, :n, :n] = FQ11
-    CE = np.einsum("lij,kjm->lkim", C, E)
-    FQ[:, :, z, :n] = CE
-    FQ[:, :, :n, z] = np.swapaxes(CE, -1, -2)
-    F0 = np.zeros((L, k, k))
-    F0[:, :n, w] = Bw
-    F0[:, w, :n] = np.swapaxes(Bw, -1, -2)
-    F0[:, z, w] = Dw
-    F0[:, w, z] = np.swapaxes(Dw, -1, -2)
-    Fy = np.zeros((L, k, k))
-    wz = np.arange(n, k)
-    if minimise_gamma:
-        Fy[:, wz, wz] = -cnt[:, :, 0]
-    else:
-        F0[:, wz, wz] = -cnt[:, :, 0] * float(gamma)  # type: ignore[arg-type]
+    Bw = C = Dw = CE = None
+    zeros: dict[str, Any] = {}
+    if family.has_gamma:
+        Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.Bw, d.C, d.Dw))
+        nw, nz = Bw.shape[2], C.shape[1]
+        CE = np.einsum("lij,kjm->lkim", C, E)
+        zeros = {
+            "QB": np.zeros((L, m, n, nw)),
+            "QD": np.zeros((L, m, nz, nw)),
+            "B": np.zeros((L, n, nw)),
+            "C": np.zeros((L, nz, n)),
+            "D": np.zeros((L, nz, nw)),
+        }
+    g_fixed = 1.0 if minimise_gamma or gamma is None else float(gamma)
+    kw: dict[str, Any] = dict(Pi=Pi, symmetric=True)
+    FQ = family.tail(
+        _CoefficientArith((L, m), cnt, pi=False, eye=False),
+        FQ11,
+        zeros.get("QB"),
+        CE,
+        zeros.get("QD"),
+        g=1.0,
+        **kw,
+    )
+    Fy = family.tail(
+        _CoefficientArith((L,), cnt, pi=False, eye=minimise_gamma),
+        np.zeros((L, n, n)),
+        zeros.get("B"),
+        zeros.get("C"),
+        zeros.get("D"),
+        g=1.0,
+        **kw,
+    )
+    F0 = family.tail(
+        _CoefficientArith((L,), cnt, pi=True, eye=not minimise_gamma),
+        np.zeros((L, n, n)),
+        Bw,
+        zeros.get("C"),
+        Dw,
+        g=g_fixed,
+        **kw,
+    )
     return FQ, Fy, F0
 
 
 def assemble(
-    kind: Kind,
+    family: Family,
     d: LoopData,
     count: np.ndarray,
     *,
+    schur: bool = False,
     Pi: np.ndarray | None = None,
     gamma: float | None = None,
     minimise_gamma: bool = False,
@@ -276,25 +324,26 @@ def assemble(
 
     Parameters
     ----------
-    kind
-        ``"lyapunov"`` (eq. 11), ``"lq"`` (eq. 22), ``"brl"`` (eq. 23 in the form
-        linear in γ) or ``"brl_schur"`` (the Schur complement of eq. 23 in P = Q⁻¹,
-        linear in γ²; γ² is always minimised).
+    family
+        The registered family (eq. 11, eq. 22, or eq. 23 in the form linear in γ).
     d
         Stacked (scaled) data summed over each LMI's pairs: A (L, n, n), Bw (L, n, nw),
         C (L, nz, n), Dw (L, nz, nw).
     count
         Pairs per LMI (the constant blocks Π, −γ I are counted that often).
+    schur
+        Solve the family's Schur complement in P = Q⁻¹ instead (eq. 23: linear in γ²;
+        γ² is always minimised).
     Pi, gamma, minimise_gamma
-        Π̃ for ``lq``; γ (fixed) or ``minimise_gamma`` for ``brl``.
+        Π̃ for a family with Π; γ (fixed) or ``minimise_gamma`` for a family with γ.
     margin
         η of the γ_min problem; the other problems maximise η = t.
     trace_bound
         tr Q̃ ≤ this bound (the normalisation of the Lyapunov and LQ tests), or None.
     """
-    minimise_gamma = minimise_gamma or kind == "brl_schur"
+    minimise_gamma = minimise_gamma or schur
     FQ, Fy, F0 = _lmi_coefficients(
-        kind, d, count, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma
+        family, schur, d, count, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma
     )
     L, m, k, _ = FQ.shape
     n = d.A.shape[-1]

@@ -12,12 +12,11 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
 from lpvtool.lmi.conic.assemble import assemble
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.families import Family, LoopData
 
 __all__ = ["RawSolve", "solve_direct", "stack_terms"]
 
@@ -73,7 +72,7 @@ def stack_terms(
 
 
 def solve_direct(
-    family: Literal["lyapunov", "lq", "brl"],
+    family: Family,
     terms: Sequence[Sequence[Pair]],
     sdata: Mapping[Pair, LoopData],
     *,
@@ -97,9 +96,10 @@ def solve_direct(
     try:
         stack, count = stack_terms(terms, sdata)
         problem = assemble(
-            "brl_schur" if schur else family,
+            family,
             stack,
             count,
+            schur=schur,
             Pi=Pi,
             gamma=gamma,
             minimise_gamma=minimise_gamma,

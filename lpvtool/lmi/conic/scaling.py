@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.families import Family, LoopData
 from lpvtool.numerics.arrays import quiet_float
 
 __all__ = ["Scaling", "choose_scaling"]
@@ -47,13 +47,13 @@ class Scaling:
         pi = float(np.linalg.norm(P0, 2)) or 1.0
         return P0 / pi, pi
 
-    def unscale_Q(self, Qs: np.ndarray, family: str, pi: float = 1.0) -> np.ndarray:
-        """Q in the original coordinates."""
+    def unscale_Q(self, Qs: np.ndarray, family: Family, pi: float = 1.0) -> np.ndarray:
+        """Q in the original coordinates (Π̃ = Π/π for a family with Π, Q̂ = γ Q with γ)."""
         T = self.T
         Q = T @ Qs @ T.T
-        if family == "lq":
+        if family.uses_Pi:
             Q = Q * (pi / self.time_scale)
-        elif family == "brl":
+        elif family.has_gamma:
             Q = Q * self.time_scale
         return 0.5 * (Q + Q.T)
 

@@ -25,7 +25,7 @@ from dataclasses import replace
 import numpy as np
 
 from lpvtool.lmi.conic.solve import MAX_VERIFIABLE_GAMMA, LmiResult, SolverOptions, solve_lmi
-from lpvtool.lmi.families import FAMILIES, Family, LoopData, lq_criterion
+from lpvtool.lmi.families import BRL, Family, LoopData
 from lpvtool.lmi.verify import verify_certificate
 
 __all__ = ["LyapunovMemo", "certify_at_gamma", "solve_settled"]
@@ -76,18 +76,21 @@ def solve_settled(
     minimise_gamma: bool = False,
     memo: LyapunovMemo | None = None,
 ) -> LmiResult:
-    """:func:`solve_lmi`, then (for ``lq`` and ``brl``) the implication through eq. (11).
+    """:func:`solve_lmi`, then the implication through the test it settles through.
+
+    Eqs. (22) and (23) settle through the Lyapunov test (11) (``Family.settles_through``).
 
     ``memo``: the run's Lyapunov results, so that (11) on the same terms and data is
     solved once for all the tests that settle through it.
     """
-    if family == "lyapunov":
-        return _lyapunov(terms, data, options, enclosure, memo)
+    through = family.settles_through
+    if through is None:
+        return _lyapunov(family, terms, data, options, enclosure, memo)
     res = _solve_lmi(
         family,
         terms,
         data,
-        Pi=Pi if family == "lq" else None,
+        Pi=Pi if family.uses_Pi else None,
         gamma=gamma,
         minimise_gamma=minimise_gamma,
         options=options,
@@ -102,25 +105,27 @@ def solve_settled(
         options,
         enclosure,
         family=family,
-        fixed_gamma=family == "brl" and not minimise_gamma,
+        through=through,
+        fixed_gamma=family.has_gamma and not minimise_gamma,
         Pi=Pi,
         memo=memo,
     )
 
 
 def _lyapunov(
+    family: Family,
     terms: Terms,
     data: Mapping[tuple[int, int], LoopData],
     options: SolverOptions,
     enclosure: Mapping[tuple[int, int], LoopData] | None,
     memo: LyapunovMemo | None,
 ) -> LmiResult:
-    """The Lyapunov test (11) of ``terms``, from ``memo`` when it was solved already."""
+    """The Lyapunov test (11) of ``terms`` (``family``), from ``memo`` when solved already."""
     if memo is None:
-        return _solve_lmi("lyapunov", terms, data, options=options, enclosure=enclosure)
+        return _solve_lmi(family, terms, data, options=options, enclosure=enclosure)
     key, hit = memo.lookup(terms, data, enclosure, options)
     if hit is None:
-        hit = _solve_lmi("lyapunov", terms, data, options=options, enclosure=enclosure)
+        hit = _solve_lmi(family, terms, data, options=options, enclosure=enclosure)
         memo.store(key, data, enclosure, options, hit)
     return hit
 
@@ -183,7 +188,7 @@ def certify_at_gamma(
             verification=gmin.verification,
         )
     check = verify_certificate(
-        FAMILIES["brl"], gmin.Q, terms, enclosure if enclosure is not None else data, g=gamma**2
+        BRL.lmi, gmin.Q, terms, enclosure if enclosure is not None else data, g=gamma**2
     )
     if not check.verified:
         return None
@@ -207,12 +212,13 @@ def _implied_by_lyapunov(
     enclosure: Mapping[tuple[int, int], LoopData] | None,
     *,
     family: Family,
+    through: Family,
     fixed_gamma: bool,
     Pi: np.ndarray | None,
     memo: LyapunovMemo | None = None,
 ) -> LmiResult:
     """Settle a (22)/(23) result that is not certified through the Lyapunov test (11)."""
-    qs = _lyapunov(terms, data, options, enclosure, memo)
+    qs = _lyapunov(through, terms, data, options, enclosure, memo)
     if qs.status == "infeasible":
         return LmiResult(
             "infeasible",
@@ -221,8 +227,8 @@ def _implied_by_lyapunov(
             claim=res.claim,
             dual=qs.dual,
         )
-    if family == "lq" and Pi is not None:
-        scaled = _scaled_lyapunov(qs, res, terms, data, enclosure, Pi)
+    if family.uses_Pi and Pi is not None:
+        scaled = _scaled_lyapunov(family, qs, res, terms, data, enclosure, Pi)
         if scaled is not None:  # also when the solver's (22) was merely inconclusive
             return scaled
     if res.status != "infeasible":
@@ -252,6 +258,7 @@ def _implied_by_lyapunov(
 
 
 def _scaled_lyapunov(
+    family: Family,
     qs: LmiResult,
     res: LmiResult,
     terms: Terms,
@@ -268,7 +275,7 @@ def _scaled_lyapunov(
         return None
     Q = max(scale, 1.0) * qs.Q
     check = verify_certificate(
-        lq_criterion, Q, terms, enclosure if enclosure is not None else data, Pi=Pi
+        family.lmi, Q, terms, enclosure if enclosure is not None else data, Pi=Pi
     )
     if not check.verified:
         return None

@@ -29,7 +29,7 @@ import numpy as np
 from lpvtool.errors import UsageError
 from lpvtool.lmi.conic.direct import RawSolve, solve_direct
 from lpvtool.lmi.conic.scaling import Scaling, choose_scaling
-from lpvtool.lmi.families import FAMILIES, LoopData
+from lpvtool.lmi.families import Family, LoopData, get
 from lpvtool.lmi.verify import (
     DualCertificate,
     Verification,
@@ -247,13 +247,8 @@ def summed_term(
     return LoopData(*parts)
 
 
-def _trace_bound(family: str, n: int) -> float | None:
-    """The normalisation tr Q̃ ≤ n (Lyapunov) or ≤ 10⁶ n (LQ); none for the L2 test."""
-    return {"lyapunov": float(n), "lq": 1e6 * n}.get(family)
-
-
 def picos_problem(
-    family: Literal["lyapunov", "lq", "brl"],
+    family: Family,
     terms: Sequence[Sequence[tuple[int, int]]],
     sdata: dict[tuple[int, int], LoopData],
     *,
@@ -275,19 +270,19 @@ def picos_problem(
 
     from lpvtool.lmi.families import PICOS
 
-    builder = FAMILIES["brl_symmetric"] if family == "brl" else FAMILIES[family]
+    builder = family.solve_form
     n = next(iter(sdata.values())).A.shape[0]
     problem = picos.Problem()
     Qs = picos.SymmetricVariable("Q", n)
     eye_n = picos.Constant(np.eye(n))
-    g_var = picos.RealVariable("g") if family == "brl" and minimise_gamma else None
+    g_var = picos.RealVariable("g") if family.has_gamma and minimise_gamma else None
     g_arg: object = g_var if g_var is not None else (float(gamma) if gamma is not None else None)
     t = picos.RealVariable("t") if not minimise_gamma else None
     constraints = []
     for term in terms:
         F = None
-        if schur and g_var is not None:
-            F = FAMILIES["brl_schur"](PICOS, Qs, summed_term(term, sdata), g=g_var, count=len(term))
+        if schur and g_var is not None and family.schur is not None:
+            F = family.schur(PICOS, Qs, summed_term(term, sdata), g=g_var, count=len(term))
         for p in term if F is None else ():
             Fp = builder(PICOS, Qs, sdata[p], Pi=Pi, g=g_arg)
             F = Fp if F is None else F + Fp
@@ -297,7 +292,7 @@ def picos_problem(
         constraints.append(problem.add_constraint(F << bound))
     if t is not None:
         problem.add_constraint(Qs >> t * eye_n)
-        trace = _trace_bound(family, n)
+        trace = family.trace_bound(n)
         if trace is not None:
             problem.add_constraint(picos.trace(Qs) <= trace)
         problem.set_objective("max", t)
@@ -309,7 +304,7 @@ def picos_problem(
 
 
 def _solve_picos(
-    family: Literal["lyapunov", "lq", "brl"],
+    family: Family,
     terms: Sequence[Sequence[tuple[int, int]]],
     sdata: dict[tuple[int, int], LoopData],
     *,
@@ -332,7 +327,7 @@ def _solve_picos(
     extra = _solver_options(options.solver)
     if options.max_iterations is not None:
         extra["max_iterations"] = options.max_iterations
-    want_duals = family == "lyapunov"
+    want_duals = family.wants_duals
     start = time.perf_counter()
     try:
         solution = problem.solve(  # type: ignore[attr-defined]
@@ -395,7 +390,7 @@ def _verify_with_bumps(
 
 
 def _claimed_infeasible(
-    family: str,
+    family: Family,
     minimise_gamma: bool,
     claim: SolverClaim,
     raw: RawSolve,
@@ -413,7 +408,7 @@ def _claimed_infeasible(
     """
     what = "no γ gives a common Q" if minimise_gamma else "the LMIs are infeasible"
     said = f"the solver reports {what} ({raw.vendor_status or claim.status})"
-    if family == "lyapunov":
+    if family.wants_duals:
         eig_proof = unstable_term(terms, check)  # type: ignore[arg-type]
         if eig_proof is not None:
             return LmiResult("infeasible", f"{said}; {eig_proof}", claim=claim)
@@ -429,7 +424,7 @@ def _claimed_infeasible(
 
 
 def _no_strict_solution(
-    family: str,
+    family: Family,
     margin: float,
     claim: SolverClaim,
     raw: RawSolve,
@@ -465,7 +460,7 @@ def _no_strict_solution(
             margin=margin,
             claim=claim,
         )
-    lyapunov = family == "lyapunov"
+    lyapunov = family.wants_duals
     dual = _lyapunov_dual(raw.duals, scaling, terms, check) if lyapunov else None
     said = (
         f"no strict solution (solver's word): the best margin is t* = {margin:.3e} "
@@ -515,7 +510,7 @@ def _scaled(
 
 
 def _dispatch(
-    family: Literal["lyapunov", "lq", "brl"],
+    family: Family,
     terms: Sequence[Sequence[tuple[int, int]]],
     sdata: dict[tuple[int, int], LoopData],
     Pi: np.ndarray | None,
@@ -534,9 +529,9 @@ def _dispatch(
             gamma=gamma,
             minimise_gamma=minimise_gamma,
             margin=options.gamma_margin,
-            trace_bound=_trace_bound(family, n),
+            trace_bound=family.trace_bound(n),
             max_iterations=options.max_iterations,
-            duals=family == "lyapunov",
+            duals=family.wants_duals,
             schur=_uses_schur(family, minimise_gamma, options),
         )
     return _solve_picos(
@@ -544,9 +539,9 @@ def _dispatch(
     )
 
 
-def _uses_schur(family: str, minimise_gamma: bool, options: SolverOptions) -> bool:
+def _uses_schur(family: Family, minimise_gamma: bool, options: SolverOptions) -> bool:
     """γ_min is solved in the Schur complement of eq. (23) (``options.gamma_form``)."""
-    return family == "brl" and minimise_gamma and options.gamma_form == "schur"
+    return family.schur is not None and minimise_gamma and options.gamma_form == "schur"
 
 
 def _from_schur(raw: RawSolve) -> RawSolve:
@@ -568,7 +563,7 @@ def _from_schur(raw: RawSolve) -> RawSolve:
 
 
 def _refused(
-    family: str,
+    family: Family,
     terms: Sequence[Sequence[tuple[int, int]]],
     data: Mapping[tuple[int, int], LoopData],
     gamma: float | None,
@@ -580,7 +575,7 @@ def _refused(
     (How many LMIs a command may impose is decided before it starts, by
     :mod:`lpvtool.pipeline.budget`.)
     """
-    if family != "brl" or minimise_gamma:
+    if not family.has_gamma or minimise_gamma:
         return None
     if gamma is None or gamma <= 0:
         raise UsageError("the L2 test at a fixed γ needs γ > 0")
@@ -606,7 +601,7 @@ def sqrt_up(g: float) -> float:
 
 
 def solve_lmi(
-    family: Literal["lyapunov", "lq", "brl"],
+    family: Family | str,
     terms: Sequence[Sequence[tuple[int, int]]],
     data: Mapping[tuple[int, int], LoopData],
     *,
@@ -618,13 +613,16 @@ def solve_lmi(
 ) -> LmiResult:
     """Solve and verify Σ_{(i,j)∈term} F(Q; data_ij) ≺ 0 for every term.
 
-    For ``brl`` give ``gamma`` (feasibility at that γ) or ``minimise_gamma=True``.
+    ``family`` is a registered :class:`~lpvtool.lmi.families.Family` (or its name, looked
+    up in the registry).  For a family with γ give ``gamma`` (feasibility at that γ) or
+    ``minimise_gamma=True``.
     ``enclosure``: interval enclosures of the same data, which verification uses
     (:func:`lpvtool.lmi.data.closed_loop_enclosures`); else ``data`` counts as exact.
     γ_min is solved in the Schur complement of eq. (23) first (``options.gamma_form``)
     and, when that answer is not certified, again in the symmetric form; either way
     the certificate is verified on eq. (23) itself.
     """
+    family = get(family)
     kw = dict(Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, enclosure=enclosure)
     first = _solve_once(family, terms, data, options=options, **kw)  # type: ignore[arg-type]
     if first.status == "certified" or not _uses_schur(family, minimise_gamma, options):
@@ -636,7 +634,7 @@ def solve_lmi(
 
 
 def _solve_once(
-    family: Literal["lyapunov", "lq", "brl"],
+    family: Family,
     terms: Sequence[Sequence[tuple[int, int]]],
     data: Mapping[tuple[int, int], LoopData],
     *,
@@ -650,15 +648,15 @@ def _solve_once(
     check = enclosure if enclosure is not None else data
     if not terms:
         return LmiResult("not_applicable", "no LMI to solve")
-    builder = FAMILIES[family]
+    builder = family.lmi
     refused = _refused(family, terms, data, gamma, minimise_gamma, options)
     if refused is not None:
         return refused
     used = sorted({p for term in terms for p in term})
     scaling = options.scaling or choose_scaling((data[p] for p in used), enabled=options.scale)
     sdata = _scaled(scaling, data, used)
-    Pi_s, pi = scaling.lq_weight(Pi) if family == "lq" and Pi is not None else (None, 1.0)
-    fixed_gamma = float(gamma) if family == "brl" and not minimise_gamma else None  # type: ignore[arg-type]
+    Pi_s, pi = scaling.lq_weight(Pi) if family.uses_Pi and Pi is not None else (None, 1.0)
+    fixed_gamma = float(gamma) if family.has_gamma and not minimise_gamma else None  # type: ignore[arg-type]
     raw = _dispatch(family, terms, sdata, Pi_s, fixed_gamma, minimise_gamma, options)
     if _uses_schur(family, minimise_gamma, options) and raw.error is None:
         raw = _from_schur(raw)
@@ -682,11 +680,11 @@ def _solve_once(
 
     Q = scaling.unscale_Q(raw.Q, family, pi)
     gamma_val = raw.y if minimise_gamma else gamma
-    if family == "brl":
+    if family.has_gamma:
         if gamma_val is None or not gamma_val > 0:
             return LmiResult("inconclusive", f"the solver returned γ = {gamma_val}", claim=claim)
         Q = Q / gamma_val  # Q̂ = γ Q in the symmetric form
-    g_val = gamma_val**2 if family == "brl" and gamma_val is not None else None
+    g_val = gamma_val**2 if family.has_gamma and gamma_val is not None else None
     margin = raw.y if not minimise_gamma else None
     t_floor = options.infeasible_t * (min(gamma_val, 1.0) if gamma_val else 1.0)
     if margin is not None and margin <= t_floor:

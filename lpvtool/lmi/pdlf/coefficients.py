@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from lpvtool.lmi.families import Family
 from lpvtool.lmi.relaxations.bernstein import (
     Arithmetic,
     BernsteinForm,
@@ -471,13 +472,32 @@ def to_balls(data: CoefficientData) -> CoefficientData:
     )
 
 
+class _CoefficientArith:
+    """The :class:`~lpvtool.lmi.families.Arith` of one Bernstein coefficient (weight d_k)."""
+
+    def __init__(self, ops: Any, dk: Any) -> None:
+        self.ops, self.dk = ops, dk
+
+    def T(self, x: Any) -> Any:  # noqa: N802 - numpy's name
+        return x.T
+
+    def block(self, rows: list[list[Any]]) -> Any:
+        return self.ops.block(rows)
+
+    def weighted(self, X11: Any, Pi: Any) -> Any:
+        return X11 + self.ops.const(Pi) * self.dk
+
+    def eye_block(self, size: int, weight: Any) -> Any:
+        return self.ops.const(np.eye(size)) * self.dk * (-(1.0 if weight is None else weight))
+
+
 def coefficient_lmi(
     ops: Any,
     data: CoefficientData,
     k: int,
     r: int,
     P: Sequence[Any],
-    family: str,
+    family: Family,
     *,
     Pi: Any = None,
     g: Any = None,
@@ -485,7 +505,8 @@ def coefficient_lmi(
 ) -> Any:
     """The LMI matrix of Bernstein coefficient k at rate vertex r; P are the cell's P_b.
 
-    ``family`` is ``lyapunov``, ``lq`` or ``brl``; ``g`` is γ² (``symmetric`` False) or γ
+    The P-form of the family's equation, X11 = Σ_b (P_b N_A + N_Aᵀ P_b + ṡ P_b) and, with
+    γ, X12 = Σ_b P_b N_B, W = C (``Family.tail``); ``g`` is γ² (``symmetric`` False) or γ
     (True: the congruence diag(I/√γ, I/√γ, √γ I) of the γ² form with P̃ = P/γ, which is
     linear in (P̃, γ)).
     """
@@ -495,21 +516,14 @@ def coefficient_lmi(
         term = ops.mm(Pb, ops.const(data.NA[k][b]))
         term = term + term.T + Pb * data.rate[r][k][b]
         X11 = term if X11 is None else X11 + term
-        if family == "brl":
+        if family.has_gamma:
             pb = ops.mm(Pb, ops.const(data.NB[k][b]))
             X12 = pb if X12 is None else X12 + pb
-    dk = data.d[k]
-    if family == "lyapunov":
-        return X11
-    if family == "lq":
-        return X11 + ops.const(Pi) * dk
-    nw = data.NB[k][0].shape[-1]
-    nz = data.C[k].shape[-2]
-    C = ops.const(data.C[k])
-    Dw = ops.const(data.Dw[k])
-    w_block = ops.const(np.eye(nw)) * dk * (-g)
-    z_block = ops.const(np.eye(nz)) * dk * (-(g if symmetric else 1.0))
-    return ops.block([[X11, X12, C.T], [X12.T, w_block, Dw.T], [C, Dw, z_block]])
+    W = D = None
+    if family.has_gamma:
+        W, D = ops.const(data.C[k]), ops.const(data.Dw[k])
+    arith = _CoefficientArith(ops, data.d[k])
+    return family.tail(arith, X11, X12, W, D, Pi=Pi, g=g, symmetric=symmetric)
 
 
 # ---------------------------------------------------------------------------------------

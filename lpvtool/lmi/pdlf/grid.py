@@ -12,7 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lpvtool.lmi.pdlf.types import PdlfFamily, PdlfResult
+from lpvtool.lmi.families import Family
+from lpvtool.lmi.families.ops import Magnitude, MagnitudeArith
+from lpvtool.lmi.pdlf.types import PdlfResult
 from lpvtool.numerics.arrays import scaled_top_eigenvalues
 from lpvtool.plant.model import LPVModel
 
@@ -49,7 +51,7 @@ class PdlfGridCheck:
 
 
 def pdlf_lmi_on_points(
-    family: PdlfFamily,
+    family: Family,
     A: np.ndarray,
     Bw: np.ndarray,
     C: np.ndarray,
@@ -65,28 +67,22 @@ def pdlf_lmi_on_points(
     F11 = PA + np.swapaxes(PA, 1, 2) + Pdot
     aPA = np.abs(P) @ np.abs(A)
     M11 = aPA + np.swapaxes(aPA, 1, 2) + np.abs(Pdot)
-    if family == "lyapunov":
-        return F11, M11
-    if family == "lq":
-        assert Pi is not None
-        return F11 + Pi, M11 + np.abs(Pi)
-    assert gamma is not None
-    m_pts, n, _ = A.shape
-    nw, nz = Bw.shape[2], C.shape[1]
-    PB = P @ Bw
-    Ct = np.swapaxes(C, 1, 2)
-    Dt = np.swapaxes(Dw, 1, 2)
-    g2 = np.broadcast_to(-(gamma**2) * np.eye(nw), (m_pts, nw, nw))
-    mz = np.broadcast_to(-np.eye(nz), (m_pts, nz, nz))
-    F = np.block([[F11, PB, Ct], [np.swapaxes(PB, 1, 2), g2, Dt], [C, Dw, mz]])
-    aPB = np.abs(P) @ np.abs(Bw)
-    Mg = np.block(
-        [
-            [M11, aPB, np.abs(Ct)],
-            [np.swapaxes(aPB, 1, 2), np.abs(g2), np.abs(Dt)],
-            [np.abs(C), np.abs(Dw), np.abs(mz)],
-        ]
-    )
+    m_pts = A.shape[0]
+
+    def eye(size: int, weight: float | None) -> Magnitude:
+        block = -np.eye(size) if weight is None else -weight * np.eye(size)
+        F = np.broadcast_to(block, (m_pts, size, size))
+        return Magnitude(F, np.abs(F))
+
+    X12 = W = D = None
+    g2 = None
+    if family.has_gamma:
+        assert gamma is not None
+        X12 = Magnitude(P @ Bw, np.abs(P) @ np.abs(Bw))
+        W = Magnitude(C, np.abs(C))
+        D = Magnitude(Dw, np.abs(Dw))
+        g2 = gamma**2
+    F, Mg = family.tail(MagnitudeArith(eye), Magnitude(F11, M11), X12, W, D, Pi=Pi, g=g2)
     return F, Mg
 
 
@@ -110,7 +106,7 @@ def check_pdlf_on_grid(
     A, Bw, C, Dw = closed_loop
     rv = rates if rates is not None else result.rates.vertices(result.P.depends)
     P = result.P.at(theta)
-    value = result.gamma if result.family == "brl" else None
+    value = result.gamma if result.family.has_gamma else None
     n = A.shape[1]
     Pi = np.eye(n) if Pi is None else Pi
     worst_key, worst, bound_at, where, rate_at = -np.inf, -np.inf, 0.0, 0, 0

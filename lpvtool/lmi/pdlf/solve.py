@@ -64,7 +64,7 @@ import numpy as np
 from lpvtool.errors import ModelError
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions, short_of_optimal
-from lpvtool.lmi.families import NUMPY
+from lpvtool.lmi.families import NUMPY, Family, get
 from lpvtool.lmi.pdlf.coefficients import (
     BALL_OPS,
     STACK_OPS,
@@ -82,10 +82,8 @@ from lpvtool.lmi.pdlf.coefficients import (
 )
 from lpvtool.lmi.pdlf.grid import PdlfGridCheck, check_pdlf_on_grid, pdlf_lmi_on_points
 from lpvtool.lmi.pdlf.types import (
-    THEOREMS,
     LyapunovForm,
     ParameterDependentP,
-    PdlfFamily,
     PdlfResult,
     RateBox,
 )
@@ -96,11 +94,9 @@ from lpvtool.plant.model import LPVModel
 __all__ = [
     "LyapunovForm",
     "ParameterDependentP",
-    "PdlfFamily",
     "PdlfGridCheck",
     "PdlfResult",
     "RateBox",
-    "THEOREMS",
     "check_pdlf_on_grid",
     "pdlf_lmi_on_points",
     "solve_pdlf",
@@ -116,9 +112,6 @@ BUMPS = (1e-6, 1e-5, 1e-4, 1e-3)
 PATIENCE = 2
 #: A best stability margin t* ≤ this (scaled, trace-normalised units) is no solution.
 NO_SOLUTION_T = 1e-7
-
-ALL_MATRICES = ("A", "B", "C", "D", "Bw", "Dw")
-
 
 # ---------------------------------------------------------------------------------------
 # Solve and verify.
@@ -172,7 +165,7 @@ def _claim(solution: Any, problem: Any, solver: str, seconds: float) -> SolverCl
 class _Problem:
     """Everything both the solver and the verification need, computed once per test."""
 
-    family: PdlfFamily
+    family: Family
     form: LyapunovForm
     depends: tuple[int, ...]
     rate_vertices: np.ndarray
@@ -208,14 +201,14 @@ def _problem(
     rv: np.ndarray,
     Pi: np.ndarray,
     *,
-    family: PdlfFamily,
+    family: Family,
     form: LyapunovForm,
     elevate: int,
     boxes: Sequence[Box],
     cache: dict[tuple[float, ...], tuple[Piece, CoefficientData]] | None = None,
 ) -> _Problem:
     """Interval data of every cell (reused from ``cache`` across refinement rounds)."""
-    matrices = ALL_MATRICES if family == "brl" else ("A", "B")
+    matrices = family.matrices
     cache = {} if cache is None else cache
     cs, data = [], []
     for lo, hi in boxes:
@@ -307,19 +300,19 @@ def _solve_once(
     scaling = choose_scaling([x for lp in loops for x in lp.data], enabled=solver.scale)
     T, c = scaling.T, scaling.time_scale
     Pi_s, pi = None, 1.0
-    if family == "lq":
+    if family.uses_Pi:
         P0 = T.T @ pr.Pi @ T / c
         pi = float(np.linalg.norm(P0, 2)) or 1.0
         Pi_s = P0 / pi
     problem = picos.Problem()
     X = [picos.SymmetricVariable(f"X{i}", n) for i in range(_n_free(pr.form, pr.depends))]
     Pb = _vertex_values(pr.form, pr.depends, X)
-    g_var = picos.RealVariable("g") if family in ("brl", "lq") and fixed is None else None
-    t = picos.RealVariable("t") if family == "lyapunov" or fixed is not None else None
+    g_var = picos.RealVariable("g") if family.bound is not None and fixed is None else None
+    t = picos.RealVariable("t") if family.bound is None or fixed is not None else None
     eta: Any = t if t is not None else margin
     g_fixed = None
     if fixed is not None:
-        g_fixed = fixed if family == "brl" else fixed / pi
+        g_fixed = fixed / pi if family.uses_Pi else fixed
     x = picos.block([[Xi.vec] for Xi in X] + ([[g_var]] if g_var is not None else []))
     for cell, lp in zip(pr.pieces, loops, strict=True):
         scaled = BernsteinLoop(
@@ -338,11 +331,11 @@ def _solve_once(
     TtT = picos.Constant(T.T @ T)
     for P in Pb:
         problem.add_constraint(P >> eta * picos.Constant(np.eye(n)))
-        if family == "lq":
+        if family.uses_Pi:
             cap = g_var if g_var is not None else g_fixed
             problem.add_constraint(P << cap * TtT)
     if t is not None:
-        if family == "lyapunov":
+        if family.bound is None:
             problem.add_constraint(sum(picos.trace(P) for P in Pb) <= n * len(Pb))
         else:
             problem.add_constraint(t <= 1)
@@ -371,11 +364,11 @@ def _solve_once(
         return claim, None, None, None
     Ps = np.stack([np.array(P.value, dtype=float).reshape(n, n) for P in Pb])
     value = float(g_var.value) if g_var is not None else g_fixed
-    factor = {"lyapunov": 1.0, "lq": pi, "brl": (value or 0.0) / c}[family]
+    factor = pi if family.uses_Pi else (value or 0.0) / c if family.has_gamma else 1.0
     Tinv = np.linalg.inv(T)
     P_orig = np.stack([factor * (Tinv.T @ P @ Tinv) for P in Ps])
     P_orig = 0.5 * (P_orig + np.swapaxes(P_orig, 1, 2))
-    if family == "lq" and value is not None:
+    if family.uses_Pi and value is not None:
         value *= pi
     return claim, P_orig, value, float(t.value) if t is not None else None
 
@@ -385,7 +378,7 @@ def solve_pdlf(
     K: np.ndarray,
     rates: RateBox,
     *,
-    family: PdlfFamily,
+    family: Family | str,
     form: LyapunovForm = "affine",
     Pi: np.ndarray | None = None,
     elevate: int = 0,
@@ -397,9 +390,10 @@ def solve_pdlf(
 ) -> PdlfResult:
     """Solve a PDLF test on the Bernstein relaxation and verify its P(θ) on intervals.
 
-    ``family`` ``lyapunov`` maximises the margin of (S); ``lq`` minimises β in (LQ)
-    (J ≤ β‖x₀‖²); ``brl`` minimises γ in (L2).  ``form`` chooses P(θ): ``common``
-    (constant), ``affine`` or ``multiaffine`` in the rate-bounded parameters.  ``elevate``
+    ``family`` (a registered family or its name): eq. (11) maximises the margin of (S);
+    eq. (22) minimises β in (LQ) (J ≤ β‖x₀‖²); eq. (23) minimises γ in (L2).  ``form``
+    chooses P(θ): ``common`` (constant), ``affine`` or ``multiaffine`` in the rate-bounded
+    parameters.  ``elevate``
     raises the Bernstein degree of every condition per parameter; ``cells`` subdivides
     the box uniformly (per parameter, or the same number for all), each cell with its own
     Bernstein expansion and one global P(θ).  ``refine`` rounds of adaptive subdivision
@@ -409,6 +403,7 @@ def solve_pdlf(
     first SDP is not refused here: :func:`lpvtool.pipeline.budget.check_pdlf_work` does that before
     a command starts); the best certified result is returned.
     """
+    family = get(family)
     solver = solver or SolverOptions()
     n = len(model.states)
     Pi = np.eye(n) if Pi is None else np.asarray(Pi, dtype=float)
@@ -467,7 +462,9 @@ def solve_pdlf(
 
 
 def _value(res: PdlfResult) -> float | None:
-    return res.gamma if res.family == "brl" else res.cost_bound if res.family == "lq" else None
+    """The certified value the family minimises (γ or β), or None."""
+    bound = res.family.bound
+    return None if bound is None else getattr(res, bound)
 
 
 def _objective(res: PdlfResult) -> float:
@@ -506,7 +503,7 @@ def _solve_cells(
             **fields,
         )
     first = _finish(pr, rates, _P(model, pr, P_orig), value, t_star, claim, fields)
-    if first.status == "certified" or pr.family == "lyapunov" or value is None:
+    if first.status == "certified" or pr.family.bound is None or value is None:
         return first
     for delta in RECENTRE:
         target = value * (1 + delta)
@@ -515,7 +512,7 @@ def _solve_cells(
             continue
         res = _finish(pr, rates, _P(model, pr, P2), target, t2, claim2, fields)
         if res.status == "certified":
-            what = "γ" if pr.family == "brl" else "β"
+            what = pr.family.bound_symbol
             return replace(
                 res,
                 message=f"{res.message} (P(θ) re-solved at {what}·(1 + {delta:g}) with the "
@@ -584,7 +581,7 @@ def _cells_to_split(
     axis, the two halves are expanded and their LMIs evaluated at the current (P, γ);
     the axis whose worse half has the smaller largest eigenvalue is chosen.
     """
-    g = value * value if pr.family == "brl" and value is not None else None
+    g = value * value if pr.family.has_gamma and value is not None else None
     P = [np.asarray(x, float) for x in P_vertices]
     out: dict[int, int] = {}
     worst = [
@@ -619,7 +616,7 @@ def _finish(
     family = pr.family
     note = ""
     ver = _verify(pr, Pfun.vertex_values, value)
-    if family in ("brl", "lq") and value is not None and not ver.verified:
+    if family.bound is not None and value is not None and not ver.verified:
         for bump in BUMPS:
             trial = value * (1 + bump)
             again = _verify(pr, Pfun.vertex_values, trial)
@@ -629,28 +626,24 @@ def _finish(
                 break
     fields: dict[str, Any] = dict(
         P=Pfun,
-        gamma=value if family == "brl" else None,
-        cost_bound=value if family == "lq" else None,
         margin=margin,
         verification=ver,
         claim=claim,
         **base,
     )
+    if family.bound is not None:
+        fields[family.bound] = value
     if not ver.verified:
         return PdlfResult(
             status="inconclusive",
             message=f"the solver's P(θ) does not verify: {ver.message}",
             **fields,
         )
-    head = {
-        "brl": f"certified γ = {value:.6g}" if value is not None else "",
-        "lq": f"certified J ≤ {value:.6g}·‖x₀‖²" if value is not None else "",
-        "lyapunov": "certified stable",
-    }[family]
+    head = family.certified_head(value)
     return PdlfResult(
         status="certified",
         message=f"{head}, assuming {rates.describe()}: {ver.message}{note}"
-        + short_of_optimal(claim, upper_bound=family != "lyapunov"),
+        + short_of_optimal(claim, upper_bound=family.bound is not None),
         **fields,
     )
 
@@ -661,7 +654,7 @@ def verify_pdlf(
     rates: RateBox,
     P: ParameterDependentP,
     *,
-    family: PdlfFamily,
+    family: Family | str,
     Pi: np.ndarray | None = None,
     gamma: float | None = None,
     elevate: int = 0,
@@ -671,9 +664,10 @@ def verify_pdlf(
 
     The coefficients are enclosed from interval enclosures of the vertex data (spec
     expressions, K(θ) at the cells' vertices, A_i − B_i K_j and the Bernstein weights);
-    ``gamma`` is γ for ``brl`` and β for ``lq`` (then P_b ⪯ β I is checked too).
-    ``cells`` (a result's ``cells``) must cover the box; default: the box itself.
+    ``gamma`` is the family's bound: γ of eq. (23), or β of eq. (22) (then P_b ⪯ β I is
+    checked too).  ``cells`` (a result's ``cells``) must cover the box; default: the box.
     """
+    family = get(family)
     n = len(model.states)
     Pi = np.eye(n) if Pi is None else np.asarray(Pi, dtype=float)
     boxes = (
@@ -692,7 +686,7 @@ def _verify(pr: _Problem, P_vertices: np.ndarray, value: float | None) -> Verifi
     """The rigorous check of :func:`verify_pdlf` on a prepared problem."""
     family, n = pr.family, pr.n
     g: Any = None
-    if family == "brl" and value is not None:
+    if family.has_gamma and value is not None:
         g = Ball(value) * Ball(value)
     eigs: list[float] = []
     ok = True
@@ -719,7 +713,7 @@ def _verify(pr: _Problem, P_vertices: np.ndarray, value: float | None) -> Verifi
         ev = np.linalg.eigvalsh(Pb)
         q_min = min(q_min, float(ev[0]))
         q_cond = max(q_cond, float(ev[-1] / ev[0]) if ev[0] > 0 else np.inf)
-        if family == "lq" and value is not None:
+        if family.uses_Pi and value is not None:
             # J ≤ x₀ᵀP(θ₀)x₀ ≤ β‖x₀‖² needs P_b ⪯ β I; E bounds the rounding of P_b − β I.
             gap = Pb - value * np.eye(n)
             cap, _, _ = strictly_negative(gap, 2 * EPS * (np.abs(Pb) + value * np.eye(n)))

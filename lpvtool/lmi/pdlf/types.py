@@ -13,30 +13,19 @@ from typing import Literal
 import numpy as np
 
 from lpvtool.lmi.conic.solve import SolverClaim
+from lpvtool.lmi.families import FORM_KEY, Family
 from lpvtool.lmi.verify import Verification
 
 __all__ = [
     "LyapunovForm",
     "ParameterDependentP",
-    "PdlfFamily",
     "PdlfResult",
     "PdlfStatus",
     "RateBox",
-    "THEOREMS",
 ]
 
 LyapunovForm = Literal["common", "affine", "multiaffine"]
-PdlfFamily = Literal["lyapunov", "lq", "brl"]
 PdlfStatus = Literal["certified", "inconclusive", "not_applicable"]
-
-THEOREMS = {
-    "lyapunov": "Lemma 3.1 in Lyapunov form with P(θ): A_clᵀP + P A_cl + Ṗ ≺ 0 "
-    "(Gahinet–Apkarian–Chilali 1996)",
-    "lq": "Theorem 3.2 eq. (22) in Lyapunov form with P(θ): A_clᵀP + P A_cl + Ṗ + Π ≺ 0, "
-    "J ≤ x₀ᵀP(θ₀)x₀ (Wu–Packard 1996)",
-    "brl": "Theorem 3.2 eq. (23), bounded-real lemma with P(θ) and Ṗ "
-    "(Wu–Yang–Packard–Becker 1996; Apkarian–Adams 1998)",
-}
 
 
 @dataclass(frozen=True)
@@ -207,11 +196,12 @@ class ParameterDependentP:
 class PdlfResult:
     """One PDLF test: the solver's claim and our interval verification, apart.
 
-    ``gamma`` is the certified L2 bound (family ``brl``), ``cost_bound`` the certified β
-    with J ≤ β‖x₀‖² (family ``lq``).  Every result names the rates it assumes.
+    ``gamma`` is the certified L2 bound (eq. 23), ``cost_bound`` the certified β
+    with J ≤ β‖x₀‖² (eq. 22): the field a family's ``bound`` names.  Every result names
+    the rates it assumes.
     """
 
-    family: PdlfFamily
+    family: Family
     form: LyapunovForm
     rates: RateBox
     status: PdlfStatus
@@ -230,14 +220,14 @@ class PdlfResult:
     @property
     def theorem(self) -> str:
         """The theorem applied."""
-        return THEOREMS[self.family]
+        return self.family.pdlf_theorem
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {
-            "family": self.family,
+            "family": self.family.name,
             "theorem": self.theorem,
-            "lyapunov": self.form,
+            FORM_KEY: self.form,
             "rates_assumed": self.rates.as_dict(),
             "rates_text": self.rates.describe(),
             "status": self.status,

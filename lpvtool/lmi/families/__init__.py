@@ -1,0 +1,153 @@
+"""The LMI families of the paper, registered once: the only module that names them.
+
+Each family is a :class:`~lpvtool.lmi.families.family.Family`: its equation (one builder
+for PICOS, float, interval and exact data), its solved and Schur forms, its policy in
+the solve and verify chain, its result and report fields, and its theorem.
+
+- :data:`LYAPUNOV` — Theorem 2.1, eq. (3): A_i Q + Q A_iᵀ ≺ 0; closed loop,
+  Lemma 3.1, eq. (11), with A_cl,i = A_i − B_i K_i (:mod:`.lyapunov`).
+- :data:`LQ` — eq. (4) and Theorem 3.2, eq. (22): A_cl,i Q + Q A_cl,iᵀ + Π ≺ 0 (:mod:`.lq`).
+- :data:`BRL` — eq. (6) and Theorem 3.2, eq. (23):
+  [[A Q + Q Aᵀ, B_w, Q Cᵀ], [B_wᵀ, −γ² I, D_wᵀ], [C Q, D_w, −I]] ≺ 0, solved in the
+  form linear in γ, or for γ_min in its Schur complement in P = Q⁻¹; certificates are
+  always verified on (23) itself (:mod:`.bounded_real`).
+
+Every builder is affine in the data (A, B_w, C, D_w) for fixed Q and γ², with
+constant blocks (Π, −γ² I, −I).  Hence for weights w_ij ≥ 0 with Σ w_ij = 1,
+Σ w_ij F(Q; data_ij) = F(Q; Σ w_ij data_ij): this is what makes the vertex,
+pairwise and all-pairs conditions of :mod:`lpvtool.lmi.relaxations.conditions` proofs.
+
+A new family (say discrete-time bounded real) is one module beside these, with its
+builder and tail, and one :class:`Family` entry here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Literal
+
+from lpvtool.lmi.families.bounded_real import (
+    bounded_real,
+    bounded_real_layout,
+    bounded_real_schur,
+    bounded_real_symmetric,
+    bounded_real_tail,
+)
+from lpvtool.lmi.families.family import Builder, Family
+from lpvtool.lmi.families.lq import LQ_MEANING, lq_criterion, lq_tail
+from lpvtool.lmi.families.lyapunov import lyapunov_lmi, lyapunov_tail
+from lpvtool.lmi.families.ops import NUMPY, PICOS, Arith, LoopData, Ops
+from lpvtool.plant.time import DomainKind
+
+__all__ = [
+    "BRL",
+    "BY_BUILDER",
+    "CHECKED",
+    "FAMILIES",
+    "FORM_KEY",
+    "LQ",
+    "LYAPUNOV",
+    "NUMPY",
+    "PICOS",
+    "Arith",
+    "Family",
+    "FamilyName",
+    "LoopData",
+    "Ops",
+    "bounded_real",
+    "bounded_real_layout",
+    "bounded_real_schur",
+    "bounded_real_symmetric",
+    "get",
+    "lq_criterion",
+    "lyapunov_lmi",
+]
+
+#: The registered names: the JSON values of ``"family"``.
+FamilyName = Literal["lyapunov", "lq", "brl"]
+
+#: The JSON key of a PDLF result's P(θ) form (the Lyapunov function's form, not a family).
+FORM_KEY = "lyapunov"
+
+_CONTINUOUS: tuple[DomainKind, ...] = ("continuous",)
+_LOOP = ("A", "B")
+
+LYAPUNOV = Family(
+    name="lyapunov",
+    test_name="closed_loop_qs",
+    theorem="Lemma 3.1, eq. (11)",
+    pdlf_theorem="Lemma 3.1 in Lyapunov form with P(θ): A_clᵀP + P A_cl + Ṗ ≺ 0 "
+    "(Gahinet–Apkarian–Chilali 1996)",
+    domain=_CONTINUOUS,
+    lmi=lyapunov_lmi,
+    solve_form=lyapunov_lmi,
+    tail=lyapunov_tail,
+    matrices=_LOOP,
+    gain_matrices=("B",),
+    certified_head=lambda value: "certified stable",
+    wants_duals=True,
+    trace_scale=1.0,
+)
+
+LQ = Family(
+    name="lq",
+    test_name="lq_cost",
+    theorem="Theorem 3.2, eq. (22)",
+    pdlf_theorem="Theorem 3.2 eq. (22) in Lyapunov form with P(θ): A_clᵀP + P A_cl + Ṗ + Π ≺ 0, "
+    "J ≤ x₀ᵀP(θ₀)x₀ (Wu–Packard 1996)",
+    domain=_CONTINUOUS,
+    lmi=lq_criterion,
+    solve_form=lq_criterion,
+    tail=lq_tail,
+    matrices=_LOOP,
+    gain_matrices=("B",),
+    uses_Pi=True,
+    bound="cost_bound",
+    bound_symbol="β",
+    certified_head=lambda value: f"certified J ≤ {value:.6g}·‖x₀‖²" if value is not None else "",
+    trace_scale=1e6,
+    settles_through=LYAPUNOV,
+    meaning=LQ_MEANING,
+)
+
+BRL = Family(
+    name="brl",
+    test_name="l2_gain",
+    theorem="Theorem 3.2, eq. (23)",
+    pdlf_theorem="Theorem 3.2 eq. (23), bounded-real lemma with P(θ) and Ṗ "
+    "(Wu–Yang–Packard–Becker 1996; Apkarian–Adams 1998)",
+    domain=_CONTINUOUS,
+    lmi=bounded_real,
+    solve_form=bounded_real_symmetric,
+    tail=bounded_real_tail,
+    matrices=("A", "B", "C", "D", "Bw", "Dw"),
+    gain_matrices=("B", "D"),
+    schur=bounded_real_schur,
+    has_gamma=True,
+    bound="gamma",
+    bound_symbol="γ",
+    certified_head=lambda value: f"certified γ = {value:.6g}" if value is not None else "",
+    settles_through=LYAPUNOV,
+)
+
+#: The families whose closed-loop tests ``check`` runs, in report order.
+CHECKED: tuple[Family, ...] = (LYAPUNOV, LQ, BRL)
+
+#: Every registered family by name.
+FAMILIES: Mapping[str, Family] = MappingProxyType({f.name: f for f in (LYAPUNOV, LQ, BRL)})
+
+#: The family of each equation builder (:func:`lpvtool.lmi.verify.verify_certificate`).
+BY_BUILDER: Mapping[Builder, Family] = MappingProxyType({f.lmi: f for f in FAMILIES.values()})
+
+
+def get(name: str | Family) -> Family:
+    """The registered family of that name (a :class:`Family` is returned as it is)."""
+    if isinstance(name, Family):
+        return name
+    try:
+        return FAMILIES[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown LMI family {name!r}; expected one of {', '.join(FAMILIES)}"
+        ) from None

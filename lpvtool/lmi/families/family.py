@@ -1,0 +1,105 @@
+"""What an LMI family is: its equation, its forms, its policy, its report fields, its theorem.
+
+A :class:`Family` names no family: the registry (:mod:`lpvtool.lmi.families`) builds
+one per theorem of the paper, and the solve, verify, grid, PDLF, analysis and report
+code dispatches on its fields, never on its name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from lpvtool.plant.time import DomainKind, TimeDomain, require_domain
+
+__all__ = ["Builder", "Family", "Tail"]
+
+#: ``builder(ops, Q, d, *, Pi=None, g=None) -> F``: the matrix whose negative
+#: definiteness is the condition, in any arithmetic (:mod:`lpvtool.lmi.families.ops`).
+Builder = Callable[..., Any]
+#: ``tail(arith, X11, X12, W, Dw, *, Pi, g, symmetric) -> F``: the family's matrix given
+#: its core, computed by a batched caller in its own arithmetic.
+Tail = Callable[..., Any]
+
+
+def _no_head(value: float | None) -> str:
+    return "certified"
+
+
+@dataclass(frozen=True, eq=False)
+class Family:
+    """One LMI family of the paper. Compared by identity; one object per family.
+
+    Attributes
+    ----------
+    name
+        The family as the JSON reports name it (``TestResult``, ``PdlfResult``).
+    test_name
+        The name of its closed-loop test in ``check`` (rate rows add ``.rate_bounded``).
+    theorem, pdlf_theorem
+        The citations of the common-Q test and of its parameter-dependent (PDLF) form.
+    domain
+        The time-domain kinds whose proofs it states (:mod:`lpvtool.plant.time`).
+    lmi
+        The equation itself: what is verified, on the grid and in the certificates.
+    solve_form
+        What the solver sees (an equivalent form; verified on ``lmi``).
+    tail
+        ``lmi`` given its core, for the batched evaluations.
+    matrices, gain_matrices
+        The plant matrices the test needs, and those of them the gain enters.
+    schur
+        Its Schur-complement form in P = Q⁻¹, in which γ_min is solved, or None.
+    uses_Pi
+        The test takes the weight Π (eq. 22).
+    has_gamma
+        The test has an L2 gain γ (fixed, or minimised for γ_min), and the performance
+        channel (B_w, C, D_w).
+    bound, bound_symbol
+        The ``PdlfResult`` field holding the certified value the PDLF test minimises
+        (``gamma`` or ``cost_bound``) and its symbol; None for a pure stability test.
+    certified_head
+        The head of a certified PDLF message, given the certified value.
+    wants_duals
+        Its margin problem is feasible for all data, so an infeasibility claim needs a
+        proof: duals are requested and checked.
+    trace_scale
+        The normalisation tr Q̃ ≤ trace_scale·n of the margin problem, or None.
+    settles_through
+        The family whose test this one implies (its infeasibility is proven there), or None.
+    meaning
+        What a certificate proves, stated precisely, where the paper is vague.
+    """
+
+    name: str
+    test_name: str
+    theorem: str
+    pdlf_theorem: str
+    domain: tuple[DomainKind, ...]
+    lmi: Builder
+    solve_form: Builder
+    tail: Tail
+    matrices: tuple[str, ...]
+    gain_matrices: tuple[str, ...]
+    schur: Builder | None = None
+    uses_Pi: bool = False
+    has_gamma: bool = False
+    bound: str | None = None
+    bound_symbol: str | None = None
+    certified_head: Callable[[float | None], str] = _no_head
+    wants_duals: bool = False
+    trace_scale: float | None = None
+    settles_through: Family | None = None
+    meaning: str | None = None
+
+    def __repr__(self) -> str:
+        return f"Family({self.name})"
+
+    def trace_bound(self, n: int) -> float | None:
+        """The bound on tr Q̃ in the margin problem of order n, or None."""
+        return None if self.trace_scale is None else self.trace_scale * n
+
+    def require(self, domain: TimeDomain) -> None:
+        """Raise :class:`~lpvtool.errors.UnsupportedDomain` unless it proves for ``domain``."""
+        require_domain(domain, supported=self.domain, what=f"the {self.test_name} test")
