@@ -54,8 +54,8 @@ def main() -> None:
     terms = terms_for("all_pairs", 4)
     rows = []
     for label, kwargs in [
-        ("closed_loop_qs (16 LMIs)", {"family": "lyapunov"}),
-        ("gamma_min (16 LMIs)", {"family": "brl", "minimise_gamma": True}),
+        ("closed_loop_qs (16 LMIs)", {"problem": "lyapunov"}),
+        ("gamma_min (16 LMIs)", {"problem": "brl", "minimise_gamma": True}),
     ]:
         t_cl = timeit(
             lambda kw=kwargs: solve_lmi(terms=terms, data=data, options=SolverOptions(), **kw)

@@ -18,6 +18,7 @@ from lpvtool.lmi import LoopData, SolverOptions, solve_lmi
 from lpvtool.lmi.conic.assemble import assemble
 from lpvtool.lmi.conic.clarabel import ClarabelSolver
 from lpvtool.lmi.conic.direct import stack_terms
+from lpvtool.lmi.conic.problem import ScaledProblem
 from lpvtool.lmi.conic.solve import picos_problem, sqrt_up, summed_term
 from lpvtool.lmi.families import BRL, NUMPY, bounded_real, bounded_real_schur
 
@@ -46,9 +47,8 @@ def _picos_data(terms, data) -> dict[str, Any]:
             super()._import_problem()
             captured.update(self.int)
 
-    problem, *_ = picos_problem(
-        BRL, terms, data, Pi=None, gamma=None, minimise_gamma=True, schur=True
-    )
+    sp = ScaledProblem(BRL, tuple(map(tuple, terms)), data, None, None, True, schur=True)
+    problem, *_ = picos_problem(sp)
     problem.solve(ad_hoc_solver=Capture, primals=None, duals=None, verbosity=0)  # type: ignore[attr-defined]
     return captured
 

@@ -9,8 +9,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-import lpvtool.lmi.conic.solve as solve_module
 from lpvtool.lmi import LoopData, SolverOptions, solve_lmi, terms_for
+from lpvtool.lmi.conic.direct import RawSolve, solve_direct
 from lpvtool.lmi.families import get
 
 OPTS = SolverOptions()
@@ -27,11 +27,11 @@ UNSTABLE = _lti([[0.1, 2], [0, -3]], [[1], [0]], np.eye(2), [[0], [0]])
 LAG = _lti([[-1]], [[1]], [[1]], [[0]])  # G = 1/(s+1), ‖G‖∞ = 1
 
 
-def _stub(monkeypatch, status, vendor, *, Q=None):
-    real = solve_module.solve_direct
+def _stub(status, vendor, *, Q=None) -> SolverOptions:
+    """Options whose direct Clarabel path gives Clarabel's real answer, status replaced."""
 
     def fake(*args, **kwargs):
-        raw = real(*args, **kwargs)
+        raw = solve_direct(*args, **kwargs)
         return dataclasses.replace(
             raw,
             status=status,
@@ -40,7 +40,7 @@ def _stub(monkeypatch, status, vendor, *, Q=None):
             Q=raw.Q if Q is None else Q,
         )
 
-    monkeypatch.setattr(solve_module, "solve_direct", fake)
+    return dataclasses.replace(OPTS, direct=fake)
 
 
 # Two answers short of optimal, as lpvtool's status and Clarabel's: solved to reduced
@@ -51,9 +51,9 @@ SHORT_OF_OPTIMAL = pytest.mark.parametrize(
 
 
 @SHORT_OF_OPTIMAL
-def test_verified_lyapunov_certificate_is_certified_short_of_optimal(monkeypatch, status, vendor):
-    _stub(monkeypatch, status, vendor)
-    res = solve_lmi("lyapunov", ONE, STABLE, options=OPTS)
+def test_verified_lyapunov_certificate_is_certified_short_of_optimal(status, vendor):
+    opts = _stub(status, vendor)
+    res = solve_lmi("lyapunov", ONE, STABLE, options=opts)
     assert res.status == "certified"
     assert res.verification is not None and res.verification.verified
     assert res.claim is not None and res.claim.status == status
@@ -61,46 +61,45 @@ def test_verified_lyapunov_certificate_is_certified_short_of_optimal(monkeypatch
     assert vendor in res.message and "short of optimal" in res.message
 
 
-def test_verified_gamma_short_of_optimal_is_an_upper_bound_not_the_minimum(monkeypatch):
-    _stub(monkeypatch, "feasible", "AlmostSolved")
-    res = solve_lmi("brl", ONE, LAG, minimise_gamma=True, options=OPTS)
+def test_verified_gamma_short_of_optimal_is_an_upper_bound_not_the_minimum():
+    opts = _stub("feasible", "AlmostSolved")
+    res = solve_lmi("brl", ONE, LAG, minimise_gamma=True, options=opts)
     assert res.status == "certified"
     assert res.gamma is not None and res.gamma >= 1.0 - 1e-6  # ‖G‖∞ = 1 bounds it below
     assert "certified upper bound, not claimed to be the minimum" in res.message
     assert res.claim is not None and res.claim.vendor_status == "AlmostSolved"
 
 
-def test_unverified_answer_short_of_optimal_stays_inconclusive(monkeypatch):
-    _stub(monkeypatch, "feasible", "AlmostSolved", Q=-np.eye(2))  # Q ≺ 0: no certificate
-    res = solve_lmi("lyapunov", ONE, STABLE, options=OPTS)
+def test_unverified_answer_short_of_optimal_stays_inconclusive():
+    opts = _stub("feasible", "AlmostSolved", Q=-np.eye(2))  # Q ≺ 0: no certificate
+    res = solve_lmi("lyapunov", ONE, STABLE, options=opts)
     assert res.status == "inconclusive"
 
 
 @SHORT_OF_OPTIMAL
-def test_no_strict_solution_short_of_optimal_is_not_infeasible(monkeypatch, status, vendor):
-    _stub(monkeypatch, status, vendor)
-    res = solve_lmi("lyapunov", ONE, UNSTABLE, options=OPTS)
+def test_no_strict_solution_short_of_optimal_is_not_infeasible(status, vendor):
+    opts = _stub(status, vendor)
+    res = solve_lmi("lyapunov", ONE, UNSTABLE, options=opts)
     assert res.status == "inconclusive"
     assert res.claim is not None and res.claim.status == status
 
 
-def _claims_infeasible(monkeypatch, vendor):
-    from lpvtool.lmi.conic.direct import RawSolve
-
+def _claims_infeasible(vendor) -> SolverOptions:
+    """Options whose direct Clarabel path claims infeasibility without solving."""
     fake = RawSolve("infeasible", "infeasible", vendor, None, 0.0)
-    monkeypatch.setattr(solve_module, "solve_direct", lambda *a, **k: fake)
+    return dataclasses.replace(OPTS, direct=lambda *a, **k: fake)
 
 
 @pytest.mark.parametrize("vendor", ["PrimalInfeasible", "AlmostPrimalInfeasible"])
-def test_a_solver_infeasibility_claim_is_no_proof(monkeypatch, vendor):
+def test_a_solver_infeasibility_claim_is_no_proof(vendor):
     """The review's B1: a stable plant, the solver stubbed to claim infeasibility."""
     from lpvtool.lmi.conic.settle import solve_settled
 
-    _claims_infeasible(monkeypatch, vendor)
+    opts = _claims_infeasible(vendor)
     cases = [("lyapunov", {}), ("lq", {"Pi": np.eye(2)}), ("brl", {"minimise_gamma": True})]
     cases.append(("brl", {"gamma": 5.0}))
     for family, kw in cases:
-        res = solve_settled(get(family), ONE, STABLE, options=OPTS, enclosure=None, **kw)
+        res = solve_settled(get(family), ONE, STABLE, options=opts, enclosure=None, **kw)
         assert res.status == "inconclusive", (family, kw, res.message)
         assert (
             "nothing is proven" in res.message
@@ -109,8 +108,8 @@ def test_a_solver_infeasibility_claim_is_no_proof(monkeypatch, vendor):
         ), res.message
 
 
-def test_a_claimed_infeasibility_with_a_proof_stays_infeasible(monkeypatch):
+def test_a_claimed_infeasibility_with_a_proof_stays_infeasible():
     """An unstable vertex: the eigenvalue proof stands whatever the solver's claim."""
-    _claims_infeasible(monkeypatch, "PrimalInfeasible")
-    res = solve_lmi("lyapunov", ONE, UNSTABLE, options=OPTS)
+    opts = _claims_infeasible("PrimalInfeasible")
+    res = solve_lmi("lyapunov", ONE, UNSTABLE, options=opts)
     assert res.status == "infeasible" and "Re λ" in res.message, res.message

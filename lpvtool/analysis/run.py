@@ -56,6 +56,7 @@ from lpvtool.analysis.results import (
     Verdict,
 )
 from lpvtool.design import VertexGains
+from lpvtool.lmi.conic.problem import LmiProblem
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.conic.solve import LmiResult
@@ -178,12 +179,12 @@ def _solve(
     terms = plan.choice.terms
     if any(p not in data for term in terms for p in term):  # e.g. vertex pairs for Bernstein
         raise AssertionError(f"{plan.name}: the data do not match its {plan.choice.kind} LMIs")
-    common = dict(options=options.solver, enclosure=enclosure, memo=memo)
-    family = plan.family
-    if not family.has_gamma:
-        res = solve_settled(family, terms, data, Pi=Pi, **common)  # type: ignore[arg-type]
+    problem = LmiProblem(plan.family, terms, data, enclosure)
+    solver = options.solver
+    if not plan.family.has_gamma:
+        res = solve_settled(problem.with_options(Pi=Pi), options=solver, memo=memo)
         return _Solved(res, None, None, res.message)
-    gmin = solve_settled(family, terms, data, minimise_gamma=True, **common)  # type: ignore[arg-type]
+    gmin = solve_settled(problem.with_options(minimise_gamma=True), options=solver, memo=memo)
     certified_gamma = gmin.gamma if gmin.status == "certified" else None
     gamma = options.gamma
     if gamma is None:
@@ -194,12 +195,9 @@ def _solve(
         )
         return _Solved(gmin, gmin, gmin.gamma, msg)
     # A certified γ_min ≤ γ certifies γ: no second solve near the boundary.
-    shortcut = certify_at_gamma(gmin, gamma, terms, data, enclosure)
-    res = (
-        shortcut
-        if shortcut is not None
-        else solve_settled(family, terms, data, gamma=gamma, **common)  # type: ignore[arg-type]
-    )
+    at_gamma = problem.with_options(gamma=gamma)
+    shortcut = certify_at_gamma(gmin, at_gamma)
+    res = shortcut if shortcut is not None else solve_settled(at_gamma, options=solver, memo=memo)
     msg = f"at γ = {_gamma_text(gamma, certified_gamma)}: {res.message}"
     if certified_gamma is not None:
         msg += f"; smallest certified γ = {_gamma_text(certified_gamma, gamma, exact=False)}"

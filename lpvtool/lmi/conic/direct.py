@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from lpvtool.lmi.conic.assemble import assemble
-from lpvtool.lmi.families import Family, LoopData
+from lpvtool.lmi.conic.problem import ScaledProblem
+from lpvtool.lmi.families import LoopData
 
 __all__ = ["RawSolve", "solve_direct", "stack_terms"]
 
@@ -71,40 +72,28 @@ def stack_terms(
     return LoopData(*total), count
 
 
-def solve_direct(
-    family: Family,
-    terms: Sequence[Sequence[Pair]],
-    sdata: Mapping[Pair, LoopData],
-    *,
-    Pi: np.ndarray | None,
-    gamma: float | None,
-    minimise_gamma: bool,
-    margin: float,
-    trace_bound: float | None,
-    max_iterations: int | None,
-    duals: bool,
-    schur: bool = False,
-) -> RawSolve:
+def solve_direct(sp: ScaledProblem, *, margin: float, max_iterations: int | None) -> RawSolve:
     """Assemble and solve with Clarabel's default settings (those the PICOS bridge sets).
 
-    With ``schur`` (γ_min only) the problem is the Schur complement of eq. (23), and
-    ``Q``/``y`` of the answer are P̃ = Q̃⁻¹ and γ².
+    With ``sp.schur`` (γ_min only) the problem is the Schur complement of eq. (23), and
+    ``Q``/``y`` of the answer are P̃ = Q̃⁻¹ and γ².  Duals are returned when the family
+    wants them (``Family.wants_duals``).
     """
     import clarabel
 
     start = time.perf_counter()
     try:
-        stack, count = stack_terms(terms, sdata)
+        stack, count = stack_terms(sp.terms, sp.sdata)
         problem = assemble(
-            family,
+            sp.family,
             stack,
             count,
-            schur=schur,
-            Pi=Pi,
-            gamma=gamma,
-            minimise_gamma=minimise_gamma,
+            schur=sp.schur,
+            Pi=sp.Pi,
+            gamma=sp.gamma,
+            minimise_gamma=sp.minimise_gamma,
             margin=margin,
-            trace_bound=trace_bound,
+            trace_bound=sp.trace_bound,
         )
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -114,6 +103,7 @@ def solve_direct(
     except Exception as exc:  # solver trouble is an answer: inconclusive
         return RawSolve.failed(exc, time.perf_counter() - start)
     seconds = time.perf_counter() - start
+    duals = sp.family.wants_duals
     _, _, problem_status = solution.claims
     Z = solution.lmi_duals() if duals else None
     return RawSolve(

@@ -24,8 +24,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from lpvtool.lmi.conic.problem import LmiProblem, as_problem
 from lpvtool.lmi.conic.solve import MAX_VERIFIABLE_GAMMA, LmiResult, SolverOptions, solve_lmi
-from lpvtool.lmi.families import BRL, Family, LoopData
+from lpvtool.lmi.families import Family, LoopData
 from lpvtool.lmi.verify import verify_certificate
 
 __all__ = ["LyapunovMemo", "certify_at_gamma", "solve_settled"]
@@ -65,12 +66,12 @@ class LyapunovMemo:
 
 
 def solve_settled(
-    family: Family,
-    terms: Terms,
-    data: Mapping[tuple[int, int], LoopData],
+    problem: LmiProblem | Family | str,
+    terms: Terms | None = None,
+    data: Mapping[tuple[int, int], LoopData] | None = None,
     *,
     options: SolverOptions,
-    enclosure: Mapping[tuple[int, int], LoopData] | None,
+    enclosure: Mapping[tuple[int, int], LoopData] | None = None,
     Pi: np.ndarray | None = None,
     gamma: float | None = None,
     minimise_gamma: bool = False,
@@ -79,82 +80,53 @@ def solve_settled(
     """:func:`solve_lmi`, then the implication through the test it settles through.
 
     Eqs. (22) and (23) settle through the Lyapunov test (11) (``Family.settles_through``).
-
-    ``memo``: the run's Lyapunov results, so that (11) on the same terms and data is
-    solved once for all the tests that settle through it.
+    ``problem`` is an :class:`LmiProblem`, or a family (or its name) with its terms and
+    data.  ``memo``: the run's Lyapunov results, so that (11) on the same terms and data
+    is solved once for all the tests that settle through it.
     """
-    through = family.settles_through
-    if through is None:
-        return _lyapunov(family, terms, data, options, enclosure, memo)
-    res = _solve_lmi(
-        family,
+    p = as_problem(
+        problem,
         terms,
         data,
-        Pi=Pi if family.uses_Pi else None,
+        enclosure=enclosure,
+        Pi=Pi,
         gamma=gamma,
         minimise_gamma=minimise_gamma,
-        options=options,
-        enclosure=enclosure,
     )
+    through = p.family.settles_through
+    if through is None:
+        return _lyapunov(p.of_family(p.family), options, memo)
+    res = _solve_lmi(p if p.family.uses_Pi else p.with_options(Pi=None), options)
     if res.status == "certified":
         return res
-    return _implied_by_lyapunov(
-        res,
-        terms,
-        data,
-        options,
-        enclosure,
-        family=family,
-        through=through,
-        fixed_gamma=family.has_gamma and not minimise_gamma,
-        Pi=Pi,
-        memo=memo,
-    )
+    return _implied_by_lyapunov(res, p, p.of_family(through), options, memo)
 
 
-def _lyapunov(
-    family: Family,
-    terms: Terms,
-    data: Mapping[tuple[int, int], LoopData],
-    options: SolverOptions,
-    enclosure: Mapping[tuple[int, int], LoopData] | None,
-    memo: LyapunovMemo | None,
-) -> LmiResult:
-    """The Lyapunov test (11) of ``terms`` (``family``), from ``memo`` when solved already."""
+def _lyapunov(p: LmiProblem, options: SolverOptions, memo: LyapunovMemo | None) -> LmiResult:
+    """The Lyapunov test (11) ``p``, from ``memo`` when it was solved already."""
     if memo is None:
-        return _solve_lmi(family, terms, data, options=options, enclosure=enclosure)
-    key, hit = memo.lookup(terms, data, enclosure, options)
+        return _solve_lmi(p, options)
+    key, hit = memo.lookup(p.terms, p.data, p.enclosure, options)
     if hit is None:
-        hit = _solve_lmi(family, terms, data, options=options, enclosure=enclosure)
-        memo.store(key, data, enclosure, options, hit)
+        hit = _solve_lmi(p, options)
+        memo.store(key, p.data, p.enclosure, options, hit)
     return hit
 
 
-def _solve_lmi(
-    family: Family,
-    terms: Terms,
-    data: Mapping[tuple[int, int], LoopData],
-    *,
-    options: SolverOptions,
-    enclosure: Mapping[tuple[int, int], LoopData] | None,
-    Pi: np.ndarray | None = None,
-    gamma: float | None = None,
-    minimise_gamma: bool = False,
-) -> LmiResult:
+def _solve_lmi(p: LmiProblem, options: SolverOptions) -> LmiResult:
     """:func:`solve_lmi`, again in ``options.fallback_scaling`` when that may do better.
 
     The second answer replaces the first only if it is certified (on the same original
     data), and for γ_min only if its γ is smaller by more than 0.1 %.
     """
-    kw = dict(Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, enclosure=enclosure)
-    first = solve_lmi(family, terms, data, options=options, **kw)  # type: ignore[arg-type]
+    first = solve_lmi(p, options=options)
     fallback = options.fallback_scaling
-    if fallback is None or not options.scale or not terms:
+    if fallback is None or not options.scale or not p.terms:
         return first
-    if first.status == "certified" and not minimise_gamma:
+    if first.status == "certified" and not p.minimise_gamma:
         return first
     again = replace(options, scaling=fallback, fallback_scaling=None)
-    second = solve_lmi(family, terms, data, options=again, **kw)  # type: ignore[arg-type]
+    second = solve_lmi(p, options=again)
     if second.status != "certified":
         return first
     if first.status == "certified" and not (
@@ -164,15 +136,13 @@ def _solve_lmi(
     return replace(second, message=f"{second.message} (solved in the plant's coordinates)")
 
 
-def certify_at_gamma(
-    gmin: LmiResult,
-    gamma: float,
-    terms: Terms,
-    data: Mapping[tuple[int, int], LoopData],
-    enclosure: Mapping[tuple[int, int], LoopData] | None,
-) -> LmiResult | None:
-    """The certificate of γ_min re-verified at γ ≥ γ_min, or None if it does not apply."""
-    if gmin.status != "certified" or gmin.gamma is None or gmin.Q is None:
+def certify_at_gamma(gmin: LmiResult, p: LmiProblem) -> LmiResult | None:
+    """The certificate of γ_min re-verified at ``p.gamma`` ≥ γ_min, or None if it does not apply.
+
+    ``p`` is the test of ``p.family`` (eq. 23) at the fixed γ.
+    """
+    gamma = p.gamma
+    if gmin.status != "certified" or gmin.gamma is None or gmin.Q is None or gamma is None:
         return None
     if not gmin.gamma <= gamma:
         return None
@@ -187,9 +157,7 @@ def certify_at_gamma(
             claim=gmin.claim,
             verification=gmin.verification,
         )
-    check = verify_certificate(
-        BRL.lmi, gmin.Q, terms, enclosure if enclosure is not None else data, g=gamma**2
-    )
+    check = verify_certificate(p.family.lmi, gmin.Q, p.terms, p.check, g=gamma**2)
     if not check.verified:
         return None
     return LmiResult(
@@ -206,19 +174,13 @@ def certify_at_gamma(
 
 def _implied_by_lyapunov(
     res: LmiResult,
-    terms: Terms,
-    data: Mapping[tuple[int, int], LoopData],
+    p: LmiProblem,
+    base: LmiProblem,
     options: SolverOptions,
-    enclosure: Mapping[tuple[int, int], LoopData] | None,
-    *,
-    family: Family,
-    through: Family,
-    fixed_gamma: bool,
-    Pi: np.ndarray | None,
     memo: LyapunovMemo | None = None,
 ) -> LmiResult:
-    """Settle a (22)/(23) result that is not certified through the Lyapunov test (11)."""
-    qs = _lyapunov(through, terms, data, options, enclosure, memo)
+    """Settle a (22)/(23) result ``res`` of ``p`` that is not certified through ``base`` (11)."""
+    qs = _lyapunov(base, options, memo)
     if qs.status == "infeasible":
         return LmiResult(
             "infeasible",
@@ -227,13 +189,13 @@ def _implied_by_lyapunov(
             claim=res.claim,
             dual=qs.dual,
         )
-    if family.uses_Pi and Pi is not None:
-        scaled = _scaled_lyapunov(family, qs, res, terms, data, enclosure, Pi)
+    if p.family.uses_Pi and p.Pi is not None:
+        scaled = _scaled_lyapunov(qs, res, p)
         if scaled is not None:  # also when the solver's (22) was merely inconclusive
             return scaled
     if res.status != "infeasible":
         return res
-    if fixed_gamma:
+    if p.fixed_gamma is not None:
         # (11) holds or is unsettled, so some γ is feasible; that this one is not rests on
         # the solver's word alone, which is no proof.
         return LmiResult(
@@ -257,26 +219,17 @@ def _implied_by_lyapunov(
     )
 
 
-def _scaled_lyapunov(
-    family: Family,
-    qs: LmiResult,
-    res: LmiResult,
-    terms: Terms,
-    data: Mapping[tuple[int, int], LoopData],
-    enclosure: Mapping[tuple[int, int], LoopData] | None,
-    Pi: np.ndarray,
-) -> LmiResult | None:
+def _scaled_lyapunov(qs: LmiResult, res: LmiResult, p: LmiProblem) -> LmiResult | None:
     """(22) from a certified (11): Q·s with s ≥ 2 λ_max(Π) / margin, verified again."""
     if qs.status != "certified" or qs.Q is None or qs.verification is None:
         return None
     margin = -qs.verification.worst_eigenvalue
-    scale = 2.0 * float(np.linalg.eigvalsh(Pi)[-1]) / margin if margin > 0 else 0.0
+    assert p.Pi is not None
+    scale = 2.0 * float(np.linalg.eigvalsh(p.Pi)[-1]) / margin if margin > 0 else 0.0
     if scale <= 0:
         return None
     Q = max(scale, 1.0) * qs.Q
-    check = verify_certificate(
-        family.lmi, Q, terms, enclosure if enclosure is not None else data, Pi=Pi
-    )
+    check = verify_certificate(p.family.lmi, Q, p.terms, p.check, Pi=p.Pi)
     if not check.verified:
         return None
     return LmiResult(

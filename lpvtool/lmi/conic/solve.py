@@ -28,8 +28,9 @@ import numpy as np
 
 from lpvtool.errors import UsageError
 from lpvtool.lmi.conic.direct import RawSolve, solve_direct
+from lpvtool.lmi.conic.problem import LmiProblem, ScaledProblem, as_problem
 from lpvtool.lmi.conic.scaling import Scaling, choose_scaling
-from lpvtool.lmi.families import Family, LoopData, get
+from lpvtool.lmi.families import Family, LoopData
 from lpvtool.lmi.verify import (
     DualCertificate,
     Verification,
@@ -91,6 +92,10 @@ class SolverOptions:
         (:func:`lpvtool.lmi.conic.settle.solve_settled`). ``run_check`` sets the plant's own
         (open-loop) scaling: with large gains (10⁶ on the synthesised buck converter)
         the closed-loop data balance badly.
+    direct
+        The direct Clarabel path, ``direct(sp, *, margin, max_iterations) -> RawSolve``
+        (:func:`lpvtool.lmi.conic.direct.solve_direct`): a seam through which tests stub
+        the solver's answer without patching a module.
     """
 
     solver: str = "clarabel"
@@ -103,6 +108,7 @@ class SolverOptions:
     gamma_form: Literal["schur", "symmetric"] = "schur"
     scaling: Scaling | None = field(default=None, compare=False)
     fallback_scaling: Scaling | None = field(default=None, compare=False)
+    direct: Callable[..., RawSolve] = field(default=solve_direct, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.solver, str) or not self.solver:
@@ -248,20 +254,12 @@ def summed_term(
 
 
 def picos_problem(
-    family: Family,
-    terms: Sequence[Sequence[tuple[int, int]]],
-    sdata: dict[tuple[int, int], LoopData],
-    *,
-    Pi: np.ndarray | None,
-    gamma: float | None,
-    minimise_gamma: bool,
-    margin: float = 1e-7,
-    schur: bool = False,
+    sp: ScaledProblem, margin: float = 1e-7
 ) -> tuple[object, object, object | None, object | None, list[object]]:
     """The readable reference formulation: (problem, Q̃, t, g, LMI constraints), in PICOS.
 
     Maximise t s.t. Σ F(Q̃; d) ⪯ −t I per term, Q̃ ⪰ t I and the trace normalisation;
-    or, for γ_min, minimise γ s.t. Σ F(Q̃; d) ⪯ −η I and Q̃ ⪰ η I.  With ``schur``
+    or, for γ_min, minimise γ s.t. Σ F(Q̃; d) ⪯ −η I and Q̃ ⪰ η I.  With ``sp.schur``
     (γ_min only) the variables are P̃ = Q̃⁻¹ (returned in Q̃'s place) and g = γ², and each
     term is the Schur complement of eq. (23) of its summed data
     (:func:`lpvtool.lmi.families.bounded_real_schur`).
@@ -270,21 +268,22 @@ def picos_problem(
 
     from lpvtool.lmi.families import PICOS
 
+    family, terms, sdata, gamma = sp.family, sp.terms, sp.sdata, sp.gamma
     builder = family.solve_form
-    n = next(iter(sdata.values())).A.shape[0]
+    n = sp.n
     problem = picos.Problem()
     Qs = picos.SymmetricVariable("Q", n)
     eye_n = picos.Constant(np.eye(n))
-    g_var = picos.RealVariable("g") if family.has_gamma and minimise_gamma else None
+    g_var = picos.RealVariable("g") if family.has_gamma and sp.minimise_gamma else None
     g_arg: object = g_var if g_var is not None else (float(gamma) if gamma is not None else None)
-    t = picos.RealVariable("t") if not minimise_gamma else None
+    t = picos.RealVariable("t") if not sp.minimise_gamma else None
     constraints = []
     for term in terms:
         F = None
-        if schur and g_var is not None and family.schur is not None:
+        if sp.schur and g_var is not None and family.schur is not None:
             F = family.schur(PICOS, Qs, summed_term(term, sdata), g=g_var, count=len(term))
         for p in term if F is None else ():
-            Fp = builder(PICOS, Qs, sdata[p], Pi=Pi, g=g_arg)
+            Fp = builder(PICOS, Qs, sdata[p], Pi=sp.Pi, g=g_arg)
             F = Fp if F is None else F + Fp
         assert F is not None
         eye = picos.Constant(np.eye(F.shape[0]))
@@ -292,7 +291,7 @@ def picos_problem(
         constraints.append(problem.add_constraint(F << bound))
     if t is not None:
         problem.add_constraint(Qs >> t * eye_n)
-        trace = family.trace_bound(n)
+        trace = sp.trace_bound
         if trace is not None:
             problem.add_constraint(picos.trace(Qs) <= trace)
         problem.set_objective("max", t)
@@ -303,31 +302,13 @@ def picos_problem(
     return problem, Qs, t, g_var, constraints
 
 
-def _solve_picos(
-    family: Family,
-    terms: Sequence[Sequence[tuple[int, int]]],
-    sdata: dict[tuple[int, int], LoopData],
-    *,
-    Pi: np.ndarray | None,
-    gamma: float | None,
-    minimise_gamma: bool,
-    options: SolverOptions,
-) -> RawSolve:
+def _solve_picos(sp: ScaledProblem, options: SolverOptions) -> RawSolve:
     """Solve the PICOS formulation with ``options.solver`` (any PICOS solver, or Clarabel)."""
-    problem, Qs, t, g_var, constraints = picos_problem(
-        family,
-        terms,
-        sdata,
-        Pi=Pi,
-        gamma=gamma,
-        minimise_gamma=minimise_gamma,
-        margin=options.gamma_margin,
-        schur=_uses_schur(family, minimise_gamma, options),
-    )
+    problem, Qs, t, g_var, constraints = picos_problem(sp, margin=options.gamma_margin)
     extra = _solver_options(options.solver)
     if options.max_iterations is not None:
         extra["max_iterations"] = options.max_iterations
-    want_duals = family.wants_duals
+    want_duals = sp.family.wants_duals
     start = time.perf_counter()
     try:
         solution = problem.solve(  # type: ignore[attr-defined]
@@ -347,7 +328,7 @@ def _solve_picos(
             found = [None]
         if all(d is not None for d in found):
             duals = tuple(np.atleast_2d(np.array(d, dtype=float)) for d in found)
-    n = next(iter(sdata.values())).A.shape[0]
+    n = sp.n
     return RawSolve(
         str(solution.claimedStatus),
         str(solution.problemStatus),
@@ -509,39 +490,18 @@ def _scaled(
     return {p: LoopData(A[k], Bw[k], C[k], loops[k].Dw) for k, p in enumerate(used)}
 
 
-def _dispatch(
-    family: Family,
-    terms: Sequence[Sequence[tuple[int, int]]],
-    sdata: dict[tuple[int, int], LoopData],
-    Pi: np.ndarray | None,
-    gamma: float | None,
-    minimise_gamma: bool,
-    options: SolverOptions,
-) -> RawSolve:
+def _dispatch(sp: ScaledProblem, options: SolverOptions) -> RawSolve:
     """The direct Clarabel path by default, the PICOS formulation for every other solver."""
     if options.solver == "clarabel" and options.formulation == "direct":
-        n = next(iter(sdata.values())).A.shape[0]
-        return solve_direct(
-            family,
-            terms,
-            sdata,
-            Pi=Pi,
-            gamma=gamma,
-            minimise_gamma=minimise_gamma,
-            margin=options.gamma_margin,
-            trace_bound=family.trace_bound(n),
-            max_iterations=options.max_iterations,
-            duals=family.wants_duals,
-            schur=_uses_schur(family, minimise_gamma, options),
+        return options.direct(
+            sp, margin=options.gamma_margin, max_iterations=options.max_iterations
         )
-    return _solve_picos(
-        family, terms, sdata, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, options=options
-    )
+    return _solve_picos(sp, options)
 
 
-def _uses_schur(family: Family, minimise_gamma: bool, options: SolverOptions) -> bool:
+def _uses_schur(p: LmiProblem, options: SolverOptions) -> bool:
     """γ_min is solved in the Schur complement of eq. (23) (``options.gamma_form``)."""
-    return family.schur is not None and minimise_gamma and options.gamma_form == "schur"
+    return p.family.schur is not None and p.minimise_gamma and options.gamma_form == "schur"
 
 
 def _from_schur(raw: RawSolve) -> RawSolve:
@@ -562,21 +522,15 @@ def _from_schur(raw: RawSolve) -> RawSolve:
     return replace(raw, Q=gamma * 0.5 * (Q + Q.T), y=gamma)
 
 
-def _refused(
-    family: Family,
-    terms: Sequence[Sequence[tuple[int, int]]],
-    data: Mapping[tuple[int, int], LoopData],
-    gamma: float | None,
-    minimise_gamma: bool,
-    options: SolverOptions,
-) -> LmiResult | None:
+def _refused(p: LmiProblem) -> LmiResult | None:
     """Refuse before any work: no γ > 0 (raises), or γ² not representable in float64.
 
     (How many LMIs a command may impose is decided before it starts, by
     :mod:`lpvtool.pipeline.budget`.)
     """
-    if not family.has_gamma or minimise_gamma:
+    if not p.family.has_gamma or p.minimise_gamma:
         return None
+    gamma = p.gamma
     if gamma is None or gamma <= 0:
         raise UsageError("the L2 test at a fixed γ needs γ > 0")
     if gamma > MAX_VERIFIABLE_GAMMA:
@@ -601,9 +555,9 @@ def sqrt_up(g: float) -> float:
 
 
 def solve_lmi(
-    family: Family | str,
-    terms: Sequence[Sequence[tuple[int, int]]],
-    data: Mapping[tuple[int, int], LoopData],
+    problem: LmiProblem | Family | str,
+    terms: Sequence[Sequence[tuple[int, int]]] | None = None,
+    data: Mapping[tuple[int, int], LoopData] | None = None,
     *,
     Pi: np.ndarray | None = None,
     gamma: float | None = None,
@@ -613,52 +567,51 @@ def solve_lmi(
 ) -> LmiResult:
     """Solve and verify Σ_{(i,j)∈term} F(Q; data_ij) ≺ 0 for every term.
 
-    ``family`` is a registered :class:`~lpvtool.lmi.families.Family` (or its name, looked
-    up in the registry).  For a family with γ give ``gamma`` (feasibility at that γ) or
-    ``minimise_gamma=True``.
-    ``enclosure``: interval enclosures of the same data, which verification uses
-    (:func:`lpvtool.lmi.data.closed_loop_enclosures`); else ``data`` counts as exact.
-    γ_min is solved in the Schur complement of eq. (23) first (``options.gamma_form``)
-    and, when that answer is not certified, again in the symmetric form; either way
-    the certificate is verified on eq. (23) itself.
+    ``problem`` is an :class:`~lpvtool.lmi.conic.problem.LmiProblem`, or a registered
+    :class:`~lpvtool.lmi.families.Family` (or its name) with ``terms``, ``data`` and the
+    rest.  For a family with γ give ``gamma`` (feasibility at that γ) or
+    ``minimise_gamma=True``.  ``enclosure``: interval enclosures of the same data, which
+    verification uses (:func:`lpvtool.lmi.data.closed_loop_enclosures`); else ``data``
+    counts as exact.  γ_min is solved in the Schur complement of eq. (23) first
+    (``options.gamma_form``) and, when that answer is not certified, again in the
+    symmetric form; either way the certificate is verified on eq. (23) itself.
     """
-    family = get(family)
-    kw = dict(Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma, enclosure=enclosure)
-    first = _solve_once(family, terms, data, options=options, **kw)  # type: ignore[arg-type]
-    if first.status == "certified" or not _uses_schur(family, minimise_gamma, options):
+    p = as_problem(
+        problem,
+        terms,
+        data,
+        enclosure=enclosure,
+        Pi=Pi,
+        gamma=gamma,
+        minimise_gamma=minimise_gamma,
+    )
+    first = _solve_once(p, options)
+    if first.status == "certified" or not _uses_schur(p, options):
         return first
     again = replace(options, gamma_form="symmetric")
-    second = _solve_once(family, terms, data, options=again, **kw)  # type: ignore[arg-type]
+    second = _solve_once(p, again)
     said = f"in the Schur complement of (23): {first.status}"
     return replace(second, message=f"{second.message} (solved in the symmetric form; {said})")
 
 
-def _solve_once(
-    family: Family,
-    terms: Sequence[Sequence[tuple[int, int]]],
-    data: Mapping[tuple[int, int], LoopData],
-    *,
-    Pi: np.ndarray | None = None,
-    gamma: float | None = None,
-    minimise_gamma: bool = False,
-    options: SolverOptions,
-    enclosure: Mapping[tuple[int, int], LoopData] | None = None,
-) -> LmiResult:
+def _solve_once(p: LmiProblem, options: SolverOptions) -> LmiResult:
     """One solve of :func:`solve_lmi` in the form ``options`` names, and its verification."""
-    check = enclosure if enclosure is not None else data
+    family, terms, check = p.family, p.terms, p.check
+    Pi, gamma, minimise_gamma = p.Pi, p.gamma, p.minimise_gamma
     if not terms:
         return LmiResult("not_applicable", "no LMI to solve")
     builder = family.lmi
-    refused = _refused(family, terms, data, gamma, minimise_gamma, options)
+    refused = _refused(p)
     if refused is not None:
         return refused
-    used = sorted({p for term in terms for p in term})
-    scaling = options.scaling or choose_scaling((data[p] for p in used), enabled=options.scale)
-    sdata = _scaled(scaling, data, used)
+    used = sorted({pair for term in terms for pair in term})
+    scaling = options.scaling or choose_scaling((p.data[q] for q in used), enabled=options.scale)
+    sdata = _scaled(scaling, p.data, used)
     Pi_s, pi = scaling.lq_weight(Pi) if family.uses_Pi and Pi is not None else (None, 1.0)
-    fixed_gamma = float(gamma) if family.has_gamma and not minimise_gamma else None  # type: ignore[arg-type]
-    raw = _dispatch(family, terms, sdata, Pi_s, fixed_gamma, minimise_gamma, options)
-    if _uses_schur(family, minimise_gamma, options) and raw.error is None:
+    schur = _uses_schur(p, options)
+    sp = ScaledProblem(family, terms, sdata, Pi_s, p.fixed_gamma, minimise_gamma, schur)
+    raw = _dispatch(sp, options)
+    if schur and raw.error is None:
         raw = _from_schur(raw)
     if raw.error is not None:
         claim = SolverClaim(
