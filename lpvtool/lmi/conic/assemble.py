@@ -42,6 +42,7 @@ from lpvtool.lmi.conic.cones import (
     svec_rows,
 )
 from lpvtool.lmi.families import Family, LoopData
+from lpvtool.lmi.families.bounded_real import schur_layout
 from lpvtool.numerics.arrays import quiet_float
 
 __all__ = [
@@ -191,22 +192,24 @@ def _schur_coefficients(
     A, Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.A, d.Bw, d.C, d.Dw))
     L, n, _ = A.shape
     nw = Bw.shape[2]
-    k = n + nw
     E = svec_basis(n)
     m = E.shape[0]
     cnt = count.astype(np.float64)
     EA = np.einsum("kij,ljm->lkim", E, A)
-    FP = np.zeros((L, m, k, k))
-    FP[:, :, :n, :n] = EA + np.swapaxes(EA, -1, -2)
     EB = np.einsum("kij,ljm->lkim", E, Bw)
-    FP[:, :, :n, n:] = EB
-    FP[:, :, n:, :n] = np.swapaxes(EB, -1, -2)
+    FP = schur_layout(np.block, EA + _T(EA), EB, np.zeros((L, m, nw, nw)), T=_T)
     CD = np.concatenate([C, Dw], axis=2)
     F0 = np.einsum("lzi,lzj->lij", CD, CD) / cnt[:, None, None]
-    Ft = np.zeros((L, k, k))
-    w = np.arange(n, k)
-    Ft[:, w, w] = -cnt[:, None]
+    t_block = np.zeros((L, nw, nw))
+    w = np.arange(nw)
+    t_block[:, w, w] = -cnt[:, None]
+    Ft = schur_layout(np.block, np.zeros((L, n, n)), np.zeros((L, n, nw)), t_block, T=_T)
     return FP, Ft, F0
+
+
+def _T(x: np.ndarray) -> np.ndarray:  # noqa: N802 - numpy's name
+    """The transpose over the last two axes."""
+    return np.swapaxes(x, -1, -2)
 
 
 class _CoefficientArith:

@@ -29,6 +29,7 @@ __all__ = [
     "bounded_real",
     "bounded_real_layout",
     "bounded_real_schur",
+    "schur_layout",
     "bounded_real_symmetric",
     "bounded_real_tail",
 ]
@@ -55,6 +56,23 @@ def bounded_real_layout(
     arithmetic; the layout is linear in all its blocks at once.
     """
     return block([[X11, X12, T(W)], [T(X12), w_block, T(Dw)], [W, Dw, z_block]])
+
+
+def schur_layout(
+    block: Callable[[Any], Any],
+    top: Any,
+    PB: Any,
+    w_block: Any,
+    *,
+    T: Callable[[Any], Any] = _transpose,
+) -> Any:
+    """The P-linear part of the Schur complement of (23): [[top, P B_w], [(P B_w)ᵀ, w_block]].
+
+    The constant part [C D_w]ᵀ[C D_w] / c is added by the caller
+    (:func:`bounded_real_schur`, and the conic coefficients of
+    :mod:`lpvtool.lmi.conic.assemble`).
+    """
+    return block([[top, PB], [T(PB), w_block]])
 
 
 def _bounded_real_blocks(ops: Ops, Q: Any, d: LoopData, w_weight: Any, z_weight: Any) -> Any:
@@ -139,4 +157,4 @@ def bounded_real_schur(
     PB = ops.mm(P, Bw)
     F0 = ops.const(CD.T @ CD / count)
     wblock = ops.const(np.eye(nw)) * (-count * g)
-    return ops.block([[top, PB], [PB.T, wblock]]) + F0
+    return schur_layout(ops.block, top, PB, wblock) + F0
