@@ -81,3 +81,65 @@ def test_every_family_gives_one_matrix_in_float_and_interval_arithmetic(
     enc = enclose_lmis(family, Q, term_intervals([[(0, 0)]], {(0, 0): d}), Pi=Pi, g=g)
     assert enc.mid.shape == (1, *F.shape)
     assert np.all(np.abs(F - enc.mid[0]) <= enc.rad[0] + slack)
+
+
+# -- a family from outside the registry ----------------------------------------------------
+# The discrete-time Stein inequality A Q Aᵀ − Q ≺ 0, as [[−Q, A Q], [Q Aᵀ, −Q]] ≺ 0 (Schur
+# complement, Q ≻ 0): one builder, one core and one tail, and no change anywhere else for
+# the batched enclosure, the conic assembly and the solve to handle it.
+
+
+def _stein(ops, Q, d, *, Pi=None, g=None):
+    AQ = ops.mm(ops.const(d.A), Q)
+    return ops.block([[-Q, AQ], [AQ.T, -Q]])
+
+
+def _stein_core(arith):
+    return arith.product("A"), None, None, None
+
+
+def _stein_tail(arith, AQ, X12, W, Dw, *, Pi=None, g=None, symmetric=False):
+    minus_Q = arith.decision(-1.0)
+    return arith.block([[minus_Q, AQ], [arith.T(AQ), minus_Q]])
+
+
+STEIN = Family(
+    name="stein_test",
+    test_name="stein_test",
+    theorem="Stein inequality (test only)",
+    pdlf_theorem="",
+    domain=("discrete",),
+    lmi=_stein,
+    solve_form=_stein,
+    tail=_stein_tail,
+    core=_stein_core,
+    matrices=("A", "B"),
+    gain_matrices=("B",),
+    trace_scale=1.0,
+)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_new_family_needs_no_change_to_the_batched_evaluations(seed):
+    d, Q, _, _ = _random_case(seed)
+    F = np.asarray(STEIN.lmi(NUMPY, Q, d), dtype=float)
+    enc = enclose_lmis(STEIN, Q, term_intervals([[(0, 0), (0, 0)]], {(0, 0): d}))
+    np.testing.assert_allclose(enc.mid[0], 2 * F, rtol=1e-12, atol=1e-12)
+    assert np.all(np.abs(2 * F - enc.mid[0]) <= enc.rad[0] + 1e-12 * np.abs(F).max())
+
+
+def test_a_new_discrete_time_family_is_solved_and_verified_as_registered_ones_are():
+    from lpvtool.lmi.conic.problem import LmiProblem
+    from lpvtool.lmi.conic.solve import SolverOptions, solve_lmi
+
+    A = np.array([[0.5, 0.4], [0.0, -0.7]])  # Schur stable; not Hurwitz
+    d = LoopData(A, np.zeros((2, 1)), np.zeros((1, 2)), np.zeros((1, 1)))
+    enclosure = {(0, 0): LoopData(*(IV_OPS.const(x) for x in (d.A, d.Bw, d.C, d.Dw)))}
+    for formulation in ("direct", "picos"):
+        res = solve_lmi(
+            LmiProblem(STEIN, (((0, 0),),), {(0, 0): d}, enclosure),
+            options=SolverOptions(formulation=formulation),
+        )
+        assert res.status == "certified", res.message
+        assert res.Q is not None
+        assert np.max(np.linalg.eigvalsh(A @ res.Q @ A.T - res.Q)) < 0

@@ -169,10 +169,6 @@ def _lmi_on_grid(
     family: Family, g: GridData, Q: np.ndarray, Pi: np.ndarray | None, gamma: float | None
 ) -> tuple[np.ndarray, np.ndarray]:
     """LMI matrices F(θ) and entrywise magnitudes for the rounding bound, (M, k, k)."""
-    AQ = g.A @ Q
-    F11 = AQ + np.swapaxes(AQ, 1, 2)
-    aAQ = np.abs(g.A) @ np.abs(Q)
-    M11 = aAQ + np.swapaxes(aAQ, 1, 2)
     m_pts = g.A.shape[0]
 
     def eye(size: int, weight: float | None) -> Magnitude:
@@ -183,18 +179,39 @@ def _lmi_on_grid(
         M[:, idx, idx] = w
         return Magnitude(F, M)
 
-    X12 = W = Dw = None
     g2 = None
     if family.has_gamma:
         assert gamma is not None
-        X12 = Magnitude(g.Bw, np.abs(g.Bw))
-        W = Magnitude(g.C @ Q, np.abs(g.C) @ np.abs(Q))
-        Dw = Magnitude(g.Dw, np.abs(g.Dw))
         # (23) only gets easier as γ grows: checking at a γ capped below float overflow is
         # a sufficient test for every larger γ.
         g2 = min(gamma, 1e150) ** 2
-    F, Mg = family.tail(MagnitudeArith(eye), Magnitude(F11, M11), X12, W, Dw, Pi=Pi, g=g2)
+    F, Mg = family.batched(_GridArith(eye, g, Q), Pi=Pi, g=g2)
     return F, Mg
+
+
+class _GridArith(MagnitudeArith):
+    """The grid's data at every point, and its products with Q, with their magnitudes."""
+
+    def __init__(self, eye: Callable[[int, float | None], Magnitude], g: GridData, Q: np.ndarray):
+        super().__init__(eye)
+        self.g, self.Q = g, Q
+
+    def data(self, name: str) -> Magnitude:
+        M = getattr(self.g, name)
+        return Magnitude(M, np.abs(M))
+
+    def product(self, name: str) -> Magnitude:
+        M = getattr(self.g, name)
+        return Magnitude(M @ self.Q, np.abs(M) @ np.abs(self.Q))
+
+    def decision(self, weight: float) -> Magnitude:
+        shape = (self.g.A.shape[0], *self.Q.shape)
+        Q = np.broadcast_to(weight * self.Q, shape)
+        return Magnitude(Q, np.abs(Q))
+
+    def zeros(self, rows: int, cols: int) -> Magnitude:
+        Z = np.zeros((self.g.A.shape[0], rows, cols))
+        return Magnitude(Z, Z)
 
 
 @dataclass(frozen=True)

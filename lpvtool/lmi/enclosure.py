@@ -170,8 +170,24 @@ def _identity_blocks(size: int, diag: Interval) -> Interval:
 class _IntervalArith:
     """The :class:`~lpvtool.lmi.families.Arith` of batched interval64 LMIs, count-scaled."""
 
-    def __init__(self, count: np.ndarray) -> None:
-        self.count = count
+    def __init__(self, t: TermIntervals, Q: np.ndarray, count: np.ndarray) -> None:
+        self.t, self.Q, self.count = t, Q, count
+
+    def data(self, name: str) -> Interval:
+        return getattr(self.t, name)
+
+    def product(self, name: str) -> Interval:
+        return getattr(self.t, name).matmul_point(self.Q)
+
+    def sym(self, X: Interval) -> Interval:
+        return X.symmetric_part_of_sum()  # S Q + Q Sᵀ = S Q + (S Q)ᵀ, Q = Qᵀ exactly
+
+    def decision(self, weight: float) -> Interval:
+        Q = Interval.point(self.Q[None]).scale(self.count[:, None, None])
+        return Q.scale(weight)
+
+    def zeros(self, rows: int, cols: int) -> Interval:
+        return Interval.point(np.zeros((self.count.shape[0], rows, cols)))
 
     def T(self, x: Interval) -> Interval:  # noqa: N802 - numpy's name
         return x.T
@@ -206,11 +222,7 @@ def enclose_lmis(
     ``g`` is γ² of eq. (23) for a family with γ.
     """
     Q = np.asarray(Q, dtype=np.float64)
-    count = t.count.astype(np.float64)
-    SQ = t.A.matmul_point(Q)
-    F11 = SQ.symmetric_part_of_sum()  # S Q + Q Sᵀ = S Q + (S Q)ᵀ, Q = Qᵀ exactly
-    CQ = t.C.matmul_point(Q) if family.has_gamma else None
-    return family.tail(_IntervalArith(count), F11, t.Bw, CQ, t.Dw, Pi=Pi, g=g)
+    return family.batched(_IntervalArith(t, Q, t.count.astype(np.float64)), Pi=Pi, g=g)
 
 
 @dataclass(frozen=True)

@@ -215,12 +215,25 @@ def _T(x: np.ndarray) -> np.ndarray:  # noqa: N802 - numpy's name
 class _CoefficientArith:
     """The :class:`~lpvtool.lmi.families.Arith` of one coefficient of the solved form.
 
-    F_Q (batch (L, m), one per svec basis matrix) holds the Q-linear blocks, F_0 the
-    constant ones (Π and, at a fixed γ, the γ blocks), F_y the coefficient of γ.
+    F_Q (batch (L, m), one per svec basis matrix E_k) holds the Q-linear blocks, F_0 the
+    constant ones (the data, Π and, at a fixed γ, the γ blocks), F_y the coefficient of γ.
     """
 
-    def __init__(self, prefix: tuple[int, ...], cnt: np.ndarray, *, pi: bool, eye: bool) -> None:
-        self.prefix, self.cnt, self.pi, self.eye = prefix, cnt, pi, eye
+    def __init__(
+        self,
+        part: Literal["Q", "0", "y"],
+        d: LoopData,
+        E: np.ndarray,
+        cnt: np.ndarray,
+        *,
+        eye: bool,
+    ) -> None:
+        self.part, self.d, self.E, self.cnt, self.eye = part, d, E, cnt, eye
+        L = np.shape(d.A)[0]
+        self.prefix: tuple[int, ...] = (L, E.shape[0]) if part == "Q" else (L,)
+
+    def _field(self, name: str) -> np.ndarray:
+        return np.asarray(getattr(self.d, name), dtype=np.float64)
 
     def T(self, x: np.ndarray) -> np.ndarray:  # noqa: N802 - numpy's name
         return np.swapaxes(x, -1, -2)
@@ -229,7 +242,7 @@ class _CoefficientArith:
         return np.block(rows)
 
     def weighted(self, X11: np.ndarray, Pi: np.ndarray) -> np.ndarray:
-        return self.cnt * np.asarray(Pi)[None] if self.pi else X11
+        return self.cnt * np.asarray(Pi)[None] if self.part == "0" else X11
 
     def eye_block(self, size: int, weight: float | None) -> np.ndarray:
         out = np.zeros((*self.prefix, size, size))
@@ -237,6 +250,28 @@ class _CoefficientArith:
             idx = np.arange(size)
             out[..., idx, idx] = -self.cnt[:, :, 0] * float(1.0 if weight is None else weight)
         return out
+
+    def data(self, name: str) -> np.ndarray:
+        M = self._field(name)
+        return M if self.part == "0" else np.zeros((*self.prefix, *M.shape[1:]))
+
+    def product(self, name: str) -> np.ndarray:
+        M = self._field(name)
+        if self.part == "Q":
+            return np.einsum("lij,kjm->lkim", M, self.E)
+        return np.zeros((*self.prefix, M.shape[1], self.E.shape[-1]))
+
+    def sym(self, X: np.ndarray) -> np.ndarray:
+        return X + np.swapaxes(X, -1, -2)
+
+    def decision(self, weight: float) -> np.ndarray:
+        n = self.E.shape[-1]
+        if self.part != "Q":
+            return np.zeros((*self.prefix, n, n))
+        return (weight * self.cnt[:, :, :, None]) * self.E[None]
+
+    def zeros(self, rows: int, cols: int) -> np.ndarray:
+        return np.zeros((*self.prefix, rows, cols))
 
 
 @quiet_float
@@ -254,60 +289,18 @@ def _lmi_coefficients(
 
     A family with γ is solved in its form linear in γ (``Family.solve_form``,
     :func:`lpvtool.lmi.families.bounded_real_symmetric`); each coefficient is the
-    family's ``tail`` of its own core.  F_y is the coefficient of y: the margin's
-    identity is added by the caller.
+    family's matrix (``Family.batched``) in the arithmetic of that coefficient.  F_y is
+    the coefficient of y: the margin's identity is added by the caller.
     """
     if schur:
         return _schur_coefficients(d, count)
-    S = np.asarray(d.A, dtype=np.float64)
-    L, n, _ = S.shape
-    E = svec_basis(n)
-    m = E.shape[0]
-    SE = np.einsum("lij,kjm->lkim", S, E)
-    FQ11 = SE + np.swapaxes(SE, -1, -2)
+    E = svec_basis(np.shape(d.A)[-1])
     cnt = count.astype(np.float64)[:, None, None]
-    Bw = C = Dw = CE = None
-    zeros: dict[str, Any] = {}
-    if family.has_gamma:
-        Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.Bw, d.C, d.Dw))
-        nw, nz = Bw.shape[2], C.shape[1]
-        CE = np.einsum("lij,kjm->lkim", C, E)
-        zeros = {
-            "QB": np.zeros((L, m, n, nw)),
-            "QD": np.zeros((L, m, nz, nw)),
-            "B": np.zeros((L, n, nw)),
-            "C": np.zeros((L, nz, n)),
-            "D": np.zeros((L, nz, nw)),
-        }
     g_fixed = 1.0 if minimise_gamma or gamma is None else float(gamma)
     kw: dict[str, Any] = dict(Pi=Pi, symmetric=True)
-    FQ = family.tail(
-        _CoefficientArith((L, m), cnt, pi=False, eye=False),
-        FQ11,
-        zeros.get("QB"),
-        CE,
-        zeros.get("QD"),
-        g=1.0,
-        **kw,
-    )
-    Fy = family.tail(
-        _CoefficientArith((L,), cnt, pi=False, eye=minimise_gamma),
-        np.zeros((L, n, n)),
-        zeros.get("B"),
-        zeros.get("C"),
-        zeros.get("D"),
-        g=1.0,
-        **kw,
-    )
-    F0 = family.tail(
-        _CoefficientArith((L,), cnt, pi=True, eye=not minimise_gamma),
-        np.zeros((L, n, n)),
-        Bw,
-        zeros.get("C"),
-        Dw,
-        g=g_fixed,
-        **kw,
-    )
+    FQ = family.batched(_CoefficientArith("Q", d, E, cnt, eye=False), g=1.0, **kw)
+    Fy = family.batched(_CoefficientArith("y", d, E, cnt, eye=minimise_gamma), g=1.0, **kw)
+    F0 = family.batched(_CoefficientArith("0", d, E, cnt, eye=not minimise_gamma), g=g_fixed, **kw)
     return FQ, Fy, F0
 
 

@@ -606,6 +606,8 @@ def _solve_once(p: LmiProblem, options: SolverOptions) -> LmiResult:
         return refused
     used = sorted({pair for term in terms for pair in term})
     scaling = options.scaling or choose_scaling((p.data[q] for q in used), enabled=options.scale)
+    if not family.time_scalable:  # τ = c t changes a discrete-time condition: keep c = 1
+        scaling = Scaling(scaling.T, 1.0)
     sdata = _scaled(scaling, p.data, used)
     Pi_s, pi = scaling.lq_weight(Pi) if family.uses_Pi and Pi is not None else (None, 1.0)
     schur = _uses_schur(p, options)

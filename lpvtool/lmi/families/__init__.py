@@ -29,6 +29,7 @@ from typing import Literal
 
 from lpvtool.lmi.families.bounded_real import (
     bounded_real,
+    bounded_real_core,
     bounded_real_layout,
     bounded_real_schur,
     bounded_real_symmetric,
@@ -36,7 +37,7 @@ from lpvtool.lmi.families.bounded_real import (
 )
 from lpvtool.lmi.families.family import Builder, Family
 from lpvtool.lmi.families.lq import LQ_MEANING, lq_criterion, lq_tail
-from lpvtool.lmi.families.lyapunov import lyapunov_lmi, lyapunov_tail
+from lpvtool.lmi.families.lyapunov import lyapunov_core, lyapunov_lmi, lyapunov_tail
 from lpvtool.lmi.families.ops import NUMPY, PICOS, Arith, LoopData, Ops
 from lpvtool.plant.time import DomainKind
 
@@ -83,6 +84,7 @@ LYAPUNOV = Family(
     lmi=lyapunov_lmi,
     solve_form=lyapunov_lmi,
     tail=lyapunov_tail,
+    core=lyapunov_core,
     matrices=_LOOP,
     gain_matrices=("B",),
     certified_head=lambda value: "certified stable",
@@ -100,6 +102,7 @@ LQ = Family(
     lmi=lq_criterion,
     solve_form=lq_criterion,
     tail=lq_tail,
+    core=lyapunov_core,
     matrices=_LOOP,
     gain_matrices=("B",),
     uses_Pi=True,
@@ -121,6 +124,7 @@ BRL = Family(
     lmi=bounded_real,
     solve_form=bounded_real_symmetric,
     tail=bounded_real_tail,
+    core=bounded_real_core,
     matrices=("A", "B", "C", "D", "Bw", "Dw"),
     gain_matrices=("B", "D"),
     schur=bounded_real_schur,

@@ -27,6 +27,7 @@ from lpvtool.lmi.families.ops import Arith, LoopData, Ops
 
 __all__ = [
     "bounded_real",
+    "bounded_real_core",
     "bounded_real_layout",
     "bounded_real_schur",
     "schur_layout",
@@ -107,6 +108,12 @@ def bounded_real_symmetric(ops: Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: 
     certificates are verified on (23) itself with Q = Q̂/γ.
     """
     return _bounded_real_blocks(ops, Q, d, g, g)
+
+
+def bounded_real_core(arith: Arith) -> tuple[Any, Any, Any, Any]:
+    """The core of (23) in a batched arithmetic: (A Q + Q Aᵀ, B_w, C Q, D_w)."""
+    X11 = arith.sym(arith.product("A"))
+    return X11, arith.data("Bw"), arith.product("C"), arith.data("Dw")
 
 
 def bounded_real_tail(

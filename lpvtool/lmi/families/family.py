@@ -13,7 +13,7 @@ from typing import Any
 
 from lpvtool.plant.time import DomainKind, TimeDomain, require_domain
 
-__all__ = ["Builder", "Family", "Tail"]
+__all__ = ["Builder", "Core", "Family", "Tail"]
 
 #: ``builder(ops, Q, d, *, Pi=None, g=None) -> F``: the matrix whose negative
 #: definiteness is the condition, in any arithmetic (:mod:`lpvtool.lmi.families.ops`).
@@ -21,6 +21,8 @@ Builder = Callable[..., Any]
 #: ``tail(arith, X11, X12, W, Dw, *, Pi, g, symmetric) -> F``: the family's matrix given
 #: its core, computed by a batched caller in its own arithmetic.
 Tail = Callable[..., Any]
+#: ``core(arith) -> (X11, X12, W, Dw)``: the core of the Q-form from the arithmetic's data.
+Core = Callable[..., tuple[Any, Any, Any, Any]]
 
 
 def _no_head(value: float | None) -> str:
@@ -46,7 +48,9 @@ class Family:
     solve_form
         What the solver sees (an equivalent form; verified on ``lmi``).
     tail
-        ``lmi`` given its core, for the batched evaluations.
+        ``lmi`` given its core (X11, X12, W, D_w), for the batched evaluations.
+    core
+        The core of the Q-form, from a batched arithmetic's data and Q.
     matrices, gain_matrices
         The plant matrices the test needs, and those of them the gain enters.
     schur
@@ -63,7 +67,8 @@ class Family:
         The head of a certified PDLF message, given the certified value.
     wants_duals
         Its margin problem is feasible for all data, so an infeasibility claim needs a
-        proof: duals are requested and checked.
+        proof: duals are requested and checked (the dual and eigenvalue proofs of
+        :mod:`lpvtool.lmi.conic.solve` are those of the continuous-time eq. 11).
     trace_scale
         The normalisation tr Q̃ ≤ trace_scale·n of the margin problem, or None.
     settles_through
@@ -80,6 +85,7 @@ class Family:
     lmi: Builder
     solve_form: Builder
     tail: Tail
+    core: Core
     matrices: tuple[str, ...]
     gain_matrices: tuple[str, ...]
     schur: Builder | None = None
@@ -99,6 +105,18 @@ class Family:
     def trace_bound(self, n: int) -> float | None:
         """The bound on tr Q̃ in the margin problem of order n, or None."""
         return None if self.trace_scale is None else self.trace_scale * n
+
+    @property
+    def time_scalable(self) -> bool:
+        """Its condition is invariant under τ = c t (continuous time only).
+
+        A discrete-time condition is not, so the solver's scaling keeps c = 1 for it.
+        """
+        return self.domain == ("continuous",)
+
+    def batched(self, arith: Any, *, Pi: Any = None, g: Any = None, symmetric: bool = False) -> Any:
+        """``lmi`` in a batched arithmetic (interval enclosures, grid, conic coefficients)."""
+        return self.tail(arith, *self.core(arith), Pi=Pi, g=g, symmetric=symmetric)
 
     def require(self, domain: TimeDomain) -> None:
         """Raise :class:`~lpvtool.errors.UnsupportedDomain` unless it proves for ``domain``."""

@@ -6,7 +6,7 @@ from typing import Any
 
 from lpvtool.lmi.families.ops import Arith, LoopData, Ops
 
-__all__ = ["lyapunov_lmi", "lyapunov_tail"]
+__all__ = ["lyapunov_core", "lyapunov_lmi", "lyapunov_tail"]
 
 
 def lyapunov_lmi(ops: Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
@@ -14,6 +14,11 @@ def lyapunov_lmi(ops: Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None
     A = ops.const(d.A)
     AQ = ops.mm(A, Q)
     return AQ + AQ.T
+
+
+def lyapunov_core(arith: Arith) -> tuple[Any, None, None, None]:
+    """The core of eqs. (11) and (22) in a batched arithmetic: X11 = A Q + Q Aᵀ."""
+    return arith.sym(arith.product("A")), None, None, None
 
 
 def lyapunov_tail(

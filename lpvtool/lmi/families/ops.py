@@ -54,10 +54,14 @@ class Ops:
 
 
 class Arith(Protocol):
-    """A batched arithmetic in which a family's ``tail`` completes its matrix.
+    """A batched arithmetic in which a family builds its matrix (``Family.batched``).
 
     Each caller (interval enclosures, the float grid, the conic coefficients, the
-    Bernstein coefficients) keeps its own rounding order in these four operations.
+    Bernstein coefficients) keeps its own rounding order in these operations.  The first
+    four complete a matrix from its core (``Family.tail``); the Q-form callers also give
+    the core's ingredients (``Family.core``): the data, its products with the decision
+    matrix Q, and Q itself.  The P-form callers (Bernstein coefficients, PDLF grid)
+    compute their core themselves and only need the first four.
     """
 
     def T(self, x: Any) -> Any:
@@ -74,6 +78,26 @@ class Arith(Protocol):
 
     def eye_block(self, size: int, weight: Any) -> Any:
         """−weight·I of order ``size``, counted once per pair (``weight`` None: −I)."""
+        ...
+
+    def data(self, name: str) -> Any:
+        """The (summed) data field ``name`` of :class:`LoopData` (``"Bw"``, ``"Dw"``, …)."""
+        ...
+
+    def product(self, name: str) -> Any:
+        """The data field ``name`` times Q (``"A"``: A Q, ``"C"``: C Q)."""
+        ...
+
+    def sym(self, X: Any) -> Any:
+        """X + Xᵀ."""
+        ...
+
+    def decision(self, weight: float) -> Any:
+        """weight·Q, counted once per pair (the Q-blocks of a discrete-time form)."""
+        ...
+
+    def zeros(self, rows: int, cols: int) -> Any:
+        """A zero block."""
         ...
 
 
@@ -132,3 +156,9 @@ class MagnitudeArith:
     def eye_block(self, size: int, weight: Any) -> Magnitude:
         """−weight·I (−I for None) and its magnitude, in the grid's own rounding."""
         return self._eye(size, weight)
+
+    def sym(self, X: Magnitude) -> Magnitude:
+        """X + Xᵀ, with magnitude |X| + |X|ᵀ."""
+        return Magnitude(
+            X.value + np.swapaxes(X.value, -1, -2), X.magnitude + np.swapaxes(X.magnitude, -1, -2)
+        )
