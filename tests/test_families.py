@@ -4,6 +4,7 @@ registered family's equation gives the same matrix in float and in interval arit
 from __future__ import annotations
 
 import ast
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -143,3 +144,21 @@ def test_a_new_discrete_time_family_is_solved_and_verified_as_registered_ones_ar
         assert res.status == "certified", res.message
         assert res.Q is not None
         assert np.max(np.linalg.eigvalsh(A @ res.Q @ A.T - res.Q)) < 0
+
+
+def test_a_family_without_its_own_proof_never_settles_infeasible():
+    """Stein has no infeasibility proof and settles through nothing: an unstable plant
+    is inconclusive, not "infeasible" on the solver's word."""
+    from lpvtool.lmi.conic.problem import LmiProblem
+    from lpvtool.lmi.conic.settle import solve_settled
+    from lpvtool.lmi.conic.solve import SolverOptions
+
+    A = np.array([[1.5, 0.0], [0.0, 0.2]])  # an eigenvalue outside the unit circle
+    d = LoopData(A, np.zeros((2, 1)), np.zeros((1, 2)), np.zeros((1, 1)))
+    res = solve_settled(LmiProblem(STEIN, (((0, 0),),), {(0, 0): d}), options=SolverOptions())
+    assert res.status != "infeasible" and res.status != "certified", res.message
+
+
+def test_the_continuous_time_proofs_are_refused_to_a_discrete_time_family():
+    with pytest.raises(ValueError, match="continuous-time"):
+        dataclasses.replace(STEIN, wants_duals=True)

@@ -95,11 +95,24 @@ def solve_settled(
     )
     through = p.family.settles_through
     if through is None:
-        return _lyapunov(p.of_family(p.family), options, memo)
+        res = _lyapunov(p.of_family(p.family), options, memo)
+        return res if p.family.wants_duals else _unproven(res)
     res = _solve_lmi(p if p.family.uses_Pi else p.with_options(Pi=None), options)
     if res.status == "certified":
         return res
     return _implied_by_lyapunov(res, p, p.of_family(through), options, memo)
+
+
+def _unproven(res: LmiResult) -> LmiResult:
+    """A family that neither proves infeasibility nor settles through one that does."""
+    if res.status != "infeasible":
+        return res
+    return replace(
+        res,
+        status="inconclusive",
+        message=f"{res.message}; nothing proves this infeasibility (the family has no "
+        "proof of its own and settles through no other test), so it stays unsettled",
+    )
 
 
 def _lyapunov(p: LmiProblem, options: SolverOptions, memo: LyapunovMemo | None) -> LmiResult:

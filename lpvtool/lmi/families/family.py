@@ -99,6 +99,13 @@ class Family:
     settles_through: Family | None = None
     meaning: str | None = None
 
+    def __post_init__(self) -> None:
+        if self.wants_duals and not self.time_scalable:
+            raise ValueError(
+                f"family {self.name}: the dual and eigenvalue proofs of infeasibility are "
+                "those of the continuous-time eq. (11); a discrete-time family needs its own"
+            )
+
     def __repr__(self) -> str:
         return f"Family({self.name})"
 
