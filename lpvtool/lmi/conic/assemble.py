@@ -42,7 +42,6 @@ from lpvtool.lmi.conic.cones import (
     svec_rows,
 )
 from lpvtool.lmi.families import Family, LoopData
-from lpvtool.lmi.families.bounded_real import schur_layout
 from lpvtool.numerics.arrays import quiet_float
 
 __all__ = [
@@ -180,38 +179,6 @@ class ConicSolution:
         return Z
 
 
-def _schur_coefficients(
-    d: LoopData, count: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(F_P, F_t, F_0) of the Schur complement of eq. (23) in P = Q⁻¹, linear in (P, t = γ²).
-
-    For one LMI with the data summed over its c pairs (S_A, S_B, S_C, S_D):
-    [[S_Aᵀ P + P S_A + S_Cᵀ S_C / c, P S_B + S_Cᵀ S_D / c], [·, S_Dᵀ S_D / c − c t I]],
-    which is c times :func:`lpvtool.lmi.families.bounded_real_schur` of the mean data.
-    """
-    A, Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.A, d.Bw, d.C, d.Dw))
-    L, n, _ = A.shape
-    nw = Bw.shape[2]
-    E = svec_basis(n)
-    m = E.shape[0]
-    cnt = count.astype(np.float64)
-    EA = np.einsum("kij,ljm->lkim", E, A)
-    EB = np.einsum("kij,ljm->lkim", E, Bw)
-    FP = schur_layout(np.block, EA + _T(EA), EB, np.zeros((L, m, nw, nw)), T=_T)
-    CD = np.concatenate([C, Dw], axis=2)
-    F0 = np.einsum("lzi,lzj->lij", CD, CD) / cnt[:, None, None]
-    t_block = np.zeros((L, nw, nw))
-    w = np.arange(nw)
-    t_block[:, w, w] = -cnt[:, None]
-    Ft = schur_layout(np.block, np.zeros((L, n, n)), np.zeros((L, n, nw)), t_block, T=_T)
-    return FP, Ft, F0
-
-
-def _T(x: np.ndarray) -> np.ndarray:  # noqa: N802 - numpy's name
-    """The transpose over the last two axes."""
-    return np.swapaxes(x, -1, -2)
-
-
 class _CoefficientArith:
     """The :class:`~lpvtool.lmi.families.Arith` of one coefficient of the solved form.
 
@@ -292,9 +259,11 @@ def _lmi_coefficients(
     family's matrix (``Family.batched``) in the arithmetic of that coefficient.  F_y is
     the coefficient of y: the margin's identity is added by the caller.
     """
-    if schur:
-        return _schur_coefficients(d, count)
     E = svec_basis(np.shape(d.A)[-1])
+    if schur:
+        if family.schur_coefficients is None:
+            raise ValueError(f"{family!r} has no Schur-complement form")
+        return family.schur_coefficients(d, count, E)
     cnt = count.astype(np.float64)[:, None, None]
     g_fixed = 1.0 if minimise_gamma or gamma is None else float(gamma)
     kw: dict[str, Any] = dict(Pi=Pi, symmetric=True)

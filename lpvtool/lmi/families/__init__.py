@@ -32,6 +32,7 @@ from lpvtool.lmi.families.bounded_real import (
     bounded_real_core,
     bounded_real_layout,
     bounded_real_schur,
+    bounded_real_schur_coefficients,
     bounded_real_symmetric,
     bounded_real_tail,
 )
@@ -128,6 +129,7 @@ BRL = Family(
     matrices=("A", "B", "C", "D", "Bw", "Dw"),
     gain_matrices=("B", "D"),
     schur=bounded_real_schur,
+    schur_coefficients=bounded_real_schur_coefficients,
     has_gamma=True,
     bound="gamma",
     bound_symbol="γ",

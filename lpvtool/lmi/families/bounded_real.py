@@ -30,6 +30,7 @@ __all__ = [
     "bounded_real_core",
     "bounded_real_layout",
     "bounded_real_schur",
+    "bounded_real_schur_coefficients",
     "schur_layout",
     "bounded_real_symmetric",
     "bounded_real_tail",
@@ -165,3 +166,35 @@ def bounded_real_schur(
     F0 = ops.const(CD.T @ CD / count)
     wblock = ops.const(np.eye(nw)) * (-count * g)
     return schur_layout(ops.block, top, PB, wblock) + F0
+
+
+def _swap(x: np.ndarray) -> np.ndarray:
+    return np.swapaxes(x, -1, -2)
+
+
+def bounded_real_schur_coefficients(
+    d: LoopData, count: np.ndarray, E: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F_P, F_t, F_0) of the Schur complement of eq. (23) in P = Q⁻¹, linear in (P, t = γ²).
+
+    The conic coefficients of the direct assembly (:mod:`lpvtool.lmi.conic.assemble`):
+    F_P over the svec basis ``E`` (m, n, n), F_t the coefficient of t, F_0 the constant.
+    For one LMI with the data summed over its c pairs (S_A, S_B, S_C, S_D):
+    [[S_Aᵀ P + P S_A + S_Cᵀ S_C / c, P S_B + S_Cᵀ S_D / c], [·, S_Dᵀ S_D / c − c t I]],
+    which is c times :func:`bounded_real_schur` of the mean data.
+    """
+    A, Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.A, d.Bw, d.C, d.Dw))
+    L, n, _ = A.shape
+    nw = Bw.shape[2]
+    m = E.shape[0]
+    cnt = count.astype(np.float64)
+    EA = np.einsum("kij,ljm->lkim", E, A)
+    EB = np.einsum("kij,ljm->lkim", E, Bw)
+    FP = schur_layout(np.block, EA + _swap(EA), EB, np.zeros((L, m, nw, nw)), T=_swap)
+    CD = np.concatenate([C, Dw], axis=2)
+    F0 = np.einsum("lzi,lzj->lij", CD, CD) / cnt[:, None, None]
+    t_block = np.zeros((L, nw, nw))
+    w = np.arange(nw)
+    t_block[:, w, w] = -cnt[:, None]
+    Ft = schur_layout(np.block, np.zeros((L, n, n)), np.zeros((L, n, nw)), t_block, T=_swap)
+    return FP, Ft, F0

@@ -53,8 +53,10 @@ class Family:
         The core of the Q-form, from a batched arithmetic's data and Q.
     matrices, gain_matrices
         The plant matrices the test needs, and those of them the gain enters.
-    schur
-        Its Schur-complement form in P = Q⁻¹, in which γ_min is solved, or None.
+    schur, schur_coefficients
+        Its Schur-complement form in P = Q⁻¹, in which γ_min is solved, and the conic
+        coefficients of that form for the direct assembly ``(d, count, E) -> (F_P, F_t,
+        F_0)``; both or neither.
     uses_Pi
         The test takes the weight Π (eq. 22).
     has_gamma
@@ -89,6 +91,7 @@ class Family:
     matrices: tuple[str, ...]
     gain_matrices: tuple[str, ...]
     schur: Builder | None = None
+    schur_coefficients: Callable[..., Any] | None = None
     uses_Pi: bool = False
     has_gamma: bool = False
     bound: str | None = None
@@ -100,6 +103,8 @@ class Family:
     meaning: str | None = None
 
     def __post_init__(self) -> None:
+        if (self.schur is None) != (self.schur_coefficients is None):
+            raise ValueError(f"family {self.name}: give its Schur form and its coefficients")
         if self.wants_duals and not self.time_scalable:
             raise ValueError(
                 f"family {self.name}: the dual and eigenvalue proofs of infeasibility are "
