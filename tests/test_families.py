@@ -162,3 +162,10 @@ def test_a_family_without_its_own_proof_never_settles_infeasible():
 def test_the_continuous_time_proofs_are_refused_to_a_discrete_time_family():
     with pytest.raises(ValueError, match="continuous-time"):
         dataclasses.replace(STEIN, wants_duals=True)
+
+
+def test_the_pdlf_tests_refuse_a_family_without_a_parameter_dependent_form():
+    from lpvtool.lmi.pdlf.solve import solve_pdlf
+
+    with pytest.raises(ValueError, match="no parameter-dependent"):
+        solve_pdlf(None, None, None, family=STEIN)  # type: ignore[arg-type]

@@ -373,6 +373,14 @@ def _solve_once(
     return claim, P_orig, value, float(t.value) if t is not None else None
 
 
+def _pdlf_family(family: Family | str) -> Family:
+    """The registered family, if it has the P(θ) form of this module (continuous time)."""
+    found = get(family)
+    if not found.pdlf_theorem or not found.time_scalable:
+        raise ValueError(f"{found!r} has no parameter-dependent (PDLF) form")
+    return found
+
+
 def solve_pdlf(
     model: LPVModel,
     K: np.ndarray,
@@ -403,7 +411,7 @@ def solve_pdlf(
     first SDP is not refused here: :func:`lpvtool.pipeline.budget.check_pdlf_work` does that before
     a command starts); the best certified result is returned.
     """
-    family = get(family)
+    family = _pdlf_family(family)
     solver = solver or SolverOptions()
     n = len(model.states)
     Pi = np.eye(n) if Pi is None else np.asarray(Pi, dtype=float)
@@ -667,7 +675,7 @@ def verify_pdlf(
     ``gamma`` is the family's bound: γ of eq. (23), or β of eq. (22) (then P_b ⪯ β I is
     checked too).  ``cells`` (a result's ``cells``) must cover the box; default: the box.
     """
-    family = get(family)
+    family = _pdlf_family(family)
     n = len(model.states)
     Pi = np.eye(n) if Pi is None else np.asarray(Pi, dtype=float)
     boxes = (
