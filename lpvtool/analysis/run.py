@@ -182,9 +182,9 @@ def _solve(
     problem = LmiProblem(plan.family, terms, data, enclosure)
     solver = options.solver
     if not plan.family.has_gamma:
-        res = solve_settled(problem.with_options(Pi=Pi), options=solver, memo=memo)
+        res = solve_settled(problem.replace(Pi=Pi), options=solver, memo=memo)
         return _Solved(res, None, None, res.message)
-    gmin = solve_settled(problem.with_options(minimise_gamma=True), options=solver, memo=memo)
+    gmin = solve_settled(problem.replace(minimise_gamma=True), options=solver, memo=memo)
     certified_gamma = gmin.gamma if gmin.status == "certified" else None
     gamma = options.gamma
     if gamma is None:
@@ -195,7 +195,7 @@ def _solve(
         )
         return _Solved(gmin, gmin, gmin.gamma, msg)
     # A certified γ_min ≤ γ certifies γ: no second solve near the boundary.
-    at_gamma = problem.with_options(gamma=gamma)
+    at_gamma = problem.replace(gamma=gamma)
     shortcut = certify_at_gamma(gmin, at_gamma)
     res = shortcut if shortcut is not None else solve_settled(at_gamma, options=solver, memo=memo)
     msg = f"at γ = {_gamma_text(gamma, certified_gamma)}: {res.message}"

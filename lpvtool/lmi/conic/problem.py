@@ -70,7 +70,7 @@ class LmiProblem:
         """The same terms and data under ``family``, without Π or γ (e.g. eq. 11)."""
         return LmiProblem(family, self.terms, self.data, self.enclosure)
 
-    def with_options(self, **changes: object) -> LmiProblem:
+    def replace(self, **changes: object) -> LmiProblem:
         """A copy with some fields changed (:func:`dataclasses.replace`)."""
         return replace(self, **changes)  # type: ignore[arg-type]
 

@@ -97,7 +97,7 @@ def solve_settled(
     if through is None:
         res = _lyapunov(p.of_family(p.family), options, memo)
         return res if p.family.wants_duals else _unproven(res)
-    res = _solve_lmi(p if p.family.uses_Pi else p.with_options(Pi=None), options)
+    res = _solve_lmi(p if p.family.uses_Pi else p.replace(Pi=None), options)
     if res.status == "certified":
         return res
     return _implied_by_lyapunov(res, p, p.of_family(through), options, memo)
