@@ -45,7 +45,6 @@ from lpvtool.analysis.grid import (
     refute_frozen_stability,
 )
 from lpvtool.analysis.results import (
-    LQ_MEANING,
     CentralPoint,
     CheckOptions,
     CheckResult,
@@ -57,11 +56,12 @@ from lpvtool.analysis.results import (
     Verdict,
 )
 from lpvtool.design import VertexGains
+from lpvtool.lmi.conic.problem import LmiProblem
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.conic.solve import LmiResult
 from lpvtool.lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, midpoints
-from lpvtool.lmi.families import Family, LoopData
+from lpvtool.lmi.families import BRL, CHECKED, LQ, LYAPUNOV, Family, LoopData
 from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
@@ -180,11 +180,12 @@ def _solve(
     terms = plan.choice.terms
     if any(p not in data for term in terms for p in term):  # e.g. vertex pairs for Bernstein
         raise AssertionError(f"{plan.name}: the data do not match its {plan.choice.kind} LMIs")
-    common = dict(options=options.solver, enclosure=enclosure, memo=memo)
-    if plan.family != "brl":
-        res = solve_settled(plan.family, terms, data, Pi=Pi, **common)  # type: ignore[arg-type]
+    problem = LmiProblem(plan.family, terms, data, enclosure)
+    solver = options.solver
+    if not plan.family.has_gamma:
+        res = solve_settled(problem.replace(Pi=Pi), options=solver, memo=memo)
         return _Solved(res, None, None, res.message)
-    gmin = solve_settled("brl", terms, data, minimise_gamma=True, **common)  # type: ignore[arg-type]
+    gmin = solve_settled(problem.replace(minimise_gamma=True), options=solver, memo=memo)
     certified_gamma = gmin.gamma if gmin.status == "certified" else None
     gamma = options.gamma
     if gamma is None:
@@ -195,12 +196,9 @@ def _solve(
         )
         return _Solved(gmin, gmin, gmin.gamma, msg)
     # A certified γ_min ≤ γ certifies γ: no second solve near the boundary.
-    shortcut = certify_at_gamma(gmin, gamma, terms, data, enclosure)
-    res = (
-        shortcut
-        if shortcut is not None
-        else solve_settled("brl", terms, data, gamma=gamma, **common)  # type: ignore[arg-type]
-    )
+    at_gamma = problem.replace(gamma=gamma)
+    shortcut = certify_at_gamma(gmin, at_gamma)
+    res = shortcut if shortcut is not None else solve_settled(at_gamma, options=solver, memo=memo)
     msg = f"at γ = {_gamma_text(gamma, certified_gamma)}: {res.message}"
     if certified_gamma is not None:
         msg += f"; smallest certified γ = {_gamma_text(certified_gamma, gamma, exact=False)}"
@@ -227,11 +225,11 @@ def _grid_stage(
         and res.Q is not None
         and _status_of(res, plan.proof) in ("certified", "vertex_only")
     ):
-        gamma = res.gamma if plan.family == "brl" else None
+        gamma = res.gamma if plan.family.has_gamma else None
         grid = check_on_grid(plant, g, plan.family, res.Q, Pi=Pi, gamma=gamma)
-    if plan.family == "brl" and gmin is not None and gmin.Q is not None:
+    if plan.family.has_gamma and gmin is not None and gmin.Q is not None:
         if gmin.status == "certified":
-            grid_gmin = check_on_grid(plant, g, "brl", gmin.Q, Pi=Pi, gamma=gmin.gamma)
+            grid_gmin = check_on_grid(plant, g, plan.family, gmin.Q, Pi=Pi, gamma=gmin.gamma)
     return _GridStage(frozen, hinf, grid, grid_gmin, refutations)
 
 
@@ -266,7 +264,7 @@ def _frozen_text(
             f"enclosures of the plant and controller: {proof.how}), so no LPV certificate can "
             "exist"
         )
-        if plan.family == "brl":
+        if plan.family.has_gamma:
             note += (
                 " (the property of (23) is internal stability together with ‖z‖₂ < γ‖w‖₂; "
                 "the frozen input–output gain may still be finite if the unstable mode is "
@@ -336,7 +334,7 @@ def _decide(
             message += (
                 f"; the Q of γ_min = {gmin.gamma:.4g} fails on the true closed loop at ({at})"
             )
-    if plan.family == "brl":
+    if plan.family.has_gamma:
         status, message = _hinf_text(plan, solved, stage, status, message, gmin)
     return status, message, gmin
 
@@ -452,13 +450,13 @@ def _build(
         lmi=solved.res,
         gamma=solved.gamma,
         gamma_min=gmin,
-        meaning=LQ_MEANING if plan.family == "lq" and plan.role == "closed_loop" else None,
+        meaning=plan.family.meaning if plan.role == "closed_loop" else None,
         grid=stage.grid,
         grid_gamma_min=stage.grid_gamma_min,
         conservatism=_conservatism(
             gmin, stage.hinf, options.hinf_rtol, proof=plan.proof and plan.role == "closed_loop"
         )
-        if plan.family == "brl"
+        if plan.family.has_gamma
         else None,
         degree=plan.choice.degree,
         elevation=plan.choice.elevation,
@@ -497,7 +495,7 @@ def _central_point(
         name="central_point",
         theorem="Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)",
         role="central",
-        family="central",
+        family=None,
         conditions="vertex",
         hypotheses=hyps,
     )
@@ -518,7 +516,7 @@ def _central_point(
     center_data = {(0, 0): LoopData(A_s, mats["B"][0], C_s, mats["D"][0])}
     center_enc = {(0, 0): LoopData(A_s_iv, encB[0], C_s_iv, encD[0])}
     lq = solve_settled(
-        "lq", one, center_data, Pi=N * Pi, options=options.solver, enclosure=center_enc
+        LQ, one, center_data, Pi=N * Pi, options=options.solver, enclosure=center_enc
     )
     eq_24: dict[str, object] = {"status": lq.status, "message": lq.message}
     parts.append(f"eq. (24): {lq.status}")
@@ -533,7 +531,7 @@ def _central_point(
         encBw, encDw = model.enclose_at_vertices("Bw"), model.enclose_at_vertices("Dw")
         center_iv = {(0, 0): LoopData(A_s_iv / N, _total(encBw) / N, C_s_iv / N, _total(encDw) / N)}
         l2 = solve_settled(
-            "brl",
+            BRL,
             one,
             center,
             gamma=options.gamma,
@@ -572,8 +570,12 @@ def _plans(
     """The closed-loop tests and the paper's vertex test of each, in report order."""
     N = model.polytope.n_vertices
     kw: dict[str, Any] = dict(request=options.conditions, elevate=options.elevate)
-    qs_choice = choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",), **kw)
-    l2_choice = choose_conditions(model, K, matrices=ALL_MATRICES, gain_matrices=("B", "D"), **kw)
+    choices: dict[tuple[tuple[str, ...], tuple[str, ...]], ConditionChoice] = {}
+    for f in CHECKED:  # one choice per set of matrices, in report order
+        key = (f.matrices, f.gain_matrices)
+        if key not in choices:
+            choices[key] = choose_conditions(model, K, matrices=key[0], gain_matrices=key[1], **kw)
+    qs_choice = choices[(LYAPUNOV.matrices, LYAPUNOV.gain_matrices)]
     hurwitz = _hurwitz_hypothesis(data, N, model.polytope.labels)
     pi_ok = Hypothesis("Π is symmetric positive definite", bool(np.all(np.linalg.eigvalsh(Pi) > 0)))
     paper = ConditionChoice(
@@ -585,15 +587,14 @@ def _plans(
     )
     main = [
         _Plan(
-            "closed_loop_qs",
-            "Lemma 3.1, eq. (11)",
+            f.test_name,
+            f.theorem,
             "closed_loop",
-            "lyapunov",
-            qs_choice,
-            (hurwitz,),
-        ),
-        _Plan("lq_cost", "Theorem 3.2, eq. (22)", "closed_loop", "lq", qs_choice, (hurwitz, pi_ok)),
-        _Plan("l2_gain", "Theorem 3.2, eq. (23)", "closed_loop", "brl", l2_choice, (hurwitz,)),
+            f,
+            choices[(f.matrices, f.gain_matrices)],
+            (hurwitz, pi_ok) if f.uses_Pi else (hurwitz,),
+        )
+        for f in CHECKED
     ]
     vertex = []
     for p in main:
@@ -681,7 +682,7 @@ def run_check(
         "open_loop_qs",
         "Theorem 2.1, eq. (3)" + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
         "plant",
-        "lyapunov",
+        LYAPUNOV,
         ol_choice,
         (),
     )

@@ -166,7 +166,7 @@ def export(
             "scale": not no_scale,
             "conditions": conditions,
             "elevate": elevate,
-            "lyapunov": form,
+            "lyapunov_form": form,  # --lyapunov: the form of P(θ)
             "rates": list(scalings) if scalings is not None else None,
             "refine": refine,
             "max_lmis": max_lmis,

@@ -61,6 +61,8 @@ def render_rates(report: dict[str, Any], console: Console, *, verbose: bool = Fa
     Each test's theorem and message are printed with ``verbose`` only (``check -v``),
     as the summary's are; the frozen peak line always.
     """
+    from lpvtool.lmi.families import FORM_KEY
+
     rb = report.get("rate_bounded")
     if rb:
         t = _table(
@@ -80,7 +82,7 @@ def render_rates(report: dict[str, Any], console: Console, *, verbose: bool = Fa
             value = x.get("gamma") if x.get("gamma") is not None else x.get("cost_bound")
             t.add_row(
                 _stacked(x["name"]),
-                x["lyapunov"],
+                x[FORM_KEY],
                 Text(x["status"].replace("_", " "), style=STATUS_STYLE.get(x["status"], "")),
                 _certified_bound(value, x["status"]),
                 str(len(x.get("cells") or [])),

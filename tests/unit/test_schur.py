@@ -18,8 +18,9 @@ from lpvtool.lmi import LoopData, SolverOptions, solve_lmi
 from lpvtool.lmi.conic.assemble import assemble
 from lpvtool.lmi.conic.clarabel import ClarabelSolver
 from lpvtool.lmi.conic.direct import stack_terms
+from lpvtool.lmi.conic.problem import ScaledProblem
 from lpvtool.lmi.conic.solve import picos_problem, sqrt_up, summed_term
-from lpvtool.lmi.families import NUMPY, bounded_real, bounded_real_schur
+from lpvtool.lmi.families import BRL, NUMPY, bounded_real, bounded_real_schur
 
 
 def _loops(rng, n, nw, nz, widths, *, stable=True):
@@ -46,9 +47,8 @@ def _picos_data(terms, data) -> dict[str, Any]:
             super()._import_problem()
             captured.update(self.int)
 
-    problem, *_ = picos_problem(
-        "brl", terms, data, Pi=None, gamma=None, minimise_gamma=True, schur=True
-    )
+    sp = ScaledProblem(BRL, tuple(map(tuple, terms)), data, None, None, True, schur=True)
+    problem, *_ = picos_problem(sp)
     problem.solve(ad_hoc_solver=Capture, primals=None, duals=None, verbosity=0)  # type: ignore[attr-defined]
     return captured
 
@@ -60,7 +60,7 @@ def test_schur_assembly_matches_the_picos_formulation(seed):
     terms, data = _loops(rng, n, nw, nz, widths)
     ref = _picos_data(terms, data)
     stack, count = stack_terms(terms, data)
-    mine = assemble("brl_schur", stack, count, minimise_gamma=True)
+    mine = assemble(BRL, stack, count, schur=True, minimise_gamma=True)
     assert_same_conic_data(mine, ref)
 
 

@@ -15,7 +15,7 @@ E_k = (e_i e_jᵀ + e_j e_iᵀ)/√2 (E_k = e_i e_iᵀ on the diagonal) under th
 maps of :mod:`lpvtool.lmi.families`, computed for every LMI and basis matrix at once
 with ``einsum``: A E_k + E_k Aᵀ, E_k Cᵀ and C E_k.
 
-γ_min is solved by default in the **Schur complement of eq. (23)** (``"brl_schur"``,
+γ_min is solved by default in the **Schur complement of eq. (23)** (``schur=True``,
 :func:`lpvtool.lmi.families.bounded_real_schur`): x = (svec P̃, γ²) with P̃ = Q̃⁻¹, and
 LMIs of order n + n_w instead of n + n_w + n_z, with F_{l,0} = [S_C S_D]ᵀ[S_C S_D]/c.
 
@@ -27,7 +27,6 @@ problem; tests compare the data with what PICOS's conversion produces
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -35,77 +34,21 @@ from typing import Any, Literal
 import numpy as np
 import scipy.sparse
 
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.conic.cones import (
+    CERTIFICATE_STATUSES,
+    CLARABEL_CLAIMS,
+    svec_basis,
+    svec_batch,
+    svec_rows,
+)
+from lpvtool.lmi.families import Family, LoopData
 from lpvtool.numerics.arrays import quiet_float
 
 __all__ = [
-    "CLARABEL_CLAIMS",
     "ConicProblem",
     "ConicSolution",
     "assemble",
-    "svec_basis",
-    "svec_rows",
 ]
-
-Kind = Literal["lyapunov", "lq", "brl", "brl_schur"]
-
-_SQRT2 = math.sqrt(2.0)
-
-#: Clarabel status → (primal, dual, problem) claims, in PICOS's words (the same as
-#: :data:`lpvtool.lmi.conic.clarabel.CLARABEL_STATUSES`, without importing PICOS).
-CLARABEL_CLAIMS: dict[str, tuple[str, str, str]] = {
-    "Solved": ("optimal", "optimal", "feasible"),
-    "AlmostSolved": ("feasible", "feasible", "feasible"),
-    "PrimalInfeasible": ("infeasible", "unknown", "infeasible"),
-    "AlmostPrimalInfeasible": ("infeasible", "unknown", "infeasible"),
-    "DualInfeasible": ("unknown", "infeasible", "unbounded"),
-    "AlmostDualInfeasible": ("unknown", "infeasible", "unbounded"),
-    "MaxIterations": ("premature", "premature", "unknown"),
-    "MaxTime": ("premature", "premature", "unknown"),
-    "CallbackTerminated": ("premature", "premature", "unknown"),
-    "NumericalError": ("failure", "failure", "unstable"),
-    "InsufficientProgress": ("failure", "failure", "unstable"),
-    "Unsolved": ("failure", "failure", "unknown"),
-}
-_CERTIFICATE = frozenset(
-    {"PrimalInfeasible", "AlmostPrimalInfeasible", "DualInfeasible", "AlmostDualInfeasible"}
-)
-
-
-@functools.lru_cache(maxsize=64)
-def svec_rows(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(rows, cols, scale) of svec order n: entry k is scale[k]·M[rows[k], cols[k]].
-
-    Read-only arrays, shared between calls.
-    """
-    lower_rows, lower_cols = np.tril_indices(n)
-    rows, cols = lower_cols, lower_rows  # the lower triangle row-wise is the upper column-wise
-    out = (rows, cols, np.where(rows == cols, 1.0, _SQRT2))
-    for a in out:
-        a.flags.writeable = False
-    return out
-
-
-def svec_basis(n: int) -> np.ndarray:
-    """The orthonormal basis E_k of symmetric matrices with Q = Σ_k svec(Q)_k E_k, (m, n, n)."""
-    rows, cols, _ = svec_rows(n)
-    m = rows.size
-    E = np.zeros((m, n, n))
-    k = np.arange(m)
-    w = np.where(rows == cols, 1.0, 1.0 / _SQRT2)
-    E[k, rows, cols] = w
-    E[k, cols, rows] = w
-    return E
-
-
-def _svec_batch(F: np.ndarray) -> np.ndarray:
-    """Svec of the last two axes, symmetrised as PICOS does: √2 (F_ij + F_ji)/2 off the diagonal."""
-    n = F.shape[-1]
-    rows, cols, _ = svec_rows(n)
-    off = rows != cols
-    out = F[..., rows, cols].copy()
-    out[..., off] = (_SQRT2 / 2.0) * (F[..., rows[off], cols[off]] + F[..., cols[off], rows[off]])
-    return out
 
 
 @dataclass(frozen=True)
@@ -113,7 +56,7 @@ class ConicProblem:
     """Clarabel's data (P = 0) and how to read x and z back.
 
     x = (svec Q̃, y); ``extra`` names y: ``"t"`` (maximised margin) or ``"g"`` (the
-    minimised γ; for kind ``brl_schur`` it is γ², with x = (svec P̃, γ²), the Schur
+    minimised γ; in the Schur complement of eq. 23 it is γ², with x = (svec P̃, γ²), the Schur
     complement of eq. 23).  ``lmi_order`` is the order of every LMI cone, the first
     ``n_lmis`` cones of ``cones``.
     """
@@ -176,7 +119,7 @@ class ConicSolution:
     @property
     def meaningful(self) -> bool:
         """x, z are points, not an infeasibility certificate."""
-        return self.status not in _CERTIFICATE
+        return self.status not in CERTIFICATE_STATUSES
 
     @property
     def claims(self) -> tuple[str, str, str]:
@@ -236,39 +179,72 @@ class ConicSolution:
         return Z
 
 
-def _schur_coefficients(
-    d: LoopData, count: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(F_P, F_t, F_0) of the Schur complement of eq. (23) in P = Q⁻¹, linear in (P, t = γ²).
+class _CoefficientArith:
+    """The :class:`~lpvtool.lmi.families.Arith` of one coefficient of the solved form.
 
-    For one LMI with the data summed over its c pairs (S_A, S_B, S_C, S_D):
-    [[S_Aᵀ P + P S_A + S_Cᵀ S_C / c, P S_B + S_Cᵀ S_D / c], [·, S_Dᵀ S_D / c − c t I]],
-    which is c times :func:`lpvtool.lmi.families.bounded_real_schur` of the mean data.
+    F_Q (batch (L, m), one per svec basis matrix E_k) holds the Q-linear blocks, F_0 the
+    constant ones (the data, Π and, at a fixed γ, the γ blocks), F_y the coefficient of γ.
     """
-    A, Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.A, d.Bw, d.C, d.Dw))
-    L, n, _ = A.shape
-    nw = Bw.shape[2]
-    k = n + nw
-    E = svec_basis(n)
-    m = E.shape[0]
-    cnt = count.astype(np.float64)
-    EA = np.einsum("kij,ljm->lkim", E, A)
-    FP = np.zeros((L, m, k, k))
-    FP[:, :, :n, :n] = EA + np.swapaxes(EA, -1, -2)
-    EB = np.einsum("kij,ljm->lkim", E, Bw)
-    FP[:, :, :n, n:] = EB
-    FP[:, :, n:, :n] = np.swapaxes(EB, -1, -2)
-    CD = np.concatenate([C, Dw], axis=2)
-    F0 = np.einsum("lzi,lzj->lij", CD, CD) / cnt[:, None, None]
-    Ft = np.zeros((L, k, k))
-    w = np.arange(n, k)
-    Ft[:, w, w] = -cnt[:, None]
-    return FP, Ft, F0
+
+    def __init__(
+        self,
+        part: Literal["Q", "0", "y"],
+        d: LoopData,
+        E: np.ndarray,
+        cnt: np.ndarray,
+        *,
+        eye: bool,
+    ) -> None:
+        self.part, self.d, self.E, self.cnt, self.eye = part, d, E, cnt, eye
+        L = np.shape(d.A)[0]
+        self.prefix: tuple[int, ...] = (L, E.shape[0]) if part == "Q" else (L,)
+
+    def _field(self, name: str) -> np.ndarray:
+        return np.asarray(getattr(self.d, name), dtype=np.float64)
+
+    def T(self, x: np.ndarray) -> np.ndarray:  # noqa: N802 - numpy's name
+        return np.swapaxes(x, -1, -2)
+
+    def block(self, rows: list[list[np.ndarray]]) -> np.ndarray:
+        return np.block(rows)
+
+    def weighted(self, X11: np.ndarray, Pi: np.ndarray) -> np.ndarray:
+        return self.cnt * np.asarray(Pi)[None] if self.part == "0" else X11
+
+    def eye_block(self, size: int, weight: float | None) -> np.ndarray:
+        out = np.zeros((*self.prefix, size, size))
+        if self.eye:
+            idx = np.arange(size)
+            out[..., idx, idx] = -self.cnt[:, :, 0] * float(1.0 if weight is None else weight)
+        return out
+
+    def data(self, name: str) -> np.ndarray:
+        M = self._field(name)
+        return M if self.part == "0" else np.zeros((*self.prefix, *M.shape[1:]))
+
+    def product(self, name: str) -> np.ndarray:
+        M = self._field(name)
+        if self.part == "Q":
+            return np.einsum("lij,kjm->lkim", M, self.E)
+        return np.zeros((*self.prefix, M.shape[1], self.E.shape[-1]))
+
+    def sym(self, X: np.ndarray) -> np.ndarray:
+        return X + np.swapaxes(X, -1, -2)
+
+    def decision(self, weight: float) -> np.ndarray:
+        n = self.E.shape[-1]
+        if self.part != "Q":
+            return np.zeros((*self.prefix, n, n))
+        return (weight * self.cnt[:, :, :, None]) * self.E[None]
+
+    def zeros(self, rows: int, cols: int) -> np.ndarray:
+        return np.zeros((*self.prefix, rows, cols))
 
 
 @quiet_float
 def _lmi_coefficients(
-    kind: Kind,
+    family: Family,
+    schur: bool,
     d: LoopData,
     count: np.ndarray,
     *,
@@ -278,49 +254,31 @@ def _lmi_coefficients(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(F_Q (L, m, k, k), F_y (L, k, k), F_0 (L, k, k)) of the solved form.
 
-    ``brl`` is the form linear in γ (:func:`lpvtool.lmi.families.bounded_real_symmetric`).
-    F_y is the coefficient of y: the margin's identity is added by the caller.
+    A family with γ is solved in its form linear in γ (``Family.solve_form``,
+    :func:`lpvtool.lmi.families.bounded_real_symmetric`); each coefficient is the
+    family's matrix (``Family.batched``) in the arithmetic of that coefficient.  F_y is
+    the coefficient of y: the margin's identity is added by the caller.
     """
-    if kind == "brl_schur":
-        return _schur_coefficients(d, count)
-    S = np.asarray(d.A, dtype=np.float64)
-    L, n, _ = S.shape
-    E = svec_basis(n)
-    SE = np.einsum("lij,kjm->lkim", S, E)
-    FQ11 = SE + np.swapaxes(SE, -1, -2)
+    E = svec_basis(np.shape(d.A)[-1])
+    if schur:
+        if family.schur_coefficients is None:
+            raise ValueError(f"{family!r} has no Schur-complement form")
+        return family.schur_coefficients(d, count, E)
     cnt = count.astype(np.float64)[:, None, None]
-    if kind in ("lyapunov", "lq"):
-        F0 = np.zeros((L, n, n)) if kind == "lyapunov" else cnt * np.asarray(Pi)[None]
-        return FQ11, np.zeros((L, n, n)), F0
-    Bw, C, Dw = (np.asarray(x, dtype=np.float64) for x in (d.Bw, d.C, d.Dw))
-    nw, nz = Bw.shape[2], C.shape[1]
-    k = n + nw + nz
-    m = E.shape[0]
-    w, z = slice(n, n + nw), slice(n + nw, k)
-    FQ = np.zeros((L, m, k, k))
-    FQ[:, :, :n, :n] = FQ11
-    CE = np.einsum("lij,kjm->lkim", C, E)
-    FQ[:, :, z, :n] = CE
-    FQ[:, :, :n, z] = np.swapaxes(CE, -1, -2)
-    F0 = np.zeros((L, k, k))
-    F0[:, :n, w] = Bw
-    F0[:, w, :n] = np.swapaxes(Bw, -1, -2)
-    F0[:, z, w] = Dw
-    F0[:, w, z] = np.swapaxes(Dw, -1, -2)
-    Fy = np.zeros((L, k, k))
-    wz = np.arange(n, k)
-    if minimise_gamma:
-        Fy[:, wz, wz] = -cnt[:, :, 0]
-    else:
-        F0[:, wz, wz] = -cnt[:, :, 0] * float(gamma)  # type: ignore[arg-type]
+    g_fixed = 1.0 if minimise_gamma or gamma is None else float(gamma)
+    kw: dict[str, Any] = dict(Pi=Pi, symmetric=True)
+    FQ = family.batched(_CoefficientArith("Q", d, E, cnt, eye=False), g=1.0, **kw)
+    Fy = family.batched(_CoefficientArith("y", d, E, cnt, eye=minimise_gamma), g=1.0, **kw)
+    F0 = family.batched(_CoefficientArith("0", d, E, cnt, eye=not minimise_gamma), g=g_fixed, **kw)
     return FQ, Fy, F0
 
 
 def assemble(
-    kind: Kind,
+    family: Family,
     d: LoopData,
     count: np.ndarray,
     *,
+    schur: bool = False,
     Pi: np.ndarray | None = None,
     gamma: float | None = None,
     minimise_gamma: bool = False,
@@ -331,37 +289,38 @@ def assemble(
 
     Parameters
     ----------
-    kind
-        ``"lyapunov"`` (eq. 11), ``"lq"`` (eq. 22), ``"brl"`` (eq. 23 in the form
-        linear in γ) or ``"brl_schur"`` (the Schur complement of eq. 23 in P = Q⁻¹,
-        linear in γ²; γ² is always minimised).
+    family
+        The registered family (eq. 11, eq. 22, or eq. 23 in the form linear in γ).
     d
         Stacked (scaled) data summed over each LMI's pairs: A (L, n, n), Bw (L, n, nw),
         C (L, nz, n), Dw (L, nz, nw).
     count
         Pairs per LMI (the constant blocks Π, −γ I are counted that often).
+    schur
+        Solve the family's Schur complement in P = Q⁻¹ instead (eq. 23: linear in γ²;
+        γ² is always minimised).
     Pi, gamma, minimise_gamma
-        Π̃ for ``lq``; γ (fixed) or ``minimise_gamma`` for ``brl``.
+        Π̃ for a family with Π; γ (fixed) or ``minimise_gamma`` for a family with γ.
     margin
         η of the γ_min problem; the other problems maximise η = t.
     trace_bound
         tr Q̃ ≤ this bound (the normalisation of the Lyapunov and LQ tests), or None.
     """
-    minimise_gamma = minimise_gamma or kind == "brl_schur"
+    minimise_gamma = minimise_gamma or schur
     FQ, Fy, F0 = _lmi_coefficients(
-        kind, d, count, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma
+        family, schur, d, count, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma
     )
     L, m, k, _ = FQ.shape
     n = d.A.shape[-1]
-    eye_k = _svec_batch(np.eye(k))
-    eye_n = _svec_batch(np.eye(n))
-    sq = _svec_batch(FQ)  # (L, m, s)
+    eye_k = svec_batch(np.eye(k))
+    eye_n = svec_batch(np.eye(n))
+    sq = svec_batch(FQ)  # (L, m, s)
     s = sq.shape[-1]
     lmi_cols = np.concatenate([np.swapaxes(sq, 1, 2), np.zeros((L, s, 1))], axis=2)
-    b_lmi = -_svec_batch(F0)
+    b_lmi = -svec_batch(F0)
     extra: Literal["t", "g"] = "g" if minimise_gamma else "t"
     if minimise_gamma:
-        lmi_cols[:, :, m] = _svec_batch(Fy)
+        lmi_cols[:, :, m] = svec_batch(Fy)
         b_lmi = b_lmi - margin * eye_k[None]
     else:
         lmi_cols[:, :, m] = eye_k[None]  # + t I
