@@ -74,14 +74,17 @@ __all__ = [
     "Arithmetic",
     "BernsteinForm",
     "BernsteinLoop",
+    "ClosedLoopForms",
     "bernstein_basis",
     "bernstein_data",
     "closed_loop_bernstein",
+    "closed_loop_forms",
     "coefficient_pairs",
     "constant_form",
     "from_power_coefficients",
     "from_sympy",
     "from_vertex_values",
+    "loop_from_forms",
     "n_coefficients",
     "normalised_coordinates",
 ]
@@ -467,32 +470,39 @@ def _divide(x: np.ndarray, d: Any) -> np.ndarray:
     return np.asarray(x / d) if x.size else x
 
 
-def closed_loop_bernstein(
+@dataclass(frozen=True)
+class ClosedLoopForms:
+    """The closed-loop data of Lemma 3.1 / Theorem 3.2 as Bernstein forms on the whole box.
+
+    ``parts`` maps "A", "Bw", "C", "Dw" to the form of A_cl = A − B K(θ), B_w,
+    C_cl = C − D K(θ), D_w (multiplied by the common denominator d in the rational
+    case; None for the matrices the test does not use); ``denominator`` is the form of
+    d (None for a multi-affine plant).  All share one degree, ``degree``.
+    """
+
+    parts: Mapping[str, BernsteinForm | None]
+    denominator: BernsteinForm | None
+    shapes: Mapping[str, tuple[int, int]]
+    degree: tuple[int, ...]
+    arithmetic: Arithmetic
+
+
+def closed_loop_forms(
     model: LPVModel,
     K: np.ndarray | None,
     *,
     matrices: Sequence[str] = ("A", "B"),
-    elevate: int | Sequence[int] = 0,
     arithmetic: Arithmetic = "interval",
-) -> BernsteinLoop:
-    """Bernstein coefficients of the closed-loop data of Lemma 3.1 / Theorem 3.2.
-
-    A_cl = A − B K(θ), B_w, C_cl = C − D K(θ), D_w with K(θ) = Σ α_i K_i (eq. 9), each of
-    degree ≤ 2 per coordinate (1 for the open loop, ``K`` None), elevated by ``elevate``.
-    ``matrices`` are the plant matrices the test uses: (A, B) for QS and the LQ bound, all
-    six for the L2 gain.  They must be multi-affine, or rational with one common
-    denominator of one sign (Remark 2.1.1), in which case the data at c are (d X)_c / d_c;
-    the fields of the matrices not named are zero.
+) -> ClosedLoopForms:
+    """The numerators (and denominator) of :func:`closed_loop_bernstein`, not elevated.
 
     Raises
     ------
     ModelError
-        If the named matrices are neither (no finite Bernstein relaxation applies).
+        If the named matrices are neither multi-affine nor rational with one common
+        denominator of one sign.
     """
     q = len(model.symbols)
-    ks = (elevate,) * q if isinstance(elevate, int) else tuple(int(k) for k in elevate)
-    if len(ks) != q or any(k < 0 for k in ks):
-        raise ValueError(f"the elevation must be ≥ 0, one per parameter ({q}), got {elevate}")
     coords = common_coordinates(model, matrices)
     if coords.kind == "none":
         raise ModelError(f"no Bernstein form: {coords.reason}")
@@ -527,19 +537,31 @@ def closed_loop_bernstein(
         "C": closed(form("C"), form("D")),
         "Dw": closed(form("Dw"), None),
     }
-    parts = {k: (v.elevate(ks) if v is not None else None) for k, v in parts.items()}
     den = (
-        from_vertex_values(d_vert, arithmetic=arithmetic).elevate_to(top).elevate(ks)
+        from_vertex_values(d_vert, arithmetic=arithmetic).elevate_to(top)
         if d_vert is not None
         else None
     )
-    degree = tuple(t + k for t, k in zip(top, ks, strict=True))
     shapes = {
         "A": (n, n),
         "Bw": (n, len(model.disturbances)),
         "C": (len(model.outputs), n),
         "Dw": (len(model.outputs), len(model.disturbances)),
     }
+    return ClosedLoopForms(parts, den, shapes, tuple(top), arithmetic)
+
+
+def loop_from_forms(forms: ClosedLoopForms, elevation: Sequence[int]) -> BernsteinLoop:
+    """The coefficient LMIs' data of ``forms`` elevated by ``elevation``, by (B3).
+
+    The data at c are the coefficients, divided by the denominator's d_c in the rational
+    case (each d_c checked to have one strict sign in interval arithmetic).
+    """
+    ks = tuple(int(k) for k in elevation)
+    arithmetic = forms.arithmetic
+    parts = {k: (v.elevate(ks) if v is not None else None) for k, v in forms.parts.items()}
+    den = forms.denominator.elevate(ks) if forms.denominator is not None else None
+    degree = tuple(t + k for t, k in zip(forms.degree, ks, strict=True))
     indices = tuple(np.ndindex(*[d + 1 for d in degree]))
     zero = (
         0.0 if arithmetic == "float" else (sympy.Integer(0) if arithmetic == "exact" else IV.mpf(0))
@@ -557,7 +579,7 @@ def closed_loop_bernstein(
         for key in fields:
             f = parts[key]
             if f is None:
-                arr = np.empty(shapes[key], dtype=float if arithmetic == "float" else object)
+                arr = np.empty(forms.shapes[key], dtype=float if arithmetic == "float" else object)
                 arr[...] = zero
                 values.append(arr)
                 continue
@@ -567,6 +589,36 @@ def closed_loop_bernstein(
     return BernsteinLoop(
         degree, ks, indices, tuple(data), arithmetic, tuple(dens) if den is not None else None
     )
+
+
+def closed_loop_bernstein(
+    model: LPVModel,
+    K: np.ndarray | None,
+    *,
+    matrices: Sequence[str] = ("A", "B"),
+    elevate: int | Sequence[int] = 0,
+    arithmetic: Arithmetic = "interval",
+) -> BernsteinLoop:
+    """Bernstein coefficients of the closed-loop data of Lemma 3.1 / Theorem 3.2.
+
+    A_cl = A − B K(θ), B_w, C_cl = C − D K(θ), D_w with K(θ) = Σ α_i K_i (eq. 9), each of
+    degree ≤ 2 per coordinate (1 for the open loop, ``K`` None), elevated by ``elevate``.
+    ``matrices`` are the plant matrices the test uses: (A, B) for QS and the LQ bound, all
+    six for the L2 gain.  They must be multi-affine, or rational with one common
+    denominator of one sign (Remark 2.1.1), in which case the data at c are (d X)_c / d_c;
+    the fields of the matrices not named are zero.
+
+    Raises
+    ------
+    ModelError
+        If the named matrices are neither (no finite Bernstein relaxation applies).
+    """
+    q = len(model.symbols)
+    ks = (elevate,) * q if isinstance(elevate, int) else tuple(int(k) for k in elevate)
+    if len(ks) != q or any(k < 0 for k in ks):
+        raise ValueError(f"the elevation must be ≥ 0, one per parameter ({q}), got {elevate}")
+    forms = closed_loop_forms(model, K, matrices=matrices, arithmetic=arithmetic)
+    return loop_from_forms(forms, ks)
 
 
 LoopPairs = Mapping[tuple[int, int], LoopData]
