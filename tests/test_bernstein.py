@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 from mpmath.libmp import to_rational
 from plants import ALL_PAIRS, PAIRWISE, RATIONAL_SAME_K, VERTEX, conditions_plant
 
+from lpvtool.analysis.refine import RefineBudget
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi import SolverOptions, solve_lmi, terms_for, verify_certificate
 from lpvtool.lmi.families import bounded_real, lyapunov
@@ -553,15 +554,20 @@ def test_issue_13_example_is_certified_by_bernstein_and_not_by_pairwise():
     assert res.verdict == "certified"
     for name in ("closed_loop_qs", "lq_cost", "l2_gain"):
         assert t[name].conditions == "bernstein" and t[name].status == "certified"
-        assert t[name].degree == (7,) and t[name].elevation == (5,) and t[name].n_lmis == 8
+        assert t[name].degree == (7,) and t[name].elevation == (5,)
+        # γ_min is refined from there by default (issue 19): more LMIs, never fewer
+        assert t[name].n_lmis == 8 if name != "l2_gain" else t[name].n_lmis >= 8
         assert t[name].grid.passed
     gamma = t["l2_gain"].gamma_min.gamma
-    assert 1.0 <= gamma < 10  # the frozen bound is 1 (at θ = 1/2); the coefficients give 3.5
-    assert gamma >= t["l2_gain"].conservatism.gamma_frozen
+    # the frozen bound is 1 (at θ = 1/2); today's coefficients give 3.5, refined ≈ 1
+    assert 1.0 <= gamma < 10
+    # γ_min ≥ the frozen norm, to the accuracy of the H∞ computation (hinf_rtol 1e-6)
+    assert gamma >= t["l2_gain"].conservatism.gamma_frozen * (1 - 2e-6)
 
 
 def test_buck_bernstein_is_the_default_and_beats_all_pairs():
-    res, t = _check("specs/buck.yaml", grid=0)
+    """Today's relaxation, before refinement (an LMI budget of 9 leaves it as it is)."""
+    res, t = _check("specs/buck.yaml", grid=0, refine=RefineBudget(max_lmis=9))
     assert t["closed_loop_qs"].conditions == "bernstein" and t["closed_loop_qs"].n_lmis == 9
     assert t["closed_loop_qs"].status == "certified"
     assert t["l2_gain"].gamma_min.gamma == pytest.approx(212.0, rel=2e-3)
@@ -572,7 +578,7 @@ def test_buck_bernstein_is_the_default_and_beats_all_pairs():
 
 def test_buck_bernstein_target_is_proven_with_elevation():
     """Issue 12's target: γ_min ≤ 25 proven under arbitrarily fast (E, R), from 423.34."""
-    res, t = _check("specs/buck.yaml", elevate={"E": 30})
+    res, t = _check("specs/buck.yaml", elevate={"E": 30}, refine=RefineBudget(max_lmis=99))
     l2 = t["l2_gain"]
     assert l2.conditions == "bernstein" and l2.degree == (32, 2) and l2.n_lmis == 99
     assert l2.gamma_min.status == "certified"

@@ -201,11 +201,11 @@ def test_buck_check_summary_is_short_and_ends_with_the_numbers(batch_result: Any
     last = lines[-1]
     assert last.startswith("verdict: refuted"), last
     l2 = next(t for t in report["tests"] if t["name"] == "l2_gain")
-    for needle in ("γ 0.01 impossible", "γ_min 212.1 ·", "frozen ≥ 10.03"):
+    for needle in ("γ 0.01 impossible", "γ_min 22.1", "floor 21.96", "frozen ≥ 10.03"):
         assert needle in last, last
     # Printed bounds stay bounds: γ_min rounded up, the proven frozen bound down.
     bound = report["frozen"]["hinf"]["lower_bound"]
-    assert 212.0 < l2["gamma_min"] <= 212.1 and 10.03 <= bound < 10.04
+    assert 21.96 < l2["gamma_min"] <= 23.06 and 10.03 <= bound < 10.04  # refined (issue 19)
     assert "Vertex gains" not in text and "hypothes" not in text  # behind -v
     assert len(lines[-1]) <= 80
 

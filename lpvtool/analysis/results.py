@@ -13,6 +13,7 @@ from typing import Literal
 import numpy as np
 
 from lpvtool.analysis.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
+from lpvtool.analysis.refine import RefineBudget, Refinement
 from lpvtool.errors import SDP_SOLVERS
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions
 from lpvtool.lmi.relaxations.conditions import ConditionKind, Hypothesis
@@ -96,6 +97,9 @@ class CheckOptions:
     hinf_rtol: float = 1e-6
     conditions: ConditionRequest = "auto"
     elevate: int | tuple[int, ...] | Mapping[str, int] = 0
+    #: Adaptive refinement of γ_min (``conditions`` auto, Bernstein): when it stops
+    #: (:mod:`lpvtool.analysis.refine`).
+    refine: RefineBudget = field(default_factory=RefineBudget)
 
     def __post_init__(self) -> None:
         if not isinstance(self.solver, SolverOptions) or self.solver.solver not in SDP_SOLVERS:
@@ -180,6 +184,8 @@ class TestResult:
     #: Bernstein conditions only: the degree and the elevation per parameter.
     degree: tuple[int, ...] = ()
     elevation: tuple[int, ...] = ()
+    #: γ_min refined adaptively (:mod:`lpvtool.analysis.refine`): the path and the floor.
+    refinement: Refinement | None = None
 
     @property
     def worst_eigenvalue(self) -> float | None:

@@ -44,6 +44,7 @@ from lpvtool.analysis.grid import (
     grid_data,
     refute_frozen_stability,
 )
+from lpvtool.analysis.refine import Refinement, kept, refine_test
 from lpvtool.analysis.results import (
     LQ_MEANING,
     CentralPoint,
@@ -169,15 +170,17 @@ def _solve(
     options: CheckOptions,
     Pi: np.ndarray,
     memo: LyapunovMemo | None = None,
+    terms: Sequence[Sequence[tuple[int, int]]] | None = None,
 ) -> _Solved:
     """Stage 1: solve the plan's LMIs (and γ_min for eq. 23), settled through eq. (11).
 
     ``memo`` is the run's: the Lyapunov test (11) of the same terms and data, which
-    (22), γ_min and (23) settle through, is solved once.
+    (22), γ_min and (23) settle through, is solved once.  ``terms``: the LMIs, if not
+    the plan's (a refinement's cells).
     """
     if plan.choice.kind == "not_applicable":
         return _Solved(None, None, None, f"no finite LMI test applies: {plan.choice.reason}")
-    terms = plan.choice.terms
+    terms = plan.choice.terms if terms is None else terms
     if any(p not in data for term in terms for p in term):  # e.g. vertex pairs for Bernstein
         raise AssertionError(f"{plan.name}: the data do not match its {plan.choice.kind} LMIs")
     common = dict(options=options.solver, enclosure=enclosure, memo=memo)
@@ -432,7 +435,12 @@ def _theta_text(at: dict[str, float]) -> str:
 
 
 def _build(
-    plan: _Plan, solved: _Solved, stage: _GridStage, model: LPVModel, options: CheckOptions
+    plan: _Plan,
+    solved: _Solved,
+    stage: _GridStage,
+    model: LPVModel,
+    options: CheckOptions,
+    refinement: Refinement | None = None,
 ) -> TestResult:
     """Stage 3: the test's one and final :class:`TestResult`."""
     status, message, gmin = _decide(plan, solved, stage)
@@ -448,7 +456,7 @@ def _build(
         message=message,
         hypotheses=tuple(plan.choice.hypotheses) + plan.hypotheses,
         coordinates=_coordinates_text(model, plan.choice),
-        n_lmis=len(plan.choice.terms) if applicable else 0,
+        n_lmis=(refinement.n_lmis if refinement else len(plan.choice.terms)) if applicable else 0,
         lmi=solved.res,
         gamma=solved.gamma,
         gamma_min=gmin,
@@ -462,6 +470,7 @@ def _build(
         else None,
         degree=plan.choice.degree,
         elevation=plan.choice.elevation,
+        refinement=refinement,
     )
 
 
@@ -734,6 +743,9 @@ def run_check(
         refutations = _refutations(model, K, options, truth, frozen, hinf)
         if hinf is not None and refutations.hinf_lower is not None:
             hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
+        solved, refinements = refine_solved(
+            plans, solved, model, K, options, Pi, memo, g, refutations
+        )
         on_grid = [p.name for p in plans if p.role in ("closed_loop", "paper")]
         stages = []
         for p, s in zip(plans, solved, strict=True):
@@ -742,9 +754,14 @@ def run_check(
                 notify(progress, "grid", f"grid check of {p.name}", index=k, total=m, test=p.name)
             stages.append(_grid_stage(p, s, plant, g, frozen, hinf, Pi, refutations))
 
+    else:
+        solved, refinements = refine_solved(plans, solved, model, K, options, Pi, memo, None)
     tests = (
         _build(ol_plan, ol_solved, _GridStage(), model, options),
-        *(_build(p, s, st, model, options) for p, s, st in zip(plans, solved, stages, strict=True)),
+        *(
+            _build(p, s, st, model, options, r)
+            for p, s, st, r in zip(plans, solved, stages, refinements, strict=True)
+        ),
         central,
     )
     main = [t for t in tests if t.role == "closed_loop"]
@@ -758,6 +775,48 @@ def run_check(
         truth.covering if truth is not None else None,
         refutations.frozen,
     )
+
+
+def refine_solved(
+    plans: Sequence[_Plan],
+    solved: Sequence[_Solved],
+    model: LPVModel,
+    K: np.ndarray,
+    options: CheckOptions,
+    Pi: np.ndarray,
+    memo: LyapunovMemo,
+    g: GridData | None,
+    refutations: _Refutations = _Refutations(),
+) -> tuple[list[_Solved], list[Refinement | None]]:
+    """γ_min of eq. (23) refined by default (:func:`lpvtool.analysis.refine.refine_test`).
+
+    The final cells' LMIs are solved again by :func:`_solve` (γ at a requested value
+    settles as usual); kept only if γ_min is certified and no larger than today's.
+    """
+    out, refs = list(solved), [None for _ in solved]  # type: list[_Solved], list[Refinement | None]
+    for i, (p, s) in enumerate(zip(plans, solved, strict=True)):
+        target = options.gamma if not refutations.hinf_refutes(options.gamma or 0.0) else None
+        ref = refine_test(
+            model,
+            K,
+            p.choice,
+            p.role,
+            p.family,
+            s.gmin,
+            s.res,
+            options.conditions,
+            options.solver,
+            options.refine,
+            g=g,
+            target=target,
+        )
+        if ref is None or len(ref.path) < 2:
+            refs[i] = ref
+            continue
+        again = _solve(p, ref.data, ref.enclosure, options, Pi, memo, terms=ref.terms)
+        if kept(s.gmin, again.gmin):
+            out[i], refs[i] = again, ref
+    return out, refs
 
 
 def _refined_peak(

@@ -47,6 +47,7 @@ from lpvtool.cli.options import (
     RatePlotOpt,
     RatesOpt,
     RefineOpt,
+    RefineToleranceOpt,
     SolverOpt,
     SpecArg,
     VerboseOpt,
@@ -167,6 +168,7 @@ def check(
     update_baseline: UpdateBaselineOpt = False,
     tolerance: ToleranceOpt = None,
     allow_stale_baseline: AllowStaleOpt = False,
+    refine_tolerance: RefineToleranceOpt = None,
 ) -> None:
     """Run every LMI test: a line per test, then the verdict line with γ (-v: all detail)."""
 
@@ -208,6 +210,7 @@ def check(
                 refine=refine,
                 limits=_limits(max_lmis),
                 progress=progress,
+                tolerance=refine_tolerance,
             )
         if plot is not None and "rate_sweep" in run.report:
             from lpvtool.render.rates import rate_sweep_figure

@@ -22,6 +22,7 @@ __all__ = [
     "ConditionsOpt",
     "CoverOpt",
     "ElevateOpt",
+    "RefineToleranceOpt",
     "GammaOpt",
     "GridOpt",
     "JsonOpt",
@@ -121,6 +122,17 @@ ElevateOpt = Annotated[
         max=200,
         help="Bernstein degree elevation k for every parameter: Π (3 + k) LMIs per test "
         "(overrides analysis.elevate).",
+        show_default=False,
+    ),
+]
+RefineToleranceOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--tolerance",
+        min=0.0,
+        metavar="T",
+        help="Refine γ_min until proven / common-Q floor ≤ 1 + T (default 0.02), or the "
+        "budget (--max-lmis, CPU time) ends.",
         show_default=False,
     ),
 ]

@@ -321,6 +321,7 @@ def check_spec(
     refine: int | None = None,
     limits: WorkLimits | None = None,
     progress: ProgressHook | None = None,
+    tolerance: float | None = None,
 ) -> CheckRun:
     """Design and run every LMI test.
 
@@ -332,12 +333,15 @@ def check_spec(
     ``batch``); an unknown name given here fails at the first solve.  The rate-bounded
     (PDLF) tests run when the spec declares rate bounds or ``lyapunov`` is given; ``rates``
     are scalings of the declared bounds for the sweep of γ; ``refine`` the adaptive
-    subdivision rounds. ``progress``, when given, is called with a
+    subdivision rounds; ``tolerance`` where the refinement of γ_min stops
+    (:mod:`lpvtool.analysis.refine`; its LMI budget is at most ``limits.max_lmis``).
+    ``progress``, when given, is called with a
     :class:`~lpvtool.progress.ProgressEvent` as each stage starts (kind ``stage``) and,
     from :func:`lpvtool.analysis.run_check`, as each piece of its work starts (the core
     never prints).
     """
     from lpvtool.analysis import CheckOptions, run_check
+    from lpvtool.analysis.refine import DEFAULT_MAX_LMIS, DEFAULT_TOLERANCE, RefineBudget
     from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.report.build import check_report, rate_check_report
 
@@ -360,6 +364,10 @@ def check_spec(
         grid=grid,
         conditions=request,
         elevate=elevation,
+        refine=RefineBudget(
+            tolerance=DEFAULT_TOLERANCE if tolerance is None else tolerance,
+            max_lmis=min(DEFAULT_MAX_LMIS, limits.max_lmis),
+        ),
     )
     say(
         f"building and solving the LMI tests (up to {estimate.n_lmis:,} LMIs each), "

@@ -332,6 +332,8 @@ def verdict_line(report: dict[str, Any]) -> Text:
     neither; the smallest certified γ (``γ_min ≤ G`` when the γ_min SDP stopped above
     the certified γ asked); and the frozen-θ H∞ lower bound that no certificate can
     beat. Each number has the digits that tell it from the others; it fits 80 columns.
+    When γ_min was refined, the common-Q floor (a necessary condition on the grid, not a
+    proof) follows it: ``γ_min A (proven) · common-Q floor F (grid)``, shortened to fit.
 
     Parameters
     ----------
@@ -374,11 +376,34 @@ def verdict_line(report: dict[str, Any]) -> Text:
             parts.append(f"γ_min {_apart(gmin, asked, bound, toward='up')}")
         else:
             parts.append("no γ certified")
+    floor = ((l2 or {}).get("refinement") or {}).get("common_q_floor")
     if bound is not None and bound > 0:
-        parts.append(f"frozen ≥ {_apart(bound, asked, gmin, toward='down')}")
+        parts.append(f"frozen ≥ {_apart(bound, asked, gmin, floor, toward='down')}")
     if not parts:
         parts.append(report["summary"])
-    for p in parts:
+    variants = [parts]
+    if floor is not None and gmin is not None and parts and parts[-1 if bound is None else -2]:
+        at = len(parts) - (0 if bound is None or not bound > 0 else 1)
+        f_text = _apart(floor, gmin, asked, bound, toward="down")
+        g_at = at - 1
+        variants = [
+            [
+                *parts[:g_at],
+                parts[g_at] + " (proven)",
+                f"common-Q floor {f_text} (grid)",
+                *parts[at:],
+            ],
+            [*parts[:at], f"common-Q floor {f_text}", *parts[at:]],
+            [*parts[:at], f"floor {f_text}", *parts[at:]],
+            [*parts[:g_at], f"{parts[g_at]}, floor {f_text}", *parts[at:]],
+            parts,  # no room: the floor is in the test's row and the report
+        ]
+    chosen = variants[-1]
+    for v in variants:  # the bracket, as long as it fits 80 columns (issue 19)
+        if len(line.plain) + sum(3 + len(p) for p in v) <= 80:
+            chosen = v
+            break
+    for p in chosen:
         line.append(" · " + p)
     return line
 

@@ -172,6 +172,8 @@ def _test_part(t: TestResult) -> dict[str, Any]:
             "elevation": list(t.elevation),
             "n_coefficients": t.n_lmis,
         }
+    if t.refinement is not None:
+        out["refinement"] = t.refinement.as_dict()
     if t.family == "brl":
         g = t.gamma_min
         out["gamma_min"] = g.gamma if g is not None and g.status == "certified" else None
