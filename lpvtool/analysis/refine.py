@@ -348,13 +348,14 @@ def common_q_floor(g: GridData, options: SolverOptions) -> float | None:
 
     Necessary, not sufficient: every Q that proves (23) on the box satisfies it at these
     points, so no common-Q certificate proves less.  The solver's optimum (its γ, with
-    the solver's tolerance); None if the solver does not find one.
+    the solver's tolerance, its Q checked on the grid's float data); None if the solver
+    does not find one.
     """
     pairs = {(k, k): LoopData(g.A[k], g.Bw[k], g.C[k], g.Dw[k]) for k in range(len(g.theta))}
     terms = tuple(((k, k),) for k in range(len(g.theta)))
     res = solve_lmi("brl", terms, pairs, minimise_gamma=True, options=options, enclosure=None)
-    if res.gamma is None or not np.isfinite(res.gamma):
-        return None
+    if res.status != "certified" or res.gamma is None or not np.isfinite(res.gamma):
+        return None  # no common Q on the grid at all, or the solver failed: no floor
     return float(res.gamma)
 
 
@@ -381,8 +382,8 @@ def refine_test(
     """
     if family != "brl" or role != "closed_loop" or choice.kind != "bernstein":
         return None
-    if conditions != "auto" or gmin is None:
-        return None
+    if conditions != "auto" or gmin is None or gmin.status != "certified":
+        return None  # nothing to start from: today's result stands
     if target is not None and res is not None and res.status == "certified":
         return None
     return refine_gamma_min(
