@@ -328,8 +328,10 @@ def refine_gamma_min(
                 break
             trial_asm = _assemble(forms, new_cells, cache)
             res = _solve(trial_asm, options)
-            if res.status == "certified" and res.gamma is not None and res.gamma < best.gamma * (
-                1 - MIN_GAIN
+            if (
+                res.status == "certified"
+                and res.gamma is not None
+                and res.gamma < best.gamma * (1 - MIN_GAIN)
             ):
                 score = _score(best.gamma, res.gamma, floor, added, action.startswith("bisect"))
                 trials.append((score, action, new_cells, trial_asm, res))
