@@ -294,7 +294,8 @@ def test_check_buck_l2_gain_not_certifiable_at_paper_gamma(
     assert l2["status"] == "refuted"
     assert l2["gamma"] == pytest.approx(0.01)
     assert l2["conditions"] == "bernstein"  # the default; all_pairs gave 423
-    assert l2["gamma_min"] == pytest.approx(212, rel=0.02)
+    # refined from today's 212 (issue 19) to within 5 % of the common-Q floor 21.964
+    assert 21.96 <= l2["refinement"]["common_q_floor"] <= l2["gamma_min"] <= 23.06
     qs = tests["closed_loop_qs"]
     assert qs["status"] == "certified"
     assert qs["conditions"] == "bernstein"

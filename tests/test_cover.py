@@ -1,11 +1,14 @@
 """Fictitious parameters: rigorous bounds, automatic covering, the buck converter three ways."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import sympy
 from typer.testing import CliRunner
 
 from lpvtool.analysis import CheckOptions, TruePlant, run_check
+from lpvtool.analysis.refine import RefineBudget
 from lpvtool.cli import app
 from lpvtool.design import design_at_vertices
 from lpvtool.errors import ModelError
@@ -90,7 +93,7 @@ design: {method: lqr}
         assert diff == sympy.zeros(*diff.shape)
 
 
-def _run(path, *, cover=False, gamma=None, conditions="auto", elevate=0):
+def _run(path, *, cover=False, gamma=None, conditions="auto", elevate=0, refine=None):
     spec = load_spec(path)
     plant = build_model(spec)
     truth = None
@@ -104,6 +107,8 @@ def _run(path, *, cover=False, gamma=None, conditions="auto", elevate=0):
         truth = TruePlant(plant, cov.schedule(plant.parameter_names), cov)
     gains = design_at_vertices(model, spec.design)
     options = CheckOptions(gamma=gamma, conditions=conditions, elevate=elevate)
+    if refine is not None:
+        options = replace(options, refine=refine)
     res = run_check(model, gains, options, truth=truth)
     return {t.name: t for t in res.tests}, res
 
@@ -129,11 +134,14 @@ def test_buck_three_ways():
     assert res_rho.covering is not None and res_rho.covering.coordinates == ("E", "rho")
 
 
-@pytest.mark.parametrize(("elevate", "expected"), [(0, 212.0), ({"E": 30}, 24.38)])
-def test_buck_three_ways_bernstein_rows(elevate, expected):
-    """The Bernstein rows of docs/examples.md: the default (degree 2) and elevation 30 in E."""
+@pytest.mark.parametrize(
+    ("elevate", "lmis", "expected"), [(0, 9, 212.0), ({"E": 30}, 99, 24.38), (0, 100, 22.11)]
+)
+def test_buck_three_ways_bernstein_rows(elevate, lmis, expected):
+    """The Bernstein rows of docs/examples.md: degree 2, elevation 30 in E (refinement held
+    to their own LMIs), and the default, refined (issue 19) within 100 LMIs."""
     for path in ("specs/buck.yaml", "specs/buck_inv_r.yaml"):
-        t, _ = _run(path, elevate=elevate)
+        t, _ = _run(path, elevate=elevate, refine=RefineBudget(max_lmis=lmis, cpu_seconds=1e9))
         qs, l2 = t["closed_loop_qs"], t["l2_gain"]
         assert qs.conditions == l2.conditions == "bernstein"
         assert qs.status == "certified" and qs.grid.passed
