@@ -38,9 +38,9 @@ import numpy as np
 
 from lpvtool.analysis.grid import GridData
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions, solve_lmi
-from lpvtool.lmi.data import EnclosedPairs
+from lpvtool.lmi.data import EnclosedPairs, as_interval
 from lpvtool.lmi.families import LoopData
-from lpvtool.lmi.relaxations.bernstein import BernsteinLoop, ClosedLoopForms, closed_loop_forms
+from lpvtool.lmi.relaxations.bernstein import ClosedLoopForms, closed_loop_forms
 from lpvtool.lmi.relaxations.conditions import ConditionChoice
 from lpvtool.lmi.relaxations.subdivide import Cell, cell_loop, whole_box
 from lpvtool.plant.model import LPVModel
@@ -175,7 +175,14 @@ class _Assembled:
     owner: tuple[int, ...]  # the cell of each LMI
 
 
-_CellCache = dict[Cell, tuple[BernsteinLoop, BernsteinLoop]]
+#: Per cell: its enclosed data (as float64 Intervals, converted once) and its floats.
+_CellCache = dict[Cell, tuple[tuple[LoopData, ...], tuple[LoopData, ...]]]
+
+
+def _enclosed(d: LoopData) -> LoopData:
+    """The same enclosures as float64 Intervals (what every verification converts to)."""
+    fields = (as_interval(getattr(d, f)) for f in LoopData.FIELDS)
+    return LoopData(*fields)  # type: ignore[arg-type]  # Intervals: what term_intervals takes
 
 
 def _assemble(
@@ -189,9 +196,9 @@ def _assemble(
     for i, cell in enumerate(cells):
         if cell not in cache:
             loop = cell_loop(forms, cell)
-            cache[cell] = (loop, loop.to_float())
-        loop, flt = cache[cell]
-        for d_iv, d_fl in zip(loop.data, flt.data, strict=True):
+            cache[cell] = (tuple(_enclosed(d) for d in loop.data), loop.to_float().data)
+        enclosed, flt = cache[cell]
+        for d_iv, d_fl in zip(enclosed, flt, strict=True):
             k = len(owner)
             iv[(k, k)], fl[(k, k)] = d_iv, d_fl
             owner.append(i)
