@@ -49,6 +49,7 @@ from lpvtool.cli.options import (
     RatePlotOpt,
     RatesOpt,
     RefineOpt,
+    RefineToleranceOpt,
     SolverOpt,
     SpecArg,
     VerboseOpt,
@@ -188,6 +189,7 @@ def check(
     update_baseline: UpdateBaselineOpt = False,
     tolerance: ToleranceOpt = None,
     allow_stale_baseline: AllowStaleOpt = False,
+    refine_tolerance: RefineToleranceOpt = None,
 ) -> None:
     """Run every LMI test: a line per test, then the verdict line with γ (-v: all detail)."""
 
@@ -236,6 +238,7 @@ def check(
             scale=not no_scale,
             conditions=conditions,
             elevate=elevate,
+            refine_tolerance=refine_tolerance,
         )
         rate_req = rate_request(lyapunov=lyapunov, rates=scalings, refine=refine)
         announce_work(loaded, options, verbose=verbose, quiet=quiet)

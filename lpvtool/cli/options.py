@@ -25,6 +25,7 @@ __all__ = [
     "ConditionsOpt",
     "CoverOpt",
     "ElevateOpt",
+    "RefineToleranceOpt",
     "GammaOpt",
     "GridOpt",
     "JsonOpt",
@@ -128,6 +129,17 @@ ElevateOpt = Annotated[
         max=200,
         help="Bernstein degree elevation k for every parameter: Π (3 + k) LMIs per test "
         "(overrides analysis.elevate).",
+        show_default=False,
+    ),
+]
+RefineToleranceOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--tolerance",
+        min=0.0,
+        metavar="T",
+        help="Refine γ_min until proven / common-Q floor ≤ 1 + T (default 0.02), or the "
+        "budget (--max-lmis, CPU time) ends.",
         show_default=False,
     ),
 ]
@@ -351,6 +363,7 @@ def check_options(
     scale: bool,
     conditions: str | None,
     elevate: int | None,
+    refine_tolerance: float | None = None,
 ) -> CheckOptions:
     """``check``'s options from its flags, built and validated here, at the edge.
 
@@ -377,6 +390,7 @@ def check_options(
             scale=scale,
             conditions=request,
             elevate=elevate,
+            refine_tolerance=refine_tolerance,
         )
     except ValueError as exc:  # the options refuse it: the flag's fault, not a bug
         name, sep, rest = str(exc).partition(": ")

@@ -336,12 +336,14 @@ def check_options(
     scale: bool = True,
     conditions: ConditionRequest | None = None,
     elevate: int | None = None,
+    refine_tolerance: float | None = None,
 ) -> CheckOptions:
     """The options of ``check`` on ``prepared``: the one place they are built.
 
     ``gamma``, ``conditions`` and ``elevate`` override ``analysis.gamma``,
-    ``analysis.conditions`` and ``analysis.elevate``; Π is the spec's. The CLI (``check``)
-    and the batch jobs build their options here, from their validated flags.
+    ``analysis.conditions`` and ``analysis.elevate``; Π is the spec's;
+    ``refine_tolerance`` is where the refinement of γ_min stops (proven / floor). The CLI
+    (``check``) and the batch jobs build their options here, from their validated flags.
 
     Raises
     ------
@@ -351,6 +353,7 @@ def check_options(
         An elevation that does not fit the parameters.
     """
     from lpvtool.analysis import CheckOptions
+    from lpvtool.analysis.refine import DEFAULT_TOLERANCE, RefineBudget
     from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.lmi.relaxations.conditions import elevation_for
 
@@ -365,6 +368,9 @@ def check_options(
         grid=grid,
         conditions=conditions if conditions is not None else analysis.conditions,
         elevate=elevation_for(chosen, prepared.model.parameter_names),
+        refine=RefineBudget(
+            tolerance=DEFAULT_TOLERANCE if refine_tolerance is None else refine_tolerance
+        ),
     )
 
 
@@ -410,6 +416,7 @@ def check_spec(
     rates: RateRequest | None = None,
     limits: WorkLimits | None = None,
     progress: ProgressHook | None = None,
+    tolerance: float | None = None,
 ) -> CheckRun:
     """Design and run every LMI test, then build the report once.
 
@@ -421,7 +428,9 @@ def check_spec(
     the spec declares rate bounds or ``rates.lyapunov`` is given (see :class:`RateRequest`).
     ``progress``, when given, is called with a :class:`~lpvtool.progress.ProgressEvent` as
     each stage starts (kind ``stage``) and, from :func:`lpvtool.analysis.run_check`, as each
-    piece of its work starts (the core never prints).
+    piece of its work starts (the core never prints). The refinement of γ_min
+    (``options.refine``, :mod:`lpvtool.analysis.refine`) adds at most
+    ``limits.max_lmis`` LMIs per test.
     """
     from lpvtool.analysis import run_check
     from lpvtool.report.build import check_report
@@ -432,6 +441,8 @@ def check_spec(
     spec = prepared.spec
     options = options if options is not None else check_options(prepared)
     limits = limits if limits is not None else WorkLimits()
+    if options.refine.max_lmis > limits.max_lmis:  # --max-lmis bounds the refinement too
+        options = replace(options, refine=replace(options.refine, max_lmis=limits.max_lmis))
     estimate = work_estimate(prepared, options)
     check_work(estimate, limits)
     rate_options = _rate_options(prepared, rates or RateRequest(), limits)
