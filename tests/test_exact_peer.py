@@ -1,0 +1,195 @@
+"""The python-flint model layer against its sympy peer (sympy is the test's reference).
+
+On the shipped specs and on random expressions: the same classification, the
+same parameters, the same exact denominator and its exact values at the vertices,
+float evaluation within rounding of sympy's, and arb enclosures that contain the
+exact value.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+
+from lpvtool.numerics.exact import Exact, arb_to_floats, compile_entries
+from lpvtool.plant.exact_classify import classify_exact
+from lpvtool.plant.model import build_model, classify_entries
+from lpvtool.spec.exact_expr import ExactNames, parse_exact
+from lpvtool.spec.expr import ExpressionError, parse_expression
+from lpvtool.spec.load import load_spec
+from lpvtool.spec.types import MATRIX_NAMES
+
+SPECS = sorted(Path(__file__).resolve().parent.parent.glob("specs/*.yaml"))
+
+
+def to_sympy(value: Exact) -> sympy.Expr:
+    """The exact entry as sympy (parameters as real symbols, atoms rebuilt)."""
+    gens = [sympy.Symbol(p, real=True) for p in value.parameters]
+    gens += [_atom_sympy(a) for a in value.atoms]
+
+    def poly(p):
+        total = sympy.Integer(0)
+        for monom, c in zip(p.monoms(), p.coeffs(), strict=True):
+            term = sympy.Rational(int(c.p), int(c.q))
+            for g, e in zip(gens, monom, strict=True):
+                term *= g**e
+            total += term
+        return total
+
+    return poly(value.num) / poly(value.den)
+
+
+def _atom_sympy(atom):
+    if atom.function == "pi":
+        return sympy.pi
+    arg = to_sympy(atom.argument)
+    if atom.function == "pow":
+        return arg ** to_sympy(atom.power)
+    return (sympy.Abs if atom.function == "abs" else getattr(sympy, atom.function))(arg)
+
+
+def _exact_names(spec):
+    params = tuple(p.name for p in spec.parameters)
+    names = ExactNames(params)
+    constants = {}
+    for key, value in spec.constants.items():
+        constants[key] = names.number(Fraction(str(sympy.Rational(value))))
+    return ExactNames(params, constants)
+
+
+def _exact_matrices(spec):
+    names = _exact_names(spec)
+    out = {}
+    for key in MATRIX_NAMES:
+        texts = spec.entry_texts.get(key)
+        if texts is not None:
+            out[key] = [parse_exact(t, names) for row in texts for t in row]
+        elif key == "Bw" and "B" in out and spec.matrices["Bw"] == spec.matrices["B"]:
+            out[key] = list(out["B"])
+        else:
+            out[key] = [names.number(Fraction(str(sympy.Rational(e)))) for e in spec.matrices[key]]
+    return out
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_shipped_specs_classify_and_evaluate_alike(path):
+    spec = load_spec(path)
+    model = build_model(spec)
+    exact = _exact_matrices(spec)
+    params = model.parameter_names
+    for key in MATRIX_NAMES:
+        entries = exact[key]
+        for e, s in zip(entries, model.matrices[key], strict=True):
+            assert _equal(e, s)
+        _same_class(entries, list(model.matrices[key]), model.symbols, params, model)
+        values = compile_entries(entries)(model.polytope.vertices)
+        reference = model.at_vertices(key).reshape(values.shape)
+        assert np.allclose(values, reference, rtol=1e-14, atol=0)
+    for names in (("A", "B"), ("A", "B", "Bw")):
+        joint = [e for n in names for e in exact[n]]
+        _same_class(
+            joint, [e for n in names for e in model.matrices[n]], model.symbols, params, model
+        )
+
+
+def _same_class(entries, sym_entries, symbols, params, model):
+    vertices = model.polytope.vertices
+    ref = classify_entries(sym_entries, symbols, vertices)
+    got = classify_exact(entries, params, vertices)
+    assert got.kind == ref.kind
+    assert got.parameters == ref.parameters
+    if ref.kind == "rational_multi_affine":
+        assert sympy.expand(to_sympy(got.denominator) - ref.denominator) == 0
+        assert got.exact_sign == ref.exact_sign
+        assert tuple(float(v) for v in got.denominator_at_vertices) == ref.denominator_at_vertices
+
+
+def _equal(e: Exact, s: sympy.Expr) -> bool:
+    difference = to_sympy(e) - s
+    return sympy.cancel(sympy.expand(difference)) == 0 or sympy.simplify(difference) == 0
+
+
+def _random_text(rng: random.Random, depth: int) -> str:
+    if depth == 0 or rng.random() < 0.3:
+        return rng.choice(["a", "b", "c", "2", "3", "0.5", "1e-3", "7", "a", "b"])
+    op = rng.choice(["+", "-", "*", "/", "*", "+", "**", "f"])
+    if op == "**":
+        return f"({_random_text(rng, depth - 1)})**{rng.choice([2, 3, -1, 0])}"
+    if op == "f":
+        f = rng.choice(["sin", "sqrt", "exp", "abs"])
+        return f"{f}({_random_text(rng, depth - 1)})"
+    return f"({_random_text(rng, depth - 1)}){op}({_random_text(rng, depth - 1)})"
+
+
+def test_random_expressions_classify_evaluate_and_enclose_alike():
+    rng = random.Random(20261225)
+    symbols = sympy.symbols("a b c", real=True)
+    params = ("a", "b", "c")
+    sym_names = dict(zip(params, symbols, strict=True))
+    names = ExactNames(params)
+    vertices = np.array([[x, y, z] for x in (0.5, 2.0) for y in (-1.5, 0.25) for z in (1, 3)])
+    compared = 0
+    for _ in range(120):
+        texts = [_random_text(rng, 3) for _ in range(2)]
+        try:
+            sym = [parse_expression(t, sym_names) for t in texts]
+        except ExpressionError:
+            continue
+        exact = [parse_exact(t, names) for t in texts]
+        for s, e in zip(sym, exact, strict=True):
+            assert _equal(e, s), (s, e)
+        try:
+            got = classify_exact(exact, params, vertices)
+        except NotImplementedError:
+            continue
+        ref = classify_entries(sym, symbols, vertices)
+        if _sympy_folds_atoms(sym):
+            continue
+        assert (got.kind, got.parameters) == (ref.kind, ref.parameters), texts
+        if ref.kind == "rational_multi_affine":
+            assert sympy.expand(to_sympy(got.denominator) - ref.denominator) == 0
+            assert got.exact_sign == ref.exact_sign
+        _encloses(exact, sym, symbols, vertices)
+        compared += 1
+    assert compared > 50
+
+
+def _sympy_folds_atoms(sym):
+    """sympy rewrites sqrt(x)**2 = x and abs(x)**2 = x**2: the exact layer keeps the atom."""
+    return any(e.has(sympy.Abs, sympy.Pow) and not e.is_rational_function() for e in sym)
+
+
+def _encloses(exact, sym, symbols, vertices):
+    for e, s in zip(exact, sym, strict=True):
+        values = compile_entries([e])(vertices)[:, 0]
+        for vertex, value in zip(vertices, values, strict=True):
+            point = dict(zip(e.parameters, (float(v) for v in vertex), strict=True))
+            ball = e.enclose(point)
+            truth = s.subs(
+                dict(zip(symbols, (sympy.Rational(float(v)) for v in vertex), strict=True))
+            )
+            if not truth.is_finite or truth.has(sympy.I):
+                continue
+            lo, hi = arb_to_floats(ball)
+            t = sympy.N(truth, 60)
+            if ball.is_finite():
+                assert sympy.Float(lo, 60) <= t <= sympy.Float(hi, 60)
+            if math.isfinite(value) and abs(float(t)) < 1e300 and abs(float(t)) > 1e-300:
+                assert value == pytest.approx(float(t), rel=1e-9)
+
+
+def test_outward_conversion_of_a_ball_to_floats():
+    from flint import arb
+
+    third = arb(1) / 3
+    lo, hi = arb_to_floats(third)
+    assert Fraction(lo) < Fraction(1, 3) < Fraction(hi)
+    assert math.nextafter(lo, 1) >= 1 / 3 or math.nextafter(hi, 0) <= 1 / 3
+    assert arb_to_floats(arb(2)) == (2.0, 2.0)
+    assert arb_to_floats(arb("nan")) == (-math.inf, math.inf)
