@@ -237,7 +237,9 @@ def _gamma_min(loop):
 
 def _d(model, theta):
     d = common_coordinates(model, ALL).dependence.denominator
-    return float(d.subs(dict(zip(model.symbols, theta, strict=True))))
+    if isinstance(d, sympy.Basic):
+        return float(d.subs(dict(zip(model.symbols, theta, strict=True))))
+    return float(d.value_at(theta))  # the exact (python-flint) reading of the spec
 
 
 @SETTINGS

@@ -193,3 +193,71 @@ def test_outward_conversion_of_a_ball_to_floats():
     assert math.nextafter(lo, 1) >= 1 / 3 or math.nextafter(hi, 0) <= 1 / 3
     assert arb_to_floats(arb(2)) == (2.0, 2.0)
     assert arb_to_floats(arb("nan")) == (-math.inf, math.inf)
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_shipped_specs_are_read_exactly_and_the_model_uses_it(path):
+    spec = load_spec(path)
+    assert spec.exact_matrices is not None
+    model = build_model(spec)
+    assert model.exact is spec.exact_matrices
+    for key in MATRIX_NAMES:
+        for e, s in zip(spec.exact_matrices[key], model.matrices[key], strict=True):
+            assert _equal(e, s)
+
+
+NON_RATIONAL = """
+name: atoms
+description: entries with non-rational factors
+constants: {k: "sqrt(2)", c: "1/3"}
+parameters:
+  theta: [0.1, 1.7]
+states: [x, y]
+inputs: [u]
+model:
+  A: [["sin(theta) + k", "c*theta"], ["pi*theta**2", "exp(theta)/(1 + theta)"]]
+  B: [[1], ["k"]]
+design:
+  method: gains
+  gains:
+    - [[1, 0]]
+    - [[0, 1]]
+"""
+
+
+def test_enclosures_of_the_exact_reading_contain_the_exact_values():
+    from lpvtool.numerics.intervals import enclose_matrix_at, mid_rad
+    from lpvtool.spec.load import parse_spec
+
+    spec = parse_spec(NON_RATIONAL)
+    assert spec.exact_matrices is not None
+    model = build_model(spec)
+    assert model.dependence["A"].kind == "other"
+    assert model.dependence["B"].kind == "constant"
+    for key in ("A", "B"):
+        got = model.enclose_at_vertices(key)
+        ref = enclose_matrix_at(model.matrices[key], model.symbols, model.polytope.vertices)
+        for vertex, g, r in zip(model.polytope.vertices, got, ref, strict=True):
+            sub = {s: sympy.Rational(float(v)) for s, v in zip(model.symbols, vertex, strict=True)}
+            mid, rad = mid_rad(g)
+            _, ref_rad = mid_rad(r)
+            for (i, j), m in np.ndenumerate(mid):
+                truth = sympy.N(model.matrices[key][i, j].xreplace(sub), 80)
+                assert abs(truth - sympy.Rational(m)) <= sympy.Rational(rad[i, j])
+                assert rad[i, j] <= 4 * ref_rad[i, j] + 1e-300
+            assert np.allclose(model.evaluate(key, vertex), mid, rtol=1e-14, atol=0)
+
+
+def test_centred_evaluation_does_not_cancel_on_a_narrow_box():
+    names = ExactNames(("R", "E"))
+    text = "(R - 7/10 + 1/10**9)*(E - 3/10) - 1/10**20"
+    entry = parse_exact(text, names)
+    point = np.array([[0.7, 0.3]])
+    exact = float(entry.value_at(point[0]))
+    centred = compile_entries([entry], [0.70000005, 0.30000005])(point)[0, 0]
+    assert centred == pytest.approx(exact, rel=1e-6)
+    wide = np.array([[0.5, -2.0], [3.0, 1.0]])
+    for v in wide:
+        plain = compile_entries([entry])(v)[0, 0]
+        assert plain == pytest.approx(float(entry.value_at(v)), rel=1e-12)
+        assert compile_entries([entry], [1.0, 1.0])(v)[0, 0] == pytest.approx(plain, rel=1e-12)

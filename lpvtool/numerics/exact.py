@@ -183,9 +183,8 @@ class Exact:
         return hash(str(self))
 
     def __str__(self) -> str:
-        if self.den.is_one():
-            return str(self.num)
-        return f"({self.num})/({self.den})"
+        num, den = (str(p).replace("^", "**") for p in (self.num, self.den))
+        return num if self.den.is_one() else f"({num})/({den})"
 
     __repr__ = __str__
 
@@ -227,6 +226,18 @@ class Exact:
         """The used atoms that vary with θ (they make the entry non-rational in θ)."""
         used = self.used()
         return [a for a in self.atoms if a.name in used and a.depends_on(self.parameters)]
+
+    def value_at(self, vertex: Sequence[float]) -> Fraction:
+        """The exact value at a point of floats (read as the rationals they are).
+
+        Only for an entry rational in θ with rational coefficients (no atom used).
+        """
+        if self.used() - set(self.parameters):
+            raise ValueError(f"{self} has a non-rational factor: enclose it instead")
+        point = [flint.fmpq(*Fraction(float(v)).as_integer_ratio()) for v in vertex]
+        point += [flint.fmpq(0)] * len(self.atoms)
+        r = self.num(*point) / self.den(*point)
+        return Fraction(int(r.p), int(r.q))
 
     # -- enclosures ----------------------------------------------------------
 
@@ -358,14 +369,22 @@ def _to_float(q: Any) -> float:
         return math.inf if q > 0 else -math.inf
 
 
-def compile_entries(entries: Sequence[Exact]) -> Callable[[np.ndarray], np.ndarray]:
+def compile_entries(
+    entries: Sequence[Exact], centre: Sequence[float] | np.ndarray | None = None
+) -> Callable[[np.ndarray], np.ndarray]:
     """Compile entries e_1 … e_k of θ into one vectorised float64 function.
 
     ``f(points)`` with points of shape (M, q) returns shape (M, k); constant entries
     are broadcast. Floating point warnings are silenced: overflow and poles show
     as non-finite values, which the caller must check.
+
+    With a ``centre`` c (the box's, say), each part is expanded exactly in δ = θ − c
+    before its coefficients are rounded to float64: on a small box the expanded form in
+    θ itself can cancel catastrophically (``(R − p)(E − q) − δ`` near its zero), the
+    centred one does not.
     """
-    plans = [_compile_one(e) for e in entries]
+    shift = None if centre is None else [Fraction(float(c)) for c in centre]
+    plans = [_compile_one(e, shift) for e in entries]
     k = len(plans)
 
     def evaluate(points: np.ndarray) -> np.ndarray:
@@ -378,30 +397,42 @@ def compile_entries(entries: Sequence[Exact]) -> Callable[[np.ndarray], np.ndarr
     return evaluate
 
 
-def _compile_one(entry: Exact) -> Callable[[np.ndarray], np.ndarray]:
+def _shifted(poly: Any, shift: list[Fraction], q: int) -> Any:
+    """The polynomial in δ = θ − c: θ_k ↦ δ_k + c_k, exactly (atoms unchanged)."""
+    gens = poly.context().gens()
+    args = [g + flint.fmpq(c.numerator, c.denominator) for g, c in zip(gens, shift, strict=False)]
+    return poly.compose(*args, *gens[q:]) if gens else poly
+
+
+def _compile_one(entry: Exact, shift: list[Fraction] | None) -> Callable[[np.ndarray], np.ndarray]:
     generators = len(entry.names)
-    num = _PolyArrays.of(entry.num, generators)
-    den = None if entry.den.is_one() else _PolyArrays.of(entry.den, generators)
-    atoms = [_compile_atom(a) for a in entry.atoms]
+    q = len(entry.parameters)
+    num_p, den_p = entry.num, entry.den
+    if shift is not None and any(shift):
+        num_p, den_p = _shifted(num_p, shift, q), _shifted(den_p, shift, q)
+    num = _PolyArrays.of(num_p, generators)
+    den = None if den_p.is_one() else _PolyArrays.of(den_p, generators)
+    atoms = [_compile_atom(a, shift) for a in entry.atoms]
+    offset = None if shift is None else np.array([float(c) for c in shift])
 
     def evaluate(th: np.ndarray) -> np.ndarray:
-        columns = th
+        columns = th if offset is None else th - offset
         if atoms:
-            columns = np.column_stack([th, *(f(th) for f in atoms)])
+            columns = np.column_stack([columns, *(f(th) for f in atoms)])
         value = num(columns)
         return value if den is None else value / den(columns)
 
     return evaluate
 
 
-def _compile_atom(atom: Atom) -> Callable[[np.ndarray], np.ndarray]:
+def _compile_atom(atom: Atom, shift: list[Fraction] | None) -> Callable[[np.ndarray], np.ndarray]:
     if atom.function == "pi":
         return lambda th: np.full(th.shape[0], math.pi)
     assert atom.argument is not None
-    arg = _compile_one(atom.argument)
+    arg = _compile_one(atom.argument, shift)
     if atom.function == "pow":
         assert atom.power is not None
-        power = _compile_one(atom.power)
+        power = _compile_one(atom.power, shift)
         return lambda th: np.power(arg(th), power(th))
     fn = _FUNCTIONS[atom.function][0]
     return lambda th: fn(arg(th))

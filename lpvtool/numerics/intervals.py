@@ -33,6 +33,8 @@ __all__ = [
     "enclose",
     "enclose_matrix",
     "enclose_matrix_at",
+    "from_arb",
+    "from_fraction",
     "mid_rad",
     "to_interval",
 ]
@@ -49,6 +51,24 @@ def to_interval(x: Any) -> Any:
     if isinstance(x, IV.mpf):
         return x
     return IV.mpf(float(x))
+
+
+def from_fraction(value: Any) -> Any:
+    """The interval of an exact rational (a Fraction, or anything with numerator/denominator)."""
+    return IV.mpf(int(value.numerator)) / IV.mpf(int(value.denominator))
+
+
+def from_arb(ball: Any) -> Any:
+    """The interval of an arb ball (python-flint): [mid − rad, mid + rad], rounded outward."""
+    if not ball.is_finite():
+        return IV.mpf([-mpmath.inf, mpmath.inf])
+    m_man, m_exp = ball.mid().man_exp()
+    r_man, r_exp = ball.rad().man_exp()
+    # Interval operations throughout (mpmath.mpf would round to its global 53 bits).
+    two = IV.mpf(2)
+    mid = IV.mpf(int(m_man)) * two ** int(m_exp)
+    rad = IV.mpf(int(r_man)) * two ** int(r_exp)
+    return mid + rad * IV.mpf([-1, 1])
 
 
 def enclose(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:

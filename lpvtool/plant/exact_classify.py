@@ -23,7 +23,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
-import flint
 import numpy as np
 
 from lpvtool.numerics.exact import Exact
@@ -77,16 +76,6 @@ def _lcm(values: Sequence[Exact]) -> Exact:
     return Exact(acc.num / lc, acc.den, acc.parameters, acc.atoms)
 
 
-def _at(value: Exact, vertex: Sequence[float]) -> Fraction:
-    """The exact value of a θ-polynomial entry (no atoms used) at a float vertex."""
-    point = [flint.fmpq(*Fraction(float(v)).as_integer_ratio()) for v in vertex]
-    point += [flint.fmpq(0)] * len(value.atoms)
-    n = value.num(*point)
-    d = value.den(*point)
-    r = n / d
-    return Fraction(int(r.p), int(r.q))
-
-
 def classify_exact(
     entries: Sequence[Exact], parameters: Sequence[str], vertices: np.ndarray
 ) -> ExactDependence:
@@ -119,7 +108,7 @@ def classify_exact(
                 reason=f"{e} · ({d}) = {n_e} is not multi-affine, so no single "
                 "multi-affine denominator works (Remark 2.1.1)",
             )
-    exact = tuple(_at(d, vert) for vert in vertices)
+    exact = tuple(d.value_at(vert) for vert in vertices)
     sign = 1 if all(x > 0 for x in exact) else -1 if all(x < 0 for x in exact) else 0
     return ExactDependence("rational_multi_affine", names, d, exact, exact_sign=sign)
 

@@ -9,8 +9,13 @@ Dependence classes (reported per matrix):
   multi-affine d (Remark 2.1.1), reported with the sign of d at every vertex;
 - ``other``: anything else (θ², sin θ, 1/(θ_1 θ_2 + θ_1²) …).
 
-Numeric evaluation goes through one collision-free lambdify per matrix
-(:func:`lpvtool.numerics.evaluate.entry_evaluator`), compiled once.
+When the spec's entries were also read exactly on python-flint (``exact``, see
+:mod:`lpvtool.spec.exact_read`), classification (:mod:`lpvtool.plant.exact_classify`),
+float evaluation (numpy coefficient arrays, :func:`lpvtool.numerics.exact.compile_entries`)
+and the vertex enclosures (arb) use that reading. Otherwise (a model built from sympy
+matrices alone, or an entry the exact layer does not hold yet) they use sympy: one
+collision-free lambdify per matrix (:func:`lpvtool.numerics.evaluate.entry_evaluator`),
+and mpmath intervals.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import sympy
@@ -27,6 +32,9 @@ from lpvtool.errors import ModelError, SpecError
 from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.plant.polytope import Polytope
 from lpvtool.spec.types import MATRIX_NAMES, Spec
+
+if TYPE_CHECKING:
+    from lpvtool.numerics.exact import Exact
 
 __all__ = [
     "Dependence",
@@ -53,7 +61,7 @@ class Dependence:
 
     kind: DependenceKind
     parameters: tuple[str, ...]  # the parameters the matrix actually depends on
-    denominator: sympy.Expr = sympy.Integer(1)
+    denominator: Any = sympy.Integer(1)  # sympy.Expr, or Exact from the exact reading
     denominator_at_vertices: tuple[float, ...] = ()
     reason: str | None = None
     exact_sign: int = 1  # sign of d at every vertex, decided in exact arithmetic (0: mixed)
@@ -164,6 +172,28 @@ def classify_entries(
     return Dependence("rational_multi_affine", names, d, at_vertices, exact_sign=sign)
 
 
+def _classify_exact(model: LPVModel, names: Sequence[str]) -> Dependence | None:
+    """The exact reading's classification of matrices ``names`` jointly (None: not held)."""
+    if model.exact is None:
+        return None
+    from lpvtool.plant.exact_classify import classify_exact
+
+    entries = [e for n in names for e in model.exact[n]]
+    try:
+        dep = classify_exact(entries, model.parameter_names, model.polytope.vertices)
+    except NotImplementedError:
+        return None
+    if dep.kind != "rational_multi_affine":
+        return Dependence(dep.kind, dep.parameters, reason=dep.reason)  # type: ignore[arg-type]
+    return Dependence(
+        "rational_multi_affine",
+        dep.parameters,
+        dep.denominator,
+        tuple(float(v) for v in dep.denominator_at_vertices),
+        exact_sign=dep.exact_sign,
+    )
+
+
 def classify_matrix(
     matrix: sympy.MatrixBase, symbols: Sequence[sympy.Symbol], vertices: np.ndarray
 ) -> Dependence:
@@ -218,8 +248,9 @@ def _common_coordinates(model: LPVModel, names_t: tuple[str, ...]) -> PlantCoord
     if len(names_t) == 1:
         dep = model.dependence[names_t[0]]  # the same classification, computed once
     else:
+        exact = _classify_exact(model, names_t)
         entries = [e for n in names_t for e in model.matrices[n]]
-        dep = classify_entries(entries, model.symbols, model.polytope.vertices)
+        dep = exact or classify_entries(entries, model.symbols, model.polytope.vertices)
     if dep.kind in ("constant", "affine", "multi_affine"):
         return PlantCoordinates("alpha", names_t, dep)
     if dep.kind == "rational_multi_affine":
@@ -292,6 +323,8 @@ class LPVModel:
     _coordinates: dict[tuple[str, ...], PlantCoordinates] = field(
         default_factory=dict, repr=False, compare=False
     )
+    #: The entries of each matrix (row-major) read exactly on python-flint, or None.
+    exact: Mapping[str, tuple[Exact, ...]] | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.symbols) != len(self.polytope.names):
@@ -329,17 +362,30 @@ class LPVModel:
     def dependence(self) -> dict[str, Dependence]:
         """Dependence class of each matrix."""
         return {
-            n: classify_matrix(m, self.symbols, self.polytope.vertices)
+            n: _classify_exact(self, (n,))
+            or classify_matrix(m, self.symbols, self.polytope.vertices)
             for n, m in self.matrices.items()
         }
 
     def depends_on_theta(self, name: str) -> bool:
         """Whether matrix ``name`` depends on θ at all."""
+        if self.exact is not None:
+            return any(e.free_parameters() for e in self.exact[name])
         return bool(self.matrices[name].free_symbols & set(self.symbols))
 
     def _evaluator(self, name: str) -> Callable[[np.ndarray], np.ndarray]:
         if name not in self._compiled:
-            self._compiled[name] = entry_evaluator(self.symbols, list(self.matrices[name]))
+            if self.exact is not None:
+                from lpvtool.numerics.exact import compile_entries
+
+                # Centred where the box is narrow beside its distance from 0: there the
+                # monomials in θ cancel (up to (|c|/width)^degree); elsewhere θ itself.
+                lo, hi = self.polytope.lower, self.polytope.upper
+                centre = (lo + hi) / 2
+                centre = np.where(np.abs(centre) > hi - lo, centre, 0.0)
+                self._compiled[name] = compile_entries(self.exact[name], centre)
+            else:
+                self._compiled[name] = entry_evaluator(self.symbols, list(self.matrices[name]))
         return self._compiled[name]
 
     def evaluate(self, name: str, theta: np.ndarray, *, check_box: bool = True) -> np.ndarray:
@@ -396,12 +442,37 @@ class LPVModel:
         get its sign wrong; verification uses these enclosures instead.
         """
         if name not in self._enclosures:
-            from lpvtool.numerics.intervals import enclose_matrix_at
+            if self.exact is not None:
+                self._enclosures[name] = self._enclose_exact(name)
+            else:
+                from lpvtool.numerics.intervals import enclose_matrix_at
 
-            self._enclosures[name] = enclose_matrix_at(
-                self.matrices[name], self.symbols, self.polytope.vertices
-            )
+                self._enclosures[name] = enclose_matrix_at(
+                    self.matrices[name], self.symbols, self.polytope.vertices
+                )
         return self._enclosures[name]
+
+    def _enclose_exact(self, name: str) -> list[np.ndarray]:
+        """The exact reading at every vertex, enclosed.
+
+        A rational entry is computed exactly, then enclosed once; one with a non-rational
+        factor is enclosed by arb (outward rounded).
+        """
+        from lpvtool.numerics.intervals import from_arb, from_fraction
+
+        assert self.exact is not None
+        entries = self.exact[name]
+        rational = [not (e.used() - set(e.parameters)) for e in entries]
+        shape = self.matrices[name].shape
+        out = []
+        for vertex in self.polytope.vertices:
+            point = dict(zip(self.parameter_names, (float(v) for v in vertex), strict=True))
+            values = [
+                from_fraction(e.value_at(vertex)) if r else from_arb(e.enclose(point))
+                for e, r in zip(entries, rational, strict=True)
+            ]
+            out.append(np.array(values, dtype=object).reshape(shape))
+        return out
 
 
 def admissible_point(model: LPVModel, theta: np.ndarray) -> np.ndarray | None:
@@ -445,4 +516,5 @@ def build_model(spec: Spec) -> LPVModel:
         declared=tuple(
             p.declared if p.declared is not None else (p.lower, p.upper) for p in spec.parameters
         ),
+        exact=spec.exact_matrices,
     )

@@ -183,6 +183,19 @@ class _Reader(SectionReader):
         )
         scheduling = self.read_scheduling(top["scheduling"]) if "scheduling" in top else {}
         matrices, given = self.read_model(top["model"], states, inputs)
+        from lpvtool.spec.exact_read import exact_matrices
+
+        exact = exact_matrices(
+            tuple(p.name for p in parameters),
+            self.constants,
+            {
+                k[len("constants.") :]: t
+                for k, t in self.texts.items()
+                if k.startswith("constants.")
+            },
+            matrices,
+            self.entry_texts,
+        )
         p, l_dist = matrices["C"].shape[0], matrices["Bw"].shape[1]
         outputs = self.check_signal_names(
             outputs,
@@ -232,6 +245,7 @@ class _Reader(SectionReader):
             scheduling=scheduling,
             simulations=simulations,
             entry_texts=self.entry_texts,
+            exact_matrices=exact,
         )
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:

@@ -15,6 +15,7 @@ if TYPE_CHECKING:  # annotations only: a spec's errors are found before these ar
     import numpy as np
     import sympy
 
+    from lpvtool.numerics.exact import Exact
     from lpvtool.spec.scenarios import Scenario
 
 __all__ = [
@@ -147,6 +148,9 @@ class Spec:
     simulations: tuple[Scenario, ...] = ()
     #: The entry texts of the given matrices as written (``model.A[r][c]``), for messages.
     entry_texts: Mapping[str, tuple[tuple[str, ...], ...]] = field(default_factory=dict)
+    #: The matrices' entries (row-major) read exactly on python-flint, or None when some
+    #: entry is beyond the exact layer (:mod:`lpvtool.spec.exact_read`).
+    exact_matrices: Mapping[str, tuple[Exact, ...]] | None = None
 
     @property
     def n_states(self) -> int:

@@ -447,9 +447,13 @@ def _vertex_values(model: LPVModel, name: str, arithmetic: Arithmetic) -> np.nda
     return out
 
 
-def _denominator_values(model: LPVModel, d: sympy.Expr, arithmetic: Arithmetic) -> np.ndarray:
-    """d(θ_i) at every vertex, as (N, 1, 1)."""
+def _denominator_values(model: LPVModel, d: Any, arithmetic: Arithmetic) -> np.ndarray:
+    """d(θ_i) at every vertex, as (N, 1, 1); d is sympy, or the model's exact reading."""
     vals: list[Any] = []
+    if not isinstance(d, sympy.Basic):  # lpvtool.numerics.exact.Exact: d(θ_i) is rational
+        to = _scalar(arithmetic)
+        vals = [to(d.value_at(v)) for v in model.polytope.vertices]
+        return np.array(vals, dtype=float if arithmetic == "float" else object).reshape(-1, 1, 1)
     for v in model.polytope.vertices:
         if arithmetic == "interval":
             vals.append(
