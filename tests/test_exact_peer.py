@@ -261,3 +261,33 @@ def test_centred_evaluation_does_not_cancel_on_a_narrow_box():
         plain = compile_entries([entry])(v)[0, 0]
         assert plain == pytest.approx(float(entry.value_at(v)), rel=1e-12)
         assert compile_entries([entry], [1.0, 1.0])(v)[0, 0] == pytest.approx(plain, rel=1e-12)
+
+
+def test_exact_bernstein_coefficients_equal_sympys():
+    from lpvtool.lmi.relaxations.bernstein import from_exact, from_sympy
+
+    rng = random.Random(7)
+    symbols = sympy.symbols("a b c", real=True)
+    params = ("a", "b", "c")
+    sym_names = dict(zip(params, symbols, strict=True))
+    names = ExactNames(params)
+    lower, upper = (-0.5, 0.25, 1.0), (1.5, 2.0, 1.125)
+    done = 0
+    while done < 25:
+        texts = [_random_text(rng, 3).replace("/", "*") for _ in range(4)]
+        try:
+            sym = [parse_expression(t, sym_names) for t in texts]
+        except ExpressionError:
+            continue
+        if not all(sympy.expand(s).is_polynomial(*symbols) for s in sym):
+            continue
+        exact = [parse_exact(t, names) for t in texts]
+        if any(e.used() - set(params) for e in exact):
+            continue
+        got = from_exact(exact, (2, 2), lower, upper)
+        ref = from_sympy(sympy.Matrix(2, 2, sym), symbols, lower, upper)
+        assert got.degree == ref.degree
+        assert got.coefficients.shape == ref.coefficients.shape
+        for idx, x in np.ndenumerate(got.coefficients):
+            assert isinstance(x, Fraction) and x == ref.coefficients[idx]
+        done += 1

@@ -42,7 +42,7 @@ For the closed loop of Lemma 3.1 and Theorem 3.2 (see :func:`closed_loop_bernste
   a convex combination of the G_ij with weights ∝ d_i: the all-pairs conditions imply it.
 
 Coefficients are computed in one of three arithmetics: ``float`` (float64, for the
-solver), ``exact`` (sympy rationals from the symbolic model) and ``interval``
+solver), ``exact`` (:class:`fractions.Fraction`, from the model's exact reading) and ``interval``
 (:mod:`lpvtool.numerics.intervals`, for rigorous verification: every weight of (B2)–(B4) is an
 enclosed rational, so the interval coefficients contain the exact ones).
 
@@ -58,10 +58,9 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from math import comb
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-import sympy
 
 from lpvtool.errors import ModelError
 from lpvtool.lmi.data import EnclosedPairs
@@ -69,6 +68,9 @@ from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, n_coefficients
 from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
 from lpvtool.plant.model import LPVModel, common_coordinates
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = [
     "Arithmetic",
@@ -80,6 +82,7 @@ __all__ = [
     "coefficient_pairs",
     "constant_form",
     "from_power_coefficients",
+    "from_exact",
     "from_sympy",
     "from_vertex_values",
     "n_coefficients",
@@ -94,7 +97,7 @@ def _scalar(arithmetic: Arithmetic) -> Callable[[Fraction], Any]:
     if arithmetic == "float":
         return lambda f: f.numerator / f.denominator
     if arithmetic == "exact":
-        return lambda f: sympy.Rational(f.numerator, f.denominator)
+        return lambda f: f
     return lambda f: IV.mpf(f.numerator) / IV.mpf(f.denominator)
 
 
@@ -108,7 +111,7 @@ def _convert(values: Any, arithmetic: Arithmetic) -> np.ndarray:
     if arr.dtype != object:
         if arithmetic == "interval":
             return np.asarray(IV_OPS.const(np.asarray(arr, dtype=float)), dtype=object)
-        flat = [sympy.Rational(float(x)) for x in np.asarray(arr, dtype=float).ravel()]
+        flat = [Fraction(float(x)) for x in np.asarray(arr, dtype=float).ravel()]
         return np.array(flat, dtype=object).reshape(arr.shape)
     return arr
 
@@ -149,7 +152,7 @@ class BernsteinForm:
     """A matrix polynomial on the box in the tensor Bernstein basis.
 
     ``coefficients`` has shape (d_1+1, …, d_q+1, rows, cols): F_c at index c.  Its dtype
-    is float for ``arithmetic == "float"``, else object (sympy rationals, or intervals).
+    is float for ``arithmetic == "float"``, else object (Fractions, or intervals).
     """
 
     coefficients: np.ndarray
@@ -340,6 +343,8 @@ def from_sympy(
     θ_k = lower_k + (upper_k − lower_k) λ_k is substituted exactly (the bounds are read as
     their exact binary values).  ``degree`` defaults to the largest degree of each θ_k.
     """
+    import sympy
+
     lam = sympy.symbols(f"lam0:{len(symbols)}")
     sub = {
         s: sympy.Rational(float(lo)) + (sympy.Rational(float(hi)) - sympy.Rational(float(lo))) * x
@@ -355,14 +360,58 @@ def from_sympy(
         degree = [max((p.degree(x) for p in polys), default=0) for x in lam]
     rows, cols = matrix.shape
     power = np.empty((*[d + 1 for d in degree], rows, cols), dtype=object)
-    power[...] = sympy.Integer(0)
+    power[...] = Fraction(0)
     for k, p in enumerate(polys):
         for monom, coef in p.terms():
             if any(e > d for e, d in zip(monom, degree, strict=True)):
                 raise ModelError(f"{matrix[k]} has a degree above {tuple(degree)}")
             if not coef.is_Rational:
                 raise ModelError(f"{matrix[k]} has the irrational coefficient {coef}")
-            power[(*monom, k // cols, k % cols)] = coef
+            power[(*monom, k // cols, k % cols)] = Fraction(int(coef.p), int(coef.q))
+    return from_power_coefficients(power, arithmetic="exact")
+
+
+def from_exact(
+    entries: Sequence[Any],
+    shape: tuple[int, int],
+    lower: Sequence[float],
+    upper: Sequence[float],
+    *,
+    degree: Sequence[int] | None = None,
+) -> BernsteinForm:
+    """Exact Bernstein form of a polynomial matrix read exactly (python-flint) on the box.
+
+    ``entries`` are :class:`lpvtool.numerics.exact.Exact` values, row-major. As
+    :func:`from_sympy`: θ_k = lower_k + (upper_k − lower_k) λ_k is substituted exactly
+    (the bounds read as their exact binary values), by flint's polynomial composition.
+    """
+    import flint
+
+    q = len(lower)
+    polys = []
+    for e in entries:
+        if e.used() - set(e.parameters) or not e.den.is_constant():
+            raise ModelError(f"{e} is not a polynomial in {', '.join(e.parameters)}")
+        gens = e.num.context().gens()
+        sub = [
+            flint.fmpq(*Fraction(float(lo)).as_integer_ratio())
+            + flint.fmpq(*(Fraction(float(hi)) - Fraction(float(lo))).as_integer_ratio()) * g
+            for g, lo, hi in zip(gens[:q], lower, upper, strict=True)
+        ]
+        polys.append(e.num.compose(*sub, *gens[q:]) / e.den.leading_coefficient())
+    if degree is None:
+        degree = [
+            max((max((m[k] for m in p.monoms()), default=0) for p in polys), default=0)
+            for k in range(q)
+        ]
+    rows, cols = shape
+    power = np.empty((*[d + 1 for d in degree], rows, cols), dtype=object)
+    power[...] = Fraction(0)
+    for k, p in enumerate(polys):
+        for monom, coef in zip(p.monoms(), p.coeffs(), strict=True):
+            if any(x > d for x, d in zip(monom[:q], degree, strict=True)):
+                raise ModelError(f"{entries[k]} has a degree above {tuple(degree)}")
+            power[(*monom[:q], k // cols, k % cols)] = Fraction(int(coef.p), int(coef.q))
     return from_power_coefficients(power, arithmetic="exact")
 
 
@@ -435,6 +484,19 @@ def _vertex_values(model: LPVModel, name: str, arithmetic: Arithmetic) -> np.nda
         return np.stack(model.enclose_at_vertices(name)).astype(object)
     mat = model.matrices[name]
     out = np.empty((model.polytope.n_vertices, *mat.shape), dtype=object)
+    if model.exact is not None:  # the exact reading: d(θ_i) as Fractions
+        entries = np.array(model.exact[name], dtype=object).reshape(mat.shape)
+        for i, v in enumerate(model.polytope.vertices):
+            for (r, c), e in np.ndenumerate(entries):
+                try:
+                    out[i, r, c] = e.value_at(v)
+                except ValueError:
+                    raise ModelError(
+                        f"{name}[{r}][{c}] = {e} is not rational at vertex {i + 1}: use intervals"
+                    ) from None
+        return out
+    import sympy
+
     for i, v in enumerate(model.polytope.vertices):
         sub = {s: sympy.Rational(float(x)) for s, x in zip(model.symbols, v, strict=True)}
         for (r, c), e in np.ndenumerate(np.array(mat.tolist(), dtype=object)):
@@ -443,14 +505,14 @@ def _vertex_values(model: LPVModel, name: str, arithmetic: Arithmetic) -> np.nda
                 raise ModelError(
                     f"{name}[{r}][{c}] = {e} is not rational at vertex {i + 1}: use intervals"
                 )
-            out[i, r, c] = val
+            out[i, r, c] = Fraction(int(val.p), int(val.q))
     return out
 
 
 def _denominator_values(model: LPVModel, d: Any, arithmetic: Arithmetic) -> np.ndarray:
     """d(θ_i) at every vertex, as (N, 1, 1); d is sympy, or the model's exact reading."""
     vals: list[Any] = []
-    if not isinstance(d, sympy.Basic):  # lpvtool.numerics.exact.Exact: d(θ_i) is rational
+    if hasattr(d, "value_at"):  # lpvtool.numerics.exact.Exact: d(θ_i) is rational
         to = _scalar(arithmetic)
         vals = [to(d.value_at(v)) for v in model.polytope.vertices]
         return np.array(vals, dtype=float if arithmetic == "float" else object).reshape(-1, 1, 1)
@@ -460,10 +522,14 @@ def _denominator_values(model: LPVModel, d: Any, arithmetic: Arithmetic) -> np.n
                 enclose(d, {s: IV.mpf(float(x)) for s, x in zip(model.symbols, v, strict=True)})
             )
         else:
+            import sympy
+
             exact = d.xreplace(
                 {s: sympy.Rational(float(x)) for s, x in zip(model.symbols, v, strict=True)}
             )
-            vals.append(float(exact) if arithmetic == "float" else exact)
+            vals.append(
+                float(exact) if arithmetic == "float" else Fraction(int(exact.p), int(exact.q))
+            )
     return np.array(vals, dtype=float if arithmetic == "float" else object).reshape(-1, 1, 1)
 
 
@@ -545,9 +611,7 @@ def closed_loop_bernstein(
         "Dw": (len(model.outputs), len(model.disturbances)),
     }
     indices = tuple(np.ndindex(*[d + 1 for d in degree]))
-    zero = (
-        0.0 if arithmetic == "float" else (sympy.Integer(0) if arithmetic == "exact" else IV.mpf(0))
-    )
+    zero = 0.0 if arithmetic == "float" else (Fraction(0) if arithmetic == "exact" else IV.mpf(0))
     fields = ("A", "Bw", "C", "Dw")
     dens: list[Any] = []
     data = []
