@@ -215,7 +215,7 @@ parameters:
 states: [x, y]
 inputs: [u]
 model:
-  A: [["sin(theta) + k", "c*theta"], ["pi*theta**2", "exp(theta)/(1 + theta)"]]
+  A: [["sin(1)*theta + k", "c*theta"], ["pi*theta**2", "exp(1)/(1 + theta)"]]
   B: [[1], ["k"]]
 design:
   method: gains
@@ -229,6 +229,10 @@ def test_enclosures_of_the_exact_reading_contain_the_exact_values():
     from lpvtool.numerics.intervals import enclose_matrix_at, mid_rad
     from lpvtool.spec.load import parse_spec
 
+    folded = parse_spec(NON_RATIONAL.replace("sin(1)*theta", "sin(theta)"))
+    assert folded.exact_matrices is None  # an atom of θ: sympy's reading is kept
+    assert build_model(folded).dependence["A"].kind == "other"
+    assert parse_spec(NON_RATIONAL.replace('"k"', '"k*theta*k"')).exact_matrices is None
     spec = parse_spec(NON_RATIONAL)
     assert spec.exact_matrices is not None
     model = build_model(spec)

@@ -11,6 +11,10 @@ raised there); this module then builds the same entries as
 
 When an entry cannot be read exactly (a construct the exact layer does not hold
 yet), there are no exact matrices: None, and the model keeps the sympy reading.
+So it is too when an entry has a factor that sympy might fold where the exact layer
+keeps an opaque atom: an atom of θ (``exp(θ)*exp(-θ)`` is 1 to sympy), or an atom
+met twice in one term (``sqrt(2)**2``, ``abs(x)*abs(x)``). Only θ-free atoms that
+occur at most once per term (``pi*θ``, ``sqrt(2)*θ``) are read exactly.
 """
 
 from __future__ import annotations
@@ -49,8 +53,8 @@ def exact_matrices(
     """
     try:
         return _read(parameters, constants, constant_texts, matrices, entry_texts)
-    except (ExpressionError, NotImplementedError, ValueError, ZeroDivisionError):
-        return None
+    except (ExpressionError, NotImplementedError, ArithmeticError, ValueError, RecursionError):
+        return None  # the loader's sympy reading already accepted the text: fall back to it
 
 
 def _read(
@@ -88,5 +92,18 @@ def _read(
                 else:  # a default taken from another matrix (Bw = B, Dw = D)
                     source = "B" if key == "Bw" else "D"
                     entries.append(out[source][i * cols + j])
+        for e in entries:
+            _check_atoms(e)
         out[key] = tuple(entries)
     return out
+
+
+def _check_atoms(entry: Exact) -> None:
+    """Refuse what sympy might fold and the exact layer would not (see the module note)."""
+    if entry.theta_atoms():
+        raise NotImplementedError(f"{entry} has a factor of θ that is not rational")
+    q = len(entry.parameters)
+    for part in (entry.num, entry.den):
+        for monom in part.monoms():
+            if sum(monom[q:]) > 1:
+                raise NotImplementedError(f"{entry} has a product of non-rational factors")
