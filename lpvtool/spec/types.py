@@ -15,6 +15,7 @@ if TYPE_CHECKING:  # annotations only: a spec's errors are found before these ar
     import numpy as np
     import sympy
 
+    from lpvtool.numerics.exact import Exact
     from lpvtool.spec.scenarios import Scenario
 
 __all__ = [
@@ -179,6 +180,9 @@ class Spec:
     #: sha256 of the file's bytes as read (:func:`lpvtool.spec.load_spec`); None for a
     #: spec parsed from text.
     sha256: str | None = None
+    #: The matrices' entries (row-major) read exactly on python-flint, or None when some
+    #: entry is beyond the exact layer (:mod:`lpvtool.spec.exact_read`).
+    exact_matrices: Mapping[str, tuple[Exact, ...]] | None = None
 
     @property
     def n_states(self) -> int:
