@@ -143,7 +143,7 @@ def test_printed_bounds_are_rounded_the_safe_way(tmp_path: Path) -> None:
     report = json.loads(result.output)
     line = CliRunner().invoke(app, ["check", str(root / "specs" / "buck.yaml"), "-q"]).output
     l2 = next(t for t in report["tests"] if t["name"] == "l2_gain")
-    gmin = float(re.search(r"γ_min (\S+)", line).group(1))  # type: ignore[union-attr]
+    gmin = float(re.search(r"γ_min ([0-9.e+-]+)", line).group(1))  # type: ignore[union-attr]
     frozen = float(re.search(r"frozen ≥ (\S+)", line).group(1))  # type: ignore[union-attr]
     assert gmin >= l2["gamma_min"]
     assert frozen <= report["frozen"]["hinf"]["lower_bound"]
