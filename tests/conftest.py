@@ -56,6 +56,12 @@ KINDS = {
 SLOW: frozenset[str] = frozenset(
     {
         "cli/test_batch.py",
+        "cli/test_runtime_imports.py",
+        "cli/test_spec_budget.py::test_the_memory_limit_can_be_raised_and_n40_is_within_the_defaults",
+        "property/test_refine.py::test_buck_default_is_refined_to_the_target",
+        "property/test_refine.py::test_a_requested_gamma_is_a_target",
+        "cli/test_batch_review.py::test_the_junit_file_has_no_python_none",
+        "cli/test_cli_conventions.py::test_batch_writes_its_summary_with_output_and_keeps_json_file_hidden",
         "cli/test_docs_examples.py::test_example_runs",
         "cli/test_export.py",
         "cli/test_baseline.py::test_batch_records_compares_and_fails_in_junit",
