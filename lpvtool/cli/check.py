@@ -60,7 +60,6 @@ from lpvtool.cli.options import (
     resolve_run_options,
     validate_run_options,
 )
-from lpvtool.report.baseline import spec_sha256
 
 if TYPE_CHECKING:
     from lpvtool.pipeline.budget import WorkLimits
@@ -217,11 +216,7 @@ def check(
             )
 
         loaded = _load(spec, cover=cover, output=output, max_lmis=max_lmis, budget=budget)
-        held = (
-            prepare_baseline(base, base.path, spec_sha256(Path(loaded.path).read_bytes()))
-            if base is not None
-            else None
-        )
+        held = prepare_baseline(base, base.path, _read_sha(loaded)) if base is not None else None
         from lpvtool.cli.progress import announce_work, stage_progress
         from lpvtool.pipeline.run import (
             check_spec,  # after the spec: its errors come before imports
@@ -263,6 +258,12 @@ def check(
         return exit_code(run.result.verdict)
 
     run_command(body)
+
+
+def _read_sha(loaded: Prepared) -> str:
+    """The spec's sha256 as the loader hashed its bytes (the report names it the same)."""
+    assert loaded.spec.sha256 is not None  # load_spec hashes every file it reads
+    return loaded.spec.sha256
 
 
 def _check_plot(plot: Path | None, scalings: tuple[float, ...] | None) -> None:
