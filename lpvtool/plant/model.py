@@ -31,6 +31,7 @@ import sympy
 from lpvtool.errors import ModelError, SpecError
 from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.plant.polytope import Polytope
+from lpvtool.plant.remainder import ModelRemainder
 from lpvtool.plant.time import CONTINUOUS, TimeDomain
 from lpvtool.spec.types import MATRIX_NAMES, Spec
 
@@ -334,6 +335,10 @@ class LPVModel:
     )
     #: The entries of each matrix (row-major) read exactly on python-flint, or None.
     exact: Mapping[str, tuple[Exact, ...]] | None = field(default=None, repr=False, compare=False)
+    #: A rigorous entrywise remainder (:mod:`lpvtool.plant.remainder`): the true plant lies
+    #: within it of these matrices. None: the matrices are the plant. A proof that cannot
+    #: account for it must refuse the model.
+    remainder: ModelRemainder | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.domain, TimeDomain):
