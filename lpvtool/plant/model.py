@@ -32,7 +32,7 @@ from lpvtool.errors import ModelError, SpecError
 from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.plant.polytope import Polytope
 from lpvtool.plant.remainder import ModelRemainder
-from lpvtool.plant.time import CONTINUOUS, TimeDomain
+from lpvtool.plant.time import CONTINUOUS, TimeDomain, discrete
 from lpvtool.spec.types import MATRIX_NAMES, Spec
 
 if TYPE_CHECKING:
@@ -512,12 +512,15 @@ def admissible_point(model: LPVModel, theta: np.ndarray) -> np.ndarray | None:
     return np.clip(theta, lo, hi)
 
 
-def build_model(spec: Spec, *, domain: TimeDomain = CONTINUOUS) -> LPVModel:
+def build_model(spec: Spec, *, domain: TimeDomain | None = None) -> LPVModel:
     """Build the :class:`LPVModel` of a validated spec, in the time domain ``domain``.
 
-    The spec format has no time domain yet, so every spec describes a continuous-time
-    plant; ``domain`` is how a caller builds the same matrices as another domain.
+    ``domain`` None: the spec's own, from its ``time`` key (:attr:`Spec.sample_time`:
+    discrete with that Ts, or continuous); a caller may build the same matrices as
+    another domain.
     """
+    if domain is None:
+        domain = CONTINUOUS if spec.sample_time is None else discrete(spec.sample_time)
     names = tuple(p.name for p in spec.parameters)
     polytope = Polytope(
         names,

@@ -33,6 +33,7 @@ from lpvtool.spec.rates import parameter_entry
 from lpvtool.spec.schema import DESIGN_METHODS, SPEC_SCHEMA
 from lpvtool.spec.sections import SectionReader
 from lpvtool.spec.synthesis import read_synthesis_design
+from lpvtool.spec.time import read_time
 from lpvtool.spec.types import (
     CONDITION_REQUESTS,
     AnalysisSpec,
@@ -194,6 +195,7 @@ class _Reader(SectionReader):
     def __init__(self, file: str, outline: OutlineHook | None = None) -> None:
         super().__init__(file)
         self.outline_hook = outline
+        self.sample_time: float | None = None  # the ``time`` key's Ts; None: continuous
 
     def call_outline(
         self,
@@ -274,6 +276,7 @@ class _Reader(SectionReader):
         self.design_method(top["design"])  # and the design's method and keys
         self.call_outline(top, tuple(parameter_nodes), states, inputs)
         self.read_constants({key: value for key, (_, value) in constant_nodes.items()})
+        self.sample_time = read_time(self, top["time"]) if "time" in top else None
         parameters = self.read_parameters(
             {key: value for key, (_, value) in parameter_nodes.items()}
         )
@@ -343,6 +346,7 @@ class _Reader(SectionReader):
             entry_texts=self.entry_texts,
             input_bounds=self.input_bounds,
             exact_matrices=exact,
+            sample_time=self.sample_time,
         )
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:
@@ -351,7 +355,9 @@ class _Reader(SectionReader):
         parameters = []
         for key, given in nodes.items():
             path = f"parameters.{key}"
-            node, bounds, rate = parameter_entry(self, given, path, outward=_float_outward)
+            node, bounds, rate = parameter_entry(
+                self, given, path, outward=_float_outward, sample_time=self.sample_time
+            )
             lower = self.constant_number(bounds[0], f"{path}[0]", "parameter bounds")
             upper = self.constant_number(bounds[1], f"{path}[1]", "parameter bounds")
             if not (lower < upper and float(lower) < float(upper)):
@@ -553,6 +559,14 @@ class _Reader(SectionReader):
             else:
                 raise self.error(
                     f"expected a pole (a number, or [re, im]), found {_describe(item)}",
+                    item_path,
+                    item,
+                )
+            if self.sample_time is not None and not abs(poles[-1]) < 1:
+                raise self.error(
+                    f"the pole {poles[-1]:g} has |p| = {abs(poles[-1]):.6g} ≥ 1: a discrete-time "
+                    f"plant (Ts = {self.sample_time:g} s) needs closed-loop poles inside the "
+                    "unit disc, |p| < 1 (a continuous pole s maps to exp(s·Ts))",
                     item_path,
                     item,
                 )

@@ -101,10 +101,30 @@ _DEFS: dict[str, Any] = {
     },
 }
 
+#: ``time``: the plant's time domain (lpvtool.spec.time); kept to this one key.
+_TIME: dict[str, Any] = {
+    "type": "object",
+    "description": (
+        "The time domain. continuous (the default): dx/dt = A x + B u. discrete, with "
+        "sample_time Ts > 0 in seconds: x[k+1] = A x[k] + B u[k], z[k] = C x[k] + D u[k]; "
+        "parameter rates are then per step (rate_per_step)."
+    ),
+    "required": ["domain"],
+    "additionalProperties": False,
+    "properties": {
+        "domain": {"enum": ["continuous", "discrete"]},
+        "sample_time": {
+            "$ref": "#/$defs/number",
+            "description": "Ts in seconds, > 0; required for, and only for, discrete.",
+        },
+    },
+}
+
 _MODEL: dict[str, Any] = {
     "type": "object",
     "description": (
-        "The LPV plant dx/dt = A(θ) x + B(θ) u + Bw(θ) w, z = C(θ) x + D(θ) u + Dw(θ) w. "
+        "The LPV plant dx/dt = A(θ) x + B(θ) u + Bw(θ) w, z = C(θ) x + D(θ) u + Dw(θ) w "
+        "(x[k+1] = A(θ) x[k] + ... on a discrete-time plant, see time). "
         "Entries are numbers or expressions in the constants and parameters."
     ),
     "required": ["A", "B"],
@@ -402,7 +422,26 @@ SPEC_SCHEMA: dict[str, Any] = {
                                 "description": (
                                     "Rate bound in the parameter's units per second: r ≥ 0 "
                                     "(|dθ/dt| ≤ r) or [lo, hi] (lo ≤ dθ/dt ≤ hi). Without it "
-                                    "the parameter may vary arbitrarily fast."
+                                    "the parameter may vary arbitrarily fast. Continuous-time "
+                                    "plants only."
+                                ),
+                            },
+                            "rate_per_step": {
+                                "oneOf": [
+                                    {"$ref": "#/$defs/number"},
+                                    {
+                                        "type": "array",
+                                        "prefixItems": [
+                                            {"$ref": "#/$defs/number"},
+                                            {"$ref": "#/$defs/number"},
+                                        ],
+                                        "minItems": 2,
+                                        "maxItems": 2,
+                                    },
+                                ],
+                                "description": (
+                                    "Discrete-time plants only: the bound per sample, r ≥ 0 "
+                                    "(|θ[k+1] − θ[k]| ≤ r) or [lo, hi]."
                                 ),
                             },
                         },
@@ -432,6 +471,7 @@ SPEC_SCHEMA: dict[str, Any] = {
             "description": "Names of the disturbance inputs w (l of them). Default: w1..wl.",
         },
         "input_bounds": _INPUT_BOUNDS,
+        "time": _TIME,
         "model": _MODEL,
         "design": _DESIGN,
         "analysis": _ANALYSIS,

@@ -51,8 +51,10 @@ class Parameter:
     """A scheduling parameter θ_j with its box bounds ``lower < upper``.
 
     ``rate`` is (lo, hi) with lo ≤ dθ_j/dt ≤ hi (units of θ_j per second), or None:
-    arbitrarily fast.  ``lower`` and ``upper`` are the declared bounds rounded outward
-    to floats, so the box that certificates cover contains the declared one;
+    arbitrarily fast; on a discrete-time plant (:attr:`Spec.sample_time`) it bounds the step,
+    lo ≤ θ_j[k+1] − θ_j[k] ≤ hi (units of θ_j per sample).  ``lower`` and ``upper`` are
+    the declared bounds rounded outward to floats, so the box that certificates cover
+    contains the declared one;
     ``declared`` is the float interval inside the declared bounds (rounded inward; the
     same as (lower, upper) when they are binary floats), where a refutation's witness
     must lie.  None: (lower, upper) are the declared bounds.
@@ -183,6 +185,9 @@ class Spec:
     #: The matrices' entries (row-major) read exactly on python-flint, or None when some
     #: entry is beyond the exact layer (:mod:`lpvtool.spec.exact_read`).
     exact_matrices: Mapping[str, tuple[Exact, ...]] | None = None
+    #: ``time``'s sample time Ts in seconds for a discrete-time plant, x[k+1] = A x[k] + B u[k]
+    #: (:mod:`lpvtool.spec.time`); None: continuous time. Parameters' rates are then per step.
+    sample_time: float | None = None
 
     @property
     def n_states(self) -> int:
