@@ -29,9 +29,11 @@ one of three methods (``DesignSpec.method``):
 
 Every check runs in float64; the tolerances travel in :class:`DesignOptions`.
 
-All three are continuous-time designs (the CARE, Hurwitz poles): each takes the plant's
-time domain (``domain``, :mod:`lpvtool.plant.time`) and refuses a discrete one with
-:class:`~lpvtool.errors.UnsupportedDomain`.
+Each takes the plant's time domain (``domain``, :mod:`lpvtool.plant.time`). On a discrete
+plant x[k+1] = A x[k] + B u[k], ``lqr`` is the discrete LQR (the DARE, with the spec's Q and R:
+:mod:`lpvtool.design.discrete`, which also says why its gains tend to the continuous ones as
+Ts → 0), ``place`` takes poles inside the unit disc, and "stable" means Schur (ρ < 1), not
+Hurwitz.
 """
 
 from lpvtool.design.checks import closed_loop_poles

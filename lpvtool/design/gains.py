@@ -9,6 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lpvtool.design.checks import check_plant, fmt_poles, is_hurwitz, sorted_poles
+from lpvtool.design.discrete import is_schur
 from lpvtool.design.lqr import lqr_gain
 from lpvtool.design.place import place_gain
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult, VertexGains
@@ -34,7 +35,7 @@ def _given_gain(
     domain: TimeDomain,
 ) -> GainResult:
     require_domain(
-        domain, supported=("continuous",), what=f"{label}: the given gains' Hurwitz check"
+        domain, supported=("continuous", "discrete"), what=f"{label}: the given gains' check"
     )
     A, B = check_plant(A, B, label)
     n, m = B.shape
@@ -48,8 +49,10 @@ def _given_gain(
     A_cl = A - B @ K_
     poles = sorted_poles(np.linalg.eigvals(A_cl))
     note = None
-    if not is_hurwitz(A_cl, options):
+    if domain.is_continuous and not is_hurwitz(A_cl, options):
         note = f"{label}: A_cl,i is not Hurwitz (poles {fmt_poles(poles)})"
+    if not domain.is_continuous and not is_schur(A_cl, options):
+        note = f"{label}: A_cl,i is not Schur stable (poles {fmt_poles(poles)})"
     return GainResult(K=K_, P=None, poles_requested=None, poles_achieved=poles, note=note)
 
 
@@ -108,7 +111,8 @@ def design_gains(
     options
         Tolerances of the checks.
     domain
-        The plant's time domain; every method is a continuous-time one today.
+        The plant's time domain: lqr is the CARE or the DARE (dlqr), place and given
+        gains check Hurwitz or Schur stability.
 
     Returns
     -------

@@ -120,7 +120,8 @@ def lqr_gain(
     options
         Tolerances of the checks.
     domain
-        The system's time domain; only continuous time is handled (the CARE).
+        The system's time domain: continuous (the CARE), or discrete (the DARE,
+        :func:`lpvtool.design.discrete.dlqr_gain`, with the same Q and R).
 
     Returns
     -------
@@ -134,12 +135,16 @@ def lqr_gain(
         imaginary axis is not seen by Q, if the CARE solver fails, or if the
         gain it returns does not make A − BK Hurwitz.
     UnsupportedDomain
-        If ``domain`` is not continuous.
+        If ``domain`` is neither continuous nor discrete.
     """
-    require_domain(domain, supported=("continuous",), what=f"{label}: the LQR design (CARE)")
+    require_domain(domain, supported=("continuous", "discrete"), what=f"{label}: the LQR design")
     A, B = check_plant(A, B, label)
     n, m = B.shape
     Q, R = _check_weights(Q, R, n, m, label)
+    if not domain.is_continuous:
+        from lpvtool.design.discrete import dlqr_gain
+
+        return dlqr_gain(A, B, Q, R, label=label, options=options)
 
     if is_zero_b(A, B, options):
         eig_a = sorted_poles(np.linalg.eigvals(A))

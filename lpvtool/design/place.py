@@ -27,6 +27,7 @@ from lpvtool.design.checks import (
     sorted_poles,
     zero_b_text,
 )
+from lpvtool.design.discrete import is_schur, not_schur_text
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult
 from lpvtool.errors import DesignError
 from lpvtool.plant.time import CONTINUOUS, TimeDomain, require_domain
@@ -269,7 +270,8 @@ def place_gain(
     options
         Tolerances of the checks.
     domain
-        The system's time domain; only continuous time is handled (Hurwitz poles).
+        The system's time domain: the placement is the same in both; the note on an
+        unstable closed loop says Hurwitz (continuous) or Schur (discrete).
 
     Returns
     -------
@@ -294,7 +296,7 @@ def place_gain(
     K = F + v kᵀ (Heymann's lemma). The closed loop then has a Jordan block
     at that pole, whose computed eigenvalues spread by about ε^{1/k}.
     """
-    require_domain(domain, supported=("continuous",), what=f"{label}: pole placement")
+    require_domain(domain, supported=("continuous", "discrete"), what=f"{label}: pole placement")
     A, B = check_plant(A, B, label)
     n, m = B.shape
     requested = _check_poles(poles, n, label)
@@ -333,8 +335,10 @@ def place_gain(
             "Try poles that are distinct and not much faster than the plant, "
             "method lqr, or give gains for this vertex."
         )
-    if not is_hurwitz(A_cl, options):
+    if domain.is_continuous and not is_hurwitz(A_cl, options):
         notes.append(f"{label}: A_cl,i is not Hurwitz (the requested poles are not all stable)")
+    if not domain.is_continuous and not is_schur(A_cl, options):
+        notes.append(f"{label}: A_cl,i is not Schur stable ({not_schur_text(A_cl, options)})")
     return GainResult(
         K=K,
         P=None,
