@@ -50,9 +50,21 @@ gets ``norm = inf`` and ``stable = False``; A is taken as Hurwitz when
 max Re λ(A) < −STABILITY_RTOL · ρ(A).
 
 Time domain: every entry point takes ``sample_time`` as python-control's ``dt`` does:
-None for continuous time (the only domain implemented; the norm on the imaginary
-axis), or Ts > 0 seconds for a discrete-time system, whose norm lies on the unit circle
-and is refused with :class:`~lpvtool.errors.UnsupportedDomain` until it is written.
+None for continuous time (the norm on the imaginary axis), or Ts > 0 seconds for a
+discrete-time system G(z) = C(zI − A)⁻¹B + D, whose norm is sup_φ σ_max(G(e^{jφ})) on
+the unit circle. The discrete norm is reduced to a continuous one by the bilinear
+(Cayley) map z = (1 + s)/(1 − s), which takes the imaginary axis onto the unit circle
+(s = jν ↦ z = e^{jφ}, φ = 2 arctan ν, ν = ∞ ↦ z = −1) and the open left half plane onto
+the open unit disc. With M = (A + I)⁻¹ (A has no eigenvalue −1 when it is Schur),
+
+    A_c = M(A − I),  B_c = √2 M B,  C_c = √2 C M,  D_c = D − C M B
+
+is a realization of G_c(s) = G((1 + s)/(1 − s)), so ‖G‖∞ (unit circle) = ‖G_c‖∞ (imaginary
+axis), A is Schur iff A_c is Hurwitz, and the same two-step iteration runs on it. Every
+lower bound is then re-evaluated as σ_max(G(e^{jωTs})) on the original realization at the
+kept frequency ω = φ/Ts ∈ [0, π/Ts] rad/s (an attained value, as in continuous time); the
+upper bound is the iteration's stopping γ. A discrete system is called stable when
+ρ(A) < 1 − STABILITY_RTOL·max(1, ‖A‖); otherwise ``norm = inf``. See docs/numerics.md.
 """
 
 from __future__ import annotations
@@ -64,7 +76,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from lpvtool.errors import ModelError, SolverError, UnsupportedDomain
+from lpvtool.errors import ModelError, SolverError
 from lpvtool.numerics.arrays import real_matrix
 
 __all__ = [
@@ -230,26 +242,51 @@ def sigma_max(
     omegas
         Frequencies ω in rad/s, any shape; ``inf`` gives σ_max(D).
     sample_time
-        None: continuous time, the only domain handled (a Ts refuses the system).
+        None: continuous time, G(jω); Ts > 0: discrete time, G(e^{jωTs}) (ω in rad/s;
+        ``inf`` is then refused).
 
     Returns
     -------
     numpy.ndarray
-        σ_max(G(jω)), same shape as ``omegas``; ``inf`` where jω is an eigenvalue
-        of A (to working precision).
+        σ_max(G(jω)), same shape as ``omegas``; ``inf`` where jω (e^{jωTs}) is an
+        eigenvalue of A (to working precision).
 
     Notes
     -----
     One batched solve of (jωI − A)X = B over all ω, after balancing A (a similarity,
     so G is unchanged), then one batched SVD.
     """
-    _require_continuous(sample_time, "sigma_max")
+    Ts = _sample_time(sample_time, "sigma_max")
     A_, B_, C_, D_ = _check_system(A, B, C, D, "sigma_max")
     w = np.asarray(omegas, dtype=np.float64)
     if np.any(np.isnan(w)):
         raise ModelError("sigma_max: expected real frequencies ω, found nan.")
+    if Ts is not None:
+        if np.any(np.isinf(w)):
+            raise ModelError("sigma_max: a discrete-time system has no frequency ω = inf.")
+        return _sigma_max_unit_circle(A_, B_, C_, D_, w.ravel() * Ts).reshape(w.shape)
     Ab, Bb, Cb = _balance(A_, B_, C_)
     return _sigma_max_at(Ab, Bb, Cb, D_, w.ravel()).reshape(w.shape)
+
+
+def _sigma_max_unit_circle(
+    A: FloatArray, B: FloatArray, C: FloatArray, D: FloatArray, phis: FloatArray
+) -> FloatArray:
+    """σ_max(G(e^{jφ})) of G(z) = C(zI − A)⁻¹B + D for a 1-D array of angles φ."""
+    Ab, Bb, Cb = _balance(A, B, C)
+    n, m = Bb.shape
+    z = np.exp(1j * phis)
+    resolvent = z[:, None, None] * np.eye(n) - Ab
+    rhs = np.broadcast_to(Bb.astype(np.complex128), (z.size, n, m))
+    out = np.empty(z.size, dtype=np.float64)
+    for k in range(z.size):
+        try:
+            X = np.linalg.solve(resolvent[k], rhs[k])
+        except np.linalg.LinAlgError:
+            out[k] = math.inf
+            continue
+        out[k] = np.linalg.svd(Cb @ X + D, compute_uv=False)[0]
+    return out
 
 
 # --- conditioning -----------------------------------------------------------------------
@@ -328,16 +365,86 @@ def _midpoints(crossings: FloatArray) -> FloatArray:
 # --- public entry points ----------------------------------------------------------------
 
 
-def _require_continuous(sample_time: float | None, where: str) -> None:
-    """Refuse a discrete-time system (``sample_time`` Ts > 0) with UnsupportedDomain."""
+def _sample_time(sample_time: float | None, where: str) -> float | None:
+    """The checked sample time: None (continuous) or a finite Ts > 0."""
     if sample_time is None:
-        return
+        return None
     Ts = float(sample_time)
     if not (math.isfinite(Ts) and Ts > 0):
         raise ModelError(f"{where}: expected a sample time Ts > 0 (or None), found {Ts!r}.")
-    raise UnsupportedDomain(
-        f"{where}: the frozen H∞ norm handles continuous-time systems; this system is "
-        f"discrete (Ts = {Ts:g} s)"
+    return Ts
+
+
+def _cayley(
+    A: FloatArray, B: FloatArray, C: FloatArray, D: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """G_c(s) = G((1 + s)/(1 − s)) of the module docstring; stacks (…, n, n) too."""
+    n = A.shape[-1]
+    eye = np.eye(n)
+    MB = np.linalg.solve(A + eye, B)
+    MA = np.linalg.solve(A + eye, A - eye)
+    CM = np.swapaxes(np.linalg.solve(np.swapaxes(A + eye, -1, -2), np.swapaxes(C, -1, -2)), -1, -2)
+    root = math.sqrt(2.0)
+    return MA, root * MB, root * CM, D - C @ MB
+
+
+def _discrete_unstable(A: FloatArray, stability_rtol: float) -> bool:
+    """ρ(A) ≥ 1 − stability_rtol: not taken as Schur stable."""
+    return float(np.max(np.abs(scipy.linalg.eigvals(A)))) >= 1.0 - stability_rtol
+
+
+_UNSTABLE = HinfResult(
+    norm=math.inf,
+    peak_frequency=math.nan,
+    lower=math.inf,
+    upper=math.inf,
+    iterations=0,
+    stable=False,
+)
+
+
+def _hinf_discrete(
+    A: FloatArray,
+    B: FloatArray,
+    C: FloatArray,
+    D: FloatArray,
+    Ts: float,
+    *,
+    rtol: float,
+    max_iterations: int,
+    stability_rtol: float,
+    imag_rtol: float,
+) -> HinfResult:
+    """‖G‖∞ on the unit circle through the Cayley map (module docstring); ω in rad/s."""
+    if _discrete_unstable(A, stability_rtol):
+        return _UNSTABLE
+    with np.errstate(all="ignore"):
+        Ac, Bc, Cc, Dc = _cayley(A, B, C, D)
+    if not all(np.all(np.isfinite(M)) for M in (Ac, Bc, Cc, Dc)):
+        return _UNSTABLE  # A + I singular to working precision: an eigenvalue at −1
+    r = hinf_norm(
+        Ac,
+        Bc,
+        Cc,
+        Dc,
+        rtol=rtol,
+        max_iterations=max_iterations,
+        stability_rtol=stability_rtol,
+        imag_rtol=imag_rtol,
+    )
+    if not r.stable:
+        return _UNSTABLE
+    phi = math.pi if math.isinf(r.peak_frequency) else 2.0 * math.atan(r.peak_frequency)
+    attained = float(_sigma_max_unit_circle(A, B, C, D, np.array([phi]))[0])
+    lower = attained if math.isfinite(attained) else r.lower
+    upper = max(r.upper, lower)
+    return HinfResult(
+        norm=min(max(0.5 * (lower + upper), lower), upper),
+        peak_frequency=phi / Ts,
+        lower=lower,
+        upper=upper,
+        iterations=r.iterations,
+        stable=True,
     )
 
 
@@ -380,20 +487,20 @@ def hinf_norm(
         Relative part of the tolerance for "λ(H) is on the imaginary axis"
         (default :data:`IMAG_RTOL`).
     sample_time
-        The time domain: None for continuous time, the only one handled; a discrete
-        system's Ts > 0 raises :class:`~lpvtool.errors.UnsupportedDomain`.
+        The time domain: None for continuous time (the imaginary axis); Ts > 0 for a
+        discrete-time system, whose norm is taken on the unit circle (module docstring)
+        and whose ``peak_frequency`` is ω in [0, π/Ts] rad/s, z = e^{jωTs}.
 
     Returns
     -------
     HinfResult
-        ``norm = inf`` and ``stable = False`` when A is not Hurwitz (no exception).
+        ``norm = inf`` and ``stable = False`` when A is not Hurwitz (not Schur for a
+        discrete system; no exception).
 
     Raises
     ------
     ModelError
         Malformed matrices or options.
-    UnsupportedDomain
-        A discrete-time system (``sample_time`` given).
     SolverError
         The iteration did not stop within ``max_iterations`` (numerical trouble).
 
@@ -401,9 +508,21 @@ def hinf_norm(
     -----
     See the module docstring for the algorithm, its scaling and its tolerances.
     """
-    _require_continuous(sample_time, "hinf_norm")
+    Ts = _sample_time(sample_time, "hinf_norm")
     A_, B_, C_, D_ = _check_system(A, B, C, D, "hinf_norm")
     _check_options(rtol, max_iterations, "hinf_norm")
+    if Ts is not None:
+        return _hinf_discrete(
+            A_,
+            B_,
+            C_,
+            D_,
+            Ts,
+            rtol=rtol,
+            max_iterations=max_iterations,
+            stability_rtol=stability_rtol,
+            imag_rtol=imag_rtol,
+        )
 
     poles = scipy.linalg.eigvals(A_)
     rho = float(np.max(np.abs(poles)))
@@ -509,14 +628,22 @@ def hinf_norm_batch(
     list of HinfResult
         One per system, in stack order.
     """
-    _require_continuous(sample_time, "hinf_norm_batch")
+    _sample_time(sample_time, "hinf_norm_batch")
     A_ = np.asarray(A, dtype=np.float64)
     if A_.ndim != 3:
         raise ModelError(f"hinf_norm_batch: expected A of shape (M, n, n), found {A_.shape}.")
     count = A_.shape[0]
     B_, C_, D_ = (_stack(name, v, count) for name, v in (("B", B), ("C", C), ("D", D)))
     return [
-        hinf_norm(A_[i], B_[i], C_[i], D_[i], rtol=rtol, max_iterations=max_iterations)
+        hinf_norm(
+            A_[i],
+            B_[i],
+            C_[i],
+            D_[i],
+            rtol=rtol,
+            max_iterations=max_iterations,
+            sample_time=sample_time,
+        )
         for i in range(count)
     ]
 
@@ -628,14 +755,16 @@ def hinf_max_over(
        imaginary eigenvalue has ‖G_k‖∞ < γ* and is dropped — one batched eigenvalue
        problem instead of one iteration per system.
 
-    ``sample_time`` is the time domain, as in :func:`hinf_norm` (None: continuous).
+    ``sample_time`` is the time domain, as in :func:`hinf_norm` (None: continuous). A
+    discrete stack is searched through its Cayley transforms (the module docstring: the
+    norms are equal), and the winner's result is :func:`hinf_norm` on its own realization.
 
     Returns
     -------
     (int, HinfResult)
         Index of the maximising system and its result.
     """
-    _require_continuous(sample_time, "hinf_max_over")
+    Ts = _sample_time(sample_time, "hinf_max_over")
     A_ = np.asarray(A, dtype=np.float64)
     if A_.ndim != 3 or A_.shape[0] == 0:
         raise ModelError(f"hinf_max_over: expected A of shape (M, n, n), M ≥ 1, found {A_.shape}.")
@@ -644,6 +773,8 @@ def hinf_max_over(
         np.ascontiguousarray(_stack(nm, v, count)) for nm, v in (("B", B), ("C", C), ("D", D))
     )
     _check_options(rtol, max_iterations, "hinf_max_over")
+    if Ts is not None:
+        return _max_over_discrete(A_, B_, C_, D_, Ts, rtol=rtol, max_iterations=max_iterations)
     raw_poles = np.linalg.eigvals(A_)
     rho = np.max(np.abs(raw_poles), axis=1)
     unstable = np.max(raw_poles.real, axis=1) >= -STABILITY_RTOL * rho
@@ -673,3 +804,29 @@ def hinf_max_over(
                 remaining = remaining[keep]
     assert best is not None
     return best_k, best
+
+
+def _max_over_discrete(
+    A: FloatArray,
+    B: FloatArray,
+    C: FloatArray,
+    D: FloatArray,
+    Ts: float,
+    *,
+    rtol: float,
+    max_iterations: int,
+) -> tuple[int, HinfResult]:
+    """:func:`hinf_max_over` of a discrete stack: the first unstable system, else the largest."""
+    rho = np.max(np.abs(np.linalg.eigvals(A)), axis=1)
+    for k in np.flatnonzero(rho >= 1.0 - STABILITY_RTOL):  # the scalar criterion decides
+        r = hinf_norm(
+            A[k], B[k], C[k], D[k], rtol=rtol, max_iterations=max_iterations, sample_time=Ts
+        )
+        if not r.stable:
+            return int(k), r
+    with np.errstate(all="ignore"):
+        Ac, Bc, Cc, Dc = _cayley(A, B, C, D)
+    k, _ = hinf_max_over(Ac, Bc, Cc, Dc, rtol=rtol, max_iterations=max_iterations)
+    return k, hinf_norm(
+        A[k], B[k], C[k], D[k], rtol=rtol, max_iterations=max_iterations, sample_time=Ts
+    )
