@@ -18,13 +18,17 @@ Everything is vectorised over the grid; the frozen H∞ norms are solved only wh
 they can exceed the largest found so far (:func:`lpvtool.numerics.hinf.hinf_max_over`).
 
 The closed loop on the grid is the same in every time domain (:class:`GridData` records
-the plant's); its tests are continuous-time ones (the LMIs of ``check``, Re λ < 0, the
-norm on the imaginary axis), so each refuses a discrete plant
-(:func:`lpvtool.plant.time.require_domain`).
+the plant's). The frozen-θ facts follow the domain: Re λ < 0 and the norm on the imaginary
+axis in continuous time; the spectral radius ρ < 1 and the norm on the unit circle in
+discrete time, with the instability proof of
+:func:`lpvtool.numerics.interval64.prove_not_schur` and the lower bound ‖G(z)‖ at a proven
+|z| ≥ 1. The grid check of an LMI certificate is a continuous-time one and refuses a
+discrete plant (:func:`lpvtool.plant.time.require_domain`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -305,6 +309,15 @@ class FrozenAnalysis:
     unstable: bool = False  # clearly: max Re λ above the tolerance, not just near 0
     error_bound: float = 0.0  # the eigenvalue error bound at the worst point
     sampling: GridSampling | None = None
+    #: A discrete plant's largest spectral radius ρ(A_cl) at ``at`` (what decides there:
+    #: Schur stable iff ρ < 1); None for a continuous plant (max Re λ decides).
+    spectral_radius: float | None = None
+
+    def measure_text(self) -> str:
+        """``max Re λ = …`` or, for a discrete plant, ``spectral radius ρ = …``."""
+        if self.spectral_radius is None:
+            return f"max Re λ = {self.max_real_part:.4g}"
+        return f"spectral radius ρ = {self.spectral_radius:.6g}"
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form (``sampling`` only when the points were sampled)."""
@@ -318,17 +331,19 @@ class FrozenAnalysis:
             "evaluation": "float64 on the grid (a screen; refutations are re-evaluated on "
             "interval enclosures)",
         }
+        if self.spectral_radius is not None:
+            out["spectral_radius"] = self.spectral_radius
+            out["criterion"] = "discrete time: Schur stable iff the spectral radius ρ < 1"
         if self.sampling is not None and self.sampling.kind != "tensor":
             out["sampling"] = self.sampling.as_dict()
         return out
 
 
 def frozen_analysis(model: LPVModel, g: GridData) -> FrozenAnalysis:
-    """Worst real part of the eigenvalues of the frozen closed loop over the grid."""
-    require_domain(
-        model.domain, supported=("continuous",), what="the frozen-θ stability analysis (Re λ)"
-    )
+    """Worst real part (discrete: spectral radius) of the frozen closed loop's eigenvalues."""
     eig, tol = eigenvalue_error_bounds(g.A)
+    if not model.domain.is_continuous:
+        return _frozen_schur(model, g, eig, tol)
     re = eig.real.max(axis=1)
     worst = int(np.argmax(re))
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}
@@ -337,6 +352,28 @@ def frozen_analysis(model: LPVModel, g: GridData) -> FrozenAnalysis:
     unstable = bool(np.any(re > tol))
     return FrozenAnalysis(
         stable, float(re[worst]), at, int(len(re)), unstable, float(tol[worst]), g.sampling
+    )
+
+
+def _frozen_schur(model: LPVModel, g: GridData, eig: np.ndarray, tol: np.ndarray) -> FrozenAnalysis:
+    """Discrete time: ρ(A_cl(θ)) against 1, with the same eigenvalue error bound.
+
+    |λ| is 1-Lipschitz in λ, so an error bound on λ bounds the error of |λ|.
+    """
+    rho = np.abs(eig).max(axis=1)
+    worst = int(np.argmax(rho))
+    at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[worst], strict=True)}
+    stable = bool(np.all(rho - 1.0 < -tol))
+    unstable = bool(np.any(rho - 1.0 > tol))
+    return FrozenAnalysis(
+        stable,
+        float(eig[worst].real.max()),
+        at,
+        int(len(rho)),
+        unstable,
+        float(tol[worst]),
+        g.sampling,
+        spectral_radius=float(rho[worst]),
     )
 
 
@@ -407,10 +444,19 @@ class FrozenRefutation:
     max_real_part: float
     bound: float
     how: str = ""
+    #: Discrete plants: the float64 spectral radius at ``at`` (the proof is |λ| > 1); None
+    #: for continuous ones (Re λ > 0).
+    spectral_radius: float | None = None
+
+    def measure_text(self) -> str:
+        """``max Re λ ≈ …`` or, for a discrete plant, ``ρ ≈ …``, in float64."""
+        if self.spectral_radius is None:
+            return f"max Re λ ≈ {self.max_real_part:.4g}"
+        return f"spectral radius ρ ≈ {self.spectral_radius:.6g}"
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
-        return {
+        out: dict[str, object] = {
             "proven": self.proven,
             "at": self.at,
             "max_real_part": self.max_real_part,
@@ -418,6 +464,9 @@ class FrozenRefutation:
             "proof": self.how,
             "evaluation": "interval enclosures (mpmath iv, 170 bits) of A, B, α and K",
         }
+        if self.spectral_radius is not None:
+            out["spectral_radius"] = self.spectral_radius
+        return out
 
 
 def frozen_closed_loop_enclosure(
@@ -475,13 +524,16 @@ def refute_frozen_stability(
     controller: Polytope,
     schedule: Sequence[sympy.Expr] | None = None,
 ) -> FrozenRefutation:
-    """Try to prove the frozen closed loop at θ unstable, on interval enclosures."""
-    require_domain(
-        plant.domain, supported=("continuous",), what="the frozen-θ instability proof (Re λ > 0)"
-    )
-    from lpvtool.numerics.interval64 import Interval, prove_unstable
+    """Try to prove the frozen closed loop at θ unstable, on interval enclosures.
+
+    Continuous time: an eigenvalue with Re λ > 0
+    (:func:`~lpvtool.numerics.interval64.prove_unstable`); discrete time: one with |λ| > 1
+    (:func:`~lpvtool.numerics.interval64.prove_not_schur`).
+    """
+    from lpvtool.numerics.interval64 import Interval, prove_not_schur, prove_unstable
     from lpvtool.numerics.intervals import mid_rad
 
+    discrete = not plant.domain.is_continuous
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
     mid, rad = mid_rad(enc["A"])
     at = {n: float(v) for n, v in zip(plant.parameter_names, theta, strict=True)}
@@ -489,8 +541,9 @@ def refute_frozen_stability(
         return FrozenRefutation(False, at, float("nan"), float("inf"))
     eigs, bound = eigenvalue_error_bounds(mid[None], float(np.linalg.norm(rad)))
     worst = float(np.max(eigs[0].real))
-    proof = prove_unstable(Interval(mid, rad))
-    return FrozenRefutation(proof.proven, at, worst, float(bound[0]), proof.how)
+    rho = float(np.max(np.abs(eigs[0]))) if discrete else None
+    proof = (prove_not_schur if discrete else prove_unstable)(Interval(mid, rad))
+    return FrozenRefutation(proof.proven, at, worst, float(bound[0]), proof.how, rho)
 
 
 def frozen_hinf_lower_bound(
@@ -504,23 +557,29 @@ def frozen_hinf_lower_bound(
 ) -> float:
     """A rigorous lower bound on ‖G(jω)‖ of the frozen closed loop at θ (0.0 if none).
 
-    G(jω) = C (jωI − A)⁻¹ B_w + D_w with every matrix enclosed in intervals
-    (:func:`frozen_closed_loop_enclosure`); (jωI − A) X = B_w is solved as the real
-    system [[−A, −ωI], [ωI, −A]] [X_r; X_i] = [B_w; 0] by interval Gaussian
+    G(z) = C (zI − A)⁻¹ B_w + D_w at z = x + jy with every matrix enclosed in intervals
+    (:func:`frozen_closed_loop_enclosure`); (zI − A) X = B_w is solved as the real
+    system [[xI − A, −yI], [yI, xI − A]] [X_r; X_i] = [B_w; 0] by interval Gaussian
     elimination.  For the real unit vector v of the float SVD, ‖G v‖ ≤ ‖G‖, and its
-    lower end is the bound.
+    lower end is the bound.  Continuous time: z = jω.  Discrete time: z is the float
+    point (cos ωTs, sin ωTs), moved outward until x² + y² ≥ 1 holds in exact rational
+    arithmetic; a bound there bounds the ℓ2 gain, since any certificate of γ makes the
+    frozen loop Schur stable and then sup over |z| ≥ 1 of σ_max(G(z)) is the norm on the
+    unit circle (the maximum modulus principle; G is analytic on |z| ≥ 1, ∞ included).
     """
-    require_domain(
-        plant.domain, supported=("continuous",), what="the frozen H∞ lower bound (G(jω))"
-    )
     from lpvtool.numerics.intervals import IV, mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
     A, Bw, C, Dw = (enc[n] for n in ("A", "Bw", "C", "Dw"))
     n, nw = A.shape[0], Bw.shape[1]
-    w = IV.mpf(float(omega))
+    x, y = (
+        (0.0, float(omega))
+        if plant.domain.is_continuous
+        else _outside_unit_circle(float(omega) * float(plant.domain.sample_time or 0.0))
+    )
+    w, re = IV.mpf(y), IV.mpf(x)
     eye = np.array([[IV.mpf(1 if i == j else 0) for j in range(n)] for i in range(n)])
-    M = np.block([[-A, -(eye * w)], [eye * w, -A]])
+    M = np.block([[eye * re - A, -(eye * w)], [eye * w, eye * re - A]])
     rhs = np.vstack([Bw, np.full((n, nw), IV.mpf(0), dtype=object)])
     X = _interval_solve(M, rhs)
     if X is None:
@@ -546,6 +605,17 @@ def frozen_hinf_lower_bound(
         # the lower end, rounded down to a float
         best = max(best, float(np.nextafter(float((IV.sqrt(sq) / vnorm).a), -np.inf)))
     return best
+
+
+def _outside_unit_circle(phi: float) -> tuple[float, float]:
+    """Floats (x, y) near (cos φ, sin φ) with x² + y² ≥ 1 exactly (checked in fractions)."""
+    from fractions import Fraction
+
+    x, y = math.cos(phi), math.sin(phi)
+    while Fraction(x) ** 2 + Fraction(y) ** 2 < 1:
+        x = float(np.nextafter(x, math.copysign(math.inf, x)))
+        y = float(np.nextafter(y, math.copysign(math.inf, y)))
+    return x, y
 
 
 def _interval_solve(M: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:

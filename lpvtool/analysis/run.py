@@ -28,23 +28,20 @@ from functools import partial
 from typing import Any, Literal
 
 import numpy as np
-import sympy
 
 from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.analysis.grid import (
     FrozenAnalysis,
     FrozenHinf,
-    FrozenRefutation,
     GridCheck,
     GridData,
     check_on_grid,
     frozen_analysis,
     frozen_hinf,
-    frozen_hinf_lower_bound,
     grid_data,
-    refute_frozen_stability,
 )
 from lpvtool.analysis.refine import Refinement, kept, refine_test
+from lpvtool.analysis.refutations import Refutations, find_refutations
 from lpvtool.analysis.results import (
     CentralPoint,
     CheckOptions,
@@ -66,8 +63,7 @@ from lpvtool.lmi.families import BRL, CHECKED, LQ, LYAPUNOV, Family, LoopData
 from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
-from lpvtool.plant.model import LPVModel, admissible_point, common_coordinates
-from lpvtool.plant.time import require_domain
+from lpvtool.plant.model import LPVModel, common_coordinates
 from lpvtool.progress import ProgressHook, notify
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
@@ -111,25 +107,7 @@ class _Solved:
     gamma: float | None
     message: str
     fixed_gamma: bool = False  # γ was given: the test is "‖z‖₂ < γ‖w‖₂ at this γ"
-
-
-@dataclass(frozen=True)
-class _Refutations:
-    """Proofs that a property itself fails (not only the chosen conditions).
-
-    ``frozen``: the frozen closed loop at the worst grid point, re-evaluated on
-    interval enclosures; ``hinf_lower``: a rigorous lower bound on ‖G(jω)‖ at the
-    frozen H∞ peak, by interval arithmetic, when the grid's norm exceeds γ.
-    """
-
-    frozen: FrozenRefutation | None = None
-    hinf_at: dict[str, float] | None = None
-    hinf_lower: float | None = None
-    hinf_omega: float | None = None
-
-    def hinf_refutes(self, gamma: float) -> bool:
-        """Whether the rigorous lower bound on ‖G(jω)‖ exceeds γ."""
-        return self.hinf_lower is not None and self.hinf_lower > gamma
+    unsupported: bool = False  # the family has no proof in the plant's time domain
 
 
 @dataclass(frozen=True)
@@ -140,7 +118,7 @@ class _GridStage:
     hinf: FrozenHinf | None = None
     grid: GridCheck | None = None
     grid_gamma_min: GridCheck | None = None
-    refutations: _Refutations = field(default_factory=_Refutations)
+    refutations: Refutations = field(default_factory=Refutations)
 
 
 def _gamma_text(
@@ -208,6 +186,20 @@ def _solve(
     return _Solved(res, gmin, gamma, msg, fixed_gamma=True)
 
 
+def _unsupported(plan: _Plan, model: LPVModel, options: CheckOptions) -> _Solved:
+    """Stage 1 of a family with no proof in the plant's time domain: inconclusive, unsolved.
+
+    A requested γ is still the test's, so that a frozen refutation can disprove it.
+    """
+    gamma = options.gamma if plan.family.has_gamma else None
+    message = (
+        f"not tested: the {plan.name} LMI test ({plan.theorem}) is a "
+        f"{'/'.join(plan.family.domain)}-time proof and this plant is "
+        f"{model.domain.describe()}; nothing is certified by it"
+    )
+    return _Solved(None, None, gamma, message, gamma is not None, unsupported=True)
+
+
 def _grid_stage(
     plan: _Plan,
     solved: _Solved,
@@ -216,7 +208,7 @@ def _grid_stage(
     frozen: FrozenAnalysis,
     hinf: FrozenHinf | None,
     Pi: np.ndarray,
-    refutations: _Refutations,
+    refutations: Refutations,
 ) -> _GridStage:
     """Stage 2: evaluate the returned certificates on the true closed loop over the grid."""
     if plan.role not in ("closed_loop", "paper"):
@@ -255,7 +247,7 @@ def _conditions_text(plan: _Plan, message: str) -> str:
 
 
 def _frozen_text(
-    plan: _Plan, status: TestStatus, message: str, frozen: FrozenAnalysis, ref: _Refutations
+    plan: _Plan, status: TestStatus, message: str, frozen: FrozenAnalysis, ref: Refutations
 ) -> tuple[TestStatus, str]:
     """Stage 3a: what the frozen-θ grid (and its interval re-evaluation) adds to a test."""
     where = _theta_text(frozen.at)
@@ -263,7 +255,7 @@ def _frozen_text(
     if frozen.unstable and proof is not None and proof.proven:
         note = (
             f"refuted: the frozen closed loop A(θ) − B(θ)K(θ) at ({_theta_text(proof.at)}) is "
-            f"unstable (max Re λ ≈ {proof.max_real_part:.4g} in float64; proven on interval "
+            f"unstable ({proof.measure_text()} in float64; proven on interval "
             f"enclosures of the plant and controller: {proof.how}), so no LPV certificate can "
             "exist"
         )
@@ -277,20 +269,16 @@ def _frozen_text(
             return "inconclusive", f"BUG: certified, but {note}. {message}"
         return "refuted", f"{note}; the LMI test: {message}"
     if frozen.unstable:
-        found = (
-            f"max Re λ ≈ {proof.max_real_part:.4g}; {proof.how}"
-            if proof is not None
-            else "not evaluated"
-        )
+        found = f"{proof.measure_text()}; {proof.how}" if proof is not None else "not evaluated"
         return status, (
             f"{message}; the float64 grid shows the frozen closed loop unstable at ({where}) "
-            f"(max Re λ = {frozen.max_real_part:.4g}), but the interval evaluation there does "
+            f"({frozen.measure_text()}), but the interval evaluation there does "
             f"not confirm it ({found}): this is not a refutation"
         )
     if not frozen.stable:
         return status, (
             f"{message}; the frozen closed loop is only marginally stable at ({where}): "
-            f"max Re λ = {frozen.max_real_part:.4g} lies within the eigenvalue error bound "
+            f"{frozen.measure_text()} lies within the eigenvalue error bound "
             f"±{frozen.error_bound:.2g} of the float64 grid evaluation, so the grid alone does "
             f"not decide its sign there{' (the certificate does)' * (status == 'certified')}"
         )
@@ -302,7 +290,13 @@ def _decide(
 ) -> tuple[TestStatus, str, LmiResult | None]:
     """The final status, message and γ_min result of a test, from all of its stages."""
     res, gmin = solved.res, solved.gmin
-    status: TestStatus = "not_applicable" if res is None else _status_of(res, plan.proof)
+    status: TestStatus = (
+        "inconclusive"
+        if solved.unsupported
+        else "not_applicable"
+        if res is None
+        else _status_of(res, plan.proof)
+    )
     message = solved.message
     if status == "conditions_infeasible":
         message = _conditions_text(plan, message)
@@ -357,7 +351,8 @@ def _hinf_text(
         assert ref.hinf_at is not None and ref.hinf_lower is not None
         note = (
             f"refuted: at θ frozen at ({_theta_text(ref.hinf_at)}) the closed loop has "
-            f"‖G(jω)‖ ≥ {_gamma_text(ref.hinf_lower, gamma, exact=False, toward='down')} > "
+            f"{ref.norm_text()} ≥ "
+            f"{_gamma_text(ref.hinf_lower, gamma, exact=False, toward='down')} > "
             f"γ = {_gamma_text(gamma)} at ω = {ref.hinf_omega:.4g} rad/s (a lower bound by "
             "interval arithmetic on enclosures of the plant and controller), so no "
             "certificate can give this γ"
@@ -508,6 +503,14 @@ def _central_point(
         conditions="vertex",
         hypotheses=hyps,
     )
+    if not model.domain.is_continuous:
+        return central_test(
+            proof=False,
+            status="not_applicable",
+            message="the paper's central-point results (eqs. 12, 24–25) are continuous-time "
+            f"ones; this plant is {model.domain.describe()}",
+            central=CentralPoint(np.asarray(A_s), eigenvalues, hurwitz),
+        )
     if not (b_free and coords_a.kind == "alpha"):
         failed = "; ".join(h.statement for h in (hyps[0], hyps[2]) if not h.holds)
         return central_test(
@@ -585,7 +588,7 @@ def _plans(
         if key not in choices:
             choices[key] = choose_conditions(model, K, matrices=key[0], gain_matrices=key[1], **kw)
     qs_choice = choices[(LYAPUNOV.matrices, LYAPUNOV.gain_matrices)]
-    hurwitz = _hurwitz_hypothesis(data, N, model.polytope.labels)
+    hurwitz = _hurwitz_hypothesis(data, N, model.polytope.labels, model.domain.is_continuous)
     pi_ok = Hypothesis("Π is symmetric positive definite", bool(np.all(np.linalg.eigvalsh(Pi) > 0)))
     paper = ConditionChoice(
         "vertex",
@@ -629,12 +632,16 @@ def _plans(
 
 
 def _hurwitz_hypothesis(
-    data: Mapping[tuple[int, int], LoopData], N: int, labels: Sequence[str]
+    data: Mapping[tuple[int, int], LoopData], N: int, labels: Sequence[str], continuous: bool
 ) -> Hypothesis:
-    bad = [labels[i] for i in range(N) if np.max(np.linalg.eigvals(data[(i, i)].A).real) >= 0]
+    eigs = [np.linalg.eigvals(data[(i, i)].A) for i in range(N)]
+    if continuous:
+        bad = [labels[i] for i in range(N) if np.max(eigs[i].real) >= 0]
+    else:
+        bad = [labels[i] for i in range(N) if np.max(np.abs(eigs[i])) >= 1]
     return Hypothesis(
-        "A_cl,i = A_i − B_i K_i is Hurwitz at every vertex"
-        + (f" (fails at {', '.join(bad)})" if bad else ""),
+        f"A_cl,i = A_i − B_i K_i is {'Hurwitz' if continuous else 'Schur stable'} at every "
+        "vertex" + (f" (fails at {', '.join(bad)})" if bad else ""),
         not bad,
     )
 
@@ -669,10 +676,11 @@ def run_check(
     ``model`` is what the LMIs and the controller use (the plant, or its covering
     over fictitious parameters); ``truth`` is the real plant for the grid checks.
     ``progress`` gets a :class:`~lpvtool.progress.ProgressEvent` as each piece of work starts.
-    A plant that is not continuous-time is refused (UnsupportedDomain): the LMIs are.
+    A family with no proof in the plant's time domain is not solved, and its test is
+    inconclusive (:func:`_unsupported`); the frozen-θ refutations still run.
     """
-    for checked in (model,) if truth is None else (model, truth.model):
-        require_domain(checked.domain, supported=("continuous",), what="check's LMI tests")
+    if truth is not None and truth.model.domain != model.domain:
+        raise AssertionError("run_check: the covering and the true plant differ in time domain")
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 
@@ -706,21 +714,24 @@ def run_check(
         notify(progress, "solve", f"solving {plan.name}", index=i, total=total, test=plan.name)
 
     memo = LyapunovMemo()
+
+    def solve(plan: _Plan, *loop: Mapping[tuple[int, int], LoopData]) -> _Solved:
+        if model.domain.kind not in plan.family.domain:
+            return _unsupported(plan, model, options)
+        return _solve(plan, loop[0], loop[1], options, Pi, memo)
+
     solving(1, ol_plan)
-    ol_solved = _solve(ol_plan, ol_mid, ol_enclosure, options, Pi, memo)
+    ol_solved = solve(ol_plan, ol_mid, ol_enclosure)
     solved: list[_Solved] = []
     for i, p in enumerate(plans, start=2):
         solving(i, p)
-        solved.append(
-            _solve(p, *bern[p.choice.coordinates.matrices], options, Pi, memo)
-            if p.choice.kind == "bernstein"
-            else _solve(p, data, enclosure, options, Pi, memo)
-        )
+        loop = bern[p.choice.coordinates.matrices] if p.choice.kind == "bernstein" else None
+        solved.append(solve(p, *(loop or (data, enclosure))))
     notify(progress, "verify", "verifying the central point A_s (eqs. 24–25)")
     central = _central_point(model, gains, options, Pi)
 
     frozen = hinf = None
-    refutations = _Refutations()
+    refutations = Refutations()
     stages = [_GridStage() for _ in plans]
     if options.grid:
         plant = truth.model if truth is not None else model
@@ -741,7 +752,7 @@ def run_check(
         if hinf is not None:
             hinf = _refined_peak(hinf, plant, model, K, options, truth)
         notify(progress, "verify", "verifying the grid's worst points on interval enclosures")
-        refutations = _refutations(model, K, options, truth, frozen, hinf)
+        refutations = find_refutations(model, K, options, truth, frozen, hinf)
         if hinf is not None and refutations.hinf_lower is not None:
             hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
         solved, refinements = refine_solved(
@@ -787,7 +798,7 @@ def refine_solved(
     Pi: np.ndarray,
     memo: LyapunovMemo,
     g: GridData | None,
-    refutations: _Refutations = _Refutations(),
+    refutations: Refutations | None = None,
 ) -> tuple[list[_Solved], list[Refinement | None]]:
     """γ_min of eq. (23) refined by default (:func:`lpvtool.analysis.refine.refine_test`).
 
@@ -795,6 +806,7 @@ def refine_solved(
     settles as usual); kept only if γ_min is certified and no larger than today's.
     """
     out, refs = list(solved), [None for _ in solved]  # type: list[_Solved], list[Refinement | None]
+    refutations = refutations if refutations is not None else Refutations()
     for i, (p, s) in enumerate(zip(plans, solved, strict=True)):
         target = options.gamma if not refutations.hinf_refutes(options.gamma or 0.0) else None
         ref = refine_test(
@@ -849,44 +861,3 @@ def _refined_peak(
         peak_frequency=peak.peak_frequency,
         refined=True,
     )
-
-
-def _refutations(
-    model: LPVModel,
-    K: np.ndarray,
-    options: CheckOptions,
-    truth: TruePlant | None,
-    frozen: FrozenAnalysis,
-    hinf: FrozenHinf | None,
-) -> _Refutations:
-    """Re-evaluate the grid's worst points on interval enclosures, where they may refute.
-
-    Each point is first moved into the declared box (:func:`lpvtool.plant.model.admissible_point`):
-    the grid's vertices lie on the outward-rounded bounds, up to an ulp outside it, where
-    the plant need not be what any trajectory meets. The frozen H∞ peak is always
-    re-evaluated, so that the lower bound every report shows is a proven one.
-    """
-    plant = truth.model if truth is not None else model
-    schedule = _schedule_expressions(truth) if truth is not None else None
-    kw = dict(controller=model.polytope, schedule=schedule)
-
-    def witness(at: dict[str, float]) -> np.ndarray | None:
-        return admissible_point(plant, np.array([at[n] for n in plant.parameter_names]))
-
-    frozen_ref = None
-    point = witness(frozen.at) if frozen.unstable else None
-    if point is not None:
-        frozen_ref = refute_frozen_stability(plant, point, K, **kw)  # type: ignore[arg-type]
-    point = witness(hinf.at) if hinf is not None and np.isfinite(hinf.lower) else None
-    if hinf is None or point is None or not hinf.lower > 0:
-        return _Refutations(frozen_ref)
-    lower = frozen_hinf_lower_bound(plant, point, hinf.peak_frequency, K, **kw)  # type: ignore[arg-type]
-    at = {n: float(v) for n, v in zip(plant.parameter_names, point, strict=True)}
-    return _Refutations(frozen_ref, at, lower, hinf.peak_frequency)
-
-
-def _schedule_expressions(truth: TruePlant) -> tuple[sympy.Expr, ...]:
-    """ξ(θ) as expressions of the plant's parameters: kept θ, then the fictitious ones."""
-    by_name = {str(s): s for s in truth.model.symbols}
-    kept = tuple(by_name[k] for k in truth.covering.kept)
-    return kept + tuple(f.expression for f in truth.covering.fictitious)

@@ -42,6 +42,7 @@ __all__ = [
     "certify_positive_definite",
     "gamma_bound",
     "power_of_two_scaling",
+    "prove_not_schur",
     "prove_unstable",
     "sum_upper",
     "up",
@@ -364,3 +365,54 @@ def prove_unstable(T: Interval) -> InstabilityProof:
             "eigenvalue with Re λ > 0 (the inertia theorem)",
         )
     return InstabilityProof(False, "X has no proven positive direction: T may be stable")
+
+
+def prove_not_schur(T: Interval) -> InstabilityProof:
+    """Prove that every real matrix in the interval T (n, n) has an eigenvalue with |λ| > 1.
+
+    The discrete (Stein) form of the inertia argument. X is the float solution of
+    mid(T)ᵀ X mid(T) − X = I; then TᵀXT − X ≻ 0 is proven for every T in the interval by
+    :func:`certify_positive_definite` on its enclosure, and vᵀXv > 0 for one direction v
+    (a positive diagonal entry of X, or the top eigenvector in interval arithmetic).
+    Why that suffices: an eigenvector Tu = λu gives u*(TᵀXT − X)u = (|λ|² − 1) u*Xu > 0,
+    so no |λ| = 1; and if every |λ| < 1, the Stein equation X − TᵀXT = −H with H ≻ 0 has
+    the unique solution X = −Σ_k (Tᵀ)ᵏ H Tᵏ ≺ 0, which vᵀXv > 0 contradicts. Hence T has
+    an eigenvalue outside the closed unit disc: ρ(T) > 1. No eigenvalue error bound is used.
+    """
+    import warnings
+
+    import scipy.linalg
+
+    M = T.mid
+    n = M.shape[-1]
+    if n == 0 or not (np.all(np.isfinite(M)) and np.all(np.isfinite(T.rad))):
+        return InstabilityProof(False, "the matrix is not finite")
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a near-singular equation: the proof decides
+            # solve_discrete_lyapunov(a, q) solves a X aᴴ − X + q = 0: a = Mᵀ, q = −I
+            X = scipy.linalg.solve_discrete_lyapunov(M.T, -np.eye(n))
+    except (np.linalg.LinAlgError, ValueError) as exc:  # eigenvalues with λ_i λ_j = 1
+        return InstabilityProof(False, f"Tᵀ X T − X = I has no solution ({exc})")
+    X = (X + X.T) / 2
+    if not np.all(np.isfinite(X)):
+        return InstabilityProof(False, "Tᵀ X T − X = I has no finite solution")
+    H = T.T.matmul_point(X).matmul(T) - Interval.point(X)
+    if not bool(certify_positive_definite(H).proven):
+        return InstabilityProof(False, "Tᵀ X T − X ≻ 0 could not be proven")
+    if float(np.max(np.diagonal(X))) > 0:
+        return InstabilityProof(
+            True,
+            "TᵀXT − X ≻ 0 (proven on interval enclosures) with a positive diagonal entry "
+            "of X, so T has an eigenvalue with |λ| > 1 (the Stein inertia argument)",
+        )
+    _, vecs = np.linalg.eigh(X)
+    v = vecs[:, -1:]
+    quad = Interval.point(v.T).matmul(Interval.point(X)).matmul(Interval.point(v))
+    if float(quad.mid[0, 0] - quad.rad[0, 0]) > 0:
+        return InstabilityProof(
+            True,
+            "TᵀXT − X ≻ 0 (proven on interval enclosures) with vᵀXv > 0, so T has an "
+            "eigenvalue with |λ| > 1 (the Stein inertia argument)",
+        )
+    return InstabilityProof(False, "X has no proven positive direction: T may be Schur stable")
