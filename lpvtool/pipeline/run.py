@@ -13,7 +13,14 @@ from typing import TYPE_CHECKING, Any, get_args
 
 import sympy
 
-from lpvtool.errors import DesignError, ModelError, SolverError, SpecError, UsageError
+from lpvtool.errors import (
+    DesignError,
+    ModelError,
+    SolverError,
+    SpecError,
+    UnsupportedDomain,
+    UsageError,
+)
 from lpvtool.pipeline.budget import (
     WorkEstimate,
     WorkLimits,
@@ -461,9 +468,12 @@ def check_spec(
     if any(s.controller == "tracking3" for s in spec.simulations):
         say("the augmented loop of eq. (35) (LPV control 3)")
     augmented = _augmented_check(prepared, options, progress)
-    rate_check = None
+    rate_check = rate_note = None
     if rate_options is not None:
-        rate_check = _rate_check(prepared, gains, options, rate_options)
+        try:
+            rate_check = _rate_check(prepared, gains, options, rate_options)
+        except UnsupportedDomain as exc:  # a discrete plant's per-step rates: not yet tested
+            rate_note = f"the rate-bounded tests were not run: {exc}"
     synthesis = None
     if designed.synthesis is not None:
         synthesis = _synthesis_check(prepared, designed.synthesis, options)
@@ -476,6 +486,7 @@ def check_spec(
         rate_check=rate_check,
         synthesis=synthesis,
         spec_sha256=spec.sha256,
+        rate_note=rate_note,
     )
     return CheckRun(
         prepared, gains, result, report, designed.synthesis, rate_check, augmented, synthesis
@@ -516,7 +527,9 @@ def _rate_options(
 
     spec = prepared.spec
     declared = RateBox(
-        tuple(p.name for p in spec.parameters), tuple(p.rate for p in spec.parameters)
+        tuple(p.name for p in spec.parameters),
+        tuple(p.rate for p in spec.parameters),
+        per_step=spec.sample_time is not None,
     )
     sweep, lyapunov = request.sweep, request.lyapunov
     if sweep and declared.arbitrary_rates:

@@ -448,7 +448,12 @@ def _frozen_lines(report: dict[str, Any]) -> list[Text]:
     )
     first = Text(f"frozen θ on the grid ({fr['points']} points): A_cl(θ) is ")
     first.append(state, style=style)
-    first.append(f"; worst max Re λ = {fr['max_real_part']:.4g} at ({_theta(fr['at'])})")
+    worst = (
+        f"worst max Re λ = {fr['max_real_part']:.4g}"
+        if fr.get("spectral_radius") is None
+        else f"worst spectral radius ρ = {fr['spectral_radius']:.6g} (Schur iff ρ < 1)"
+    )
+    first.append(f"; {worst} at ({_theta(fr['at'])})")
     lines = [first]
     h = fr.get("hinf")
     if h:
@@ -492,8 +497,11 @@ def _header(report: dict[str, Any]) -> Text:
     names = ", ".join(p["name"] for p in report.get("parameters", []))
     n = len(report.get("vertices", []))
     method = (report.get("design") or {}).get("method", "")
+    time = report.get("time")
+    discrete = f"; discrete time, Ts = {time['sample_time']:g} s, rates per step" if time else ""
     return Text(
-        f"{report['name']} ({report['spec']}): {n} vertices over ({names}), {method} gains",
+        f"{report['name']} ({report['spec']}): {n} vertices over ({names}), {method} gains"
+        + discrete,
         style="bold",
     )
 

@@ -78,6 +78,22 @@ def _header(model: LPVModel, spec_file: str | None) -> dict[str, Any]:
         "inputs": list(model.inputs),
         "vertex_order": "eq. (8): θ_1 varies fastest; vertex 1 is the all-lower corner",
         "vertices": [{"index": i + 1, "theta": p.vertex_theta(i)} for i in range(p.n_vertices)],
+        **_time_part(model),
+    }
+
+
+def _time_part(model: LPVModel) -> dict[str, Any]:
+    """``time`` for a discrete-time plant (absent for a continuous one, the default)."""
+    if model.domain.is_continuous:
+        return {}
+    return {
+        "time": {
+            "domain": model.domain.kind,
+            "sample_time": model.domain.sample_time,
+            "equation": "x[k+1] = A(θ) x[k] + B(θ) u[k], z[k] = C(θ) x[k] + D(θ) u[k]",
+            "rates": "per step: a rate bound r of a parameter bounds |θ[k+1] − θ[k]| ≤ r "
+            "in its units per sample (rate_per_step)",
+        }
     }
 
 
@@ -233,6 +249,7 @@ def check_report(
     rate_check: RateCheck | None = None,
     synthesis: SynthesisCheck | None = None,
     spec_sha256: str | None = None,
+    rate_note: str | None = None,
 ) -> dict[str, Any]:
     """The full ``check`` report, built once.
 
@@ -249,6 +266,8 @@ def check_report(
         n: [[str(e) for e in row] for row in m.tolist()] for n, m in model.matrices.items()
     }
     out["tests"] = [_test_part(t) for t in result.tests]
+    if rate_note is not None and "time" in out:  # why the declared rates were not tested
+        out["time"]["rate_bounded_tests"] = rate_note
     frozen = result.frozen.as_dict() if result.frozen else None
     if frozen is not None:
         frozen["hinf"] = result.frozen_hinf.as_dict() if result.frozen_hinf else None

@@ -32,11 +32,14 @@ PdlfStatus = Literal["certified", "inconclusive", "not_applicable"]
 class RateBox:
     """Rate bounds θ̇_k ∈ [lower, upper] per parameter (units of θ_k per second).
 
-    ``None`` for a parameter means arbitrarily fast: no bound is assumed.
+    ``None`` for a parameter means arbitrarily fast: no bound is assumed. ``per_step``:
+    the bounds are a discrete-time plant's, θ_k[k+1] − θ_k[k] ∈ [lower, upper] in units
+    per sample (:mod:`lpvtool.spec.rates`).
     """
 
     names: tuple[str, ...]
     bounds: tuple[tuple[float, float] | None, ...]
+    per_step: bool = False
 
     def __post_init__(self) -> None:
         if len(self.names) != len(self.bounds):
@@ -75,6 +78,7 @@ class RateBox:
         return RateBox(
             self.names,
             tuple(None if b is None else (b[0] * factor, b[1] * factor) for b in self.bounds),
+            self.per_step,
         )
 
     def vertices(self, among: Sequence[int]) -> np.ndarray:
@@ -97,6 +101,10 @@ class RateBox:
                 parts.append(f"{name} arbitrarily fast")
             elif b[0] == 0 and b[1] == 0:
                 parts.append(f"{name} constant")
+            elif self.per_step and b[0] == -b[1]:
+                parts.append(f"|{name}[k+1] − {name}[k]| ≤ {b[1]:g} per step")
+            elif self.per_step:
+                parts.append(f"{name}[k+1] − {name}[k] ∈ [{b[0]:g}, {b[1]:g}] per step")
             elif b[0] == -b[1]:
                 parts.append(f"|d{name}/dt| ≤ {b[1]:g}/s")
             else:
