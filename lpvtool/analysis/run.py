@@ -200,6 +200,22 @@ def _unsupported(plan: _Plan, model: LPVModel, options: CheckOptions) -> _Solved
     return _Solved(None, None, gamma, message, gamma is not None, unsupported=True)
 
 
+def _solve_in_domain(
+    plan: _Plan,
+    data: Mapping[tuple[int, int], LoopData],
+    enclosure: Mapping[tuple[int, int], LoopData],
+    *,
+    model: LPVModel,
+    options: CheckOptions,
+    Pi: np.ndarray,
+    memo: LyapunovMemo,
+) -> _Solved:
+    """:func:`_solve`, or :func:`_unsupported` when the family has no proof in the domain."""
+    if model.domain.kind not in plan.family.domain:
+        return _unsupported(plan, model, options)
+    return _solve(plan, data, enclosure, options, Pi, memo)
+
+
 def _grid_stage(
     plan: _Plan,
     solved: _Solved,
@@ -679,8 +695,6 @@ def run_check(
     A family with no proof in the plant's time domain is not solved, and its test is
     inconclusive (:func:`_unsupported`); the frozen-θ refutations still run.
     """
-    if truth is not None and truth.model.domain != model.domain:
-        raise AssertionError("run_check: the covering and the true plant differ in time domain")
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 
@@ -714,12 +728,7 @@ def run_check(
         notify(progress, "solve", f"solving {plan.name}", index=i, total=total, test=plan.name)
 
     memo = LyapunovMemo()
-
-    def solve(plan: _Plan, *loop: Mapping[tuple[int, int], LoopData]) -> _Solved:
-        if model.domain.kind not in plan.family.domain:
-            return _unsupported(plan, model, options)
-        return _solve(plan, loop[0], loop[1], options, Pi, memo)
-
+    solve = partial(_solve_in_domain, model=model, options=options, Pi=Pi, memo=memo)
     solving(1, ol_plan)
     ol_solved = solve(ol_plan, ol_mid, ol_enclosure)
     solved: list[_Solved] = []

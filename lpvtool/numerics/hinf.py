@@ -409,7 +409,6 @@ def _hinf_discrete(
     C: FloatArray,
     D: FloatArray,
     Ts: float,
-    *,
     rtol: float,
     max_iterations: int,
     stability_rtol: float,
@@ -422,16 +421,7 @@ def _hinf_discrete(
         Ac, Bc, Cc, Dc = _cayley(A, B, C, D)
     if not all(np.all(np.isfinite(M)) for M in (Ac, Bc, Cc, Dc)):
         return _UNSTABLE  # A + I singular to working precision: an eigenvalue at −1
-    r = hinf_norm(
-        Ac,
-        Bc,
-        Cc,
-        Dc,
-        rtol=rtol,
-        max_iterations=max_iterations,
-        stability_rtol=stability_rtol,
-        imag_rtol=imag_rtol,
-    )
+    r = _hinf_continuous(Ac, Bc, Cc, Dc, rtol, max_iterations, stability_rtol, imag_rtol)
     if not r.stable:
         return _UNSTABLE
     phi = math.pi if math.isinf(r.peak_frequency) else 2.0 * math.atan(r.peak_frequency)
@@ -511,19 +501,23 @@ def hinf_norm(
     Ts = _sample_time(sample_time, "hinf_norm")
     A_, B_, C_, D_ = _check_system(A, B, C, D, "hinf_norm")
     _check_options(rtol, max_iterations, "hinf_norm")
+    tolerances = (rtol, max_iterations, stability_rtol, imag_rtol)
     if Ts is not None:
-        return _hinf_discrete(
-            A_,
-            B_,
-            C_,
-            D_,
-            Ts,
-            rtol=rtol,
-            max_iterations=max_iterations,
-            stability_rtol=stability_rtol,
-            imag_rtol=imag_rtol,
-        )
+        return _hinf_discrete(A_, B_, C_, D_, Ts, *tolerances)
+    return _hinf_continuous(A_, B_, C_, D_, *tolerances)
 
+
+def _hinf_continuous(
+    A_: FloatArray,
+    B_: FloatArray,
+    C_: FloatArray,
+    D_: FloatArray,
+    rtol: float,
+    max_iterations: int,
+    stability_rtol: float,
+    imag_rtol: float,
+) -> HinfResult:
+    """The two-step iteration of the module docstring on a checked continuous realization."""
     poles = scipy.linalg.eigvals(A_)
     rho = float(np.max(np.abs(poles)))
     if float(np.max(poles.real)) >= -stability_rtol * rho:

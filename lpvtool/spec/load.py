@@ -160,7 +160,8 @@ def parse_spec(
             "the spec is empty; expected a mapping with the keys " + ", ".join(_TOP_REQUIRED),
             file=file,
         )
-    spec = _Reader(file, outline).spec(root)
+    reader = _Reader(file, outline)
+    spec = replace(reader.spec(root), sample_time=reader.sample_time)
     return replace(spec, sha256=sha256) if sha256 is not None else spec
 
 
@@ -276,9 +277,8 @@ class _Reader(SectionReader):
         self.design_method(top["design"])  # and the design's method and keys
         self.call_outline(top, tuple(parameter_nodes), states, inputs)
         self.read_constants({key: value for key, (_, value) in constant_nodes.items()})
-        self.sample_time = read_time(self, top["time"]) if "time" in top else None
         parameters = self.read_parameters(
-            {key: value for key, (_, value) in parameter_nodes.items()}
+            {key: value for key, (_, value) in parameter_nodes.items()}, top.get("time")
         )
         scheduling = self.read_scheduling(top["scheduling"]) if "scheduling" in top else {}
         matrices, given = self.read_model(top["model"], states, inputs)
@@ -346,12 +346,15 @@ class _Reader(SectionReader):
             entry_texts=self.entry_texts,
             input_bounds=self.input_bounds,
             exact_matrices=exact,
-            sample_time=self.sample_time,
         )
 
-    def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:
+    def read_parameters(
+        self, nodes: Mapping[str, Node], time: Node | None = None
+    ) -> tuple[Parameter, ...]:
+        """The parameters, after the ``time`` key (their rates are per step on a discrete plant)."""
         import sympy
 
+        self.sample_time = read_time(self, time) if time is not None else None
         parameters = []
         for key, given in nodes.items():
             path = f"parameters.{key}"

@@ -112,7 +112,10 @@ _TIME: dict[str, Any] = {
     "required": ["domain"],
     "additionalProperties": False,
     "properties": {
-        "domain": {"enum": ["continuous", "discrete"]},
+        "domain": {
+            "enum": ["continuous", "discrete"],
+            "description": "continuous (dx/dt) or discrete (x[k+1], with sample_time).",
+        },
         "sample_time": {
             "$ref": "#/$defs/number",
             "description": "Ts in seconds, > 0; required for, and only for, discrete.",

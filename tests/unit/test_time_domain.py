@@ -1,9 +1,11 @@
 """The time domain on the model: validation, propagation, and a clear refusal everywhere.
 
-Only continuous time is implemented. A discrete-time model (the same matrices with a
-sample time) handed to any part that assumes continuous time must raise
-UnsupportedDomain naming that part and the sample time, before any work is done, and
-the CLI's classification must call it bad input (exit 2).
+A discrete-time model (the same matrices with a sample time) handed to any part that
+assumes continuous time must raise UnsupportedDomain naming that part and the sample
+time, before any work is done, and the CLI's classification must call it bad input
+(exit 2). The parts with a discrete form (the frozen H∞ norm, the frozen-θ analysis and
+refutations, the vertex design, check's frozen path) are tested in
+tests/unit/test_discrete_front.py; here only that they no longer refuse.
 """
 
 from __future__ import annotations
@@ -162,53 +164,49 @@ def test_derived_models_keep_the_domain() -> None:
 # every continuous-time part refuses a discrete model
 
 
-def test_the_frozen_hinf_norm_refuses_a_sample_time() -> None:
+def test_the_frozen_hinf_norm_takes_a_sample_time() -> None:
     A, B, C, D = -np.eye(1), np.eye(1), np.eye(1), np.zeros((1, 1))
     assert hinf_norm(A, B, C, D).norm == pytest.approx(1.0)
-    part = "the frozen H∞ norm"
-    refused(lambda: hinf_norm(A, B, C, D, sample_time=TS), part)
-    refused(lambda: hinf_norm_batch(A[None], B, C, D, sample_time=TS), part)
-    refused(lambda: hinf_max_over(A[None], B, C, D, sample_time=TS), part)
-    refused(lambda: sigma_max(A, B, C, D, [1.0], sample_time=TS), part)
+    # x[k+1] = −x[k] + w is not Schur (λ = −1): unbounded, not refused
+    assert not hinf_norm(A, B, C, D, sample_time=TS).stable
+    half = 0.5 * np.eye(1)  # 1/(z − 1/2): the peak 2 at z = 1
+    assert hinf_norm(half, B, C, D, sample_time=TS).norm == pytest.approx(2.0)
+    assert hinf_norm_batch(half[None], B, C, D, sample_time=TS)[0].norm == pytest.approx(2.0)
+    assert hinf_max_over(half[None], B, C, D, sample_time=TS)[1].norm == pytest.approx(2.0)
+    assert sigma_max(half, B, C, D, [0.0], sample_time=TS)[0] == pytest.approx(2.0)
     with pytest.raises(ModelError, match="sample time Ts > 0"):
         hinf_norm(A, B, C, D, sample_time=-1.0)
 
 
-def test_the_frozen_analysis_refuses_a_discrete_model(sampled: LPVModel, K: np.ndarray) -> None:
+def test_the_frozen_analysis_takes_a_discrete_model(sampled: LPVModel, K: np.ndarray) -> None:
     g = grid_data(sampled, K, 3)
     assert g.domain == discrete(TS)
-    refused(lambda: frozen_analysis(sampled, g), "the frozen-θ stability analysis")
-    refused(lambda: frozen_hinf(sampled, g), "the frozen H∞ norm")
-    refused(lambda: frozen_peak(sampled, K, per_axis=3), "the frozen H∞ norm")
+    assert frozen_analysis(sampled, g).spectral_radius is not None
+    frozen_hinf(sampled, g)
+    frozen_peak(sampled, K, per_axis=3)
     Q = np.eye(2)
     refused(lambda: check_on_grid(sampled, g, "lyapunov", Q), "the grid check of an LMI")
     theta = np.array([2.0])
     box = sampled.polytope
-    refused(
-        lambda: refute_frozen_stability(sampled, theta, K, controller=box),
-        "the frozen-θ instability proof",
-    )
-    refused(
-        lambda: frozen_hinf_lower_bound(sampled, theta, 1.0, K, controller=box),
-        "the frozen H∞ lower bound",
-    )
+    assert refute_frozen_stability(sampled, theta, K, controller=box).spectral_radius is not None
+    assert frozen_hinf_lower_bound(sampled, theta, 1.0, K, controller=box) >= 0.0
 
 
-def test_vertex_design_refuses_a_discrete_plant(model: LPVModel, sampled: LPVModel) -> None:
+def test_vertex_design_takes_a_discrete_plant(model: LPVModel, sampled: LPVModel) -> None:
     A, B = model.at_vertices("A")[0], model.at_vertices("B")[0]
     d = discrete(TS)
-    refused(lambda: lqr_gain(A, B, np.eye(2), np.eye(1), label="v", domain=d), "the LQR design")
-    refused(lambda: place_gain(A, B, (-1.0, -1.0), label="v", domain=d), "pole placement")
-    for design, part in (
-        (DesignSpec("lqr", Q=np.eye(2), R=np.eye(1)), "the LQR design (CARE)"),
-        (DesignSpec("place", poles=(-1.0, -1.0)), "pole placement"),
-        (DesignSpec("gains", gains=(((1.0, 1.0),), ((1.0, 1.0),))), "Hurwitz check"),
+    lqr_gain(A, B, np.eye(2), np.eye(1), label="v", domain=d)
+    place_gain(A, B, (0.5, 0.5), label="v", domain=d)
+    for design in (
+        DesignSpec("lqr", Q=np.eye(2), R=np.eye(1)),
+        DesignSpec("place", poles=(0.5, 0.5)),
+        DesignSpec("gains", gains=(((1.0, 1.0),), ((1.0, 1.0),))),
     ):
-        refused(lambda design=design: design_at_vertices(sampled, design), part)
+        assert design_at_vertices(sampled, design).domain == d
     Av, Bv = model.at_vertices("A"), model.at_vertices("B")
     labels = model.polytope.labels
     lqr = DesignSpec("lqr", Q=np.eye(2), R=np.eye(1))
-    refused(lambda: design_gains(Av, Bv, lqr, vertex_labels=labels, domain=d), "the LQR design")
+    assert design_gains(Av, Bv, lqr, vertex_labels=labels, domain=d).domain == d
 
 
 def test_the_integral_action_model_refuses_a_discrete_plant(sampled: LPVModel) -> None:
@@ -241,11 +239,13 @@ def test_the_rate_bounded_tests_refuse_a_discrete_plant(sampled: LPVModel, K: np
     refused(lambda: run_rate_check(sampled, K, options, scheduled_on=("xi",)), part)
 
 
-def test_check_refuses_a_discrete_plant(sampled: LPVModel) -> None:
-    gains = design_at_vertices(
-        dataclasses.replace(sampled, domain=CONTINUOUS), DesignSpec("place", poles=(-1.0, -1.0))
-    )
-    error = refused(lambda: run_check(sampled, gains, CheckOptions()), "check's LMI tests")
-    verdict = classify(error)
-    assert verdict.kind == "bad_input"
-    assert SAYS_TS in verdict.message
+def test_check_does_not_solve_continuous_lmis_on_a_discrete_plant(sampled: LPVModel) -> None:
+    gains = design_at_vertices(sampled, DesignSpec("place", poles=(0.5, 0.5)))
+    result = run_check(sampled, gains, CheckOptions())
+    for t in result.tests:
+        if t.role in ("closed_loop", "paper", "plant"):
+            assert t.status == "inconclusive" and t.lmi is None
+            assert "continuous-time proof" in t.message and SAYS_TS in t.message
+    assert result.verdict == "inconclusive"
+    error = UnsupportedDomain(f"x handles continuous-time plants; this plant is ({SAYS_TS})")
+    assert classify(error).kind == "bad_input"
