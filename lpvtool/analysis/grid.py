@@ -397,9 +397,22 @@ class FrozenHinf:
     #: None when it was not evaluated.
     proven: float | None = None
     proven_at: dict[str, float] | None = None
+    #: A discrete plant's Ts: the norm is on the unit circle, ``peak_frequency`` ω in
+    #: [0, π/Ts] rad/s (z = e^{jωTs}); None: the imaginary axis.
+    sample_time: float | None = None
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
+        out = self._parts()
+        if self.sample_time is not None:
+            out["sample_time"] = self.sample_time
+            out["algorithm"] = (
+                f"{out['algorithm']}; discrete time: the norm on the unit circle, through the "
+                "Cayley map z = (1 + s)/(1 − s), the peak re-evaluated at z = e^{jωTs}"
+            )
+        return out
+
+    def _parts(self) -> dict[str, object]:
         return {
             "max_norm": self.max_norm,
             "lower_bound": self.proven,
@@ -422,7 +435,14 @@ def frozen_hinf(model: LPVModel, g: GridData, *, rtol: float = 1e-6) -> FrozenHi
     """
     k, r = hinf_max_over(g.A, g.Bw, g.C, g.Dw, rtol=rtol, sample_time=model.domain.sample_time)
     at = {n: float(v) for n, v in zip(model.parameter_names, g.theta[k], strict=True)}
-    return FrozenHinf(float(r.norm), at, float(r.peak_frequency), int(len(g.theta)), float(r.lower))
+    return FrozenHinf(
+        float(r.norm),
+        at,
+        float(r.peak_frequency),
+        int(len(g.theta)),
+        float(r.lower),
+        sample_time=model.domain.sample_time,
+    )
 
 
 @dataclass(frozen=True)

@@ -385,7 +385,8 @@ def _cayley(
     MA = np.linalg.solve(A + eye, A - eye)
     CM = np.swapaxes(np.linalg.solve(np.swapaxes(A + eye, -1, -2), np.swapaxes(C, -1, -2)), -1, -2)
     root = math.sqrt(2.0)
-    return MA, root * MB, root * CM, D - C @ MB
+    out = (MA, root * MB, root * CM, D - C @ MB)
+    return tuple(np.asarray(M, dtype=np.float64) for M in out)  # type: ignore[return-value]
 
 
 def _discrete_unstable(A: FloatArray, stability_rtol: float) -> bool:
@@ -820,7 +821,7 @@ def _max_over_discrete(
             return int(k), r
     with np.errstate(all="ignore"):
         Ac, Bc, Cc, Dc = _cayley(A, B, C, D)
-    k, _ = hinf_max_over(Ac, Bc, Cc, Dc, rtol=rtol, max_iterations=max_iterations)
-    return k, hinf_norm(
-        A[k], B[k], C[k], D[k], rtol=rtol, max_iterations=max_iterations, sample_time=Ts
+    best, _ = hinf_max_over(Ac, Bc, Cc, Dc, rtol=rtol, max_iterations=max_iterations)
+    return best, hinf_norm(
+        A[best], B[best], C[best], D[best], rtol=rtol, max_iterations=max_iterations, sample_time=Ts
     )
