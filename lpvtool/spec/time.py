@@ -9,6 +9,12 @@ Ts is in seconds, finite and > 0, and may use the constants. The loader turns th
 
 On a discrete plant the rate bound of a parameter is per step, ``rate_per_step``:
 |θ[k+1] − θ[k]| ≤ r in the parameter's units per sample (:mod:`lpvtool.spec.rates`).
+
+The hook for a ``discretize`` key (a continuous spec sampled by lpvtool): the loader reads
+``time`` with the parameters (``_Reader.read_parameters``), so ``reader.sample_time`` is
+known before ``design`` and any later section; a ``discretize`` reader refuses a spec whose
+``sample_time`` is set (already discrete), and its own Ts makes the model discrete without
+touching this key. Per-second rates of such a spec become r·Ts per step.
 """
 
 from __future__ import annotations
