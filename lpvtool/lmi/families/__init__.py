@@ -17,7 +17,15 @@ constant blocks (Π, −γ² I, −I).  Hence for weights w_ij ≥ 0 with Σ w_i
 Σ w_ij F(Q; data_ij) = F(Q; Σ w_ij data_ij): this is what makes the vertex,
 pairwise and all-pairs conditions of :mod:`lpvtool.lmi.relaxations.conditions` proofs.
 
-A new family (say discrete-time bounded real) is one module beside these, with its
+The discrete-time families (:mod:`.discrete`), for x[k+1] = A_cl x[k] + B_w w[k]:
+
+- :data:`STEIN` — the Stein inequality in Schur form, [[−Q, A Q], [Q Aᵀ, −Q]] ≺ 0;
+- :data:`DLQ` — its LQ criterion, [[−Q, A Q], [Q Aᵀ, −Q + Π]] ≺ 0;
+- :data:`DBRL` — the discrete bounded-real lemma (de Souza–Xie 1992), γ_min in the form
+  linear in γ.
+
+``check`` routes by the model's time domain through :func:`checked` and
+:func:`stability`, never by name.  A new family is one module beside these, with its
 builder and tail, and one :class:`Family` entry here.
 """
 
@@ -36,21 +44,37 @@ from lpvtool.lmi.families.bounded_real import (
     bounded_real_symmetric,
     bounded_real_tail,
 )
+from lpvtool.lmi.families.discrete import (
+    DLQ_MEANING,
+    discrete_bounded_real,
+    discrete_bounded_real_core,
+    discrete_bounded_real_symmetric,
+    discrete_bounded_real_tail,
+    discrete_lq,
+    discrete_lq_tail,
+    schur_stable,
+    stein,
+    stein_core,
+    stein_tail,
+)
 from lpvtool.lmi.families.family import Builder, Family
 from lpvtool.lmi.families.lq import LQ_MEANING, lq_criterion, lq_tail
 from lpvtool.lmi.families.lyapunov import lyapunov_core, lyapunov_lmi, lyapunov_tail
 from lpvtool.lmi.families.ops import NUMPY, PICOS, Arith, LoopData, Ops
 from lpvtool.numerics.rounding import bound_text
-from lpvtool.plant.time import DomainKind
+from lpvtool.plant.time import DomainKind, TimeDomain
 
 __all__ = [
     "BRL",
     "BY_BUILDER",
     "CHECKED",
+    "DBRL",
+    "DLQ",
     "FAMILIES",
     "FORM_KEY",
     "LQ",
     "LYAPUNOV",
+    "STEIN",
     "NUMPY",
     "PICOS",
     "Arith",
@@ -62,18 +86,21 @@ __all__ = [
     "bounded_real_layout",
     "bounded_real_schur",
     "bounded_real_symmetric",
+    "checked",
     "get",
     "lq_criterion",
     "lyapunov_lmi",
+    "stability",
 ]
 
 #: The registered names: the JSON values of ``"family"``.
-FamilyName = Literal["lyapunov", "lq", "brl"]
+FamilyName = Literal["lyapunov", "lq", "brl", "stein", "dlq", "dbrl"]
 
 #: The JSON key of a PDLF result's P(θ) form (the Lyapunov function's form, not a family).
 FORM_KEY = "lyapunov"
 
 _CONTINUOUS: tuple[DomainKind, ...] = ("continuous",)
+_DISCRETE: tuple[DomainKind, ...] = ("discrete",)
 
 
 def _up(value: float) -> str:
@@ -145,14 +172,102 @@ BRL = Family(
     settles_through=LYAPUNOV,
 )
 
-#: The families whose closed-loop tests ``check`` runs, in report order.
+_SCHUR = ("Schur stable", schur_stable)
+
+STEIN = Family(
+    name="stein",
+    test_name="closed_loop_qs",
+    theorem="Stein inequality in Schur form, [[−Q, A_cl Q], [Q A_clᵀ, −Q]] ≺ 0 "
+    "(discrete Lyapunov; Kalman–Bertram 1960)",
+    pdlf_theorem="",  # no rate-bounded (PDLF) discrete form yet
+    domain=_DISCRETE,
+    lmi=stein,
+    solve_form=stein,
+    tail=stein_tail,
+    core=stein_core,
+    matrices=_LOOP,
+    gain_matrices=("B",),
+    certified_head=lambda value: "certified stable",
+    trace_scale=1.0,
+    handles_remainder=True,
+    stable_text=_SCHUR[0],
+    is_stable=_SCHUR[1],
+)
+
+DLQ = Family(
+    name="dlq",
+    test_name="lq_cost",
+    theorem="discrete LQ criterion, [[−Q, A_cl Q], [Q A_clᵀ, −Q + Π]] ≺ 0 "
+    "(the discrete-time eq. (22))",
+    pdlf_theorem="",
+    domain=_DISCRETE,
+    lmi=discrete_lq,
+    solve_form=discrete_lq,
+    tail=discrete_lq_tail,
+    core=stein_core,
+    matrices=_LOOP,
+    gain_matrices=("B",),
+    uses_Pi=True,
+    bound="cost_bound",
+    bound_symbol="β",
+    certified_head=lambda value: f"certified J ≤ {_up(value)}·‖x₀‖²" if value is not None else "",
+    trace_scale=1e6,
+    settles_through=STEIN,
+    meaning=DLQ_MEANING,
+    handles_remainder=True,
+    stable_text=_SCHUR[0],
+    is_stable=_SCHUR[1],
+)
+
+DBRL = Family(
+    name="dbrl",
+    test_name="l2_gain",
+    theorem="discrete bounded-real lemma, [[−Q, A Q, B_w, 0], [·, −Q, 0, Q Cᵀ], "
+    "[·, ·, −γ² I, D_wᵀ], [·, ·, ·, −I]] ≺ 0 (de Souza–Xie 1992; the discrete-time eq. (23))",
+    pdlf_theorem="",
+    domain=_DISCRETE,
+    lmi=discrete_bounded_real,
+    solve_form=discrete_bounded_real_symmetric,
+    tail=discrete_bounded_real_tail,
+    core=discrete_bounded_real_core,
+    matrices=("A", "B", "C", "D", "Bw", "Dw"),
+    gain_matrices=("B", "D"),
+    has_gamma=True,
+    bound="gamma",
+    bound_symbol="γ",
+    certified_head=lambda value: f"certified γ = {_up(value)}" if value is not None else "",
+    settles_through=STEIN,
+    handles_remainder=True,
+    stable_text=_SCHUR[0],
+    is_stable=_SCHUR[1],
+)
+
+#: The families whose closed-loop tests ``check`` runs, in report order (continuous time).
 CHECKED: tuple[Family, ...] = (LYAPUNOV, LQ, BRL)
 
+#: Per time-domain kind: the closed-loop families ``check`` runs, in report order; the
+#: first is the stability test (the open-loop test and the central point use it too).
+_BY_DOMAIN: Mapping[DomainKind, tuple[Family, ...]] = MappingProxyType(
+    {"continuous": CHECKED, "discrete": (STEIN, DLQ, DBRL)}
+)
+
 #: Every registered family by name.
-FAMILIES: Mapping[str, Family] = MappingProxyType({f.name: f for f in (LYAPUNOV, LQ, BRL)})
+FAMILIES: Mapping[str, Family] = MappingProxyType(
+    {f.name: f for f in (LYAPUNOV, LQ, BRL, STEIN, DLQ, DBRL)}
+)
 
 #: The family of each equation builder (:func:`lpvtool.lmi.verify.verify_certificate`).
 BY_BUILDER: Mapping[Builder, Family] = MappingProxyType({f.lmi: f for f in FAMILIES.values()})
+
+
+def checked(domain: TimeDomain) -> tuple[Family, ...]:
+    """The closed-loop families ``check`` runs on a plant of ``domain``, in report order."""
+    return _BY_DOMAIN[domain.kind]
+
+
+def stability(domain: TimeDomain) -> Family:
+    """The quadratic-stability family of ``domain`` (eq. 11, or the Stein inequality)."""
+    return _BY_DOMAIN[domain.kind][0]
 
 
 def get(name: str | Family) -> Family:

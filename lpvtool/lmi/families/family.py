@@ -9,9 +9,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from lpvtool.errors import UnsupportedDomain
 from lpvtool.plant.time import DomainKind, TimeDomain, require_domain
+
+if TYPE_CHECKING:
+    from lpvtool.plant.model import LPVModel
 
 __all__ = ["Builder", "Core", "Family", "Tail"]
 
@@ -27,6 +33,10 @@ Core = Callable[..., tuple[Any, Any, Any, Any]]
 
 def _no_head(value: float | None) -> str:
     return "certified"
+
+
+def _hurwitz(A: np.ndarray) -> bool:
+    return bool(np.max(np.linalg.eigvals(A).real) < 0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,6 +87,14 @@ class Family:
         The family whose test this one implies (its infeasibility is proven there), or None.
     meaning
         What a certificate proves, stated precisely, where the paper is vague.
+    handles_remainder
+        Its proofs account for a model's rigorous remainder
+        (:class:`~lpvtool.plant.remainder.ModelRemainder`) by the widened enclosures of
+        :func:`lpvtool.lmi.data.remainder_widening`; a family without it refuses such a
+        model (:meth:`admit`).
+    stable_text, is_stable
+        The frozen-θ stability its test implies at a vertex ("Hurwitz", "Schur stable"),
+        and a float64 test of it (for the hypotheses reported, never for a proof).
     """
 
     name: str
@@ -101,6 +119,9 @@ class Family:
     trace_scale: float | None = None
     settles_through: Family | None = None
     meaning: str | None = None
+    handles_remainder: bool = False
+    stable_text: str = "Hurwitz"
+    is_stable: Callable[[np.ndarray], bool] = _hurwitz
 
     def __post_init__(self) -> None:
         if (self.schur is None) != (self.schur_coefficients is None):
@@ -133,3 +154,19 @@ class Family:
     def require(self, domain: TimeDomain) -> None:
         """Raise :class:`~lpvtool.errors.UnsupportedDomain` unless it proves for ``domain``."""
         require_domain(domain, supported=self.domain, what=f"the {self.test_name} test")
+
+    def admit(self, model: LPVModel) -> None:
+        """Raise :class:`~lpvtool.errors.UnsupportedDomain` unless it proves for ``model``.
+
+        The model's time domain must be one of :attr:`domain`, and a model with a
+        non-zero remainder needs a family that accounts for it (:attr:`handles_remainder`):
+        a remainder is never ignored.
+        """
+        self.require(model.domain)
+        remainder = model.remainder
+        if remainder is not None and not remainder.is_zero and not self.handles_remainder:
+            raise UnsupportedDomain(
+                f"the {self.test_name} test ({self.theorem}) cannot account for the model's "
+                f"remainder ({remainder.source}): its proof would be about the polynomial "
+                "model only, not the plant it approximates, so it refuses the model"
+            )
