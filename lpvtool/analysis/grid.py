@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from lpvtool.lmi.families import Family
+from lpvtool.lmi.families import Family, get
 from lpvtool.lmi.families.ops import Magnitude, MagnitudeArith
 from lpvtool.numerics.arrays import eigenvalue_error_bounds, scaled_top_eigenvalues
 from lpvtool.numerics.hinf import hinf_max_over
@@ -268,14 +268,19 @@ class GridCheck:
 def check_on_grid(
     model: LPVModel,
     g: GridData,
-    family: Family,
+    family: Family | str,
     Q: np.ndarray,
     *,
     Pi: np.ndarray | None = None,
     gamma: float | None = None,
 ) -> GridCheck:
-    """Evaluate a certificate's LMI at every grid point of the true closed loop."""
-    require_domain(model.domain, supported=("continuous",), what="the grid check of an LMI")
+    """Evaluate a certificate's LMI at every grid point of the true closed loop.
+
+    The family must prove for the model's time domain (the Stein and discrete forms on a
+    discrete plant, :mod:`lpvtool.lmi.families.discrete`).
+    """
+    family = get(family)
+    family.require(model.domain)
     F, Mg = _lmi_on_grid(family, g, Q, Pi, gamma)
     F, lam, bound = scaled_top_eigenvalues(F, Mg, terms=4)
     worst = int(np.argmax(lam + bound))

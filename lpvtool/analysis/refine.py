@@ -23,6 +23,9 @@ the validation grid, with one common Q, minimised: no common Q proves a smaller 
 box (the grid's points are in the box).  It is a necessary condition, the solver's
 optimum, never a proof, and never counted toward any verdict.
 
+Both time domains: the L2 family of the test (eq. (23), or the discrete bounded-real lemma of
+:mod:`lpvtool.lmi.families.discrete`) is the one refined and floored.
+
 Stopping: proven / floor ≤ 1 + tolerance; a requested γ certified; the LMI budget
 (``max_lmis``); the CPU budget (``time.process_time``); or no candidate improves.
 """
@@ -206,9 +209,9 @@ def _assemble(
     return _Assembled(terms, fl, EnclosedPairs(iv), tuple(owner))
 
 
-def _solve(asm: _Assembled, options: SolverOptions) -> LmiResult:
+def _solve(asm: _Assembled, options: SolverOptions, family: Family = BRL) -> LmiResult:
     return solve_lmi(
-        BRL, asm.terms, asm.data, minimise_gamma=True, options=options, enclosure=asm.enclosure
+        family, asm.terms, asm.data, minimise_gamma=True, options=options, enclosure=asm.enclosure
     )
 
 
@@ -281,6 +284,7 @@ def refine_gamma_min(
     max_lmis: int = DEFAULT_MAX_LMIS,
     cpu_seconds: float = DEFAULT_CPU_SECONDS,
     target: float | None = None,
+    family: Family = BRL,
 ) -> Refinement:
     """Refine the Bernstein conditions of γ_min from today's (``start``), see the module.
 
@@ -334,7 +338,7 @@ def refine_gamma_min(
             if time.process_time() - t0 >= cpu_seconds:
                 break
             trial_asm = _assemble(forms, new_cells, cache)
-            res = _solve(trial_asm, options)
+            res = _solve(trial_asm, options, family)
             if (
                 res.status == "certified"
                 and res.gamma is not None
@@ -352,7 +356,7 @@ def refine_gamma_min(
         path.append(RefineStep(action, tuple(cells), len(asm.terms), best.gamma))
 
 
-def common_q_floor(g: GridData, options: SolverOptions) -> float | None:
+def common_q_floor(g: GridData, options: SolverOptions, family: Family = BRL) -> float | None:
     """The common-Q floor of eq. (23): min γ with one Q at the grid's points only.
 
     Necessary, not sufficient: every Q that proves (23) on the box satisfies it at these
@@ -362,7 +366,7 @@ def common_q_floor(g: GridData, options: SolverOptions) -> float | None:
     """
     pairs = {(k, k): LoopData(g.A[k], g.Bw[k], g.C[k], g.Dw[k]) for k in range(len(g.theta))}
     terms = tuple(((k, k),) for k in range(len(g.theta)))
-    res = solve_lmi(BRL, terms, pairs, minimise_gamma=True, options=options, enclosure=None)
+    res = solve_lmi(family, terms, pairs, minimise_gamma=True, options=options, enclosure=None)
     if res.status != "certified" or res.gamma is None or not np.isfinite(res.gamma):
         return None  # no common Q on the grid at all, or the solver failed: no floor
     return float(res.gamma)
@@ -389,7 +393,7 @@ def refine_test(
     refuted) stops it once certified, and none is needed when today's certifies it.
     The floor is computed on ``g``, the true closed loop on the validation grid.
     """
-    if family is not BRL or role != "closed_loop" or choice.kind != "bernstein":
+    if not family.has_gamma or role != "closed_loop" or choice.kind != "bernstein":
         return None
     if conditions != "auto" or gmin is None or gmin.status != "certified":
         return None  # nothing to start from: today's result stands
@@ -402,11 +406,12 @@ def refine_test(
         choice.elevation,
         gmin,
         options=solver,
-        floor=common_q_floor(g, solver) if g is not None else None,
+        floor=common_q_floor(g, solver, family) if g is not None else None,
         tolerance=budget.tolerance,
         max_lmis=budget.max_lmis,
         cpu_seconds=budget.cpu_seconds,
         target=target,
+        family=family,
     )
 
 

@@ -24,12 +24,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from functools import partial
 from typing import Any, Literal
 
 import numpy as np
 import sympy
 
+from lpvtool.analysis.central import central_point
 from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.analysis.grid import (
     FrozenAnalysis,
@@ -46,7 +46,6 @@ from lpvtool.analysis.grid import (
 )
 from lpvtool.analysis.refine import Refinement, kept, refine_test
 from lpvtool.analysis.results import (
-    CentralPoint,
     CheckOptions,
     CheckResult,
     Conservatism,
@@ -61,13 +60,12 @@ from lpvtool.lmi.conic.problem import LmiProblem
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.conic.solve import LmiResult
-from lpvtool.lmi.data import ALL_MATRICES, closed_loop_data, closed_loop_enclosures, midpoints
-from lpvtool.lmi.families import BRL, CHECKED, LQ, LYAPUNOV, Family, LoopData
+from lpvtool.lmi.data import closed_loop_data, closed_loop_enclosures, midpoints
+from lpvtool.lmi.families import Family, LoopData, checked, stability
 from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
-from lpvtool.plant.model import LPVModel, admissible_point, common_coordinates
-from lpvtool.plant.time import require_domain
+from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.progress import ProgressHook, notify
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
@@ -472,103 +470,6 @@ def _build(
     )
 
 
-def _total(arrays: Sequence[np.ndarray]) -> np.ndarray:
-    """Σ of same-shaped arrays (float or interval object arrays)."""
-    return np.sum(np.stack(list(arrays)), axis=0)
-
-
-def _central_point(
-    model: LPVModel, gains: VertexGains, options: CheckOptions, Pi: np.ndarray
-) -> TestResult:
-    """Lemma 3.1 eq. (12), Theorem 3.2 eqs. (24)–(25) at the central point."""
-    N = model.polytope.n_vertices
-    K = gains.K
-    mats = {n: model.at_vertices(n) for n in ALL_MATRICES}
-    b_free = not model.depends_on_theta("B")
-    d_free = not model.depends_on_theta("D")
-    coords_a = common_coordinates(model, ("A",))
-    coords_all = common_coordinates(model, ("C", "Bw", "Dw"))
-    hyps = (
-        Hypothesis("B does not depend on θ (Lemma 3.1, Theorem 3.2)", b_free),
-        Hypothesis("D does not depend on θ (eq. 25)", d_free),
-        Hypothesis("A is multi-affine, so A(θ_c) = (1/2^q) Σ A_i", coords_a.kind == "alpha"),
-        Hypothesis("C, Bw, Dw are multi-affine (eq. 25)", coords_all.kind == "alpha"),
-    )
-    A_s = _total([mats["A"][i] - mats["B"][i] @ K[i] for i in range(N)])
-    C_s = _total([mats["C"][i] - mats["D"][i] @ K[i] for i in range(N)])
-    eig = np.linalg.eigvals(A_s)
-    hurwitz = bool(np.max(eig.real) < 0)
-    eigenvalues = tuple(complex(e) for e in eig)
-    central_test = partial(
-        TestResult,
-        name="central_point",
-        theorem="Lemma 3.1 eq. (12); Theorem 3.2 eqs. (24)–(25)",
-        role="central",
-        family=None,
-        conditions="vertex",
-        hypotheses=hyps,
-    )
-    if not (b_free and coords_a.kind == "alpha"):
-        failed = "; ".join(h.statement for h in (hyps[0], hyps[2]) if not h.holds)
-        return central_test(
-            proof=False,
-            status="not_applicable",
-            message=f"the paper's central-point results need: {failed}",
-            central=CentralPoint(np.asarray(A_s), eigenvalues, hurwitz),
-        )
-    parts = [f"A_s is {'' if hurwitz else 'not '}Hurwitz (eq. 12)"]
-    enc = closed_loop_enclosures(model, K)
-    encB, encD = model.enclose_at_vertices("B"), model.enclose_at_vertices("D")
-    A_s_iv = _total([enc[(i, i)].A for i in range(N)])
-    C_s_iv = _total([enc[(i, i)].C for i in range(N)])
-    one = [((0, 0),)]
-    center_data = {(0, 0): LoopData(A_s, mats["B"][0], C_s, mats["D"][0])}
-    center_enc = {(0, 0): LoopData(A_s_iv, encB[0], C_s_iv, encD[0])}
-    lq = solve_settled(
-        LQ, one, center_data, Pi=N * Pi, options=options.solver, enclosure=center_enc
-    )
-    eq_24: dict[str, object] = {"status": lq.status, "message": lq.message}
-    parts.append(f"eq. (24): {lq.status}")
-    statuses: list[str] = ["certified" if hurwitz else "infeasible", lq.status]
-    if d_free and coords_all.kind == "alpha":
-        # (25) is 2^q times eq. (23) for (A_s/2^q, B, C_s/2^q, D): same sign.
-        center = {
-            (0, 0): LoopData(
-                A_s / N, np.mean(mats["Bw"], axis=0), C_s / N, np.mean(mats["Dw"], axis=0)
-            )
-        }
-        encBw, encDw = model.enclose_at_vertices("Bw"), model.enclose_at_vertices("Dw")
-        center_iv = {(0, 0): LoopData(A_s_iv / N, _total(encBw) / N, C_s_iv / N, _total(encDw) / N)}
-        l2 = solve_settled(
-            BRL,
-            one,
-            center,
-            gamma=options.gamma,
-            minimise_gamma=options.gamma is None,
-            options=options.solver,
-            enclosure=center_iv,
-        )
-        eq_25: dict[str, object] = {"status": l2.status, "gamma": l2.gamma, "message": l2.message}
-        parts.append(f"eq. (25): {l2.status}" + (f", γ = {l2.gamma:.4g}" if l2.gamma else ""))
-        statuses.append(l2.status)
-    else:
-        eq_25 = {"status": "not_applicable", "message": "needs D, C, Bw, Dw as stated"}
-        parts.append("eq. (25): not applicable")
-    status: TestStatus = "certified"
-    if "inconclusive" in statuses:
-        status = "inconclusive"
-    elif "infeasible" in statuses:
-        status = "conditions_infeasible"  # A_s not Hurwitz, or (24)/(25) infeasible
-    return central_test(
-        proof=True,
-        status=status,
-        message="; ".join(parts),
-        n_lmis=1,
-        lmi=lq,
-        central=CentralPoint(np.asarray(A_s), eigenvalues, hurwitz, eq_24, eq_25),
-    )
-
-
 def _plans(
     model: LPVModel,
     K: np.ndarray,
@@ -580,12 +481,13 @@ def _plans(
     N = model.polytope.n_vertices
     kw: dict[str, Any] = dict(request=options.conditions, elevate=options.elevate)
     choices: dict[tuple[tuple[str, ...], tuple[str, ...]], ConditionChoice] = {}
-    for f in CHECKED:  # one choice per set of matrices, in report order
+    families, stab = checked(model.domain), stability(model.domain)
+    for f in families:  # one choice per set of matrices, in report order
         key = (f.matrices, f.gain_matrices)
         if key not in choices:
             choices[key] = choose_conditions(model, K, matrices=key[0], gain_matrices=key[1], **kw)
-    qs_choice = choices[(LYAPUNOV.matrices, LYAPUNOV.gain_matrices)]
-    hurwitz = _hurwitz_hypothesis(data, N, model.polytope.labels)
+    qs_choice = choices[(stab.matrices, stab.gain_matrices)]
+    hurwitz = _stable_hypothesis(stab, data, N, model.polytope.labels)
     pi_ok = Hypothesis("Π is symmetric positive definite", bool(np.all(np.linalg.eigvalsh(Pi) > 0)))
     paper = ConditionChoice(
         "vertex",
@@ -603,7 +505,7 @@ def _plans(
             choices[(f.matrices, f.gain_matrices)],
             (hurwitz, pi_ok) if f.uses_Pi else (hurwitz,),
         )
-        for f in CHECKED
+        for f in families
     ]
     vertex = []
     for p in main:
@@ -628,12 +530,12 @@ def _plans(
     return main + vertex
 
 
-def _hurwitz_hypothesis(
-    data: Mapping[tuple[int, int], LoopData], N: int, labels: Sequence[str]
+def _stable_hypothesis(
+    stab: Family, data: Mapping[tuple[int, int], LoopData], N: int, labels: Sequence[str]
 ) -> Hypothesis:
-    bad = [labels[i] for i in range(N) if np.max(np.linalg.eigvals(data[(i, i)].A).real) >= 0]
+    bad = [labels[i] for i in range(N) if not stab.is_stable(np.asarray(data[(i, i)].A))]
     return Hypothesis(
-        "A_cl,i = A_i − B_i K_i is Hurwitz at every vertex"
+        f"A_cl,i = A_i − B_i K_i is {stab.stable_text} at every vertex"
         + (f" (fails at {', '.join(bad)})" if bad else ""),
         not bad,
     )
@@ -669,10 +571,14 @@ def run_check(
     ``model`` is what the LMIs and the controller use (the plant, or its covering
     over fictitious parameters); ``truth`` is the real plant for the grid checks.
     ``progress`` gets a :class:`~lpvtool.progress.ProgressEvent` as each piece of work starts.
-    A plant that is not continuous-time is refused (UnsupportedDomain): the LMIs are.
+    The families are those of the model's time domain (:func:`lpvtool.lmi.families.checked`);
+    each must admit the model (its domain, and a remainder it accounts for), else
+    UnsupportedDomain.
     """
-    for checked in (model,) if truth is None else (model, truth.model):
-        require_domain(checked.domain, supported=("continuous",), what="check's LMI tests")
+    stab = stability(model.domain)
+    for m in (model,) if truth is None else (model, truth.model):
+        for f in checked(m.domain):
+            f.admit(m)
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 
@@ -689,9 +595,9 @@ def run_check(
     ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
     ol_plan = _Plan(
         "open_loop_qs",
-        "Theorem 2.1, eq. (3)" + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
+        stab.open_loop_theorem + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
         "plant",
-        LYAPUNOV,
+        stab,
         ol_choice,
         (),
     )
@@ -717,7 +623,7 @@ def run_check(
             else _solve(p, data, enclosure, options, Pi, memo)
         )
     notify(progress, "verify", "verifying the central point A_s (eqs. 24–25)")
-    central = _central_point(model, gains, options, Pi)
+    central = central_point(model, gains, options, Pi)
 
     frozen = hinf = None
     refutations = _Refutations()

@@ -3,6 +3,14 @@
 G_ij = A_i − B_i K_j with B_w,i, C_i − D_i K_j, D_w,i (Lemma 3.1, Theorem 3.2): what the
 LMI families of :mod:`lpvtool.lmi.families` are built from.  The enclosures make the
 verification rigorous; their midpoints are what the solver sees.
+
+A model with a rigorous remainder (:class:`~lpvtool.plant.remainder.ModelRemainder`) has
+every enclosure widened by :func:`remainder_widening`, so that what is verified holds for
+every plant within the remainder (docs/theory.md, "Discrete-time LMIs and the model
+remainder"): the true closed loop at θ is the model's plus Δ_cl(θ) with
+|Δ_cl(θ)| ≤ E entrywise, and since the weights of every condition (α_i, α_i α_j, the
+Bernstein basis, times d/d_c in the rational case) are ≥ 0 and sum to 1, the model's
+convex combination plus Δ_cl is the same combination of the terms each plus Δ_cl.
 """
 
 from __future__ import annotations
@@ -12,7 +20,7 @@ from collections.abc import Iterator, Mapping, Sequence
 import numpy as np
 
 from lpvtool.lmi.families import LoopData
-from lpvtool.numerics.interval64 import Interval
+from lpvtool.numerics.interval64 import Interval, up, upper_matmul
 from lpvtool.plant.model import LPVModel
 
 __all__ = [
@@ -23,6 +31,8 @@ __all__ = [
     "closed_loop_data",
     "closed_loop_enclosures",
     "midpoints",
+    "remainder_widening",
+    "widen",
 ]
 
 Pair = tuple[int, int]
@@ -47,12 +57,67 @@ def closed_loop_data(model: LPVModel, K: np.ndarray | None) -> dict[tuple[int, i
     return data
 
 
+def remainder_widening(model: LPVModel, K: np.ndarray | None) -> LoopData | None:
+    """Entrywise bounds E on Δ_cl(θ), the closed-loop data's error, or None (exact model).
+
+    With |ΔM(θ)| ≤ R_M (the model's remainder) and K(θ) = Σ α_j K_j, α ≥ 0, Σ α = 1,
+    |K(θ)| ≤ K̄ = max_j |K_j| entrywise, so the true closed loop differs from the model's by
+    ΔA − ΔB K(θ), ΔB_w, ΔC − ΔD K(θ), ΔD_w, bounded by (R_A + R_B K̄, R_Bw, R_C + R_D K̄,
+    R_Dw), here rounded upwards.  The same bound holds for every pair G_ij (K_j in place
+    of K(θ)).  ``K`` None: the open loop (K = 0).
+    """
+    rem = model.remainder
+    if rem is None or rem.is_zero:
+        return None
+    n, m = len(model.states), len(model.inputs)
+    nz, nw = len(model.outputs), len(model.disturbances)
+    Kbar = np.zeros((m, n)) if K is None else np.max(np.abs(np.asarray(K, dtype=float)), axis=0)
+
+    def closed(plant: np.ndarray, gain: np.ndarray) -> np.ndarray:
+        return np.asarray(up(plant + upper_matmul(gain, Kbar)), dtype=float)
+
+    return LoopData(
+        closed(rem.bound("A", (n, n)), rem.bound("B", (n, m))),
+        rem.bound("Bw", (n, nw)),
+        closed(rem.bound("C", (nz, n)), rem.bound("D", (nz, m))),
+        rem.bound("Dw", (nz, nw)),
+    )
+
+
+def widen(d: LoopData, E: LoopData | None, fields: Sequence[str] = LoopData.FIELDS) -> LoopData:
+    """The 170-bit interval data ``d`` with each of ``fields`` widened by ± E (None: as is)."""
+    if E is None:
+        return d
+    from lpvtool.numerics.intervals import IV
+
+    def one(x: object, e: np.ndarray) -> object:
+        arr = np.asarray(x, dtype=object)
+        if not np.any(e):
+            return arr
+        pm = np.empty(e.shape, dtype=object)
+        for idx, v in np.ndenumerate(e):
+            pm[idx] = IV.mpf([-float(v), float(v)])
+        return arr + pm
+
+    return LoopData(
+        *(
+            one(getattr(d, f), getattr(E, f)) if f in fields else getattr(d, f)
+            for f in LoopData.FIELDS
+        )
+    )
+
+
 def closed_loop_enclosures(model: LPVModel, K: np.ndarray | None) -> ClosedLoopPairs:
     """Interval enclosures of the same terms as :func:`closed_loop_data` (for verification).
 
-    Formed lazily, only for the pairs (i, j) that the chosen conditions use.
+    Formed lazily, only for the pairs (i, j) that the chosen conditions use; widened by the
+    model's remainder (:func:`remainder_widening`), if it has one.
     """
-    return ClosedLoopPairs({n: model.enclose_at_vertices(n) for n in ALL_MATRICES}, K)
+    return ClosedLoopPairs(
+        {n: model.enclose_at_vertices(n) for n in ALL_MATRICES},
+        K,
+        widening=remainder_widening(model, K),
+    )
 
 
 def midpoints(enclosure: Mapping[Pair, LoopData]) -> Mapping[Pair, LoopData]:
@@ -116,10 +181,17 @@ class ClosedLoopPairs(EnclosedPairs):
     midpoints the solver sees.  Vertex conditions touch N pairs, never all N².
     """
 
-    def __init__(self, vertex: Mapping[str, Sequence[np.ndarray]], K: np.ndarray | None) -> None:
+    def __init__(
+        self,
+        vertex: Mapping[str, Sequence[np.ndarray]],
+        K: np.ndarray | None,
+        *,
+        widening: LoopData | None = None,
+    ) -> None:
         super().__init__()
         self._vertex = vertex
         self._K = K
+        self.widening = widening
         self._N = len(vertex["A"])
         self._cache: dict[Pair, LoopData] = {}
 
@@ -132,15 +204,16 @@ class ClosedLoopPairs(EnclosedPairs):
                 raise KeyError(p)
             v = self._vertex
             if self._K is None:
-                self._cache[p] = LoopData(v["A"][i], v["Bw"][i], v["C"][i], v["Dw"][i])
+                d = LoopData(v["A"][i], v["Bw"][i], v["C"][i], v["Dw"][i])
             else:
                 Kj = IV_OPS.const(self._K[j])
-                self._cache[p] = LoopData(
+                d = LoopData(
                     v["A"][i] - np.dot(v["B"][i], Kj),
                     v["Bw"][i],
                     v["C"][i] - np.dot(v["D"][i], Kj),
                     v["Dw"][i],
                 )
+            self._cache[p] = widen(d, self.widening)
         return self._cache[p]
 
     def __iter__(self) -> Iterator[Pair]:

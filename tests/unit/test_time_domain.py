@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.analysis.grid import (
     check_on_grid,
@@ -181,7 +180,7 @@ def test_the_frozen_analysis_refuses_a_discrete_model(sampled: LPVModel, K: np.n
     refused(lambda: frozen_hinf(sampled, g), "the frozen H∞ norm")
     refused(lambda: frozen_peak(sampled, K, per_axis=3), "the frozen H∞ norm")
     Q = np.eye(2)
-    refused(lambda: check_on_grid(sampled, g, "lyapunov", Q), "the grid check of an LMI")
+    refused(lambda: check_on_grid(sampled, g, "lyapunov", Q), "the closed_loop_qs test")
     theta = np.array([2.0])
     box = sampled.polytope
     refused(
@@ -241,11 +240,12 @@ def test_the_rate_bounded_tests_refuse_a_discrete_plant(sampled: LPVModel, K: np
     refused(lambda: run_rate_check(sampled, K, options, scheduled_on=("xi",)), part)
 
 
-def test_check_refuses_a_discrete_plant(sampled: LPVModel) -> None:
-    gains = design_at_vertices(
-        dataclasses.replace(sampled, domain=CONTINUOUS), DesignSpec("place", poles=(-1.0, -1.0))
-    )
-    error = refused(lambda: run_check(sampled, gains, CheckOptions()), "check's LMI tests")
+def test_a_continuous_family_refuses_a_discrete_plant(sampled: LPVModel) -> None:
+    """``check`` runs the discrete families on it (tests/unit/test_dt_families.py); a
+    continuous-time family handed one refuses it as bad input."""
+    from lpvtool.lmi.families import BRL
+
+    error = refused(lambda: BRL.admit(sampled), "the l2_gain test")
     verdict = classify(error)
     assert verdict.kind == "bad_input"
     assert SAYS_TS in verdict.message

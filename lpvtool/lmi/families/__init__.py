@@ -190,6 +190,8 @@ STEIN = Family(
     certified_head=lambda value: "certified stable",
     trace_scale=1.0,
     handles_remainder=True,
+    open_loop_theorem="Stein inequality in Schur form on the open loop, "
+    "[[−Q, A Q], [Q Aᵀ, −Q]] ≺ 0 (discrete-time Theorem 2.1)",
     stable_text=_SCHUR[0],
     is_stable=_SCHUR[1],
 )

@@ -92,6 +92,8 @@ class Family:
         (:class:`~lpvtool.plant.remainder.ModelRemainder`) by the widened enclosures of
         :func:`lpvtool.lmi.data.remainder_widening`; a family without it refuses such a
         model (:meth:`admit`).
+    open_loop_theorem
+        The citation of the open-loop test of the same inequality (A(θ) in place of A_cl).
     stable_text, is_stable
         The frozen-θ stability its test implies at a vertex ("Hurwitz", "Schur stable"),
         and a float64 test of it (for the hypotheses reported, never for a proof).
@@ -120,6 +122,7 @@ class Family:
     settles_through: Family | None = None
     meaning: str | None = None
     handles_remainder: bool = False
+    open_loop_theorem: str = "Theorem 2.1, eq. (3)"
     stable_text: str = "Hurwitz"
     is_stable: Callable[[np.ndarray], bool] = _hurwitz
 

@@ -63,7 +63,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from lpvtool.errors import ModelError
-from lpvtool.lmi.data import EnclosedPairs
+from lpvtool.lmi.data import EnclosedPairs, remainder_widening, widen
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, n_coefficients
 from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
@@ -547,7 +547,10 @@ class ClosedLoopForms:
     ``parts`` maps "A", "Bw", "C", "Dw" to the form of A_cl = A − B K(θ), B_w,
     C_cl = C − D K(θ), D_w (multiplied by the common denominator d in the rational
     case; None for the matrices the test does not use); ``denominator`` is the form of
-    d (None for a multi-affine plant).  All share one degree, ``degree``.
+    d (None for a multi-affine plant).  All share one degree, ``degree``.  ``widening``
+    is the model's remainder as entrywise bounds on the closed-loop data
+    (:func:`lpvtool.lmi.data.remainder_widening`), added to every interval coefficient of
+    the parts used: the weights B_c(λ) d_c / d(θ) are ≥ 0 and sum to 1 on every cell.
     """
 
     parts: Mapping[str, BernsteinForm | None]
@@ -555,6 +558,7 @@ class ClosedLoopForms:
     shapes: Mapping[str, tuple[int, int]]
     degree: tuple[int, ...]
     arithmetic: Arithmetic
+    widening: LoopData | None = None
 
 
 def closed_loop_forms(
@@ -618,7 +622,8 @@ def closed_loop_forms(
         "C": (len(model.outputs), n),
         "Dw": (len(model.outputs), len(model.disturbances)),
     }
-    return ClosedLoopForms(parts, den, shapes, tuple(top), arithmetic)
+    widening = remainder_widening(model, K) if arithmetic == "interval" else None
+    return ClosedLoopForms(parts, den, shapes, tuple(top), arithmetic, widening)
 
 
 def loop_from_forms(forms: ClosedLoopForms, elevation: Sequence[int]) -> BernsteinLoop:
@@ -654,6 +659,9 @@ def loop_from_forms(forms: ClosedLoopForms, elevation: Sequence[int]) -> Bernste
             v = np.asarray(f.coefficients[c])
             values.append(_divide(v, dc) if dc is not None else v)
         data.append(LoopData(*values))
+    if arithmetic == "interval" and forms.widening is not None:
+        used = tuple(f for f in fields if parts[f] is not None)
+        data = [widen(d, forms.widening, used) for d in data]
     return BernsteinLoop(
         degree, ks, indices, tuple(data), arithmetic, tuple(dens) if den is not None else None
     )
