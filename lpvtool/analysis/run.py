@@ -576,9 +576,9 @@ def run_check(
     UnsupportedDomain.
     """
     stab = stability(model.domain)
-    for m in (model,) if truth is None else (model, truth.model):
-        for f in checked(m.domain):
-            f.admit(m)
+    for each in (model,) if truth is None else (model, truth.model):
+        for f in checked(each.domain):
+            f.admit(each)
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 

@@ -90,7 +90,7 @@ def widen(d: LoopData, E: LoopData | None, fields: Sequence[str] = LoopData.FIEL
         return d
     from lpvtool.numerics.intervals import IV
 
-    def one(x: object, e: np.ndarray) -> object:
+    def one(x: object, e: np.ndarray) -> np.ndarray:
         arr = np.asarray(x, dtype=object)
         if not np.any(e):
             return arr
