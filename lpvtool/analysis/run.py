@@ -60,7 +60,12 @@ from lpvtool.lmi.conic.problem import LmiProblem
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.settle import LyapunovMemo, certify_at_gamma, solve_settled
 from lpvtool.lmi.conic.solve import LmiResult
-from lpvtool.lmi.data import closed_loop_data, closed_loop_enclosures, midpoints
+from lpvtool.lmi.data import (
+    closed_loop_data,
+    closed_loop_enclosures,
+    midpoints,
+    remainder_margins,
+)
 from lpvtool.lmi.families import Family, LoopData, checked, stability
 from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
@@ -591,7 +596,14 @@ def run_check(
     plant_scaling = choose_scaling(
         (ol_mid[(i, i)] for i in range(model.polytope.n_vertices)), enabled=options.solver.scale
     )
-    options = replace(options, solver=replace(options.solver, fallback_scaling=plant_scaling))
+    options = replace(
+        options,
+        solver=replace(
+            options.solver,
+            fallback_scaling=plant_scaling,
+            remainder_margins=remainder_margins(model, K),
+        ),
+    )
     ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
     ol_plan = _Plan(
         "open_loop_qs",

@@ -93,6 +93,41 @@ def solve_settled(
         gamma=gamma,
         minimise_gamma=minimise_gamma,
     )
+    if p.minimise_gamma and options.remainder_margins:
+        return _gamma_min_with_margins(p, options, memo)
+    return _settled(p, options, memo)
+
+
+def _gamma_min_with_margins(
+    p: LmiProblem, options: SolverOptions, memo: LyapunovMemo | None
+) -> LmiResult:
+    """γ_min, solved again with larger margins η while it does not verify.
+
+    On enclosures widened by a model's remainder the solver's optimum (on the model's
+    data, at the margin ``gamma_margin``) sits on the boundary and cannot verify; a
+    larger margin η on every LMI leaves room for the widening.  The first η whose answer
+    verifies is kept: a larger γ, proven for every plant within the remainder.  Only the
+    verification on the widened enclosures decides.
+    """
+    plain = replace(options, remainder_margins=())
+    res = _settled(p, plain, memo)
+    for eta in options.remainder_margins:
+        if res.status == "certified":
+            break
+        if not options.gamma_margin < eta < 1:
+            continue
+        again = _settled(p, replace(plain, gamma_margin=eta), memo)
+        if again.status == "certified":
+            res = replace(
+                again,
+                message=f"{again.message} (solved with the margin η = {eta:.3g} on every LMI, "
+                "which the model's remainder needs)",
+            )
+    return res
+
+
+def _settled(p: LmiProblem, options: SolverOptions, memo: LyapunovMemo | None) -> LmiResult:
+    """:func:`solve_settled` of one problem at one set of options."""
     through = p.family.settles_through
     if through is None:
         res = _lyapunov(p.of_family(p.family), options, memo)

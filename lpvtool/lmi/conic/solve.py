@@ -92,6 +92,10 @@ class SolverOptions:
         (:func:`lpvtool.lmi.conic.settle.solve_settled`). ``run_check`` sets the plant's own
         (open-loop) scaling: with large gains (10⁶ on the synthesised buck converter)
         the closed-loop data balance badly.
+    remainder_margins
+        Larger margins η tried, in order, when γ_min does not verify on enclosures widened
+        by a model's remainder (:func:`lpvtool.lmi.data.remainder_margins`;
+        :func:`lpvtool.lmi.conic.settle.solve_settled`); empty for an exact model.
     direct
         The direct Clarabel path, ``direct(sp, *, margin, max_iterations) -> RawSolve``
         (:func:`lpvtool.lmi.conic.direct.solve_direct`): a seam through which tests stub
@@ -108,6 +112,7 @@ class SolverOptions:
     gamma_form: Literal["schur", "symmetric"] = "schur"
     scaling: Scaling | None = field(default=None, compare=False)
     fallback_scaling: Scaling | None = field(default=None, compare=False)
+    remainder_margins: tuple[float, ...] = field(default=(), compare=False, repr=False)
     direct: Callable[..., RawSolve] = field(default=solve_direct, compare=False, repr=False)
 
     def __post_init__(self) -> None:
