@@ -33,6 +33,7 @@ from lpvtool.lmi.pdlf.solve import (
     solve_pdlf,
 )
 from lpvtool.plant.model import LPVModel
+from lpvtool.plant.remainder import require_no_remainder
 from lpvtool.plant.time import require_domain
 
 __all__ = [
@@ -126,6 +127,7 @@ def _require_continuous(model: LPVModel) -> None:
         supported=("continuous",),
         what="the rate-bounded tests (rates per second, dP/dt)",
     )
+    require_no_remainder(model.remainder, what="the rate-bounded tests (PDLF)")
 
 
 def _solve(

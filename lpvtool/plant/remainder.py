@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lpvtool.errors import ModelError
+from lpvtool.errors import ModelError, UnsupportedDomain
 
-__all__ = ["ModelRemainder"]
+__all__ = ["ModelRemainder", "require_no_remainder"]
 
 
 @dataclass(frozen=True)
@@ -67,3 +67,17 @@ class ModelRemainder:
             },
             **dict(self.details),
         }
+
+
+def require_no_remainder(remainder: ModelRemainder | None, *, what: str) -> None:
+    """Raise :class:`~lpvtool.errors.UnsupportedDomain` if ``remainder`` is non-zero.
+
+    ``what`` names the part that cannot account for it (``"vertex-gain synthesis"``): its
+    proof would be about the polynomial model only, not the plant it approximates.
+    """
+    if remainder is not None and not remainder.is_zero:
+        raise UnsupportedDomain(
+            f"{what} cannot account for the model's remainder ({remainder.source}): its "
+            "proof would be about the polynomial model only, not the plant it approximates, "
+            "so it refuses the model"
+        )

@@ -17,6 +17,7 @@ from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, Term
 from lpvtool.lmi.verify import Verification, verify_certificate
 from lpvtool.numerics.intervals import IV_OPS
 from lpvtool.plant.model import LPVModel, admissible_point
+from lpvtool.plant.remainder import require_no_remainder
 from lpvtool.plant.time import require_domain
 from lpvtool.synth.assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
 from lpvtool.synth.lmis import (
@@ -856,6 +857,7 @@ def synthesize(
         A discrete-time plant: the synthesis LMIs are continuous-time ones.
     """
     require_domain(model.domain, supported=("continuous",), what="vertex-gain synthesis")
+    require_no_remainder(model.remainder, what="vertex-gain synthesis")
     st = _setup(model, options)
     refuted = _region_refuted(model, options.region, st.modes, covering)
     if refuted is not None:

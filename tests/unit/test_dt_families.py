@@ -332,3 +332,16 @@ def test_the_interval_data_of_a_discrete_lmi_are_verified_not_trusted() -> None:
     enc = {(0, 0): LoopData(*(IV_OPS.const(x) for x in (d.A, d.Bw, d.C, d.Dw)))}
     res = solve_lmi(LmiProblem(STEIN, (((0, 0),),), {(0, 0): d}, enc), options=SolverOptions())
     assert res.status != "certified" or (res.verification and res.verification.verified)
+
+
+def test_synthesis_and_the_rate_tests_refuse_a_model_with_a_remainder() -> None:
+    from lpvtool.analysis.rate_tests import RateOptions, rate_box, rate_tests
+    from lpvtool.synth import SynthesisOptions, synthesize
+
+    model, gains = discrete_plant(_POLYTOPIC.format(B="[[0], [1]]"))
+    continuous = with_remainder(dataclasses.replace(model, domain=CONTINUOUS), A=1e-6)
+    with pytest.raises(UnsupportedDomain, match="vertex-gain synthesis cannot account"):
+        synthesize(continuous, SynthesisOptions())
+    options = RateOptions(rate_box(model.parameter_names, [(-1.0, 1.0)] * 2), sweep=(1.0,))
+    with pytest.raises(UnsupportedDomain, match="rate-bounded tests .PDLF. cannot account"):
+        rate_tests(continuous, gains.K, options)

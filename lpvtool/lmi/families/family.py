@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lpvtool.errors import UnsupportedDomain
+from lpvtool.plant.remainder import require_no_remainder
 from lpvtool.plant.time import DomainKind, TimeDomain, require_domain
 
 if TYPE_CHECKING:
@@ -166,10 +166,7 @@ class Family:
         a remainder is never ignored.
         """
         self.require(model.domain)
-        remainder = model.remainder
-        if remainder is not None and not remainder.is_zero and not self.handles_remainder:
-            raise UnsupportedDomain(
-                f"the {self.test_name} test ({self.theorem}) cannot account for the model's "
-                f"remainder ({remainder.source}): its proof would be about the polynomial "
-                "model only, not the plant it approximates, so it refuses the model"
+        if not self.handles_remainder:
+            require_no_remainder(
+                model.remainder, what=f"the {self.test_name} test ({self.theorem})"
             )
