@@ -39,7 +39,8 @@ handled by widening the enclosed LMI data (docs/theory.md, "Discrete-time LMIs a
 model remainder"; :func:`lpvtool.lmi.data.remainder_widening`).
 
 References: R. E. Kalman and J. E. Bertram, J. Basic Eng. 82 (1960); C. E. de Souza and
-L. Xie, "On the discrete-time bounded real lemma", Int. J. Control 56 (1992); P. Gahinet and
+L. Xie, "On the discrete-time bounded real lemma with application in the characterization
+of static state feedback H∞ controllers", Systems & Control Letters 18 (1992); P. Gahinet and
 P. Apkarian, Int. J. Robust Nonlinear Control 4 (1994); S. Boyd et al., *Linear Matrix
 Inequalities in System and Control Theory*, SIAM (1994).
 """
