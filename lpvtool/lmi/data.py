@@ -89,24 +89,23 @@ def remainder_margins(model: LPVModel, K: np.ndarray | None) -> tuple[float, ...
     """The margins η that γ_min is solved again with when it does not verify (a remainder).
 
     r is the largest entry of the widening relative to the largest entry of the vertex
-    closed-loop data; the margins are r·(1, 3, 10, 30), capped below 1 (the solver's
+    closed-loop data; the margins are r·(1, 3, 10, 30, 100), capped below 1 (the solver's
     units are scaled, so this is a heuristic for the retry only: the widened verification
     decides).  Empty for an exact model.
     """
     E = remainder_widening(model, K)
     if E is None:
         return ()
-    data = closed_loop_data(model, K)
-    size = max(
-        (
-            float(np.max(np.abs(getattr(d, f)), initial=0.0))
-            for d in data.values()
-            for f in LoopData.FIELDS
-        ),
-        default=0.0,
+    Kv = np.zeros((1, len(model.inputs), len(model.states))) if K is None else np.asarray(K)
+    vertex = (  # the vertex closed loops (i, i) only: N of them, not N²
+        model.at_vertices("A") - model.at_vertices("B") @ Kv,
+        model.at_vertices("Bw"),
+        model.at_vertices("C") - model.at_vertices("D") @ Kv,
+        model.at_vertices("Dw"),
     )
+    size = max(float(np.max(np.abs(x), initial=0.0)) for x in vertex)
     r = max(float(np.max(getattr(E, f), initial=0.0)) for f in LoopData.FIELDS) / max(size, 1e-300)
-    return tuple(min(r * c, 0.5) for c in (1.0, 3.0, 10.0, 30.0) if r > 0)
+    return tuple(min(r * c, 0.5) for c in (1.0, 3.0, 10.0, 30.0, 100.0) if r > 0)
 
 
 def widen(d: LoopData, E: LoopData | None, fields: Sequence[str] = LoopData.FIELDS) -> LoopData:

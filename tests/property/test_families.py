@@ -23,7 +23,7 @@ def test_only_the_registry_names_the_families():
     """No module but the registry holds a family name as a string literal: code
     dispatches on Family fields, and JSON values come from ``family.name``."""
     names = {f.name for f in FAMILIES.values()}
-    assert names == {"lyapunov", "lq", "brl"}
+    assert names == {"lyapunov", "lq", "brl", "stein", "dlq", "dbrl"}
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
         if path == REGISTRY:

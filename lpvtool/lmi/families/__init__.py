@@ -53,8 +53,8 @@ from lpvtool.lmi.families.discrete import (
     discrete_lq,
     discrete_lq_tail,
     schur_stable,
-    stein,
     stein_core,
+    stein_lmi,
     stein_tail,
 )
 from lpvtool.lmi.families.family import Builder, Family
@@ -181,8 +181,8 @@ STEIN = Family(
     "(discrete Lyapunov; Kalman–Bertram 1960)",
     pdlf_theorem="",  # no rate-bounded (PDLF) discrete form yet
     domain=_DISCRETE,
-    lmi=stein,
-    solve_form=stein,
+    lmi=stein_lmi,
+    solve_form=stein_lmi,
     tail=stein_tail,
     core=stein_core,
     matrices=_LOOP,

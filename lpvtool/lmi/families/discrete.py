@@ -62,7 +62,7 @@ __all__ = [
     "discrete_lq",
     "discrete_lq_tail",
     "schur_stable",
-    "stein",
+    "stein_lmi",
     "stein_core",
     "stein_tail",
 ]
@@ -90,7 +90,7 @@ def _t(x: Any) -> Any:
     return x.T
 
 
-def stein(ops: Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
+def stein_lmi(ops: Ops, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
     """The Stein inequality in Schur form (S): [[−Q, A Q], [Q Aᵀ, −Q]]."""
     AQ = ops.mm(ops.const(d.A), Q)
     return _stein_layout(ops.block, -Q, AQ, -Q, _t)
