@@ -563,6 +563,21 @@ def verdict_of(tests: Sequence[TestResult]) -> Verdict:
     return "inconclusive"
 
 
+def _open_loop_plan(model: LPVModel, stab: Family) -> _Plan:
+    """The open-loop test of the domain's stability family (Theorem 2.1, eq. 3, or Stein)."""
+    ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
+    beta = ol_choice.coordinates.kind == "beta"
+    theorem = stab.open_loop_theorem + ("; Remark 2.1.1" if beta else "")
+    return _Plan("open_loop_qs", theorem, "plant", stab, ol_choice, ())
+
+
+def _admit(model: LPVModel, truth: TruePlant | None) -> None:
+    """Every family of each model's time domain admits it (domain, remainder), or raises."""
+    for each in (model,) if truth is None else (model, truth.model):
+        for f in checked(each.domain):
+            f.admit(each)
+
+
 def run_check(
     model: LPVModel,
     gains: VertexGains,
@@ -576,14 +591,10 @@ def run_check(
     ``model`` is what the LMIs and the controller use (the plant, or its covering
     over fictitious parameters); ``truth`` is the real plant for the grid checks.
     ``progress`` gets a :class:`~lpvtool.progress.ProgressEvent` as each piece of work starts.
-    The families are those of the model's time domain (:func:`lpvtool.lmi.families.checked`);
-    each must admit the model (its domain, and a remainder it accounts for), else
-    UnsupportedDomain.
+    The families are the model's time domain's; each admits it, or UnsupportedDomain.
     """
     stab = stability(model.domain)
-    for each in (model,) if truth is None else (model, truth.model):
-        for f in checked(each.domain):
-            f.admit(each)
+    _admit(model, truth)
     K = gains.K
     Pi = options.Pi if options.Pi is not None else np.eye(len(model.states))
 
@@ -596,23 +607,11 @@ def run_check(
     plant_scaling = choose_scaling(
         (ol_mid[(i, i)] for i in range(model.polytope.n_vertices)), enabled=options.solver.scale
     )
+    solver = replace(options.solver, fallback_scaling=plant_scaling)
     options = replace(
-        options,
-        solver=replace(
-            options.solver,
-            fallback_scaling=plant_scaling,
-            remainder_margins=remainder_margins(model, K),
-        ),
+        options, solver=replace(solver, remainder_margins=remainder_margins(model, K))
     )
-    ol_choice = choose_conditions(model, None, matrices=("A",), gain_matrices=())
-    ol_plan = _Plan(
-        "open_loop_qs",
-        stab.open_loop_theorem + ("; Remark 2.1.1" if ol_choice.coordinates.kind == "beta" else ""),
-        "plant",
-        stab,
-        ol_choice,
-        (),
-    )
+    ol_plan = _open_loop_plan(model, stab)
     notify(progress, "build", "building the closed-loop LMI data")
     enclosure = closed_loop_enclosures(model, K)
     data = midpoints(enclosure)  # the solver sees the accurate data, not float64 cancellation
