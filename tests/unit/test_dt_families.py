@@ -345,3 +345,37 @@ def test_synthesis_and_the_rate_tests_refuse_a_model_with_a_remainder() -> None:
     options = RateOptions(rate_box(model.parameter_names, [(-1.0, 1.0)] * 2), sweep=(1.0,))
     with pytest.raises(UnsupportedDomain, match="rate-bounded tests .PDLF. cannot account"):
         rate_tests(continuous, gains.K, options)
+
+
+# The buck converter (specs/buck.yaml) by a forward-Euler step, A_d = I + Ts A(θ),
+# B_d = Ts B(θ), with the shipped LQR gains: rational in R, B and Bw depend on E.
+_EULER_BUCK = """
+name: buck_euler
+constants: {C: 47e-6, L: 0.01, Ts: 1e-6}
+parameters: {E: [0, 40], R: [0.1, 3]}
+states: [v_c, i_L]
+inputs: [u]
+outputs: [z1, z2]
+disturbances: [w]
+model:
+  A: [["1 - Ts/(R*C)", "Ts/C"], ["-Ts/L", 1]]
+  B: [[0], ["Ts*E/L"]]
+  C: [[1, 0], [0, 1]]
+  D: [[0], [0]]
+  Bw: [[0], ["Ts*E/L"]]
+  Dw: [[0], [0]]
+design: {method: gains, gains: [[[0, 0]], [[0.0004602, 1.002]], [[0, 0]], [[0.3253, 2.112]]]}
+"""
+
+
+def test_a_sampled_buck_is_certified_stable_and_its_lq_bound_holds() -> None:
+    """Poles within 1e-5 of the unit circle: the Stein and LQ tests still certify under
+    the Bernstein conditions of a rational plant; whatever the ℓ2 test says, it is not a
+    certificate below the frozen peak (≈ 10.04 in continuous time)."""
+    model, gains = discrete_plant(_EULER_BUCK, 1e-6)
+    result = run_check(model, gains, NO_GRID)
+    for name in ("closed_loop_qs", "lq_cost"):
+        t = by_name(result, name)
+        assert t.conditions == "bernstein" and t.status == "certified", (name, t.message)
+    l2 = by_name(result, "l2_gain")
+    assert l2.status != "certified" or l2.gamma_min.gamma >= 10.0
