@@ -379,3 +379,33 @@ def test_a_sampled_buck_is_certified_stable_and_its_lq_bound_holds() -> None:
         assert t.conditions == "bernstein" and t.status == "certified", (name, t.message)
     l2 = by_name(result, "l2_gain")
     assert l2.status != "certified" or l2.gamma_min.gamma >= 10.0
+
+
+# A_cl(θ) = 0.5 − 0.4 (2θ − 1)² ∈ [0.1, 0.5]: the frozen ℓ2 peak is 1/(1 − 0.5) = 2 at
+# θ = 1/2, but the middle Bernstein coefficient of A_cl is 0.9, so the unrefined
+# conditions cannot give less than 1/(1 − 0.9) = 10.
+_REFINED = """
+name: drefine
+parameters: {theta: [0, 1]}
+states: [x]
+inputs: [u]
+outputs: [z]
+disturbances: [w]
+model: {A: [[0.5]], B: [["2*theta - 1"]], C: [[1]], D: [[0]], Bw: [[1]], Dw: [[0]]}
+design: {method: gains, gains: [[[-0.4]], [[0.4]]]}
+"""
+
+
+def test_the_refinement_takes_a_discrete_gamma_min_to_the_frozen_peak() -> None:
+    model, gains = discrete_plant(_REFINED)
+    plain = by_name(
+        run_check(model, gains, dataclasses.replace(NO_GRID, conditions="bernstein")), "l2_gain"
+    )
+    assert plain.status == "certified" and plain.gamma_min.gamma >= 10.0
+    result = run_check(model, gains, NO_GRID)  # auto: refined
+    l2 = by_name(result, "l2_gain")
+    assert l2.status == "certified" and l2.refinement is not None and l2.n_lmis > 3
+    assert 2.0 <= l2.gamma_min.gamma <= 2.0 * (1 + 1e-5)
+    # the paper's vertex test says less than the frozen peak: it is no proof here
+    paper = by_name(result, "l2_gain.paper_vertex")
+    assert paper.status == "vertex_only" and paper.gamma_min.gamma < 2.0
