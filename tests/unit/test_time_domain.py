@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.analysis.grid import (
     check_on_grid,
@@ -185,7 +184,7 @@ def test_the_frozen_analysis_takes_a_discrete_model(sampled: LPVModel, K: np.nda
     frozen_hinf(sampled, g)
     frozen_peak(sampled, K, per_axis=3)
     Q = np.eye(2)
-    refused(lambda: check_on_grid(sampled, g, "lyapunov", Q), "the grid check of an LMI")
+    refused(lambda: check_on_grid(sampled, g, "lyapunov", Q), "the closed_loop_qs test")
     theta = np.array([2.0])
     box = sampled.polytope
     assert refute_frozen_stability(sampled, theta, K, controller=box).spectral_radius is not None
@@ -239,13 +238,12 @@ def test_the_rate_bounded_tests_refuse_a_discrete_plant(sampled: LPVModel, K: np
     refused(lambda: run_rate_check(sampled, K, options, scheduled_on=("xi",)), part)
 
 
-def test_check_does_not_solve_continuous_lmis_on_a_discrete_plant(sampled: LPVModel) -> None:
-    gains = design_at_vertices(sampled, DesignSpec("place", poles=(0.5, 0.5)))
-    result = run_check(sampled, gains, CheckOptions())
-    for t in result.tests:
-        if t.role in ("closed_loop", "paper", "plant"):
-            assert t.status == "inconclusive" and t.lmi is None
-            assert "continuous-time proof" in t.message and SAYS_TS in t.message
-    assert result.verdict == "inconclusive"
-    error = UnsupportedDomain(f"x handles continuous-time plants; this plant is ({SAYS_TS})")
-    assert classify(error).kind == "bad_input"
+def test_a_continuous_family_refuses_a_discrete_plant(sampled: LPVModel) -> None:
+    """``check`` runs the discrete families on it (tests/unit/test_dt_families.py); a
+    continuous-time family handed one refuses it as bad input."""
+    from lpvtool.lmi.families import BRL
+
+    error = refused(lambda: BRL.admit(sampled), "the l2_gain test")
+    verdict = classify(error)
+    assert verdict.kind == "bad_input"
+    assert SAYS_TS in verdict.message
