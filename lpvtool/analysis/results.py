@@ -14,6 +14,7 @@ import numpy as np
 
 from lpvtool.analysis.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
 from lpvtool.analysis.refine import RefineBudget, Refinement
+from lpvtool.analysis.witness import Witness
 from lpvtool.errors import SDP_SOLVERS
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions
 from lpvtool.lmi.families import Family
@@ -175,6 +176,8 @@ class TestResult:
     elevation: tuple[int, ...] = ()
     #: γ_min refined adaptively (:mod:`lpvtool.analysis.refine`): the path and the floor.
     refinement: Refinement | None = None
+    #: the admissible θ(t) behind a refutation, or a measured one (analysis/witness.py)
+    witness: Witness | None = None
 
     @property
     def worst_eigenvalue(self) -> float | None:

@@ -28,7 +28,6 @@ from functools import partial
 from typing import Any, Literal
 
 import numpy as np
-import sympy
 
 from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.analysis.grid import (
@@ -56,6 +55,7 @@ from lpvtool.analysis.results import (
     TruePlant,
     Verdict,
 )
+from lpvtool.analysis.witness import Witnesses, schedule_expressions, witness_for
 from lpvtool.design import VertexGains
 from lpvtool.lmi.conic.problem import LmiProblem
 from lpvtool.lmi.conic.scaling import choose_scaling
@@ -126,6 +126,7 @@ class _Refutations:
     hinf_at: dict[str, float] | None = None
     hinf_lower: float | None = None
     hinf_omega: float | None = None
+    witnesses: Witnesses | None = None  # the witnesses of refutations (analysis/witness.py)
 
     def hinf_refutes(self, gamma: float) -> bool:
         """Whether the rigorous lower bound on ‖G(jω)‖ exceeds γ."""
@@ -442,6 +443,7 @@ def _build(
 ) -> TestResult:
     """Stage 3: the test's one and final :class:`TestResult`."""
     status, message, gmin = _decide(plan, solved, stage)
+    status, message, witness = witness_for(plan, solved, status, message, stage.refutations)
     applicable = plan.choice.kind != "not_applicable"
     return TestResult(
         name=plan.name,
@@ -469,6 +471,7 @@ def _build(
         degree=plan.choice.degree,
         elevation=plan.choice.elevation,
         refinement=refinement,
+        witness=witness,
     )
 
 
@@ -744,6 +747,7 @@ def run_check(
         refutations = _refutations(model, K, options, truth, frozen, hinf)
         if hinf is not None and refutations.hinf_lower is not None:
             hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
+        refutations = Witnesses.attach(refutations, plant, K, model.polytope, truth, g)
         solved, refinements = refine_solved(
             plans, solved, model, K, options, Pi, memo, g, refutations
         )
@@ -867,7 +871,7 @@ def _refutations(
     re-evaluated, so that the lower bound every report shows is a proven one.
     """
     plant = truth.model if truth is not None else model
-    schedule = _schedule_expressions(truth) if truth is not None else None
+    schedule = schedule_expressions(truth.model, truth.covering) if truth is not None else None
     kw = dict(controller=model.polytope, schedule=schedule)
 
     def witness(at: dict[str, float]) -> np.ndarray | None:
@@ -883,10 +887,3 @@ def _refutations(
     lower = frozen_hinf_lower_bound(plant, point, hinf.peak_frequency, K, **kw)  # type: ignore[arg-type]
     at = {n: float(v) for n, v in zip(plant.parameter_names, point, strict=True)}
     return _Refutations(frozen_ref, at, lower, hinf.peak_frequency)
-
-
-def _schedule_expressions(truth: TruePlant) -> tuple[sympy.Expr, ...]:
-    """ξ(θ) as expressions of the plant's parameters: kept θ, then the fictitious ones."""
-    by_name = {str(s): s for s in truth.model.symbols}
-    kept = tuple(by_name[k] for k in truth.covering.kept)
-    return kept + tuple(f.expression for f in truth.covering.fictitious)

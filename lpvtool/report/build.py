@@ -204,6 +204,8 @@ def _test_part(t: TestResult) -> dict[str, Any]:
             out["conservatism_note"] = t.conservatism.note
     if t.central is not None:
         out.update(_central_part(t.central))
+    if t.witness is not None:
+        out["witness"] = t.witness.as_dict()
     return out
 
 
