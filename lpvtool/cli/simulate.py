@@ -160,10 +160,26 @@ def register(app: typer.Typer) -> None:
                 "trajectories, exit 3).",
             ),
         ] = None,
+        witness: Annotated[
+            Path | None,
+            typer.Option(
+                "--witness",
+                metavar="REPORT",
+                help="Replay the witnesses of a check report (-o REPORT.json) of this spec "
+                "instead of the scenarios: the θ(t) of each refutation, its measured growth "
+                "or amplification against the report's claim; -s names tests. Exit 0 "
+                "confirmed, 2 another spec's report, 3 not confirmed.",
+            ),
+        ] = None,
         as_json: JsonOpt = False,
         output: OutOpt = None,
     ) -> None:
         """Simulate the closed loop of each scenario (Section 4): metrics, plots, CSV."""
+        if witness is not None:
+            from lpvtool.cli.witness import replay_witness
+
+            run_command(lambda: replay_witness(spec, witness, scenario, plot, as_json, output))
+            return
         look = _Look(zoom=zoom, time=time_axis, overlay=overlay)
         limits = _Limits(max_evaluations=max_evaluations, timeout=timeout)
         run_command(lambda: _simulate(spec, scenario, plot, csv, as_json, output, look, limits))

@@ -1,0 +1,169 @@
+"""Replaying a refutation's witness: the closed loop along a piecewise-constant θ(t).
+
+:mod:`lpvtool.analysis.witness` names the θ(t) (and w(t)) behind a refutation; this module
+integrates the closed loop along it with ``solve_ivp`` (an independent numerical
+integration, not the matrix exponentials the witness was found with) and measures what the
+report claims:
+
+- the **growth rate** of ‖x(t)‖ (1/s) for an instability, frozen or switching: the slope
+  log(‖x(t_end)‖/‖x(0)‖)/t_end, from the dominant eigenvector of the frozen loop or of the
+  monodromy matrix (its real part);
+- the **amplification** ‖z‖/‖w‖ for an L2 refutation: w(t) = v cos(ω t) from x(0) = 0, the
+  RMS of z and w over whole periods once the transient has decayed (for ω = 0, their values
+  at t_end).
+
+The inputs are plain arrays: A_cl (and B_w, C_cl, D_w) at each piece's θ, so this module
+knows nothing of reports or specs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from scipy.integrate import solve_ivp
+
+__all__ = ["ReplayRun", "replay_growth", "replay_l2"]
+
+#: How far a replay integrates an instability: until ‖x‖ has grown by about e^GROWTH_SPAN.
+GROWTH_SPAN = 12.0
+#: The longest replay, in periods of a switching θ(t).
+MAX_PERIODS = 400
+
+
+@dataclass(frozen=True)
+class ReplayRun:
+    """The replayed trajectory and the measured number.
+
+    ``t`` and ``x_norm`` (‖x(t)‖) always; ``w_norm``/``z_norm`` for an L2 replay;
+    ``measured`` is the growth rate (1/s) or the amplification ‖z‖/‖w‖; ``switches`` the
+    times θ jumps (switching only).
+    """
+
+    t: np.ndarray
+    x_norm: np.ndarray
+    measured: float
+    w_norm: np.ndarray | None = None
+    z_norm: np.ndarray | None = None
+    switches: tuple[float, ...] = ()
+
+
+def _integrate(
+    A: np.ndarray, x0: np.ndarray, t0: float, t1: float, samples: int
+) -> tuple[np.ndarray, np.ndarray]:
+    sol = solve_ivp(
+        lambda _t, x: A @ x,
+        (t0, t1),
+        x0,
+        method="Radau",
+        jac=lambda _t, _x: A,
+        rtol=1e-10,
+        atol=1e-14 * max(1.0, float(np.linalg.norm(x0))),
+        t_eval=np.linspace(t0, t1, samples),
+    )
+    if not sol.success:
+        raise RuntimeError(f"the replay's integration failed: {sol.message}")
+    return sol.t, sol.y
+
+
+def replay_growth(
+    matrices: Sequence[np.ndarray], durations: Sequence[float], *, predicted: float
+) -> ReplayRun:
+    """Integrate ẋ = A_k x along the pieces (one frozen piece, or a periodic switching).
+
+    ``predicted`` (1/s, > 0) sets the horizon: about :data:`GROWTH_SPAN`/``predicted``
+    seconds, and whole periods of a switching. Each period's state is renormalised (the
+    growth accumulated in log form), so a fast growth cannot overflow.
+    """
+    mats = [np.asarray(m, dtype=float) for m in matrices]
+    n = mats[0].shape[0]
+    if len(mats) == 1:
+        lam, vec = np.linalg.eig(mats[0])
+        v = vec[:, int(np.argmax(lam.real))]
+        durs = [GROWTH_SPAN / max(predicted, 1e-300) / 20]
+        periods = 20
+    else:
+        phi = np.eye(n)
+        for m, d in zip(mats, durations, strict=True):
+            phi = scipy.linalg.expm(m * d) @ phi
+        lam, vec = np.linalg.eig(phi)
+        v = vec[:, int(np.argmax(np.abs(lam)))]
+        T = float(sum(durations))
+        durs = [float(d) for d in durations]
+        periods = int(min(MAX_PERIODS, max(4, np.ceil(GROWTH_SPAN / max(predicted * T, 1e-300)))))
+    x = np.real(v) if np.linalg.norm(np.real(v)) > 1e-8 else np.imag(v)
+    x = x / np.linalg.norm(x)
+    ts, logs, switches = [0.0], [0.0], []
+    t, log_scale = 0.0, 0.0
+    for _ in range(periods):
+        for m, d in zip(mats, durs, strict=True):
+            tt, xx = _integrate(m, x, t, t + d, 60)
+            norms = np.linalg.norm(xx, axis=0)
+            ts.extend(tt[1:])
+            logs.extend(log_scale + np.log(np.maximum(norms[1:], 1e-300)))
+            t, x = t + d, xx[:, -1]
+            scale = float(np.linalg.norm(x))
+            log_scale += np.log(scale)
+            x = x / scale
+            switches.append(t)
+    t_arr, log_arr = np.array(ts), np.array(logs)
+    measured = float(log_arr[-1] / t_arr[-1])
+    return ReplayRun(
+        t_arr,
+        np.exp(np.minimum(log_arr, 700.0)),
+        measured,
+        switches=tuple(switches[:-1]) if len(mats) > 1 else (),
+    )
+
+
+def replay_l2(
+    A: np.ndarray,
+    Bw: np.ndarray,
+    C: np.ndarray,
+    Dw: np.ndarray,
+    *,
+    omega: float,
+    direction: Sequence[float],
+) -> ReplayRun:
+    """Integrate ẋ = A x + B_w w, z = C x + D_w w with w = v cos(ω t), from x(0) = 0.
+
+    The horizon is the transient (about 25 time constants of the slowest mode) and then
+    20 periods (ω > 0), whose RMS ‖z‖/‖w‖ is the measured amplification; for ω = 0 it is
+    ‖z(t_end)‖/‖v‖.
+    """
+    A, Bw, C, Dw = (np.asarray(m, dtype=float) for m in (A, Bw, C, Dw))
+    v = np.asarray(direction, dtype=float)
+    slow = float(np.min(np.abs(np.linalg.eigvals(A).real)))
+    settle = 25.0 / max(slow, 1e-12)
+    periods = 20
+    span = 2 * np.pi / omega * periods if omega > 0 else 0.0
+    t_end = settle + span
+
+    def w(t: np.ndarray | float) -> np.ndarray:
+        return np.outer(v, np.cos(omega * np.atleast_1d(t)))
+
+    sol = solve_ivp(
+        lambda t, x: A @ x + Bw @ w(t)[:, 0],
+        (0.0, t_end),
+        np.zeros(A.shape[0]),
+        method="Radau",
+        jac=lambda _t, _x: A,
+        rtol=1e-10,
+        atol=1e-14,
+        dense_output=True,
+    )
+    if not sol.success:
+        raise RuntimeError(f"the replay's integration failed: {sol.message}")
+    t = np.concatenate([np.linspace(0.0, settle, 400), np.linspace(settle, t_end, 4000)[1:]])
+    x = sol.sol(t)
+    ww = w(t)
+    z = C @ x + Dw @ ww
+    z_norm, w_norm = np.linalg.norm(z, axis=0), np.linalg.norm(ww, axis=0)
+    if omega > 0:
+        last = t >= settle
+        measured = float(np.sqrt(np.mean(z_norm[last] ** 2) / np.mean(w_norm[last] ** 2)))
+    else:
+        measured = float(z_norm[-1] / np.linalg.norm(v))
+    return ReplayRun(t, np.linalg.norm(x, axis=0), measured, w_norm=w_norm, z_norm=z_norm)
