@@ -99,7 +99,8 @@ def _replay_one(prepared: Prepared, K: np.ndarray, name: str, w: Witness) -> Wit
         )
         ok = run.measured > w.gamma and run.measured >= w.gain_lower * (1 - GAIN_RTOL)
         text = (
-            f"measured ‖z‖/‖w‖ = {run.measured:.6g} (claimed ≥ {bound_text(w.gain_lower, 6, 'down')} > "
+            f"measured ‖z‖/‖w‖ = {run.measured:.6g} "
+            f"(claimed ≥ {bound_text(w.gain_lower, 6, 'down')} > "
             f"γ = {w.gamma:.6g})"
         )
         return WitnessReplay(name, w, run, w.gain_lower, ok, _verdict(text, ok))

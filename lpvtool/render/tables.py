@@ -558,3 +558,6 @@ def render_check(
     if verbose:
         console.print(Text(report["summary"], style="dim"))
     console.print(verdict_line(report))
+    hint = report.get("next_step")
+    if hint:  # what to try, only when it is true (lpvtool.report.next_step)
+        console.print(Text(f"next: {hint['text']}", style="dim"))

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lpvtool import __version__
+from lpvtool.report.next_step import next_step
 
 if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
     from lpvtool.analysis import CentralPoint, CheckResult, TestResult
@@ -277,6 +278,7 @@ def check_report(
             (gains, result),
             lqr if lqr is not None else _pair(synthesis.lqr_gains, synthesis.lqr_result),
         )
+    out["next_step"] = next_step(out)  # what to try when not certified (report/next_step.py)
     return jsonable(out)
 
 
