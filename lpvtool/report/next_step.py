@@ -42,29 +42,27 @@ def next_step(report: dict[str, Any]) -> dict[str, str] | None:
             text = f"the frozen bound {floor} is the floor: ask --gamma above it"
             gmin = t.get("gamma_min")
             if gmin is not None:
-                text += f" (γ_min {bound_text(float(gmin), 4, 'up')} is proven)"
+                text += f" (γ_min {bound_text(float(gmin), 4, 'up')})"
             return {"hint": "gamma_floor", "text": text}
     for t in tests:
         w = t.get("witness") or {}
         if t.get("status") == "refuted" and w.get("proven"):
             return {
                 "hint": "replay",
-                "text": f"{t['name']} is refuted by a θ(t): write the report with -o FILE.json "
-                "and `lpvtool simulate SPEC --witness FILE.json` replays it",
+                "text": "simulate --witness R.json replays the refuting θ(t) (check -o R.json)",
             }
     dependence = report.get("dependence") or {}
     other = [n for n, d in dependence.items() if isinstance(d, dict) and d.get("kind") == "other"]
     if other and report.get("covering") is None and verdict != "refuted":
         return {
             "hint": "cover",
-            "text": f"{', '.join(other)} depend on θ in no multi-affine form: --cover schedules "
-            "the controller on fictitious parameters where they do",
+            "text": "--cover schedules on fictitious parameters, in which "
+            f"{', '.join(other)} {'is' if len(other) == 1 else 'are'} multi-affine",
         }
     method = (report.get("design") or {}).get("method")
     if verdict != "refuted" and method in ("lqr", "place", "gains"):
         return {
             "hint": "synthesis",
-            "text": "design: {method: synthesis} searches for vertex gains together with "
-            "their certificate",
+            "text": "design: {method: synthesis} searches for gains with their certificate",
         }
     return None

@@ -34,7 +34,7 @@ def test_the_frozen_floor_is_named_when_it_refutes_gamma_and_rounded_down() -> N
     hint = next_step(_report("refuted", tests=[test]))
     assert hint is not None and hint["hint"] == "gamma_floor"
     assert "the frozen bound 10.03 is the floor: ask --gamma above it" in hint["text"]
-    assert "γ_min 22.12 is proven" in hint["text"]  # an upper bound, rounded up
+    assert "(γ_min 22.12)" in hint["text"]  # an upper bound, rounded up
     # refuted by an instability, not by γ: no floor to ask above
     unstable = _l2_refuted(kind="frozen_unstable")
     hint = next_step(_report("refuted", tests=[unstable]))
@@ -51,7 +51,11 @@ def test_the_replay_is_offered_only_for_a_proven_witness() -> None:
 def test_cover_is_offered_for_a_dependence_no_condition_handles_and_only_then() -> None:
     other = {"A": {"kind": "other"}, "B": {"kind": "affine"}}
     hint = next_step(_report(dependence=other))
-    assert hint is not None and hint["hint"] == "cover" and hint["text"].startswith("A depend")
+    assert (
+        hint is not None
+        and hint["hint"] == "cover"
+        and hint["text"].endswith("in which A is multi-affine")
+    )
     covered = next_step(_report(dependence=other, covering={"coordinates": ["xi"]}))
     assert covered is None or covered["hint"] != "cover"
     assert (next_step(_report()) or {}).get("hint") != "cover"
