@@ -204,3 +204,20 @@ def test_a_report_without_witness_is_refused(tmp_path: Path) -> None:
     res = CliRunner().invoke(app, ["simulate", str(spec), "--witness", str(report)])
     assert res.exit_code == 2
     assert "no test of this report carries a witness" in res.output
+
+
+def test_a_frozen_instability_is_replayed_and_confirmed(tmp_path: Path) -> None:
+    spec = Path(__file__).resolve().parents[2] / "specs" / "vertex_trap.yaml"
+    report = tmp_path / "r.json"
+    runner = CliRunner()
+    assert runner.invoke(app, ["check", str(spec), "-q", "-o", str(report)]).exit_code == 1
+    qs = next(t for t in json.loads(report.read_text())["tests"] if t["name"] == "closed_loop_qs")
+    assert qs["witness"]["kind"] == "frozen_unstable"
+    assert qs["witness"]["theta"] == [{"theta": {"theta": 0.5}, "duration": "inf"}]
+    res = runner.invoke(
+        app, ["simulate", str(spec), "--witness", str(report), "-s", "closed_loop_qs"]
+    )
+    assert res.exit_code == 0, res.output
+    assert "the simulation confirms the report's claim" in res.output
+    res = runner.invoke(app, ["simulate", str(spec), "--witness", str(report), "-s", "nope"])
+    assert res.exit_code == 2 and "test nope has no witness" in res.output
