@@ -266,6 +266,7 @@ def check_report(
     out["verdict"] = result.verdict
     out["summary"] = result.summary
     out["verdict_rule"] = VERDICT_RULE
+    out["next_step"] = next_step(out)  # what to try when not certified (report/next_step.py)
     if augmented is not None:
         out["augmented"] = _augmented_part(augmented)
     if rate_check is not None:
@@ -278,7 +279,6 @@ def check_report(
             (gains, result),
             lqr if lqr is not None else _pair(synthesis.lqr_gains, synthesis.lqr_result),
         )
-    out["next_step"] = next_step(out)  # what to try when not certified (report/next_step.py)
     return jsonable(out)
 
 
