@@ -262,14 +262,29 @@ def _mode_proof(
             f"proof holds at the nearest θ of the declared box ({_theta_text(model, theta)})"
         )
     if inside or not _unmovable_at(model, region, mode, vertex):
-        return False, (
-            "to within rounding: a nearly uncontrollable mode, or one within its error bound "
-            "of the region's edge, may still be moved by a large enough gain"
-        )
+        return False, _not_proven(region, mode)
     return False, (
         f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
         f"the nearest θ of the declared box ({_theta_text(model, theta)}) the mode is not "
         "proven outside the region"
+    )
+
+
+def _not_proven(region: Region, mode: UncontrollableMode) -> str:
+    """Why a mode outside the region proves nothing at a θ of the box: the true reason."""
+    if mode.ratio != 0:
+        return (
+            f"uncontrollable only to within rounding (PBH σ_min/σ_max = {mode.ratio:.1e}): "
+            "a large enough gain may still move it"
+        )
+    if mode.eigenvalue.real < 0 and replace(region, damping=None).contains(mode.eigenvalue):
+        return (
+            "a stable mode that only the damping cone excludes: the proof (the inertia "
+            "theorem) shows Re λ > 0, not a damping ratio below ζ"
+        )
+    return (
+        "B_i is not exactly 0 on interval enclosures, or the mode lies within its error "
+        "bound of the region's edge"
     )
 
 
