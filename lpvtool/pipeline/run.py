@@ -187,7 +187,10 @@ def design_run(prepared: Prepared, *, solver: SolverOptions | None = None) -> De
     from lpvtool.synth import synthesize
 
     covering = prepared.truth.covering if prepared.truth is not None else None
-    result = synthesize(m, synthesis_options(prepared, solver=solver), covering=covering)
+    plant = prepared.truth.model if prepared.truth is not None else None
+    result = synthesize(
+        m, synthesis_options(prepared, solver=solver), covering=covering, plant=plant
+    )
     # Each K_i is checked and its poles computed exactly as for ``method: gains``.
     given = design_at_vertices(m, DesignSpec("gains", gains=tuple(result.K)))
     return DesignRun(replace(given, method="synthesis"), result)

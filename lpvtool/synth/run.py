@@ -27,6 +27,7 @@ from lpvtool.synth.lmis import (
     guaranteed_cost_block,
     sector_block,
 )
+from lpvtool.synth.mode_proof import not_proven_reason, reaching_theta
 from lpvtool.synth.types import (
     Region,
     SynthesisInfeasible,
@@ -232,7 +233,11 @@ def _theta_text(model: LPVModel, theta: np.ndarray) -> str:
 
 
 def _mode_proof(
-    model: LPVModel, region: Region, mode: UncontrollableMode, covering: Covering | None
+    model: LPVModel,
+    region: Region,
+    mode: UncontrollableMode,
+    covering: Covering | None,
+    plant: LPVModel | None = None,
 ) -> tuple[bool, str]:
     """Whether the mode proves that no gain exists, with the θ of the proof or why not.
 
@@ -244,6 +249,14 @@ def _mode_proof(
     proof is redone there).
     """
     if covering is not None:
+        corner = model.polytope.vertices[mode.vertex]
+        theta = reaching_theta(plant, covering, corner) if plant is not None else None
+        if plant is not None and theta is not None and _unmovable_at(plant, region, mode, theta):
+            return True, (
+                f"{mode.label}, a corner of the covering box, is ξ(θ) at θ = "
+                f"({_theta_text(plant, theta)}) of the declared box, where the plant itself "
+                "has B(θ) = 0 and this mode outside the region (mode_proof.py)"
+            )
         coords = ", ".join(covering.coordinates)
         return False, (
             f"{mode.label} is a corner of the covering box ({coords}), which no θ need "
@@ -262,29 +275,11 @@ def _mode_proof(
             f"proof holds at the nearest θ of the declared box ({_theta_text(model, theta)})"
         )
     if inside or not _unmovable_at(model, region, mode, vertex):
-        return False, _not_proven(region, mode)
+        return False, not_proven_reason(region, mode)
     return False, (
         f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
         f"the nearest θ of the declared box ({_theta_text(model, theta)}) the mode is not "
         "proven outside the region"
-    )
-
-
-def _not_proven(region: Region, mode: UncontrollableMode) -> str:
-    """Why a mode outside the region proves nothing at a θ of the box: the true reason."""
-    if mode.ratio != 0:
-        return (
-            f"uncontrollable only to within rounding (PBH σ_min/σ_max = {mode.ratio:.1e}): "
-            "a large enough gain may still move it"
-        )
-    if mode.eigenvalue.real < 0 and replace(region, damping=None).contains(mode.eigenvalue):
-        return (
-            "a stable mode that only the damping cone excludes: the proof (the inertia "
-            "theorem) shows Re λ > 0, not a damping ratio below ζ"
-        )
-    return (
-        "B_i is not exactly 0 on interval enclosures, or the mode lies within its error "
-        "bound of the region's edge"
     )
 
 
@@ -293,12 +288,13 @@ def _region_refuted(
     region: Region,
     modes: tuple[UncontrollableMode, ...],
     covering: Covering | None,
+    plant: LPVModel | None = None,
 ) -> tuple[str, bool] | None:
     """The uncontrollable modes outside the region, and whether that is proven."""
     bad = [mode for mode in modes if not region.contains(mode.eigenvalue)]
     if not bad:
         return None
-    verdicts = [(mode, *_mode_proof(model, region, mode, covering)) for mode in bad]
+    verdicts = [(mode, *_mode_proof(model, region, mode, covering, plant)) for mode in bad]
     proven = [(mode, why) for mode, ok, why in verdicts if ok]
     shown = proven or [(mode, why) for mode, _, why in verdicts]
     text = (
@@ -315,7 +311,8 @@ def _region_refuted(
             "exactly there, and λ is outside the region by more than its eigenvalue error "
             "bound), so it is a pole of the frozen closed loop A(θ) − B(θ)K(θ) there for "
             "every controller, and every synthesis condition contains that vertex's own "
-            f"closed loop; the model is the plant itself (no covering), and {reasons}",
+            f"closed loop; {'the model is the plant itself (no covering), and ' * (not covering)}"
+            f"{reasons}",
             True,
         )
     return (
@@ -836,7 +833,11 @@ FEASIBLE_THEOREM = "Lemma 3.1 eq. (11) with Y_i = K_i Q (quadratic stabilisation
 
 
 def synthesize(
-    model: LPVModel, options: SynthesisOptions, *, covering: Covering | None = None
+    model: LPVModel,
+    options: SynthesisOptions,
+    *,
+    covering: Covering | None = None,
+    plant: LPVModel | None = None,
 ) -> SynthesisResult:
     """Synthesise vertex gains K_i of K(θ) = Σ α_i(θ) K_i with their certificate Q.
 
@@ -849,7 +850,10 @@ def synthesize(
     covering
         The covering (fictitious parameters ξ = f(θ), ``scheduling:`` or ``--cover``)
         when ``model`` is one, None when it is the plant itself.  On a covering no
-        impossibility is proven: a corner of its box need not be reached by any θ.
+        impossibility is proven at a corner of its box unless ``plant`` (the true plant)
+        reaches it at a vertex (:mod:`lpvtool.synth.mode_proof`).
+    plant
+        The true plant of a covering, where an impossibility is proven.
 
     Returns
     -------
@@ -872,7 +876,7 @@ def synthesize(
     """
     require_domain(model.domain, supported=("continuous",), what="vertex-gain synthesis")
     st = _setup(model, options)
-    refuted = _region_refuted(model, options.region, st.modes, covering)
+    refuted = _region_refuted(model, options.region, st.modes, covering, plant)
     if refuted is not None:
         raise SynthesisInfeasible(refuted[0], proven=refuted[1])
     if options.objective == "l2_gain":

@@ -452,7 +452,10 @@ def test_exported_gains_reproduce_the_certificate(tmp_path: Path) -> None:
 
 
 def test_infeasible_synthesis_exits_1_with_the_reason(tmp_path: Path) -> None:
-    """On the plant itself (E, R) the mode is proven; on the covering (E, 1/R) it is not."""
+    """The mode is proven on the plant itself (E, R), and on the covering (E, 1/R) too.
+
+    Every corner of the (E, 1/R) box is ξ(θ) at a vertex of the plant box (issue 23 §4).
+    """
     path = synth_spec(
         tmp_path, "  method: synthesis\n  objective: feasible\n  region: {decay: 100}"
     )
@@ -462,7 +465,8 @@ def test_infeasible_synthesis_exits_1_with_the_reason(tmp_path: Path) -> None:
     assert result.exit_code == 1
     assert "synthesis infeasible" in result.output and "-10.000" in result.output
     covered = cli("design", path)
-    assert covered.exit_code == 3 and "corner of the covering box" in covered.output
+    assert covered.exit_code == 1, covered.output
+    assert "a corner of the covering box, is ξ(θ) at θ" in " ".join(covered.output.split())
 
 
 def test_synthesis_solver_failure_exits_3(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -1,0 +1,58 @@
+"""Where an uncontrollable vertex mode proves that no gain exists, and why it does not.
+
+The argument "B(θ) = 0, so λ(A(θ)) is a pole of the frozen closed loop at θ for every
+controller" (:mod:`lpvtool.synth.run`) needs a θ that the plant takes. On the plant's own
+box that is the vertex itself. On a covering ξ = f(θ) a corner of the ξ box need not be
+reached by any θ; but when the plant box has a vertex θ_j whose ξ(θ_j) *is* that corner
+(every corner is, for monotone one-parameter maps such as ρ = 1/R), the argument is made
+at θ_j on the plant itself (its B and A there), which needs no covering at all.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lpvtool.plant.cover import Covering
+from lpvtool.plant.model import LPVModel, admissible_point
+from lpvtool.synth.types import Region, UncontrollableMode
+
+__all__ = ["not_proven_reason", "reaching_theta"]
+
+#: A plant vertex reaches a covering corner when ξ(θ_j) is within this part of the box width.
+CORNER_RTOL = 1e-9
+
+
+def reaching_theta(plant: LPVModel, covering: Covering, corner: np.ndarray) -> np.ndarray | None:
+    """A θ of the declared plant box whose ξ(θ) is the covering ``corner``, or None.
+
+    The plant's vertices are tried (where monotone one-parameter maps reach every corner);
+    the one found is moved into the declared box (:func:`admissible_point`).
+    """
+    vertices = np.asarray(plant.polytope.vertices, dtype=float)
+    xi = np.asarray(covering.schedule(plant.parameter_names)(vertices), dtype=float)
+    corner = np.asarray(corner, dtype=float)
+    width = np.maximum(np.abs(xi.max(axis=0) - xi.min(axis=0)), np.abs(corner))
+    close = np.all(np.abs(xi - corner) <= CORNER_RTOL * np.maximum(width, 1e-300), axis=1)
+    if not np.any(close):
+        return None
+    return admissible_point(plant, vertices[int(np.flatnonzero(close)[0])])
+
+
+def not_proven_reason(region: Region, mode: UncontrollableMode) -> str:
+    """Why a mode outside the region proves nothing at a θ of the box: the true reason."""
+    from dataclasses import replace
+
+    if mode.ratio != 0:
+        return (
+            f"uncontrollable only to within rounding (PBH σ_min/σ_max = {mode.ratio:.1e}): "
+            "a large enough gain may still move it"
+        )
+    if mode.eigenvalue.real < 0 and replace(region, damping=None).contains(mode.eigenvalue):
+        return (
+            "a stable mode that only the damping cone excludes: the proof (the inertia "
+            "theorem) shows Re λ > 0, not a damping ratio below ζ"
+        )
+    return (
+        "B_i is not exactly 0 on interval enclosures, or the mode lies within its error "
+        "bound of the region's edge"
+    )
