@@ -185,12 +185,14 @@ def design_run(prepared: Prepared, *, solver: SolverOptions | None = None) -> De
         return DesignRun(design_for(prepared))
     from lpvtool.design import design_at_vertices
     from lpvtool.synth import synthesize
+    from lpvtool.synth.realism import implementation_warnings
 
     covering = prepared.truth.covering if prepared.truth is not None else None
     plant = prepared.truth.model if prepared.truth is not None else None
     result = synthesize(
         m, synthesis_options(prepared, solver=solver), covering=covering, plant=plant
     )
+    result = replace(result, warnings=implementation_warnings(m, result.K))
     # Each K_i is checked and its poles computed exactly as for ``method: gains``.
     given = design_at_vertices(m, DesignSpec("gains", gains=tuple(result.K)))
     return DesignRun(replace(given, method="synthesis"), result)

@@ -214,6 +214,10 @@ def _render_synthesis(res: dict[str, Any], console: Console) -> None:
         + f"; {res['message']}",
         highlight=False,
     )
+    for warning in res.get("warnings") or ():
+        line = Text("warning: ", style="bold yellow")
+        line.append(warning)
+        console.print(line, highlight=False)
 
 
 def _render_comparison(syn: dict[str, Any], console: Console) -> None:

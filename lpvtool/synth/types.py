@@ -215,6 +215,8 @@ class SynthesisResult:
     rounds: int = 1
     history: tuple[float, ...] = ()
     message: str = ""
+    #: what an implementation should know (:func:`lpvtool.synth.realism.implementation_warnings`)
+    warnings: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         K = np.asarray(self.K, dtype=float)
@@ -255,4 +257,5 @@ class SynthesisResult:
             "verifications": {name: v.as_dict() for name, v in self.verifications},
             "claim": self.claim.as_dict(),
             "message": self.message,
+            "warnings": list(self.warnings),
         }
