@@ -22,6 +22,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from lpvtool.analysis.frozen_peak import FrozenPeak, frozen_peak
+from lpvtool.analysis.rate_witness import candidate_points, rate_switching_witness
+from lpvtool.analysis.witness import Witness
 from lpvtool.lmi.conic.solve import SolverOptions
 from lpvtool.lmi.families import BRL, LQ, LYAPUNOV, Family
 from lpvtool.lmi.pdlf.solve import (
@@ -98,6 +100,8 @@ class RateTest:
     name: str
     result: PdlfResult
     grid: PdlfGridCheck | None = None
+    #: a θ(t) within the rates measured to destabilise the loop (never a refutation)
+    witness: Witness | None = None
 
     @property
     def status(self) -> str:
@@ -117,6 +121,8 @@ class RateTest:
                 f"(largest scaled eigenvalue {self.grid.worst_scaled:.3e}); it is withdrawn. "
                 f"Please report this. {self.result.message}"
             )
+        if self.witness is not None and self.status != "certified":
+            return f"{self.result.message}; measured, not a refutation: {self.witness.claim}"
         return self.result.message
 
 
@@ -333,6 +339,9 @@ def run_rate_check(
                 )
                 t = RateTest(t.name, res, t.grid)
         tests.append(t)
+    if any(t.status != "certified" for t in tests):
+        found = rate_switching_witness(model, K, options.rates, candidate_points(model, grid))
+        tests = [replace(t, witness=found) if t.status != "certified" else t for t in tests]
     sweep = (
         rate_sweep(model, K, options, solver=solver, frozen_lower=lower) if options.sweep else None
     )

@@ -53,7 +53,7 @@ __all__ = [
     "witness_for",
 ]
 
-WitnessKind = Literal["frozen_unstable", "frozen_l2", "switching"]
+WitnessKind = Literal["frozen_unstable", "frozen_l2", "switching", "rate_switching"]
 
 #: Dwell times tried by the switching search, as multiples of 1/max|λ(A_cl)| of the point.
 DWELL_FACTORS: tuple[float, ...] = tuple(float(x) for x in np.geomspace(0.05, 30.0, 24))
@@ -63,21 +63,38 @@ SEARCH_POINTS = 8
 
 @dataclass(frozen=True)
 class Piece:
-    """One dwell of a piecewise-constant θ(t): θ held for ``duration`` seconds (inf: for ever)."""
+    """One piece of θ(t): θ held for ``duration`` seconds (inf: for ever), or a ramp.
+
+    With ``to``, θ moves linearly from ``theta`` to ``to`` over ``duration``.
+    """
 
     theta: dict[str, float]
     duration: float
+    to: dict[str, float] | None = None
+
+    def at(self, s: float) -> dict[str, float]:
+        """θ at the fraction ``s`` ∈ [0, 1] of the piece."""
+        if self.to is None:
+            return dict(self.theta)
+        return {k: (1 - s) * v + s * self.to[k] for k, v in self.theta.items()}
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form (an infinite duration is the string ``inf``)."""
         d = self.duration if np.isfinite(self.duration) else "inf"
-        return {"theta": dict(self.theta), "duration": d}
+        out: dict[str, object] = {"theta": dict(self.theta), "duration": d}
+        if self.to is not None:
+            out["to"] = dict(self.to)
+        return out
 
     @classmethod
     def from_dict(cls, data: Any) -> Piece:
         """Read :meth:`as_dict`'s form back (KeyError/TypeError/ValueError when malformed)."""
         theta = {str(k): float(v) for k, v in dict(data["theta"]).items()}
-        return cls(theta, float(data["duration"]))
+        to = data.get("to")
+        end = None if to is None else {str(k): float(v) for k, v in dict(to).items()}
+        if end is not None and set(end) != set(theta):
+            raise ValueError("a ramp's 'to' names other parameters than its 'theta'")
+        return cls(theta, float(data["duration"]), end)
 
 
 @dataclass(frozen=True)
@@ -118,7 +135,7 @@ class Witness:
             "claim": self.claim,
             "how": self.how,
             "theta": [p.as_dict() for p in self.pieces],
-            "periodic": self.kind == "switching",
+            "periodic": self.kind in ("switching", "rate_switching"),
             "omega": self.omega,
             "direction": list(self.direction) if self.direction is not None else None,
             "growth_rate": self.growth_rate,
@@ -131,7 +148,7 @@ class Witness:
     def from_dict(cls, data: Any) -> Witness:
         """Read :meth:`as_dict`'s form (KeyError/TypeError/ValueError when malformed)."""
         kind = str(data["kind"])
-        if kind not in ("frozen_unstable", "frozen_l2", "switching"):
+        if kind not in ("frozen_unstable", "frozen_l2", "switching", "rate_switching"):
             raise ValueError(f"unknown witness kind {kind!r}")
 
         def num(key: str) -> float | None:

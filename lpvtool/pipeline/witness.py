@@ -9,13 +9,13 @@ or amplification either confirms the report's claim or says that it does not.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from lpvtool.analysis.witness import Witness
+from lpvtool.analysis.witness import Piece, Witness
 from lpvtool.errors import UsageError
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.pipeline.run import Prepared
@@ -89,6 +89,11 @@ def _gains(prepared: Prepared, report: Mapping[str, Any], where: str) -> np.ndar
     return K
 
 
+def _ramp(prepared: Prepared, K: np.ndarray, piece: Piece) -> Callable[[float], np.ndarray]:
+    """A_cl(θ(s)) along a ramp piece, s ∈ [0, 1]."""
+    return lambda s: np.asarray(_closed_loop(prepared, K, piece.at(s))["A"])
+
+
 def _replay_one(prepared: Prepared, K: np.ndarray, name: str, w: Witness) -> WitnessReplay:
     loops = [_closed_loop(prepared, K, p.theta) for p in w.pieces]
     if w.kind == "frozen_l2":
@@ -108,7 +113,11 @@ def _replay_one(prepared: Prepared, K: np.ndarray, name: str, w: Witness) -> Wit
     if claimed is None or not claimed > 0:
         raise UsageError(f"the witness of {name} claims no positive growth rate")
     durations = [p.duration for p in w.pieces]
-    run = replay_growth([cl["A"] for cl in loops], durations, predicted=claimed)
+    mats = [
+        cl["A"] if p.to is None else _ramp(prepared, K, p)
+        for cl, p in zip(loops, w.pieces, strict=True)
+    ]
+    run = replay_growth(mats, durations, predicted=claimed)
     ok = run.measured > 0 and run.measured >= claimed * (1 - GROWTH_RTOL)
     if w.kind == "frozen_unstable":
         ok = ok and run.measured <= claimed * (1 + GROWTH_RTOL)
@@ -143,7 +152,8 @@ def replay_report(
         )
     K = _gains(prepared, report, where)
     found: dict[str, Witness] = {}
-    for t in report["tests"]:
+    rows = list(report["tests"]) + list((report.get("rate_bounded") or {}).get("tests") or [])
+    for t in rows:
         if isinstance(t, dict) and t.get("witness") is not None:
             try:
                 found[str(t["name"])] = Witness.from_dict(t["witness"])

@@ -467,6 +467,7 @@ def rate_check_report(check: RateCheck) -> dict[str, Any]:
             status=t.status,
             message=t.message,
             grid=t.grid.as_dict() if t.grid is not None else None,
+            witness=t.witness.as_dict() if t.witness is not None else None,
         )
         tests.append(row)
     out: dict[str, Any] = {

@@ -18,7 +18,7 @@ knows nothing of reports or specs.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,15 +50,30 @@ class ReplayRun:
     switches: tuple[float, ...] = ()
 
 
+#: A piece's closed loop: a constant A_cl, or A_cl(s) along a ramp, s ∈ [0, 1].
+PieceMatrix = np.ndarray | Callable[[float], np.ndarray]
+
+
 def _integrate(
-    A: np.ndarray, x0: np.ndarray, t0: float, t1: float, samples: int
+    A: PieceMatrix, x0: np.ndarray, t0: float, t1: float, samples: int
 ) -> tuple[np.ndarray, np.ndarray]:
+    if callable(A):
+        ramp, span = A, t1 - t0
+
+        def at(t: float) -> np.ndarray:
+            return ramp(min(1.0, max(0.0, (t - t0) / span)))
+    else:
+        const = A
+
+        def at(t: float) -> np.ndarray:
+            return const
+
     sol = solve_ivp(
-        lambda _t, x: A @ x,
+        lambda t, x: at(t) @ x,
         (t0, t1),
         x0,
         method="Radau",
-        jac=lambda _t, _x: A,
+        jac=lambda t, _x: at(t),
         rtol=1e-10,
         atol=1e-14 * max(1.0, float(np.linalg.norm(x0))),
         t_eval=np.linspace(t0, t1, samples),
@@ -69,17 +84,28 @@ def _integrate(
 
 
 def replay_growth(
-    matrices: Sequence[np.ndarray], durations: Sequence[float], *, predicted: float
+    matrices: Sequence[PieceMatrix], durations: Sequence[float], *, predicted: float
 ) -> ReplayRun:
-    """Integrate ẋ = A_k x along the pieces (one frozen piece, or a periodic switching).
+    """Integrate ẋ = A_k x along the pieces (one frozen piece, or a periodic θ(t)).
 
     ``predicted`` (1/s, > 0) sets the horizon: about :data:`GROWTH_SPAN`/``predicted``
-    seconds, and whole periods of a switching. Each period's state is renormalised (the
-    growth accumulated in log form), so a fast growth cannot overflow.
+    seconds, and whole periods of a periodic θ(t). Each piece's state is renormalised (the
+    growth accumulated in log form), so a fast growth cannot overflow. x(0) is the dominant
+    eigenvector of the frozen loop or of Φ; with ramps (A_cl(s) callables) it is the
+    all-ones vector, and the first quarter of the periods is left out of the measurement.
     """
-    mats = [np.asarray(m, dtype=float) for m in matrices]
-    n = mats[0].shape[0]
-    if len(mats) == 1:
+    mats: list[PieceMatrix] = [m if callable(m) else np.asarray(m, dtype=float) for m in matrices]
+    ramps = any(callable(m) for m in mats)
+    n = (mats[0](0.0) if callable(mats[0]) else mats[0]).shape[0]
+    if ramps:
+        v = np.ones(n, dtype=complex)
+        T = float(sum(durations))
+        durs = [float(d) for d in durations]
+        periods = int(
+            min(MAX_PERIODS, max(8, np.ceil(1.5 * GROWTH_SPAN / max(predicted * T, 1e-300))))
+        )
+    elif len(mats) == 1:
+        assert not callable(mats[0])
         lam, vec = np.linalg.eig(mats[0])
         v = vec[:, int(np.argmax(lam.real))]
         durs = [GROWTH_SPAN / max(predicted, 1e-300) / 20]
@@ -87,6 +113,7 @@ def replay_growth(
     else:
         phi = np.eye(n)
         for m, d in zip(mats, durations, strict=True):
+            assert not callable(m)
             phi = scipy.linalg.expm(m * d) @ phi
         lam, vec = np.linalg.eig(phi)
         v = vec[:, int(np.argmax(np.abs(lam)))]
@@ -110,6 +137,9 @@ def replay_growth(
             switches.append(t)
     t_arr, log_arr = np.array(ts), np.array(logs)
     measured = float(log_arr[-1] / t_arr[-1])
+    if ramps:  # leave the first quarter out: x(0) is not the dominant direction
+        k = int(np.searchsorted(t_arr, switches[len(switches) // 4 - 1]))
+        measured = float((log_arr[-1] - log_arr[k]) / (t_arr[-1] - t_arr[k]))
     return ReplayRun(
         t_arr,
         np.exp(np.minimum(log_arr, 700.0)),

@@ -221,3 +221,52 @@ def test_a_frozen_instability_is_replayed_and_confirmed(tmp_path: Path) -> None:
     assert "the simulation confirms the report's claim" in res.output
     res = runner.invoke(app, ["simulate", str(spec), "--witness", str(report), "-s", "nope"])
     assert res.exit_code == 2 and "test nope has no witness" in res.output
+
+
+def test_a_ramp_takes_the_time_the_rate_bounds_allow() -> None:
+    from lpvtool.analysis.rate_witness import ramp_time
+    from lpvtool.lmi.pdlf.types import RateBox
+
+    rates = RateBox(("a", "b"), ((-1.0, 2.0), None))
+    assert ramp_time(np.array([0.0, 0.0]), np.array([1.0, 5.0]), rates) == 0.5  # b jumps
+    assert ramp_time(np.array([1.0, 0.0]), np.array([0.0, 0.0]), rates) == 1.0
+    one_way = RateBox(("a", "b"), ((0.0, 2.0), None))
+    assert ramp_time(np.array([1.0, 0.0]), np.array([0.0, 0.0]), one_way) == float("inf")
+
+
+SWITCH_RATE = SWITCH.replace("  theta: [0, 1]", "  theta: {range: [0, 1], rate: 100}")
+
+
+def _rate_report(tmp_path: Path) -> tuple[Path, Path, dict]:  # type: ignore[type-arg]
+    spec = tmp_path / "switch_rate.yaml"
+    spec.write_text(SWITCH_RATE)
+    report = tmp_path / "r.json"
+    res = CliRunner().invoke(app, ["check", str(spec), "-q", "-o", str(report)])
+    assert res.exit_code == 1, res.output
+    return spec, report, json.loads(report.read_text())
+
+
+def test_a_rate_bounded_failure_gets_a_measured_witness_within_the_rates(tmp_path: Path) -> None:
+    _, _, doc = _rate_report(tmp_path)
+    for row in doc["rate_bounded"]["tests"]:
+        assert row["status"] != "certified" and row["status"] != "refuted"
+        w = row["witness"]
+        assert w["kind"] == "rate_switching" and not w["proven"]
+        assert "measured, not a refutation" in row["message"]
+        for p in w["theta"]:
+            if "to" in p:  # a ramp: |Δθ| / duration ≤ the declared rate 100
+                assert abs(p["to"]["theta"] - p["theta"]["theta"]) / p["duration"] <= 100 * (
+                    1 + 1e-12
+                )
+        assert w["spectral_radius"] > 1 and w["growth_rate"] > 0
+
+
+def test_a_rate_bounded_witness_is_replayed_along_its_ramps(tmp_path: Path) -> None:
+    spec, report, _ = _rate_report(tmp_path)
+    res = CliRunner().invoke(
+        app,
+        ["simulate", str(spec), "--witness", str(report), "-s", "closed_loop_qs.rate_bounded"],
+    )
+    assert res.exit_code == 0, res.output
+    assert "(measured, not proven)" in res.output
+    assert "the simulation confirms the report's claim" in res.output
