@@ -75,7 +75,7 @@ def rate_switching_witness(
     A = _closed_loop(model, K, points)
     if not np.all(np.isfinite(A)):
         return None
-    growth = np.array([np.max(np.linalg.eigvals(a).real) for a in A])
+    growth = np.linalg.eigvals(A).real.max(axis=1)
     if np.any(growth >= 0):
         return None  # a frozen point decides (a frozen θ respects every rate)
     lo, hi = points.min(axis=0), points.max(axis=0)

@@ -408,7 +408,7 @@ class Witnesses:
             return None
         if not np.all(np.isfinite(g.A)):
             return None
-        growth = np.array([np.max(np.linalg.eigvals(a).real) for a in g.A])
+        growth = np.linalg.eigvals(g.A).real.max(axis=1)
         if np.any(growth >= 0):
             return None  # a frozen point already decides (or the grid cannot tell)
         lo, hi = g.theta.min(axis=0), g.theta.max(axis=0)
