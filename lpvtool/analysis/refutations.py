@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import sympy
 
 from lpvtool.analysis.grid import (
     FrozenAnalysis,
@@ -23,9 +22,10 @@ from lpvtool.analysis.grid import (
     refute_frozen_stability,
 )
 from lpvtool.analysis.results import CheckOptions, TruePlant
+from lpvtool.analysis.witness import Witnesses, schedule_expressions
 from lpvtool.plant.model import LPVModel, admissible_point
 
-__all__ = ["Refutations", "find_refutations", "schedule_expressions"]
+__all__ = ["Refutations", "find_refutations"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,7 @@ class Refutations:
     hinf_omega: float | None = None
     #: The plant's Ts for a discrete plant (the bound is ‖G(z)‖ at z = e^{jωTs}); None: jω.
     sample_time: float | None = None
+    witnesses: Witnesses | None = None  # the witnesses of refutations (analysis/witness.py)
 
     def norm_text(self) -> str:
         """``‖G(jω)‖``, or ``‖G(e^{jωTs})‖`` for a discrete plant, in messages."""
@@ -69,7 +70,7 @@ def find_refutations(
     re-evaluated, so that the lower bound every report shows is a proven one.
     """
     plant = truth.model if truth is not None else model
-    schedule = schedule_expressions(truth) if truth is not None else None
+    schedule = schedule_expressions(truth.model, truth.covering) if truth is not None else None
     kw = dict(controller=model.polytope, schedule=schedule)
 
     def witness(at: dict[str, float]) -> np.ndarray | None:
@@ -85,10 +86,3 @@ def find_refutations(
     lower = frozen_hinf_lower_bound(plant, point, hinf.peak_frequency, K, **kw)  # type: ignore[arg-type]
     at = {n: float(v) for n, v in zip(plant.parameter_names, point, strict=True)}
     return Refutations(frozen_ref, at, lower, hinf.peak_frequency, plant.domain.sample_time)
-
-
-def schedule_expressions(truth: TruePlant) -> tuple[sympy.Expr, ...]:
-    """ξ(θ) as expressions of the plant's parameters: kept θ, then the fictitious ones."""
-    by_name = {str(s): s for s in truth.model.symbols}
-    kept = tuple(by_name[k] for k in truth.covering.kept)
-    return kept + tuple(f.expression for f in truth.covering.fictitious)

@@ -53,6 +53,7 @@ from lpvtool.analysis.results import (
     TruePlant,
     Verdict,
 )
+from lpvtool.analysis.witness import Witnesses, witness_for
 from lpvtool.design import VertexGains
 from lpvtool.lmi.conic.problem import LmiProblem
 from lpvtool.lmi.conic.scaling import choose_scaling
@@ -458,6 +459,7 @@ def _build(
 ) -> TestResult:
     """Stage 3: the test's one and final :class:`TestResult`."""
     status, message, gmin = _decide(plan, solved, stage)
+    status, message, witness = witness_for(plan, solved, status, message, stage.refutations)
     applicable = plan.choice.kind != "not_applicable"
     return TestResult(
         name=plan.name,
@@ -485,6 +487,7 @@ def _build(
         degree=plan.choice.degree,
         elevation=plan.choice.elevation,
         refinement=refinement,
+        witness=witness,
     )
 
 
@@ -674,6 +677,7 @@ def run_check(
         refutations = find_refutations(model, K, options, truth, frozen, hinf)
         if hinf is not None and refutations.hinf_lower is not None:
             hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
+        refutations = Witnesses.attach(refutations, plant, K, model.polytope, truth, g)
         solved, refinements = refine_solved(
             plans, solved, model, K, options, Pi, memo, g, refutations
         )

@@ -214,6 +214,10 @@ def _render_synthesis(res: dict[str, Any], console: Console) -> None:
         + f"; {res['message']}",
         highlight=False,
     )
+    for warning in res.get("warnings") or ():
+        line = Text("warning: ", style="bold yellow")
+        line.append(warning)
+        console.print(line, highlight=False)
 
 
 def _render_comparison(syn: dict[str, Any], console: Console) -> None:
@@ -566,3 +570,6 @@ def render_check(
     if verbose:
         console.print(Text(report["summary"], style="dim"))
     console.print(verdict_line(report))
+    hint = report.get("next_step")
+    if hint:  # what to try, only when it is true (lpvtool.report.next_step)
+        console.print(Text(f"next: {hint['text']}", style="dim"))

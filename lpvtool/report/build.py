@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lpvtool import __version__
+from lpvtool.report.next_step import next_step
 
 if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
     from lpvtool.analysis import CentralPoint, CheckResult, TestResult
@@ -220,6 +221,8 @@ def _test_part(t: TestResult) -> dict[str, Any]:
             out["conservatism_note"] = t.conservatism.note
     if t.central is not None:
         out.update(_central_part(t.central))
+    if t.witness is not None:
+        out["witness"] = t.witness.as_dict()
     return out
 
 
@@ -282,6 +285,7 @@ def check_report(
     out["verdict"] = result.verdict
     out["summary"] = result.summary
     out["verdict_rule"] = VERDICT_RULE
+    out["next_step"] = next_step(out)  # what to try when not certified (report/next_step.py)
     if augmented is not None:
         out["augmented"] = _augmented_part(augmented)
     if rate_check is not None:
@@ -482,6 +486,7 @@ def rate_check_report(check: RateCheck) -> dict[str, Any]:
             status=t.status,
             message=t.message,
             grid=t.grid.as_dict() if t.grid is not None else None,
+            witness=t.witness.as_dict() if t.witness is not None else None,
         )
         tests.append(row)
     out: dict[str, Any] = {

@@ -28,6 +28,7 @@ from lpvtool.synth.lmis import (
     guaranteed_cost_block,
     sector_block,
 )
+from lpvtool.synth.mode_proof import not_proven_reason, reaching_theta
 from lpvtool.synth.types import (
     Region,
     SynthesisInfeasible,
@@ -233,7 +234,11 @@ def _theta_text(model: LPVModel, theta: np.ndarray) -> str:
 
 
 def _mode_proof(
-    model: LPVModel, region: Region, mode: UncontrollableMode, covering: Covering | None
+    model: LPVModel,
+    region: Region,
+    mode: UncontrollableMode,
+    covering: Covering | None,
+    plant: LPVModel | None = None,
 ) -> tuple[bool, str]:
     """Whether the mode proves that no gain exists, with the θ of the proof or why not.
 
@@ -245,6 +250,14 @@ def _mode_proof(
     proof is redone there).
     """
     if covering is not None:
+        corner = model.polytope.vertices[mode.vertex]
+        theta = reaching_theta(plant, covering, corner) if plant is not None else None
+        if plant is not None and theta is not None and _unmovable_at(plant, region, mode, theta):
+            return True, (
+                f"{mode.label}, a corner of the covering box, is ξ(θ) at θ = "
+                f"({_theta_text(plant, theta)}) of the declared box, where the plant itself "
+                "has B(θ) = 0 and this mode outside the region (mode_proof.py)"
+            )
         coords = ", ".join(covering.coordinates)
         return False, (
             f"{mode.label} is a corner of the covering box ({coords}), which no θ need "
@@ -263,10 +276,7 @@ def _mode_proof(
             f"proof holds at the nearest θ of the declared box ({_theta_text(model, theta)})"
         )
     if inside or not _unmovable_at(model, region, mode, vertex):
-        return False, (
-            "to within rounding: a nearly uncontrollable mode, or one within its error bound "
-            "of the region's edge, may still be moved by a large enough gain"
-        )
+        return False, not_proven_reason(region, mode)
     return False, (
         f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
         f"the nearest θ of the declared box ({_theta_text(model, theta)}) the mode is not "
@@ -279,12 +289,13 @@ def _region_refuted(
     region: Region,
     modes: tuple[UncontrollableMode, ...],
     covering: Covering | None,
+    plant: LPVModel | None = None,
 ) -> tuple[str, bool] | None:
     """The uncontrollable modes outside the region, and whether that is proven."""
     bad = [mode for mode in modes if not region.contains(mode.eigenvalue)]
     if not bad:
         return None
-    verdicts = [(mode, *_mode_proof(model, region, mode, covering)) for mode in bad]
+    verdicts = [(mode, *_mode_proof(model, region, mode, covering, plant)) for mode in bad]
     proven = [(mode, why) for mode, ok, why in verdicts if ok]
     shown = proven or [(mode, why) for mode, _, why in verdicts]
     text = (
@@ -301,7 +312,8 @@ def _region_refuted(
             "exactly there, and λ is outside the region by more than its eigenvalue error "
             "bound), so it is a pole of the frozen closed loop A(θ) − B(θ)K(θ) there for "
             "every controller, and every synthesis condition contains that vertex's own "
-            f"closed loop; the model is the plant itself (no covering), and {reasons}",
+            f"closed loop; {'the model is the plant itself (no covering), and ' * (not covering)}"
+            f"{reasons}",
             True,
         )
     return (
@@ -822,7 +834,11 @@ FEASIBLE_THEOREM = "Lemma 3.1 eq. (11) with Y_i = K_i Q (quadratic stabilisation
 
 
 def synthesize(
-    model: LPVModel, options: SynthesisOptions, *, covering: Covering | None = None
+    model: LPVModel,
+    options: SynthesisOptions,
+    *,
+    covering: Covering | None = None,
+    plant: LPVModel | None = None,
 ) -> SynthesisResult:
     """Synthesise vertex gains K_i of K(θ) = Σ α_i(θ) K_i with their certificate Q.
 
@@ -835,7 +851,10 @@ def synthesize(
     covering
         The covering (fictitious parameters ξ = f(θ), ``scheduling:`` or ``--cover``)
         when ``model`` is one, None when it is the plant itself.  On a covering no
-        impossibility is proven: a corner of its box need not be reached by any θ.
+        impossibility is proven at a corner of its box unless ``plant`` (the true plant)
+        reaches it at a vertex (:mod:`lpvtool.synth.mode_proof`).
+    plant
+        The true plant of a covering, where an impossibility is proven.
 
     Returns
     -------
@@ -859,7 +878,7 @@ def synthesize(
     require_domain(model.domain, supported=("continuous",), what="vertex-gain synthesis")
     require_no_remainder(model.remainder, what="vertex-gain synthesis")
     st = _setup(model, options)
-    refuted = _region_refuted(model, options.region, st.modes, covering)
+    refuted = _region_refuted(model, options.region, st.modes, covering, plant)
     if refuted is not None:
         raise SynthesisInfeasible(refuted[0], proven=refuted[1])
     if options.objective == "l2_gain":
