@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     from lpvtool.design.augment import AugmentedOptions
     from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.lmi.pdlf.solve import LyapunovForm, RateBox
+    from lpvtool.plant.discretize import ZohDiscretisation
     from lpvtool.simulate import RunBudget, SimulationResult
     from lpvtool.spec.scenarios import Scenario
     from lpvtool.synth import SynthesisOptions, SynthesisResult
@@ -66,6 +67,9 @@ class Prepared:
     path: str
     model: LPVModel
     truth: TruePlant | None = None
+    #: The zoh discretisation that ``discretize:`` asked for (``model`` is its discrete
+    #: model on the whole box), or None.
+    discretisation: ZohDiscretisation | None = None
 
 
 def prepare(
@@ -91,6 +95,18 @@ def _prepare(spec: Spec, path: str, *, cover: bool, limits: WorkLimits) -> Prepa
     )  # before the classification of build_model
     plant = build_model(spec)
     check_vertices(plant, limits, what=path)
+    discretisation = None
+    if spec.discretize is not None:
+        from lpvtool.pipeline.discretize import discretize_spec
+
+        discretisation = discretize_spec(spec, path, plant)
+        plant = discretisation.model
+    if discretisation is not None and cover:
+        raise UsageError(
+            f"{path} asks for discretize; the automatic covering of a discretised plant is not "
+            "supported (the remainder would have to be carried through it): drop the "
+            "automatic covering"
+        )
     if spec.scheduling and cover:
         raise UsageError(
             f"{path} declares scheduling variables ({', '.join(spec.scheduling)}); the "
@@ -99,7 +115,7 @@ def _prepare(spec: Spec, path: str, *, cover: bool, limits: WorkLimits) -> Prepa
         )
     if not (spec.scheduling or cover):
         _check_gain_count(spec, path, plant, "the box of the declared parameters")
-        return Prepared(spec, path, plant)
+        return Prepared(spec, path, plant, discretisation=discretisation)
     if spec.scheduling:
         model, covering = schedule_model(plant, spec.scheduling, declared=True)
         box = "the scheduling box of the declared scheduling variables"

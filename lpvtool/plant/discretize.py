@@ -61,6 +61,7 @@ from lpvtool.plant.model import LPVModel, ModelOrigin
 from lpvtool.plant.polytope import Polytope
 from lpvtool.plant.remainder import ModelRemainder
 from lpvtool.plant.time import discrete
+from lpvtool.spec.types import DISCRETIZE_MAX_CELLS, DISCRETIZE_MAX_DEGREE
 
 __all__ = [
     "ZOH_MAX_CELLS",
@@ -69,10 +70,9 @@ __all__ = [
     "discretize_zoh",
 ]
 
-#: The largest interpolation degree per parameter (the Bernstein LMIs grow as Π(d_k+1)).
-ZOH_MAX_DEGREE = 8
-#: The largest number of cells per parameter.
-ZOH_MAX_CELLS = 256
+#: The largest interpolation degree per parameter, and the largest number of cells.
+ZOH_MAX_DEGREE = DISCRETIZE_MAX_DEGREE
+ZOH_MAX_CELLS = DISCRETIZE_MAX_CELLS
 
 #: Working precision of the ball arithmetic, in bits.
 _PREC = 128
@@ -120,9 +120,17 @@ class ZohDiscretisation:
             return (self.model,)
         assert self.model.remainder is not None
         source = self.model.remainder.source
+        details = {**self.model.remainder.details, "cell": True}
         return tuple(
             _discrete_model(
-                self.continuous, self.sample_time, c.lower, c.upper, c.entries, c.bounds, source
+                self.continuous,
+                self.sample_time,
+                c.lower,
+                c.upper,
+                c.entries,
+                c.bounds,
+                source,
+                details,
             )
             for c in self.cells
         )
@@ -216,8 +224,18 @@ def discretize_zoh(
         f"{', '.join(f'{degrees[p]} in {p}' for p in names)}, bound (Z1) in arb on "
         f"{len(pieces)} cell{'s' if len(pieces) != 1 else ''}"
     )
+    details: dict[str, object] = {
+        "method": "zoh",
+        "sample_time": float(sample_time),
+        "degree": dict(degrees),
+        "cells": len(pieces),
+        "cell_max_entry": {
+            name: max(float(np.max(c.bounds[name], initial=0.0)) for c in pieces)
+            for name in _DISCRETISED
+        },
+    }
     discrete_model = _discrete_model(
-        model, sample_time, lo, hi, whole.entries, whole.bounds, source
+        model, sample_time, lo, hi, whole.entries, whole.bounds, source, details
     )
     return ZohDiscretisation(
         model=discrete_model,
@@ -681,6 +699,7 @@ def _discrete_model(
     poly: Sequence[Exact],
     bounds: Mapping[str, np.ndarray],
     source: str,
+    details: Mapping[str, object],
 ) -> LPVModel:
     """The discrete LPVModel on [lo, hi] with the polynomial entries and the remainder."""
     from lpvtool.spec.expr import parse_expression
@@ -707,7 +726,7 @@ def _discrete_model(
     remainder = ModelRemainder(
         bounds={k: np.asarray(v, dtype=float) for k, v in bounds.items()},
         source=source,
-        details={"method": "zoh", "sample_time": float(sample_time)},
+        details=details,
     )
     return LPVModel(
         name=model.name,

@@ -78,6 +78,8 @@ def _header(model: LPVModel, spec_file: str | None) -> dict[str, Any]:
         "inputs": list(model.inputs),
         "vertex_order": "eq. (8): θ_1 varies fastest; vertex 1 is the all-lower corner",
         "vertices": [{"index": i + 1, "theta": p.vertex_theta(i)} for i in range(p.n_vertices)],
+        # a model with a remainder (the zoh discretisation): how it was made, its largest entries
+        **({"remainder": model.remainder.as_dict()} if model.remainder is not None else {}),
     }
 
 

@@ -27,6 +27,7 @@ from lpvtool.spec.compose import compose_yaml, decode_spec, read_spec_bytes
 from lpvtool.spec.compose import describe as _describe
 from lpvtool.spec.compose import plural as _count
 from lpvtool.spec.compose import shape_text as _size
+from lpvtool.spec.discretize import read_discretize
 from lpvtool.spec.expr import did_you_mean
 from lpvtool.spec.nodes import NAME as _NAME
 from lpvtool.spec.rates import parameter_entry
@@ -322,6 +323,11 @@ class _Reader(SectionReader):
             else AnalysisSpec()
         )
         simulations = self.read_simulations(top, data, parameters, states, inputs, scheduling)
+        discretize = (
+            read_discretize(self, top["discretize"], top.get("time"))
+            if "discretize" in top
+            else None
+        )
 
         return Spec(
             file=self.file,
@@ -343,6 +349,7 @@ class _Reader(SectionReader):
             entry_texts=self.entry_texts,
             input_bounds=self.input_bounds,
             exact_matrices=exact,
+            discretize=discretize,
         )
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:

@@ -22,10 +22,12 @@ from typing import Any
 
 from lpvtool.spec.types import CONDITION_REQUESTS
 
-__all__ = ["DESIGN_METHODS", "SPEC_SCHEMA", "SYNTHESIS_OBJECTIVES"]
+__all__ = ["DESIGN_METHODS", "DISCRETIZE_METHODS", "SPEC_SCHEMA", "SYNTHESIS_OBJECTIVES"]
 
 #: The design methods a spec may ask for.
 DESIGN_METHODS: tuple[str, ...] = ("lqr", "place", "gains", "synthesis", "none")
+#: The discretisations ``discretize: {method: ...}`` offers (lpvtool.plant.discretize).
+DISCRETIZE_METHODS: tuple[str, ...] = ("zoh",)
 #: What ``method: synthesis`` optimises (lpvtool.synth).
 SYNTHESIS_OBJECTIVES: tuple[str, ...] = ("l2_gain", "lq_cost", "decay", "feasible")
 
@@ -345,6 +347,45 @@ _INPUT_BOUNDS: dict[str, Any] = {
     ],
 }
 
+_DISCRETIZE: dict[str, Any] = {
+    "type": "object",
+    "required": ["sample_time"],
+    "additionalProperties": False,
+    "description": (
+        "Discretise the continuous plant with a zero-order hold at sample_time: "
+        "x[k+1] = A_d x[k] + B_d u[k] with A_d = exp(A Ts), B_d = ∫₀^Ts exp(A s) ds B. "
+        "The discrete model is a polynomial in θ with a rigorous remainder (docs/theory.md)."
+    ),
+    "properties": {
+        "sample_time": {
+            "$ref": "#/$defs/number",
+            "description": "Ts in seconds, > 0 (a number or an expression of constants).",
+        },
+        "method": {"enum": list(DISCRETIZE_METHODS), "description": "zoh (the default)."},
+        "degree": {
+            "type": "integer",
+            "minimum": 1,
+            "maximum": 8,
+            "description": "Interpolation degree in each parameter of A (default 2).",
+        },
+        "cells": {
+            "type": "integer",
+            "minimum": 1,
+            "maximum": 256,
+            "description": (
+                "Cells of the box, bisected where the remainder is largest (default 1)."
+            ),
+        },
+        "max_remainder": {
+            "$ref": "#/$defs/number",
+            "description": (
+                "The largest remainder entry on A_d accepted (default 1e-3); above it the "
+                "spec is refused (exit 2) with a suggestion."
+            ),
+        },
+    },
+}
+
 #: The JSON Schema of a spec file; a plain JSON-ready dict (treat as read-only).
 SPEC_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -450,6 +491,7 @@ SPEC_SCHEMA: dict[str, Any] = {
                 "Scenarios for lpvtool simulate, validated by the loader (see docs/simulation.md)."
             ),
         },
+        "discretize": _DISCRETIZE,
     },
     "$defs": _DEFS,
 }

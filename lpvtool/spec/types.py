@@ -20,10 +20,14 @@ if TYPE_CHECKING:  # annotations only: a spec's errors are found before these ar
 
 __all__ = [
     "CONDITION_REQUESTS",
+    "DEFAULT_MAX_REMAINDER",
+    "DISCRETIZE_MAX_CELLS",
+    "DISCRETIZE_MAX_DEGREE",
     "MATRIX_NAMES",
     "AnalysisSpec",
     "ConditionRequest",
     "DesignSpec",
+    "DiscretizeSpec",
     "Parameter",
     "RegionSpec",
     "Spec",
@@ -119,6 +123,30 @@ class AnalysisSpec:
     elevate: int | Mapping[str, int] = 0
 
 
+#: The largest zoh interpolation degree per parameter (the Bernstein LMIs grow as Π(d_k+1)).
+DISCRETIZE_MAX_DEGREE = 8
+#: The largest number of zoh cells.
+DISCRETIZE_MAX_CELLS = 256
+#: The default ``discretize.max_remainder`` (largest remainder entry on A_d accepted).
+DEFAULT_MAX_REMAINDER = 1e-3
+
+
+@dataclass(frozen=True)
+class DiscretizeSpec:
+    """``discretize:``: the zero-order-hold discretisation of a continuous plant (issue 20).
+
+    ``sample_time`` is Ts in seconds; ``degree`` the interpolation degree in each parameter
+    of A; ``cells`` the number of cells of the subdivision; ``max_remainder`` the largest
+    entry of the remainder on A_d that a spec accepts (larger: a located error, exit 2).
+    """
+
+    sample_time: float
+    method: Literal["zoh"] = "zoh"
+    degree: int = 2
+    cells: int = 1
+    max_remainder: float = DEFAULT_MAX_REMAINDER
+
+
 @dataclass(frozen=True)
 class SpecOutline:
     """What a spec says about the size of its job, read before any expression is parsed.
@@ -183,6 +211,8 @@ class Spec:
     #: The matrices' entries (row-major) read exactly on python-flint, or None when some
     #: entry is beyond the exact layer (:mod:`lpvtool.spec.exact_read`).
     exact_matrices: Mapping[str, tuple[Exact, ...]] | None = None
+    #: ``discretize:``: the zoh discretisation to apply to this continuous plant, or None.
+    discretize: DiscretizeSpec | None = None
 
     @property
     def n_states(self) -> int:
