@@ -56,6 +56,7 @@ KINDS = {
 SLOW: frozenset[str] = frozenset(
     {
         "cli/test_batch.py",
+        "unit/test_discretize.py::test_the_buck_at_its_sample_times_has_a_small_cell_remainder",
         "cli/test_runtime_imports.py",
         "cli/test_spec_budget.py::test_the_memory_limit_can_be_raised_and_n40_is_within_the_defaults",
         "property/test_refine.py::test_buck_default_is_refined_to_the_target",
