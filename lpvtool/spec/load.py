@@ -39,6 +39,7 @@ from lpvtool.spec.types import (
     AnalysisSpec,
     ConditionRequest,
     DesignSpec,
+    DiscretizeSpec,
     Parameter,
     Spec,
     SpecOutline,
@@ -323,12 +324,6 @@ class _Reader(SectionReader):
             else AnalysisSpec()
         )
         simulations = self.read_simulations(top, data, parameters, states, inputs, scheduling)
-        discretize = (
-            read_discretize(self, top["discretize"], top.get("time"))
-            if "discretize" in top
-            else None
-        )
-
         return Spec(
             file=self.file,
             name=name,
@@ -349,8 +344,14 @@ class _Reader(SectionReader):
             entry_texts=self.entry_texts,
             input_bounds=self.input_bounds,
             exact_matrices=exact,
-            discretize=discretize,
+            discretize=self.read_discretize(top),
         )
+
+    def read_discretize(self, top: Mapping[str, Node]) -> DiscretizeSpec | None:
+        """``discretize:``, or None (read after the constants: Ts may use them)."""
+        if "discretize" not in top:
+            return None
+        return read_discretize(self, top["discretize"], top.get("time"))
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:
         import sympy

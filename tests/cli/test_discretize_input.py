@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from cli_helpers import BASE, assert_bad_input, run, where
+
 from lpvtool.errors import SpecError
 from lpvtool.spec.discretize import check_discretize_domain
 from lpvtool.spec.load import parse_spec
