@@ -76,12 +76,15 @@ ZOH_MAX_CELLS = DISCRETIZE_MAX_CELLS
 
 #: Working precision of the ball arithmetic, in bits.
 _PREC = 128
-#: The tail bound of the scaled Taylor series is at most 2^-_TAIL_BITS.
-_TAIL_BITS = 64
+#: The tail bound of the scaled Taylor series is at most 2^-bits: tight for the node
+#: values (their error δ enters (Z1) directly), looser for the derivatives (whose term of
+#: (Z1) is about their size, 2^-d times, so 2^-40 is far below any remainder worth having).
+_NODE_TAIL_BITS = 80
+_DERIVATIVE_TAIL_BITS = 40
 #: Sub-intervals for the bounds on ‖ω_k‖ and Λ_k.
 _AXIS_PIECES = 128
 #: Bisection depth of a cell in the supremum of (Z1).
-_MAX_DEPTH = 7
+_MAX_DEPTH = 4
 
 _DISCRETISED = ("A", "B", "Bw")
 
@@ -372,8 +375,11 @@ def _entry_series(e: Exact, point: Sequence[Any], axis: int | None, rho: Any, or
     return out
 
 
-def _expm(T: Any) -> Any:
-    """A ball enclosure of exp(T) for a square arb_mat T (structural zeros stay exact)."""
+def _expm(T: Any, tail_bits: int) -> Any:
+    """A ball enclosure of exp(T) for a square arb_mat T (structural zeros stay exact).
+
+    The Taylor series of T/2^s is cut where its tail is below 2^-tail_bits.
+    """
     n = T.nrows()
     pattern = np.array([[not T[i, j].is_zero() for j in range(n)] for i in range(n)])
     reach = pattern | np.eye(n, dtype=bool)
@@ -392,7 +398,7 @@ def _expm(T: Any) -> Any:
     s = max(0, math.ceil(math.log2(N / 0.5))) if N > 0.5 else 0
     x = N / 2**s  # ≤ 1/2: the tail after K terms is ≤ x^(K+1)/(K+1)! · 1/(1 − x/(K+2)) ≤ 2 · …
     K, term = 1, x
-    while 2 * term > 2.0**-_TAIL_BITS:
+    while 2 * term > 2.0**-tail_bits:
         K += 1
         term = term * x / K
     Y = T * (flint.arb(2) ** (-s))
@@ -429,7 +435,7 @@ def _series_exp(
             for idx, s in enumerate(series):
                 if not s[j].is_zero():
                     T[bi * N + idx // N, bj * N + idx % N] = s[j]
-    E = _expm(T)
+    E = _expm(T, _NODE_TAIL_BITS if order == 0 else _DERIVATIVE_TAIL_BITS)
     if E is None:
         return None
     out = np.empty((rows, N), dtype=object)
