@@ -620,7 +620,7 @@ def _sup_coefficient(
         )
         if wide and depth < _MAX_DEPTH:
             widths = (b - a) / np.maximum(hi - lo, 1e-300)
-            k = max(splittable, key=lambda j: widths[j])
+            k = max(list(splittable) or [axis], key=lambda j: widths[j])
             m = (a[k] + b[k]) / 2
             left_b, right_a = b.copy(), a.copy()
             left_b[k], right_a[k] = m, m

@@ -170,6 +170,15 @@ def test_a_constant_a_is_exact_up_to_rounding() -> None:
     assert _worst_ratio(plant, (zoh.model,), 0.1, count=20) <= 1
 
 
+def test_a_rational_b_with_a_constant_a_is_covered() -> None:
+    """θ only in B, not polynomially: the full degree, one cell (A has nothing to split)."""
+    text = MASS_SPRING.replace('"-theta/m"', "-1").replace('["1/m"]', '["1/theta"]')
+    plant = _model(text)
+    zoh = discretize_zoh(plant, 0.1, degree=3, cells=4)
+    assert zoh.degree == {"theta": 3} and len(zoh.cells) == 1
+    assert _worst_ratio(plant, (zoh.model,), 0.1, count=20) <= 1
+
+
 def test_a_plant_without_parameters_in_its_matrices_has_degree_zero() -> None:
     text = MASS_SPRING.replace('"-theta/m"', "-1")
     zoh = discretize_zoh(_model(text), 0.1)
