@@ -36,7 +36,9 @@ def read_discretize(reader: Any, node: Node, time_node: Node | None = None) -> D
         node, "discretize", DISCRETIZE_KEYS, ("sample_time",), what="a mapping with sample_time"
     )
     check_discretize_domain(reader, node, time_node)
+    reader.at(node, "discretize")  # a too-large remainder is reported here, after the load
     ts_node = entries["sample_time"]
+    reader.at(ts_node, "discretize.sample_time")
     Ts = reader.real(ts_node, "discretize.sample_time", "sample time")
     if not (math.isfinite(Ts) and Ts > 0):
         raise reader.error(

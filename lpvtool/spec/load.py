@@ -337,6 +337,7 @@ class _Reader(SectionReader):
             matrices=matrices,
             design=design,
             analysis=analysis,
+            discretize=self.read_discretize(top),  # before the locations are copied
             texts=dict(self.texts),
             locations=dict(self.locations),
             scheduling=scheduling,
@@ -344,7 +345,6 @@ class _Reader(SectionReader):
             entry_texts=self.entry_texts,
             input_bounds=self.input_bounds,
             exact_matrices=exact,
-            discretize=self.read_discretize(top),
         )
 
     def read_discretize(self, top: Mapping[str, Node]) -> DiscretizeSpec | None:

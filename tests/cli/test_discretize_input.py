@@ -51,9 +51,10 @@ def test_bad_discretize_is_a_located_error(
 def test_a_remainder_too_large_to_certify_says_so_and_what_to_try(tmp_path: Path) -> None:
     text = BASE + "discretize: {sample_time: 2, degree: 1}\n"
     path = _write(tmp_path, text)
+    line, column = where(text, "2", after="sample_time:")
     assert_bad_input(
         run("check", path),
-        "discretize.sample_time",
+        f"plant.yaml:{line}:{column}: discretize.sample_time",
         "too large to certify",
         "more cells",
         "smaller sample_time",
