@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from cli_helpers import BASE, assert_bad_input, run, where
+from cli_helpers import BASE, assert_bad_input, run, strict_json, where
 
 from lpvtool.errors import SpecError
 from lpvtool.spec.discretize import check_discretize_domain
@@ -104,3 +104,14 @@ def test_the_prepared_model_is_the_discrete_one(tmp_path: Path) -> None:
     assert model.domain.sample_time == 0.01 and model.remainder is not None
     assert model.remainder.as_dict()["method"] == "zoh"
     assert model.remainder.as_dict()["degree"] == {"theta": 2}
+
+
+def test_the_report_records_the_discretisation(tmp_path: Path) -> None:
+    text = BASE + "discretize: {sample_time: 0.01, degree: 2, cells: 2}\n"
+    result = run("vertices", _write(tmp_path, text), "--json")
+    assert result.exit_code == 0, result.output
+    record = strict_json(result.stdout)["remainder"]
+    assert (record["method"], record["sample_time"], record["cells"]) == ("zoh", 0.01, 2)
+    assert record["degree"] == {"theta": 2}
+    assert set(record["max_entry"]) == {"A", "B", "Bw"}
+    assert 0 < record["cell_max_entry"]["A"] <= record["max_entry"]["A"]
