@@ -697,6 +697,24 @@ def _polynomial_gap(
     return out
 
 
+def _symbolic(entry: Exact, model: LPVModel) -> Any:
+    """The symbolic form (``LPVModel.matrices``) of a polynomial entry.
+
+    Built from the model's own symbols by arithmetic: no text is parsed, and no symbolic
+    package is imported here.
+    """
+    one = model.symbols[0] ** 0
+    den = entry.den.leading_coefficient()
+    total = one * 0
+    for monom, coeff in zip(entry.num.monoms(), entry.num.coeffs(), strict=True):
+        term = one * int(coeff.p) * int(den.q) / (int(coeff.q) * int(den.p))
+        for symbol, power in zip(model.symbols, monom, strict=False):
+            if power:
+                term = term * symbol ** int(power)
+        total = total + term
+    return total
+
+
 def _discrete_model(
     model: LPVModel,
     sample_time: float,
@@ -708,8 +726,6 @@ def _discrete_model(
     details: Mapping[str, object],
 ) -> LPVModel:
     """The discrete LPVModel on [lo, hi] with the polynomial entries and the remainder."""
-    from lpvtool.spec.expr import parse_expression
-
     assert model.exact is not None
     n = len(model.states)
     N = len(poly) // n
@@ -717,13 +733,11 @@ def _discrete_model(
     widths = {"A": n, "B": len(model.inputs), "Bw": len(model.disturbances)}
     exact = dict(model.exact)
     matrices = dict(model.matrices)
-    names = dict(zip(model.parameter_names, model.symbols, strict=True))
     for name in _DISCRETISED:
         off, w = n_cols[name][0], widths[name]
         entries = tuple(poly[r * N + off + c] for r in range(n) for c in range(w))
         exact[name] = entries
-        texts = [str(e) for e in entries]
-        rows = [[parse_expression(texts[r * w + c], names) for c in range(w)] for r in range(n)]
+        rows = [[_symbolic(entries[r * w + c], model) for c in range(w)] for r in range(n)]
         matrices[name] = type(model.matrices[name])(rows) if w else model.matrices[name]
     whole = bool(
         np.array_equal(lo, model.polytope.lower) and np.array_equal(hi, model.polytope.upper)

@@ -240,3 +240,16 @@ def test_the_buck_at_its_sample_times_has_a_small_cell_remainder(Ts: float) -> N
     largest = zoh.cell_bound_max()
     assert largest["A"] < 1e-4 and largest["B"] < 1e-5
     assert _worst_ratio(plant, zoh.cell_models()[:4], Ts, count=8) <= 1
+
+
+def test_the_symbolic_matrices_agree_with_the_exact_entries(
+    buck_small: tuple[LPVModel, ZohDiscretisation],
+) -> None:
+    """``LPVModel.matrices`` (still read by some layers) hold the same polynomials."""
+    _, zoh = buck_small
+    model = zoh.model
+    theta = np.array([17.0, 0.7])
+    values = dict(zip(model.symbols, theta, strict=True))
+    for name in ("A", "B", "Bw"):
+        symbolic = np.array(model.matrices[name].subs(values).evalf(30).tolist(), dtype=float)
+        assert np.allclose(symbolic, model.evaluate(name, theta), rtol=1e-12, atol=1e-14)
