@@ -215,6 +215,9 @@ def discretize_zoh(
             cell, terms = found.pop(worst)
             k = max(splittable, key=lambda j: terms[j])
             mid = float((Fraction(float(cell.lower[k])) + Fraction(float(cell.upper[k]))) / 2)
+            if not cell.lower[k] < mid < cell.upper[k]:  # as narrow as float64 allows
+                found.append((cell, terms))
+                break
             left_hi, right_lo = cell.upper.copy(), cell.lower.copy()
             left_hi[k], right_lo[k] = mid, mid
             found.append(_cell_model(model, M, cell.lower, left_hi, deg, splittable))
