@@ -27,6 +27,7 @@ from lpvtool.spec.compose import compose_yaml, decode_spec, read_spec_bytes
 from lpvtool.spec.compose import describe as _describe
 from lpvtool.spec.compose import plural as _count
 from lpvtool.spec.compose import shape_text as _size
+from lpvtool.spec.discretize import read_discretize
 from lpvtool.spec.expr import did_you_mean
 from lpvtool.spec.nodes import NAME as _NAME
 from lpvtool.spec.rates import parameter_entry
@@ -39,6 +40,7 @@ from lpvtool.spec.types import (
     AnalysisSpec,
     ConditionRequest,
     DesignSpec,
+    DiscretizeSpec,
     Parameter,
     Spec,
     SpecOutline,
@@ -325,7 +327,6 @@ class _Reader(SectionReader):
             else AnalysisSpec()
         )
         simulations = self.read_simulations(top, data, parameters, states, inputs, scheduling)
-
         return Spec(
             file=self.file,
             name=name,
@@ -339,6 +340,7 @@ class _Reader(SectionReader):
             matrices=matrices,
             design=design,
             analysis=analysis,
+            discretize=self.read_discretize(top),  # before the locations are copied
             texts=dict(self.texts),
             locations=dict(self.locations),
             scheduling=scheduling,
@@ -347,6 +349,12 @@ class _Reader(SectionReader):
             input_bounds=self.input_bounds,
             exact_matrices=exact,
         )
+
+    def read_discretize(self, top: Mapping[str, Node]) -> DiscretizeSpec | None:
+        """``discretize:``, or None (read after the constants: Ts may use them)."""
+        if "discretize" not in top:
+            return None
+        return read_discretize(self, top["discretize"], top.get("time"))
 
     def read_parameters(
         self, nodes: Mapping[str, Node], time: Node | None = None
