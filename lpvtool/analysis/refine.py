@@ -30,19 +30,34 @@ Stopping: proven / floor ≤ 1 + tolerance; a requested γ certified; the LMI bu
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Literal
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import TypeVar
 
 import numpy as np
 
 from lpvtool.analysis.grid import GridData
+from lpvtool.analysis.refine_feasible import NO_GRID_Q_NOTE, grid_common_q, refine_feasible
+from lpvtool.analysis.refine_path import (
+    BISECTION_WEIGHT,
+    DEFAULT_CPU_SECONDS,
+    DEFAULT_MAX_LMIS,
+    DEFAULT_TOLERANCE,
+    FLOOR_NOTE,
+    STOP_TEXT,
+    RefineBudget,
+    Refinement,
+    RefineStep,
+    StopReason,
+    _assemble,
+    _Assembled,
+    _CellCache,
+)
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions, solve_lmi
-from lpvtool.lmi.data import EnclosedPairs, as_interval
-from lpvtool.lmi.families import BRL, Family, LoopData
-from lpvtool.lmi.relaxations.bernstein import ClosedLoopForms, closed_loop_forms
+from lpvtool.lmi.families import BRL, LYAPUNOV, Family, LoopData
+from lpvtool.lmi.relaxations.bernstein import closed_loop_forms
 from lpvtool.lmi.relaxations.conditions import ConditionChoice
-from lpvtool.lmi.relaxations.subdivide import Cell, cell_loop, whole_box
+from lpvtool.lmi.relaxations.subdivide import Cell, whole_box
 from lpvtool.plant.model import LPVModel
 
 __all__ = [
@@ -56,154 +71,12 @@ __all__ = [
     "STOP_TEXT",
     "StopReason",
     "common_q_floor",
+    "annotate",
     "kept",
+    "kept_solve",
     "refine_test",
     "refine_gamma_min",
 ]
-
-#: What the floor is, in every report that shows it.
-FLOOR_NOTE = (
-    "common-Q floor: (23) with one Q at the validation grid's points only, minimised; "
-    "a necessary condition (no common Q proves less), not a proof"
-)
-#: Refinement stops once proven / floor ≤ 1 + this.
-DEFAULT_TOLERANCE = 0.02
-#: Most coefficient LMIs a refined test may use.
-DEFAULT_MAX_LMIS = 400
-#: CPU seconds (time.process_time) refinement may spend on one test.
-DEFAULT_CPU_SECONDS = 6.0
-
-StopReason = Literal[
-    "tolerance", "target", "floor_above_target", "max_lmis", "cpu", "stalled", "not_certified"
-]
-
-#: What each stop means, for the report.
-STOP_TEXT: dict[str, str] = {
-    "tolerance": "proven / floor ≤ 1 + tolerance",
-    "target": "the requested γ is certified",
-    "floor_above_target": "the common-Q floor is above the requested γ",
-    "max_lmis": "the LMI budget ended",
-    "cpu": "the CPU-time budget ended",
-    "stalled": "no refinement of the binding cells lowered γ by 0.1 %",
-    "not_certified": "today's conditions certify no γ to start from",
-}
-
-Pairs = Mapping[tuple[int, int], LoopData]
-
-
-@dataclass(frozen=True)
-class RefineBudget:
-    """When refinement stops: proven / floor ≤ 1 + ``tolerance``, or a budget ends.
-
-    ``max_lmis``: coefficient LMIs per test; ``cpu_seconds``: CPU time
-    (``time.process_time``) per test, which only stops refinement early (tests that
-    must be reproducible set a small ``max_lmis`` instead).
-    """
-
-    tolerance: float = DEFAULT_TOLERANCE
-    max_lmis: int = DEFAULT_MAX_LMIS
-    cpu_seconds: float = DEFAULT_CPU_SECONDS
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.tolerance) and self.tolerance >= 0):
-            raise ValueError(f"tolerance: expected a number ≥ 0, found {self.tolerance!r}")
-        if self.max_lmis < 1 or not self.cpu_seconds >= 0:
-            raise ValueError("refinement budget: expected max_lmis ≥ 1 and cpu_seconds ≥ 0")
-
-
-@dataclass(frozen=True)
-class RefineStep:
-    """One step of the path: the cells after it, their LMIs and the proven γ."""
-
-    action: str
-    cells: tuple[Cell, ...]
-    n_lmis: int
-    gamma: float
-
-    def as_dict(self, lower: Sequence[float], upper: Sequence[float]) -> dict[str, object]:
-        """JSON-ready form (cells in θ)."""
-        return {
-            "action": self.action,
-            "cells": [c.as_dict(lower, upper) for c in self.cells],
-            "lmis": self.n_lmis,
-            "gamma": self.gamma,
-        }
-
-
-@dataclass(frozen=True)
-class Refinement:
-    """The refined γ_min: the best verified certificate on the path, and the path.
-
-    ``result`` is the certificate of the last step (the start's when no step helped);
-    ``terms``, ``data`` (floats) and ``enclosure`` (intervals) are its LMIs, for the
-    checks that follow.  ``floor`` is the common-Q floor on the grid, if computed.
-    """
-
-    result: LmiResult
-    terms: tuple[tuple[tuple[int, int], ...], ...]
-    data: Pairs
-    enclosure: Pairs
-    path: tuple[RefineStep, ...]
-    stopped: StopReason
-    floor: float | None
-    cpu_seconds: float
-    lower: tuple[float, ...] = ()
-    upper: tuple[float, ...] = ()
-
-    @property
-    def n_lmis(self) -> int:
-        """Coefficient LMIs of the final conditions."""
-        return len(self.terms)
-
-    def as_dict(self) -> dict[str, object]:
-        """JSON-ready: the path (cells in θ), why it stopped, the floor, the CPU time."""
-        return {
-            "stopped": self.stopped,
-            "stopped_because": STOP_TEXT[self.stopped],
-            "common_q_floor": self.floor,
-            "floor_note": FLOOR_NOTE,
-            "lmis": self.n_lmis,
-            "path": [s.as_dict(self.lower, self.upper) for s in self.path],
-        }
-
-
-@dataclass(frozen=True)
-class _Assembled:
-    terms: tuple[tuple[tuple[int, int], ...], ...]
-    data: Pairs
-    enclosure: Pairs
-    owner: tuple[int, ...]  # the cell of each LMI
-
-
-#: Per cell: its enclosed data (as float64 Intervals, converted once) and its floats.
-_CellCache = dict[Cell, tuple[tuple[LoopData, ...], tuple[LoopData, ...]]]
-
-
-def _enclosed(d: LoopData) -> LoopData:
-    """The same enclosures as float64 Intervals (what every verification converts to)."""
-    fields = (as_interval(getattr(d, f)) for f in LoopData.FIELDS)
-    return LoopData(*fields)  # type: ignore[arg-type]  # Intervals: what term_intervals takes
-
-
-def _assemble(
-    forms: ClosedLoopForms, cells: Sequence[Cell], cache: _CellCache | None = None
-) -> _Assembled:
-    """All cells' coefficient LMIs, keyed (k, k), one common Q (float data = midpoints)."""
-    iv: dict[tuple[int, int], LoopData] = {}
-    fl: dict[tuple[int, int], LoopData] = {}
-    owner: list[int] = []
-    cache = {} if cache is None else cache
-    for i, cell in enumerate(cells):
-        if cell not in cache:
-            loop = cell_loop(forms, cell)
-            cache[cell] = (tuple(_enclosed(d) for d in loop.data), loop.to_float().data)
-        enclosed, flt = cache[cell]
-        for d_iv, d_fl in zip(enclosed, flt, strict=True):
-            k = len(owner)
-            iv[(k, k)], fl[(k, k)] = d_iv, d_fl
-            owner.append(i)
-    terms = tuple(((k, k),) for k in range(len(owner)))
-    return _Assembled(terms, fl, EnclosedPairs(iv), tuple(owner))
 
 
 def _solve(asm: _Assembled, options: SolverOptions) -> LmiResult:
@@ -250,13 +123,6 @@ def _candidates(cells: Sequence[Cell], i: int) -> list[tuple[str, list[Cell]]]:
     return out
 
 
-#: Bisection's score is weighted by this against elevation's: on a cell of width h a
-#: bisection's gain compounds in its children (the Bernstein hull converges as O(h²) under
-#: subdivision, only as O(1/k) under elevation by k: Prautzsch, Boehm and Paluszny 2002,
-#: ch. 6), which a one-step comparison per LMI does not see.
-BISECTION_WEIGHT = 2.0
-
-
 def _score(old: float, new: float, floor: float | None, added: int, bisection: bool) -> float:
     """How much a candidate lowers the bound per added LMI: log of the gap's ratio.
 
@@ -281,20 +147,23 @@ def refine_gamma_min(
     max_lmis: int = DEFAULT_MAX_LMIS,
     cpu_seconds: float = DEFAULT_CPU_SECONDS,
     target: float | None = None,
+    cells: Sequence[Cell] | None = None,
+    prefix: Sequence[RefineStep] = (),
 ) -> Refinement:
     """Refine the Bernstein conditions of γ_min from today's (``start``), see the module.
 
-    ``start`` is the certificate of the whole box at ``elevation``; ``target`` a requested
-    γ (stop once it is certified).  Returns the best verified certificate on the path.
+    ``start`` is the certificate of the whole box at ``elevation`` (or of ``cells``,
+    reached by the steps ``prefix``); ``target`` a requested γ (stop once it is
+    certified).  Returns the best verified certificate on the path.
     """
     t0 = time.process_time()
     forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
     q = len(model.symbols)
-    cells: list[Cell] = [whole_box(q, elevation)]
+    cells = [whole_box(q, elevation)] if cells is None else list(cells)
     cache: _CellCache = {}
     asm = _assemble(forms, cells, cache)
     best = start
-    path: list[RefineStep] = []
+    path: list[RefineStep] = list(prefix)
 
     box = model.polytope
 
@@ -314,7 +183,9 @@ def refine_gamma_min(
 
     if best.status != "certified" or best.gamma is None:
         return done("not_certified")
-    path.append(RefineStep("start", tuple(cells), len(asm.terms), best.gamma))
+    path.append(
+        RefineStep("start" if not prefix else "γ_min", tuple(cells), len(asm.terms), best.gamma)
+    )
     while True:
         assert best.gamma is not None
         if target is not None and best.gamma <= target:
@@ -381,37 +252,127 @@ def refine_test(
     budget: RefineBudget,
     g: GridData | None,
     target: float | None,
+    *,
+    Pi: np.ndarray | None = None,
 ) -> Refinement | None:
     """The refinement of one test of ``check``, or None where it does not apply.
 
-    It applies to the closed-loop L2 test (γ_min of eq. (23)) under ``auto`` Bernstein
-    conditions, from today's certificate; a requested γ (``target``, None when it is
-    refuted) stops it once certified, and none is needed when today's certifies it.
-    The floor is computed on ``g``, the true closed loop on the validation grid.
+    It applies to the closed-loop tests under ``auto`` Bernstein conditions.  The L2
+    test (γ_min of eq. (23)) refines from today's certificate; a requested γ
+    (``target``, None when it is refuted) stops it once certified, and none is needed
+    when today's certifies it.  The floor is computed on ``g``, the true closed loop on
+    the validation grid.  The feasibility tests (11) and (22) (no γ) refine when today's
+    conditions do not certify them (:mod:`lpvtool.analysis.refine_feasible`).
     """
-    if family is not BRL or role != "closed_loop" or choice.kind != "bernstein":
+    if role != "closed_loop" or choice.kind != "bernstein" or conditions != "auto":
         return None
-    if conditions != "auto" or gmin is None or gmin.status != "certified":
+    if not family.has_gamma:
+        return _refine_feasible_test(model, K, choice, family, res, solver, budget, g, Pi)
+    if family is not BRL:
+        return None
+    if gmin is None or gmin.status == "not_applicable":
         return None  # nothing to start from: today's result stands
     if target is not None and res is not None and res.status == "certified":
         return None
-    return refine_gamma_min(
+    t0 = time.process_time()
+    cells: tuple[Cell, ...] | None = None
+    prefix: tuple[RefineStep, ...] = ()
+    start = gmin
+    if gmin.status != "certified":
+        # no γ at all: first refine for a feasible Q (the Lyapunov block of (23) is (11)),
+        # then minimise γ on those cells and refine from there
+        feasible = _refine_feasible_test(model, K, choice, LYAPUNOV, gmin, solver, budget, g, None)
+        if feasible is None or feasible.result.status != "certified":
+            return feasible and replace(feasible, family=family.name)
+        cells, prefix = feasible.cells, feasible.path
+        forms = closed_loop_forms(model, K, matrices=choice.coordinates.matrices)
+        start = _solve(_assemble(forms, cells), solver)
+    ref = refine_gamma_min(
         model,
         K,
         choice.coordinates.matrices,
         choice.elevation,
-        gmin,
+        start,
         options=solver,
         floor=common_q_floor(g, solver) if g is not None else None,
         tolerance=budget.tolerance,
         max_lmis=budget.max_lmis,
-        cpu_seconds=budget.cpu_seconds,
+        cpu_seconds=max(budget.cpu_seconds - (time.process_time() - t0), 0.0),
         target=target,
+        cells=cells,
+        prefix=prefix,
+    )
+    return ref
+
+
+def _refine_feasible_test(
+    model: LPVModel,
+    K: np.ndarray,
+    choice: ConditionChoice,
+    family: Family,
+    res: LmiResult | None,
+    solver: SolverOptions,
+    budget: RefineBudget,
+    g: GridData | None,
+    Pi: np.ndarray | None,
+) -> Refinement | None:
+    if res is None or res.status in ("certified", "not_applicable"):
+        return None
+    return refine_feasible(
+        model,
+        K,
+        family,
+        choice.coordinates.matrices,
+        choice.elevation,
+        res,
+        options=solver,
+        Pi=np.eye(len(model.states)) if Pi is None else Pi,
+        grid_q=grid_common_q(g, solver) if g is not None else None,
+        max_lmis=budget.max_lmis,
+        cpu_seconds=budget.cpu_seconds,
     )
 
 
+_S = TypeVar("_S")
+
+
+def annotate(solved: _S, ref: Refinement | None) -> _S:
+    """A test's solved stage with what the grid adds: that no common Q exists there.
+
+    ``solved`` is a dataclass with a ``message`` (the analysis' stage 1).  The status is
+    untouched: the grid's finding refutes the common-Q class, not the closed loop.
+    """
+    if ref is None or ref.grid_q is None or ref.grid_q.exists is not False:
+        return solved
+    message = getattr(solved, "message")  # noqa: B009  # any dataclass with a message
+    return replace(solved, message=f"{message}; {NO_GRID_Q_NOTE}")  # type: ignore[type-var]
+
+
 def kept(start: LmiResult | None, new: LmiResult | None) -> bool:
-    """Whether the refined γ_min replaces today's: certified, and no larger (monotone)."""
-    if start is None or start.gamma is None or new is None or new.gamma is None:
+    """Whether the refined γ_min replaces today's: certified, and no larger (monotone).
+
+    Any certified γ replaces none.
+    """
+    if new is None or new.gamma is None or new.status != "certified":
         return False
-    return new.status == "certified" and new.gamma <= start.gamma
+    if start is None or start.gamma is None or start.status != "certified":
+        return True
+    return new.gamma <= start.gamma
+
+
+def kept_solve(
+    family: Family,
+    start_gmin: LmiResult | None,
+    new_gmin: LmiResult | None,
+    start_res: LmiResult | None,
+    new_res: LmiResult | None,
+) -> bool:
+    """Whether a refined solve replaces today's.
+
+    γ_min by :func:`kept`; a feasibility test (11), (22) when it is certified and
+    today's is not.
+    """
+    if family.has_gamma:
+        return kept(start_gmin, new_gmin)
+    old = start_res.status if start_res is not None else None
+    return new_res is not None and new_res.status == "certified" and old != "certified"

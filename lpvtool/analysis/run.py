@@ -44,7 +44,7 @@ from lpvtool.analysis.grid import (
     grid_data,
     refute_frozen_stability,
 )
-from lpvtool.analysis.refine import Refinement, kept, refine_test
+from lpvtool.analysis.refine import Refinement, annotate, kept_solve, refine_test
 from lpvtool.analysis.results import (
     CentralPoint,
     CheckOptions,
@@ -810,12 +810,13 @@ def refine_solved(
             options.refine,
             g=g,
             target=target,
+            Pi=Pi,
         )
         if ref is None or len(ref.path) < 2:
-            refs[i] = ref
+            out[i], refs[i] = annotate(s, ref), ref
             continue
         again = _solve(p, ref.data, ref.enclosure, options, Pi, memo, terms=ref.terms)
-        if kept(s.gmin, again.gmin):
+        if kept_solve(p.family, s.gmin, again.gmin, s.res, again.res):
             out[i], refs[i] = again, ref
     return out, refs
 

@@ -329,6 +329,15 @@ def _l2_test(report: dict[str, Any]) -> dict[str, Any] | None:
     return next((x for x in tests if x.get("proof") and x.get("gamma_min") is not None), None)
 
 
+def _no_common_q(report: dict[str, Any]) -> bool:
+    """Whether a closed-loop test found that no common Q exists on the grid (issue 19)."""
+    return any(
+        (x.get("refinement") or {}).get("common_q_on_grid") is False
+        for x in report.get("tests", [])
+        if x.get("role") == "closed_loop"
+    )
+
+
 def verdict_line(report: dict[str, Any]) -> Text:
     """The last line of ``check``: the verdict and the numbers the user came for.
 
@@ -341,6 +350,8 @@ def verdict_line(report: dict[str, Any]) -> Text:
     the others; it fits 80 columns.
     When γ_min was refined, the common-Q floor (a necessary condition on the grid, not a
     proof) follows it: ``γ_min A (proven) · common-Q floor F (grid)``, shortened to fit.
+    When the grid proves that no common Q exists, ``no common Q on the grid`` says so
+    (a refutation of the common-Q certificates, not of the closed loop).
 
     Parameters
     ----------
@@ -390,6 +401,10 @@ def verdict_line(report: dict[str, Any]) -> Text:
         else:
             parts.append("no γ certified")
     floor = ((l2 or {}).get("refinement") or {}).get("common_q_floor")
+    if _no_common_q(report):  # the common-Q class is refuted on the grid, not the loop
+        if parts and parts[-1] == "no γ certified":
+            parts.pop()  # implied: no common Q proves any γ
+        parts.append("no common Q on the grid")
     if bound is not None and bound > 0:
         parts.append(f"frozen ≥ {_apart(bound, asked, gmin, floor, toward='down')}")
     if not parts:

@@ -180,11 +180,7 @@ def _test_part(t: TestResult) -> dict[str, Any]:
         "infeasibility_certificate": lmi.dual.as_dict() if lmi and lmi.dual else None,
     }
     if t.conditions == "bernstein":
-        out["bernstein"] = {
-            "degree": list(t.degree),
-            "elevation": list(t.elevation),
-            "n_coefficients": t.n_lmis,
-        }
+        out["bernstein"] = _bernstein_part(t)
     if t.refinement is not None:
         out["refinement"] = t.refinement.as_dict()
     if t.family is not None and t.family.has_gamma:
@@ -481,3 +477,22 @@ def rate_check_report(check: RateCheck) -> dict[str, Any]:
 
 
 __all__ += ["rate_check_report"]
+
+
+def _bernstein_part(t: TestResult) -> dict[str, Any]:
+    """The Bernstein degrees of a test: today's, or the refined cells' (issue 19).
+
+    Refined: ``degree`` and ``elevation`` are the largest per parameter over the cells,
+    ``cells`` their number and ``cell_degrees`` each cell's degree per parameter.
+    """
+    degree, elevation = list(t.degree), list(t.elevation)
+    cells = t.refinement.cells if t.refinement is not None else ()
+    out: dict[str, Any] = {"degree": degree, "elevation": elevation, "n_coefficients": t.n_lmis}
+    if cells:
+        base = [d - k for d, k in zip(degree, elevation, strict=True)]
+        per_cell = [[b + k for b, k in zip(base, c.elevation, strict=True)] for c in cells]
+        out["degree"] = [max(col) for col in zip(*per_cell, strict=True)]
+        out["elevation"] = [max(c.elevation[i] for c in cells) for i in range(len(base))]
+        out["cells"] = len(cells)
+        out["cell_degrees"] = per_cell
+    return out
