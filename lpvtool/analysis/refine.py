@@ -37,6 +37,7 @@ from typing import TypeVar
 import numpy as np
 
 from lpvtool.analysis.grid import GridData
+from lpvtool.analysis.refine_cover import CoverMap, cover_map
 from lpvtool.analysis.refine_feasible import NO_GRID_Q_NOTE, grid_common_q, refine_feasible
 from lpvtool.analysis.refine_path import (
     BISECTION_WEIGHT,
@@ -53,6 +54,7 @@ from lpvtool.analysis.refine_path import (
     _Assembled,
     _CellCache,
 )
+from lpvtool.analysis.results import TruePlant
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions, solve_lmi
 from lpvtool.lmi.families import BRL, LYAPUNOV, Family, LoopData
 from lpvtool.lmi.relaxations.bernstein import closed_loop_forms
@@ -111,9 +113,10 @@ def _candidates(cells: Sequence[Cell], i: int) -> list[tuple[str, list[Cell]]]:
     """Bisect cell i along each axis, or elevate it by 1 along each axis."""
     out = []
     cell = cells[i]
-    for axis in range(len(cell.bounds)):
+    for axis in range(len(cell.bounds)):  # θ's axes (under a covering, not ξ's)
         lo, hi = cell.bisected(axis)
         out.append((f"bisect cell {i} along axis {axis}", [*cells[:i], lo, hi, *cells[i + 1 :]]))
+    for axis in range(len(cell.elevation)):  # the Bernstein degrees' axes (ξ's)
         out.append(
             (
                 f"elevate cell {i} along axis {axis}",
@@ -149,23 +152,31 @@ def refine_gamma_min(
     target: float | None = None,
     cells: Sequence[Cell] | None = None,
     prefix: Sequence[RefineStep] = (),
+    cover: CoverMap | None = None,
 ) -> Refinement:
     """Refine the Bernstein conditions of γ_min from today's (``start``), see the module.
 
     ``start`` is the certificate of the whole box at ``elevation`` (or of ``cells``,
     reached by the steps ``prefix``); ``target`` a requested γ (stop once it is
-    certified).  Returns the best verified certificate on the path.
+    certified).  Returns the best verified certificate on the path.  Under a covering
+    (``cover``) the cells are cells of the plant's own θ, each with its own box of ξ
+    (:mod:`lpvtool.analysis.refine_cover`).
     """
     t0 = time.process_time()
     forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
     q = len(model.symbols)
-    cells = [whole_box(q, elevation)] if cells is None else list(cells)
+    whole = cover.whole(elevation) if cover is not None else whole_box(q, elevation)
+    cells = [whole] if cells is None else list(cells)
     cache: _CellCache = {}
-    asm = _assemble(forms, cells, cache)
+
+    def assemble(cs: Sequence[Cell]) -> _Assembled:
+        return _assemble(forms, [cover.xi_cell(c) for c in cs] if cover else cs, cache)
+
+    asm = assemble(cells)
     best = start
     path: list[RefineStep] = list(prefix)
 
-    box = model.polytope
+    box = cover if cover is not None else model.polytope
 
     def done(stopped: StopReason) -> Refinement:
         return Refinement(
@@ -179,12 +190,19 @@ def refine_gamma_min(
             time.process_time() - t0,
             tuple(float(x) for x in box.lower),
             tuple(float(x) for x in box.upper),
+            base_degree=tuple(forms.degree),
+            covering=cover is not None,
         )
 
     if best.status != "certified" or best.gamma is None:
         return done("not_certified")
     path.append(
-        RefineStep("start" if not prefix else "γ_min", tuple(cells), len(asm.terms), best.gamma)
+        RefineStep(
+            "start" if not prefix else "minimise γ on these cells",
+            tuple(cells),
+            len(asm.terms),
+            best.gamma,
+        )
     )
     while True:
         assert best.gamma is not None
@@ -196,15 +214,20 @@ def refine_gamma_min(
             return done("tolerance")
         if time.process_time() - t0 >= cpu_seconds:
             return done("cpu")
-        trials = []
-        candidates = [c for i in _binding_cells(best, asm.owner) for c in _candidates(cells, i)]
-        for action, new_cells in candidates:
+        trials: list[tuple[float, str, list[Cell], _Assembled, LmiResult]] = []
+        binding = _binding_cells(best, asm.owner)
+        candidates = [c for i in binding for c in _candidates(cells, i)]
+        for action, new_cells in [*candidates, (None, []), *_joint(cells, binding)]:
+            if action is None:  # the joint bisections only when no single one helps
+                if trials:
+                    break
+                continue
             added = sum(c.n_lmis(forms.degree) for c in new_cells) - len(asm.terms)
             if len(asm.terms) + added > max_lmis:
                 continue
             if time.process_time() - t0 >= cpu_seconds:
                 break
-            trial_asm = _assemble(forms, new_cells, cache)
+            trial_asm = assemble(new_cells)
             res = _solve(trial_asm, options)
             if (
                 res.status == "certified"
@@ -221,6 +244,24 @@ def refine_gamma_min(
         _, action, cells, asm, best = max(trials, key=lambda t: t[0])
         assert best.gamma is not None
         path.append(RefineStep(action, tuple(cells), len(asm.terms), best.gamma))
+
+
+def _joint(cells: Sequence[Cell], binding: Sequence[int]) -> list[tuple[str, list[Cell]]]:
+    """Bisect all the binding cells at once, along each axis.
+
+    Where two cells bind at a common face (the peak of the frozen gain on their edge,
+    typically under a covering), bisecting one alone leaves γ where the other holds it.
+    """
+    if len(binding) < 2:
+        return []
+    out = []
+    for axis in range(len(cells[0].bounds)):
+        new: list[Cell] = []
+        for i, c in enumerate(cells):
+            new.extend(c.bisected(axis) if i in binding else (c,))
+        which = ", ".join(str(i) for i in sorted(binding))
+        out.append((f"bisect cells {which} along axis {axis}", new))
+    return out
 
 
 def common_q_floor(g: GridData, options: SolverOptions) -> float | None:
@@ -254,6 +295,7 @@ def refine_test(
     target: float | None,
     *,
     Pi: np.ndarray | None = None,
+    truth: TruePlant | None = None,
 ) -> Refinement | None:
     """The refinement of one test of ``check``, or None where it does not apply.
 
@@ -263,8 +305,14 @@ def refine_test(
     when today's certifies it.  The floor is computed on ``g``, the true closed loop on
     the validation grid.  The feasibility tests (11) and (22) (no γ) refine when today's
     conditions do not certify them (:mod:`lpvtool.analysis.refine_feasible`).
+    Under a covering (``truth``: the plant in its own θ) γ_min refines on cells of θ,
+    each with its own box of ξ (:mod:`lpvtool.analysis.refine_cover`), from today's
+    Bernstein or vertex conditions.
     """
-    if role != "closed_loop" or choice.kind != "bernstein" or conditions != "auto":
+    covering = truth is not None and family is BRL and choice.kind in ("bernstein", "vertex")
+    if role != "closed_loop" or conditions != "auto":
+        return None
+    if choice.kind != "bernstein" and not covering:
         return None
     if not family.has_gamma:
         return _refine_feasible_test(model, K, choice, family, res, solver, budget, g, Pi)
@@ -274,6 +322,24 @@ def refine_test(
         return None  # nothing to start from: today's result stands
     if target is not None and res is not None and res.status == "certified":
         return None
+    if covering and gmin.status != "certified":
+        return None  # the cells of θ start from today's certificate
+    if covering:
+        assert truth is not None
+        return refine_gamma_min(
+            model,
+            K,
+            choice.coordinates.matrices,
+            choice.elevation or (0,) * len(model.symbols),
+            gmin,
+            options=solver,
+            floor=common_q_floor(g, solver) if g is not None else None,
+            tolerance=budget.tolerance,
+            max_lmis=budget.max_lmis,
+            cpu_seconds=budget.cpu_seconds,
+            target=target,
+            cover=cover_map(model, truth),
+        )
     t0 = time.process_time()
     cells: tuple[Cell, ...] | None = None
     prefix: tuple[RefineStep, ...] = ()

@@ -142,6 +142,7 @@ def refine_feasible(
             tuple(float(x) for x in box.upper),
             family=family.name,
             grid_q=grid_q,
+            base_degree=tuple(forms.degree),
         )
 
     while True:

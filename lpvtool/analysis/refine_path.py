@@ -147,6 +147,10 @@ class Refinement:
     upper: tuple[float, ...] = ()
     family: str = "brl"
     grid_q: GridCommonQ | None = None
+    #: The Bernstein degree per parameter before elevation (each cell adds its own).
+    base_degree: tuple[int, ...] = ()
+    #: The cells are cells of the plant's own θ, each with its own box of ξ (a covering).
+    covering: bool = False
 
     @property
     def cells(self) -> tuple[Cell, ...]:
@@ -167,6 +171,12 @@ class Refinement:
             "floor_note": FLOOR_NOTE,
             "lmis": self.n_lmis,
             "cells": len(self.cells),
+            "cells_of": (
+                "θ, each with its own interval box of the fictitious parameters (covering "
+                "by subdivision)"
+                if self.covering
+                else "the parameter box"
+            ),
             "path": [s.as_dict(self.lower, self.upper) for s in self.path],
         }
         if self.family != "brl" or self.grid_q is not None:

@@ -13,7 +13,7 @@ from typing import Literal
 import numpy as np
 
 from lpvtool.analysis.grid import FrozenAnalysis, FrozenHinf, FrozenRefutation, GridCheck
-from lpvtool.analysis.refine import RefineBudget, Refinement
+from lpvtool.analysis.refine_path import RefineBudget, Refinement
 from lpvtool.errors import SDP_SOLVERS
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions
 from lpvtool.lmi.families import Family

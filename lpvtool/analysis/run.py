@@ -745,7 +745,7 @@ def run_check(
         if hinf is not None and refutations.hinf_lower is not None:
             hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
         solved, refinements = refine_solved(
-            plans, solved, model, K, options, Pi, memo, g, refutations
+            plans, solved, model, K, options, Pi, memo, g, refutations, truth
         )
         on_grid = [p.name for p in plans if p.role in ("closed_loop", "paper")]
         stages = []
@@ -788,6 +788,7 @@ def refine_solved(
     memo: LyapunovMemo,
     g: GridData | None,
     refutations: _Refutations = _Refutations(),
+    truth: TruePlant | None = None,
 ) -> tuple[list[_Solved], list[Refinement | None]]:
     """γ_min of eq. (23) refined by default (:func:`lpvtool.analysis.refine.refine_test`).
 
@@ -811,6 +812,7 @@ def refine_solved(
             g=g,
             target=target,
             Pi=Pi,
+            truth=truth,
         )
         if ref is None or len(ref.path) < 2:
             out[i], refs[i] = annotate(s, ref), ref

@@ -163,7 +163,7 @@ def _test_part(t: TestResult) -> dict[str, Any]:
         "name": t.name,
         "theorem": t.theorem,
         "role": t.role,
-        "conditions": t.conditions,
+        "conditions": "bernstein" if _refined(t) else t.conditions,
         "proof": t.proof,
         "status": t.status,
         "message": t.message,
@@ -179,7 +179,7 @@ def _test_part(t: TestResult) -> dict[str, Any]:
         "verification": ver.as_dict() if ver else None,
         "infeasibility_certificate": lmi.dual.as_dict() if lmi and lmi.dual else None,
     }
-    if t.conditions == "bernstein":
+    if t.conditions == "bernstein" or _refined(t):
         out["bernstein"] = _bernstein_part(t)
     if t.refinement is not None:
         out["refinement"] = t.refinement.as_dict()
@@ -479,17 +479,23 @@ def rate_check_report(check: RateCheck) -> dict[str, Any]:
 __all__ += ["rate_check_report"]
 
 
+def _refined(t: TestResult) -> bool:
+    """Whether the test's result is that of refined Bernstein cells (not today's)."""
+    return t.refinement is not None and len(t.refinement.path) > 1 and t.n_lmis > 0
+
+
 def _bernstein_part(t: TestResult) -> dict[str, Any]:
     """The Bernstein degrees of a test: today's, or the refined cells' (issue 19).
 
     Refined: ``degree`` and ``elevation`` are the largest per parameter over the cells,
     ``cells`` their number and ``cell_degrees`` each cell's degree per parameter.
     """
+    ref = t.refinement
+    cells = ref.cells if ref is not None and ref.base_degree else ()
     degree, elevation = list(t.degree), list(t.elevation)
-    cells = t.refinement.cells if t.refinement is not None else ()
     out: dict[str, Any] = {"degree": degree, "elevation": elevation, "n_coefficients": t.n_lmis}
-    if cells:
-        base = [d - k for d, k in zip(degree, elevation, strict=True)]
+    if ref is not None and cells:
+        base = list(ref.base_degree)
         per_cell = [[b + k for b, k in zip(base, c.elevation, strict=True)] for c in cells]
         out["degree"] = [max(col) for col in zip(*per_cell, strict=True)]
         out["elevation"] = [max(c.elevation[i] for c in cells) for i in range(len(base))]
