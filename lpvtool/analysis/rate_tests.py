@@ -24,6 +24,7 @@ import numpy as np
 from lpvtool.analysis.frozen_peak import FrozenPeak, frozen_peak
 from lpvtool.lmi.conic.solve import SolverOptions
 from lpvtool.lmi.families import BRL, LQ, LYAPUNOV, Family
+from lpvtool.lmi.pdlf.floor import pdlf_floor
 from lpvtool.lmi.pdlf.solve import (
     LyapunovForm,
     PdlfGridCheck,
@@ -61,7 +62,8 @@ class RateOptions:
     ``lyapunov`` the form of P(θ); ``cells``, ``refine``, ``max_cells`` and ``elevate``
     the relaxation (:func:`lpvtool.lmi.pdlf.solve.solve_pdlf`); ``max_lmis`` stops the
     refinement before an SDP with more LMIs (None: no limit); ``sweep`` the rate
-    scalings of the sweep (empty: no sweep).
+    scalings of the sweep (empty: no sweep); ``tolerance`` where refinement stops against
+    the floor (:func:`lpvtool.lmi.pdlf.floor.pdlf_floor`), computed when a grid is given.
     """
 
     rates: RateBox
@@ -72,6 +74,7 @@ class RateOptions:
     elevate: int = 0
     sweep: tuple[float, ...] = ()
     max_lmis: int | None = None
+    tolerance: float = 0.02
 
     @property
     def depends(self) -> tuple[int, ...]:
@@ -98,6 +101,8 @@ class RateTest:
     name: str
     result: PdlfResult
     grid: PdlfGridCheck | None = None
+    #: The PDLF floor on the grid × rate vertices (a necessary condition), if computed.
+    floor: float | None = None
 
     @property
     def status(self) -> str:
@@ -137,6 +142,7 @@ def _solve(
     *,
     Pi: np.ndarray | None,
     solver: SolverOptions,
+    floor: float | None = None,
 ) -> PdlfResult:
     return solve_pdlf(
         model,
@@ -151,6 +157,8 @@ def _solve(
         max_cells=options.max_cells,
         max_lmis=options.max_lmis,
         solver=solver,
+        floor=floor,
+        tolerance=options.tolerance,
     )
 
 
@@ -172,11 +180,23 @@ def rate_tests(
     solver = solver or SolverOptions()
     out = []
     for name, family in RATE_TESTS:
-        res = _solve(model, K, options.rates, family, options, Pi=Pi, solver=solver)
+        floor = None
+        if grid is not None and family.bound is not None:
+            floor = pdlf_floor(
+                model,
+                grid[0],
+                grid[1],
+                family,
+                options.rates,
+                form=options.lyapunov,
+                Pi=Pi,
+                solver=solver,
+            )
+        res = _solve(model, K, options.rates, family, options, Pi=Pi, solver=solver, floor=floor)
         check = None
         if grid is not None and res.P is not None and res.status == "certified":
             check = check_pdlf_on_grid(model, grid[0], grid[1], res, Pi=Pi)
-        out.append(RateTest(name, res, check))
+        out.append(RateTest(name, res, check, floor))
     return tuple(out)
 
 
@@ -331,7 +351,7 @@ def run_rate_check(
                     f"peak {lower:.6g}, which every γ must exceed; it is withdrawn. Please "
                     f"report this. {res.message}",
                 )
-                t = RateTest(t.name, res, t.grid)
+                t = RateTest(t.name, res, t.grid, t.floor)
         tests.append(t)
     sweep = (
         rate_sweep(model, K, options, solver=solver, frozen_lower=lower) if options.sweep else None

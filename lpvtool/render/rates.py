@@ -84,7 +84,7 @@ def render_rates(report: dict[str, Any], console: Console, *, verbose: bool = Fa
                 _stacked(x["name"]),
                 x[FORM_KEY],
                 Text(x["status"].replace("_", " "), style=STATUS_STYLE.get(x["status"], "")),
-                _certified_bound(value, x["status"]),
+                _certified_bound(value, x["status"]) + _floor_text(x.get("floor"), x["status"]),
                 str(len(x.get("cells") or [])),
                 str(x.get("n_lmis", 0)),
                 cell,
@@ -131,6 +131,13 @@ def _certified_bound(value: Any, status: str) -> str:
     if value is None or status != "certified":
         return "–"
     return bound_text(float(value), 4, "up")
+
+
+def _floor_text(floor: Any, status: str) -> str:
+    """The PDLF floor after a certified bound: a necessary condition, rounded down."""
+    if floor is None or status != "certified":
+        return ""
+    return f" (floor {bound_text(float(floor), 4, 'down')})"
 
 
 def _point_text(at: Any) -> str:

@@ -460,6 +460,10 @@ def rate_check_report(check: RateCheck) -> dict[str, Any]:
             message=t.message,
             grid=t.grid.as_dict() if t.grid is not None else None,
         )
+        if t.result.family.bound is not None:
+            from lpvtool.lmi.pdlf.floor import FLOOR_NOTE
+
+            row.update(floor=t.floor, floor_note=FLOOR_NOTE)
         tests.append(row)
     out: dict[str, Any] = {
         "rate_bounded": {

@@ -395,6 +395,8 @@ def solve_pdlf(
     max_cells: int = 64,
     max_lmis: int | None = None,
     solver: SolverOptions | None = None,
+    floor: float | None = None,
+    tolerance: float = 0.0,
 ) -> PdlfResult:
     """Solve a PDLF test on the Bernstein relaxation and verify its P(θ) on intervals.
 
@@ -409,7 +411,9 @@ def solve_pdlf(
     differences of their Bernstein coefficients (the excess of the enclosure), while the
     cells number at most ``max_cells`` and the LMIs of one SDP at most ``max_lmis`` (the
     first SDP is not refused here: :func:`lpvtool.pipeline.budget.check_pdlf_work` does that before
-    a command starts); the best certified result is returned.
+    a command starts); the best certified result is returned.  With a ``floor``
+    (:func:`lpvtool.lmi.pdlf.floor.pdlf_floor`) the refinement also stops once the
+    certified γ or β is within 1 + ``tolerance`` of it.
     """
     family = _pdlf_family(family)
     solver = solver or SolverOptions()
@@ -447,6 +451,14 @@ def solve_pdlf(
         stalls = 0 if improved else stalls + 1
         if stalls >= PATIENCE:
             break
+        value = _value(best)
+        if (
+            floor is not None
+            and value is not None
+            and 0 < floor
+            and value <= floor * (1 + tolerance)
+        ):
+            break  # proven / floor ≤ 1 + tolerance (issue 19)
         assert res.P is not None
 
         def make(box: Box) -> tuple[Piece, CoefficientData]:
