@@ -342,7 +342,8 @@ def check_options(
 
     ``gamma``, ``conditions`` and ``elevate`` override ``analysis.gamma``,
     ``analysis.conditions`` and ``analysis.elevate``; Π is the spec's;
-    ``refine_tolerance`` is where the refinement of γ_min stops (proven / floor). The CLI
+    ``refine_tolerance`` is where the refinement stops (proven / floor; else the spec's
+    ``analysis.tolerance``, else 2 %). The CLI
     (``check``) and the batch jobs build their options here, from their validated flags.
 
     Raises
@@ -353,7 +354,7 @@ def check_options(
         An elevation that does not fit the parameters.
     """
     from lpvtool.analysis import CheckOptions
-    from lpvtool.analysis.refine import DEFAULT_TOLERANCE, RefineBudget
+    from lpvtool.analysis.refine import RefineBudget
     from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.lmi.relaxations.conditions import elevation_for
 
@@ -368,10 +369,15 @@ def check_options(
         grid=grid,
         conditions=conditions if conditions is not None else analysis.conditions,
         elevate=elevation_for(chosen, prepared.model.parameter_names),
-        refine=RefineBudget(
-            tolerance=DEFAULT_TOLERANCE if refine_tolerance is None else refine_tolerance
-        ),
+        refine=RefineBudget(tolerance=_tolerance(refine_tolerance, analysis.tolerance)),
     )
+
+
+def _tolerance(asked: float | None, spec: float | None) -> float:
+    """Where refinement stops: ``--tolerance``, else ``analysis.tolerance``, else 2 %."""
+    from lpvtool.analysis.refine import DEFAULT_TOLERANCE
+
+    return asked if asked is not None else spec if spec is not None else DEFAULT_TOLERANCE
 
 
 def _locate_unknown_elevation(spec: Spec, chosen: Mapping[str, int], names: Sequence[str]) -> None:
@@ -532,6 +538,7 @@ def _rate_options(
         refine=6 if request.refine is None else request.refine,
         sweep=sweep,
         max_lmis=limits.max_lmis,
+        tolerance=_tolerance(None, spec.analysis.tolerance),
     )
     cells = options.cells ** len(prepared.model.parameter_names)
     first = pdlf_lmi_bound(

@@ -1,4 +1,4 @@
-"""``analysis:`` of a spec: γ, Π, the LMI conditions and the Bernstein elevation.
+"""``analysis:`` of a spec: γ, Π, the LMI conditions, the Bernstein elevation, the tolerance.
 
 Read by the spec loader (:mod:`lpvtool.spec.load`) through its reader, so every error
 is a located :class:`~lpvtool.errors.SpecError` like the rest of the spec.
@@ -72,7 +72,19 @@ def read_analysis(reader: Any, node: Node, n: int, coordinates: Sequence[str]) -
             }
         else:
             elevate = _elevation(reader, enode, "analysis.elevate")
-    return AnalysisSpec(gamma=gamma, Pi=Pi, conditions=conditions, elevate=elevate)
+    tolerance = None
+    if "tolerance" in entries:
+        tnode = entries["tolerance"]
+        tolerance = reader.real(tnode, "analysis.tolerance", "tolerance")
+        if not tolerance >= 0:
+            raise reader.error(
+                f"expected a tolerance ≥ 0 (proven / floor ≤ 1 + tolerance), found {tnode.value}",
+                "analysis.tolerance",
+                tnode,
+            )
+    return AnalysisSpec(
+        gamma=gamma, Pi=Pi, conditions=conditions, elevate=elevate, tolerance=tolerance
+    )
 
 
 def _elevation(reader: Any, node: Node, path: str) -> int:

@@ -317,6 +317,14 @@ _ANALYSIS: dict[str, Any] = {
                 "refines the relaxation; the LMI count is Π (3 + k)."
             ),
         },
+        "tolerance": {
+            "$ref": "#/$defs/number",
+            "description": (
+                "Where the adaptive refinement stops: proven / floor ≤ 1 + tolerance (the "
+                "common-Q floor on the grid; the PDLF floor for the rate-bounded tests). "
+                "A number ≥ 0; default 0.02. check --tolerance overrides it."
+            ),
+        },
     },
 }
 

@@ -117,6 +117,8 @@ class AnalysisSpec:
     Pi: np.ndarray | None = None  # n×n, symmetric positive definite; None means identity
     conditions: ConditionRequest = "auto"
     elevate: int | Mapping[str, int] = 0
+    #: Where refinement stops (proven / floor ≤ 1 + tolerance); None: the default.
+    tolerance: float | None = None
 
 
 @dataclass(frozen=True)
