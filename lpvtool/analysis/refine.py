@@ -349,7 +349,7 @@ def refine_test(
         # then minimise γ on those cells and refine from there
         feasible = _refine_feasible_test(model, K, choice, LYAPUNOV, gmin, solver, budget, g, None)
         if feasible is None or feasible.result.status != "certified":
-            return feasible and replace(feasible, family=family.name)
+            return feasible and replace(feasible, family=family)
         cells, prefix = feasible.cells, feasible.path
         forms = closed_loop_forms(model, K, matrices=choice.coordinates.matrices)
         start = _solve(_assemble(forms, cells), solver)

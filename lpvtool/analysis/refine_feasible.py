@@ -140,7 +140,7 @@ def refine_feasible(
             time.process_time() - t0,
             tuple(float(x) for x in box.lower),
             tuple(float(x) for x in box.upper),
-            family=family.name,
+            family=family,
             grid_q=grid_q,
             base_degree=tuple(forms.degree),
         )

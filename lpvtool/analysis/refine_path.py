@@ -16,7 +16,7 @@ import numpy as np
 
 from lpvtool.lmi.conic.solve import LmiResult
 from lpvtool.lmi.data import EnclosedPairs, as_interval
-from lpvtool.lmi.families import LoopData
+from lpvtool.lmi.families import BRL, Family, LoopData
 from lpvtool.lmi.relaxations.bernstein import ClosedLoopForms
 from lpvtool.lmi.relaxations.subdivide import Cell, cell_loop
 
@@ -131,7 +131,7 @@ class Refinement:
     ``result`` is the certificate of the last step (the start's when no step helped);
     ``terms``, ``data`` (floats) and ``enclosure`` (intervals) are its LMIs, for the
     checks that follow.  ``floor`` is the common-Q floor on the grid, if computed; for
-    the feasibility tests (11), (22) (``family`` lyapunov or lq) ``grid_q`` says
+    the feasibility tests (11), (22) (a ``family`` without γ) ``grid_q`` says
     whether one Q exists on the grid at all (:mod:`lpvtool.analysis.refine_feasible`).
     """
 
@@ -145,7 +145,7 @@ class Refinement:
     cpu_seconds: float
     lower: tuple[float, ...] = ()
     upper: tuple[float, ...] = ()
-    family: str = "brl"
+    family: Family = BRL
     grid_q: GridCommonQ | None = None
     #: The Bernstein degree per parameter before elevation (each cell adds its own).
     base_degree: tuple[int, ...] = ()
@@ -179,11 +179,11 @@ class Refinement:
             ),
             "path": [s.as_dict(self.lower, self.upper) for s in self.path],
         }
-        if self.family != "brl" or self.grid_q is not None:
+        if not self.family.has_gamma or self.grid_q is not None:
             grid_q = self.grid_q.as_dict() if self.grid_q is not None else {}
             out["common_q_on_grid"] = grid_q.get("common_q_on_grid")
             out["common_q_message"] = grid_q.get("message")
-            if self.family != "brl":
+            if not self.family.has_gamma:
                 out["floor_note"] = grid_q.get("floor_note", out["floor_note"])
             elif self.grid_q is not None and self.grid_q.exists is False:
                 out["common_q_note"] = grid_q["floor_note"]
