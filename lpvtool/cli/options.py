@@ -138,8 +138,8 @@ RefineToleranceOpt = Annotated[
         "--tolerance",
         min=0.0,
         metavar="T",
-        help="Refine γ_min until proven / common-Q floor ≤ 1 + T (default 0.02), or the "
-        "budget (--max-lmis, CPU time) ends.",
+        help="Refine γ_min (and the rate-bounded γ, β) until proven / floor ≤ 1 + T "
+        "(default: analysis.tolerance, else 0.02), or the budget (--max-lmis, CPU time) ends.",
         show_default=False,
     ),
 ]

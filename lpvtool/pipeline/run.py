@@ -538,7 +538,6 @@ def _rate_options(
         refine=6 if request.refine is None else request.refine,
         sweep=sweep,
         max_lmis=limits.max_lmis,
-        tolerance=_tolerance(None, spec.analysis.tolerance),
     )
     cells = options.cells ** len(prepared.model.parameter_names)
     first = pdlf_lmi_bound(
@@ -582,10 +581,14 @@ def _scheduling_rates(prepared: Prepared, declared: RateBox) -> RateBox:
 def _rate_check(
     prepared: Prepared, gains: VertexGains, options: CheckOptions, rate_options: RateOptions
 ) -> RateCheck:
-    """The PDLF tests on the plant, held against the true closed loop on the grid."""
+    """The PDLF tests on the plant, held against the true closed loop on the grid.
+
+    Their refinement stops where γ_min's does (``--tolerance``, ``analysis.tolerance``).
+    """
     from lpvtool.analysis.grid import grid_data
     from lpvtool.analysis.rate_tests import run_rate_check
 
+    rate_options = replace(rate_options, tolerance=options.refine.tolerance)
     model = prepared.model
     g = grid_data(model, gains.K, options.grid) if options.grid else None
     check = run_rate_check(
