@@ -305,59 +305,48 @@ def refine_test(
     when today's certifies it.  The floor is computed on ``g``, the true closed loop on
     the validation grid.  The feasibility tests (11) and (22) (no γ) refine when today's
     conditions do not certify them (:mod:`lpvtool.analysis.refine_feasible`).
-    Under a covering (``truth``: the plant in its own θ) γ_min refines on cells of θ,
-    each with its own box of ξ (:mod:`lpvtool.analysis.refine_cover`), from today's
+    Under a covering (``truth``: the plant in its own θ) every test refines on cells of
+    θ, each with its own box of ξ (:mod:`lpvtool.analysis.refine_cover`), from today's
     Bernstein or vertex conditions.
     """
-    covering = truth is not None and family is BRL and choice.kind in ("bernstein", "vertex")
+    covering = truth is not None and choice.kind in ("bernstein", "vertex")
     if role != "closed_loop" or conditions != "auto":
         return None
     if choice.kind != "bernstein" and not covering:
         return None
+    cover = cover_map(model, truth) if covering and truth is not None else None
     if not family.has_gamma:
-        return _refine_feasible_test(model, K, choice, family, res, solver, budget, g, Pi)
+        return _refine_feasible_test(
+            model, K, choice, family, res, solver, budget, g, Pi, cover=cover
+        )
     if family is not BRL:
         return None
     if gmin is None or gmin.status == "not_applicable":
         return None  # nothing to start from: today's result stands
     if target is not None and res is not None and res.status == "certified":
         return None
-    if covering and gmin.status != "certified":
-        return None  # the cells of θ start from today's certificate
-    if covering:
-        assert truth is not None
-        return refine_gamma_min(
-            model,
-            K,
-            choice.coordinates.matrices,
-            choice.elevation or (0,) * len(model.symbols),
-            gmin,
-            options=solver,
-            floor=common_q_floor(g, solver) if g is not None else None,
-            tolerance=budget.tolerance,
-            max_lmis=budget.max_lmis,
-            cpu_seconds=budget.cpu_seconds,
-            target=target,
-            cover=cover_map(model, truth),
-        )
     t0 = time.process_time()
+    elevation = choice.elevation or (0,) * len(model.symbols)  # vertex conditions: none
     cells: tuple[Cell, ...] | None = None
     prefix: tuple[RefineStep, ...] = ()
     start = gmin
     if gmin.status != "certified":
         # no γ at all: first refine for a feasible Q (the Lyapunov block of (23) is (11)),
         # then minimise γ on those cells and refine from there
-        feasible = _refine_feasible_test(model, K, choice, LYAPUNOV, gmin, solver, budget, g, None)
+        feasible = _refine_feasible_test(
+            model, K, choice, LYAPUNOV, gmin, solver, budget, g, None, cover=cover
+        )
         if feasible is None or feasible.result.status != "certified":
             return feasible and replace(feasible, family=family)
         cells, prefix = feasible.cells, feasible.path
         forms = closed_loop_forms(model, K, matrices=choice.coordinates.matrices)
-        start = _solve(_assemble(forms, cells), solver)
+        xi_cells = [cover.xi_cell(c) for c in cells] if cover is not None else cells
+        start = _solve(_assemble(forms, xi_cells), solver)
     ref = refine_gamma_min(
         model,
         K,
         choice.coordinates.matrices,
-        choice.elevation,
+        elevation,
         start,
         options=solver,
         floor=common_q_floor(g, solver) if g is not None else None,
@@ -367,6 +356,7 @@ def refine_test(
         target=target,
         cells=cells,
         prefix=prefix,
+        cover=cover,
     )
     return ref
 
@@ -381,6 +371,8 @@ def _refine_feasible_test(
     budget: RefineBudget,
     g: GridData | None,
     Pi: np.ndarray | None,
+    *,
+    cover: CoverMap | None = None,
 ) -> Refinement | None:
     if res is None or res.status in ("certified", "not_applicable"):
         return None
@@ -389,13 +381,14 @@ def _refine_feasible_test(
         K,
         family,
         choice.coordinates.matrices,
-        choice.elevation,
+        choice.elevation or (0,) * len(model.symbols),  # vertex conditions: none
         res,
         options=solver,
         Pi=np.eye(len(model.states)) if Pi is None else Pi,
         grid_q=grid_common_q(g, solver) if g is not None else None,
         max_lmis=budget.max_lmis,
         cpu_seconds=budget.cpu_seconds,
+        cover=cover,
     )
 
 

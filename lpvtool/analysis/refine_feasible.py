@@ -41,6 +41,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from lpvtool.analysis.grid import GridData
+from lpvtool.analysis.refine_cover import CoverMap
 from lpvtool.analysis.refine_path import (
     BISECTION_WEIGHT,
     GRID_Q_NOTE,
@@ -103,30 +104,37 @@ def refine_feasible(
     grid_q: GridCommonQ | None,
     max_lmis: int,
     cpu_seconds: float,
+    cover: CoverMap | None = None,
 ) -> Refinement:
     """Refine the Bernstein conditions of (11) or (22) from today's (``start``).
 
     The result is the last step's: the solver's claim verified on the interval
     enclosures of all its coefficient LMIs (:func:`lpvtool.lmi.conic.solve.solve_lmi`);
     the caller solves the final cells' LMIs again and checks them on the true grid.
+    Under a covering (``cover``) the cells are cells of the plant's own θ, each with
+    its own box of ξ (:mod:`lpvtool.analysis.refine_cover`).
     """
     if family not in (LYAPUNOV, LQ):
         raise ValueError(f"refine_feasible: {family} is not a feasibility test of one Q")
     t0 = time.process_time()
     forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
     q = len(model.symbols)
-    cells: list[Cell] = [whole_box(q, elevation)]
+    cells: list[Cell] = [cover.whole(elevation) if cover else whole_box(q, elevation)]
     cache: _CellCache = {}
-    asm = _assemble(forms, cells, cache)
+
+    def xi(cell: Cell) -> Cell:
+        return cover.xi_cell(cell) if cover is not None else cell
+
+    asm = _assemble(forms, [xi(c) for c in cells], cache)
     best = start
     path = [_step("start", cells, len(asm.terms), start)]
     Qg = grid_q.Q if grid_q is not None and grid_q.exists else None
 
     def worst(cell: Cell) -> float:
-        _assemble(forms, [cell], cache)
-        return _worst_at(family, Qg, cache[cell][1]) if Qg is not None else 0.0
+        _assemble(forms, [xi(cell)], cache)
+        return _worst_at(family, Qg, cache[xi(cell)][1]) if Qg is not None else 0.0
 
-    box = model.polytope
+    box = cover if cover is not None else model.polytope
 
     def done(stopped: StopReason) -> Refinement:
         return Refinement(
@@ -143,6 +151,7 @@ def refine_feasible(
             family=family,
             grid_q=grid_q,
             base_degree=tuple(forms.degree),
+            covering=cover is not None,
         )
 
     while True:
@@ -159,9 +168,10 @@ def refine_feasible(
             i = max(range(len(cells)), key=lambda j: _width(cells[j]))
         cell, old = cells[i], worst(cells[i])
         trials = []
-        for axis in range(q):
+        for axis in range(len(cell.bounds)):  # θ's axes (under a covering, not ξ's)
             lo, hi = cell.bisected(axis)
             trials.append((f"bisect cell {i} along axis {axis}", [lo, hi], True))
+        for axis in range(q):  # the Bernstein degrees' axes (ξ's)
             trials.append((f"elevate cell {i} along axis {axis}", [cell.elevated(axis, 1)], False))
         scored = []
         for action, new, bisection in trials:
@@ -175,7 +185,7 @@ def refine_feasible(
             return done("max_lmis")
         _, action, new = max(scored, key=lambda t: t[0])
         cells = [*cells[:i], *new, *cells[i + 1 :]]
-        asm = _assemble(forms, cells, cache)
+        asm = _assemble(forms, [xi(c) for c in cells], cache)
         best = solve_lmi(
             family,
             asm.terms,

@@ -20,7 +20,7 @@ from lpvtool.analysis.refine_cover import cover_map
 from lpvtool.analysis.results import TruePlant
 from lpvtool.design import design_at_vertices
 from lpvtool.lmi import verify_certificate
-from lpvtool.lmi.families import bounded_real
+from lpvtool.lmi.families import bounded_real, lyapunov_lmi
 from lpvtool.lmi.relaxations.subdivide import Cell
 from lpvtool.plant.cover import auto_cover, schedule_model
 from lpvtool.plant.model import build_model
@@ -142,3 +142,26 @@ def test_random_covered_paths_are_monotone_and_above_the_floor(seed, tmp_path):
         bounded_real, l2.gamma_min.Q, ref.terms, ref.enclosure, g=l2.gamma_min.gamma**2
     )
     assert check.verified, check.message
+
+
+def test_cells_of_theta_prove_what_the_covering_box_cannot():
+    """Today's covering has no Q at all (its box holds an unstable point); cells of p
+    certify (11), (22) and then γ_min, each verified and held on the true plant's grid."""
+    t, res = _run(
+        "tests/data/refine/sqrt_cover_qs.yaml",
+        cover=True,
+        refine=RefineBudget(max_lmis=60, cpu_seconds=1e9),
+    )
+    assert res.verdict == "certified"
+    for name in ("closed_loop_qs", "lq_cost", "l2_gain"):
+        x = t[name]
+        ref = x.refinement
+        assert x.status == "certified" and ref is not None and ref.covering, name
+        assert ref.path[0].status != "certified"  # the covering box: infeasible
+        assert x.grid is not None and x.grid.passed
+    qs = t["closed_loop_qs"]
+    again = verify_certificate(lyapunov_lmi, qs.lmi.Q, qs.refinement.terms, qs.refinement.enclosure)
+    assert again.verified, again.message
+    l2 = t["l2_gain"]
+    assert l2.refinement.floor <= l2.gamma_min.gamma * (1 + 1e-6)
+    assert l2.grid_gamma_min is not None and l2.grid_gamma_min.passed
