@@ -41,7 +41,7 @@ from lpvtool.analysis.grid import (
     frozen_hinf,
     grid_data,
 )
-from lpvtool.analysis.refine import Refinement, kept, refine_test
+from lpvtool.analysis.refine import Refinement, annotate, kept_solve, refine_test
 from lpvtool.analysis.refutations import Refutations, find_refutations
 from lpvtool.analysis.results import (
     CheckOptions,
@@ -679,7 +679,7 @@ def run_check(
             hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
         refutations = Witnesses.attach(refutations, plant, K, model.polytope, truth, g)
         solved, refinements = refine_solved(
-            plans, solved, model, K, options, Pi, memo, g, refutations
+            plans, solved, model, K, options, Pi, memo, g, refutations, truth
         )
         on_grid = [p.name for p in plans if p.role in ("closed_loop", "paper")]
         stages = []
@@ -722,6 +722,7 @@ def refine_solved(
     memo: LyapunovMemo,
     g: GridData | None,
     refutations: Refutations | None = None,
+    truth: TruePlant | None = None,
 ) -> tuple[list[_Solved], list[Refinement | None]]:
     """γ_min of eq. (23) refined by default (:func:`lpvtool.analysis.refine.refine_test`).
 
@@ -745,12 +746,14 @@ def refine_solved(
             options.refine,
             g=g,
             target=target,
+            Pi=Pi,
+            truth=truth,
         )
         if ref is None or len(ref.path) < 2:
-            refs[i] = ref
+            out[i], refs[i] = annotate(s, ref), ref
             continue
         again = _solve(p, ref.data, ref.enclosure, options, Pi, memo, terms=ref.terms)
-        if kept(s.gmin, again.gmin):
+        if kept_solve(p.family, s.gmin, again.gmin, s.res, again.res):
             out[i], refs[i] = again, ref
     return out, refs
 

@@ -182,7 +182,7 @@ def _test_part(t: TestResult) -> dict[str, Any]:
         "name": t.name,
         "theorem": t.theorem,
         "role": t.role,
-        "conditions": t.conditions,
+        "conditions": "bernstein" if _refined(t) else t.conditions,
         "proof": t.proof,
         "status": t.status,
         "message": t.message,
@@ -198,12 +198,8 @@ def _test_part(t: TestResult) -> dict[str, Any]:
         "verification": ver.as_dict() if ver else None,
         "infeasibility_certificate": lmi.dual.as_dict() if lmi and lmi.dual else None,
     }
-    if t.conditions == "bernstein":
-        out["bernstein"] = {
-            "degree": list(t.degree),
-            "elevation": list(t.elevation),
-            "n_coefficients": t.n_lmis,
-        }
+    if t.conditions == "bernstein" or _refined(t):
+        out["bernstein"] = _bernstein_part(t)
     if t.refinement is not None:
         out["refinement"] = t.refinement.as_dict()
     if t.family is not None and t.family.has_gamma:
@@ -490,6 +486,10 @@ def rate_check_report(check: RateCheck) -> dict[str, Any]:
             grid=t.grid.as_dict() if t.grid is not None else None,
             witness=t.witness.as_dict() if t.witness is not None else None,
         )
+        if t.result.family.bound is not None:
+            from lpvtool.lmi.pdlf.floor import FLOOR_NOTE
+
+            row.update(floor=t.floor, floor_note=FLOOR_NOTE)
         tests.append(row)
     out: dict[str, Any] = {
         "rate_bounded": {
@@ -507,3 +507,28 @@ def rate_check_report(check: RateCheck) -> dict[str, Any]:
 
 
 __all__ += ["rate_check_report"]
+
+
+def _refined(t: TestResult) -> bool:
+    """Whether the test's result is that of refined Bernstein cells (not today's)."""
+    return t.refinement is not None and len(t.refinement.path) > 1 and t.n_lmis > 0
+
+
+def _bernstein_part(t: TestResult) -> dict[str, Any]:
+    """The Bernstein degrees of a test: today's, or the refined cells' (issue 19).
+
+    Refined: ``degree`` and ``elevation`` are the largest per parameter over the cells,
+    ``cells`` their number and ``cell_degrees`` each cell's degree per parameter.
+    """
+    ref = t.refinement
+    cells = ref.cells if ref is not None and ref.base_degree else ()
+    degree, elevation = list(t.degree), list(t.elevation)
+    out: dict[str, Any] = {"degree": degree, "elevation": elevation, "n_coefficients": t.n_lmis}
+    if ref is not None and cells:
+        base = list(ref.base_degree)
+        per_cell = [[b + k for b, k in zip(base, c.elevation, strict=True)] for c in cells]
+        out["degree"] = [max(col) for col in zip(*per_cell, strict=True)]
+        out["elevation"] = [max(c.elevation[i] for c in cells) for i in range(len(base))]
+        out["cells"] = len(cells)
+        out["cell_degrees"] = per_cell
+    return out
