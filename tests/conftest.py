@@ -56,6 +56,8 @@ KINDS = {
 SLOW: frozenset[str] = frozenset(
     {
         "cli/test_batch.py",
+        # 100 stiff buck simulations (issue 21's target): about 30 s of CPU
+        "unit/test_actuator.py::test_buck_tracking_boundary_starts_never_saturate",
         "cli/test_runtime_imports.py",
         "cli/test_spec_budget.py::test_the_memory_limit_can_be_raised_and_n40_is_within_the_defaults",
         "property/test_refine.py::test_buck_default_is_refined_to_the_target",

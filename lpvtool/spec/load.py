@@ -342,6 +342,7 @@ class _Reader(SectionReader):
             simulations=simulations,
             entry_texts=self.entry_texts,
             input_bounds=self.input_bounds,
+            state_bounds=self.state_bounds,
             exact_matrices=exact,
         )
 

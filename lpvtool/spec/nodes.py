@@ -73,6 +73,7 @@ class NodeReader:
         self.symbols: dict[str, sympy.Symbol] = {}
         self.entry_texts: dict[str, tuple[tuple[str, ...], ...]] = {}
         self.input_bounds: tuple[np.ndarray, np.ndarray] | None = None  # top-level key
+        self.state_bounds: tuple[np.ndarray, np.ndarray] | None = None  # top-level key
         # Only for turning scalar nodes into Python values with YAML's own rules.
         self.constructor = yaml.SafeLoader("")
 

@@ -521,7 +521,9 @@ class _Reader:
             )
         return sig
 
-    def saturation(self, value: object, path: str) -> tuple[np.ndarray, np.ndarray]:
+    def saturation(
+        self, value: object, path: str, *, what: str = "input"
+    ) -> tuple[np.ndarray, np.ndarray]:
         inputs = self.ctx.inputs
         m = len(inputs)
 
@@ -536,7 +538,7 @@ class _Reader:
 
         if isinstance(value, Mapping):
             bounds = {k: pair(v, f"{path}.{k}") for k, v in value.items()}
-            self.check_keys(bounds, path, inputs, what="input", known="")
+            self.check_keys(bounds, path, inputs, what=what, known="")
             los = [bounds.get(k, (-math.inf, math.inf))[0] for k in inputs]
             his = [bounds.get(k, (-math.inf, math.inf))[1] for k in inputs]
         elif isinstance(value, list) and len(value) == 2 and not isinstance(value[0], list):
@@ -547,8 +549,8 @@ class _Reader:
             los, his = [p[0] for p in pairs], [p[1] for p in pairs]
         else:
             raise self.fail(
-                f"expected [lower, upper] for every input, {m} such pairs, or "
-                f"{{input: [lower, upper]}}, found {value!r}",
+                f"expected [lower, upper] for every {what}, {m} such pairs, or "
+                f"{{{what}: [lower, upper]}}, found {value!r}",
                 path,
             )
         return np.array(los, dtype=float), np.array(his, dtype=float)
@@ -835,23 +837,27 @@ def read_input_bounds(
     data: Mapping[str, object],
     inputs: tuple[str, ...],
     spec: _SpecContext,
+    *,
+    key: str = "input_bounds",
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Validate the top-level ``input_bounds``: the physical range of each input.
 
     The forms of ``saturation``: ``{u: [0, 1]}``, ``[lo, hi]`` for every input, or one
-    pair per input; ``null`` for an open side. Only ``simulate`` uses it (it warns and
-    draws limit lines); the LMI tests do not constrain u. None without the key.
+    pair per input; ``null`` for an open side. ``simulate`` warns and draws limit lines;
+    ``check`` certifies the region under these limits. None without the key. With
+    ``key="state_bounds"`` (``inputs`` then the states) the same forms give the state box.
 
     Raises
     ------
     SpecError
         A malformed range, with its key path, line and column.
     """
-    if "input_bounds" not in top:
+    if key not in top:
         return None
-    record_positions(top["input_bounds"], "input_bounds", spec.locations)
+    record_positions(top[key], key, spec.locations)
     context = _Context(spec.file, spec.locations, spec.constants, (), (), inputs, None)
-    return _Reader(context).saturation(data.get("input_bounds"), "input_bounds")
+    what = "state" if key == "state_bounds" else "input"
+    return _Reader(context).saturation(data.get(key), key, what=what)
 
 
 def record_positions(node: Node, path: str, locations: dict[str, tuple[int, int]]) -> None:

@@ -335,8 +335,22 @@ _INPUT_BOUNDS: dict[str, Any] = {
     "description": (
         "The physical range of each input, e.g. {u: [0, 1]} for a duty cycle: "
         "{input: [lower, upper]}, one [lower, upper] for every input, or one pair per "
-        "input. lpvtool simulate warns when a run's u leaves it and draws the limits; the "
-        "LMI tests do not constrain u (saturation, per scenario, clips it)."
+        "input. lpvtool simulate warns when a run's u leaves it and draws the limits; check "
+        "certifies the region of the loop inside which u never leaves it (the test under "
+        "actuator limits); saturation, per scenario, clips u."
+    ),
+    "anyOf": [
+        {"type": "object", "additionalProperties": _RANGE},
+        _RANGE,
+        {"type": "array", "items": _RANGE, "minItems": 1},
+    ],
+}
+
+_STATE_BOUNDS: dict[str, Any] = {
+    "description": (
+        "A box of states, e.g. {v_c: [0, 30], i_L: [0, 10]}, in the forms of input_bounds "
+        "(null for an open side). check reports the volume of the certified region under "
+        "actuator limits relative to it; nothing is constrained by it."
     ),
     "anyOf": [
         {"type": "object", "additionalProperties": _RANGE},
@@ -432,6 +446,7 @@ SPEC_SCHEMA: dict[str, Any] = {
             "description": "Names of the disturbance inputs w (l of them). Default: w1..wl.",
         },
         "input_bounds": _INPUT_BOUNDS,
+        "state_bounds": _STATE_BOUNDS,
         "model": _MODEL,
         "design": _DESIGN,
         "analysis": _ANALYSIS,

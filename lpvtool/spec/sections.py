@@ -51,6 +51,7 @@ class SectionReader(NodeReader):
 
         bounds = read_input_bounds(top, data, inputs, self)  # checked even without scenarios
         self.input_bounds = bounds  # the Spec keeps them too: export saturates with them
+        self.state_bounds = read_input_bounds(top, data, states, self, key="state_bounds")
         if "simulations" not in top:
             return ()
         self.any_mapping(top["simulations"], "simulations", what="a mapping of simulations")

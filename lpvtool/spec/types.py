@@ -177,6 +177,10 @@ class Spec:
     #: side; None without the key. The LMI tests do not use them; ``simulate`` warns and
     #: ``export --saturate`` clips u to them.
     input_bounds: tuple[np.ndarray, np.ndarray] | None = None
+    #: The top-level ``state_bounds`` (lower, upper), shape (n,) each, ±inf for an open
+    #: side; None without the key. Only the report of the region under actuator limits
+    #: uses it (its volume relative to this box).
+    state_bounds: tuple[np.ndarray, np.ndarray] | None = None
     #: sha256 of the file's bytes as read (:func:`lpvtool.spec.load_spec`); None for a
     #: spec parsed from text.
     sha256: str | None = None

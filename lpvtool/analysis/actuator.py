@@ -1,0 +1,484 @@
+"""The test under actuator limits: the certified linear region of each equilibrium.
+
+With ``input_bounds`` declared, ``check`` adds, beside its main tests (it does not change
+the verdict: another property), the largest ellipsoid E(Q) around each equilibrium of the
+spec's scenarios inside which the controller never leaves the bounds and the closed loop
+converges for arbitrary θ(t) (:mod:`lpvtool.lmi.invariant_ellipsoid`, eqs. E1–E2).
+
+The equilibrium is the scenario's own:
+
+- ``regulation``: x_eq = 0, u_eq = 0 (A(θ)·0 + B(θ)·0 = 0 for every θ);
+- ``tracking2`` (u = u_d − K(θ)(x − x_d), Fig. 8 and eq. 34) with measured scheduling:
+  x_eq = x_d and u_eq = u_d(θ), the exact solution of 0 = A(θ) x_d + B(θ) u_d(θ) that
+  the simulated controller computes. It is proven exact on the whole box in the exact
+  layer (python-flint): the rows of B that are identically zero must have
+  (A(θ) x_d)_r ≡ 0, the others (as many as inputs, one input) give
+  u_d(θ) = −(A(θ) x_d)_s / b_s(θ). Its range over the box is enclosed by arb on a
+  subdivision of the box, and ū_j = min(u_hi − max u_d, min u_d − u_lo);
+- ``tracking1`` and ``tracking3``: other control laws (eq. 33's reference model, eq.
+  35's integrator); not covered, the reason is reported.
+
+Then, for each scenario of that equilibrium, whether its x0 lies in the region, proven
+in rational arithmetic: ρ = (x0 − x_eq)ᵀ Q⁻¹ (x0 − x_eq) ≤ 1, and √ρ, the factor by which
+the region would have to grow to reach x0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from itertools import product
+from typing import Any
+
+import numpy as np
+
+from lpvtool.design import VertexGains
+from lpvtool.errors import SpecError
+from lpvtool.lmi.conic.solve import SolverOptions
+from lpvtool.lmi.data import closed_loop_enclosures, midpoints
+from lpvtool.lmi.families import LYAPUNOV
+from lpvtool.lmi.invariant_ellipsoid import (
+    THEOREM,
+    EllipsoidProblem,
+    EllipsoidResult,
+    largest_invariant_ellipsoid,
+)
+from lpvtool.lmi.relaxations.bernstein import bernstein_data
+from lpvtool.lmi.relaxations.conditions import ConditionChoice, choose_conditions
+from lpvtool.plant.model import LPVModel
+from lpvtool.plant.time import require_domain
+from lpvtool.spec.types import ConditionRequest
+
+__all__ = [
+    "ActuatorCheck",
+    "ActuatorRegion",
+    "Equilibrium",
+    "Placement",
+    "RegionSize",
+    "actuator_check",
+    "placement",
+    "region_size",
+]
+
+#: Cells of the subdivision on which u_d(θ) is enclosed, at most.
+UD_CELLS = 4096
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """x_eq, and the range [u_lo, u_hi] of u_eq(θ) over the box (equal when constant)."""
+
+    label: str
+    x_eq: np.ndarray
+    u_lo: np.ndarray
+    u_hi: np.ndarray
+    how: str
+    scenarios: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class RegionSize:
+    """Semi-axes √λ(Q) (largest first) with their directions, the largest ball, the volume."""
+
+    semi_axes: tuple[float, ...]
+    axes: tuple[tuple[float, ...], ...]
+    ball_radius: float
+    volume: float
+    volume_ratio: float | None  # vol E(Q) / vol(state box); None without a state box
+    box_note: str
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "semi_axes": list(self.semi_axes),
+            "axes": [list(a) for a in self.axes],
+            "ball_radius": self.ball_radius,
+            "volume": self.volume,
+            "volume_ratio": self.volume_ratio,
+            "box_note": self.box_note,
+        }
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Whether a scenario's x0 lies in the region: ρ = (x0 − x_eq)ᵀ Q⁻¹ (x0 − x_eq)."""
+
+    scenario: str
+    inside: bool
+    level: float  # √ρ: ≤ 1 inside; the factor the region must grow by to reach x0
+    message: str
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "scenario": self.scenario,
+            "inside": self.inside,
+            "level": self.level,
+            "message": self.message,
+        }
+
+
+@dataclass(frozen=True)
+class ActuatorRegion:
+    """One equilibrium's region: its half-widths ū, the ellipsoid, its size and x0s."""
+
+    equilibrium: Equilibrium
+    u_bar: np.ndarray
+    result: EllipsoidResult
+    size: RegionSize | None = None
+    placements: tuple[Placement, ...] = ()
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        eq = self.equilibrium
+        return {
+            "equilibrium": eq.label,
+            "scenarios": list(eq.scenarios),
+            "x_eq": eq.x_eq.tolist(),
+            "u_eq_range": [eq.u_lo.tolist(), eq.u_hi.tolist()],
+            "equilibrium_proof": eq.how,
+            "u_bar": self.u_bar.tolist(),
+            **self.result.as_dict(),
+            "size": None if self.size is None else self.size.as_dict(),
+            "x0": [p.as_dict() for p in self.placements],
+        }
+
+
+@dataclass(frozen=True)
+class ActuatorCheck:
+    """The test under actuator limits: one region per equilibrium, and what is not covered."""
+
+    theorem: str
+    conditions: str
+    regions: tuple[ActuatorRegion, ...]
+    not_covered: tuple[str, ...] = ()
+    hypotheses: tuple[str, ...] = field(default_factory=tuple)
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "theorem": self.theorem,
+            "conditions": self.conditions,
+            "regions": [r.as_dict() for r in self.regions],
+            "not_covered": list(self.not_covered),
+            "hypotheses": list(self.hypotheses),
+        }
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def region_size(Q: np.ndarray, state_box: tuple[np.ndarray, np.ndarray] | None) -> RegionSize:
+    """Semi-axes, largest inscribed ball and volume of E(Q) (float64; for the report)."""
+    w, V = np.linalg.eigh(0.5 * (Q + Q.T))
+    order = np.argsort(w)[::-1]
+    semi = tuple(float(math.sqrt(max(w[k], 0.0))) for k in order)
+    axes = tuple(tuple(float(v) for v in V[:, k]) for k in order)
+    n = Q.shape[0]
+    unit_ball = math.pi ** (n / 2) / math.gamma(n / 2 + 1)
+    volume = unit_ball * float(np.prod(semi))
+    if state_box is None:
+        return RegionSize(
+            semi,
+            axes,
+            semi[-1],
+            volume,
+            None,
+            "no state box: declare one with state_bounds: {x: [lo, hi], ...} (docs/spec.md)",
+        )
+    lo, hi = state_box
+    box = float(np.prod(np.asarray(hi, dtype=float) - np.asarray(lo, dtype=float)))
+    ratio = volume / box if box > 0 and math.isfinite(box) else None
+    note = "relative to the declared state_bounds" if ratio is not None else "unbounded state box"
+    return RegionSize(semi, axes, semi[-1], volume, ratio, note)
+
+
+def placement(name: str, x0: np.ndarray, x_eq: np.ndarray, Q: np.ndarray) -> Placement:
+    """Whether x0 lies in E(Q) around x_eq, decided exactly on the float data."""
+    e = [Fraction(float(a)) - Fraction(float(b)) for a, b in zip(x0, x_eq, strict=True)]
+    rho = _rho_rational(Q, e) if any(e) else Fraction(0)
+    level = math.sqrt(float(rho))
+    inside = rho <= 1
+    msg = (
+        f"x0 lies inside the certified region (√ρ = {level:.4g}: at {level:.1%} of the way "
+        "to its boundary, proven in rational arithmetic)"
+        if inside
+        else f"x0 lies outside the certified region: √ρ = {level:.4g} > 1 (the region would "
+        f"have to grow {level:.4g}×); nothing is certified about this start under the limits"
+    )
+    return Placement(name, bool(inside), level, msg)
+
+
+def _rho_rational(Q: np.ndarray, e: Sequence[Fraction]) -> Fraction:
+    """eᵀ Q⁻¹ e in rational arithmetic (Gaussian elimination on Q's floats as rationals)."""
+    n = Q.shape[0]
+    M = [[Fraction(float(Q[r, c])) for c in range(n)] + [e[r]] for r in range(n)]
+    for k in range(n):
+        p = next(r for r in range(k, n) if M[r][k] != 0)
+        M[k], M[p] = M[p], M[k]
+        for r in range(k + 1, n):
+            f = M[r][k] / M[k][k]
+            if f:
+                M[r] = [a - f * b for a, b in zip(M[r], M[k], strict=True)]
+    y = [Fraction(0)] * n
+    for k in range(n - 1, -1, -1):
+        y[k] = (M[k][n] - sum((M[k][c] * y[c] for c in range(k + 1, n)), Fraction(0))) / M[k][k]
+    return sum((e[r] * y[r] for r in range(n)), Fraction(0))
+
+
+# --------------------------------------------------------------------------- equilibria
+
+
+def _cells(lower: np.ndarray, upper: np.ndarray) -> list[list[tuple[float, float]]]:
+    """A subdivision of the box into at most UD_CELLS cells, as (mid, rad) per axis."""
+    q = len(lower)
+    k = max(1, min(64, int(UD_CELLS ** (1.0 / q)))) if q else 1
+    axes = []
+    for lo, hi in zip(lower, upper, strict=True):
+        edges = np.linspace(float(lo), float(hi), k + 1)
+        axes.append(
+            [
+                (0.5 * (a + b), 0.5 * (b - a) * (1 + 2.0**-40) + 1e-300)
+                for a, b in zip(edges[:-1], edges[1:], strict=True)
+            ]
+        )
+    return [list(c) for c in product(*axes)]
+
+
+def _ud_range(u_d: Any, model: LPVModel) -> tuple[float, float]:
+    """A rigorous float enclosure of u_d(θ) over the box (arb on a subdivision)."""
+    import flint
+
+    from lpvtool.numerics.exact import arb_to_floats
+
+    names = u_d.parameters
+    box = model.polytope
+    index = [model.parameter_names.index(p) for p in names]
+    lo, hi = math.inf, -math.inf
+    for cell in _cells(box.lower[index], box.upper[index]):
+        point = {p: flint.arb(m, r) for p, (m, r) in zip(names, cell, strict=True)}
+        a, b = arb_to_floats(u_d.enclose(point))
+        lo, hi = min(lo, a), max(hi, b)
+    return lo, hi
+
+
+def tracking_equilibrium(model: LPVModel, x_d: np.ndarray) -> tuple[Any, str] | str:
+    """u_d(θ) (an Exact, one input) with 0 = A(θ) x_d + B(θ) u_d(θ) on the whole box, or why not.
+
+    Proven in the exact layer: every row r of B that is identically zero has
+    (A(θ) x_d)_r ≡ 0 (a reduced rational function equal to 0), and the one row s left
+    gives u_d(θ) = −(A(θ) x_d)_s / b_s(θ).
+    """
+    from lpvtool.numerics.exact import exact_number
+
+    if model.exact is None:
+        return "the plant is beyond the exact layer (python-flint), which proves the equilibrium"
+    n, m = len(model.states), len(model.inputs)
+    if m != 1:
+        return f"tracking equilibria with {m} inputs are not covered yet (one input only)"
+    A, B = model.exact["A"], model.exact["B"]
+    params = A[0].parameters
+    x = [exact_number(Fraction(float(v)), params) for v in x_d]
+    g = []
+    for r in range(n):
+        total = exact_number(Fraction(0), params)
+        for c in range(n):
+            total = total + A[r * n + c] * x[c]
+        g.append(total)
+    zero_rows = [r for r in range(n) if B[r].rational() == 0]
+    rows = [r for r in range(n) if r not in zero_rows]
+    if len(rows) != 1:
+        return (
+            f"B(θ) has {len(rows)} rows that are not identically zero; the exact equilibrium "
+            "is proven for one such row (u enters one state equation)"
+        )
+    bad = [model.states[r] for r in zero_rows if g[r].rational() != 0]
+    if bad:
+        return (
+            f"x_d = {list(map(float, x_d))} is not an equilibrium for every θ of the box: "
+            f"(A(θ) x_d) ≠ 0 in the equation{'s' if len(bad) > 1 else ''} of "
+            f"{', '.join(bad)}, which u does not enter (the tracking error does not vanish "
+            "there, so no region around x_d is invariant)"
+        )
+    s = rows[0]
+    u_d = -(g[s] / B[s])
+    return u_d, (f"0 = A(θ) x_d + B(θ) u_d(θ) holds identically (exact layer), with u_d(θ) = {u_d}")
+
+
+def _equilibria(model: LPVModel, scenarios: Sequence[Any]) -> tuple[list[Equilibrium], list[str]]:
+    n, m = len(model.states), len(model.inputs)
+    out: list[Equilibrium] = []
+    skipped: list[str] = []
+    regulation = [s.name for s in scenarios if s.controller == "regulation"]
+    out.append(
+        Equilibrium(
+            "regulation (x_eq = 0, u_eq = 0)",
+            np.zeros(n),
+            np.zeros(m),
+            np.zeros(m),
+            "A(θ)·0 + B(θ)·0 = 0 for every θ",
+            tuple(regulation),
+        )
+    )
+    by_xd: dict[tuple[float, ...], list[str]] = {}
+    for s in scenarios:
+        if s.controller == "tracking2":
+            if any(mode != "measured" for mode in s.scheduling):
+                skipped.append(
+                    f"{s.name}: tracking2 with {'/'.join(s.scheduling)} scheduling computes "
+                    "u_d from estimated α, not the exact u_d(θ): not covered"
+                )
+                continue
+            by_xd.setdefault(tuple(float(v) for v in s.x_d), []).append(s.name)
+        elif s.controller in ("tracking1", "tracking3"):
+            law = (
+                "eq. (33)'s reference model"
+                if s.controller == "tracking1"
+                else "eq. (35)'s integrator"
+            )
+            skipped.append(f"{s.name}: {s.controller} ({law}) is another loop: not covered")
+    for x_d, names in by_xd.items():
+        found = tracking_equilibrium(model, np.array(x_d))
+        if isinstance(found, str):
+            skipped.append(f"{', '.join(names)}: {found}")
+            continue
+        u_d, how = found
+        lo, hi = _ud_range(u_d, model)
+        out.append(
+            Equilibrium(
+                f"tracking2 at x_d = {list(x_d)}",
+                np.array(x_d),
+                np.array([lo]),
+                np.array([hi]),
+                how + f"; u_d ∈ [{lo:.6g}, {hi:.6g}] on the box (arb enclosure)",
+                tuple(names),
+            )
+        )
+    return out, skipped
+
+
+def _u_bar(
+    eq: Equilibrium,
+    bounds: tuple[np.ndarray, np.ndarray],
+    inputs: Sequence[str],
+    file: str | None,
+    locate: Any,
+) -> np.ndarray:
+    """ū_j = min(u_hi,j − max u_eq,j, min u_eq,j − u_lo,j), rounded down; < 0 is a SpecError."""
+    lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+    out = np.empty(len(inputs))
+    for j, name in enumerate(inputs):
+        rooms = []  # exact differences of the floats, rounded down once
+        if np.isfinite(hi[j]):
+            rooms.append(Fraction(float(hi[j])) - Fraction(float(eq.u_hi[j])))
+        if np.isfinite(lo[j]):
+            rooms.append(Fraction(float(eq.u_lo[j])) - Fraction(float(lo[j])))
+        exact = min(rooms) if rooms else None
+        room = math.inf if exact is None else float(exact)
+        if exact is not None and Fraction(room) > exact:
+            room = math.nextafter(room, -math.inf)
+        if room < 0:
+            where = f"input_bounds.{name}"
+            line, column = locate(where) if locate is not None else (None, None)
+            if line is None and locate is not None:
+                line, column = locate("input_bounds")
+            rng = (
+                f"{eq.u_lo[j]:.6g}"
+                if eq.u_lo[j] == eq.u_hi[j]
+                else f"[{eq.u_lo[j]:.6g}, {eq.u_hi[j]:.6g}] over the box"
+            )
+            raise SpecError(
+                f"input_bounds of {name} is [{lo[j]:g}, {hi[j]:g}], which does not contain the "
+                f"equilibrium input u_eq = {rng} of {eq.label}"
+                + (f" (scenarios {', '.join(eq.scenarios)})" if eq.scenarios else "")
+                + ": no region of the loop stays within the limits; widen the bounds or "
+                "choose another x_d",
+                file=file,
+                path=where,
+                line=line,
+                column=column,
+            )
+        out[j] = max(room, 0.0)
+    return out
+
+
+# --------------------------------------------------------------------------- the test
+
+
+def _conditions(
+    model: LPVModel, K: np.ndarray, request: ConditionRequest, elevate: Any
+) -> tuple[ConditionChoice, Mapping[Any, Any], Mapping[Any, Any]]:
+    """The closed_loop_qs conditions of the run, and their (float data, enclosures)."""
+    choice = choose_conditions(
+        model,
+        K,
+        matrices=LYAPUNOV.matrices,
+        gain_matrices=LYAPUNOV.gain_matrices,
+        request=request,
+        elevate=elevate,
+    )
+    if choice.kind == "bernstein":
+        data, enclosure = bernstein_data(model, K, [choice])[choice.coordinates.matrices]
+        return choice, data, enclosure
+    enclosure = closed_loop_enclosures(model, K)
+    return choice, midpoints(enclosure), enclosure
+
+
+def actuator_check(
+    model: LPVModel,
+    gains: VertexGains,
+    *,
+    input_bounds: tuple[np.ndarray, np.ndarray],
+    scenarios: Sequence[Any] = (),
+    state_box: tuple[np.ndarray, np.ndarray] | None = None,
+    request: ConditionRequest = "auto",
+    elevate: Any = 0,
+    solver: SolverOptions | None = None,
+    file: str | None = None,
+    locate: Any = None,
+) -> ActuatorCheck:
+    """The certified linear region of each equilibrium of the scenarios (module docstring).
+
+    ``locate(path) -> (line, column)`` places the error of bounds that exclude an
+    equilibrium input (a :class:`~lpvtool.errors.SpecError`, exit 2).
+    """
+    require_domain(model.domain, supported=("continuous",), what="the test under actuator limits")
+    K = np.asarray(gains.K, dtype=float)
+    equilibria, skipped = _equilibria(model, scenarios)
+    u_bars = [_u_bar(eq, input_bounds, model.inputs, file, locate) for eq in equilibria]
+    choice, data, enclosure = _conditions(model, K, request, elevate)
+    conditions = f"{choice.kind} {choice.n_lmis}"
+    regions = []
+    by_ubar: dict[tuple[float, ...], EllipsoidResult] = {}
+    for eq, u_bar in zip(equilibria, u_bars, strict=True):
+        key = tuple(u_bar.tolist())
+        if key not in by_ubar:
+            problem = EllipsoidProblem(
+                tuple(tuple(t) for t in choice.terms),
+                data,
+                enclosure,
+                K,
+                u_bar,
+                f"{choice.kind} conditions ({choice.n_lmis} LMIs): {choice.reason}",
+            )
+            by_ubar[key] = largest_invariant_ellipsoid(problem, solver)
+        result = by_ubar[key]
+        size = None
+        places: tuple[Placement, ...] = ()
+        if result.status == "certified" and result.Q is not None:
+            size = region_size(result.Q, state_box)
+            places = tuple(
+                placement(s.name, np.asarray(s.x0, dtype=float), eq.x_eq, result.Q)
+                for s in scenarios
+                if s.name in eq.scenarios
+            )
+        regions.append(ActuatorRegion(eq, u_bar, result, size, places))
+    hypotheses = tuple(
+        f"{h.statement} ({'holds' if h.holds else 'does not hold'})" for h in choice.hypotheses
+    ) + (
+        "the controller measures θ exactly and the plant is the spec's model",
+        "between the limits the actuator is the identity (no saturation is used inside E(Q))",
+    )
+    return ActuatorCheck(THEOREM, conditions, tuple(regions), tuple(skipped), hypotheses)

@@ -1,0 +1,326 @@
+"""The largest invariant ellipsoid inside the actuator limits: the certified linear region.
+
+With e = x − x_eq and the closed loop ė = A_cl(θ(t)) e (A_cl = A − B K(θ), K(θ) = Σ α_i K_i,
+eqs. 9–10), the ellipsoid E(Q) = {e : eᵀ Q⁻¹ e ≤ 1} is certified by (docs/theory.md,
+"Certificates under actuator limits"):
+
+- (E1) invariance: A_cl(θ) Q + Q A_cl(θ)ᵀ ≺ 0 for every θ of the box, through the finite
+  LMIs of the run's conditions (vertex, pairwise, all pairs or Bernstein,
+  :mod:`lpvtool.lmi.relaxations.conditions`): the LMI of Lemma 3.1, eq. (11), the
+  ``closed_loop_qs`` family itself (:data:`lpvtool.lmi.families.LYAPUNOV`). Then
+  V(e) = eᵀ Q⁻¹ e decreases along every trajectory for arbitrary θ(t), so every sublevel
+  set, E(Q) among them, is invariant, and e → 0.
+- (E2) the linear region: k_{j,i} Q k_{j,i}ᵀ ≤ ū_j² for every vertex gain i and input j
+  (k_{j,i} the j-th row of K_i), i.e. [[ū_j², k_{j,i} Q], [Q k_{j,i}ᵀ, Q]] ⪰ 0 by a
+  Schur complement. k ↦ k Q kᵀ is convex, so K_j(θ) Q K_j(θ)ᵀ ≤ Σ α_i k_{j,i} Q k_{j,i}ᵀ
+  ≤ ū_j² at every θ, and max_{e ∈ E(Q)} |K_j(θ) e| = (K_j(θ) Q K_j(θ)ᵀ)^{1/2} ≤ ū_j:
+  inside E(Q) the input never leaves u_eq ± ū, so the loop is the linear one.
+
+This is the linear-region ellipsoid of Tarbouriech, Garcia, Gomes da Silva and Queinnec,
+*Stability and Stabilization of Linear Systems with Saturating Actuators* (2011), Ch. 2
+(E(P) ⊂ L(K, u₀) ⇔ K_(j) P⁻¹ K_(j)ᵀ ≤ u₀,(j)²), and of Hu and Lin, *Control Systems with
+Actuator Saturation* (2001) (invariant ellipsoids inside the linear region), here for an
+LPV gain and a common Q.
+
+**Size.** The solver maximises (det Q)^{1/n}, i.e. log det Q: the volume of E(Q) is
+V_n (det Q)^{1/2}, and det is the one size measure invariant (up to a constant factor)
+under a change of units x = T x̃, so the answer does not depend on whether a state is
+in volts or millivolts. tr Q, the alternative, is linear but unit-dependent, and
+maximising it tends to flat ellipsoids (long in one cheap direction, thin in the others).
+
+**What is proven, and how.** The solver's claim and our verification are separate
+fields. Because (E1) is homogeneous in Q, the returned Q is rescaled exactly onto the
+input limits: s = min_{i,j} ū_j² / (k_{j,i} Q k_{j,i}ᵀ), computed in rational arithmetic
+on the float data (Fraction), Q ← s Q rounded, and (E2) re-checked exactly on that Q (it
+is then tight up to rounding). (E1) is then proven on interval enclosures of the
+original data by :func:`lpvtool.lmi.verify.verify_certificate`, like every other
+certificate. Nothing is certified on the solver's word.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Literal
+
+import numpy as np
+
+from lpvtool.errors import SolverError
+from lpvtool.lmi.conic.scaling import choose_scaling
+from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
+from lpvtool.lmi.families import LYAPUNOV, LoopData
+from lpvtool.lmi.verify import Verification, verify_certificate
+from lpvtool.numerics.arrays import readonly
+
+__all__ = [
+    "THEOREM",
+    "EllipsoidProblem",
+    "EllipsoidResult",
+    "InputCheck",
+    "input_margin",
+    "largest_invariant_ellipsoid",
+]
+
+THEOREM = (
+    "invariant ellipsoid in the linear region (Tarbouriech et al. 2011, Ch. 2; Hu & Lin 2001): "
+    "(E1) Lemma 3.1 eq. (11) under the run's conditions, (E2) k_{j,i} Q k_{j,i}ᵀ ≤ ū_j²"
+)
+#: Decay margin of (E1) in the solver's time units: Ã Q̃ + Q̃ Ãᵀ ⪯ −2·DECAY·Q̃ (scale-free).
+DECAY = 1e-7
+#: Relative shrink of ū: the loader's float may round a decimal bound up by half an ulp.
+BOUND_SHRINK = 2.0**-50
+
+EllipsoidStatus = Literal["certified", "inconclusive", "not_applicable"]
+
+
+@dataclass(frozen=True, eq=False)
+class EllipsoidProblem:
+    """The data of (E1)–(E2): the invariance LMIs and the vertex gains with their limits.
+
+    ``terms`` and ``data``/``enclosure`` are those of the ``closed_loop_qs`` test (pairs
+    (i, j) or Bernstein coefficients (k, k)); ``K`` has shape (N, m, n); ``u_bar`` (m,)
+    the half-widths ū_j ≥ 0 (inf: no limit on u_j).
+    """
+
+    terms: tuple[tuple[tuple[int, int], ...], ...]
+    data: Mapping[tuple[int, int], LoopData]
+    enclosure: Mapping[tuple[int, int], LoopData]
+    K: np.ndarray
+    u_bar: np.ndarray
+    conditions: str
+
+    def __post_init__(self) -> None:
+        K = readonly(np.asarray(self.K, dtype=float))
+        u_bar = readonly(np.asarray(self.u_bar, dtype=float).ravel())
+        if K.ndim != 3 or u_bar.shape != (K.shape[1],):
+            raise ValueError(
+                f"EllipsoidProblem: expected K of shape (N, m, n) and m half-widths, found "
+                f"{K.shape} and {u_bar.shape}"
+            )
+        if np.any(np.isnan(u_bar)) or np.any(u_bar < 0):
+            raise ValueError(f"EllipsoidProblem: expected half-widths ≥ 0, found {u_bar}")
+        object.__setattr__(self, "K", K)
+        object.__setattr__(self, "u_bar", u_bar)
+
+
+@dataclass(frozen=True)
+class InputCheck:
+    """(E2) checked in rational arithmetic: the worst k Q kᵀ / ū² (≤ 1 proves it)."""
+
+    verified: bool
+    worst_ratio: float
+    worst: tuple[int, int]  # (vertex i, input j)
+    message: str
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "verified": self.verified,
+            "worst_ratio": self.worst_ratio,
+            "worst_vertex": self.worst[0] + 1,
+            "worst_input": self.worst[1] + 1,
+            "message": self.message,
+        }
+
+
+@dataclass(frozen=True)
+class EllipsoidResult:
+    """The certified region E(Q): status, Q, the solver's claim, and our two checks."""
+
+    status: EllipsoidStatus
+    message: str
+    Q: np.ndarray | None = None
+    claim: SolverClaim | None = None
+    invariance: Verification | None = None
+    inputs: InputCheck | None = None
+    objective: str = "max (det Q)^(1/n)"
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form (Q in the original coordinates, as solved and rescaled)."""
+        return {
+            "status": self.status,
+            "message": self.message,
+            "objective": self.objective,
+            "Q": None if self.Q is None else self.Q.tolist(),
+            "solver_claim": None if self.claim is None else _claim_dict(self.claim),
+            "verification": {
+                "invariance": None if self.invariance is None else self.invariance.as_dict(),
+                "input_limits": None if self.inputs is None else self.inputs.as_dict(),
+            },
+        }
+
+
+def _claim_dict(claim: SolverClaim) -> dict[str, object]:
+    return {
+        "solver": claim.solver,
+        "status": claim.status,
+        "problem_status": claim.problem_status,
+        "vendor_status": claim.vendor_status,
+        "objective": claim.objective,
+    }
+
+
+def _fractions(M: np.ndarray) -> list[list[Fraction]]:
+    return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(M)]
+
+
+def input_margin(
+    Q: np.ndarray, K: np.ndarray, u_bar: np.ndarray
+) -> tuple[Fraction, tuple[int, int]]:
+    """The largest, over (i, j), of k_{j,i} Q k_{j,i}ᵀ / ū_j², exactly (Fraction), and its (i, j).
+
+    Q, K and ū are taken as the floats they are; ū_j = inf imposes nothing. Returns 0
+    (and (0, 0)) when no input is limited.
+    """
+    Qf = _fractions(Q)
+    n = len(Qf)
+    worst, where = Fraction(0), (0, 0)
+    for j, ub in enumerate(u_bar):
+        if not np.isfinite(ub):
+            continue
+        u2 = Fraction(float(ub)) ** 2
+        for i in range(K.shape[0]):
+            k = [Fraction(float(v)) for v in K[i, j]]
+            Qk = [sum((Qf[r][c] * k[c] for c in range(n)), Fraction(0)) for r in range(n)]
+            r_ij = sum((k[r] * Qk[r] for r in range(n)), Fraction(0))
+            ratio = r_ij / u2 if u2 > 0 else (Fraction(0) if r_ij == 0 else Fraction(10**300))
+            if ratio > worst:
+                worst, where = ratio, (i, j)
+    return worst, where
+
+
+def _onto_limits(
+    Q: np.ndarray, K: np.ndarray, u_bar: np.ndarray
+) -> tuple[np.ndarray, InputCheck] | None:
+    """Q scaled so that (E2) is tight, and its exact check; None if no input bounds Q."""
+    worst, where = input_margin(Q, K, u_bar)
+    if worst == 0:
+        return None
+    s = 1 / worst
+    Qs = float(s) * Q
+    for _ in range(60):  # the product rounds: shrink until (E2) holds exactly
+        worst, where = input_margin(Qs, K, u_bar)
+        if worst <= 1:
+            break
+        Qs = Qs * (1 - 2.0**-45)
+    ok = worst <= 1
+    i, j = where
+    msg = (
+        f"(E2) holds exactly in rational arithmetic: max k_(j,i) Q k_(j,i)ᵀ / ū_j² = "
+        f"{float(worst):.15g} ≤ 1 (vertex {i + 1}, input {j + 1})"
+        if ok
+        else f"(E2) fails: k Q kᵀ / ū² = {float(worst):.15g} > 1 at vertex {i + 1}, input {j + 1}"
+    )
+    return 0.5 * (Qs + Qs.T), InputCheck(ok, float(worst), where, msg)
+
+
+def _solve(
+    problem: EllipsoidProblem, options: SolverOptions
+) -> tuple[np.ndarray | None, SolverClaim]:
+    """Maximise (det Q̃)^{1/n} s.t. (E1) with a decay margin and (E2), on scaled data (PICOS)."""
+    import picos
+
+    from lpvtool.lmi.conic.clarabel import picos_solver_options
+
+    pairs = [p for term in problem.terms for p in term]
+    scaling = choose_scaling((problem.data[p] for p in dict.fromkeys(pairs)), enabled=options.scale)
+    T, c = scaling.T, scaling.time_scale
+    Ti = np.linalg.inv(T)
+    n = T.shape[0]
+
+    def const(x: np.ndarray) -> Any:
+        return picos.Constant(np.asarray(x, dtype=float))
+
+    P = picos.Problem()
+    Q = picos.SymmetricVariable("Q", n)
+    for term in problem.terms:
+        S = sum(Ti @ np.asarray(problem.data[p].A, dtype=float) @ T / c for p in term)
+        SQ = const(S) * Q
+        P.add_constraint(SQ + SQ.T + 2 * DECAY * len(term) * Q << 0)
+    for j, ub in enumerate(problem.u_bar):
+        if not np.isfinite(ub):
+            continue
+        for i in range(problem.K.shape[0]):
+            w = const((problem.K[i, j] @ T / ub).reshape(1, n))
+            P.add_constraint(picos.block([[1, w * Q], [Q * w.T, Q]]) >> 0)
+    # (det Q)^{1/n} = geometric mean of diag(Z), Z lower triangular with [[Q, Z], [Zᵀ, diag Z]] ⪰ 0
+    Z = picos.RealVariable("Z", (n, n))
+    for r in range(n):
+        for col in range(r + 1, n):
+            P.add_constraint(Z[r, col] == 0)
+    d = picos.maindiag(Z)
+    P.add_constraint(picos.block([[Q, Z], [Z.T, picos.diag(d)]]) >> 0)
+    t = picos.RealVariable("t")
+    P.add_constraint(t <= picos.GeometricMean(d))
+    P.set_objective("max", t)
+    extra = picos_solver_options(options.solver)
+    if options.max_iterations is not None:
+        extra["max_iterations"] = options.max_iterations
+    start = time.perf_counter()
+    try:
+        with warnings.catch_warnings():  # PICOS's geometric-mean reformulation warns of itself
+            warnings.simplefilter("ignore", DeprecationWarning)
+            solution = P.solve(primals=None, duals=False, verbosity=0, **extra)
+    except Exception as exc:  # noqa: BLE001 - any crash of the solver is a SolverError
+        raise SolverError(
+            f"the solver {options.solver} failed on the invariant-ellipsoid SDP: "
+            f"{type(exc).__name__}: {exc}; try another --solver"
+        ) from exc
+    value = P.value
+    claim = SolverClaim(
+        options.solver,
+        str(solution.claimedStatus),
+        str(solution.problemStatus),
+        None,
+        float(value) if value is not None and np.isfinite(value) else None,
+        time.perf_counter() - start,
+    )
+    if Q.value is None or str(solution.problemStatus) != "feasible":
+        return None, claim
+    Qs = np.array(Q.value, dtype=float).reshape(n, n)
+    Qo = T @ (0.5 * (Qs + Qs.T)) @ T
+    return 0.5 * (Qo + Qo.T), claim
+
+
+def largest_invariant_ellipsoid(
+    problem: EllipsoidProblem, options: SolverOptions | None = None
+) -> EllipsoidResult:
+    """Solve and verify (E1)–(E2); see the module docstring for what a certificate proves."""
+    options = options if options is not None else SolverOptions()
+    u_bar = problem.u_bar * (1 - BOUND_SHRINK)
+    if not problem.terms:
+        return EllipsoidResult(
+            "not_applicable", f"no finite LMI test applies ({problem.conditions})"
+        )
+    limited = np.isfinite(u_bar)
+    if not np.any(limited):
+        return EllipsoidResult("not_applicable", "no input is limited: every ū_j is infinite")
+    if np.any(u_bar[limited] == 0):
+        j = int(np.flatnonzero(limited & (u_bar == 0))[0])
+        return EllipsoidResult(
+            "not_applicable",
+            f"the equilibrium input u_{j + 1} lies on its limit (ū = 0): the linear region is "
+            "the equilibrium alone",
+        )
+    Q, claim = _solve(problem, options)
+    if Q is None:
+        return EllipsoidResult(
+            "inconclusive",
+            f"the solver returned no region (status {claim.status}, problem {claim.problem_status}"
+            "): the closed loop may have no common Lyapunov matrix under these conditions, or "
+            "the gains vanish in some direction (an unbounded region)",
+            claim=claim,
+        )
+    onto = _onto_limits(Q, problem.K, u_bar)
+    if onto is None:
+        return EllipsoidResult("inconclusive", "no vertex gain bounds Q", claim=claim)
+    Qc, inputs = onto
+    invariance = verify_certificate(LYAPUNOV.lmi, Qc, problem.terms, problem.enclosure)
+    ok = inputs.verified and invariance.verified
+    status: EllipsoidStatus = "certified" if ok else "inconclusive"
+    head = "certified" if ok else "not certified"
+    msg = f"{head}: (E1) under {problem.conditions}: {invariance.message}; {inputs.message}"
+    return EllipsoidResult(status, msg, Qc, claim, invariance, inputs)
