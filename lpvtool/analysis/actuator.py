@@ -314,7 +314,7 @@ def _equilibria(model: LPVModel, scenarios: Sequence[Any]) -> tuple[list[Equilib
     regulation = [s.name for s in scenarios if s.controller == "regulation"]
     out.append(
         Equilibrium(
-            "regulation (x_eq = 0, u_eq = 0)",
+            "regulation (x_eq = 0)",
             np.zeros(n),
             np.zeros(m),
             np.zeros(m),
@@ -348,7 +348,7 @@ def _equilibria(model: LPVModel, scenarios: Sequence[Any]) -> tuple[list[Equilib
         lo, hi = _ud_range(u_d, model)
         out.append(
             Equilibrium(
-                f"tracking2 at x_d = {list(x_d)}",
+                f"tracking2 (x_d = [{', '.join(f'{v:g}' for v in x_d)}])",
                 np.array(x_d),
                 np.array([lo]),
                 np.array([hi]),

@@ -302,8 +302,8 @@ def largest_invariant_ellipsoid(
         j = int(np.flatnonzero(limited & (u_bar == 0))[0])
         return EllipsoidResult(
             "not_applicable",
-            f"the equilibrium input u_{j + 1} lies on its limit (ū = 0): the linear region is "
-            "the equilibrium alone",
+            f"the equilibrium input {j + 1} lies on its limit (ū = 0): the region is the "
+            "equilibrium alone",
         )
     Q, claim = _solve(problem, options)
     if Q is None:

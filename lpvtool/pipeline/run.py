@@ -33,6 +33,7 @@ from lpvtool.spec.types import ConditionRequest, DesignSpec, Spec
 # them: `lpvtool vertices` and `prepare` need none of PICOS, scipy.signal, scipy.optimize.
 if TYPE_CHECKING:
     from lpvtool.analysis import CheckOptions, CheckResult, TruePlant
+    from lpvtool.analysis.actuator import ActuatorCheck
     from lpvtool.analysis.companions import AugmentedCheck, SynthesisCheck
     from lpvtool.analysis.rate_tests import RateCheck, RateOptions
     from lpvtool.design import VertexGains
@@ -284,6 +285,7 @@ class CheckRun:
     rate_check: RateCheck | None = None
     augmented: AugmentedCheck | None = None
     synthesis_check: SynthesisCheck | None = None
+    actuator: ActuatorCheck | None = None
 
 
 @dataclass(frozen=True)
@@ -449,6 +451,10 @@ def check_spec(
     say(f"designing the vertex gains ({prepared.model.polytope.n_vertices} vertices)")
     designed = design_run(prepared, solver=options.solver)
     gains = designed.gains
+    actuator = None
+    if spec.input_bounds is not None:  # first: bounds that exclude an equilibrium are exit 2
+        say("the certified region under the actuator limits (input_bounds)")
+        actuator = _actuator_check(prepared, gains, options)
     say(
         f"building and solving the LMI tests (up to {estimate.n_lmis:,} LMIs each), "
         f"verifying them, then the grid ({estimate.grid_points:,} points)"
@@ -476,9 +482,38 @@ def check_spec(
         rate_check=rate_check,
         synthesis=synthesis,
         spec_sha256=spec.sha256,
+        actuator=actuator,
     )
     return CheckRun(
-        prepared, gains, result, report, designed.synthesis, rate_check, augmented, synthesis
+        prepared,
+        gains,
+        result,
+        report,
+        designed.synthesis,
+        rate_check,
+        augmented,
+        synthesis,
+        actuator,
+    )
+
+
+def _actuator_check(prepared: Prepared, gains: VertexGains, options: CheckOptions) -> ActuatorCheck:
+    """The test under actuator limits (:mod:`lpvtool.analysis.actuator`), beside the others."""
+    from lpvtool.analysis.actuator import actuator_check
+
+    spec = prepared.spec
+    assert spec.input_bounds is not None
+    return actuator_check(
+        prepared.model,
+        gains,
+        input_bounds=spec.input_bounds,
+        scenarios=spec.simulations,
+        state_box=spec.state_bounds,
+        request=options.conditions,
+        elevate=options.elevate,
+        solver=options.solver,
+        file=prepared.path,
+        locate=spec.where,
     )
 
 
@@ -746,7 +781,49 @@ def simulate_spec(
                 budget=budget,
             )
         )
-    return tuple(results)
+    return _region_notes(prepared, gains, tuple(results))
+
+
+def _region_notes(
+    prepared: Prepared, gains: VertexGains, results: tuple[SimulationResult, ...]
+) -> tuple[SimulationResult, ...]:
+    """Each run whose x0 the certified region under actuator limits places gets a note.
+
+    Outside the region it is a warning: nothing then certifies that u stays within
+    ``input_bounds``. The region is ``check``'s (:mod:`lpvtool.analysis.actuator`), with the
+    spec's own analysis options; if it cannot be computed, the runs are left as they are
+    (``check`` reports why).
+    """
+    from lpvtool.errors import LpvError
+
+    if prepared.spec.input_bounds is None:
+        return results
+    if not any(r.scenario.controller in ("regulation", "tracking2") for r in results):
+        return results
+    try:
+        actuator = _actuator_check(prepared, gains, check_options(prepared))
+    except LpvError:
+        return results
+    places = {p.scenario: p for region in actuator.regions for p in region.placements}
+    out = []
+    for r in results:
+        p = places.get(r.scenario.name)
+        if p is None:
+            out.append(r)
+        elif p.inside:
+            note = (
+                f"x0 lies inside the certified region under the actuator limits (√ρ = "
+                f"{p.level:.4g} ≤ 1): u stays within input_bounds and x converges for any θ(t) "
+                "in the box (check, the test under actuator limits)"
+            )
+            out.append(replace(r, notes=(*r.notes, note)))
+        else:
+            warning = (
+                f"x0 starts outside the certified region under the actuator limits (√ρ = "
+                f"{p.level:.4g} > 1): nothing certifies that u stays within input_bounds"
+            )
+            out.append(replace(r, warnings=(*r.warnings, warning)))
+    return tuple(out)
 
 
 def _check_scenario(prepared: Prepared, gains: VertexGains, scenario: Scenario) -> None:

@@ -549,6 +549,10 @@ def render_check(
         )
         if verbose and aug.get("tests"):
             console.print(summary_table(aug["tests"]))
+    if report.get("actuator_limits"):
+        from lpvtool.render.actuator import render_actuator
+
+        render_actuator(report, console, verbose=verbose)
     if report.get("synthesis"):
         _render_comparison(report["synthesis"], console)
     if report.get("rate_bounded") or report.get("rate_sweep"):

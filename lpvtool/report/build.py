@@ -12,6 +12,7 @@ from lpvtool import __version__
 
 if TYPE_CHECKING:  # `lpvtool vertices` imports no LMI, analysis or simulation module
     from lpvtool.analysis import CentralPoint, CheckResult, TestResult
+    from lpvtool.analysis.actuator import ActuatorCheck
     from lpvtool.analysis.companions import AugmentedCheck, SynthesisCheck
     from lpvtool.analysis.rate_tests import RateCheck
     from lpvtool.design import VertexGains
@@ -233,6 +234,7 @@ def check_report(
     rate_check: RateCheck | None = None,
     synthesis: SynthesisCheck | None = None,
     spec_sha256: str | None = None,
+    actuator: ActuatorCheck | None = None,
 ) -> dict[str, Any]:
     """The full ``check`` report, built once.
 
@@ -265,6 +267,8 @@ def check_report(
     out["verdict_rule"] = VERDICT_RULE
     if augmented is not None:
         out["augmented"] = _augmented_part(augmented)
+    if actuator is not None:  # the test under actuator limits: beside the verdict, not in it
+        out["actuator_limits"] = actuator.as_dict()
     if rate_check is not None:
         out.update(rate_check_report(rate_check))
     if synthesis is not None:

@@ -17,7 +17,7 @@ design: {method: lqr, Q: identity, R: 1}
 simulations:
   tracking:
     t_final: 0.01
-    x0: [14, 4.5]
+    x0: [15.5, 5]
     parameters: {E: "30 + 10*sin(400*t)"}
     plant: true
     scheduling: measured

@@ -1,0 +1,49 @@
+"""The test under actuator limits, from the check report's ``actuator_limits`` part."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.console import Console
+from rich.text import Text
+
+__all__ = ["actuator_lines", "render_actuator"]
+
+
+def _status(region: dict[str, Any]) -> str:
+    return str(region["status"]).replace("_", " ")
+
+
+def actuator_lines(part: dict[str, Any], *, verbose: bool = False) -> list[Text]:
+    """One line per equilibrium (its region's status and size), then what is not covered."""
+    out = []
+    for r in part["regions"]:
+        head = f"actuator limits, {r['equilibrium']}: {_status(r)}"
+        size = r.get("size")
+        if r["status"] == "certified" and size is not None:
+            axes = ", ".join(f"{a:.4g}" for a in size["semi_axes"])
+            head += f" · semi-axes {axes} · ball {size['ball_radius']:.4g}"
+            if size.get("volume_ratio") is not None:
+                head += f" · {size['volume_ratio']:.3g} of the state box"
+        elif r["status"] == "not_applicable":
+            head += f": {r['message']}"
+        out.append(Text(head + " (not counted)" if r["status"] == "certified" else head))
+        for p in r.get("x0", []):
+            where = "inside" if p["inside"] else "OUTSIDE"
+            out.append(Text(f"  x0 of {p['scenario']}: {where} (√ρ = {p['level']:.4g})"))
+        if verbose:
+            out.append(Text(f"  {r['message']}", style="dim"))
+            if size is not None:
+                out.append(Text(f"  {size['box_note']}", style="dim"))
+    if verbose:
+        out.extend(Text(f"  not covered: {why}", style="dim") for why in part["not_covered"])
+        out.append(Text(f"  {part['theorem']}", style="dim"))
+    return out
+
+
+def render_actuator(report: dict[str, Any], console: Console, *, verbose: bool = False) -> None:
+    """Print :func:`actuator_lines` when the report has the test under actuator limits."""
+    part = report.get("actuator_limits")
+    if part:
+        for line in actuator_lines(part, verbose=verbose):
+            console.print(line)
