@@ -26,7 +26,7 @@ the region would have to grow to reach x0.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import product
@@ -37,16 +37,14 @@ import numpy as np
 from lpvtool.design import VertexGains
 from lpvtool.errors import SpecError
 from lpvtool.lmi.conic.solve import SolverOptions
-from lpvtool.lmi.data import closed_loop_enclosures, midpoints
-from lpvtool.lmi.families import LYAPUNOV
 from lpvtool.lmi.invariant_ellipsoid import (
     THEOREM,
-    EllipsoidProblem,
     EllipsoidResult,
+    ellipsoid_level,
     largest_invariant_ellipsoid,
+    region_conditions,
+    region_problem,
 )
-from lpvtool.lmi.relaxations.bernstein import bernstein_data
-from lpvtool.lmi.relaxations.conditions import ConditionChoice, choose_conditions
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.time import require_domain
 from lpvtool.spec.types import ConditionRequest
@@ -198,7 +196,7 @@ def region_size(Q: np.ndarray, state_box: tuple[np.ndarray, np.ndarray] | None) 
 def placement(name: str, x0: np.ndarray, x_eq: np.ndarray, Q: np.ndarray) -> Placement:
     """Whether x0 lies in E(Q) around x_eq, decided exactly on the float data."""
     e = [Fraction(float(a)) - Fraction(float(b)) for a, b in zip(x0, x_eq, strict=True)]
-    rho = _rho_rational(Q, e) if any(e) else Fraction(0)
+    rho = ellipsoid_level(Q, e) if any(e) else Fraction(0)
     level = math.sqrt(float(rho))
     inside = rho <= 1
     msg = (
@@ -209,23 +207,6 @@ def placement(name: str, x0: np.ndarray, x_eq: np.ndarray, Q: np.ndarray) -> Pla
         f"have to grow {level:.4g}×); nothing is certified about this start under the limits"
     )
     return Placement(name, bool(inside), level, msg)
-
-
-def _rho_rational(Q: np.ndarray, e: Sequence[Fraction]) -> Fraction:
-    """eᵀ Q⁻¹ e in rational arithmetic (Gaussian elimination on Q's floats as rationals)."""
-    n = Q.shape[0]
-    M = [[Fraction(float(Q[r, c])) for c in range(n)] + [e[r]] for r in range(n)]
-    for k in range(n):
-        p = next(r for r in range(k, n) if M[r][k] != 0)
-        M[k], M[p] = M[p], M[k]
-        for r in range(k + 1, n):
-            f = M[r][k] / M[k][k]
-            if f:
-                M[r] = [a - f * b for a, b in zip(M[r], M[k], strict=True)]
-    y = [Fraction(0)] * n
-    for k in range(n - 1, -1, -1):
-        y[k] = (M[k][n] - sum((M[k][c] * y[c] for c in range(k + 1, n)), Fraction(0))) / M[k][k]
-    return sum((e[r] * y[r] for r in range(n)), Fraction(0))
 
 
 # --------------------------------------------------------------------------- equilibria
@@ -407,25 +388,6 @@ def _u_bar(
 # --------------------------------------------------------------------------- the test
 
 
-def _conditions(
-    model: LPVModel, K: np.ndarray, request: ConditionRequest, elevate: Any
-) -> tuple[ConditionChoice, Mapping[Any, Any], Mapping[Any, Any]]:
-    """The closed_loop_qs conditions of the run, and their (float data, enclosures)."""
-    choice = choose_conditions(
-        model,
-        K,
-        matrices=LYAPUNOV.matrices,
-        gain_matrices=LYAPUNOV.gain_matrices,
-        request=request,
-        elevate=elevate,
-    )
-    if choice.kind == "bernstein":
-        data, enclosure = bernstein_data(model, K, [choice])[choice.coordinates.matrices]
-        return choice, data, enclosure
-    enclosure = closed_loop_enclosures(model, K)
-    return choice, midpoints(enclosure), enclosure
-
-
 def actuator_check(
     model: LPVModel,
     gains: VertexGains,
@@ -448,21 +410,14 @@ def actuator_check(
     K = np.asarray(gains.K, dtype=float)
     equilibria, skipped = _equilibria(model, scenarios)
     u_bars = [_u_bar(eq, input_bounds, model.inputs, file, locate) for eq in equilibria]
-    choice, data, enclosure = _conditions(model, K, request, elevate)
+    choice = region_conditions(model, K, request=request, elevate=elevate)
     conditions = f"{choice.kind} {choice.n_lmis}"
     regions = []
     by_ubar: dict[tuple[float, ...], EllipsoidResult] = {}
     for eq, u_bar in zip(equilibria, u_bars, strict=True):
         key = tuple(u_bar.tolist())
         if key not in by_ubar:
-            problem = EllipsoidProblem(
-                tuple(tuple(t) for t in choice.terms),
-                data,
-                enclosure,
-                K,
-                u_bar,
-                f"{choice.kind} conditions ({choice.n_lmis} LMIs): {choice.reason}",
-            )
+            problem = region_problem(model, K, u_bar, choice)
             by_ubar[key] = largest_invariant_ellipsoid(problem, solver)
         result = by_ubar[key]
         size = None

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Literal
@@ -51,17 +51,26 @@ import numpy as np
 from lpvtool.errors import SolverError
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
+from lpvtool.lmi.data import closed_loop_enclosures, midpoints
 from lpvtool.lmi.families import LYAPUNOV, LoopData
+from lpvtool.lmi.relaxations.bernstein import bernstein_data
+from lpvtool.lmi.relaxations.conditions import ConditionChoice, choose_conditions
 from lpvtool.lmi.verify import Verification, verify_certificate
 from lpvtool.numerics.arrays import readonly
+from lpvtool.plant.model import LPVModel
+from lpvtool.spec.types import ConditionRequest
 
 __all__ = [
     "THEOREM",
     "EllipsoidProblem",
     "EllipsoidResult",
     "InputCheck",
+    "certify_region",
+    "ellipsoid_level",
     "input_margin",
     "largest_invariant_ellipsoid",
+    "region_conditions",
+    "region_problem",
 ]
 
 THEOREM = (
@@ -237,7 +246,7 @@ def _solve(
     P = picos.Problem()
     Q = picos.SymmetricVariable("Q", n)
     for term in problem.terms:
-        S = sum(Ti @ np.asarray(problem.data[p].A, dtype=float) @ T / c for p in term)
+        S = np.sum([Ti @ np.asarray(problem.data[p].A, dtype=float) @ T / c for p in term], axis=0)
         SQ = const(S) * Q
         P.add_constraint(SQ + SQ.T + 2 * DECAY * len(term) * Q << 0)
     for j, ub in enumerate(problem.u_bar):
@@ -314,13 +323,78 @@ def largest_invariant_ellipsoid(
             "the gains vanish in some direction (an unbounded region)",
             claim=claim,
         )
+    return certify_region(problem, Q, claim)
+
+
+def certify_region(
+    problem: EllipsoidProblem, Q: np.ndarray, claim: SolverClaim | None = None
+) -> EllipsoidResult:
+    """Prove (E1)–(E2) for ``Q`` (original coordinates), rescaled exactly onto the limits.
+
+    The rescaling s Q (s from rational arithmetic) makes (E2) tight; (E1) is homogeneous
+    in Q, so it is proven on the rescaled Q, on interval enclosures of the data. With no
+    limited input that any gain bounds, Q is kept as it is and (E2) holds trivially.
+    """
+    u_bar = problem.u_bar * (1 - BOUND_SHRINK)
     onto = _onto_limits(Q, problem.K, u_bar)
     if onto is None:
-        return EllipsoidResult("inconclusive", "no vertex gain bounds Q", claim=claim)
-    Qc, inputs = onto
+        Qc = 0.5 * (Q + Q.T)
+        inputs = InputCheck(True, 0.0, (0, 0), "(E2) holds trivially: the limited gains vanish")
+    else:
+        Qc, inputs = onto
     invariance = verify_certificate(LYAPUNOV.lmi, Qc, problem.terms, problem.enclosure)
     ok = inputs.verified and invariance.verified
     status: EllipsoidStatus = "certified" if ok else "inconclusive"
     head = "certified" if ok else "not certified"
     msg = f"{head}: (E1) under {problem.conditions}: {invariance.message}; {inputs.message}"
     return EllipsoidResult(status, msg, Qc, claim, invariance, inputs)
+
+
+def ellipsoid_level(Q: np.ndarray, e: Sequence[Fraction]) -> Fraction:
+    """eᵀ Q⁻¹ e in rational arithmetic (Gaussian elimination on Q's floats as rationals)."""
+    n = Q.shape[0]
+    M = [[Fraction(float(Q[r, c])) for c in range(n)] + [e[r]] for r in range(n)]
+    for k in range(n):
+        p = next(r for r in range(k, n) if M[r][k] != 0)
+        M[k], M[p] = M[p], M[k]
+        for r in range(k + 1, n):
+            f = M[r][k] / M[k][k]
+            if f:
+                M[r] = [a - f * b for a, b in zip(M[r], M[k], strict=True)]
+    y = [Fraction(0)] * n
+    for k in range(n - 1, -1, -1):
+        y[k] = (M[k][n] - sum((M[k][c] * y[c] for c in range(k + 1, n)), Fraction(0))) / M[k][k]
+    return sum((e[r] * y[r] for r in range(n)), Fraction(0))
+
+
+def region_conditions(
+    model: LPVModel, K: np.ndarray, *, request: ConditionRequest = "auto", elevate: Any = 0
+) -> ConditionChoice:
+    """The conditions of (E1): those of the ``closed_loop_qs`` test of the run."""
+    return choose_conditions(
+        model,
+        K,
+        matrices=LYAPUNOV.matrices,
+        gain_matrices=LYAPUNOV.gain_matrices,
+        request=request,
+        elevate=elevate,
+    )
+
+
+def region_problem(
+    model: LPVModel, K: np.ndarray, u_bar: np.ndarray, choice: ConditionChoice
+) -> EllipsoidProblem:
+    """(E1)–(E2) for the gains K under ``choice``, with the float data and the enclosures."""
+    if choice.kind == "bernstein":
+        data, enclosure = bernstein_data(model, K, [choice])[choice.coordinates.matrices]
+    else:
+        enclosure = closed_loop_enclosures(model, K)
+        data = midpoints(enclosure)
+    return EllipsoidProblem(
+        tuple(tuple(t) for t in choice.terms),
+        data,
+        enclosure,
+        K,
+        u_bar,
+        f"{choice.kind} conditions ({choice.n_lmis} LMIs): {choice.reason}",
+    )

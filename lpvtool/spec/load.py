@@ -341,8 +341,7 @@ class _Reader(SectionReader):
             scheduling=scheduling,
             simulations=simulations,
             entry_texts=self.entry_texts,
-            input_bounds=self.input_bounds,
-            state_bounds=self.state_bounds,
+            **self.top_bounds(),
             exact_matrices=exact,
         )
 

@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 from collections.abc import Collection, Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from yaml.nodes import Node
 
@@ -67,6 +67,10 @@ class SectionReader(NodeReader):
             n_vertices=None if scheduling else 2 ** len(parameters),
             input_bounds=bounds,
         )
+
+    def top_bounds(self) -> dict[str, Any]:
+        """The Spec's ``input_bounds`` and ``state_bounds``, as read by :meth:`read_simulations`."""
+        return {"input_bounds": self.input_bounds, "state_bounds": self.state_bounds}
 
     def read_constants(self, nodes: Mapping[str, Node]) -> None:
         """Evaluate the constants in order; each may use the earlier ones only."""

@@ -143,3 +143,36 @@ def test_buck_tracking_boundary_starts_never_saturate():
             u = float(u_of(t, x)[0])
             worst = max(worst, -u, u - 1.0)
     assert worst <= 1e-6, f"u left [0, 1] by {worst}"
+
+
+def test_synthesis_finds_gains_whose_region_contains_the_far_start():
+    """The buck's far start x0 = 0 is outside the LQR region; synthesis finds gains for it."""
+    from lpvtool.synth.actuator import synthesize_region
+
+    prepared, _, check = _run(path=DATA / "buck_tracking.yaml")
+    region = next(r for r in check.regions if r.equilibrium.scenarios)
+    x0s = np.array([[0.0, 0.0], [15.5, 5.0], [20.0, 2.0]])
+    found = synthesize_region(prepared.model, x0s, x_eq=region.equilibrium.x_eq, u_bar=region.u_bar)
+    assert found.region.status == "certified", found.region.message
+    assert found.contains and max(found.levels) <= 1
+    # and check proves the same gains' region independently: the largest one it finds
+    # may be another ellipsoid, but (E1)-(E2) hold for the synthesis's own Q.
+    assert found.region.invariance.verified and found.region.inputs.verified
+
+
+def test_one_state_synthesis_reaches_the_requested_interval():
+    """a ∈ [−1, 2], b = 2, |u| ≤ 3: stability at a = 2 needs K > 1, |x| ≤ r needs |K| ≤ 3/r."""
+    from lpvtool.errors import SynthesisInfeasible
+    from lpvtool.synth.actuator import synthesize_region
+
+    prepared, _, _ = _run(ONE_STATE.format(a_lo=-1, a_hi=2, b=2, k=4, lo=-3, hi=3))
+    found = synthesize_region(
+        prepared.model, np.array([[-2.0], [2.0]]), x_eq=np.zeros(1), u_bar=np.array([3.0])
+    )
+    assert found.contains and found.region.status == "certified"
+    assert np.all(np.abs(found.K[:, 0, 0]) <= 1.5 + 1e-9)
+    assert found.K[1, 0, 0] > 1  # the vertex a = 2 (a − 2K < 0); a = −1 needs no gain
+    with pytest.raises(SynthesisInfeasible):  # |x| ≤ 5 needs K ≤ 0.6 < 1
+        synthesize_region(
+            prepared.model, np.array([[5.0]]), x_eq=np.zeros(1), u_bar=np.array([3.0])
+        )
