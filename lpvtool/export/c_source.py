@@ -96,6 +96,7 @@ def _law_lines(law: ScheduledLaw, prefix: str, precision: Precision) -> list[str
     lines = [
         "",
         "The law: u = -K(theta) x, K(theta) = sum_i alpha_i(theta) K_i (eqs. 8-10 of the paper),",
+        "or the tracking law u = u_d - K(theta) (x - x_d) of Fig. 8 (eq. 34): _track.",
         f"with the {law.n_vertices} vertex gains in the order of eq. (8) (theta_1 varies fastest).",
         f"theta = ({', '.join(law.measured[0])}); x = ({', '.join(law.states)}); "
         f"u = ({', '.join(law.inputs)}).",
@@ -173,6 +174,7 @@ def _header(
     m, n = len(law.inputs), len(law.states)
     real = f"{prefix}_real"
     guard = f"{P}_H"
+    clipped = ", clipped" if law.saturate else ""
     return f"""{comment}
 #ifndef {guard}
 #define {guard}
@@ -209,10 +211,18 @@ int {prefix}_gain(const {real} theta[{P}_N_PARAMETERS], {real} K[{P}_N_INPUTS * 
 int {prefix}_control(const {real} theta[{P}_N_PARAMETERS], const {real} x[{P}_N_STATES],
     {real} u[{P}_N_INPUTS]);
 
-/* {prefix}_gain and {prefix}_control over count points stored one after another. */
+/* The tracking law of Fig. 8 (eq. 34): u = u_d - K(theta) (x - x_d){clipped}.
+ * x_d is the desired state, u_d the input that holds it: 0 = A(theta) x_d + B(theta) u_d. */
+int {prefix}_track(const {real} theta[{P}_N_PARAMETERS], const {real} x[{P}_N_STATES],
+    const {real} x_d[{P}_N_STATES], const {real} u_d[{P}_N_INPUTS], {real} u[{P}_N_INPUTS]);
+
+/* {prefix}_gain, {prefix}_control and {prefix}_track over count points stored one after
+ * another. */
 void {prefix}_gain_many(size_t count, const {real} *theta, {real} *K, int *status);
 void {prefix}_control_many(size_t count, const {real} *theta, const {real} *x, {real} *u,
     int *status);
+void {prefix}_track_many(size_t count, const {real} *theta, const {real} *x,
+    const {real} *x_d, const {real} *u_d, {real} *u, int *status);
 
 #endif
 """
@@ -390,6 +400,25 @@ int {prefix}_control(const {real} theta[{P}_N_PARAMETERS], const {real} x[{P}_N_
     return status;
 }}
 
+int {prefix}_track(const {real} theta[{P}_N_PARAMETERS], const {real} x[{P}_N_STATES],
+    const {real} x_d[{P}_N_STATES], const {real} u_d[{P}_N_INPUTS], {real} u[{P}_N_INPUTS])
+{{
+    {real} K[{m * n}];
+    {real} e[{n}];
+    size_t r, c;
+    int status = {prefix}_gain(theta, K);
+    if (status == {P}_NOT_FINITE) return status;
+    for (c = 0; c < {n}; ++c) e[c] = x[c] - x_d[c];
+    for (r = 0; r < {m}; ++r) {{
+        {real} acc = K[r * {n}] * e[0];
+        {real} v;
+        for (c = 1; c < {n}; ++c) acc = acc + K[r * {n} + c] * e[c];
+        v = u_d[r] - acc;
+{clip_u}        u[r] = v;
+    }}
+    return status;
+}}
+
 void {prefix}_gain_many(size_t count, const {real} *theta, {real} *K, int *status)
 {{
     size_t p;
@@ -403,5 +432,14 @@ void {prefix}_control_many(size_t count, const {real} *theta, const {real} *x, {
     size_t p;
     for (p = 0; p < count; ++p)
         status[p] = {prefix}_control(theta + p * {qm}, x + p * {n}, u + p * {m});
+}}
+
+void {prefix}_track_many(size_t count, const {real} *theta, const {real} *x,
+    const {real} *x_d, const {real} *u_d, {real} *u, int *status)
+{{
+    size_t p;
+    for (p = 0; p < count; ++p)
+        status[p] = {prefix}_track(theta + p * {qm}, x + p * {n}, x_d + p * {n}, u_d + p * {m},
+            u + p * {m});
 }}
 """

@@ -13,7 +13,11 @@ same bits as :meth:`ScheduledLaw.gain`:
    α is bit-identical to lpvtool's own;
 3. K(θ) entry by entry: α_1 K_1 + α_2 K_2 + … + α_N K_N, added left to right;
 4. u_r = −(K_r1 x_1 + … + K_rn x_n), added left to right, then clipped to the
-   declared input bounds when saturation is asked for.
+   declared input bounds when saturation is asked for;
+5. the tracking law of ``tracking2`` (Fig. 8, eq. 34), u = u_d − K(θ)(x − x_d): first
+   e_c = x_c − x_d,c, then u_r = u_d,r − (K_r1 e_1 + … + K_rn e_n), added left to right,
+   then clipped. The caller passes x_d and u_d (u_d(θ) solves 0 = A(θ) x_d + B(θ) u_d;
+   ``check``'s test under actuator limits certifies the region around x_d).
 
 lpvtool's analysis and simulation form Σ α_i K_i with a BLAS call
 (:meth:`lpvtool.plant.polytope.Polytope.interpolate`), whose summation order is the
@@ -71,6 +75,8 @@ class OperationCount:
     gain_comparisons: int
     control_flops: int
     control_comparisons: int
+    #: The tracking law u = u_d − K(θ)(x − x_d): n subtractions more than the control.
+    track_flops: int = 0
 
     def lines(self, prefix: str) -> list[str]:
         """One line per function, for the CLI and the generated comments."""
@@ -78,6 +84,8 @@ class OperationCount:
             f"{prefix}_gain: {self.gain_flops} floating-point operations and "
             f"{self.gain_comparisons} comparisons per call",
             f"{prefix}_control: {self.control_flops} floating-point operations and "
+            f"{self.control_comparisons} comparisons per call",
+            f"{prefix}_track: {self.track_flops} floating-point operations and "
             f"{self.control_comparisons} comparisons per call",
         ]
 
@@ -202,13 +210,30 @@ class ScheduledLaw:
             u = np.where(u > self.input_upper, self.input_upper, u)
         return u
 
+    def track(
+        self, theta: np.ndarray, x: np.ndarray, x_d: np.ndarray, u_d: np.ndarray
+    ) -> np.ndarray:
+        """The tracking law u = u_d − K(θ)(x − x_d) (step 5 of the module's order): (M, m)."""
+        K = self.gain(theta)
+        e = np.atleast_2d(np.asarray(x, dtype=float)) - np.atleast_2d(np.asarray(x_d, dtype=float))
+        acc = K[:, :, 0] * e[:, None, 0]
+        for c in range(1, K.shape[2]):
+            acc = acc + K[:, :, c] * e[:, None, c]
+        u = np.atleast_2d(np.asarray(u_d, dtype=float)) - acc
+        if self.saturate:
+            assert self.input_lower is not None and self.input_upper is not None
+            u = np.where(u < self.input_lower, self.input_lower, u)
+            u = np.where(u > self.input_upper, self.input_upper, u)
+        return u
+
     def operations(self) -> OperationCount:
         """Operations per call of the generated gain and control functions.
 
         K(θ): ξ = f(θ) when scheduled (the operations of its expressions); per axis
         a subtraction, a division and 1 − s_j (3q); α: 2(N − 1)
         products; K: mn (N products and N − 1 sums). u: mn products, m(n − 1) sums and
-        m negations on top. Comparisons: two per axis for the box (and per θ_j when
+        m negations on top; the tracking law n subtractions more (x − x_d; u_d − acc
+        replaces the negation). Comparisons: two per axis for the box (and per θ_j when
         scheduled), two per input for saturation.
         """
         q, N = len(self.parameters), self.n_vertices
@@ -218,7 +243,9 @@ class ScheduledLaw:
             gain += sum(code.flops for code in self.scheduling.codes)
         control = gain + m * n + m * (n - 1) + m
         compare = 2 * q + (2 * len(self.measured[0]) if self.scheduling is not None else 0)
-        return OperationCount(gain, compare, control, compare + (2 * m if self.saturate else 0))
+        return OperationCount(
+            gain, compare, control, compare + (2 * m if self.saturate else 0), control + n
+        )
 
     def float_error_factor(self) -> float:
         """The c of |K_float(θ) − K(θ)| ≤ c · u · max_i |K_i| per entry, u = 2⁻²⁴, θ float32.

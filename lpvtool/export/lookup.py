@@ -44,6 +44,9 @@ EVALUATION = (
     "added left to right.",
     "4. u_r = -(K[r][1] x_1 + ... + K[r][n] x_n), added left to right; with saturation, "
     "u_r = max(u_r, lower_r), then min(u_r, upper_r) (null: no bound on that side).",
+    "5. The tracking law of Fig. 8 (eq. 34), u = u_d - K(theta)(x - x_d), with x_d and u_d "
+    "given (0 = A(theta) x_d + B(theta) u_d): e_c = x_c - x_d_c, then u_r = u_d_r - "
+    "(K[r][1] e_1 + ... + K[r][n] e_n), added left to right, then saturated as in 4.",
 )
 
 
@@ -142,6 +145,7 @@ def lookup_document(law: ScheduledLaw, identity: CertificateIdentity) -> dict[st
             "gain_comparisons": ops.gain_comparisons,
             "control_flops": ops.control_flops,
             "control_comparisons": ops.control_comparisons,
+            "track_flops": ops.track_flops,
         },
     }
 

@@ -101,6 +101,7 @@ def _functions(law: ScheduledLaw) -> str:
     q, N = len(law.parameters), law.n_vertices
     m, n = len(law.inputs), len(law.states)
     qm = len(law.measured[0])
+    clipped = ", clipped to the input bounds" if law.saturate else ""
     if law.scheduling is None:
         xi = "t"
     else:
@@ -163,6 +164,31 @@ def control(theta, x):
         for c in range(1, {n}):
             acc = acc + K[r][c] * x[c]
         v = -acc
+        if SATURATES:
+            if v < INPUT_LOWER[r]:
+                v = INPUT_LOWER[r]
+            if v > INPUT_UPPER[r]:
+                v = INPUT_UPPER[r]
+        u.append(v)
+    return status, u
+
+
+def track(theta, x, x_d, u_d):
+    """(status, u = u_d - K(theta) (x - x_d){clipped}): the tracking law of Fig. 8 (eq. 34)."""
+    if len(x) != {n} or len(x_d) != {n}:
+        raise ValueError("expected {n} values of " + ", ".join(STATES) + " in x and x_d")
+    if len(u_d) != {m}:
+        raise ValueError("expected {m} values of " + ", ".join(INPUTS) + " in u_d")
+    status, K = gain(theta)
+    if K is None:
+        return status, None
+    e = [x[c] - x_d[c] for c in range({n})]
+    u = []
+    for r in range({m}):
+        acc = K[r][0] * e[0]
+        for c in range(1, {n}):
+            acc = acc + K[r][c] * e[c]
+        v = u_d[r] - acc
         if SATURATES:
             if v < INPUT_LOWER[r]:
                 v = INPUT_LOWER[r]
