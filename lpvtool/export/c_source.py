@@ -146,15 +146,9 @@ def c_source(
     Raises
     ------
     UsageError
-        ``float`` for a law scheduled on ξ = f(θ) (no float bound is derived for f), or
-        a constant that overflows float32.
+        A constant that overflows float32, or (``float``, scheduled on ξ = f(θ)) a divisor
+        of f that comes within its rounding error of 0 on the box.
     """
-    if precision == "float" and law.scheduling is not None:
-        raise UsageError(
-            "--precision float: the controller is scheduled on "
-            f"({', '.join(law.parameters)}) = f(θ), and no float32 error bound is derived "
-            "for f; export it in double"
-        )
     comment = _comment(identity.comment_lines() + _law_lines(law, prefix, precision))
     header = _header(law, identity, comment, prefix=prefix, precision=precision)
     source = _constants(law, identity, comment, prefix=prefix, precision=precision)

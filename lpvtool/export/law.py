@@ -257,10 +257,15 @@ class ScheduledLaw:
         for each j the products of the other factors sum to 2 over the vertices, and the
         weights to 1; rounding K_i, the N products and the N − 1 sums add (N + 1) u
         relative. So c = 2 Σ_j (|θ_j_lower| / w_j + 5) + q + N + 1, plus 1 for the
-        float64 reference's own rounding and the second-order terms.
+        float64 reference's own rounding and the second-order terms. Scheduled on ξ = f(θ),
+        each ξ_j is itself off by ε_j (:meth:`lpvtool.export.schedule.Scheduling.float_errors`),
+        which adds ε_j / (u w_j) inside the sum.
         """
         q, N = len(self.parameters), self.n_vertices
         axes = float(np.sum(np.abs(self.lower) / self.width + 5.0))
+        if self.scheduling is not None:  # ξ_j off by ε_j moves s_j by ε_j / w_j (clip: 1-Lipschitz)
+            eps = self.scheduling.float_errors(FLOAT_UNIT)
+            axes += float(np.sum(eps / (FLOAT_UNIT * self.width)))
         return 2.0 * axes + q + N + 2
 
     def float_error_bound(self) -> np.ndarray:

@@ -126,18 +126,16 @@ def refuse_unsupported(prepared: Prepared, options: ExportOptions) -> None:
     Raises
     ------
     UsageError
-        A scheduling expression that cannot be exported, ``--precision float`` for a
-        controller scheduled on ξ = f(θ), or ``--saturate`` without the spec's
+        A scheduling expression that cannot be exported (in float: one with a divisor
+        within its rounding error of 0), or ``--saturate`` without the spec's
         ``input_bounds``.
     """
     spec = prepared.spec
     scheduling = scheduling_of(prepared)
     if scheduling is not None and options.precision == "float":
-        raise UsageError(
-            f"--precision float: {prepared.path} schedules the controller on "
-            f"({', '.join(scheduling.coordinates)}) = f(θ), and no float32 error bound is "
-            "derived for f; export it in double"
-        )
+        from lpvtool.export.law import FLOAT_UNIT
+
+        scheduling.float_errors(FLOAT_UNIT)  # a divisor too close to 0 is refused here
     if options.saturate and spec.input_bounds is None:
         raise UsageError(
             f"--saturate clips u to the spec's input_bounds, but {prepared.path} declares none; "

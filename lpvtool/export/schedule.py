@@ -21,7 +21,7 @@ import functools
 import operator
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 import sympy
@@ -167,6 +167,15 @@ class Scheduling:
         what = f"scheduling coordinate {self.coordinates[k]} = {self.expressions[k]}"
         return expression_code(self.expressions[k], self.symbols, what=what)
 
+    def float_errors(self, unit: float) -> np.ndarray:
+        """First-order bounds |ξ_k,float − ξ_k| over the box, per coordinate (float build).
+
+        Walks the written Python text of each ξ_k (:func:`float_error_of`): the very
+        operations, in the very order, that the generated code runs.
+        """
+        box = list(zip(self.lower.tolist(), self.upper.tolist(), strict=True))
+        return np.array([float_error_of(code.python, box, unit) for code in self.codes])
+
     def evaluate(self, theta: np.ndarray) -> np.ndarray:
         """ξ at θ (M, q) already clipped onto the box, by numpy, in the written code's order.
 
@@ -206,3 +215,74 @@ def _value(e: sympy.Basic, t: Sequence[np.ndarray], index: dict[sympy.Symbol, in
             num.append(_value(f, t, index))
     top = functools.reduce(operator.mul, num) if num else 1.0
     return top / functools.reduce(operator.mul, den) if den else top
+
+
+def float_error_of(python: str, box: Sequence[tuple[float, float]], unit: float) -> float:
+    """A first-order bound on |f_float(t) − f(t)| over the box t ∈ Π [lo_j, hi_j].
+
+    ``python`` is the written text of one coordinate (:class:`_Printer`): +, −, ×, ÷ of
+    ``t[j]`` and exact doubles. It is read with :func:`ast.parse` (never evaluated) and
+    each node gets an interval of its exact value over the box and an error bound ε
+    under the standard model fl(a ∘ b) = (a' ∘ b')(1 + δ), |δ| ≤ u (Higham, §2.2):
+
+    - t_j: ε = u·max|t_j| (the box's bounds rounded to float32 move a clipped θ_j);
+    - a constant c: ε = u|c| (rounded to float32), 0 if it is a float32;
+    - a ± b: ε_a + ε_b + u·(max|a ± b| + ε_a + ε_b);
+    - a·b: |a| ε_b + |b| ε_a + ε_a ε_b, plus u times the result's bound;
+    - a / b (0 ∉ b, min|b| > ε_b): (ε_a + max|a/b| ε_b) / (min|b| − ε_b), plus u times the
+      result's bound;
+
+    and one u·max|f| more for storing a value computed in double (a double literal
+    promotes the operation) into the float ξ. Intervals are float64 interval arithmetic
+    widened by 2⁻⁴⁰ relative; the bound is first-order in that sense, as
+    :meth:`lpvtool.export.ScheduledLaw.float_error_factor` is.
+    """
+    import ast
+
+    slack = 1 + 2.0**-40
+
+    def hull(values: Sequence[float]) -> tuple[float, float]:
+        lo, hi = min(values), max(values)
+        return lo - abs(lo) * 2.0**-40, hi + abs(hi) * 2.0**-40
+
+    def mag(r: tuple[float, float]) -> float:
+        return max(abs(r[0]), abs(r[1]))
+
+    def walk(node: ast.AST) -> tuple[tuple[float, float], float]:
+        if isinstance(node, ast.Subscript):
+            assert isinstance(node.slice, ast.Constant)
+            lo, hi = box[int(cast(int, node.slice.value))]
+            return (lo, hi), unit * max(abs(lo), abs(hi))
+        if isinstance(node, ast.Constant):
+            c = float(cast(float, node.value))
+            exact = float(np.float32(c)) == c
+            return (c, c), 0.0 if exact else unit * abs(c)
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            (lo, hi), e = walk(node.operand)
+            return (-hi, -lo), e
+        if not isinstance(node, ast.BinOp):
+            raise UsageError(f"float bound: unexpected {ast.dump(node)} in {python}")
+        (al, ah), ea = walk(node.left)
+        (bl, bh), eb = walk(node.right)
+        if isinstance(node.op, (ast.Add, ast.Sub)):
+            r = hull([al + bl, ah + bh] if isinstance(node.op, ast.Add) else [al - bh, ah - bl])
+            e = ea + eb
+        elif isinstance(node.op, ast.Mult):
+            r = hull([al * bl, al * bh, ah * bl, ah * bh])
+            e = mag((al, ah)) * eb + mag((bl, bh)) * ea + ea * eb
+        elif isinstance(node.op, ast.Div):
+            b_min = 0.0 if bl <= 0 <= bh else min(abs(bl), abs(bh))
+            if b_min <= eb:
+                raise UsageError(
+                    f"--precision float: a divisor of {python} comes within its rounding "
+                    "error of 0 on the box; no float32 bound, export it in double"
+                )
+            r = hull([al / bl, al / bh, ah / bl, ah / bh])
+            e = (ea + mag(r) * eb) / (b_min - eb)
+        else:
+            raise UsageError(f"float bound: unexpected operator in {python}")
+        return r, (e + unit * (mag(r) + e)) * slack
+
+    tree = ast.parse(python, mode="eval")
+    r, e = walk(tree.body)
+    return (e + unit * (mag(r) + e)) * slack

@@ -391,10 +391,20 @@ def test_saturation_without_input_bounds_is_refused_before_the_check(tmp_path: P
     assert list(tmp_path.iterdir()) == []
 
 
-def test_float_for_a_controller_scheduled_on_xi_is_refused(tmp_path: Path) -> None:
-    result = run("export", SPECS / "buck_inv_r.yaml", "--precision", "float", "-o", tmp_path)
-    assert_bad_input(result, "--precision float", "(E, rho) = f(θ)")
-    assert list(tmp_path.iterdir()) == []
+def test_float_for_a_controller_scheduled_on_xi_states_its_bound(tmp_path: Path) -> None:
+    """Scheduled on ξ = f(θ), the float build carries the bound with f's own error in it."""
+    result = run(
+        "export",
+        SPECS / "buck_inv_r.yaml",
+        "--precision",
+        "float",
+        "--allow-uncertified",
+        "-o",
+        tmp_path,
+    )
+    assert result.exit_code == 1, result.output  # written; the check's verdict is refuted (γ)
+    header = (tmp_path / "buck_inv_r_controller.h").read_text()
+    assert "In float, |K_float - K| <=" in header and "typedef float" in header
 
 
 def test_an_uncertified_spec_exports_only_with_allow_uncertified(tmp_path: Path) -> None:

@@ -134,3 +134,81 @@ def test_operation_count_of_track() -> None:
     law = _law(saturate=False)
     ops = law.operations()
     assert ops.track_flops == ops.control_flops + len(law.states)
+
+
+# -- float, scheduled on ξ = f(θ): f's own float32 error enters the documented bound ----
+
+
+def _scheduled_law() -> ScheduledLaw:
+    """θ = (E, R, T); ξ = (E, 1/R, 2E/R − 1/(3T), (E + 1)/(R T)), as the export tests use."""
+    import sympy
+
+    from lpvtool.export.schedule import Scheduling
+
+    E, R, T = (sympy.Symbol(n, real=True) for n in ("E", "R", "T"))
+    exprs = (E, 1 / R, 2 * E / R - sympy.Rational(1, 3) / T, (E + 1) / (R * T))
+    scheduling = Scheduling(
+        parameters=("E", "R", "T"),
+        lower=np.array([0.0, 0.1, 0.5]),
+        upper=np.array([40.0, 3.0, 2.0]),
+        coordinates=("E", "rho", "mu", "nu"),
+        expressions=exprs,
+    )
+    K = np.random.default_rng(22).normal(size=(16, 1, 2)) * np.array([0.01, 3.0])
+    return ScheduledLaw(
+        parameters=("E", "rho", "mu", "nu"),
+        states=("v", "i"),
+        inputs=("u",),
+        lower=np.array([0.0, 1 / 3, -1.0, 0.2]),
+        upper=np.array([40.0, 10.0, 600.0, 700.0]),
+        K=K,
+        policy="clip",
+        scheduling=scheduling,
+    )
+
+
+@needs_cc
+def test_c_float_scheduled_on_xi_is_within_the_documented_bound(tmp_path: Path) -> None:
+    law = _scheduled_law()
+    code = c_source(law, _identity(), prefix="s_controller", precision="float")
+    (tmp_path / "s_controller.h").write_text(code.header)
+    (tmp_path / "s_controller.c").write_text(code.source)
+    lib_path = tmp_path / "libs.so"
+    subprocess.run(
+        [
+            CC,
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-shared",
+            "-fPIC",
+            "-o",
+            str(lib_path),
+            str(tmp_path / "s_controller.c"),
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+    )
+    lib = ctypes.CDLL(str(lib_path))
+    rng = np.random.default_rng(12)
+    lo, hi = np.array([0.0, 0.1, 0.5]), np.array([40.0, 3.0, 2.0])
+    theta32 = (lo - (hi - lo) / 4 + rng.random((POINTS, 3)) * 1.5 * (hi - lo)).astype(np.float32)
+    K32 = np.full((POINTS, 2), 12345.0, dtype=np.float32)
+    status = np.full(POINTS, -1, dtype=np.intc)
+    fp = ctypes.POINTER(ctypes.c_float)
+    lib.s_controller_gain_many(
+        ctypes.c_size_t(POINTS),
+        np.ascontiguousarray(theta32).ctypes.data_as(fp),
+        K32.ctypes.data_as(fp),
+        status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+    )
+    reference = law.gain(theta32.astype(np.float64)).reshape(POINTS, 2)
+    error = np.abs(K32.astype(np.float64) - reference)
+    bound = law.float_error_bound().reshape(2)
+    assert np.all(error <= bound), (error.max(axis=0), bound)
+    assert error.max() > 0  # the build is really float32
+    assert "In float, |K_float - K| <=" in code.header
