@@ -54,6 +54,7 @@ __all__ = [
     "ActuatorRegion",
     "Equilibrium",
     "Placement",
+    "RegionGains",
     "RegionSize",
     "actuator_check",
     "placement",
@@ -119,6 +120,27 @@ class Placement:
 
 
 @dataclass(frozen=True)
+class RegionGains:
+    """Gains synthesised so that the region contains the scenarios' x0 (not the run's gains)."""
+
+    scenarios: tuple[str, ...]
+    status: str  # that region's status (certified: every x0 proven inside), or "infeasible"
+    message: str
+    K: np.ndarray | None = None
+    levels: tuple[float, ...] = ()
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {
+            "scenarios": list(self.scenarios),
+            "status": self.status,
+            "message": self.message,
+            "gains": None if self.K is None else self.K.tolist(),
+            "x0_levels": list(self.levels),
+        }
+
+
+@dataclass(frozen=True)
 class ActuatorRegion:
     """One equilibrium's region: its half-widths ū, the ellipsoid, its size and x0s."""
 
@@ -127,6 +149,8 @@ class ActuatorRegion:
     result: EllipsoidResult
     size: RegionSize | None = None
     placements: tuple[Placement, ...] = ()
+    #: When some x0 lies outside: gains whose certified region contains them all, or why not.
+    synthesis: RegionGains | None = None
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -141,6 +165,7 @@ class ActuatorRegion:
             **self.result.as_dict(),
             "size": None if self.size is None else self.size.as_dict(),
             "x0": [p.as_dict() for p in self.placements],
+            "synthesis": None if self.synthesis is None else self.synthesis.as_dict(),
         }
 
 
@@ -388,6 +413,34 @@ def _u_bar(
 # --------------------------------------------------------------------------- the test
 
 
+def _region_gains(
+    model: LPVModel,
+    eq: Equilibrium,
+    u_bar: np.ndarray,
+    scenarios: Sequence[Any],
+    solver: SolverOptions | None,
+) -> RegionGains:
+    """Gains whose certified region contains every x0 of the equilibrium's scenarios."""
+    from lpvtool.errors import SolverError, SynthesisInfeasible
+    from lpvtool.synth.actuator import synthesize_region
+
+    chosen = [s for s in scenarios if s.name in eq.scenarios]
+    x0s = np.array([np.asarray(s.x0, dtype=float) for s in chosen])
+    names = tuple(s.name for s in chosen)
+    try:
+        found = synthesize_region(model, x0s, x_eq=eq.x_eq, u_bar=u_bar, options=solver)
+    except (SynthesisInfeasible, SolverError) as exc:
+        return RegionGains(names, "infeasible", str(exc))
+    status = "certified" if found.contains else "inconclusive"
+    msg = (
+        f"gains exist whose region contains every x0 ({found.conditions} conditions; "
+        f"√ρ ≤ {max(found.levels):.4g}): {found.region.message}"
+        if found.contains
+        else f"the synthesised gains are not proven: {found.region.message}"
+    )
+    return RegionGains(names, status, msg, found.K, found.levels)
+
+
 def actuator_check(
     model: LPVModel,
     gains: VertexGains,
@@ -429,7 +482,11 @@ def actuator_check(
                 for s in scenarios
                 if s.name in eq.scenarios
             )
-        regions.append(ActuatorRegion(eq, u_bar, result, size, places))
+        outside = result.status != "certified" or not all(p.inside for p in places)
+        synthesis = None
+        if outside and eq.scenarios and np.all(u_bar > 0):
+            synthesis = _region_gains(model, eq, u_bar, scenarios, solver)
+        regions.append(ActuatorRegion(eq, u_bar, result, size, places, synthesis))
     hypotheses = tuple(
         f"{h.statement} ({'holds' if h.holds else 'does not hold'})" for h in choice.hypotheses
     ) + (

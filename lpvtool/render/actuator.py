@@ -31,6 +31,15 @@ def actuator_lines(part: dict[str, Any], *, verbose: bool = False) -> list[Text]
         for p in r.get("x0", []):
             where = "inside" if p["inside"] else "OUTSIDE"
             out.append(Text(f"  x0 of {p['scenario']}: {where} (√ρ = {p['level']:.4g})"))
+        syn = r.get("synthesis")
+        if syn:
+            head = "gains whose region contains every x0"
+            if syn["status"] == "certified":
+                out.append(Text(f"  {head}: found and certified (gains in the JSON report)"))
+            else:
+                out.append(Text(f"  {head}: {syn['status']}"))
+            if verbose:
+                out.append(Text(f"  {syn['message']}", style="dim"))
         if verbose:
             out.append(Text(f"  {r['message']}", style="dim"))
             if size is not None:

@@ -24,6 +24,11 @@ def test_check_reports_the_region_beside_the_verdict(tmp_path):
     assert tracking["solver_claim"]["status"]  # the claim, kept apart from our checks
     assert 0 < tracking["size"]["volume_ratio"] < 1
     assert part["regions"][0]["status"] == "not_applicable"  # regulation: u_eq = 0 on its limit
+    # far's x0 is outside the LQR gains' region: synthesis finds gains whose region holds both
+    assert "gains whose region contains every x0: found and certified" in text
+    syn = tracking["synthesis"]
+    assert syn["status"] == "certified" and max(syn["x0_levels"]) <= 1
+    assert len(syn["gains"]) == 2  # one K_i per vertex
 
 
 def test_simulate_notes_where_x0_lies(tmp_path):
