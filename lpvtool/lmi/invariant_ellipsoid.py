@@ -17,7 +17,7 @@ eqs. 9–10), the ellipsoid E(Q) = {e : eᵀ Q⁻¹ e ≤ 1} is certified by (do
   inside E(Q) the input never leaves u_eq ± ū, so the loop is the linear one.
 
 This is the linear-region ellipsoid of Tarbouriech, Garcia, Gomes da Silva and Queinnec,
-*Stability and Stabilization of Linear Systems with Saturating Actuators* (2011), Ch. 2
+*Stability and Stabilization of Linear Systems with Saturating Actuators* (2011)
 (E(P) ⊂ L(K, u₀) ⇔ K_(j) P⁻¹ K_(j)ᵀ ≤ u₀,(j)²), and of Hu and Lin, *Control Systems with
 Actuator Saturation* (2001) (invariant ellipsoids inside the linear region), here for an
 LPV gain and a common Q.
@@ -74,7 +74,7 @@ __all__ = [
 ]
 
 THEOREM = (
-    "invariant ellipsoid in the linear region (Tarbouriech et al. 2011, Ch. 2; Hu & Lin 2001): "
+    "invariant ellipsoid in the linear region (Tarbouriech et al. 2011; Hu & Lin 2001): "
     "(E1) Lemma 3.1 eq. (11) under the run's conditions, (E2) k_{j,i} Q k_{j,i}ᵀ ≤ ū_j²"
 )
 #: Decay margin of (E1) in the solver's time units: Ã Q̃ + Q̃ Ãᵀ ⪯ −2·DECAY·Q̃ (scale-free).

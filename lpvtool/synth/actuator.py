@@ -14,7 +14,7 @@ K_i = Y_i Q⁻¹ and Q ≻ 0 with (docs/theory.md, "Certificates under actuator 
 
 Among these it minimises tr Q̃ (scaled units): the region need only contain the states,
 and a bounded objective keeps Q finite when K = 0 would do (an open loop that is itself
-quadratically stable). Tarbouriech et al. (2011), Ch. 2, state the same LMIs for one LTI
+quadratically stable). Tarbouriech et al. (2011) state the same LMIs for one LTI
 plant; here they hold for the LPV loop with a common Q.
 
 The gains are then proven as ``check`` proves any gains: (E1) under the check's own
