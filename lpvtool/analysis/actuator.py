@@ -469,6 +469,13 @@ def actuator_check(
     by_ubar: dict[tuple[float, ...], EllipsoidResult] = {}
     for eq, u_bar in zip(equilibria, u_bars, strict=True):
         key = tuple(u_bar.tolist())
+        on_limit = [name for name, ub in zip(model.inputs, u_bar, strict=True) if ub == 0]
+        if on_limit and key not in by_ubar:
+            by_ubar[key] = EllipsoidResult(
+                "not_applicable",
+                f"the equilibrium input of {', '.join(on_limit)} lies on its limit (ū = 0): "
+                "the region is the equilibrium alone",
+            )
         if key not in by_ubar:
             problem = region_problem(model, K, u_bar, choice)
             by_ubar[key] = largest_invariant_ellipsoid(problem, solver)
