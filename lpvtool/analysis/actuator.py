@@ -461,6 +461,16 @@ def actuator_check(
     """
     require_domain(model.domain, supported=("continuous",), what="the test under actuator limits")
     K = np.asarray(gains.K, dtype=float)
+    if model.remainder is not None:  # the LMIs here do not account for a model remainder
+        return ActuatorCheck(
+            THEOREM,
+            "none",
+            (),
+            (
+                "the model carries a remainder (it approximates the plant); the region is not "
+                "computed for it",
+            ),
+        )
     equilibria, skipped = _equilibria(model, scenarios)
     u_bars = [_u_bar(eq, input_bounds, model.inputs, file, locate) for eq in equilibria]
     choice = region_conditions(model, K, request=request, elevate=elevate)
