@@ -151,6 +151,9 @@ class ActuatorRegion:
     placements: tuple[Placement, ...] = ()
     #: When some x0 lies outside: gains whose certified region contains them all, or why not.
     synthesis: RegionGains | None = None
+    #: The region of attraction of the saturated loop (generalised sector condition).
+    saturated: EllipsoidResult | None = None
+    saturated_size: RegionSize | None = None
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -166,6 +169,10 @@ class ActuatorRegion:
             "size": None if self.size is None else self.size.as_dict(),
             "x0": [p.as_dict() for p in self.placements],
             "synthesis": None if self.synthesis is None else self.synthesis.as_dict(),
+            "saturated": None if self.saturated is None else self.saturated.as_dict(),
+            "saturated_size": None
+            if self.saturated_size is None
+            else self.saturated_size.as_dict(),
         }
 
 
@@ -413,6 +420,18 @@ def _u_bar(
 # --------------------------------------------------------------------------- the test
 
 
+def _saturated(
+    model: LPVModel, K: np.ndarray, u_bar: np.ndarray, solver: SolverOptions | None
+) -> EllipsoidResult:
+    """The saturated loop's region (:mod:`lpvtool.lmi.sector_region`), over the pair terms."""
+    from lpvtool.lmi.sector_region import saturated_region
+    from lpvtool.synth.run import synthesis_conditions
+
+    _, qs = synthesis_conditions(model)  # pair terms for (G_ij, B_i): B(θ) enters on its own
+    text = f"{qs.kind} conditions ({len(qs.terms)} LMIs) on (G_ij, B_i): {qs.reason}"
+    return saturated_region(model, K, u_bar, qs.terms, text, solver)
+
+
 def _region_gains(
     model: LPVModel,
     eq: Equilibrium,
@@ -476,7 +495,7 @@ def actuator_check(
     choice = region_conditions(model, K, request=request, elevate=elevate)
     conditions = f"{choice.kind} {choice.n_lmis}"
     regions = []
-    by_ubar: dict[tuple[float, ...], EllipsoidResult] = {}
+    by_ubar: dict[tuple[Any, ...], EllipsoidResult] = {}
     for eq, u_bar in zip(equilibria, u_bars, strict=True):
         key = tuple(u_bar.tolist())
         on_limit = [name for name, ub in zip(model.inputs, u_bar, strict=True) if ub == 0]
@@ -503,7 +522,17 @@ def actuator_check(
         synthesis = None
         if outside and eq.scenarios and np.all(u_bar > 0):
             synthesis = _region_gains(model, eq, u_bar, scenarios, solver)
-        regions.append(ActuatorRegion(eq, u_bar, result, size, places, synthesis))
+        saturated = saturated_size = None
+        if result.status == "certified":
+            key_s = ("saturated", *key)
+            if key_s not in by_ubar:
+                by_ubar[key_s] = _saturated(model, K, u_bar, solver)
+            saturated = by_ubar[key_s]
+            if saturated.status == "certified" and saturated.Q is not None:
+                saturated_size = region_size(saturated.Q, state_box)
+        regions.append(
+            ActuatorRegion(eq, u_bar, result, size, places, synthesis, saturated, saturated_size)
+        )
     hypotheses = tuple(
         f"{h.statement} ({'holds' if h.holds else 'does not hold'})" for h in choice.hypotheses
     ) + (

@@ -31,6 +31,14 @@ def actuator_lines(part: dict[str, Any], *, verbose: bool = False) -> list[Text]
         for p in r.get("x0", []):
             where = "inside" if p["inside"] else "OUTSIDE"
             out.append(Text(f"  x0 of {p['scenario']}: {where} (√ρ = {p['level']:.4g})"))
+        sat, sat_size = r.get("saturated"), r.get("saturated_size")
+        if sat and sat["status"] == "certified" and sat_size is not None:
+            axes = ", ".join(f"{a:.4g}" for a in sat_size["semi_axes"])
+            out.append(
+                Text(f"  saturated loop (u may saturate inside): attracts from semi-axes {axes}")
+            )
+        elif sat and verbose:
+            out.append(Text(f"  saturated loop: {_status(sat)} ({sat['message']})", style="dim"))
         syn = r.get("synthesis")
         if syn:
             head = "gains whose region contains every x0"

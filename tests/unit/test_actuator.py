@@ -176,3 +176,48 @@ def test_one_state_synthesis_reaches_the_requested_interval():
         synthesize_region(
             prepared.model, np.array([[5.0]]), x_eq=np.zeros(1), u_bar=np.array([3.0])
         )
+
+
+def test_one_state_saturated_region_is_larger_and_inside_the_true_one():
+    """a ∈ [−1, 0.5], b = 1, K = 2, |u| ≤ 1: linear |x| ≤ 0.5; the saturated loop
+    x' = 0.5 x − sat(2x) is attracted from |x| < 2 exactly, so the certified saturated
+    region lies strictly between."""
+    _, _, check = _run(ONE_STATE.format(a_lo=-1, a_hi=0.5, b=1, k=2, lo=-1, hi=1))
+    (region,) = check.regions
+    assert region.size.semi_axes[0] == pytest.approx(0.5, rel=1e-6)
+    sat = region.saturated
+    assert sat.status == "certified", sat.message
+    radius = region.saturated_size.semi_axes[0]
+    assert 0.5 < radius < 2.0
+
+
+def test_buck_saturated_region_attracts_under_saturation():
+    """Starts on the boundary of the saturated loop's region, with u clipped to [0, 1]:
+    V = eᵀQ⁻¹e never grows, for E(t) anywhere in the box."""
+    prepared, gains, check = _run(path=DATA / "buck_tracking.yaml")
+    region = next(r for r in check.regions if r.equilibrium.scenarios)
+    assert region.saturated.status == "certified", region.saturated.message
+    Q = region.saturated.Q
+    assert np.linalg.det(Q) > 10 * np.linalg.det(region.result.Q)  # larger than the linear one
+    P = np.linalg.inv(Q)
+    model, box = prepared.model, prepared.model.polytope
+    x_d = np.array([15.0, 5.0])
+    w, V = np.linalg.eigh(Q)
+    root = (V * np.sqrt(w)) @ V.T
+    rng = np.random.default_rng(5)
+    for k in range(12):
+        phi = 2 * np.pi * k / 12
+        x0 = x_d + 0.999 * root @ np.array([np.cos(phi), np.sin(phi)])
+        omega = rng.uniform(10, 3000)
+
+        def rhs(t, x, omega=omega):
+            theta = np.clip(np.array([30.0 + 10.0 * np.sin(omega * t)]), box.lower, box.upper)
+            K = box.interpolate(gains.K, theta)
+            u = np.clip(15.0 / theta[0] - K @ (x - x_d), 0.0, 1.0)
+            A, B = model.evaluate("A", theta[None])[0], model.evaluate("B", theta[None])[0]
+            return A @ x + B @ u
+
+        sol = solve_ivp(rhs, (0, 0.01), x0, method="LSODA", rtol=1e-10, atol=1e-12)
+        assert sol.success
+        levels = [float((x - x_d) @ P @ (x - x_d)) for x in sol.y.T]
+        assert max(levels) <= 1.0 and levels[-1] < 0.5
