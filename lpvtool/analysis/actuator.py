@@ -359,6 +359,12 @@ def _equilibria(model: LPVModel, scenarios: Sequence[Any]) -> tuple[list[Equilib
             continue
         u_d, how = found
         lo, hi = _ud_range(u_d, model)
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            skipped.append(
+                f"{', '.join(names)}: u_d(θ) = {u_d} is not bounded on the box (its "
+                "denominator may vanish there): no limits can hold around x_d"
+            )
+            continue
         out.append(
             Equilibrium(
                 f"tracking2 (x_d = [{', '.join(f'{v:g}' for v in x_d)}])",

@@ -221,3 +221,13 @@ def test_buck_saturated_region_attracts_under_saturation():
         assert sol.success
         levels = [float((x - x_d) @ P @ (x - x_d)) for x in sol.y.T]
         assert max(levels) <= 1.0 and levels[-1] < 0.5
+
+
+def test_unbounded_equilibrium_input_is_not_covered(tmp_path):
+    """E ∈ [0, 40] reaches E = 0, where u_d = 15/E has no bound: reported, not an error."""
+    text = (DATA / "buck_tracking.yaml").read_text().replace("E: [20, 40]", "E: [0, 40]")
+    path = tmp_path / "b.yaml"
+    path.write_text(text)
+    _, _, check = _run(path=path)
+    assert any("not bounded on the box" in why for why in check.not_covered)
+    assert len(check.regions) == 1  # regulation only
