@@ -47,7 +47,7 @@ from lpvtool.lmi.invariant_ellipsoid import (
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.time import require_domain
 
-__all__ = ["RegionSynthesis", "synthesize_region"]
+__all__ = ["RegionSynthesis", "box_corners", "synthesize_region"]
 
 #: Room δ of (S3): every x0 with ρ ≤ 1 − δ, so that rounding cannot push it out.
 ROOM = 1e-6
@@ -136,6 +136,20 @@ def _sdp(
     )
     Qo = T @ Qs @ T
     return K, 0.5 * (Qo + Qo.T), claim
+
+
+def box_corners(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The 2^n corners of a box of states, shape (2^n, n).
+
+    E(Q) is convex, so it contains the box iff it contains them (e.g. the spec's
+    ``state_bounds``, or a box around x_eq).
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+        raise ValueError("box_corners: expected a bounded box")
+    n = len(lower)
+    bits = (np.arange(2**n)[:, None] >> np.arange(n)[None, :]) & 1
+    return np.where(bits == 1, upper[None, :], lower[None, :])
 
 
 def synthesize_region(

@@ -231,3 +231,17 @@ def test_unbounded_equilibrium_input_is_not_covered(tmp_path):
     _, _, check = _run(path=path)
     assert any("not bounded on the box" in why for why in check.not_covered)
     assert len(check.regions) == 1  # regulation only
+
+
+def test_synthesis_for_a_box_of_starts():
+    """A box around x_d (its corners): the synthesised region contains all of it."""
+    from lpvtool.synth.actuator import box_corners, synthesize_region
+
+    prepared, _, check = _run(path=DATA / "buck_tracking.yaml")
+    region = next(r for r in check.regions if r.equilibrium.scenarios)
+    corners = box_corners(np.array([13.0, 3.0]), np.array([17.0, 7.0]))
+    assert corners.shape == (4, 2)
+    found = synthesize_region(
+        prepared.model, corners, x_eq=region.equilibrium.x_eq, u_bar=region.u_bar
+    )
+    assert found.contains and len(found.levels) == 4
