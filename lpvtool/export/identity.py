@@ -82,6 +82,8 @@ class CertificateIdentity:
     gamma: float | None
     #: (parameter, "arbitrary" or "[lo, hi] per second") for each θ_j.
     rates: tuple[tuple[str, str], ...]
+    #: One line per equilibrium of the test under actuator limits (not counted), if any.
+    regions: tuple[str, ...] = ()
 
     @property
     def certified(self) -> bool:
@@ -123,7 +125,7 @@ class CertificateIdentity:
             f"  tests          {tests}",
             f"  gamma          {'none tested' if self.gamma is None else f'{self.gamma:.17g}'}",
             f"  rates assumed  {rates}",
-        ]
+        ] + [f"  under limits   {line}" for line in self.regions]
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -181,4 +183,19 @@ def identity_of(
         tests=tests,
         gamma=gammas[0] if gammas else None,
         rates=tuple((p, _rate_text(r)) for p, r in rates),
+        regions=_region_lines(report),
     )
+
+
+def _region_lines(report: Mapping[str, Any]) -> tuple[str, ...]:
+    """The report's regions under actuator limits, one line each (not counted)."""
+    part = report.get("actuator_limits") or {}
+    out = []
+    for r in part.get("regions", []):
+        line = f"{r['equilibrium']}: {str(r['status']).replace('_', ' ')}"
+        size = r.get("size")
+        if r.get("status") == "certified" and size:
+            axes = ", ".join(f"{a:.6g}" for a in size["semi_axes"])
+            line += f", semi-axes {axes} around x_eq (not counted in the verdict)"
+        out.append(line)
+    return tuple(out)

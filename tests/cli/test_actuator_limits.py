@@ -51,3 +51,11 @@ def test_state_bounds_name_unknown_state_is_exit_2(tmp_path):
     spec = tmp_path / "s.yaml"
     spec.write_text(SPEC.read_text().replace("i_L: [0, 10]}", "i_X: [0, 10]}"))
     assert_bad_input(run("check", spec), "state_bounds")
+
+
+def test_export_names_the_region_in_its_identity_block(tmp_path):
+    result = run("export", SPEC, "--format", "python", "-o", tmp_path)
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "buck_tracking_controller.py").read_text()
+    assert "under limits   tracking2 (x_d = [15, 5]): certified, semi-axes" in text
+    assert "def track(theta, x, x_d, u_d):" in text
