@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 from collections.abc import Collection, Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from yaml.nodes import Node
 
@@ -51,6 +51,7 @@ class SectionReader(NodeReader):
 
         bounds = read_input_bounds(top, data, inputs, self)  # checked even without scenarios
         self.input_bounds = bounds  # the Spec keeps them too: export saturates with them
+        self.state_bounds = read_input_bounds(top, data, states, self, key="state_bounds")
         if "simulations" not in top:
             return ()
         self.any_mapping(top["simulations"], "simulations", what="a mapping of simulations")
@@ -66,6 +67,10 @@ class SectionReader(NodeReader):
             n_vertices=None if scheduling else 2 ** len(parameters),
             input_bounds=bounds,
         )
+
+    def top_bounds(self) -> dict[str, Any]:
+        """The Spec's ``input_bounds`` and ``state_bounds``, as read by :meth:`read_simulations`."""
+        return {"input_bounds": self.input_bounds, "state_bounds": self.state_bounds}
 
     def read_constants(self, nodes: Mapping[str, Node]) -> None:
         """Evaluate the constants in order; each may use the earlier ones only."""
