@@ -27,9 +27,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy
 
 from lpvtool.lmi.families import Family
 from lpvtool.lmi.families.ops import Magnitude, MagnitudeArith
@@ -38,6 +38,9 @@ from lpvtool.numerics.hinf import hinf_max_over
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import GRID_POINT_CAP, Polytope, box_points
 from lpvtool.plant.time import CONTINUOUS, TimeDomain, require_domain
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = [
     "GRID_POINT_CAP",
@@ -433,15 +436,15 @@ def frozen_closed_loop_enclosure(
     ``schedule`` gives ξ(θ) as expressions of the plant's parameters (None: ξ = θ);
     K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.
     """
-    from lpvtool.numerics.intervals import IV, IV_OPS, enclose, enclose_matrix
+    from lpvtool.numerics.intervals import IV, IV_OPS, enclose
 
     point = np.asarray(theta, dtype=float)
-    enc = {n: enclose_matrix(plant.matrices[n], plant.symbols, point) for n in plant.matrices}
-    box = {s: IV.mpf(float(v)) for s, v in zip(plant.symbols, point, strict=True)}
-    by_name = {str(s): s for s in plant.symbols}
+    enc = {n: plant.enclose_at(n, point)[0] for n in plant.matrices}
     if schedule is None:
-        xi = [box[s] for s in plant.symbols]
+        xi = [IV.mpf(float(v)) for v in point]
     else:
+        box = {s: IV.mpf(float(v)) for s, v in zip(plant.symbols, point, strict=True)}
+        by_name = {str(s): s for s in plant.symbols}
         xi = [
             enclose(
                 e.xreplace({f: by_name[str(f)] for f in e.free_symbols if str(f) in by_name}), box

@@ -25,10 +25,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import partial
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-import sympy
 
 from lpvtool.analysis.frozen_peak import frozen_peak
 from lpvtool.analysis.grid import (
@@ -69,6 +68,9 @@ from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel, admissible_point, common_coordinates
 from lpvtool.plant.time import require_domain
 from lpvtool.progress import ProgressHook, notify
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
 

@@ -19,10 +19,12 @@ Every module that turns expressions into numbers goes through
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-import sympy
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = ["entry_evaluator", "lambdify_safe"]
 
@@ -33,6 +35,8 @@ _EXACT_BITS = 1000
 
 def _float_literals(expr: sympy.Expr) -> sympy.Expr:
     """Replace the rationals that float64 cannot take exactly-then-round by float literals."""
+    import sympy
+
     big = {
         r: sympy.Float(r, 20)
         for r in expr.atoms(sympy.Rational)
@@ -73,6 +77,8 @@ def lambdify_safe(
         If ``symbols`` repeats a symbol, or an expression has a free symbol that
         is not among ``symbols`` (it would be looked up by name in the module).
     """
+    import sympy
+
     args = list(symbols)
     if len(set(args)) != len(args):
         raise ValueError(f"lambdify_safe: repeated symbols in {[str(s) for s in args]}")
@@ -98,6 +104,8 @@ def lambdify_safe(
 
 def _as_expr(value: object) -> sympy.Expr:
     """A sympy expression from a sympy object or a Python number; nothing else (no text)."""
+    import sympy
+
     if isinstance(value, sympy.Basic):
         return value
     if isinstance(value, bool):

@@ -46,6 +46,7 @@ __all__ = [
     "compile_entries",
     "exact_number",
     "exact_symbol",
+    "sympy_text",
 ]
 
 #: Working precision of arb enclosures, in bits (as the 170-bit mpmath intervals).
@@ -332,6 +333,52 @@ def atom_value(atom: Atom, parameters: tuple[str, ...]) -> Exact:
     atoms = (atom,)
     ctx = _ctx(parameters + (atom.name,))
     return Exact(ctx.gens()[len(parameters)], ctx.from_dict({}) + 1, parameters, atoms)
+
+
+# -- sympy's text of an entry, without sympy ----------------------------------
+
+
+def sympy_text(entry: Exact) -> str | None:
+    """The entry as sympy's ``str`` prints it, when it is one term: c·θ^a / θ^b (else None).
+
+    A rational number prints as ``p`` or ``p/q``; a term as sympy's ``Mul`` does: the
+    sign, the numerator's integer and the parameters with positive powers, then ``/``
+    and the denominator's integer and parameters (in parentheses when there are two
+    or more), each group in the order of the parameters' names (sympy's sort key of
+    symbols). Sums and atoms are not printed here (None): sympy orders the terms of a
+    sum by rules of its own, which the caller leaves to sympy.
+    """
+    if entry.atoms and entry.used() - set(entry.parameters):
+        return None
+    if len(entry.num) > 1 or len(entry.den) != 1:
+        return None
+    q = entry.rational()
+    if q is not None:
+        return str(q)
+    (num_monom,) = entry.num.monoms()
+    (den_monom,) = entry.den.monoms()
+    coeff = entry.num.leading_coefficient() / entry.den.leading_coefficient()
+    c = Fraction(int(coeff.p), int(coeff.q))
+    sign = "-" if c < 0 else ""
+    c = abs(c)
+    factors = sorted(
+        (name, e_num - e_den)
+        for name, e_num, e_den in zip(entry.names, num_monom, den_monom, strict=True)
+        if e_num != e_den
+    )
+    if c == 1 and not sign and len(factors) == 1 and factors[0][1] < -1:
+        return f"{factors[0][0]}**({factors[0][1]})"  # a Pow, not a Mul
+    above = [str(c.numerator)] if c.numerator != 1 else []
+    below = [str(c.denominator)] if c.denominator != 1 else []
+    for name, power in factors:
+        text = name if abs(power) == 1 else f"{name}**{abs(power)}"
+        (above if power > 0 else below).append(text)
+    top = "*".join(above or ["1"])
+    if not below:
+        return sign + top
+    if len(below) == 1:
+        return f"{sign}{top}/{below[0]}"
+    return f"{sign}{top}/({'*'.join(below)})"
 
 
 # -- float evaluation through coefficient arrays ------------------------------

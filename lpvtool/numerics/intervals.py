@@ -18,14 +18,16 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Callable, Iterable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mpmath
 import numpy as np
-import sympy
 from mpmath.libmp import finf, fnan, fninf, from_float, mpf_add, mpf_shift, mpf_sub, to_float
 
 from lpvtool.errors import ModelError
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = [
     "IV",
@@ -73,6 +75,8 @@ def from_arb(ball: Any) -> Any:
 
 def enclose(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:
     """Enclose a sympy expression over a box of intervals (no eval, no sympify)."""
+    import sympy
+
     if expr in box:
         return box[expr]
     if expr.is_Integer or expr.is_Rational:
@@ -124,7 +128,7 @@ def enclose_matrix(
     return out
 
 
-Plan = Callable[[Mapping[sympy.Symbol, Any]], Any]
+Plan = Callable[[Mapping[Any, Any]], Any]  # box: sympy symbol → interval
 
 
 def _fold(add: bool, values: Iterable[Any]) -> Any:

@@ -11,8 +11,6 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, get_args
 
-import sympy
-
 from lpvtool.errors import DesignError, ModelError, SolverError, SpecError, UsageError
 from lpvtool.pipeline.budget import (
     WorkEstimate,
@@ -24,7 +22,6 @@ from lpvtool.pipeline.budget import (
     pdlf_lmi_bound,
 )
 from lpvtool.pipeline.spec_budget import check_spec_vertices
-from lpvtool.plant.cover import auto_cover, schedule_model
 from lpvtool.plant.model import LPVModel, build_model
 from lpvtool.progress import ProgressHook, notify
 from lpvtool.spec.types import ConditionRequest, DesignSpec, Spec
@@ -100,6 +97,8 @@ def _prepare(spec: Spec, path: str, *, cover: bool, limits: WorkLimits) -> Prepa
     if not (spec.scheduling or cover):
         _check_gain_count(spec, path, plant, "the box of the declared parameters")
         return Prepared(spec, path, plant)
+    from lpvtool.plant.cover import auto_cover, schedule_model
+
     if spec.scheduling:
         model, covering = schedule_model(plant, spec.scheduling, declared=True)
         box = "the scheduling box of the declared scheduling variables"
@@ -249,6 +248,8 @@ def _singular_cause(spec: Spec, message: str) -> str:
     row, col = int(match.group(2)), int(match.group(3))
     if row >= matrix.shape[0] or col >= matrix.shape[1]:
         return ""
+    import sympy
+
     denominator = sympy.denom(sympy.together(matrix[row, col]))
     keys = []
     for p in spec.parameters:
@@ -610,13 +611,13 @@ def _augmented_check(
     Runs when the spec has a ``tracking3`` scenario; reported beside the main tests
     with its own verdict, which does not change the main one (it is another controller).
     """
+    scenarios = [s for s in prepared.spec.simulations if s.controller == "tracking3"]
+    if not scenarios:
+        return None
     from lpvtool.analysis import TruePlant, run_check
     from lpvtool.analysis.companions import AugmentedCheck
     from lpvtool.design.augment import augmented_model, augmented_model_vertices
 
-    scenarios = [s for s in prepared.spec.simulations if s.controller == "tracking3"]
-    if not scenarios:
-        return None
     eps = scenarios[0].epsilon
     R = prepared.spec.design.R if prepared.spec.design.method == "lqr" else None
     model = augmented_model(prepared.model, eps)

@@ -27,15 +27,18 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy
 
 from lpvtool.errors import ModelError, SpecError
 from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.numerics.intervals import IV, enclose
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import Polytope
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = [
     "Covering",
@@ -105,6 +108,8 @@ class Covering:
 
     def schedule(self, model_theta_names: Sequence[str]) -> Callable[[np.ndarray], np.ndarray]:
         """θ (M, q) → ξ (M, dim ξ): what the controller computes from measured θ."""
+        import sympy
+
         syms = [sympy.Symbol(n, real=True) for n in model_theta_names]
         exprs: list[sympy.Expr] = [sympy.Symbol(n, real=True) for n in self.kept]
         exprs += [f.expression for f in self.fictitious]
@@ -159,6 +164,8 @@ def nonmultiaffine_factors(model: LPVModel) -> list[sympy.Expr]:
     Each entry is expanded into a sum of products; a factor is offending when it
     depends on θ and is not a bare parameter: 1/R, θ², sin θ, 1/(E + R), ….
     """
+    import sympy
+
     params = set(model.symbols)
     found: list[sympy.Expr] = []
     for mat in model.matrices.values():
@@ -179,6 +186,8 @@ def _fresh_name(base: str, taken: set[str]) -> str:
 
 def _where_used(model: LPVModel, expr: sympy.Expr, declared: str | None) -> str:
     """``file:line:col: key.path: `` of a declared variable, or of the first entry using expr."""
+    import sympy
+
     origin = model.origin
     if origin is None:
         return ""
@@ -210,6 +219,8 @@ def schedule_model(
     ``images`` (automatic covering only) maps further factors s to (k, c, d) with
     s = c·definitions[k] + d exactly: s is written c·ρ_k + d.
     """
+    import sympy
+
     images = dict(images or {})
     fict: list[FictitiousParameter] = []
     new_syms: dict[str, sympy.Symbol] = {}
@@ -286,6 +297,8 @@ def affine_image(
     so must factor − c·base. When cancellation cannot show it, the answer is None
     (the factors then simply keep their own fictitious parameters).
     """
+    import sympy
+
     for s in symbols:
         slope = sympy.diff(base, s)
         if slope != 0:
@@ -305,6 +318,8 @@ def _merge_affine_images(
     model: LPVModel, factors: Sequence[sympy.Expr]
 ) -> tuple[list[sympy.Expr], dict[sympy.Expr, tuple[int, sympy.Expr, sympy.Expr]]]:
     """Group the factors into classes of affine images: representatives and the others."""
+    import sympy
+
     reps: list[sympy.Expr] = []
     images: dict[sympy.Expr, tuple[int, sympy.Expr, sympy.Expr]] = {}
     for f in factors:

@@ -26,16 +26,17 @@ from functools import cached_property
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-import sympy
 
 from lpvtool.errors import ModelError, SpecError
-from lpvtool.numerics.evaluate import entry_evaluator
 from lpvtool.plant.polytope import Polytope
 from lpvtool.plant.remainder import ModelRemainder
 from lpvtool.plant.time import CONTINUOUS, TimeDomain
+from lpvtool.spec.lazy import LazyMatrices, LazySymbols, shape_of
 from lpvtool.spec.types import MATRIX_NAMES, Spec
 
 if TYPE_CHECKING:
+    import sympy
+
     from lpvtool.numerics.exact import Exact
 
 __all__ = [
@@ -63,7 +64,7 @@ class Dependence:
 
     kind: DependenceKind
     parameters: tuple[str, ...]  # the parameters the matrix actually depends on
-    denominator: Any = sympy.Integer(1)  # sympy.Expr, or Exact from the exact reading
+    denominator: Any = 1  # sympy.Expr, or Exact from the exact reading (1: none)
     denominator_at_vertices: tuple[float, ...] = ()
     reason: str | None = None
     exact_sign: int = 1  # sign of d at every vertex, decided in exact arithmetic (0: mixed)
@@ -94,6 +95,8 @@ class Dependence:
 
 def _is_multi_affine_poly(expr: sympy.Expr, symbols: Sequence[sympy.Symbol]) -> tuple[bool, int]:
     """(multi-affine?, total degree) of a polynomial expression; raises if not polynomial."""
+    import sympy
+
     if not symbols:
         return True, 0
     poly = sympy.Poly(expr, *symbols)
@@ -105,6 +108,8 @@ def _polynomial_parts(
     entries: Sequence[sympy.Expr], symbols: Sequence[sympy.Symbol]
 ) -> tuple[list[sympy.Expr], list[sympy.Expr]] | None:
     """Numerators and denominators of entries, or None if some entry is not rational."""
+    import sympy
+
     nums, dens = [], []
     for e in entries:
         num, den = sympy.fraction(sympy.cancel(sympy.together(e)))
@@ -118,6 +123,8 @@ def _polynomial_parts(
 
 def _normalise(d: sympy.Expr, symbols: Sequence[sympy.Symbol]) -> sympy.Expr:
     """Scale a polynomial so that its leading coefficient is 1 (sign and size are arbitrary)."""
+    import sympy
+
     if not symbols or not d.free_symbols:
         return sympy.Integer(1)
     poly = sympy.Poly(d, *symbols)
@@ -130,6 +137,8 @@ def classify_entries(
     vertices: np.ndarray,
 ) -> Dependence:
     """Classify a collection of scalar expressions jointly (one common denominator)."""
+    import sympy
+
     used = sorted(
         {s for e in entries for s in e.free_symbols if s in set(symbols)},
         key=lambda s: list(symbols).index(s),
@@ -251,8 +260,9 @@ def _common_coordinates(model: LPVModel, names_t: tuple[str, ...]) -> PlantCoord
         dep = model.dependence[names_t[0]]  # the same classification, computed once
     else:
         exact = _classify_exact(model, names_t)
-        entries = [e for n in names_t for e in model.matrices[n]]
-        dep = exact or classify_entries(entries, model.symbols, model.polytope.vertices)
+        dep = exact or classify_entries(
+            [e for n in names_t for e in model.matrices[n]], model.symbols, model.polytope.vertices
+        )
     if dep.kind in ("constant", "affine", "multi_affine"):
         return PlantCoordinates("alpha", names_t, dep)
     if dep.kind == "rational_multi_affine":
@@ -364,12 +374,16 @@ class LPVModel:
             "Dw": (p, nw),
         }
         for name, shape in expected.items():
-            found = tuple(self.matrices[name].shape)
+            found = self.shape(name)
             if found != shape:
                 raise ModelError(
                     f"LPVModel {self.name}: expected {name} of shape {shape} (n = {n} states, "
                     f"m = {m} inputs, p = {p} outputs, {nw} disturbances), found {found}"
                 )
+
+    def shape(self, name: str) -> tuple[int, int]:
+        """The shape of matrix ``name`` (without building lazy sympy matrices)."""
+        return shape_of(self.matrices, name)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -381,8 +395,8 @@ class LPVModel:
         """Dependence class of each matrix."""
         return {
             n: _classify_exact(self, (n,))
-            or classify_matrix(m, self.symbols, self.polytope.vertices)
-            for n, m in self.matrices.items()
+            or classify_matrix(self.matrices[n], self.symbols, self.polytope.vertices)
+            for n in self.matrices
         }
 
     def depends_on_theta(self, name: str) -> bool:
@@ -403,6 +417,8 @@ class LPVModel:
                 centre = np.where(np.abs(centre) > hi - lo, centre, 0.0)
                 self._compiled[name] = compile_entries(self.exact[name], centre)
             else:
+                from lpvtool.numerics.evaluate import entry_evaluator
+
                 self._compiled[name] = entry_evaluator(self.symbols, list(self.matrices[name]))
         return self._compiled[name]
 
@@ -418,8 +434,7 @@ class LPVModel:
         th = np.atleast_2d(th)
         if check_box:
             self.polytope.alpha(th)  # raises outside the box
-        mat = self.matrices[name]
-        rows, cols = mat.shape
+        rows, cols = self.shape(name)
         out = self._evaluator(name)(th).reshape(th.shape[0], rows, cols)
         if not np.all(np.isfinite(out)):
             point, row, col = (int(i) for i in np.argwhere(~np.isfinite(out))[0])
@@ -429,6 +444,8 @@ class LPVModel:
 
     def _not_finite(self, name: str, theta: np.ndarray, row: int, col: int, value: float) -> str:
         """Say which entry is not finite where, and why it may be."""
+        import sympy
+
         point = ", ".join(f"{n}={v:g}" for n, v in zip(self.parameter_names, theta, strict=True))
         entry = self.matrices[name][row, col]
         shown = sympy.sstr(sympy.N(entry, 6))
@@ -470,8 +487,36 @@ class LPVModel:
                 )
         return self._enclosures[name]
 
-    def _enclose_exact(self, name: str) -> list[np.ndarray]:
-        """The exact reading at every vertex, enclosed.
+    def entry_texts(self, name: str) -> list[list[str]]:
+        """The entries of matrix ``name`` as sympy's ``str`` prints them, row by row.
+
+        Without sympy when the sympy matrices are not built and every entry is one term
+        (:func:`lpvtool.numerics.exact.sympy_text`); otherwise sympy prints them.
+        """
+        rows, cols = self.shape(name)
+        lazy = isinstance(self.matrices, LazyMatrices) and not self.matrices.built
+        if self.exact is not None and lazy:
+            from lpvtool.numerics.exact import sympy_text
+
+            texts = [sympy_text(e) for e in self.exact[name]]
+            if all(t is not None for t in texts):
+                return [[str(t) for t in texts[i * cols : (i + 1) * cols]] for i in range(rows)]
+        return [[str(e) for e in row] for row in self.matrices[name].tolist()]
+
+    def enclose_at(self, name: str, thetas: np.ndarray) -> list[np.ndarray]:
+        """Rigorous interval enclosures of matrix ``name`` at the points θ (rows of ``thetas``).
+
+        The same enclosures as :meth:`enclose_at_vertices` gives at a vertex.
+        """
+        points = np.atleast_2d(np.asarray(thetas, dtype=float))
+        if self.exact is not None:
+            return self._enclose_exact(name, points)
+        from lpvtool.numerics.intervals import enclose_matrix_at
+
+        return enclose_matrix_at(self.matrices[name], self.symbols, points)
+
+    def _enclose_exact(self, name: str, points: np.ndarray | None = None) -> list[np.ndarray]:
+        """The exact reading at every vertex (or at ``points``), enclosed.
 
         A rational entry is computed exactly, then enclosed once; one with a non-rational
         factor is enclosed by arb (outward rounded).
@@ -481,9 +526,9 @@ class LPVModel:
         assert self.exact is not None
         entries = self.exact[name]
         rational = [not (e.used() - set(e.parameters)) for e in entries]
-        shape = self.matrices[name].shape
+        shape = self.shape(name)
         out = []
-        for vertex in self.polytope.vertices:
+        for vertex in self.polytope.vertices if points is None else points:
             point = dict(zip(self.parameter_names, (float(v) for v in vertex), strict=True))
             values = [
                 from_fraction(e.value_at(vertex)) if r else from_arb(e.enclose(point))
@@ -524,11 +569,17 @@ def build_model(spec: Spec, *, domain: TimeDomain = CONTINUOUS) -> LPVModel:
         np.array([p.lower for p in spec.parameters], dtype=float),
         np.array([p.upper for p in spec.parameters], dtype=float),
     )
-    matrices = {n: sympy.ImmutableMatrix(spec.matrices[n]) for n in MATRIX_NAMES}
+    matrices: Mapping[str, Any]
+    if isinstance(spec.matrices, LazyMatrices):  # sympy's reading, only when first used
+        matrices = spec.matrices
+    else:
+        import sympy
+
+        matrices = {n: sympy.ImmutableMatrix(spec.matrices[n]) for n in MATRIX_NAMES}
     return LPVModel(
         name=spec.name,
         polytope=polytope,
-        symbols=tuple(p.symbol for p in spec.parameters),
+        symbols=LazySymbols(names),  # type: ignore[arg-type]
         matrices=matrices,
         states=spec.states,
         inputs=spec.inputs,

@@ -95,9 +95,7 @@ def cover_report(
     out = _header(model, spec_file)
     out["original_parameters"] = _header(plant, spec_file)["parameters"]
     out["covering"] = covering.as_dict()
-    out["matrices"] = {
-        n: [[str(e) for e in row] for row in m.tolist()] for n, m in model.matrices.items()
-    }
+    out["matrices"] = {n: model.entry_texts(n) for n in model.matrices}
     out["dependence"] = {n: d.as_dict() for n, d in model.dependence.items()}
     return jsonable(out)
 
@@ -245,9 +243,7 @@ def check_report(
     """
     out = design_report(model, gains, spec_file)
     out["spec_sha256"] = spec_sha256
-    out["matrices"] = {
-        n: [[str(e) for e in row] for row in m.tolist()] for n, m in model.matrices.items()
-    }
+    out["matrices"] = {n: model.entry_texts(n) for n in model.matrices}
     out["tests"] = [_test_part(t) for t in result.tests]
     frozen = result.frozen.as_dict() if result.frozen else None
     if frozen is not None:

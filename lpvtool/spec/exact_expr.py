@@ -51,6 +51,14 @@ class ExactNames:
         for name, value in (constants or {}).items():
             self.table[name] = value
 
+    @classmethod
+    def of(cls, parameters: tuple[str, ...], table: Mapping[str, Exact]) -> ExactNames:
+        """The names of ``table`` exactly (no parameter symbol added)."""
+        names = cls.__new__(cls)
+        names.parameters = parameters
+        names.table = dict(table)
+        return names
+
     def number(self, value: Fraction) -> Exact:
         """A rational constant over these parameters."""
         return exact_number(value, self.parameters)

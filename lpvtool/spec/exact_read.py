@@ -30,7 +30,7 @@ from lpvtool.spec.types import MATRIX_NAMES
 if TYPE_CHECKING:
     from lpvtool.numerics.exact import Exact
 
-__all__ = ["exact_matrices"]
+__all__ = ["check_atoms", "exact_matrices"]
 
 
 def _rational(value: Any) -> Fraction | None:
@@ -93,12 +93,12 @@ def _read(
                     source = "B" if key == "Bw" else "D"
                     entries.append(out[source][i * cols + j])
         for e in entries:
-            _check_atoms(e)
+            check_atoms(e)
         out[key] = tuple(entries)
     return out
 
 
-def _check_atoms(entry: Exact) -> None:
+def check_atoms(entry: Exact) -> None:
     """Refuse what sympy might fold and the exact layer would not (see the module note)."""
     if entry.theta_atoms():
         raise NotImplementedError(f"{entry} has a factor of θ that is not rational")

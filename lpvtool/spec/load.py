@@ -15,8 +15,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import replace
+from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal, cast
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
@@ -29,6 +30,7 @@ from lpvtool.spec.compose import plural as _count
 from lpvtool.spec.compose import shape_text as _size
 from lpvtool.spec.expr import did_you_mean
 from lpvtool.spec.nodes import NAME as _NAME
+from lpvtool.spec.nodes import NotExact
 from lpvtool.spec.rates import parameter_entry
 from lpvtool.spec.schema import DESIGN_METHODS, SPEC_SCHEMA
 from lpvtool.spec.sections import SectionReader
@@ -109,12 +111,19 @@ def load_spec(path: str | Path, *, outline: OutlineHook | None = None) -> Spec:
 
 
 def _float_outward(x: sympy.Expr, direction: int) -> float:
-    """The nearest float on the ``direction`` side of the exact number x (x itself if exact)."""
+    """The nearest float on the ``direction`` side of the exact number x (x itself if exact).
+
+    x is a sympy number, or a Fraction (the exact pass).
+    """
     import numpy as np
-    import sympy
 
     f = float(x)
-    exact = sympy.Rational(f)
+    if isinstance(x, Fraction):
+        exact: Any = Fraction(f)
+    else:
+        import sympy
+
+        exact = sympy.Rational(f)
     if direction < 0 and exact > x:
         f = float(np.nextafter(f, -np.inf))
     elif direction > 0 and exact < x:
@@ -128,6 +137,7 @@ def parse_spec(
     file: str = "<string>",
     sha256: str | None = None,
     outline: OutlineHook | None = None,
+    exact: bool = True,
 ) -> Spec:
     """Validate a plant spec given as YAML text.
 
@@ -142,6 +152,11 @@ def parse_spec(
         :attr:`Spec.sha256` (the JSON report names the spec by it).
     outline
         As for :func:`load_spec`.
+    exact
+        Read the values on python-flint first, without sympy (the default): when the
+        exact layer holds every value, the sympy forms (``Spec.matrices``) are read
+        only when first used. False: read them with sympy now (what that first use
+        does). Either way the spec, its values and its errors are the same.
 
     Returns
     -------
@@ -159,7 +174,7 @@ def parse_spec(
             "the spec is empty; expected a mapping with the keys " + ", ".join(_TOP_REQUIRED),
             file=file,
         )
-    spec = _Reader(file, outline).spec(root)
+    spec = _Reader(file, outline, text=text, exact=exact).spec(root)
     return replace(spec, sha256=sha256) if sha256 is not None else spec
 
 
@@ -191,9 +206,18 @@ def _plain_analysis(node: Node | None) -> tuple[ConditionRequest, int | dict[str
 class _Reader(SectionReader):
     """One pass over a composed YAML tree, building a :class:`Spec`."""
 
-    def __init__(self, file: str, outline: OutlineHook | None = None) -> None:
+    def __init__(
+        self,
+        file: str,
+        outline: OutlineHook | None = None,
+        *,
+        text: str | None = None,
+        exact: bool = False,
+    ) -> None:
         super().__init__(file)
         self.outline_hook = outline
+        self.text = text
+        self.try_exact = exact and text is not None
 
     def call_outline(
         self,
@@ -234,8 +258,10 @@ class _Reader(SectionReader):
             _TOP_REQUIRED,
             what="a mapping with the keys " + ", ".join(_TOP_REQUIRED) + " at the top level",
         )
-        name = self.string(top["name"], "name")
-        description = self.string(top["description"], "description") if "description" in top else ""
+        self.name = self.string(top["name"], "name")
+        self.description = (
+            self.string(top["description"], "description") if "description" in top else ""
+        )
 
         constant_nodes = (
             self.any_mapping(
@@ -273,6 +299,95 @@ class _Reader(SectionReader):
         )  # all of the model's structural errors at once, before sympy is imported
         self.design_method(top["design"])  # and the design's method and keys
         self.call_outline(top, tuple(parameter_nodes), states, inputs)
+        args = (top, data, constant_nodes, parameter_nodes, states, inputs, outputs, disturbances)
+        if self.try_exact and "scheduling" not in top:
+            saved = self._saved()
+            try:
+                return self._exact_values(*args)
+            except (SpecError, NotExact, ArithmeticError, ValueError, RecursionError):
+                # Not held exactly, or an error: read with sympy, which gives the same
+                # spec, or the error with its usual message.
+                self._restore(saved)
+        return self._values(*args)
+
+    def _saved(self) -> tuple[dict[str, Any], ...]:
+        return (
+            dict(self.locations),
+            dict(self.texts),
+            dict(self.declared),
+            dict(self.entry_texts),
+            dict(self.constants),
+            dict(self.symbols),
+        )
+
+    def _restore(self, saved: tuple[dict[str, Any], ...]) -> None:
+        self.locations, self.texts, self.declared, self.entry_texts = (dict(d) for d in saved[:4])
+        self.constants, self.symbols = dict(saved[4]), dict(saved[5])
+        self.input_bounds = None
+        self.exact_parameters = None
+
+    def _exact_values(
+        self,
+        top: Mapping[str, Node],
+        data: Mapping[str, object],
+        constant_nodes: Mapping[str, tuple[Node, Node]],
+        parameter_nodes: Mapping[str, tuple[Node, Node]],
+        states: tuple[str, ...],
+        inputs: tuple[str, ...],
+        outputs: tuple[str, ...] | None,
+        disturbances: tuple[str, ...] | None,
+    ) -> Spec:
+        """The values on python-flint; the sympy forms are read when first used."""
+        from lpvtool.numerics.exact import exact_symbol
+        from lpvtool.spec.lazy import LazyMapping, LazyMatrices
+
+        names = tuple(parameter_nodes)
+        self.exact_parameters = names
+        self.read_constants({key: value for key, (_, value) in constant_nodes.items()})
+        for key in names:
+            self.symbols[key] = exact_symbol(key, names)
+        parameters = self.read_parameters(
+            {key: value for key, (_, value) in parameter_nodes.items()}
+        )
+        exact, shapes, given = self.read_model_exact(top["model"], states, inputs)
+        rest = self._rest(
+            top, data, parameters, states, inputs, outputs, disturbances, {}, shapes, given
+        )
+        text, file = self.text, self.file
+        assert text is not None
+
+        def sympy_matrices() -> Mapping[str, Any]:
+            return parse_spec(text, file=file, exact=False).matrices
+
+        exact_constants = dict(self.constants)
+        return Spec(
+            file=self.file,
+            constants=LazyMapping(tuple(exact_constants), self.sympy_constants),
+            parameters=parameters,
+            states=states,
+            inputs=inputs,
+            matrices=LazyMatrices(shapes, sympy_matrices),
+            texts=dict(self.texts),
+            locations=dict(self.locations),
+            scheduling={},
+            entry_texts=self.entry_texts,
+            input_bounds=self.input_bounds,
+            exact_matrices=exact,
+            **rest,
+        )
+
+    def _values(
+        self,
+        top: Mapping[str, Node],
+        data: Mapping[str, object],
+        constant_nodes: Mapping[str, tuple[Node, Node]],
+        parameter_nodes: Mapping[str, tuple[Node, Node]],
+        states: tuple[str, ...],
+        inputs: tuple[str, ...],
+        outputs: tuple[str, ...] | None,
+        disturbances: tuple[str, ...] | None,
+    ) -> Spec:
+        """The values with sympy (and the exact reading made from them)."""
         self.read_constants({key: value for key, (_, value) in constant_nodes.items()})
         parameters = self.read_parameters(
             {key: value for key, (_, value) in parameter_nodes.items()}
@@ -292,7 +407,41 @@ class _Reader(SectionReader):
             matrices,
             self.entry_texts,
         )
-        p, l_dist = matrices["C"].shape[0], matrices["Bw"].shape[1]
+        shapes = {key: tuple(m.shape) for key, m in matrices.items()}
+        rest = self._rest(
+            top, data, parameters, states, inputs, outputs, disturbances, scheduling, shapes, given
+        )
+        return Spec(
+            file=self.file,
+            constants=dict(self.constants),
+            parameters=parameters,
+            states=states,
+            inputs=inputs,
+            matrices=matrices,
+            texts=dict(self.texts),
+            locations=dict(self.locations),
+            scheduling=scheduling,
+            entry_texts=self.entry_texts,
+            input_bounds=self.input_bounds,
+            exact_matrices=exact,
+            **rest,
+        )
+
+    def _rest(
+        self,
+        top: Mapping[str, Node],
+        data: Mapping[str, object],
+        parameters: tuple[Parameter, ...],
+        states: tuple[str, ...],
+        inputs: tuple[str, ...],
+        outputs: tuple[str, ...] | None,
+        disturbances: tuple[str, ...] | None,
+        scheduling: Mapping[str, Any],
+        shapes: Mapping[str, tuple[int, ...]],
+        given: frozenset[str],
+    ) -> dict[str, Any]:
+        """What follows the model: signal names, design, analysis, simulations."""
+        p, l_dist = shapes["C"][0], shapes["Bw"][1]
         outputs = self.check_signal_names(
             outputs,
             top,
@@ -316,38 +465,24 @@ class _Reader(SectionReader):
         # The number of gains is checked once, by lpvtool.pipeline.run.prepare, against the
         # box the controller is scheduled on (declared parameters, scheduling, covering).
         design = self.read_design(top["design"], len(states), len(inputs), None)
+        names = (*(p.name for p in parameters), *scheduling)
         analysis = (
-            read_analysis(self, top["analysis"], len(states), (*parameter_nodes, *scheduling))
+            read_analysis(self, top["analysis"], len(states), names)
             if "analysis" in top
             else AnalysisSpec()
         )
         simulations = self.read_simulations(top, data, parameters, states, inputs, scheduling)
-
-        return Spec(
-            file=self.file,
-            name=name,
-            description=description,
-            constants=dict(self.constants),
-            parameters=parameters,
-            states=states,
-            inputs=inputs,
-            outputs=outputs,
-            disturbances=disturbances,
-            matrices=matrices,
-            design=design,
-            analysis=analysis,
-            texts=dict(self.texts),
-            locations=dict(self.locations),
-            scheduling=scheduling,
-            simulations=simulations,
-            entry_texts=self.entry_texts,
-            input_bounds=self.input_bounds,
-            exact_matrices=exact,
-        )
+        return {
+            "name": self.name,
+            "description": self.description,
+            "outputs": outputs,
+            "disturbances": disturbances,
+            "design": design,
+            "analysis": analysis,
+            "simulations": simulations,
+        }
 
     def read_parameters(self, nodes: Mapping[str, Node]) -> tuple[Parameter, ...]:
-        import sympy
-
         parameters = []
         for key, given in nodes.items():
             path = f"parameters.{key}"
@@ -362,14 +497,20 @@ class _Reader(SectionReader):
                     node,
                 )
             if not math.isfinite(float(upper) - float(lower)):
+                if self.exact_parameters is not None:
+                    raise NotExact("the message is sympy's")
+                import sympy
+
                 raise self.error(
                     f"the range max − min = {sympy.N(upper - lower, 4)} is outside the float64 "
                     "range (about 1.8e308): lpvtool computes on the box in float64",
                     path,
                     node,
                 )
-            symbol = sympy.Symbol(key, real=True)
-            self.symbols[key] = symbol
+            if self.exact_parameters is None:
+                import sympy
+
+                self.symbols[key] = sympy.Symbol(key, real=True)
             # Round outward: the float box that lpvtool certifies contains the declared one;
             # inward: the floats a refutation may use as its witness θ.
             parameters.append(
@@ -377,7 +518,6 @@ class _Reader(SectionReader):
                     key,
                     _float_outward(lower, -1),
                     _float_outward(upper, +1),
-                    symbol,
                     rate,
                     declared=(_float_outward(lower, +1), _float_outward(upper, -1)),
                 )

@@ -17,7 +17,7 @@ import math
 import re
 import sys
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
-from typing import TYPE_CHECKING, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -46,7 +46,7 @@ if TYPE_CHECKING:  # imported where values are built: structural errors come fir
     import numpy as np
     import sympy
 
-__all__ = ["NAME", "RESERVED_NAMES", "NodeReader"]
+__all__ = ["NAME", "RESERVED_NAMES", "NodeReader", "NotExact"]
 
 #: Names a spec may not declare: they already mean something in expressions.
 RESERVED_NAMES: frozenset[str] = frozenset(BUILTIN_CONSTANT_NAMES) | frozenset(
@@ -61,6 +61,10 @@ _R = TypeVar("_R")
 _NON_FINITE = re.compile(r"[+-]?\.?(inf|infinity|nan)\Z", re.IGNORECASE)
 
 
+class NotExact(Exception):
+    """A value the loader's exact pass does not hold: the spec is read with sympy instead."""
+
+
 class NodeReader:
     """The YAML node readers that every section uses: structure, names, numbers, matrices."""
 
@@ -73,6 +77,10 @@ class NodeReader:
         self.symbols: dict[str, sympy.Symbol] = {}
         self.entry_texts: dict[str, tuple[tuple[str, ...], ...]] = {}
         self.input_bounds: tuple[np.ndarray, np.ndarray] | None = None  # top-level key
+        #: Set while the values are read on python-flint (the loader's exact pass): then
+        #: ``constants`` and ``symbols`` hold :class:`~lpvtool.numerics.exact.Exact` values
+        #: and :meth:`constant_number` gives Fractions (see :mod:`lpvtool.spec.load`).
+        self.exact_parameters: tuple[str, ...] | None = None
         # Only for turning scalar nodes into Python values with YAML's own rules.
         self.constructor = yaml.SafeLoader("")
 
@@ -278,6 +286,10 @@ class NodeReader:
         if node.tag in (TAG + "int", TAG + "float"):
             return self.yaml_number(node, path)
         try:
+            if self.exact_parameters is not None:
+                from lpvtool.spec.exact_expr import ExactNames, parse_exact
+
+                return parse_exact(text, ExactNames.of(self.exact_parameters, names))
             return parse_expression(text, names)
         except ExpressionError as exc:
             raise self.expression_error(exc, node, path, context=context) from None
@@ -338,11 +350,13 @@ class NodeReader:
 
     def yaml_number(self, node: ScalarNode, path: str) -> sympy.Expr:
         """Turn a YAML int/float into an exact sympy number, rejecting inf and nan."""
-        import sympy
-
         value = self.constructor.construct_object(node)
         if isinstance(value, float) and not math.isfinite(value):
             raise self.error(f"expected a finite number, found {node.value}", path, node)
+        if self.exact_parameters is not None:
+            return self._exact_yaml_number(node, path, value)
+        import sympy
+
         # Read the decimal text exactly when it is also a Python literal (it nearly
         # always is); YAML 1.1 oddities such as octal 010 or 1:30 keep YAML's value.
         try:
@@ -359,9 +373,44 @@ class NodeReader:
             return sympy.Integer(value)
         return sympy.Rational(repr(value))
 
+    def _exact_yaml_number(self, node: ScalarNode, path: str, value: object) -> Any:
+        """:meth:`yaml_number` on python-flint: the same value, as an exact number."""
+        from fractions import Fraction
+
+        from lpvtool.numerics.exact import exact_number
+        from lpvtool.spec.exact_expr import ExactNames, parse_exact
+
+        assert self.exact_parameters is not None
+        params = self.exact_parameters
+        try:
+            exact = parse_exact(str(node.value), ExactNames.of(params, {})).rational()
+        except ExpressionError:
+            exact = None
+        if exact is not None and float(exact) == float(cast(float, value)):
+            return exact_number(exact, params)
+        if isinstance(value, int):
+            if abs(value) > sys.float_info.max:
+                raise self.error(
+                    f"the number {node.value} is outside the float64 range", path, node
+                )
+            return exact_number(Fraction(value), params)
+        return exact_number(Fraction(repr(value)), params)
+
     def constant_number(self, node: Node, path: str, what: str) -> sympy.Expr:
-        """Read a number that may use the constants (but no parameter)."""
-        return self.expression(node, path, self.constants, context=f"{what} may use only constants")
+        """Read a number that may use the constants (but no parameter).
+
+        In the exact pass, a Fraction (an irrational number is not held there: the
+        loader then reads the spec with sympy).
+        """
+        value = self.expression(
+            node, path, self.constants, context=f"{what} may use only constants"
+        )
+        if self.exact_parameters is None:
+            return value
+        q = value.rational()
+        if q is None:
+            raise NotExact(f"{path} is not a rational number")
+        return cast("sympy.Expr", q)
 
     def real(self, node: Node, path: str, what: str) -> float:
         """Read a number that may use the constants, as a float."""

@@ -16,15 +16,17 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Literal, Protocol, cast
+from typing import TYPE_CHECKING, Any, Literal, Protocol, cast
 
 import numpy as np
-import sympy
 from yaml.nodes import MappingNode, Node, SequenceNode
 
 from lpvtool.errors import SpecError, raise_spec_errors
 from lpvtool.numerics.arrays import readonly as _readonly
-from lpvtool.spec.expr import DEFAULT_FUNCTIONS, ExpressionError, did_you_mean, parse_expression
+from lpvtool.spec.expr import ExpressionError, did_you_mean, parse_expression
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = [
     "CONTROLLERS",
@@ -33,8 +35,8 @@ __all__ = [
     "METHODS",
     "SCENARIO_KEYS",
     "SCHEDULING_MODES",
-    "STEP_FUNCTIONS",
-    "T_SYMBOL",
+    "STEP_FUNCTIONS",  # noqa: F822 (built on first use, see __getattr__)
+    "T_SYMBOL",  # noqa: F822
     "AlphaVariant",
     "ControllerKind",
     "Method",
@@ -86,9 +88,6 @@ SCENARIO_KEYS: tuple[str, ...] = (
 #: Keys of ``simulations`` that are not scenarios.
 _RESERVED_KEYS: tuple[str, ...] = ("units",)
 
-#: The time symbol of parameter signals.
-T_SYMBOL = sympy.Symbol("t", real=True)
-
 #: Largest ``samples``: the output arrays are (samples × signals) floats held in memory.
 MAX_SAMPLES = 1_000_000
 #: Smallest ``rtol``: solve_ivp raises a smaller one to 100 machine epsilons, with a warning.
@@ -103,14 +102,31 @@ MAX_STATE = 1e150
 
 def _step(argument: sympy.Expr) -> sympy.Expr:
     """Heaviside step with step(0) = 1, so ``15 - 2*step(t - 0.005)`` is 13 from t = 0.005 on."""
+    import sympy
+
     return sympy.Heaviside(argument, 1)
 
 
-#: The functions a parameter signal may call: the spec's functions plus ``step``.
-STEP_FUNCTIONS: Mapping[str, Callable[[sympy.Expr], sympy.Expr]] = {
-    **DEFAULT_FUNCTIONS,
-    "step": _step,
-}
+# T_SYMBOL (time t, real) and STEP_FUNCTIONS (the spec's functions and step) are built
+# on first use (PEP 562): a spec without parameter signals is read without sympy.
+_SYMPY_TABLES: dict[str, Any] = {}
+
+
+def _sympy_table(name: str) -> Any:
+    if not _SYMPY_TABLES:
+        import sympy
+
+        from lpvtool.spec.expr import DEFAULT_FUNCTIONS
+
+        _SYMPY_TABLES["T_SYMBOL"] = sympy.Symbol("t", real=True)
+        _SYMPY_TABLES["STEP_FUNCTIONS"] = {**DEFAULT_FUNCTIONS, "step": _step}
+    return _SYMPY_TABLES[name]
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("T_SYMBOL", "STEP_FUNCTIONS"):
+        return _sympy_table(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _heaviside_scalar(x: float, h0: float = 1.0) -> float:
@@ -141,10 +157,12 @@ class ParameterSignals:
         # t is the only free symbol (constants are numbers by now), so no spec name can
         # collide here; numeric.lambdify_safe would print 40*pi*t as 40*t*pi and move the
         # recorded trajectories in their last bits.
+        import sympy
+
         return cast(
             Callable[..., Any],
             sympy.lambdify(
-                [T_SYMBOL],
+                [_sympy_table("T_SYMBOL")],
                 list(self.expressions),
                 modules=[{"Heaviside": _heaviside_scalar}, "math"],
             ),
@@ -152,9 +170,10 @@ class ParameterSignals:
 
     @cached_property
     def _vector(self) -> Callable[..., Any]:
-        return cast(
-            Callable[..., Any], sympy.lambdify([T_SYMBOL], list(self.expressions), modules="numpy")
-        )
+        from sympy import lambdify
+
+        t = _sympy_table("T_SYMBOL")
+        return cast(Callable[..., Any], lambdify([t], list(self.expressions), modules="numpy"))
 
     def first_nonfinite(self, times: Sequence[float]) -> tuple[float, int] | None:
         """The first (t, parameter index) where θ(t) is not a finite number, or None.
@@ -193,6 +212,8 @@ class ParameterSignals:
     @cached_property
     def switch_arguments(self) -> tuple[sympy.Expr, ...]:
         """The arguments g(t) of every ``step(g(t))``: θ jumps where they cross 0."""
+        import sympy
+
         found: dict[str, sympy.Expr] = {}
         for e in self.expressions:
             for h in e.atoms(sympy.Heaviside):
@@ -201,11 +222,14 @@ class ParameterSignals:
 
     def switch_times(self, t_final: float, *, grid: int = 20001) -> tuple[float, ...]:
         """Times in (0, t_final) where a ``step`` argument crosses 0 (θ may jump there)."""
+        import sympy
+
         times: set[float] = set()
         tt = np.linspace(0.0, t_final, grid)
+        t = _sympy_table("T_SYMBOL")
         for g in self.switch_arguments:
-            scalar = cast(Callable[[float], float], sympy.lambdify([T_SYMBOL], g, modules="math"))
-            vector = sympy.lambdify([T_SYMBOL], g, modules="numpy")
+            scalar = cast(Callable[[float], float], sympy.lambdify([t], g, modules="math"))
+            vector = sympy.lambdify([t], g, modules="numpy")
             with np.errstate(all="ignore"):
                 values = np.broadcast_to(np.asarray(vector(tt), dtype=float), tt.shape)
             times.update(sign_change_roots(scalar, tt, values))
@@ -396,7 +420,11 @@ class _Reader:
     ) -> None:
         self.ctx = context
         self.input_bounds = input_bounds
-        self.constants: dict[str, sympy.Expr] = dict(context.constants)
+
+    @cached_property
+    def constants(self) -> dict[str, sympy.Expr]:
+        """The spec's constants (sympy numbers; a lazy mapping is built here, when used)."""
+        return dict(self.ctx.constants)
 
     def fail(self, message: str, path: str) -> SpecError:
         """A located error: the node's own position, else its closest known parent's."""
@@ -498,7 +526,7 @@ class _Reader:
                 "the constant 't' clashes with time t in parameter signals; rename it", path
             )
         texts, exprs = [], []
-        names_map: dict[str, sympy.Expr] = {**self.constants, "t": T_SYMBOL}
+        names_map: dict[str, sympy.Expr] = {**self.constants, "t": _sympy_table("T_SYMBOL")}
         for n in names:
             raw = value[n]
             p = f"{path}.{n}"
@@ -506,7 +534,7 @@ class _Reader:
                 raise self.fail(f"expected a number or an expression of t, found {raw!r}", p)
             text = str(raw)
             try:
-                expr = parse_expression(text, names_map, functions=STEP_FUNCTIONS)
+                expr = parse_expression(text, names_map, functions=_sympy_table("STEP_FUNCTIONS"))
             except ExpressionError as exc:
                 raise self.fail(f"in {text!r}: {exc}", p) from None
             texts.append(text)

@@ -7,13 +7,15 @@
 from __future__ import annotations
 
 from collections.abc import Collection, Mapping
+from fractions import Fraction
+from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 from yaml.nodes import Node
 
 from lpvtool.errors import SpecError, raise_spec_errors
 from lpvtool.spec.compose import plural, shape_text, there_are
-from lpvtool.spec.nodes import NodeReader
+from lpvtool.spec.nodes import NodeReader, NotExact
 from lpvtool.spec.schema import SPEC_SCHEMA
 from lpvtool.spec.types import MATRIX_NAMES, Parameter
 
@@ -21,6 +23,7 @@ if TYPE_CHECKING:  # imported where values are built: structural errors come fir
     import numpy as np
     import sympy
 
+    from lpvtool.numerics.exact import Exact
     from lpvtool.spec.scenarios import Scenario
 
 __all__ = ["SectionReader"]
@@ -49,7 +52,11 @@ class SectionReader(NodeReader):
         """``input_bounds`` and ``simulations:`` from the same tree: positions, then the data."""
         from lpvtool.spec.scenarios import read_input_bounds, read_scenarios, record_positions
 
-        bounds = read_input_bounds(top, data, inputs, self)  # checked even without scenarios
+        # checked even without scenarios; sympy's constants only if a bound uses one
+        view = SimpleNamespace(
+            file=self.file, locations=self.locations, constants=self.constant_view()
+        )
+        bounds = read_input_bounds(top, data, inputs, view)
         self.input_bounds = bounds  # the Spec keeps them too: export saturates with them
         if "simulations" not in top:
             return ()
@@ -59,7 +66,7 @@ class SectionReader(NodeReader):
             data.get("simulations"),
             file=self.file,
             locations=self.locations,
-            constants=self.constants,
+            constants=self.constant_view(),
             parameters=tuple(p.name for p in parameters),
             states=states,
             inputs=inputs,
@@ -70,12 +77,35 @@ class SectionReader(NodeReader):
     def read_constants(self, nodes: Mapping[str, Node]) -> None:
         """Evaluate the constants in order; each may use the earlier ones only."""
         for key, node in nodes.items():
-            self.constants[key] = self.expression(
+            value = self.expression(
                 node,
                 f"constants.{key}",
                 self.constants,
                 context="a constant may use only the constants defined before it",
             )
+            if self.exact_parameters is not None and value.rational() is None:
+                raise NotExact(f"constant {key} is not rational")
+            self.constants[key] = value
+
+    def constant_view(self) -> Mapping[str, sympy.Expr]:
+        """The constants as sympy numbers, made when first used (:meth:`sympy_constants`)."""
+        if self.exact_parameters is None:
+            return self.constants
+        from lpvtool.spec.lazy import LazyMapping
+
+        return LazyMapping(tuple(self.constants), self.sympy_constants)
+
+    def sympy_constants(self) -> dict[str, sympy.Expr]:
+        """The constants as sympy numbers (in the exact pass, made from their exact values)."""
+        if self.exact_parameters is None:
+            return dict(self.constants)
+        import sympy
+
+        out = {}
+        for key, value in self.constants.items():
+            q = value.rational()
+            out[key] = sympy.Rational(q.numerator, q.denominator)
+        return out
 
     def model_shapes(
         self, given: Mapping[str, Node], states: tuple[str, ...], inputs: tuple[str, ...]
@@ -166,6 +196,66 @@ class SectionReader(NodeReader):
             except SpecError as exc:
                 errors.append(exc)
         raise_spec_errors(sorted(errors, key=lambda e: (e.line or 0, e.column or 0)))
+
+    def read_model_exact(
+        self, node: Node, states: tuple[str, ...], inputs: tuple[str, ...]
+    ) -> tuple[dict[str, tuple[Exact, ...]], dict[str, tuple[int, int]], frozenset[str]]:
+        """:meth:`read_model` on python-flint: the entries (row-major), shapes and keys given.
+
+        An entry the exact layer does not hold as sympy would (an atom of θ, two atoms
+        in one term: :mod:`lpvtool.spec.exact_read`) raises :class:`NotExact`.
+        """
+        from lpvtool.numerics.exact import exact_number
+        from lpvtool.spec.exact_read import check_atoms
+
+        assert self.exact_parameters is not None
+        given = self.mapping(
+            node, "model", _MODEL_KEYS, _MODEL_REQUIRED, what="a mapping of the matrices A, B, ..."
+        )
+        rows, errors = self.model_shapes(given, states, inputs)
+        names = {**self.constants, **self.symbols}
+        read: dict[str, tuple[Exact, ...]] = {}
+        shapes: dict[str, tuple[int, int]] = {}
+        for key, found in rows.items():
+            try:
+                values = self.entries(
+                    found,
+                    f"model.{key}",
+                    lambda e, p: self.expression(e, p, names, context=_MODEL_CONTEXT),
+                )
+            except SpecError as exc:
+                errors.append(exc)
+                continue
+            self.entry_texts[key] = tuple(tuple(str(e.value) for e in row) for row in found)
+            read[key] = tuple(v for row in values for v in row)
+            shapes[key] = (len(values), len(values[0]))
+        raise_spec_errors(sorted(errors, key=lambda e: (e.line or 0, e.column or 0)))
+        for entries in read.values():
+            for entry in entries:
+                try:
+                    check_atoms(entry)
+                except NotImplementedError as exc:
+                    raise NotExact(str(exc)) from None
+        params = self.exact_parameters
+        zero, one = exact_number(Fraction(0), params), exact_number(Fraction(1), params)
+        n, m = len(states), len(inputs)
+        if "C" not in read:
+            read["C"] = tuple(one if i == j else zero for i in range(n) for j in range(n))
+            shapes["C"] = (n, n)
+        p = shapes["C"][0]
+        if "D" not in read:
+            read["D"], shapes["D"] = (zero,) * (p * m), (p, m)
+        if "Bw" not in read:
+            read["Bw"], shapes["Bw"] = read["B"], shapes["B"]
+        l_dist = shapes["Bw"][1]
+        if "Dw" not in read:
+            read["Dw"] = read["D"] if l_dist == m else (zero,) * (p * l_dist)
+            shapes["Dw"] = (p, l_dist)
+        return (
+            {key: read[key] for key in MATRIX_NAMES},
+            {key: shapes[key] for key in MATRIX_NAMES},
+            frozenset(given),
+        )
 
     def read_model(
         self, node: Node, states: tuple[str, ...], inputs: tuple[str, ...]

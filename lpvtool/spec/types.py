@@ -61,9 +61,15 @@ class Parameter:
     name: str
     lower: float
     upper: float
-    symbol: sympy.Symbol
     rate: tuple[float, float] | None = None
     declared: tuple[float, float] | None = None
+
+    @property
+    def symbol(self) -> sympy.Symbol:
+        """The parameter's sympy symbol, ``Symbol(name, real=True)`` (imports sympy)."""
+        import sympy
+
+        return sympy.Symbol(self.name, real=True)
 
 
 @dataclass(frozen=True)
@@ -147,7 +153,11 @@ class Spec:
     """A validated plant spec.
 
     ``matrices`` maps each name of :data:`MATRIX_NAMES` to an immutable sympy
-    matrix, defaults already filled in (C = I, D = 0, Bw = B, Dw = D).
+    matrix, defaults already filled in (C = I, D = 0, Bw = B, Dw = D). When the
+    exact layer holds the spec (``exact_matrices``), ``matrices`` and ``constants``
+    are built on first access (:mod:`lpvtool.spec.lazy`), so that a command that does
+    not use them never imports sympy; :func:`lpvtool.spec.lazy.shape_of` gives a
+    matrix's shape without building it.
     ``locations`` maps key paths such as ``model.A[1][0]`` to 1-based
     ``(line, column)`` so that later stages can point back into the file.
     """

@@ -295,3 +295,84 @@ def test_exact_bernstein_coefficients_equal_sympys():
         for idx, x in np.ndenumerate(got.coefficients):
             assert isinstance(x, Fraction) and x == ref.coefficients[idx]
         done += 1
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_the_exact_pass_reads_the_spec_sympy_reads(path):
+    """The loader's flint pass (no sympy) and its sympy pass give the same spec."""
+    from lpvtool.spec.lazy import LazyMatrices
+    from lpvtool.spec.load import parse_spec
+
+    text = path.read_text(encoding="utf-8")
+    fast, slow = parse_spec(text, file=str(path)), parse_spec(text, file=str(path), exact=False)
+    assert not isinstance(slow.matrices, LazyMatrices)
+    if "scheduling:" not in text:
+        assert isinstance(fast.matrices, LazyMatrices)  # every shipped plant is held exactly
+    for key in MATRIX_NAMES:
+        assert fast.matrices[key] == slow.matrices[key]
+        assert fast.exact_matrices[key] == slow.exact_matrices[key]
+    assert dict(fast.constants) == dict(slow.constants)
+    assert [p.symbol for p in fast.parameters] == [p.symbol for p in slow.parameters]
+    for field in ("parameters", "states", "inputs", "outputs", "disturbances"):
+        assert getattr(fast, field) == getattr(slow, field), field
+    assert repr(fast.analysis) == repr(slow.analysis)
+    assert (fast.texts, fast.locations, fast.entry_texts) == (
+        slow.texts,
+        slow.locations,
+        slow.entry_texts,
+    )
+    assert repr(fast.design) == repr(slow.design)
+    assert [s.name for s in fast.simulations] == [s.name for s in slow.simulations]
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_entry_texts_without_sympy_are_sympys(path):
+    """A model read without sympy prints its one-term entries as sympy's str does."""
+    spec = load_spec(path)
+    model = build_model(spec)
+    texts = {n: model.entry_texts(n) for n in MATRIX_NAMES}  # before sympy's matrices exist
+    for n in MATRIX_NAMES:
+        assert texts[n] == [[str(e) for e in row] for row in spec.matrices[n].tolist()]
+
+
+def test_sympy_text_on_random_terms():
+    from lpvtool.numerics.exact import sympy_text
+
+    names = ("E", "R", "rho", "theta", "a_1", "Z")
+    syms = {n: sympy.Symbol(n, real=True) for n in names}
+    rng = random.Random(7)
+    printed = 0
+    for _ in range(400):
+        parts = []
+        for _ in range(rng.randint(0, 4)):
+            n, p = rng.choice(names), rng.choice([1, 1, 2, 3, -1, -2])
+            parts.append(f"{n}**{p}" if p != 1 else n)
+        c = rng.choice(["1", "-1", "2", "-3/7", "47e-6", "1000000/47", "-0.5", "0", "12/4"])
+        text = "*".join([c, *parts])
+        if parts and rng.random() < 0.3:
+            text = f"({text})/({rng.choice(parts)}*{rng.choice(['3', '1', '-2'])})"
+        got = sympy_text(parse_exact(text, ExactNames(names)))
+        if got is not None:
+            assert got == str(parse_expression(text, syms)), text
+            printed += 1
+    assert printed > 300
+    assert sympy_text(parse_exact("1 - 2*E", ExactNames(names))) is None  # a sum: sympy's
+
+
+def test_what_the_exact_parser_accepts_sympys_accepts_too():
+    """The exact pass must never accept a text the sympy reading rejects (its errors)."""
+    rng = random.Random(11)
+    symbols = sympy.symbols("a b c", real=True)
+    params = ("a", "b", "c")
+    sym_names = dict(zip(params, symbols, strict=True))
+    names = ExactNames(params)
+    accepted = 0
+    for _ in range(300):
+        text = _random_text(rng, 3)
+        try:
+            parse_exact(text, names)
+        except (ExpressionError, ArithmeticError, ValueError, NotImplementedError):
+            continue
+        parse_expression(text, sym_names)  # raises if sympy rejects it
+        accepted += 1
+    assert accepted > 100
