@@ -17,15 +17,21 @@ the augmented model carries the plant's domain.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy
 
 from lpvtool.design import DesignOptions, GainResult, VertexGains, lqr_gain
 from lpvtool.errors import DesignError
 from lpvtool.numerics.arrays import readonly as _readonly
+from lpvtool.numerics.exact import exact_number
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.time import require_domain
+from lpvtool.spec.lazy import LazyMatrices
+
+if TYPE_CHECKING:
+    from lpvtool.numerics.exact import Exact
 
 __all__ = [
     "AugmentedOptions",
@@ -55,10 +61,39 @@ class AugmentedOptions:
 
 
 def augmented_model(model: LPVModel, epsilon: float) -> LPVModel:
-    """The model of eq. (35) with ε (exact as its decimal text), in the plant's time domain."""
+    """The model of eq. (35) with ε (exact as its decimal text), in the plant's time domain.
+
+    With the plant's exact reading (python-flint), the augmented one is built from it and
+    its sympy matrices only when first used; otherwise from the sympy matrices.
+    """
     require_domain(
         model.domain, supported=("continuous",), what="the integral-action model of eq. (35)"
     )
+    n = len(model.states)
+    shapes = {name: model.shape(name) for name in model.matrices}
+    m, p, nw = shapes["B"][1], shapes["C"][0], shapes["Bw"][1]
+    aug_shapes = {"A": (2 * n, 2 * n), "B": (2 * n, m), "C": (p, 2 * n)}
+    aug_shapes.update({"D": (p, m), "Bw": (2 * n, nw), "Dw": (p, nw)})
+    exact = None if model.exact is None else _augmented_exact(model, epsilon)
+    return LPVModel(
+        name=f"{model.name} (augmented, eq. 35, ε = {epsilon:g})",
+        polytope=model.polytope,
+        symbols=model.symbols,
+        matrices=LazyMatrices(aug_shapes, lambda: _augmented_sympy(model, epsilon)),
+        states=tuple(f"{s}_o" for s in model.states) + tuple(model.states),
+        inputs=model.inputs,
+        outputs=model.outputs,
+        disturbances=model.disturbances,
+        declared=model.declared,
+        domain=model.domain,
+        exact=exact,
+    )
+
+
+def _augmented_sympy(model: LPVModel, epsilon: float) -> dict[str, object]:
+    """Eq. (35)'s matrices from the plant's sympy matrices."""
+    import sympy
+
     n = len(model.states)
     eps = sympy.Rational(repr(float(epsilon)))
     M = model.matrices
@@ -68,25 +103,37 @@ def augmented_model(model: LPVModel, epsilon: float) -> LPVModel:
     B = sympy.Matrix.vstack(sympy.zeros(n, M["B"].shape[1]), M["B"])
     C = sympy.Matrix.hstack(sympy.zeros(M["C"].shape[0], n), M["C"])
     Bw = sympy.Matrix.vstack(sympy.zeros(n, M["Bw"].shape[1]), M["Bw"])
-    return LPVModel(
-        name=f"{model.name} (augmented, eq. 35, ε = {epsilon:g})",
-        polytope=model.polytope,
-        symbols=model.symbols,
-        matrices={
-            "A": sympy.ImmutableMatrix(A),
-            "B": sympy.ImmutableMatrix(B),
-            "C": sympy.ImmutableMatrix(C),
-            "D": sympy.ImmutableMatrix(M["D"]),
-            "Bw": sympy.ImmutableMatrix(Bw),
-            "Dw": sympy.ImmutableMatrix(M["Dw"]),
-        },
-        states=tuple(f"{s}_o" for s in model.states) + tuple(model.states),
-        inputs=model.inputs,
-        outputs=model.outputs,
-        disturbances=model.disturbances,
-        declared=model.declared,
-        domain=model.domain,
-    )
+    return {
+        "A": sympy.ImmutableMatrix(A),
+        "B": sympy.ImmutableMatrix(B),
+        "C": sympy.ImmutableMatrix(C),
+        "D": sympy.ImmutableMatrix(M["D"]),
+        "Bw": sympy.ImmutableMatrix(Bw),
+        "Dw": sympy.ImmutableMatrix(M["Dw"]),
+    }
+
+
+def _augmented_exact(model: LPVModel, epsilon: float) -> dict[str, tuple[Exact, ...]]:
+    """Eq. (35)'s matrices (row-major) from the plant's exact reading."""
+    assert model.exact is not None
+    params = model.parameter_names
+    zero, one = exact_number(Fraction(0), params), exact_number(Fraction(1), params)
+    eps = exact_number(Fraction(repr(float(epsilon))), params)
+    n = len(model.states)
+    X = model.exact
+
+    def rows(name: str) -> list[list[Exact]]:
+        r, c = model.shape(name)
+        return [list(X[name][i * c : (i + 1) * c]) for i in range(r)]
+
+    top = [[zero] * n + [-one if j == i else zero for j in range(n)] for i in range(n)]
+    low = [[eps if j == i else zero for j in range(n)] + row for i, row in enumerate(rows("A"))]
+    m, nw = model.shape("B")[1], model.shape("Bw")[1]
+    B = [[zero] * m for _ in range(n)] + rows("B")
+    C = [[zero] * n + row for row in rows("C")]
+    Bw = [[zero] * nw for _ in range(n)] + rows("Bw")
+    out = {"A": top + low, "B": B, "C": C, "Bw": Bw, "D": rows("D"), "Dw": rows("Dw")}
+    return {k: tuple(e for row in out[k] for e in row) for k in ("A", "B", "C", "D", "Bw", "Dw")}
 
 
 @dataclass(frozen=True, eq=False)

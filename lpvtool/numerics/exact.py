@@ -61,7 +61,17 @@ _FUNCTIONS: dict[str, tuple[Callable[[Any], Any], Callable[[Any], Any]]] = {
     "log": (np.log, lambda x: x.log()),
     "sqrt": (np.sqrt, lambda x: x.sqrt()),
     "abs": (np.abs, abs),
+    "step": (lambda x: np.heaviside(x, 1.0), lambda x: _arb_step(x)),
 }
+
+
+def _arb_step(x: Any) -> Any:
+    """The Heaviside step (step(0) = 1) of a ball: 1 or 0 where decided, else [0, 1]."""
+    if x > 0 or x == 0:
+        return flint.arb(1)
+    if x < 0:
+        return flint.arb(0)
+    return flint.arb(0.5, 0.5)
 
 
 @dataclass(frozen=True)

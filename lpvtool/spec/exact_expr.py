@@ -20,7 +20,7 @@ from __future__ import annotations
 import ast
 import math
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -64,8 +64,11 @@ class ExactNames:
         return exact_number(value, self.parameters)
 
 
-def parse_exact(text: str, names: ExactNames) -> Exact:
+def parse_exact(text: str, names: ExactNames, *, extra_functions: Sequence[str] = ()) -> Exact:
     """Parse an expression text into an :class:`Exact`, without evaluating code.
+
+    ``extra_functions`` may add ``step`` (the Heaviside step with step(0) = 1, which a
+    scenario's parameter signal may call).
 
     Raises
     ------
@@ -75,7 +78,8 @@ def parse_exact(text: str, names: ExactNames) -> Exact:
     tree, source, lead = _parse_tree(text)
     walker = _ExactWalker(text, source, lead, names.table, {})
     walker.exact_names = names
-    walker.functions = {name: walker.function(name) for name in DEFAULT_FUNCTION_NAMES}
+    allowed = (*DEFAULT_FUNCTION_NAMES, *extra_functions)
+    walker.functions = {name: walker.function(name) for name in allowed}
     return walker.build(tree.body, 1)
 
 
@@ -291,4 +295,6 @@ def _simplified(name: str, q: Fraction) -> Fraction | None:
         return Fraction(1)
     if q == 1 and name == "log":
         return Fraction(0)
+    if name == "step":
+        return Fraction(1 if q >= 0 else 0)
     return None

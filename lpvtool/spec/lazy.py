@@ -15,7 +15,11 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
-__all__ = ["LazyMapping", "LazyMatrices", "LazySymbols", "shape_of"]
+__all__ = ["LazyMapping", "LazyMatrices", "LazySymbols", "NotExact", "shape_of"]
+
+
+class NotExact(Exception):
+    """A value the loader's exact pass does not hold: the spec is read with sympy instead."""
 
 
 class LazyMapping(Mapping[str, Any]):
@@ -25,6 +29,8 @@ class LazyMapping(Mapping[str, Any]):
         self._keys = tuple(keys)
         self._build: Callable[[], Mapping[str, Any]] | None = build
         self._values: dict[str, Any] | None = None
+        #: The exact values (Fractions) of a view of the constants, when the loader has them.
+        self.exact: dict[str, Any] | None = None
 
     @property
     def built(self) -> bool:

@@ -40,6 +40,7 @@ from lpvtool.spec.expr import (
     did_you_mean,
     parse_expression,
 )
+from lpvtool.spec.lazy import NotExact
 from lpvtool.spec.schema import DESIGN_METHODS
 
 if TYPE_CHECKING:  # imported where values are built: structural errors come first
@@ -59,10 +60,6 @@ _T = TypeVar("_T")
 _R = TypeVar("_R")
 
 _NON_FINITE = re.compile(r"[+-]?\.?(inf|infinity|nan)\Z", re.IGNORECASE)
-
-
-class NotExact(Exception):
-    """A value the loader's exact pass does not hold: the spec is read with sympy instead."""
 
 
 class NodeReader:

@@ -24,6 +24,8 @@ from yaml.nodes import MappingNode, Node, SequenceNode
 from lpvtool.errors import SpecError, raise_spec_errors
 from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.spec.expr import ExpressionError, did_you_mean, parse_expression
+from lpvtool.spec.signal_eval import exact_number, exact_signals
+from lpvtool.spec.signal_eval import sympy_table as _sympy_table
 
 if TYPE_CHECKING:
     import sympy
@@ -100,29 +102,8 @@ MAX_STEPS = 1_000_000
 MAX_STATE = 1e150
 
 
-def _step(argument: sympy.Expr) -> sympy.Expr:
-    """Heaviside step with step(0) = 1, so ``15 - 2*step(t - 0.005)`` is 13 from t = 0.005 on."""
-    import sympy
-
-    return sympy.Heaviside(argument, 1)
-
-
 # T_SYMBOL (time t, real) and STEP_FUNCTIONS (the spec's functions and step) are built
-# on first use (PEP 562): a spec without parameter signals is read without sympy.
-_SYMPY_TABLES: dict[str, Any] = {}
-
-
-def _sympy_table(name: str) -> Any:
-    if not _SYMPY_TABLES:
-        import sympy
-
-        from lpvtool.spec.expr import DEFAULT_FUNCTIONS
-
-        _SYMPY_TABLES["T_SYMBOL"] = sympy.Symbol("t", real=True)
-        _SYMPY_TABLES["STEP_FUNCTIONS"] = {**DEFAULT_FUNCTIONS, "step": _step}
-    return _SYMPY_TABLES[name]
-
-
+# on first use (PEP 562, lpvtool.spec.signal_eval): a spec is read without sympy.
 def __getattr__(name: str) -> Any:
     if name in ("T_SYMBOL", "STEP_FUNCTIONS"):
         return _sympy_table(name)
@@ -459,6 +440,10 @@ class _Reader:
             raise self.fail(f"expected {what}, found {value!r}", path)
         if isinstance(value, int | float):
             v = float(value)
+        elif (
+            isinstance(value, str) and getattr(self.ctx.constants, "exact", None) is not None
+        ):  # flint pass
+            v = exact_number(self, value, path)
         elif isinstance(value, str):
             try:
                 expr = parse_expression(value, self.constants)
@@ -521,10 +506,12 @@ class _Reader:
                 f'(e.g. {missing[0]}: "1 + 0.5*sin(2*pi*t)"; steps as "15 - 2*step(t - 0.005)")',
                 path,
             )
-        if "t" in self.constants:
+        if "t" in self.ctx.constants:
             raise self.fail(
                 "the constant 't' clashes with time t in parameter signals; rename it", path
             )
+        if getattr(self.ctx.constants, "exact", None) is not None:  # the loader's flint pass
+            return ParameterSignals(names, *exact_signals(self, names, value, path, t_final))
         texts, exprs = [], []
         names_map: dict[str, sympy.Expr] = {**self.constants, "t": _sympy_table("T_SYMBOL")}
         for n in names:

@@ -93,7 +93,9 @@ class SectionReader(NodeReader):
             return self.constants
         from lpvtool.spec.lazy import LazyMapping
 
-        return LazyMapping(tuple(self.constants), self.sympy_constants)
+        view = LazyMapping(tuple(self.constants), self.sympy_constants)
+        view.exact = {k: v.rational() for k, v in self.constants.items()}  # scenarios' pass
+        return view
 
     def sympy_constants(self) -> dict[str, sympy.Expr]:
         """The constants as sympy numbers (in the exact pass, made from their exact values)."""

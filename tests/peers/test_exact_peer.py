@@ -323,6 +323,24 @@ def test_the_exact_pass_reads_the_spec_sympy_reads(path):
     )
     assert repr(fast.design) == repr(slow.design)
     assert [s.name for s in fast.simulations] == [s.name for s in slow.simulations]
+    for a, b in zip(fast.simulations, slow.simulations, strict=True):
+        assert a.signals.texts == b.signals.texts
+        assert tuple(a.signals.expressions) == tuple(b.signals.expressions)  # built from texts
+        assert (a.epsilon, a.t_final, a.controller) == (b.epsilon, b.t_final, b.controller)
+
+
+def test_a_signal_that_is_not_finite_is_sympys_error():
+    """The flint pass finds θ(t) not finite; the sympy pass then gives its message."""
+    from lpvtool.errors import SpecError
+    from lpvtool.spec.load import parse_spec
+
+    text = (SPECS[0].parent / "buck.yaml").read_text(encoding="utf-8")
+    bad = text.replace('"3 - 0.5*step(t - 10)"', '"3 - 0.5*step(t - 10) + 1/((t - 1)*(t + 1))"')
+    assert bad != text
+    with pytest.raises(SpecError, match="is not finite at t = 1"):
+        parse_spec(bad)
+    fine = text.replace('"3 - 0.5*step(t - 10)"', '"3 - 0.5*step(t - 10) + 0*t"')
+    assert parse_spec(fine).simulations[-1].signals.texts[1] == "3 - 0.5*step(t - 10) + 0*t"
 
 
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
