@@ -1,8 +1,10 @@
 """Issue 22's import target: ``check specs/buck.yaml`` imports neither sympy nor mpmath.
 
-Not met yet: the spec loader, cover, intervals, scenarios and augment still use sympy
-and mpmath (docs/flint-model-layer.md lists what is left). The test is a strict xfail,
-so it fails the suite the day the target is met and the marker is not removed.
+sympy: met for ``check``, ``design`` and ``vertices`` of the buck (the loader's flint
+pass, lazy sympy views). mpmath: not yet (the interval layer of the verification is
+mpmath's ``iv``), nor sympy for ``simulate``, ``export`` and ``check --cover``
+(docs/flint-model-layer.md lists what is left). Those are strict xfails, so they fail
+the suite the day the target is met and the marker is not removed.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ def _loaded(*argv: str) -> tuple[str, list[str]]:
     return done.stdout, json.loads(done.stderr.strip().splitlines()[-1])
 
 
-@pytest.mark.xfail(strict=True, reason="sympy and mpmath are still in the runtime (issue 22)")
+@pytest.mark.xfail(strict=True, reason="mpmath is still the verification's intervals (issue 22)")
 def test_buck_check_imports_neither_sympy_nor_mpmath():
     out, loaded = _loaded("check", "specs/buck.yaml", "--json")
     assert '"verdict"' in out  # the check ran to its report
@@ -48,4 +50,31 @@ def test_check_of_a_spec_without_signals_imports_no_sympy(spec):
     """The loader's flint pass and the lazy sympy views: sympy is not imported at all."""
     out, loaded = _loaded("check", spec, "--json")
     assert '"verdict"' in out
+    assert "sympy" not in loaded
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [("check", "specs/buck.yaml", "--json"), ("design", "specs/buck.yaml", "--json")],
+    ids=["check", "design"],
+)
+def test_buck_imports_no_sympy(argv):
+    out, loaded = _loaded(*argv)
+    assert '"gains"' in out or '"verdict"' in out  # the command ran to its report
+    assert "sympy" not in loaded
+
+
+@pytest.mark.xfail(strict=True, reason="simulate, export and cover still use sympy (issue 22)")
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("simulate", "specs/buck.yaml", "--scenario", "tracking2", "--json"),
+        ("export", "specs/buck.yaml", "--format", "json", "-o", "{tmp}", "--allow-uncertified"),
+        ("check", "specs/buck.yaml", "--cover", "--json"),
+    ],
+    ids=["simulate", "export", "check_cover"],
+)
+def test_buck_commands_import_no_sympy(argv, tmp_path):
+    out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))
+    assert out.strip()  # the command ran to a report
     assert "sympy" not in loaded
