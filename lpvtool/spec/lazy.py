@@ -59,6 +59,9 @@ class LazyMapping(Mapping[str, Any]):
     def __contains__(self, key: object) -> bool:
         return key in self._keys
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (dict, (dict(self._data()),))  # pickled as what it stands for (built)
+
     def __repr__(self) -> str:
         state = "built" if self.built else "not built"
         return f"{type(self).__name__}({list(self._keys)}, {state})"
@@ -114,6 +117,9 @@ class LazySymbols(Sequence[Any]):
 
     def __hash__(self) -> int:
         return hash(self.names)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (tuple, (self._data(),))
 
     def __repr__(self) -> str:
         return f"LazySymbols({list(self.names)})"

@@ -225,3 +225,6 @@ class LazySequence(Sequence[Any]):
 
     def __hash__(self) -> int:
         return hash(self._data())
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (tuple, (self._data(),))
