@@ -40,7 +40,7 @@ from lpvtool.spec.expr import (
     did_you_mean,
     parse_expression,
 )
-from lpvtool.spec.lazy import NotExact
+from lpvtool.spec.lazy import NotExact, sympy_may_fold
 from lpvtool.spec.schema import DESIGN_METHODS
 
 if TYPE_CHECKING:  # imported where values are built: structural errors come first
@@ -285,6 +285,9 @@ class NodeReader:
         try:
             if self.exact_parameters is not None:
                 from lpvtool.spec.exact_expr import ExactNames, parse_exact
+
+                if sympy_may_fold(text):
+                    raise NotExact(f"{path}: sympy may fold {text!r}")
 
                 return parse_exact(text, ExactNames.of(self.exact_parameters, names))
             return parse_expression(text, names)

@@ -208,7 +208,7 @@ class SectionReader(NodeReader):
         in one term: :mod:`lpvtool.spec.exact_read`) raises :class:`NotExact`.
         """
         from lpvtool.numerics.exact import exact_number
-        from lpvtool.spec.exact_read import check_atoms
+        from lpvtool.spec.exact_read import check_exact_pass
 
         assert self.exact_parameters is not None
         given = self.mapping(
@@ -235,7 +235,7 @@ class SectionReader(NodeReader):
         for entries in read.values():
             for entry in entries:
                 try:
-                    check_atoms(entry)
+                    check_exact_pass(entry)
                 except NotImplementedError as exc:
                     raise NotExact(str(exc)) from None
         params = self.exact_parameters

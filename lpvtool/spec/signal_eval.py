@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from lpvtool.spec.expr import ExpressionError, _parse_tree, parse_expression
-from lpvtool.spec.lazy import NotExact
+from lpvtool.spec.lazy import NotExact, sympy_may_fold
 
 __all__ = [
     "LazySequence",
@@ -64,6 +64,8 @@ def exact_number(reader: Any, text: str, path: str) -> float:
     from lpvtool.numerics import exact
     from lpvtool.spec.exact_expr import ExactNames, parse_exact
 
+    if sympy_may_fold(text):
+        raise NotExact(f"{text!r}: sympy may fold it")
     table = {k: exact.exact_number(q, ()) for k, q in reader.ctx.constants.exact.items()}
     try:
         q = parse_exact(text, ExactNames.of((), table)).rational()
@@ -125,9 +127,16 @@ def signal_is_finite(text: str, constants: Mapping[str, Fraction], times: np.nda
 
     table = {k: exact_number(q, ("t",)) for k, q in constants.items()}
     table["t"] = exact_symbol("t", ("t",))
-    parse_exact(text, ExactNames.of(("t",), table), extra_functions=("step",))
+    value = parse_exact(text, ExactNames.of(("t",), table), extra_functions=("step",))
+    atoms = _atoms_within(value)
+    for i, a in enumerate(atoms):
+        for b in atoms[i + 1 :]:
+            if a.function == b.function and (a.argument == -b.argument):
+                raise NotExact(f"{text!r}: sympy folds {a.name} and {b.name} into one")
     floats = {k: float(q) for k, q in constants.items()}
     tree, _, _ = _parse_tree(text)
+    if _sympy_may_differ(tree.body) or sympy_may_fold(text):
+        raise NotExact(f"{text!r}: sympy may evaluate part of it exactly")
     source = text.replace("\r", " ").replace("\n", " ").lstrip()
     tt = np.asarray(times, dtype=float)
     with np.errstate(all="ignore"):
@@ -135,8 +144,30 @@ def signal_is_finite(text: str, constants: Mapping[str, Fraction], times: np.nda
         return bool(np.all(np.isfinite(values)))
 
 
+def _atoms_within(value: Any) -> list[Any]:
+    """The atoms a value uses, and those of their arguments (function atoms only)."""
+    used = value.used()
+    out = []
+    for atom in value.atoms:
+        if atom.name in used and atom.argument is not None:
+            out.append(atom)
+            out.extend(_atoms_within(atom.argument))
+    return out
+
+
 def _value(node: ast.expr, source: str, constants: Mapping[str, float], tt: np.ndarray) -> Any:
-    """The float64 value of a checked expression node at the times ``tt`` (numpy)."""
+    """The float64 value of a checked expression node at the times ``tt`` (numpy).
+
+    Every intermediate value must be finite, as in the sympy reading's scalar code
+    (Python's math raises on a division by zero or an overflow, where numpy would go
+    on with inf, and 1/inf is finite again): a value that is not is nan where it
+    occurs, and stays so.
+    """
+    value = _node_value(node, source, constants, tt)
+    return np.where(np.isfinite(value), value, np.nan)
+
+
+def _node_value(node: ast.expr, source: str, constants: Mapping[str, float], tt: np.ndarray) -> Any:
     if isinstance(node, ast.Constant):
         segment = ast.get_source_segment(source, node) or repr(node.value)
         try:
@@ -167,6 +198,52 @@ def _value(node: ast.expr, source: str, constants: Mapping[str, float], tt: np.n
     assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
     argument = np.asarray(_value(node.args[0], source, constants, tt), dtype=float)
     return _NUMPY[node.func.id](argument)
+
+
+def _names(node: ast.AST) -> set[str]:
+    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+
+
+def _irrational(node: ast.AST) -> bool:
+    """Whether a t-free subtree may be irrational: pi, a call, or a non-integer power."""
+    return "pi" in _names(node) or any(
+        isinstance(n, ast.Call) or (isinstance(n, ast.BinOp) and isinstance(n.op, ast.Pow))
+        for n in ast.walk(node)
+    )
+
+
+def _integer_literal(node: ast.AST) -> bool:
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        node = node.operand
+    return isinstance(node, ast.Constant) and isinstance(node.value, int)
+
+
+def _sympy_may_differ(tree: ast.AST) -> bool:
+    """Whether sympy may evaluate part of a signal exactly where float64 does not.
+
+    sympy evaluates a function of a number (``sin(pi)`` is 0, ``sqrt(2)**2`` is 2) and
+    moves multiples of pi out of a trigonometric argument (``cos(t + pi/2)`` is
+    ``-sin(t)``, ``tan(t + pi/2)`` is ``-1/tan(t)``), which can put a division by an
+    exact 0 where float64 has a tiny number; the flint pass leaves such a signal to the
+    sympy reading.
+    """
+    for sub in ast.walk(tree):
+        if isinstance(sub, ast.Call) and sub.args:
+            arg = sub.args[0]
+            if "t" not in _names(arg) and _irrational(arg):
+                return True
+            if isinstance(sub.func, ast.Name) and sub.func.id in ("sin", "cos", "tan"):
+                for n in ast.walk(arg):
+                    if isinstance(n, ast.BinOp) and isinstance(n.op, ast.Add | ast.Sub):
+                        for side in (n.left, n.right):
+                            if "t" not in _names(side) and "pi" in _names(side):
+                                return True
+        if isinstance(sub, ast.BinOp) and isinstance(sub.op, ast.Pow):
+            if "t" not in _names(sub.left) and (
+                _irrational(sub.left) or not _integer_literal(sub.right)
+            ):
+                return True
+    return False
 
 
 def _step(argument: Any) -> Any:

@@ -394,3 +394,87 @@ def test_what_the_exact_parser_accepts_sympys_accepts_too():
         parse_expression(text, sym_names)  # raises if sympy rejects it
         accepted += 1
     assert accepted > 100
+
+
+def _random_signal(rng, depth):
+    atoms = ["t", "C", "1", "2", "0.5", "(t - 1)", "(t - 0.25)", "pi", "(1 - t)"]
+    if depth == 0 or rng.random() < 0.3:
+        return rng.choice(atoms)
+    if rng.random() < 0.25:
+        f = rng.choice(["sin", "cos", "exp", "log", "sqrt", "abs", "step", "tan"])
+        return f"{f}({_random_signal(rng, depth - 1)})"
+    op = rng.choice(["+", "-", "*", "/", "**"])
+    if op == "**":
+        return f"({_random_signal(rng, depth - 1)})**{rng.choice(['2', '-1', '0.5', '-2'])}"
+    return f"({_random_signal(rng, depth - 1)} {op} {_random_signal(rng, depth - 1)})"
+
+
+def test_a_signal_the_flint_pass_finds_finite_is_finite_to_sympy():
+    """The flint pass never accepts a θ(t) that the sympy reading rejects or finds not finite."""
+    from lpvtool.spec.lazy import NotExact
+    from lpvtool.spec.scenarios import ParameterSignals
+    from lpvtool.spec.signal_eval import signal_is_finite, sympy_table
+
+    rng = random.Random(5)
+    table = {"C": sympy.Rational(3, 2), "t": sympy_table("T_SYMBOL")}
+    times = np.linspace(0.0, 2.0, 401)
+    accepted = 0
+    for _ in range(500):
+        text = _random_signal(rng, 4)
+        try:
+            if not signal_is_finite(text, {"C": Fraction(3, 2)}, times):
+                continue
+        except (ExpressionError, NotExact):
+            continue
+        expr = parse_expression(text, table, functions=sympy_table("STEP_FUNCTIONS"))
+        signals = ParameterSignals(("p",), (text,), (expr,))
+        assert signals.first_nonfinite(times.tolist()) is None, text
+        accepted += 1
+    assert accepted > 250
+
+
+@pytest.mark.parametrize(
+    ("entry", "held"),
+    [
+        ("theta/2", True),
+        ("theta*sin(1/2)", True),
+        ("sin(-1/2) + sin(1/2)", False),
+        ("theta/sin(1/3)", False),
+        ("sin(pi)*theta", False),
+        ("exp(2*log(3))", False),
+    ],
+)
+def test_the_flint_pass_leaves_what_sympy_may_fold_to_the_sympy_pass(entry, held):
+    from lpvtool.spec.lazy import LazyMatrices
+    from lpvtool.spec.load import parse_spec
+
+    text = f"""
+name: t
+parameters: {{theta: [1, 2]}}
+states: [x]
+inputs: [u]
+model: {{A: [["-1"]], B: [["{entry}"]]}}
+design: {{method: none}}
+"""
+    spec = parse_spec(text)
+    assert isinstance(spec.matrices, LazyMatrices) is held
+    assert str(spec.matrices["B"][0, 0]) == str(parse_spec(text, exact=False).matrices["B"][0, 0])
+
+
+def test_a_division_by_a_number_sympy_finds_zero_is_sympys_error():
+    from lpvtool.errors import SpecError
+    from lpvtool.spec.load import parse_spec
+
+    text = """
+name: t
+parameters: {theta: [1, 2]}
+states: [x]
+inputs: [u]
+model: {A: [["theta/sin(pi)"]], B: [[1]]}
+design: {method: none}
+"""
+    with pytest.raises(SpecError) as fast:
+        parse_spec(text)
+    with pytest.raises(SpecError) as slow:
+        parse_spec(text, exact=False)
+    assert str(fast.value) == str(slow.value)
