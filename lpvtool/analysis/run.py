@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import partial
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -71,6 +71,9 @@ from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choo
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel
 from lpvtool.progress import ProgressHook, notify
+
+if TYPE_CHECKING:
+    pass
 
 __all__ = ["closed_loop_data", "closed_loop_enclosures", "run_check", "verdict_of"]
 

@@ -295,3 +295,186 @@ def test_exact_bernstein_coefficients_equal_sympys():
         for idx, x in np.ndenumerate(got.coefficients):
             assert isinstance(x, Fraction) and x == ref.coefficients[idx]
         done += 1
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_the_exact_pass_reads_the_spec_sympy_reads(path):
+    """The loader's flint pass (no sympy) and its sympy pass give the same spec."""
+    from lpvtool.spec.lazy import LazyMatrices
+    from lpvtool.spec.load import parse_spec
+
+    text = path.read_text(encoding="utf-8")
+    fast, slow = parse_spec(text, file=str(path)), parse_spec(text, file=str(path), exact=False)
+    assert not isinstance(slow.matrices, LazyMatrices)
+    if "scheduling:" not in text:
+        assert isinstance(fast.matrices, LazyMatrices)  # every shipped plant is held exactly
+    for key in MATRIX_NAMES:
+        assert fast.matrices[key] == slow.matrices[key]
+        assert fast.exact_matrices[key] == slow.exact_matrices[key]
+    assert dict(fast.constants) == dict(slow.constants)
+    assert [p.symbol for p in fast.parameters] == [p.symbol for p in slow.parameters]
+    for field in ("parameters", "states", "inputs", "outputs", "disturbances"):
+        assert getattr(fast, field) == getattr(slow, field), field
+    assert repr(fast.analysis) == repr(slow.analysis)
+    assert (fast.texts, fast.locations, fast.entry_texts) == (
+        slow.texts,
+        slow.locations,
+        slow.entry_texts,
+    )
+    assert repr(fast.design) == repr(slow.design)
+    assert [s.name for s in fast.simulations] == [s.name for s in slow.simulations]
+    for a, b in zip(fast.simulations, slow.simulations, strict=True):
+        assert a.signals.texts == b.signals.texts
+        assert tuple(a.signals.expressions) == tuple(b.signals.expressions)  # built from texts
+        assert (a.epsilon, a.t_final, a.controller) == (b.epsilon, b.t_final, b.controller)
+
+
+def test_a_signal_that_is_not_finite_is_sympys_error():
+    """The flint pass finds θ(t) not finite; the sympy pass then gives its message."""
+    from lpvtool.errors import SpecError
+    from lpvtool.spec.load import parse_spec
+
+    text = (SPECS[0].parent / "buck.yaml").read_text(encoding="utf-8")
+    bad = text.replace('"3 - 0.5*step(t - 10)"', '"3 - 0.5*step(t - 10) + 1/((t - 1)*(t + 1))"')
+    assert bad != text
+    with pytest.raises(SpecError, match="is not finite at t = 1"):
+        parse_spec(bad)
+    fine = text.replace('"3 - 0.5*step(t - 10)"', '"3 - 0.5*step(t - 10) + 0*t"')
+    assert parse_spec(fine).simulations[-1].signals.texts[1] == "3 - 0.5*step(t - 10) + 0*t"
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_entry_texts_without_sympy_are_sympys(path):
+    """A model read without sympy prints its one-term entries as sympy's str does."""
+    spec = load_spec(path)
+    model = build_model(spec)
+    texts = {n: model.entry_texts(n) for n in MATRIX_NAMES}  # before sympy's matrices exist
+    for n in MATRIX_NAMES:
+        assert texts[n] == [[str(e) for e in row] for row in spec.matrices[n].tolist()]
+
+
+def test_sympy_text_on_random_terms():
+    from lpvtool.numerics.exact import sympy_text
+
+    names = ("E", "R", "rho", "theta", "a_1", "Z")
+    syms = {n: sympy.Symbol(n, real=True) for n in names}
+    rng = random.Random(7)
+    printed = 0
+    for _ in range(400):
+        parts = []
+        for _ in range(rng.randint(0, 4)):
+            n, p = rng.choice(names), rng.choice([1, 1, 2, 3, -1, -2])
+            parts.append(f"{n}**{p}" if p != 1 else n)
+        c = rng.choice(["1", "-1", "2", "-3/7", "47e-6", "1000000/47", "-0.5", "0", "12/4"])
+        text = "*".join([c, *parts])
+        if parts and rng.random() < 0.3:
+            text = f"({text})/({rng.choice(parts)}*{rng.choice(['3', '1', '-2'])})"
+        got = sympy_text(parse_exact(text, ExactNames(names)))
+        if got is not None:
+            assert got == str(parse_expression(text, syms)), text
+            printed += 1
+    assert printed > 300
+    assert sympy_text(parse_exact("1 - 2*E", ExactNames(names))) is None  # a sum: sympy's
+
+
+def test_what_the_exact_parser_accepts_sympys_accepts_too():
+    """The exact pass must never accept a text the sympy reading rejects (its errors)."""
+    rng = random.Random(11)
+    symbols = sympy.symbols("a b c", real=True)
+    params = ("a", "b", "c")
+    sym_names = dict(zip(params, symbols, strict=True))
+    names = ExactNames(params)
+    accepted = 0
+    for _ in range(300):
+        text = _random_text(rng, 3)
+        try:
+            parse_exact(text, names)
+        except (ExpressionError, ArithmeticError, ValueError, NotImplementedError):
+            continue
+        parse_expression(text, sym_names)  # raises if sympy rejects it
+        accepted += 1
+    assert accepted > 100
+
+
+def _random_signal(rng, depth):
+    atoms = ["t", "C", "1", "2", "0.5", "(t - 1)", "(t - 0.25)", "pi", "(1 - t)"]
+    if depth == 0 or rng.random() < 0.3:
+        return rng.choice(atoms)
+    if rng.random() < 0.25:
+        f = rng.choice(["sin", "cos", "exp", "log", "sqrt", "abs", "step", "tan"])
+        return f"{f}({_random_signal(rng, depth - 1)})"
+    op = rng.choice(["+", "-", "*", "/", "**"])
+    if op == "**":
+        return f"({_random_signal(rng, depth - 1)})**{rng.choice(['2', '-1', '0.5', '-2'])}"
+    return f"({_random_signal(rng, depth - 1)} {op} {_random_signal(rng, depth - 1)})"
+
+
+def test_a_signal_the_flint_pass_finds_finite_is_finite_to_sympy():
+    """The flint pass never accepts a θ(t) that the sympy reading rejects or finds not finite."""
+    from lpvtool.spec.lazy import NotExact
+    from lpvtool.spec.scenarios import ParameterSignals
+    from lpvtool.spec.signal_eval import signal_is_finite, sympy_table
+
+    rng = random.Random(5)
+    table = {"C": sympy.Rational(3, 2), "t": sympy_table("T_SYMBOL")}
+    times = np.linspace(0.0, 2.0, 401)
+    accepted = 0
+    for _ in range(500):
+        text = _random_signal(rng, 4)
+        try:
+            if not signal_is_finite(text, {"C": Fraction(3, 2)}, times):
+                continue
+        except (ExpressionError, NotExact):
+            continue
+        expr = parse_expression(text, table, functions=sympy_table("STEP_FUNCTIONS"))
+        signals = ParameterSignals(("p",), (text,), (expr,))
+        assert signals.first_nonfinite(times.tolist()) is None, text
+        accepted += 1
+    assert accepted > 250
+
+
+@pytest.mark.parametrize(
+    ("entry", "held"),
+    [
+        ("theta/2", True),
+        ("theta*sin(1/2)", True),
+        ("sin(-1/2) + sin(1/2)", False),
+        ("theta/sin(1/3)", False),
+        ("sin(pi)*theta", False),
+        ("exp(2*log(3))", False),
+    ],
+)
+def test_the_flint_pass_leaves_what_sympy_may_fold_to_the_sympy_pass(entry, held):
+    from lpvtool.spec.lazy import LazyMatrices
+    from lpvtool.spec.load import parse_spec
+
+    text = f"""
+name: t
+parameters: {{theta: [1, 2]}}
+states: [x]
+inputs: [u]
+model: {{A: [["-1"]], B: [["{entry}"]]}}
+design: {{method: none}}
+"""
+    spec = parse_spec(text)
+    assert isinstance(spec.matrices, LazyMatrices) is held
+    assert str(spec.matrices["B"][0, 0]) == str(parse_spec(text, exact=False).matrices["B"][0, 0])
+
+
+def test_a_division_by_a_number_sympy_finds_zero_is_sympys_error():
+    from lpvtool.errors import SpecError
+    from lpvtool.spec.load import parse_spec
+
+    text = """
+name: t
+parameters: {theta: [1, 2]}
+states: [x]
+inputs: [u]
+model: {A: [["theta/sin(pi)"]], B: [[1]]}
+design: {method: none}
+"""
+    with pytest.raises(SpecError) as fast:
+        parse_spec(text)
+    with pytest.raises(SpecError) as slow:
+        parse_spec(text, exact=False)
+    assert str(fast.value) == str(slow.value)
