@@ -114,6 +114,7 @@ def assemble(
     L = np.zeros((N, m, nz))
     d = np.zeros((N, m))
     z0 = np.zeros(nz)
+    shift = 0.0 if model.domain.is_continuous else np.eye(n)
     eps_term = scenario.epsilon if (kind == "tracking3" and scenario.epsilon_in_plant) else 0.0
 
     if kind == "tracking1":
@@ -152,7 +153,9 @@ def assemble(
             if kind == "tracking1":
                 F[xs, i * n : (i + 1) * n] = -Bv[i] @ R_inv @ Bv[i].T
             elif kind == "tracking2":
-                ud_i, _ = least_squares_ud(Av[i], Bv[i], x_d)
+                # the vertex equilibrium: 0 = A_i x_d + B_i u_d, or x_d = A_i x_d + B_i u_d
+                # for a discrete model (its loops are difference equations)
+                ud_i, _ = least_squares_ud(Av[i] - shift, Bv[i], x_d)
                 h[xs] = Bv[i] @ (ud_i + K[i] @ x_d)
             index_rows.append(np.arange(n) + offset + n)
         offset += size

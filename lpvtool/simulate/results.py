@@ -200,6 +200,9 @@ class SimulationResult:
         Scenario-wide notes (controller design, conventions) and warnings.
     domain
         The simulated plant's time domain (continuous: t in seconds, an ODE).
+    hold
+        The sample time Ts over which u is held (a discrete plant, or sampled data);
+        None: u is a continuous function of the state.
     """
 
     scenario: Scenario
@@ -213,6 +216,7 @@ class SimulationResult:
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
     domain: TimeDomain = CONTINUOUS
+    hold: float | None = None
 
     @property
     def all_warnings(self) -> tuple[str, ...]:
@@ -230,7 +234,15 @@ class SimulationResult:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (numbers only; no time series)."""
         sc = self.scenario
+        timing: dict[str, Any] = {}
+        if self.hold is not None:  # only held runs say so: continuous reports are unchanged
+            timing["time"] = {
+                "plant": self.domain.describe(),
+                "input": f"held over Ts = {self.hold:g} s (zero-order hold)",
+                "sample_time": self.hold,
+            }
         return {
+            **timing,
             "name": sc.name,
             "description": sc.description,
             "settings": sc.settings(),

@@ -24,7 +24,6 @@ from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
-from lpvtool.plant.time import require_domain
 from lpvtool.simulate.checks import (
     GoalCheck,
     GoalContext,
@@ -54,6 +53,12 @@ from lpvtool.simulate.events import (
 from lpvtool.simulate.metrics import trajectory_metrics
 from lpvtool.simulate.rate_limits import rate_warnings
 from lpvtool.simulate.results import SimulationResult, SolverStats, Trajectory
+from lpvtool.simulate.sampled import (
+    SampledData,
+    held_mode,
+    held_run,
+    refuse_discrete_controller,
+)
 from lpvtool.spec.scenarios import Scenario, Scheduling
 from lpvtool.spec.types import DesignSpec
 
@@ -683,6 +688,7 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     rates: Sequence[tuple[float, float] | None] | None = None,
     budget: RunBudget | None = None,
+    sampled: SampledData | None = None,
 ) -> SimulationResult:
     """Simulate one scenario, once per scheduling mode.
 
@@ -711,6 +717,10 @@ def simulate(
     budget
         What each run may spend (default :class:`RunBudget`): a run over it stops with
         a partial trajectory and a warning.
+    sampled
+        Sampled data (:class:`~lpvtool.simulate.sampled.SampledData`): the controller at
+        t_k = k·Ts, u held, the continuous plant integrated between samples. A discrete
+        plant (``model.domain``) runs as its difference equation without it.
 
     Returns
     -------
@@ -724,12 +734,14 @@ def simulate(
     DesignError
         If the augmented design of tracking3 fails.
     UnsupportedDomain
-        If the model or the simulated plant is not continuous-time: the integrator is an
-        ODE solver (``solve_ivp``), not a difference equation.
+        If the controller's model and the plant do not fit together in time (a discrete
+        controller on a continuous plant without ``sampled``, or another Ts), or a
+        continuous-time controller (tracking1, tracking3) is asked to run discrete.
     """
     plant = covering.plant if covering is not None else model
-    for m in (model, plant):
-        require_domain(m.domain, supported=("continuous",), what="simulation (the ODE integrator)")
+    if sampled is not None and sampled.plant is not None:
+        plant = sampled.plant
+    how = held_mode(model, plant, sampled)
     if scenario.controller == "tracking1" and any(g.P is None for g in gains.gains):
         raise SpecError(
             "controller tracking1 needs the Riccati solutions P_i of an LQR vertex design "
@@ -750,6 +762,7 @@ def simulate(
     k = len(scenario.scheduling)
     for i, mode in enumerate(scenario.scheduling):
         system = assemble(model, gains, design, scenario, mode, augmented=augmented)
+        refuse_discrete_controller(scenario.controller, how)
         if i == 0:
             notes.extend(system.notes)
         dyn = Dynamics(
@@ -763,6 +776,9 @@ def simulate(
         )
         dyn.max_evaluations = (budget or RunBudget()).max_evaluations
         dyn.should_stop = (budget or RunBudget()).should_stop
+        if how is not None:
+            runs.append(held_run(dyn, scenario, mode, how, dens=dens))
+            continue
         runs.append(
             _run(dyn, scenario, mode, dens=dens, progress=progress, span=(i / k, (i + 1) / k))
         )
@@ -771,6 +787,7 @@ def simulate(
     p = plant.polytope
     return SimulationResult(
         domain=plant.domain,
+        hold=None if how is None else how.sample_time,
         scenario=scenario,
         model_name=plant.name,
         states=tuple(plant.states),

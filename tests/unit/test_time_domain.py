@@ -221,15 +221,16 @@ def test_synthesis_refuses_a_discrete_plant(sampled: LPVModel) -> None:
     refused(lambda: synthesize(sampled, SynthesisOptions()), "vertex-gain synthesis")
 
 
-def test_simulation_refuses_a_discrete_plant(
+def test_simulation_runs_a_discrete_plant_as_its_difference_equation(
     spec: Spec, model: LPVModel, sampled: LPVModel
 ) -> None:
     gains = design_at_vertices(model, spec.design)
     (scenario,) = spec.simulations
-    refused(
-        lambda: simulate(sampled, gains, scenario, design=spec.design),
-        "simulation (the ODE integrator)",
-    )
+    result = simulate(sampled, gains, scenario, design=spec.design)
+    assert result.domain == sampled.domain and result.hold == TS
+    (run,) = result.runs
+    assert run.stats.method == "difference equation"
+    assert run.t.size == 11  # t_final 0.01 s at Ts = 1 ms: k = 0..10
 
 
 def test_the_rate_bounded_tests_refuse_a_discrete_plant(sampled: LPVModel, K: np.ndarray) -> None:

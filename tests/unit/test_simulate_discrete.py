@@ -1,0 +1,201 @@
+"""Discrete and sampled-data simulation (issue 20): difference equations and a ZOH.
+
+A discrete plant is built as ``dataclasses.replace(model, domain=discrete(Ts))``; a real
+discrete plant (A_d = exp(A Ts) of a constant plant) is written into a spec's text with
+its floats in full. python-control's ``forced_response`` on the discrete LTI closed loop
+is the peer of the difference equation; the exact ZOH discretisation of a constant plant
+is the peer of the sampled-data integration.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from lpvtool.design import design_at_vertices
+from lpvtool.errors import UnsupportedDomain, UsageError
+from lpvtool.plant.model import LPVModel, build_model
+from lpvtool.plant.time import CONTINUOUS, discrete
+from lpvtool.simulate import simulate
+from lpvtool.simulate.sampled import SampledData, batched_expm
+from lpvtool.spec import load_spec, parse_spec
+from lpvtool.spec.types import Spec
+
+ROOT = Path(__file__).resolve().parents[2]
+TS = 0.05
+A_C = np.array([[0.0, 1.0], [-2.0, -0.3]])
+B_C = np.array([[0.0], [1.0]])
+GAIN = np.array([[1.5, 0.8]])
+
+
+def _matrix(M: np.ndarray) -> str:
+    return "[" + ", ".join("[" + ", ".join(repr(float(v)) for v in row) + "]" for row in M) + "]"
+
+
+def _constant_spec(A: np.ndarray, B: np.ndarray, sims: str) -> Spec:
+    """A constant plant over a dummy parameter p (its two vertices share A, B and K)."""
+    gains = f"[{_matrix(GAIN)}, {_matrix(GAIN)}]"
+    text = f"""
+name: lti
+parameters: {{p: [0, 1]}}
+states: [x1, x2]
+inputs: [u]
+model: {{A: {_matrix(A)}, B: {_matrix(B)}}}
+design: {{method: gains, gains: {gains}}}
+simulations:
+{sims}
+"""
+    return parse_spec(text, file="lti.yaml")
+
+
+SIM = """  run:
+    t_final: 2.0
+    x0: [1, -0.5]
+    parameters: {p: 0.5}
+"""
+
+
+def _zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    n, m = B.shape
+    big = np.zeros((n + m, n + m))
+    big[:n, :n], big[:n, n:] = A, B
+    E = scipy.linalg.expm(big * Ts)
+    return E[:n, :n], E[:n, n:]
+
+
+def _run(spec: Spec, model: LPVModel, **kw: object):
+    # the given gains, read on the continuous twin (the design refuses discrete today)
+    gains = design_at_vertices(dataclasses.replace(model, domain=CONTINUOUS), spec.design)
+    (sc,) = spec.simulations
+    return simulate(model, gains, sc, design=spec.design, **kw)  # type: ignore[arg-type]
+
+
+def test_a_discrete_lti_plant_matches_python_control_forced_response_to_round_off() -> None:
+    control = pytest.importorskip("control")
+    A_d, B_d = _zoh(A_C, B_C, TS)
+    spec = _constant_spec(A_d, B_d, SIM)
+    model = dataclasses.replace(build_model(spec), domain=discrete(TS))
+    result = _run(spec, model)
+    (run,) = result.runs
+    K = int(round(2.0 / TS))
+    assert run.t.size == K + 1
+    np.testing.assert_allclose(run.t, np.arange(K + 1) * TS, rtol=0, atol=1e-12)
+    peer = control.forced_response(
+        control.ss(A_d - B_d @ GAIN, np.zeros((2, 1)), np.eye(2), np.zeros((2, 1)), TS),
+        T=np.arange(K + 1) * TS,
+        U=0.0,
+        X0=[1.0, -0.5],
+    )
+    x_peer = np.asarray(peer.states).T
+    scale = np.abs(x_peer).max()
+    assert np.abs(run.x - x_peer).max() <= 1e-12 * scale
+    np.testing.assert_allclose(run.u[:, 0], -(x_peer @ GAIN.T)[:, 0], rtol=0, atol=1e-12)
+    assert result.hold == TS
+    assert result.as_dict()["time"]["sample_time"] == TS
+    assert run.stats.method == "difference equation"
+    assert any("discrete plant (Ts = 0.05 s)" in n for n in run.notes)
+
+
+def test_sampled_data_of_a_constant_plant_is_its_exact_zoh_discretisation() -> None:
+    spec = _constant_spec(A_C, B_C, SIM)
+    model = build_model(spec)
+    (run,) = _run(spec, model, sampled=SampledData(TS)).runs
+    A_d, B_d = _zoh(A_C, B_C, TS)
+    x = np.array([1.0, -0.5])
+    on_samples = np.isclose(np.mod(run.t + 1e-12, TS), 0.0, atol=1e-9)
+    xs = run.x[on_samples]
+    assert xs.shape[0] == 41
+    for k in range(40):
+        np.testing.assert_allclose(xs[k], x, rtol=0, atol=1e-9)
+        x = A_d @ x - B_d @ (GAIN @ x)
+    # u is held between samples: constant on each interval, as the plot's stairs draw it
+    k_of = np.floor(run.t / TS + 1e-9).astype(int)
+    for k in range(40):
+        u_k = run.u[k_of == k, 0]
+        assert np.ptp(u_k) == 0.0
+    assert run.t.size > 41  # intersample points show the ripple
+
+
+def test_the_buck_sampled_at_10_us_agrees_with_the_continuous_run_to_1_percent() -> None:
+    spec = load_spec(ROOT / "specs" / "buck.yaml")
+    model = build_model(spec)
+    gains = design_at_vertices(model, spec.design)
+    sc = next(s for s in spec.simulations if s.name == "regulation")
+    sc = dataclasses.replace(sc, scheduling=("measured",))
+    Ts = 1e-5
+    (held,) = simulate(model, gains, sc, design=spec.design, sampled=SampledData(Ts)).runs
+    K = int(round(sc.t_final / Ts))
+    tight = dataclasses.replace(sc.solver, samples=K + 1)
+    (cont,) = simulate(model, gains, dataclasses.replace(sc, solver=tight), design=spec.design).runs
+    idx = np.searchsorted(held.t, cont.t - 1e-15)
+    np.testing.assert_allclose(held.t[idx], cont.t, rtol=0, atol=1e-12)
+    diff = np.abs(held.x[idx] - cont.x)
+    # measured: 0.08 % of max‖x‖; per state 0.11 % of max|v_C| and 1.5 % of max|i_L|
+    assert diff.max() <= 0.01 * np.abs(cont.x).max()
+    assert diff[:, 0].max() <= 0.01 * np.abs(cont.x[:, 0]).max()
+
+
+def test_discrete_tracking2_settles_at_the_discrete_equilibrium() -> None:
+    A_d, B_d = _zoh(A_C, B_C, TS)
+    sims = """  track:
+    t_final: 40.0
+    x0: [0, 0]
+    parameters: {p: 0.5}
+    controller: tracking2
+    reference: {x_d: [0.5, 0]}
+"""
+    spec = _constant_spec(A_d, B_d, sims)
+    model = dataclasses.replace(build_model(spec), domain=discrete(TS))
+    (run,) = _run(spec, model).runs
+    x_end = run.x[-1]
+    np.testing.assert_allclose(x_end, [0.5, 0.0], atol=1e-6)
+    # x_d = A x_d + B u_d, not 0 = A x_d + B u_d
+    u_d = run.u_d[-1]
+    np.testing.assert_allclose(A_d @ x_end + B_d @ u_d, x_end, atol=1e-6)
+
+
+@pytest.mark.parametrize("mode", ["estimated", "nearest"])
+def test_estimated_and_nearest_run_discrete_and_sampled(mode: str) -> None:
+    sims = SIM.replace("t_final: 2.0", "t_final: 12.0") + f"    scheduling: {mode}\n"
+    spec = _constant_spec(*_zoh(A_C, B_C, TS), sims)
+    model = dataclasses.replace(build_model(spec), domain=discrete(TS))
+    (run,) = _run(spec, model).runs
+    assert run.stopped is None and run.alpha_estimate is not None
+    assert np.abs(run.x[-1]).max() < 0.1 * np.abs(run.x[0]).max()
+    spec_c = _constant_spec(A_C, B_C, sims)
+    (run_c,) = _run(spec_c, build_model(spec_c), sampled=SampledData(TS)).runs
+    assert run_c.stopped is None
+    assert np.abs(run_c.x[-1]).max() < 0.1 * np.abs(run_c.x[0]).max()
+
+
+def test_the_refusals_name_what_does_not_fit() -> None:
+    spec = _constant_spec(A_C, B_C, SIM)
+    model = build_model(spec)
+    sampled = dataclasses.replace(model, domain=discrete(TS))
+    with pytest.raises(UsageError, match="sample time must be > 0"):
+        SampledData(0.0)
+    with pytest.raises(UsageError, match="must be a number"):
+        SampledData(float("nan"))
+    with pytest.raises(UnsupportedDomain, match="already sampled"):
+        _run(spec, sampled, sampled=SampledData(TS))
+    with pytest.raises(UnsupportedDomain, match="designed at Ts = 0.05 s"):
+        _run(spec, sampled, sampled=SampledData(TS / 2, plant=model))
+    sims = SIM + "    controller: tracking1\n    reference: {x_d: [0.5, 0]}\n"
+    spec1 = _constant_spec(A_C, B_C, sims)
+    lqr = dataclasses.replace(spec1.design, method="lqr", gains=None, Q=np.eye(2), R=np.eye(1))
+    spec1 = dataclasses.replace(spec1, design=lqr)
+    with pytest.raises(UnsupportedDomain, match="tracking1 .* continuous-time design"):
+        _run(spec1, dataclasses.replace(build_model(spec1), domain=discrete(TS)))
+
+
+def test_batched_expm_matches_scipy() -> None:
+    rng = np.random.default_rng(3)
+    omega = rng.normal(size=(50, 4, 4)) * rng.uniform(0.01, 5, size=(50, 1, 1))
+    got = batched_expm(omega)
+    for k in range(50):
+        want = scipy.linalg.expm(omega[k])
+        assert np.abs(got[k] - want).max() <= 1e-11 * np.abs(want).max()
