@@ -71,6 +71,7 @@ _FLAGS = {
     "solver": "--solver",
     "max_lmis": "--max-lmis",
     "max_memory": "--max-memory",
+    "sample_time": "--sample-time",
 }
 
 #: The exit codes, as every command's help lists them.

@@ -160,12 +160,22 @@ def register(app: typer.Typer) -> None:
                 "trajectories, exit 3).",
             ),
         ] = None,
+        sample_time: Annotated[
+            float | None,
+            typer.Option(
+                "--sample-time",
+                metavar="TS",
+                help="Sampled data: run the controller every TS seconds on the sampled "
+                "state, u held by a zero-order hold, the continuous plant integrated "
+                "between samples (what runs on a processor).",
+            ),
+        ] = None,
         as_json: JsonOpt = False,
         output: OutOpt = None,
     ) -> None:
         """Simulate the closed loop of each scenario (Section 4): metrics, plots, CSV."""
         look = _Look(zoom=zoom, time=time_axis, overlay=overlay)
-        limits = _Limits(max_evaluations=max_evaluations, timeout=timeout)
+        limits = _Limits(max_evaluations=max_evaluations, timeout=timeout, sample_time=sample_time)
         run_command(lambda: _simulate(spec, scenario, plot, csv, as_json, output, look, limits))
 
 
@@ -184,6 +194,7 @@ class _Limits:
 
     max_evaluations: int | None
     timeout: float | None
+    sample_time: float | None = None
 
 
 class _Deadline:
@@ -249,6 +260,7 @@ def _simulate(
             )
     check_write_targets(output=output, plot=plot, csv=csv)
     require_positive(limits.timeout, what="the time limit", option="timeout")
+    require_positive(limits.sample_time, what="the sample time", option="sample_time")
     zoom = parse_zoom(look.zoom)
     if look.time not in ("linear", "log"):
         raise UsageError(f"--time {look.time}: expected linear or log")
@@ -281,7 +293,13 @@ def _simulate(
             else limits.max_evaluations,
             should_stop=deadline if limits.timeout is not None else None,
         )
-        results = simulate_spec(prepared, names=scenario or None, progress=callback, budget=budget)
+        results = simulate_spec(
+            prepared,
+            names=scenario or None,
+            progress=callback,
+            budget=budget,
+            sample_time=limits.sample_time,
+        )
 
     def say(line: str, style: str = "") -> None:
         err.print(Text(line, style=style), soft_wrap=True, highlight=False)

@@ -658,6 +658,7 @@ def simulate_spec(
     progress: Callable[[str, float], None] | None = None,
     augmented: AugmentedOptions | None = None,
     budget: RunBudget | None = None,
+    sample_time: float | None = None,
 ) -> tuple[SimulationResult, ...]:
     """Run the spec's scenarios (all, or those named) on the prepared model.
 
@@ -677,6 +678,11 @@ def simulate_spec(
         Options of the eq. (35) redesign of ``tracking3`` scenarios.
     budget
         What each run may spend (evaluations, a stop request); None: the default.
+    sample_time
+        Sampled data: the controller at t_k = k·Ts with u held (zero-order hold) on the
+        continuous plant; None: continuous control (or the difference equation of a
+        discrete plant). The gains are the spec's design; a discretised spec's discrete
+        gains with the continuous plant go through ``SampledData(Ts, plant=...)``.
 
     Returns
     -------
@@ -689,6 +695,7 @@ def simulate_spec(
         No scenarios, an unknown name, or a scenario the design cannot run.
     """
     from lpvtool.simulate import CoveringSchedule, simulate
+    from lpvtool.simulate.sampled import SampledData
     from lpvtool.spec.expr import did_you_mean
 
     spec = prepared.spec
@@ -712,6 +719,7 @@ def simulate_spec(
         chosen = [by_name[nm] for nm in dict.fromkeys(names)]
     else:
         chosen = list(spec.simulations)
+    sampled = None if sample_time is None else SampledData(sample_time)
     model = prepared.model
     gains = design_for(prepared)
     for sc in chosen:
@@ -744,6 +752,7 @@ def simulate_spec(
                 progress=cb,
                 rates=tuple(p.rate for p in spec.parameters),
                 budget=budget,
+                sampled=sampled,
             )
         )
     return tuple(results)

@@ -243,7 +243,9 @@ def _signal_panel(
     else:
         k = row - n
         for s in series:
-            ax.plot(s.run.t, s.run.u[:, k], color=s.colour, ls=s.style, lw=1.5)
+            # a discrete or sampled-data run holds u between samples: stairs (steps-post)
+            style = "steps-post" if result.hold is not None else "default"
+            ax.plot(s.run.t, s.run.u[:, k], color=s.colour, ls=s.style, lw=1.5, drawstyle=style)
             if s.run.u_d is not None:
                 ax.plot(s.run.t, s.run.u_d[:, k], color=s.colour, ls=":", lw=1.0, alpha=0.8)
         if sc.saturation is not None:

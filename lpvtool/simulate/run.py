@@ -56,6 +56,7 @@ from lpvtool.simulate.results import SimulationResult, SolverStats, Trajectory
 from lpvtool.simulate.sampled import (
     SampledData,
     held_mode,
+    held_note,
     held_run,
     refuse_discrete_controller,
 )
@@ -757,6 +758,8 @@ def simulate(
             + "): α of eq. (8) at ξ(θ(t)) over the covering's box, as check certifies it; "
             "the plant runs on θ"
         )
+    if how is not None:
+        notes.append(held_note(how, scenario))
     dens = denominators(plant, entry_texts or {}) if scenario.plant == "true" else []
     runs = []
     k = len(scenario.scheduling)

@@ -477,28 +477,6 @@ def held_run(
     intervals, crossing_times = continuous._box_report(
         dyn, scenario, run, grid, theta_grid, t_stop, notes, warnings
     )
-    if how.plant_discrete:
-        notes.append(
-            f"discrete plant (Ts = {how.sample_time:g} s): x[k+1] = A(θ[k])x[k] + B(θ[k])u[k] "
-            "with θ[k] = θ(k·Ts) of the scenario's θ(t)"
-            + (
-                "; x_d is the discrete equilibrium x_d = A x_d + B u_d"
-                if dyn.sys.u_d != "none"
-                else ""
-            )
-        )
-    else:
-        notes.append(
-            f"sampled data (Ts = {how.sample_time:g} s): the controller runs at t_k = k·Ts on "
-            "x(t_k) and θ(t_k); u is held by a zero-order hold and the continuous plant is "
-            "integrated between samples ("
-            + (
-                "discrete controller states, updated at samples"
-                if how.controller_discrete
-                else "its gains are the continuous design's, held"
-            )
-            + f"; {how.method}, each interval halved to rtol = {scenario.solver.rtol:g})"
-        )
     if counts["refined_out"]:
         warnings.append(
             f"{counts['refined_out']} sample interval(s) did not reach rtol = "
@@ -551,6 +529,31 @@ def held_run(
         goal=goal[0],
         input_range=input_range[0],
         ud_inexact=ud_inexact,
+    )
+
+
+def held_note(how: HeldRun, scenario: Scenario) -> str:
+    """What a held run is, for the scenario's notes."""
+    if how.plant_discrete:
+        return (
+            f"discrete plant (Ts = {how.sample_time:g} s): x[k+1] = A(θ[k])x[k] + B(θ[k])u[k] "
+            "with θ[k] = θ(k·Ts) of the scenario's θ(t)"
+            + (
+                "; x_d is the discrete equilibrium x_d = A x_d + B u_d"
+                if scenario.controller == "tracking2"
+                else ""
+            )
+        )
+    return (
+        f"sampled data (Ts = {how.sample_time:g} s): the controller runs at t_k = k·Ts on "
+        "x(t_k) and θ(t_k); u is held by a zero-order hold and the continuous plant is "
+        "integrated between samples ("
+        + (
+            "discrete controller states, updated at samples"
+            if how.controller_discrete
+            else "its gains are the continuous design's, held"
+        )
+        + f"; {how.method}, each interval halved to rtol = {scenario.solver.rtol:g})"
     )
 
 

@@ -97,7 +97,7 @@ def test_a_discrete_lti_plant_matches_python_control_forced_response_to_round_of
     assert result.hold == TS
     assert result.as_dict()["time"]["sample_time"] == TS
     assert run.stats.method == "difference equation"
-    assert any("discrete plant (Ts = 0.05 s)" in n for n in run.notes)
+    assert any("discrete plant (Ts = 0.05 s)" in n for n in result.notes)
 
 
 def test_sampled_data_of_a_constant_plant_is_its_exact_zoh_discretisation() -> None:
@@ -199,3 +199,40 @@ def test_batched_expm_matches_scipy() -> None:
     for k in range(50):
         want = scipy.linalg.expm(omega[k])
         assert np.abs(got[k] - want).max() <= 1e-11 * np.abs(want).max()
+
+
+def test_the_plot_draws_a_held_u_as_stairs() -> None:
+    from lpvtool.render.plots import simulation_figure
+
+    spec = _constant_spec(A_C, B_C, SIM)
+    model = build_model(spec)
+    held = _run(spec, model, sampled=SampledData(TS))
+    smooth = _run(spec, model)
+    styles = []
+    for result in (held, smooth):
+        fig = simulation_figure(result)
+        u_axis = fig.axes[2]  # x1, x2, then u
+        styles.append(
+            {line.get_drawstyle() for line in u_axis.get_lines() if line.get_xdata().size > 2}
+        )
+    assert styles[0] == {"steps-post"}
+    assert styles[1] == {"default"}
+
+
+def test_the_cli_runs_sampled_data_and_refuses_a_bad_sample_time(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from lpvtool.cli import app
+
+    spec = tmp_path / "lti.yaml"
+    spec.write_text(
+        (ROOT / "specs" / "mass_spring.yaml").read_text()
+        + "\nsimulations:\n  short:\n    t_final: 1.0\n    x0: [1, 0]\n    parameters: {theta: 2}\n"
+    )
+    runner = CliRunner()
+    ok = runner.invoke(app, ["simulate", str(spec), "--sample-time", "0.01", "--json"])
+    assert ok.exit_code == 0, ok.output
+    assert '"sample_time": 0.01' in ok.output
+    bad = runner.invoke(app, ["simulate", str(spec), "--sample-time", "0"])
+    assert bad.exit_code == 2
+    assert "--sample-time" in bad.output
