@@ -9,7 +9,7 @@ the reason.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -34,10 +34,15 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Denominator:
-    """A θ-dependent denominator of A or B and the entries it divides."""
+    """A θ-dependent denominator of A or B, the entries it divides, compiled once.
+
+    ``scalar`` takes q floats (math module), ``vector`` q arrays (numpy).
+    """
 
     expr: sympy.Expr
     entries: tuple[str, ...]
+    scalar: Callable[..., Any] = field(repr=False, compare=False, default=None)  # type: ignore[assignment]
+    vector: Callable[..., Any] = field(repr=False, compare=False, default=None)  # type: ignore[assignment]
 
 
 def denominators(
@@ -69,7 +74,16 @@ def denominators(
                     if base.free_symbols:
                         key = str(base)
                         found.setdefault(key, (base, []))[1].append(f"{name}[{r}][{c}] = {text}")
-    return [Denominator(e, tuple(entries)) for e, entries in found.values()]
+    syms = list(model.symbols)
+    return [
+        Denominator(
+            e,
+            tuple(entries),
+            lambdify_safe(syms, e, modules="math"),
+            lambdify_safe(syms, e, modules="numpy"),
+        )
+        for e, entries in found.values()
+    ]
 
 
 def fmt_theta(names: Sequence[str], theta: np.ndarray, width: np.ndarray) -> str:
@@ -90,11 +104,9 @@ def singular_time(
 ) -> tuple[float, Denominator] | None:
     """The first t in [0, t_final] where a denominator of A or B vanishes along θ(t)."""
     best: tuple[float, Denominator] | None = None
-    syms = list(model.symbols)
     sig = scenario.signals
     for den in dens:
-        fv = lambdify_safe(syms, den.expr, modules="numpy")
-        fs = lambdify_safe(syms, den.expr, modules="math")
+        fv, fs = den.vector, den.scalar
         with np.errstate(all="ignore"):
             values = np.broadcast_to(np.asarray(fv(*theta_grid.T), dtype=float), grid.shape).copy()
 
@@ -112,11 +124,18 @@ def singular_time(
 
 
 def box_crossings(
-    sig: ParameterSignals, lower: np.ndarray, upper: np.ndarray, grid: np.ndarray
+    sig: ParameterSignals,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    grid: np.ndarray,
+    theta: np.ndarray | None = None,
 ) -> list[float]:
-    """Where θ_j(t) crosses a bound (widened by the box tolerance), from a θ(t) scan."""
+    """Where θ_j(t) crosses a bound (widened by the box tolerance), from a θ(t) scan.
+
+    ``theta`` is θ on ``grid`` when the caller has it already.
+    """
     tol = BOX_TOLERANCE * (upper - lower)
-    theta = sig.on(grid)
+    theta = sig.on(grid) if theta is None else theta
     out: list[float] = []
     for j in range(lower.size):
         for bound, sign in ((lower[j] - tol[j], 1.0), (upper[j] + tol[j], -1.0)):

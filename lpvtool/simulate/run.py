@@ -21,7 +21,6 @@ from lpvtool.design import VertexGains
 from lpvtool.design.augment import AugmentedOptions
 from lpvtool.errors import SpecError, UsageError
 from lpvtool.numerics.arrays import readonly as _readonly
-from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
 from lpvtool.simulate.checks import (
@@ -50,6 +49,7 @@ from lpvtool.simulate.events import (
     singular_time,
     true_intervals,
 )
+from lpvtool.simulate.memo import per_model
 from lpvtool.simulate.metrics import trajectory_metrics
 from lpvtool.simulate.rate_limits import rate_warnings
 from lpvtool.simulate.results import SimulationResult, SolverStats, Trajectory
@@ -77,6 +77,15 @@ DENSE_SAMPLES = 1001
 #: Points of the θ(t) scans for box crossings and poles of the plant.
 SCAN_POINTS = 20001
 
+
+#: A box bound whose θ(t) scan stays farther than this fraction of the width from it
+#: gets no integrator event: the 20001-point scan is finer than any step the integrator
+#: takes, and an event only sees a sign change between two of its steps.
+EVENT_MARGIN = 1e-2
+
+#: A pole event runs only where some denominator's |d(θ(t))| on the scan comes below
+#: this fraction of its largest value (else a root between two grid points is not there).
+POLE_MARGIN = 1e-2
 
 #: Right-hand-side evaluations one run may use before it stops (a count, not a time).
 MAX_EVALUATIONS = 2_000_000
@@ -151,6 +160,10 @@ class _Integration:
     status: int = 0
     message: str = ""
     n_segments: int = 0
+    #: (j, lower?) of the box bounds that get an event; None: every bound.
+    watch: tuple[tuple[int, bool], ...] | None = None
+    #: Whether the θ(t) scan brings a denominator of the plant near 0 (its events run).
+    near_pole: bool = True
 
 
 @dataclass
@@ -187,11 +200,40 @@ def _singular_stop(
     )
 
 
-def _events(dyn: Dynamics, scenario: Scenario, dens: Sequence[Denominator]) -> _Events:
-    """Box-exit events per bound, the divergence event, and the plant's poles (terminal)."""
+def _watched(dyn: Dynamics, theta_grid: np.ndarray) -> tuple[tuple[int, bool], ...]:
+    """The box bounds that θ(t)'s scan crosses or comes within EVENT_MARGIN of."""
+    tol = BOX_TOLERANCE * dyn.width
+    near = EVENT_MARGIN * dyn.width
+    out = []
+    for j in range(dyn.lower.size):
+        if np.min(theta_grid[:, j] - (dyn.lower[j] - tol[j])) < near[j]:
+            out.append((j, True))
+        if np.min((dyn.upper[j] + tol[j]) - theta_grid[:, j]) < near[j]:
+            out.append((j, False))
+    return tuple(out)
+
+
+def _near_pole(dens: Sequence[Denominator], theta_grid: np.ndarray) -> bool:
+    """Whether a denominator's |d(θ(t))| on the scan comes within POLE_MARGIN of 0."""
+    for den in dens:
+        with np.errstate(all="ignore"):
+            values = np.abs(np.asarray(den.vector(*theta_grid.T), dtype=float))
+        if not np.all(np.isfinite(values)) or values.min() < POLE_MARGIN * values.max():
+            return True
+    return False
+
+
+def _events(
+    dyn: Dynamics,
+    scenario: Scenario,
+    dens: Sequence[Denominator],
+    watch: Sequence[tuple[int, bool]] | None = None,
+) -> _Events:
+    """Box-exit events per watched bound, the divergence event, the plant's poles (terminal)."""
     tol = BOX_TOLERANCE * dyn.width
     events: list[Callable[[float, np.ndarray], float]] = []
-    for j in range(dyn.lower.size):
+    every = [(j, lower) for j in range(dyn.lower.size) for lower in (True, False)]
+    for j, lower in every if watch is None else watch:
 
         def below(t: float, s: np.ndarray, j: int = j) -> float:
             return float(dyn.theta(t)[j] - (dyn.lower[j] - tol[j]))
@@ -199,7 +241,7 @@ def _events(dyn: Dynamics, scenario: Scenario, dens: Sequence[Denominator]) -> _
         def above(t: float, s: np.ndarray, j: int = j) -> float:
             return float((dyn.upper[j] + tol[j]) - dyn.theta(t)[j])
 
-        events.extend([below, above])
+        events.append(below if lower else above)
     scale = 1e12 * max(1.0, float(np.max(np.abs(scenario.x0))), float(np.max(np.abs(dyn.x_d))))
 
     def diverged(t: float, s: np.ndarray) -> float:
@@ -210,7 +252,7 @@ def _events(dyn: Dynamics, scenario: Scenario, dens: Sequence[Denominator]) -> _
     # a denominator of A or B vanishing between the scan's grid points: terminal events
     singular_events: list[Callable[[float, np.ndarray], float]] = []
     for den in dens:
-        d_fn = lambdify_safe(list(dyn.plant.symbols), den.expr, modules="math")
+        d_fn = den.scalar
 
         def vanishes(t: float, s: np.ndarray, d_fn: Callable[..., Any] = d_fn) -> float:
             return float(d_fn(*dyn.theta(t)))
@@ -245,9 +287,13 @@ def _solve_segment(
         # a message: dynamics.StateOverflow): numpy's warnings would only leak source paths.
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore", RuntimeWarning)
-            return integrate_to(stop, with_singular)
+            if t_eval is None:
+                sol = lean(stop, with_singular)
+                if sol is not None:
+                    return sol
+            return integrate_to(stop, ev.box + (ev.singular if with_singular else []))
 
-    def integrate_to(stop: float, with_singular: bool) -> Any:
+    def integrate_to(stop: float, events: list[Callable[[float, np.ndarray], float]]) -> Any:
         return scipy.integrate.solve_ivp(
             dyn.fun,
             (a, stop),
@@ -257,10 +303,34 @@ def _solve_segment(
             rtol=settings.rtol,
             atol=settings.atol,
             max_step=settings.max_step,
-            events=ev.box + (ev.singular if with_singular else []) + switch,
+            events=events + switch,
             t_eval=None if t_eval is None else t_eval[t_eval <= stop],
             dense_output=t_eval is None,
         )
+
+    def lean(stop: float, with_singular: bool) -> Any:
+        """The integration without the events that cannot fire, or None to redo it with all.
+
+        Events do not move the steps; they are looked for between steps. The divergence
+        event cannot fire if no step's state reaches its scale; a pole's event is left out
+        where the θ(t) scan keeps every denominator away from 0 (:data:`POLE_MARGIN`). Their
+        (empty) slots are put back, so that the caller reads ``t_events`` as before.
+        """
+        poles = ev.singular if with_singular and run.near_pole else []
+        evaluations = dyn.evaluations
+        try:
+            sol = integrate_to(stop, ev.box[:-1] + poles)
+        except StateOverflow:
+            dyn.evaluations = evaluations
+            return None
+        if sol.status < 0 or not float(np.max(np.abs(sol.y), initial=0.0)) < ev.scale:
+            dyn.evaluations = evaluations
+            return None
+        k = len(ev.box) - 1
+        empty = [np.empty(0)] * (1 + (len(ev.singular) if with_singular and not poles else 0))
+        parts = sol.t_events
+        sol.t_events = [*parts[:k], *empty, *parts[k:]]
+        return sol
 
     switch: list[Callable[[float, np.ndarray], float]] = []
     if dyn.held is not None:
@@ -320,7 +390,7 @@ def _integrate(
     """The segment loop between θ's jumps, gathering samples and solver statistics."""
     settings = scenario.solver
     T = scenario.t_final
-    ev = _events(dyn, scenario, dens)
+    ev = _events(dyn, scenario, dens, run.watch)
     s0 = np.concatenate([scenario.x0, system.z0])
     dyn.held = None
     run.message = "no integration was needed" if run.t_end == 0 else ""
@@ -460,7 +530,7 @@ def _box_report(
     T = scenario.t_final
     switches, crossings = run.switches, run.crossings
     cuts = sorted({*crossings, *switches})
-    scan = [c for c in box_crossings(sig, dyn.lower, dyn.upper, grid) if c <= t_end]
+    scan = [c for c in box_crossings(sig, dyn.lower, dyn.upper, grid, theta_grid) if c <= t_end]
 
     def near(c: float, times: Sequence[float]) -> bool:
         return any(abs(c - e) <= 1e-9 * T for e in times)
@@ -577,6 +647,8 @@ def _run(
     t_end, stopped = _singular_stop(dyn, scenario, dens, grid, theta_grid)
     switches = [s for s in scenario.signals.switch_times(T) if s < t_end]
     run = _Integration(t_end=t_end, stopped=stopped, switches=switches)
+    run.watch = _watched(dyn, theta_grid)
+    run.near_pole = _near_pole(dens, theta_grid)
     _integrate(dyn, scenario, dyn.sys, dens, run)
     t = np.concatenate(run.ts)
     Y = np.concatenate(run.ys, axis=1).T
@@ -749,7 +821,7 @@ def simulate(
             f"(design.method: lqr); found design.method: {design.method}",
             path=f"simulations.{scenario.name}.controller",
         )
-    plant_fns = plant_functions(plant)
+    plant_fns = per_model(plant, "plant functions", lambda: plant_functions(plant))
     notes = controller_notes(model, gains, design, scenario)
     if covering is not None:
         notes.append(
@@ -760,7 +832,11 @@ def simulate(
         )
     if how is not None:
         notes.append(held_note(how, scenario))
-    dens = denominators(plant, entry_texts or {}) if scenario.plant == "true" else []
+    dens: Sequence[Denominator] = []
+    if scenario.plant == "true":
+        texts = entry_texts or {}
+        key = ("denominators", repr(sorted(texts.items())))  # the texts are only for messages
+        dens = per_model(plant, key, lambda: denominators(plant, texts))
     runs = []
     k = len(scenario.scheduling)
     for i, mode in enumerate(scenario.scheduling):

@@ -472,7 +472,11 @@ def held_run(
     from lpvtool.simulate.events import box_crossings
 
     t_stop = float(t[-1]) if stopped is not None else T
-    scan = [c for c in box_crossings(scenario.signals, dyn.lower, dyn.upper, grid) if c <= t_stop]
+    scan = [
+        c
+        for c in box_crossings(scenario.signals, dyn.lower, dyn.upper, grid, theta_grid)
+        if c <= t_stop
+    ]
     run = continuous._Integration(t_end=t_stop, stopped=stopped, switches=switches, crossings=scan)
     intervals, crossing_times = continuous._box_report(
         dyn, scenario, run, grid, theta_grid, t_stop, notes, warnings
