@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from lpvtool.errors import UnsupportedDomain, UsageError
+from lpvtool.errors import ModelError, UnsupportedDomain, UsageError
 from lpvtool.plant.model import LPVModel
 from lpvtool.simulate.dynamics import Dynamics, Singular
 from lpvtool.simulate.metrics import trajectory_metrics
@@ -126,6 +126,8 @@ class _Plan:
     ends: np.ndarray = field(default_factory=lambda: np.empty(0))  # end time of each piece
     phi: np.ndarray = field(default_factory=lambda: np.empty((0, 0, 0)))
     refined_out: int = 0  # intervals that reached MAX_SUBSTEPS
+    discrete: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # A_k, B_k
+    discrete_stop: str | None = None  # why the difference equation ends before t_end
 
 
 class _Generator:
@@ -169,6 +171,13 @@ def plant_along(dyn: Dynamics, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             np.einsum("Mi,ijk->Mjk", alpha, dyn.Av),
             np.einsum("Mi,ijk->Mjk", alpha, dyn.Bv),
         )
+    try:  # the model's compiled evaluator, on every point at once
+        return (
+            dyn.plant.evaluate("A", theta, check_box=False),
+            dyn.plant.evaluate("B", theta, check_box=False),
+        )
+    except ModelError:  # some point is a pole: find the first, point by point
+        pass
     A = np.empty((t.size, dyn.n, dyn.n))
     B = np.empty((t.size, dyn.n, dyn.m))
     with np.errstate(all="ignore"):
@@ -210,7 +219,16 @@ def _plan(dyn: Dynamics, how: HeldRun, t_end: float, switches: Sequence[float]) 
     K = int(math.floor(t_end / Ts * (1 + 1e-12)))
     samples = np.arange(K + 1) * Ts
     plan = _Plan(samples=samples)
-    if how.plant_discrete:
+    if how.plant_discrete:  # A(θ[k]), B(θ[k]) at every sample at once, up to a pole
+        times = samples[:-1]
+        try:
+            A, B = plant_along(dyn, times) if times.size else (None, None)
+        except Singular as exc:
+            plan.discrete_stop = _singular_text(dyn, exc)
+            times = times[times < exc.t]
+            A, B = plant_along(dyn, times) if times.size else (None, None)
+        if A is not None and B is not None:
+            plan.discrete = list(zip(A, B, strict=True))
         return plan
     bounds = list(samples)
     if t_end - samples[-1] > 1e-9 * Ts:  # the tail after the last sample, u still held
@@ -394,12 +412,11 @@ def march(
         x, z = s[:n], s[n:]
         u = held[0]
         if how.plant_discrete:
-            try:
-                A, B = plant_along(dyn, np.array([t_k]))
-            except Singular as exc:
-                stopped = _singular_text(dyn, exc)
+            if k >= len(plan.discrete):
+                stopped = plan.discrete_stop
                 break
-            s = np.concatenate([A[0] @ x + B[0] @ u + sys.E_pz @ z, sys.F @ z + sys.G @ x + sys.h])
+            A, B = plan.discrete[k]
+            s = np.concatenate([A @ x + B @ u + sys.E_pz @ z, sys.F @ z + sys.G @ x + sys.h])
             steps += 1
             continue
         w = np.concatenate([s, u, [1.0]])
