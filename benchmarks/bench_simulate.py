@@ -12,9 +12,16 @@ symbolic plant, E = 20 + 18 sin(40πt), R = 1.55 + 1.3 sin(40πt), x0 = [10, 0.5
    Jacobian, so scipy differences it).
 
 Both produce 1001 uniform output samples (lpvtool also keeps its own steps and
-computes u, α and the metrics). Prints the ratio of CPU times measured in this run
-(interleaved runs, the least of each: :mod:`timing`), and the largest difference between
-the two trajectories; asserts nothing.
+computes u, α and the metrics). Prints the CPU times measured in this run
+(``time.process_time``, interleaved runs, the least of each: :mod:`timing`) and their
+ratios, and each contender's largest error on those samples against a tight-tolerance
+reference (Radau, rtol 1e-12, atol 1e-14, on the hand-written closed loop), so that a
+faster run is seen to be no less accurate. Also timed, for information: lpvtool's
+sampled-data run at Ts = 1e-5 s (``SampledData``). Asserts nothing.
+
+lpvtool's compiled A(θ), B(θ) and denominators are kept per model
+(:mod:`lpvtool.simulate.memo`): the first run pays for them (about 2 ms), as
+python-control's system is built once outside its timings.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ from timing import interleaved_min
 from lpvtool.design import design_at_vertices
 from lpvtool.plant.model import build_model
 from lpvtool.simulate import simulate
+from lpvtool.simulate.sampled import SampledData
 from lpvtool.spec import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -94,12 +102,36 @@ def main() -> None:
 
         return run
 
+    import scipy.integrate
+
+    tight = scipy.integrate.solve_ivp(
+        lambda t, x: updfcn(t, x, np.zeros(0), {}),
+        (0.0, t_final),
+        scenario.x0,
+        method="Radau",
+        rtol=1e-12,
+        atol=1e-14,
+        t_eval=T,
+    ).y
+
+    def error(x: np.ndarray) -> float:
+        return float(np.max(np.abs(x - tight)))
+
     result = ours()()
     run = result.runs[0]  # type: ignore[attr-defined]
-    ref = peer("Radau")()
-    x_peer = np.asarray(ref.states)  # type: ignore[attr-defined]
-    x_ours = np.array([np.interp(T, run.t, run.x[:, j]) for j in range(2)])
-    diff = float(np.max(np.abs(x_ours - x_peer)))
+    errors = {"ours": error(np.array([np.interp(T, run.t, run.x[:, j]) for j in range(2)]))}
+    radau = dataclasses.replace(scenario.solver, method="Radau")
+    run_r = simulate(  # type: ignore[attr-defined]
+        model, gains, dataclasses.replace(scenario, solver=radau), design=spec.design
+    ).runs[0]
+    errors["ours_radau"] = error(np.array([np.interp(T, run_r.t, run_r.x[:, j]) for j in range(2)]))
+    for method, key in (("RK45", "rk45"), ("Radau", "radau"), ("LSODA", "lsoda")):
+        errors[key] = error(np.asarray(peer(method)().states))  # type: ignore[attr-defined]
+
+    sampled = SampledData(1e-5)
+
+    def ours_sampled() -> object:
+        return simulate(model, gains, scenario, design=spec.design, sampled=sampled)
 
     # Interleaved, so that a load spike falls on every contender alike (benchmarks/timing.py).
     times = interleaved_min(
@@ -109,31 +141,36 @@ def main() -> None:
             "rk45": peer("RK45"),
             "radau": peer("Radau"),
             "lsoda": peer("LSODA"),
+            "sampled": ours_sampled,
         },
-        {"ours": 5, "ours_radau": 5, "rk45": 3, "radau": 5, "lsoda": 5},
+        {"ours": 7, "ours_radau": 5, "rk45": 3, "radau": 5, "lsoda": 7, "sampled": 3},
     )
-    t_ours, t_ours_radau = times["ours"], times["ours_radau"]
+    t_ours = times["ours"]
     rows = [
-        ("python-control, default solver (RK45)", times["rk45"]),
-        ("python-control, Radau", times["radau"]),
-        ("python-control, LSODA", times["lsoda"]),
+        ("lpvtool simulate, LSODA (default)", "ours"),
+        ("lpvtool simulate, Radau", "ours_radau"),
+        ("python-control, default solver (RK45)", "rk45"),
+        ("python-control, Radau", "radau"),
+        ("python-control, LSODA", "lsoda"),
     ]
     print(f"buck regulation, measured α, {t_final:g} s, rtol={rtol:g}, atol={atol:g}")
-    print(f"{'integrator':40} {'CPU [ms]':>10} {'vs lpvtool LSODA':>17} {'vs lpvtool Radau':>17}")
-    print(f"{'lpvtool simulate, LSODA (default)':40} {t_ours * 1e3:10.1f}")
-    print(f"{'lpvtool simulate, Radau':40} {t_ours_radau * 1e3:10.1f}")
-    for label, t_peer in rows:
+    print(f"{'integrator':40} {'CPU [ms]':>9} {'÷ lpvtool LSODA':>16} {'max error':>10}")
+    for label, key in rows:
         print(
-            f"{label:40} {t_peer * 1e3:10.1f} {t_peer / t_ours:16.2f}x "
-            f"{t_peer / t_ours_radau:16.2f}x"
+            f"{label:40} {times[key] * 1e3:9.1f} {times[key] / t_ours:15.2f}x {errors[key]:10.2e}"
         )
+    print(f"{'lpvtool sampled data, Ts = 1e-5 s':40} {times['sampled'] * 1e3:9.1f}")
     print(
-        f"lpvtool: {run.stats.nfev} RHS calls, {run.stats.njev} Jacobians; "
-        f"max |x_lpvtool - x_python-control (Radau)| = {diff:.2e}"
+        f"python-control LSODA / lpvtool LSODA = {times['lsoda'] / t_ours:.2f} "
+        "(≥ 1: lpvtool takes at most python-control's CPU time)"
     )
     print(
-        "(CPU time, least of 5 interleaved runs, 3 for RK45; lpvtool times include the box "
-        "and singularity scans, u and α at every sample and the metrics)"
+        f"lpvtool: {run.stats.nfev} RHS calls, {run.stats.njev} Jacobians; errors: max |x - x_ref| "
+        "on the 1001 samples, x_ref by Radau at rtol 1e-12, atol 1e-14"
+    )
+    print(
+        "(CPU time, time.process_time, least of interleaved runs; lpvtool times include the "
+        "box and singularity scans, u and α at every sample and the metrics)"
     )
 
 
