@@ -23,16 +23,8 @@ from lpvtool.errors import SpecError, UsageError
 from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
-from lpvtool.simulate.checks import (
-    GoalCheck,
-    GoalContext,
-    InputRange,
-    goal_check,
-    input_range_check,
-)
 from lpvtool.simulate.closed_loop import ClosedLoop, assemble, controller_notes
 from lpvtool.simulate.dynamics import (
-    NEAREST_HYSTERESIS,
     BudgetExhausted,
     Dynamics,
     Singular,
@@ -41,13 +33,16 @@ from lpvtool.simulate.dynamics import (
 )
 from lpvtool.simulate.events import (
     Denominator,
-    box_crossings,
     denominators,
-    describe_intervals,
     fmt_theta,
-    intervals_outside,
-    singular_time,
-    true_intervals,
+)
+from lpvtool.simulate.findings import (
+    SCAN_POINTS,
+    box_report,
+    estimate_notes,
+    run_checks,
+    singular_stop,
+    ud_warning,
 )
 from lpvtool.simulate.memo import per_model
 from lpvtool.simulate.metrics import trajectory_metrics
@@ -74,8 +69,6 @@ __all__ = [
 
 #: Uniform output times added to the solver's steps when a scenario sets no ``samples``.
 DENSE_SAMPLES = 1001
-#: Points of the θ(t) scans for box crossings and poles of the plant.
-SCAN_POINTS = 20001
 
 
 #: A box bound whose θ(t) scan stays farther than this fraction of the width from it
@@ -171,33 +164,6 @@ class _Events:
     box: list[Callable[[float, np.ndarray], float]]
     singular: list[Callable[[float, np.ndarray], float]]
     scale: float
-
-
-def _singular_stop(
-    dyn: Dynamics,
-    scenario: Scenario,
-    dens: Sequence[Denominator],
-    grid: np.ndarray,
-    theta_grid: np.ndarray,
-) -> tuple[float, str | None]:
-    """Where the symbolic plant is singular along θ(t) (from a scan): stop just before."""
-    T = scenario.t_final
-    if not dens:
-        return T, None
-    hit = singular_time(dyn.plant, scenario, dens, grid, theta_grid)
-    if hit is None:
-        return T, None
-    t_sing, den = hit
-    theta_s = scenario.signals.at(t_sing)
-    t_end = max(0.0, t_sing - 1e-9 * T) if t_sing > 0 else 0.0
-    names = dyn.plant.parameter_names
-    return t_end, (
-        f"plant: true is singular at t = {t_sing:.9g} "
-        f"({fmt_theta(names, theta_s, dyn.width)}): the denominator {den.expr} of "
-        f"{'; '.join(den.entries)} is 0 there, so that entry is not finite. The "
-        f"integration stopped just before, at t = {t_end:.12g}; the trajectory is partial. "
-        "Try plant: polytopic, or signals that keep θ inside the box."
-    )
 
 
 def _watched(dyn: Dynamics, theta_grid: np.ndarray) -> tuple[tuple[int, bool], ...]:
@@ -515,117 +481,6 @@ def _outputs(
     return out
 
 
-def _box_report(
-    dyn: Dynamics,
-    scenario: Scenario,
-    run: _Integration,
-    grid: np.ndarray,
-    theta_grid: np.ndarray,
-    t_end: float,
-    notes: list[str],
-    warnings: list[str],
-) -> tuple[tuple[tuple[float, float], ...], tuple[float, ...]]:
-    """Where θ(t) left the box: the integrator's events, checked against a θ(t) scan."""
-    sig = scenario.signals
-    T = scenario.t_final
-    switches, crossings = run.switches, run.crossings
-    cuts = sorted({*crossings, *switches})
-    scan = [c for c in box_crossings(sig, dyn.lower, dyn.upper, grid, theta_grid) if c <= t_end]
-
-    def near(c: float, times: Sequence[float]) -> bool:
-        return any(abs(c - e) <= 1e-9 * T for e in times)
-
-    jumps = [c for c in scan if near(c, switches)]
-    missed = [c for c in scan if not near(c, crossings) and not near(c, switches)]
-    if missed:
-        notes.append(
-            f"{len(missed)} box crossing(s) between integrator steps were found by scanning "
-            f"θ(t) on a {SCAN_POINTS}-point grid"
-        )
-    crossing_times = tuple(sorted({*crossings, *missed, *jumps}))
-    intervals = intervals_outside(sig, dyn.lower, dyn.upper, [*cuts, *missed], t_end)
-    if intervals:
-        tol = BOX_TOLERANCE * dyn.width
-        names = dyn.plant.parameter_names
-        which = sorted(
-            {
-                f"{nm} {'<' if lo_hit else '>'} {bound:g}"
-                for j, nm in enumerate(names)
-                for lo_hit, bound in ((True, dyn.lower[j]), (False, dyn.upper[j]))
-                if np.any(
-                    (theta_grid[grid <= t_end, j] < bound - tol[j])
-                    if lo_hit
-                    else (theta_grid[grid <= t_end, j] > bound + tol[j])
-                )
-            }
-        )
-        total = sum(b - a for a, b in intervals)
-        there = (
-            "the symbolic plant is evaluated at θ as given, α of eq. (8) (measured "
-            "scheduling) at θ clipped to the box"
-            if scenario.plant == "true"
-            else "the polytopic plant and α of eq. (8) (measured scheduling) use θ clipped "
-            "to the box"
-        )
-        warnings.append(
-            f"θ(t) leaves the parameter box ({', '.join(which)}) on "
-            f"{describe_intervals(intervals)}, {total:.6g} s in all ({100 * total / T:.3g} % "
-            f"of t_final): the LMI certificate does not cover these intervals. There, {there}."
-        )
-    return intervals, crossing_times
-
-
-def _estimate_notes(
-    scenario: Scenario,
-    mode: Scheduling,
-    t: np.ndarray,
-    raw: np.ndarray,
-    alpha: np.ndarray,
-) -> list[str]:
-    """What eq. (28) gave, and how the estimated or nearest α was formed from it."""
-    sums = raw.sum(axis=1)
-    notes = [
-        f"eq. (28) as written gave Σα_i in [{sums.min():.3g}, {sums.max():.3g}] and "
-        f"α_i in [{raw.min():.3g}, {raw.max():.3g}]"
-    ]
-    if mode == "estimated":
-        if scenario.alpha == "raw":
-            notes.append("alpha: raw: the controller used eq. (28) as written")
-        else:
-            fallback = np.all(raw <= 0, axis=1)
-            text = "alpha: normalised: α_i = max(0, 1 − ‖x_i − x‖) / Σ_j max(0, 1 − ‖x_j − x‖)"
-            if fallback.any():
-                spans = true_intervals(t, fallback)
-                text += (
-                    f"; every α_i clipped to 0 on {describe_intervals(spans)}, where the "
-                    "nearest vertex (eq. 29) was used"
-                )
-            notes.append(text)
-    else:
-        changes = int(np.count_nonzero(np.any(np.diff(alpha, axis=0) != 0, axis=1)))
-        used = sorted({int(np.argmax(a)) + 1 for a in alpha})
-        notes.append(
-            f"nearest (eq. 29) used vertices {used} with {changes} switch(es); ties "
-            f"(at t = 0 every vertex loop starts at x0) go to vertex "
-            f"{scenario.initial_vertex + 1} (initial_vertex); a held vertex gives way only "
-            f"to one nearer by {NEAREST_HYSTERESIS:.0%} of its distance (hysteresis, so that "
-            "each switch is an event of the integration, not a chatter inside its steps)"
-        )
-    return notes
-
-
-def _ud_warning(dyn: Dynamics, scenario: Scenario, t: np.ndarray, residual: np.ndarray) -> str:
-    spans = true_intervals(t, residual > scenario.steady_state_tol)
-    model_kind = "A(θ), B(θ)" if dyn.sys.u_d == "model" else "Σα_i A_i, Σα_i B_i"
-    return (
-        f"no exact u_d: 0 = A x_d + B u_d (with {model_kind}) has no solution on "
-        f"{describe_intervals(spans)} (relative residual up to {residual.max():.3g} > "
-        f"{scenario.steady_state_tol:g}): x_d = {dyn.x_d.tolist()} is not an "
-        "admissible steady state there, so the least-squares u_d is used and x "
-        "cannot settle at x_d."
-    )
-
-
 def _run(
     dyn: Dynamics,
     scenario: Scenario,
@@ -644,7 +499,7 @@ def _run(
     warnings: list[str] = []
     grid = np.linspace(0.0, T, SCAN_POINTS)
     theta_grid = scenario.signals.on(grid)
-    t_end, stopped = _singular_stop(dyn, scenario, dens, grid, theta_grid)
+    t_end, stopped = singular_stop(dyn, scenario, dens, grid, theta_grid)
     switches = [s for s in scenario.signals.switch_times(T) if s < t_end]
     run = _Integration(t_end=t_end, stopped=stopped, switches=switches)
     run.watch = _watched(dyn, theta_grid)
@@ -655,8 +510,8 @@ def _run(
     seg = np.concatenate(run.seg_of)
     t_end = float(t[-1]) if run.stopped is not None else T
     out = _outputs(dyn, t, Y, seg, run.clamps, run.helds)
-    intervals, crossing_times = _box_report(
-        dyn, scenario, run, grid, theta_grid, t_end, notes, warnings
+    intervals, crossing_times = box_report(
+        dyn, scenario, (run.switches, run.crossings), grid, theta_grid, t_end, notes, warnings
     )
     if run.stopped is not None:
         warnings.append(run.stopped)
@@ -666,11 +521,13 @@ def _run(
         (out["ud_residual"] > scenario.steady_state_tol).any()
     )
     if ud_inexact:
-        warnings.append(_ud_warning(dyn, scenario, t, out["ud_residual"]))
+        warnings.append(ud_warning(dyn, scenario, t, out["ud_residual"]))
     if out["raw"] is not None:
-        notes.extend(_estimate_notes(scenario, mode, t, out["raw"], out["alpha"]))
+        notes.extend(estimate_notes(scenario, mode, t, out["raw"], out["alpha"]))
     x_d_for_metrics = scenario.x_d if scenario.controller != "regulation" else None
-    goal, input_range = _checks(dyn, scenario, t, Y[:, :n], out, run, intervals, ud_inexact)
+    goal, input_range = run_checks(
+        dyn, scenario, t, Y[:, :n], out, run.stopped is not None, intervals, ud_inexact
+    )
     warnings.extend(w for w in (input_range[1], goal[1]) if w is not None)
     stats = SolverStats(
         method=scenario.solver.method,
@@ -706,47 +563,16 @@ def _run(
     )
 
 
-def _checks(
-    dyn: Dynamics,
-    scenario: Scenario,
-    t: np.ndarray,
-    x: np.ndarray,
-    out: Mapping[str, Any],
-    run: _Integration,
-    intervals: Sequence[tuple[float, float]],
-    ud_inexact: bool,
-) -> tuple[tuple[GoalCheck, str | None], tuple[InputRange | None, str | None]]:
-    """The run's goal and input-range checks, each with its warning (or None)."""
-    context = GoalContext(
-        mode=dyn.mode,
-        vertex_labels=tuple(dyn.model.polytope.labels),
-        B_vertices=dyn.Bv,
-        saturation=scenario.saturation,
-        ud_inexact=ud_inexact,
-        outside_box=float(sum(b - a for a, b in intervals)),
-        units=dict(scenario.units),
-    )
-    goal = goal_check(
-        t,
-        x,
-        out["u"],
-        out["alpha"],
-        x0=scenario.x0,
-        x_d=scenario.x_d if scenario.controller != "regulation" else None,
-        states=tuple(dyn.plant.states),
-        stopped=run.stopped is not None,
-        context=context,
-    )
-    input_range: tuple[InputRange | None, str | None] = (None, None)
-    if scenario.input_bounds is not None:
-        input_range = input_range_check(
-            t,
-            out["u"],
-            scenario.input_bounds,
-            inputs=tuple(dyn.plant.inputs),
-            saturated=scenario.saturation is not None,
-        )
-    return goal, input_range
+def _compiled(
+    plant: LPVModel, scenario: Scenario, entry_texts: Mapping[str, Sequence[Sequence[str]]] | None
+) -> tuple[tuple[Callable[..., Any], Callable[..., Any]], Sequence[Denominator]]:
+    """The plant's A(θ), B(θ) functions and its denominators, compiled once per model."""
+    plant_fns = per_model(plant, "plant functions", lambda: plant_functions(plant))
+    if scenario.plant != "true":
+        return plant_fns, []
+    texts = entry_texts or {}
+    key = ("denominators", repr(sorted(texts.items())))  # the texts are only for messages
+    return plant_fns, per_model(plant, key, lambda: denominators(plant, texts))
 
 
 def simulate(
@@ -791,9 +617,8 @@ def simulate(
         What each run may spend (default :class:`RunBudget`): a run over it stops with
         a partial trajectory and a warning.
     sampled
-        Sampled data (:class:`~lpvtool.simulate.sampled.SampledData`): the controller at
-        t_k = k·Ts, u held, the continuous plant integrated between samples. A discrete
-        plant (``model.domain``) runs as its difference equation without it.
+        Sampled data (u held between samples, :class:`~lpvtool.simulate.sampled.SampledData`);
+        a discrete plant (``model.domain``) runs as its difference equation without it.
 
     Returns
     -------
@@ -821,7 +646,7 @@ def simulate(
             f"(design.method: lqr); found design.method: {design.method}",
             path=f"simulations.{scenario.name}.controller",
         )
-    plant_fns = per_model(plant, "plant functions", lambda: plant_functions(plant))
+    plant_fns, dens = _compiled(plant, scenario, entry_texts)
     notes = controller_notes(model, gains, design, scenario)
     if covering is not None:
         notes.append(
@@ -832,11 +657,6 @@ def simulate(
         )
     if how is not None:
         notes.append(held_note(how, scenario))
-    dens: Sequence[Denominator] = []
-    if scenario.plant == "true":
-        texts = entry_texts or {}
-        key = ("denominators", repr(sorted(texts.items())))  # the texts are only for messages
-        dens = per_model(plant, key, lambda: denominators(plant, texts))
     runs = []
     k = len(scenario.scheduling)
     for i, mode in enumerate(scenario.scheduling):
@@ -844,22 +664,15 @@ def simulate(
         refuse_discrete_controller(scenario.controller, how)
         if i == 0:
             notes.extend(system.notes)
-        dyn = Dynamics(
-            model,
-            system,
-            scenario,
-            mode,
-            plant_fns,
-            plant=plant,
-            schedule=covering.schedule if covering is not None else None,
-        )
+        schedule = covering.schedule if covering is not None else None
+        dyn = Dynamics(model, system, scenario, mode, plant_fns, plant=plant, schedule=schedule)
         dyn.max_evaluations = (budget or RunBudget()).max_evaluations
         dyn.should_stop = (budget or RunBudget()).should_stop
-        if how is not None:
-            runs.append(held_run(dyn, scenario, mode, how, dens=dens))
-            continue
+        span = (i / k, (i + 1) / k)
         runs.append(
-            _run(dyn, scenario, mode, dens=dens, progress=progress, span=(i / k, (i + 1) / k))
+            _run(dyn, scenario, mode, dens=dens, progress=progress, span=span)
+            if how is None
+            else held_run(dyn, scenario, mode, how, dens=dens)
         )
     if progress is not None:
         progress(1.0)

@@ -468,15 +468,15 @@ def held_run(
 ) -> Trajectory:
     """One scheduling mode of a scenario with u held between samples, measured."""
     from lpvtool.numerics.arrays import readonly
-    from lpvtool.simulate import run as continuous
+    from lpvtool.simulate import findings
 
     T = scenario.t_final
     n = dyn.n
     notes: list[str] = []
     warnings: list[str] = []
-    grid = np.linspace(0.0, T, continuous.SCAN_POINTS)
+    grid = np.linspace(0.0, T, findings.SCAN_POINTS)
     theta_grid = scenario.signals.on(grid)
-    t_end, stopped = continuous._singular_stop(dyn, scenario, dens, grid, theta_grid)
+    t_end, stopped = findings.singular_stop(dyn, scenario, dens, grid, theta_grid)
     switches = [s for s in scenario.signals.switch_times(T) if s < t_end]
     dyn.held = None
     rec, halted, counts = march(dyn, how, t_end, switches)
@@ -494,9 +494,8 @@ def held_run(
         for c in box_crossings(scenario.signals, dyn.lower, dyn.upper, grid, theta_grid)
         if c <= t_stop
     ]
-    run = continuous._Integration(t_end=t_stop, stopped=stopped, switches=switches, crossings=scan)
-    intervals, crossing_times = continuous._box_report(
-        dyn, scenario, run, grid, theta_grid, t_stop, notes, warnings
+    intervals, crossing_times = findings.box_report(
+        dyn, scenario, (switches, scan), grid, theta_grid, t_stop, notes, warnings
     )
     if counts["refined_out"]:
         warnings.append(
@@ -509,13 +508,13 @@ def held_run(
     residual = np.array(rec.residual)
     ud_inexact = dyn.sys.u_d != "none" and bool((residual > scenario.steady_state_tol).any())
     if ud_inexact:
-        warnings.append(continuous._ud_warning(dyn, scenario, t, residual))
+        warnings.append(findings.ud_warning(dyn, scenario, t, residual))
     raw = np.array(rec.raw) if mode != "measured" else None
     if raw is not None:
-        notes.extend(continuous._estimate_notes(scenario, mode, t, raw, alpha))
+        notes.extend(findings.estimate_notes(scenario, mode, t, raw, alpha))
     out = {"u": u, "alpha": alpha}
-    goal, input_range = continuous._checks(
-        dyn, scenario, t, Y[:, :n], out, run, intervals, ud_inexact
+    goal, input_range = findings.run_checks(
+        dyn, scenario, t, Y[:, :n], out, stopped is not None, intervals, ud_inexact
     )
     warnings.extend(w for w in (input_range[1], goal[1]) if w is not None)
     x_d_for_metrics = scenario.x_d if scenario.controller != "regulation" else None
