@@ -6,6 +6,8 @@ that returns one, so a test parses it with the file name it reports against.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 # a(θ) = −1 + 8θ(1−θ): −1 at both vertices, +1 at θ = 0.5. The vertex conditions alone
 # would pass; the frozen closed loop at θ = 0.5 is unstable, so nothing may certify it.
 NON_AFFINE_TRAP = """\
@@ -77,4 +79,38 @@ states: [{name}]
 inputs: [u]
 model: {{A: [["-exp(1)*th"]], B: [[1]]}}
 design: {{method: lqr}}
+"""
+
+
+# -- a constant (LTI) plant over a dummy parameter, for the discrete-time simulations ----
+
+
+def _rows(matrix: object) -> str:
+    """A matrix (rows of floats) as spec text, every float in full (repr round-trips)."""
+    return (
+        "[" + ", ".join("[" + ", ".join(repr(float(v)) for v in row) + "]" for row in matrix) + "]"
+    )  # type: ignore[attr-defined]
+
+
+def lti_plant(
+    A: Iterable[Iterable[float]],
+    B: Iterable[Iterable[float]],
+    K: Iterable[Iterable[float]],
+    simulations: str,
+) -> str:
+    """x1, x2 with constant A, B over p ∈ [0, 1]; both vertices hold the given gain K.
+
+    Written with the floats in full, so that A_d = exp(A Ts) of a constant plant (a real
+    discrete plant) reaches the model exactly as computed.
+    """
+    gains = f"[{_rows(K)}, {_rows(K)}]"
+    return f"""
+name: lti
+parameters: {{p: [0, 1]}}
+states: [x1, x2]
+inputs: [u]
+model: {{A: {_rows(A)}, B: {_rows(B)}}}
+design: {{method: gains, gains: {gains}}}
+simulations:
+{simulations}
 """

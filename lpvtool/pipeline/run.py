@@ -719,6 +719,10 @@ def simulate_spec(
         chosen = [by_name[nm] for nm in dict.fromkeys(names)]
     else:
         chosen = list(spec.simulations)
+    # Seam for a discretised spec (``discretize:``): there prepared.model is the discrete
+    # cover carrying the discrete gains, and sampled data must drive the continuous plant,
+    # SampledData(sample_time, plant=<the continuous model>). A continuous spec holds its
+    # continuous gains on its own model.
     sampled = None if sample_time is None else SampledData(sample_time)
     model = prepared.model
     gains = design_for(prepared)

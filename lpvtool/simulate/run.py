@@ -656,7 +656,7 @@ def simulate(
             "the plant runs on θ"
         )
     if how is not None:
-        notes.append(held_note(how, scenario))
+        notes.append(held_note(how, scenario, plant))
     runs = []
     k = len(scenario.scheduling)
     for i, mode in enumerate(scenario.scheduling):

@@ -552,7 +552,7 @@ def held_run(
     )
 
 
-def held_note(how: HeldRun, scenario: Scenario) -> str:
+def held_note(how: HeldRun, scenario: Scenario, plant: LPVModel) -> str:
     """What a held run is, for the scenario's notes."""
     if how.plant_discrete:
         return (
@@ -561,6 +561,13 @@ def held_note(how: HeldRun, scenario: Scenario) -> str:
             + (
                 "; x_d is the discrete equilibrium x_d = A x_d + B u_d"
                 if scenario.controller == "tracking2"
+                else ""
+            )
+            + (
+                "; its matrices are a cover of the exact ones within a rigorous remainder, "
+                "and the difference equation runs the cover itself (sampled data runs the "
+                "continuous plant)"
+                if plant.remainder is not None
                 else ""
             )
         )

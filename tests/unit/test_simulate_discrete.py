@@ -3,8 +3,8 @@
 A discrete plant is built as ``dataclasses.replace(model, domain=discrete(Ts))``; a real
 discrete plant (A_d = exp(A Ts) of a constant plant) is written into a spec's text with
 its floats in full. python-control's ``forced_response`` on the discrete LTI closed loop
-is the peer of the difference equation; the exact ZOH discretisation of a constant plant
-is the peer of the sampled-data integration.
+is the peer of the difference equation (tests/peers/test_discrete_simulation.py); the exact
+ZOH discretisation of a constant plant is the peer of the sampled-data integration.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import plants
 import pytest
 import scipy.linalg
 
@@ -32,24 +33,9 @@ B_C = np.array([[0.0], [1.0]])
 GAIN = np.array([[1.5, 0.8]])
 
 
-def _matrix(M: np.ndarray) -> str:
-    return "[" + ", ".join("[" + ", ".join(repr(float(v)) for v in row) + "]" for row in M) + "]"
-
-
 def _constant_spec(A: np.ndarray, B: np.ndarray, sims: str) -> Spec:
     """A constant plant over a dummy parameter p (its two vertices share A, B and K)."""
-    gains = f"[{_matrix(GAIN)}, {_matrix(GAIN)}]"
-    text = f"""
-name: lti
-parameters: {{p: [0, 1]}}
-states: [x1, x2]
-inputs: [u]
-model: {{A: {_matrix(A)}, B: {_matrix(B)}}}
-design: {{method: gains, gains: {gains}}}
-simulations:
-{sims}
-"""
-    return parse_spec(text, file="lti.yaml")
+    return parse_spec(plants.lti_plant(A, B, GAIN, sims), file="lti.yaml")
 
 
 SIM = """  run:
@@ -72,32 +58,6 @@ def _run(spec: Spec, model: LPVModel, **kw: object):
     gains = design_at_vertices(dataclasses.replace(model, domain=CONTINUOUS), spec.design)
     (sc,) = spec.simulations
     return simulate(model, gains, sc, design=spec.design, **kw)  # type: ignore[arg-type]
-
-
-def test_a_discrete_lti_plant_matches_python_control_forced_response_to_round_off() -> None:
-    control = pytest.importorskip("control")
-    A_d, B_d = _zoh(A_C, B_C, TS)
-    spec = _constant_spec(A_d, B_d, SIM)
-    model = dataclasses.replace(build_model(spec), domain=discrete(TS))
-    result = _run(spec, model)
-    (run,) = result.runs
-    K = int(round(2.0 / TS))
-    assert run.t.size == K + 1
-    np.testing.assert_allclose(run.t, np.arange(K + 1) * TS, rtol=0, atol=1e-12)
-    peer = control.forced_response(
-        control.ss(A_d - B_d @ GAIN, np.zeros((2, 1)), np.eye(2), np.zeros((2, 1)), TS),
-        T=np.arange(K + 1) * TS,
-        U=0.0,
-        X0=[1.0, -0.5],
-    )
-    x_peer = np.asarray(peer.states).T
-    scale = np.abs(x_peer).max()
-    assert np.abs(run.x - x_peer).max() <= 1e-12 * scale
-    np.testing.assert_allclose(run.u[:, 0], -(x_peer @ GAIN.T)[:, 0], rtol=0, atol=1e-12)
-    assert result.hold == TS
-    assert result.as_dict()["time"]["sample_time"] == TS
-    assert run.stats.method == "difference equation"
-    assert any("discrete plant (Ts = 0.05 s)" in n for n in result.notes)
 
 
 def test_sampled_data_of_a_constant_plant_is_its_exact_zoh_discretisation() -> None:
