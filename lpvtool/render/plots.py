@@ -452,7 +452,9 @@ def _parameter_panels(right: Sequence[Axes], result: SimulationResult) -> None:
                 color=_VERTEX_COLOURS[i % len(_VERTEX_COLOURS)],
                 ls=style,
                 lw=1.3,
-                drawstyle="steps-post" if run.scheduling == "nearest" else "default",
+                drawstyle="steps-post"
+                if run.scheduling == "nearest" or result.hold is not None
+                else "default",
             )
     ax_alpha.axhline(0.0, color="#999999", lw=0.7)
     ax_alpha.axhline(1.0, color="#999999", lw=0.7)
@@ -538,6 +540,9 @@ def simulation_figure(
         frameon=False,
     )
     plant = "symbolic plant A(θ), B(θ)" if sc.plant == "true" else "polytopic plant Σα_i A_i"
+    if result.hold is not None:  # a discrete plant, or sampled data: u held over Ts
+        held = "discrete" if not result.domain.is_continuous else "sampled data"
+        plant += f"; {held}, Ts = {result.hold:g} s"
     fig.suptitle(
         f"{result.model_name} — {sc.name}: {_CONTROLLER_TITLE[sc.controller]}; {plant}",
         fontsize=12,
