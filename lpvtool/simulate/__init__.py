@@ -22,7 +22,15 @@ Scheduling (where α comes from):
     hysteresis (:data:`~lpvtool.simulate.dynamics.NEAREST_HYSTERESIS`): each switch
     is a terminal event of the integration, so the integrator never chatters on it.
 
+Time (where u comes from between samples): a continuous plant with continuous control is
+an ODE (:mod:`~lpvtool.simulate.run`); a discrete plant (``model.domain``) runs as its
+difference equation, and ``sampled=SampledData(Ts)`` holds u over each sample on the
+continuous plant (:mod:`~lpvtool.simulate.sampled`).
+
 The modules: :mod:`~lpvtool.simulate.run` (mode loop, segment integration),
+:mod:`~lpvtool.simulate.sampled` (discrete and sampled-data runs),
+:mod:`~lpvtool.simulate.findings` (poles, box exits, goal checks and notes of any run),
+:mod:`~lpvtool.simulate.memo` (what is compiled once per model),
 :mod:`~lpvtool.simulate.closed_loop` (the controllers of eqs. 9–10 and 33–36),
 :mod:`~lpvtool.simulate.dynamics` (right-hand side, Jacobian, caches),
 :mod:`~lpvtool.simulate.events` (box exits, poles of the plant),
@@ -37,6 +45,7 @@ from lpvtool.simulate.checks import GoalCheck, InputRange
 from lpvtool.simulate.compare import Overlay, overlays, paper_label
 from lpvtool.simulate.results import Metrics, SimulationResult, SolverStats, Trajectory
 from lpvtool.simulate.run import MAX_EVALUATIONS, CoveringSchedule, RunBudget, simulate
+from lpvtool.simulate.sampled import SampledData
 from lpvtool.spec.scenarios import (
     SCENARIO_KEYS,
     STEP_FUNCTIONS,
@@ -58,6 +67,7 @@ __all__ = [
     "Overlay",
     "ParameterSignals",
     "RunBudget",
+    "SampledData",
     "Scenario",
     "SimulationResult",
     "SolverSettings",

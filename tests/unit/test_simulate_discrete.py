@@ -196,3 +196,43 @@ def test_the_cli_runs_sampled_data_and_refuses_a_bad_sample_time(tmp_path: Path)
     bad = runner.invoke(app, ["simulate", str(spec), "--sample-time", "0"])
     assert bad.exit_code == 2
     assert "--sample-time" in bad.output
+
+
+POLE = """
+name: pole
+parameters: {p: [1, 2]}
+states: [x]
+inputs: [u]
+model: {A: [["-1/p"]], B: [[1]]}
+design: {method: gains, gains: [[[0.5]], [[0.5]]]}
+simulations:
+  through:
+    t_final: 2.0
+    x0: [1]
+    parameters: {p: "1 - t"}
+"""
+
+
+@pytest.mark.parametrize("held", ["discrete", "sampled"])
+def test_a_held_run_stops_before_a_pole_of_the_plant_with_a_reason(held: str) -> None:
+    spec = parse_spec(POLE, file="pole.yaml")
+    model = build_model(spec)
+    if held == "discrete":
+        result = _run(spec, dataclasses.replace(model, domain=discrete(0.1)))
+    else:
+        result = _run(spec, model, sampled=SampledData(0.1))
+    (run,) = result.runs
+    assert run.stopped is not None and "singular" in run.stopped
+    assert run.t[-1] < 1.0
+    assert np.all(np.isfinite(run.x))
+    assert any("leaves the parameter box" in w for w in run.warnings)
+
+
+def test_a_held_run_writes_its_csv() -> None:
+    from lpvtool.report.build import trajectory_csv
+
+    spec = _constant_spec(A_C, B_C, SIM)
+    result = _run(spec, build_model(spec), sampled=SampledData(TS))
+    text = trajectory_csv(result, result.runs[0])
+    rows = text.strip().splitlines()
+    assert rows[0].startswith("t") and len(rows) > 41
