@@ -236,3 +236,26 @@ def test_a_held_run_writes_its_csv() -> None:
     text = trajectory_csv(result, result.runs[0])
     rows = text.strip().splitlines()
     assert rows[0].startswith("t") and len(rows) > 41
+
+
+@pytest.mark.parametrize("mode", ["measured", "estimated"])
+def test_discrete_gains_held_on_the_continuous_plant_match_the_difference_equation(
+    mode: str,
+) -> None:
+    # the seam of a discretised spec: the controller's model is the exact ZOH discretisation,
+    # the plant the continuous one; at the samples the two runs are one and the same loop
+    sims = SIM + f"    scheduling: {mode}\n"
+    A_d, B_d = _zoh(A_C, B_C, TS)
+    spec_d = _constant_spec(A_d, B_d, sims)
+    controller = dataclasses.replace(build_model(spec_d), domain=discrete(TS))
+    plant = build_model(_constant_spec(A_C, B_C, sims))
+    (sampled,) = _run(spec_d, controller, sampled=SampledData(TS, plant=plant)).runs
+    (recursion,) = _run(spec_d, controller).runs
+    at = np.searchsorted(sampled.t, recursion.t - 1e-12)
+    np.testing.assert_allclose(sampled.t[at], recursion.t, atol=1e-12)
+    np.testing.assert_allclose(sampled.x[at], recursion.x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sampled.u[at], recursion.u, rtol=0, atol=1e-9)
+    if mode == "estimated":  # the vertex loops update at the samples, held in between
+        np.testing.assert_allclose(
+            sampled.controller_states[at], recursion.controller_states, rtol=0, atol=1e-9
+        )
