@@ -244,7 +244,6 @@ def _simulate(
 
     from lpvtool.errors import UsageError, require_positive
     from lpvtool.pipeline.run import prepare, simulate_spec
-    from lpvtool.render.plots import PLOT_FORMATS, render_plot
     from lpvtool.render.simulation import render_simulations
     from lpvtool.report.build import simulation_report, trajectory_csv
     from lpvtool.report.files import write_atomic
@@ -252,7 +251,9 @@ def _simulate(
     from lpvtool.spec import decode_spec, parse_spec, read_spec_bytes
 
     fmt = None
-    if plot is not None:
+    if plot is not None:  # matplotlib is imported only for a plot (it costs ~0.5 s)
+        from lpvtool.render.plots import PLOT_FORMATS
+
         fmt = plot.suffix.lower().lstrip(".")
         if fmt not in PLOT_FORMATS:
             raise UsageError(
@@ -309,6 +310,8 @@ def _simulate(
         say(f"{len(results)} scenarios: writing one file per scenario (FILE-stem_NAME.ext)")
     for result in results:
         if plot is not None:
+            from lpvtool.render.plots import render_plot
+
             target = plot_path(plot, result.scenario.name, several=several)
             data = render_plot(result, fmt, zoom=zoom, time=look.time)  # type: ignore[arg-type]
             write_bytes_atomic(target, data)
