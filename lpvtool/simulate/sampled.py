@@ -213,14 +213,37 @@ def _transitions(
     return phi, prod
 
 
-def _plan(dyn: Dynamics, how: HeldRun, t_end: float, switches: Sequence[float]) -> _Plan:
-    """The sample instants, the pieces between them, and each piece's transition."""
+def _sample_times(how: HeldRun, t_end: float) -> tuple[np.ndarray, list[float]]:
+    """The controller's instants t_k = k·Ts up to t_end, and the interval bounds.
+
+    A continuous plant also runs the tail after the last sample, u still held.
+    """
     Ts = how.sample_time
     K = int(math.floor(t_end / Ts * (1 + 1e-12)))
     samples = np.arange(K + 1) * Ts
-    plan = _Plan(samples=samples)
-    if how.plant_discrete:  # A(θ[k]), B(θ[k]) at every sample at once, up to a pole
-        times = samples[:-1]
+    bounds = list(samples)
+    if not how.plant_discrete and t_end - samples[-1] > 1e-9 * Ts:
+        bounds.append(t_end)
+    return samples, bounds
+
+
+def _plan(
+    dyn: Dynamics,
+    how: HeldRun,
+    bounds: Sequence[float],
+    switches: Sequence[float],
+    substeps: int,
+) -> _Plan:
+    """The transitions of the intervals between consecutive ``bounds`` (one chunk).
+
+    A discrete plant: A(θ[k]), B(θ[k]) at each bound but the last, up to a pole. A
+    continuous one: the pieces between bounds and θ's jumps, each refined to rtol/atol;
+    with ``substeps`` > 1 the run records the state inside each interval too, so its
+    substep transitions are kept, else one product per piece.
+    """
+    plan = _Plan(samples=np.asarray(bounds))
+    if how.plant_discrete:
+        times = np.asarray(bounds[:-1])
         try:
             A, B = plant_along(dyn, times) if times.size else (None, None)
         except Singular as exc:
@@ -230,13 +253,10 @@ def _plan(dyn: Dynamics, how: HeldRun, t_end: float, switches: Sequence[float]) 
         if A is not None and B is not None:
             plan.discrete = list(zip(A, B, strict=True))
         return plan
-    bounds = list(samples)
-    if t_end - samples[-1] > 1e-9 * Ts:  # the tail after the last sample, u still held
-        bounds.append(t_end)
-    cuts = [s for s in switches if 0.0 < s < bounds[-1]]
     starts: list[float] = []
     ends: list[float] = []
     clamps: list[float] = []
+    cuts = [s for s in switches if bounds[0] < s < bounds[-1]]
     for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
         inner = [s for s in cuts if a < s < b]
         pts = [a, *inner, b]
@@ -248,7 +268,7 @@ def _plan(dyn: Dynamics, how: HeldRun, t_end: float, switches: Sequence[float]) 
             clamps.append(float(np.nextafter(p1, -np.inf)) if p1 in inner else math.inf)
     gen = _Generator(dyn, how)
     s_arr, e_arr, c_arr = np.array(starts), np.array(ends), np.array(clamps)
-    J = np.full(s_arr.size, max(1, math.ceil(MIN_POINTS / max(K, 1))), dtype=float)
+    J = np.full(s_arr.size, max(1, (substeps + 1) // 2), dtype=float)
     rtol, atol = dyn.scenario.solver.rtol, dyn.scenario.solver.atol
     final_phi: list[list[np.ndarray]] = [[] for _ in starts]
     todo = np.arange(s_arr.size)
@@ -256,14 +276,15 @@ def _plan(dyn: Dynamics, how: HeldRun, t_end: float, switches: Sequence[float]) 
         _, coarse = _transitions(gen, s_arr[todo], e_arr[todo], c_arr[todo], J[todo])
         fine_sub, fine = _transitions(gen, s_arr[todo], e_arr[todo], c_arr[todo], 2 * J[todo])
         err = np.abs(coarse - fine).max(axis=(1, 2))
-        ok = (err <= rtol * np.abs(fine).max(axis=(1, 2)) + atol) | (2 * J[todo] >= MAX_SUBSTEPS)
+        met = err <= rtol * np.abs(fine).max(axis=(1, 2)) + atol
+        ok = met | (2 * J[todo] >= MAX_SUBSTEPS)
         offset = 0
         for i, p in enumerate(todo):
             r = int(2 * J[p])
             if ok[i]:
-                final_phi[p] = list(fine_sub[offset : offset + r])
-                if not err[i] <= rtol * np.abs(fine[i]).max() + atol:
-                    plan.refined_out += 1
+                keep = substeps > 1
+                final_phi[p] = list(fine_sub[offset : offset + r]) if keep else [fine[i]]
+                plan.refined_out += int(not met[i])
             offset += r
         todo = todo[~ok]
         J[todo] *= 2
@@ -286,29 +307,38 @@ def _plan(dyn: Dynamics, how: HeldRun, t_end: float, switches: Sequence[float]) 
     return plan
 
 
-@dataclass
 class _Record:
-    """The samples of a held run as it marches (mutable while it runs)."""
+    """The samples of a held run as it marches, stacked into arrays chunk by chunk."""
 
-    t: list[float] = field(default_factory=list)
-    s: list[np.ndarray] = field(default_factory=list)
-    u: list[np.ndarray] = field(default_factory=list)
-    alpha: list[np.ndarray] = field(default_factory=list)
-    raw: list[np.ndarray] = field(default_factory=list)
-    u_d: list[np.ndarray] = field(default_factory=list)
-    residual: list[float] = field(default_factory=list)
-    theta: list[np.ndarray] = field(default_factory=list)
+    KEYS = ("s", "u", "alpha", "raw", "u_d", "residual")
 
-    def add(self, t: float, s: np.ndarray, law: tuple[np.ndarray, ...], theta: np.ndarray) -> None:
-        u, alpha, raw, u_d, res = law
+    def __init__(self) -> None:
+        self.t: list[float] = []
+        self.rows: dict[str, list[np.ndarray]] = {k: [] for k in self.KEYS}
+        self.done: dict[str, list[np.ndarray]] = {k: [] for k in (*self.KEYS, "t")}
+
+    def add(self, t: float, s: np.ndarray, law: tuple[np.ndarray, ...]) -> None:
         self.t.append(t)
-        self.s.append(s)
-        self.u.append(u)
-        self.alpha.append(alpha)
-        self.raw.append(raw)
-        self.u_d.append(u_d)
-        self.residual.append(float(res[0]))
-        self.theta.append(theta)
+        for key, value in zip(self.KEYS, (s, *law), strict=True):
+            self.rows[key].append(value)
+
+    def flush(self) -> None:
+        """Stack what was added since the last flush (small lists, one array each)."""
+        if not self.t:
+            return
+        self.done["t"].append(np.array(self.t))
+        self.t = []
+        for key in self.KEYS:
+            self.done[key].append(np.array(self.rows[key]))
+            self.rows[key] = []
+
+    def array(self, key: str) -> np.ndarray:
+        """Every sample of ``key`` so far (after :meth:`flush`)."""
+        return np.concatenate(self.done[key])
+
+    @property
+    def empty(self) -> bool:
+        return not self.t and not self.done["t"]
 
 
 class _Law:
@@ -319,6 +349,35 @@ class _Law:
         self.plant_shift = np.eye(dyn.n) if how.plant_discrete else 0.0 * np.eye(dyn.n)
         self.model_shift = np.eye(dyn.n) if not dyn.model.domain.is_continuous else 0.0
         self.switches = 0
+        self.pre: tuple[np.ndarray, ...] | None = None
+        self.zeros = np.zeros(dyn.N)
+
+    def prepare(self, times: np.ndarray) -> None:
+        """Measured α, K(α), L(α) and u_d at these sample times at once (they depend on t)."""
+        dyn = self.dyn
+        self.pre = None
+        if dyn.mode != "measured" or not times.size:
+            return
+        M, m, n = times.size, dyn.m, dyn.n
+        theta_c = np.clip(dyn.scenario.signals.on(times), dyn.lower, dyn.upper)
+        alpha = dyn.model.polytope.alpha(dyn.xi(theta_c))
+        c = alpha @ dyn.sys.d
+        u_d, res = np.zeros((M, m)), np.zeros(M)
+        if dyn.sys.u_d == "model":
+            try:
+                A = dyn.plant.evaluate("A", theta_c, check_box=False) - self.plant_shift
+                B = dyn.plant.evaluate("B", theta_c, check_box=False)
+            except ModelError:
+                return  # the point-by-point law says where
+            ax = A @ dyn.x_d
+            u_d = -np.einsum("Mkn,Mn->Mk", np.linalg.pinv(B), ax)
+            r = np.linalg.norm(ax + np.einsum("Mnk,Mk->Mn", B, u_d), axis=1)
+            scale = np.linalg.norm(ax, axis=1)
+            res = np.divide(r, scale, out=np.zeros(M), where=scale > 0)
+            c = c + u_d
+        Ka = (alpha @ dyn.K_flat).reshape(M, m, n)
+        La = (alpha @ dyn.L_flat).reshape(M, m, dyn.nz)
+        self.pre = (alpha, Ka, La, c, u_d, res)
 
     def alpha(self, t: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         dyn = self.dyn
@@ -351,8 +410,15 @@ class _Law:
         scale = float(np.linalg.norm(ax))
         return u_d, (float(np.linalg.norm(ax + B @ u_d)) / scale if scale > 0 else 0.0)
 
-    def __call__(self, t: float, s: np.ndarray) -> tuple[np.ndarray, ...]:
+    def __call__(self, t: float, s: np.ndarray, k: int | None = None) -> tuple[np.ndarray, ...]:
+        """U at one sample (k: its row in :meth:`prepare`), with α, eq. (28), u_d, residual."""
         dyn, sys, n = self.dyn, self.dyn.sys, self.dyn.n
+        if self.pre is not None and k is not None:
+            alpha, Ka, La, c, u_d, res = (a[k] for a in self.pre)
+            u = c[:] - Ka @ s[:n] + La @ s[n:]
+            if dyn.sat is not None:
+                u = np.clip(u, dyn.sat[0], dyn.sat[1])
+            return u, alpha, self.zeros, u_d, res[None]
         alpha, raw = self.alpha(t, s)
         Ka = (alpha @ dyn.K_flat).reshape(dyn.m, n)
         La = (alpha @ dyn.L_flat).reshape(dyn.m, dyn.nz)
@@ -367,85 +433,103 @@ class _Law:
         return u, alpha, raw, u_d, np.array([res])
 
 
+#: Sample intervals planned and marched at once: bounds the memory of a long run.
+CHUNK = 4096
+
+
 def march(
     dyn: Dynamics, how: HeldRun, t_end: float, switches: Sequence[float]
 ) -> tuple[_Record, str | None, dict[str, int]]:
     """Run the held-input closed loop to t_end: the samples, why it stopped, counts."""
     sc = dyn.scenario
-    sys, n = dyn.sys, dyn.n
     law = _Law(dyn, how)
     rec = _Record()
-    stopped: str | None = None
-    try:
-        plan = _plan(dyn, how, t_end, switches)
-    except Singular as exc:
-        t_stop = max(0.0, exc.t - 1e-9 * sc.t_final)
-        stopped = _singular_text(dyn, exc)
-        plan = _plan(dyn, how, t_stop, switches) if t_stop > 0 else _Plan(samples=np.zeros(1))
-    s = np.concatenate([sc.x0, sys.z0])
+    samples, bounds = _sample_times(how, t_end)
+    intervals = len(bounds) - 1
+    substeps = 1 if how.plant_discrete else max(1, math.ceil(MIN_POINTS / max(intervals, 1)))
+    s = np.concatenate([sc.x0, dyn.sys.z0])
     scale = 1e12 * max(1.0, float(np.max(np.abs(sc.x0))), float(np.max(np.abs(dyn.x_d))))
-    intervals = plan.samples.size - 1 if how.plant_discrete else len(plan.piece_of)
-    steps = 0
-    limit = dyn.max_evaluations
-    k = 0
-    held = None
-    for k in range(intervals):
-        t_k = float(plan.samples[k])
-        if not math.isfinite(float(np.abs(s).max(initial=0.0))) or np.abs(s).max() > scale:
-            stopped = (
-                f"the state grew beyond {scale:.3g} at t = {t_k:.6g}: the closed loop "
-                "diverged; the run stopped there."
-            )
-            break
-        if limit is not None and steps > limit:
-            stopped = f"the run used its budget of {limit} steps; the trajectory is partial."
-            break
-        if dyn.should_stop is not None and k % 64 == 0 and dyn.should_stop():
-            stopped = "the run was stopped by its time limit; the trajectory is partial."
-            break
+    counts = {"steps": 0, "switches": 0, "refined_out": 0}
+    stopped: str | None = None
+    last: tuple[np.ndarray, ...] | None = None
+    for k0 in range(0, intervals, CHUNK):
+        k1 = min(intervals, k0 + CHUNK)
         try:
-            held = law(t_k, s)
+            plan = _plan(dyn, how, bounds[k0 : k1 + 1], switches, substeps)
         except Singular as exc:
             stopped = _singular_text(dyn, exc)
             break
-        rec.add(t_k, s, held, dyn.theta(t_k))
-        x, z = s[:n], s[n:]
-        u = held[0]
+        counts["refined_out"] += plan.refined_out
+        law.prepare(np.asarray(bounds[k0 : k1 + 1]))
+        s, stopped, last = _march_chunk(dyn, how, law, plan, s, (k0, k1, scale), rec, counts)
+        rec.flush()
+        if stopped is not None:
+            break
+    if stopped is None and math.isfinite(float(np.abs(s).max(initial=0.0))):
+        t_last = float(bounds[-1])
+        tail = not how.plant_discrete and t_last > float(samples[-1])
+        try:  # the last point: u computed there, or still held on the tail
+            rec.add(t_last, s, last if tail and last is not None else law(t_last, s))
+        except Singular as exc:
+            stopped = _singular_text(dyn, exc)
+    if rec.empty:
+        zero = (np.zeros(dyn.m), np.zeros(dyn.N), np.zeros(dyn.N), np.zeros(dyn.m), np.zeros(1))
+        rec.add(0.0, s, zero)
+    rec.flush()
+    counts["switches"] = law.switches
+    return rec, stopped, counts
+
+
+def _march_chunk(
+    dyn: Dynamics,
+    how: HeldRun,
+    law: _Law,
+    plan: _Plan,
+    s: np.ndarray,
+    span: tuple[int, int, float],
+    rec: _Record,
+    counts: dict[str, int],
+) -> tuple[np.ndarray, str | None, tuple[np.ndarray, ...] | None]:
+    """March intervals k0..k1 of one plan: (the state after, why it stopped, the last law)."""
+    sys, n = dyn.sys, dyn.n
+    k0, k1, scale = span
+    limit = dyn.max_evaluations
+    held: tuple[np.ndarray, ...] | None = None
+    for k in range(k0, k1):
+        local = k - k0
+        t_k = float(plan.samples[local])
+        size = float(np.abs(s).max(initial=0.0))
+        if not math.isfinite(size) or size > scale:
+            why = f"the state grew beyond {scale:.3g} at t = {t_k:.6g}: the closed loop diverged"
+            return s, why + "; the run stopped there.", held
+        if limit is not None and counts["steps"] >= limit:
+            why = f"the run used its budget of {limit} samples; the trajectory is partial."
+            return s, why, held
+        if dyn.should_stop is not None and k % 64 == 0 and dyn.should_stop():
+            return s, "the run was stopped by its time limit; the trajectory is partial.", held
+        if how.plant_discrete and local >= len(plan.discrete):
+            return s, plan.discrete_stop, held
+        try:
+            held = law(t_k, s, local)
+        except Singular as exc:
+            return s, _singular_text(dyn, exc), held
+        rec.add(t_k, s, held)
+        x, z, u = s[:n], s[n:], held[0]
+        counts["steps"] += 1
         if how.plant_discrete:
-            if k >= len(plan.discrete):
-                stopped = plan.discrete_stop
-                break
-            A, B = plan.discrete[k]
+            A, B = plan.discrete[local]
             s = np.concatenate([A @ x + B @ u + sys.E_pz @ z, sys.F @ z + sys.G @ x + sys.h])
-            steps += 1
             continue
         w = np.concatenate([s, u, [1.0]])
-        pieces = plan.piece_of[k]
+        pieces = plan.piece_of[local]
         for q in pieces:
             w = plan.phi[q] @ w
-            steps += 1
             if q != pieces[-1]:
-                rec.add(float(plan.ends[q]), w[: s.size].copy(), held, dyn.theta(plan.ends[q]))
+                rec.add(float(plan.ends[q]), w[: s.size].copy(), held)
         if how.controller_discrete:
             w[n : s.size] = sys.F @ z + sys.G @ x + sys.h
         s = w[: s.size].copy()
-    else:
-        k = intervals
-        t_last = float(plan.ends[-1]) if plan.ends.size and not how.plant_discrete else None
-        if t_last is None:
-            t_last = float(plan.samples[-1])
-        tail = not how.plant_discrete and t_last > float(plan.samples[-1])
-        if math.isfinite(float(np.abs(s).max(initial=0.0))):
-            try:
-                last = held if tail and held is not None else law(t_last, s)
-                rec.add(t_last, s, last, dyn.theta(t_last))
-            except Singular as exc:
-                stopped = _singular_text(dyn, exc)
-    if not rec.t:
-        zero = (np.zeros(dyn.m), np.zeros(dyn.N), np.zeros(dyn.N), np.zeros(dyn.m), np.zeros(1))
-        rec.add(0.0, s, zero, dyn.theta(0.0))
-    counts = {"steps": steps, "switches": law.switches, "refined_out": plan.refined_out}
-    return rec, stopped, counts
+    return s, None, held
 
 
 def _singular_text(dyn: Dynamics, exc: Singular) -> str:
@@ -481,10 +565,10 @@ def held_run(
     dyn.held = None
     rec, halted, counts = march(dyn, how, t_end, switches)
     stopped = stopped or halted
-    t = np.array(rec.t)
-    Y = np.array(rec.s)
-    u = np.array(rec.u)
-    alpha = np.array(rec.alpha)
+    t = rec.array("t")
+    Y = rec.array("s")
+    u = rec.array("u")
+    alpha = rec.array("alpha")
     # θ(t) itself is continuous: its box crossings come from the scan, as found
     from lpvtool.simulate.events import box_crossings
 
@@ -505,11 +589,11 @@ def held_run(
         )
     if stopped is not None:
         warnings.append(stopped)
-    residual = np.array(rec.residual)
+    residual = rec.array("residual").ravel()
     ud_inexact = dyn.sys.u_d != "none" and bool((residual > scenario.steady_state_tol).any())
     if ud_inexact:
         warnings.append(findings.ud_warning(dyn, scenario, t, residual))
-    raw = np.array(rec.raw) if mode != "measured" else None
+    raw = rec.array("raw") if mode != "measured" else None
     if raw is not None:
         notes.extend(findings.estimate_notes(scenario, mode, t, raw, alpha))
     out = {"u": u, "alpha": alpha}
@@ -534,7 +618,7 @@ def held_run(
         t=readonly(t),
         x=readonly(Y[:, :n]),
         u=readonly(u),
-        theta=readonly(np.array(rec.theta)),
+        theta=readonly(scenario.signals.on(t)),
         alpha=readonly(alpha),
         alpha_estimate=None if raw is None else readonly(raw),
         controller_states=readonly(Y[:, n:]),
@@ -545,7 +629,7 @@ def held_run(
         metrics=trajectory_metrics(t, Y[:, :n], u, x_d_for_metrics, intervals),
         notes=tuple(notes),
         warnings=tuple(warnings),
-        u_d=None if dyn.sys.u_d == "none" else readonly(np.array(rec.u_d)),
+        u_d=None if dyn.sys.u_d == "none" else readonly(rec.array("u_d")),
         goal=goal[0],
         input_range=input_range[0],
         ud_inexact=ud_inexact,
