@@ -332,6 +332,13 @@ class _Record:
             self.done[key].append(np.array(self.rows[key]))
             self.rows[key] = []
 
+    def add_block(self, t: np.ndarray, columns: Sequence[np.ndarray]) -> None:
+        """Many samples at once: t (M,) and one (M, ·) array per key, in KEYS order."""
+        self.flush()
+        self.done["t"].append(np.asarray(t, dtype=float))
+        for key, value in zip(self.KEYS, columns, strict=True):
+            self.done[key].append(value)
+
     def array(self, key: str) -> np.ndarray:
         """Every sample of ``key`` so far (after :meth:`flush`)."""
         return np.concatenate(self.done[key])
@@ -461,7 +468,8 @@ def march(
             break
         counts["refined_out"] += plan.refined_out
         law.prepare(np.asarray(bounds[k0 : k1 + 1]))
-        s, stopped, last = _march_chunk(dyn, how, law, plan, s, (k0, k1, scale), rec, counts)
+        run_chunk = _march_linear if _is_linear(dyn, how, law, plan, substeps) else _march_chunk
+        s, stopped, last = run_chunk(dyn, how, law, plan, s, (k0, k1, scale), rec, counts)
         rec.flush()
         if stopped is not None:
             break
@@ -478,6 +486,82 @@ def march(
     rec.flush()
     counts["switches"] = law.switches
     return rec, stopped, counts
+
+
+def _is_linear(dyn: Dynamics, how: HeldRun, law: _Law, plan: _Plan, substeps: int) -> bool:
+    """Whether each interval is s_k+1 = M_k s_k + b_k with M_k, b_k known in advance.
+
+    So it is with measured α (it depends on t only), no saturation, one transition per
+    interval and no outputs inside it.
+    """
+    if law.pre is None or dyn.sat is not None or substeps > 1:
+        return False
+    if how.plant_discrete:
+        return len(plan.discrete) == plan.samples.size - 1
+    return not how.controller_discrete and all(len(p) == 1 for p in plan.piece_of)
+
+
+def _march_linear(
+    dyn: Dynamics,
+    how: HeldRun,
+    law: _Law,
+    plan: _Plan,
+    s: np.ndarray,
+    span: tuple[int, int, float],
+    rec: _Record,
+    counts: dict[str, int],
+) -> tuple[np.ndarray, str | None, tuple[np.ndarray, ...] | None]:
+    """:func:`_march_chunk` for a linear chunk: the maps built at once, one product a sample.
+
+    u_k = c_k + G_k s_k with G_k = [−K(α_k), L(α_k)]; then s_k+1 = M_k s_k + b_k.
+    """
+    sys, n = dyn.sys, dyn.n
+    k0, k1, scale = span
+    assert law.pre is not None
+    count = k1 - k0
+    alpha, Ka, La, c, u_d, res = (a[:count] for a in law.pre)
+    G = np.concatenate([-Ka, La], axis=2)  # (M, m, n + nz)
+    ns = s.size
+    if how.plant_discrete:
+        A = np.array([a for a, _ in plan.discrete])
+        B = np.array([b for _, b in plan.discrete])
+        top = np.concatenate([A, np.broadcast_to(sys.E_pz, (count, n, ns - n))], axis=2)
+        bottom = np.broadcast_to(np.hstack([sys.G, sys.F]), (count, ns - n, ns))
+        Mss = np.concatenate([top, bottom], axis=1)
+        Msu = np.concatenate([B, np.zeros((count, ns - n, B.shape[2]))], axis=1)
+        Ms1 = np.broadcast_to(np.concatenate([np.zeros(n), sys.h]), (count, ns))
+    else:
+        phi = plan.phi[[p[0] for p in plan.piece_of]]
+        Mss, Msu, Ms1 = phi[:, :ns, :ns], phi[:, :ns, ns:-1], phi[:, :ns, -1]
+    M = Mss + Msu @ G
+    b = np.einsum("Mij,Mj->Mi", Msu, c) + Ms1
+    S = np.empty((count, ns))
+    with np.errstate(all="ignore"):  # a diverging loop is cut at its scale below
+        for k in range(count):
+            S[k] = s
+            s = M[k] @ s + b[k]
+    sizes = np.abs(S).max(axis=1)
+    bad = np.flatnonzero(~(sizes <= scale))
+    end = int(bad[0]) if bad.size else count
+    U = c[:end] + np.einsum("Mij,Mj->Mi", G[:end], S[:end])
+    zeros = np.zeros((end, dyn.N))
+    rec.add_block(plan.samples[:end], [S[:end], U, alpha[:end], zeros, u_d[:end], res[:end, None]])
+    counts["steps"] += end
+    held = (U[-1], alpha[end - 1], zeros[-1], u_d[end - 1], res[end - 1 : end]) if end else None
+    if bad.size:
+        t_bad = float(plan.samples[end])
+        return (
+            S[end],
+            f"the state grew beyond {scale:.3g} at t = {t_bad:.6g}: the closed loop "
+            "diverged; the run stopped there.",
+            held,
+        )
+    limit = dyn.max_evaluations
+    if limit is not None and counts["steps"] > limit:
+        return s, f"the run used its budget of {limit} samples; the trajectory is partial.", held
+    if dyn.should_stop is not None and dyn.should_stop():
+        return s, "the run was stopped by its time limit; the trajectory is partial.", held
+    return s, None, held
 
 
 def _march_chunk(

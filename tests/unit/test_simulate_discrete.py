@@ -259,3 +259,25 @@ def test_discrete_gains_held_on_the_continuous_plant_match_the_difference_equati
         np.testing.assert_allclose(
             sampled.controller_states[at], recursion.controller_states, rtol=0, atol=1e-9
         )
+
+
+@pytest.mark.parametrize("held", ["discrete", "sampled"])
+def test_a_diverging_held_run_stops_at_its_scale(held: str) -> None:
+    A_d, B_d = _zoh(A_C, B_C, TS)
+    spec = parse_spec(
+        plants.lti_plant(
+            A_d if held == "discrete" else A_C,
+            B_d if held == "discrete" else B_C,
+            -5 * GAIN,
+            SIM.replace("t_final: 2.0", "t_final: 400.0"),
+        ),
+        file="lti.yaml",
+    )
+    model = build_model(spec)
+    if held == "discrete":
+        (run,) = _run(spec, dataclasses.replace(model, domain=discrete(TS))).runs
+    else:
+        (run,) = _run(spec, model, sampled=SampledData(TS)).runs
+    assert run.stopped is not None and "grew beyond" in run.stopped
+    assert np.all(np.isfinite(run.x)) and run.t[-1] < 400.0
+    assert np.abs(run.x).max() <= 1e12 * 1.0
