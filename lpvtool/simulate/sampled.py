@@ -202,14 +202,11 @@ def _transitions(
         G2 @ G1 - G1 @ G2
     )
     phi = batched_expm(omega)
-    prod = np.empty((starts.size, gen.size, gen.size))
-    offset = 0
-    for p, r in enumerate(reps):  # r is small: a few products per piece
-        P = phi[offset]
-        for q in range(1, r):
-            P = phi[offset + q] @ P
-        prod[p] = P
-        offset += r
+    first = np.concatenate([[0], np.cumsum(reps)[:-1]]).astype(int)
+    prod = phi[first].copy() if reps.size else np.empty((0, gen.size, gen.size))
+    for q in range(1, int(reps.max(initial=1))):  # every piece's q-th substep at once
+        sel = reps > q
+        prod[sel] = phi[first[sel] + q] @ prod[sel]
     return phi, prod
 
 
@@ -253,10 +250,12 @@ def _plan(
         if A is not None and B is not None:
             plan.discrete = list(zip(A, B, strict=True))
         return plan
+    cuts = [s for s in switches if bounds[0] < s < bounds[-1]]
+    if not cuts and substeps == 1:  # the common chunk: one piece per interval, products only
+        return _plan_plain(dyn, how, plan)
     starts: list[float] = []
     ends: list[float] = []
     clamps: list[float] = []
-    cuts = [s for s in switches if bounds[0] < s < bounds[-1]]
     for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
         inner = [s for s in cuts if a < s < b]
         pts = [a, *inner, b]
@@ -304,6 +303,30 @@ def _plan(
     plan.piece_of = [
         [q for p in pieces for q in range(first[p], first[p + 1])] for pieces in plan.piece_of
     ]
+    return plan
+
+
+def _plan_plain(dyn: Dynamics, how: HeldRun, plan: _Plan) -> _Plan:
+    """:func:`_plan` of a chunk without jumps or inner outputs: one product per interval."""
+    gen = _Generator(dyn, how)
+    a, b = plan.samples[:-1], plan.samples[1:]
+    clamp = np.full(a.size, math.inf)
+    rtol, atol = dyn.scenario.solver.rtol, dyn.scenario.solver.atol
+    phi = np.empty((a.size, gen.size, gen.size))
+    J = np.ones(a.size)
+    todo = np.arange(a.size)
+    while todo.size:
+        _, coarse = _transitions(gen, a[todo], b[todo], clamp[todo], J[todo])
+        _, fine = _transitions(gen, a[todo], b[todo], clamp[todo], 2 * J[todo])
+        err = np.abs(coarse - fine).max(axis=(1, 2))
+        met = err <= rtol * np.abs(fine).max(axis=(1, 2)) + atol
+        ok = met | (2 * J[todo] >= MAX_SUBSTEPS)
+        phi[todo[ok]] = fine[ok]
+        plan.refined_out += int(np.count_nonzero(ok & ~met))
+        todo = todo[~ok]
+        J[todo] *= 2
+    plan.phi, plan.ends = phi, b.copy()
+    plan.piece_of = [[k] for k in range(a.size)]
     return plan
 
 
