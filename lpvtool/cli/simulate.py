@@ -171,6 +171,16 @@ def register(app: typer.Typer) -> None:
                 "confirmed, 2 another spec's report, 3 not confirmed.",
             ),
         ] = None,
+        sample_time: Annotated[
+            float | None,
+            typer.Option(
+                "--sample-time",
+                metavar="TS",
+                help="Sampled data: run the controller every TS seconds on the sampled "
+                "state, u held by a zero-order hold, the continuous plant integrated "
+                "between samples (what runs on a processor).",
+            ),
+        ] = None,
         as_json: JsonOpt = False,
         output: OutOpt = None,
     ) -> None:
@@ -181,7 +191,7 @@ def register(app: typer.Typer) -> None:
             run_command(lambda: replay_witness(spec, witness, scenario, plot, as_json, output))
             return
         look = _Look(zoom=zoom, time=time_axis, overlay=overlay)
-        limits = _Limits(max_evaluations=max_evaluations, timeout=timeout)
+        limits = _Limits(max_evaluations=max_evaluations, timeout=timeout, sample_time=sample_time)
         run_command(lambda: _simulate(spec, scenario, plot, csv, as_json, output, look, limits))
 
 
@@ -200,6 +210,7 @@ class _Limits:
 
     max_evaluations: int | None
     timeout: float | None
+    sample_time: float | None = None
 
 
 class _Deadline:
@@ -249,7 +260,6 @@ def _simulate(
 
     from lpvtool.errors import UsageError, require_positive
     from lpvtool.pipeline.run import prepare, simulate_spec
-    from lpvtool.render.plots import PLOT_FORMATS, render_plot
     from lpvtool.render.simulation import render_simulations
     from lpvtool.report.build import simulation_report, trajectory_csv
     from lpvtool.report.files import write_atomic
@@ -257,7 +267,9 @@ def _simulate(
     from lpvtool.spec import decode_spec, parse_spec, read_spec_bytes
 
     fmt = None
-    if plot is not None:
+    if plot is not None:  # matplotlib is imported only for a plot (it costs ~0.5 s)
+        from lpvtool.render.plots import PLOT_FORMATS
+
         fmt = plot.suffix.lower().lstrip(".")
         if fmt not in PLOT_FORMATS:
             raise UsageError(
@@ -265,6 +277,7 @@ def _simulate(
             )
     check_write_targets(output=output, plot=plot, csv=csv)
     require_positive(limits.timeout, what="the time limit", option="timeout")
+    require_positive(limits.sample_time, what="the sample time", option="sample_time")
     zoom = parse_zoom(look.zoom)
     if look.time not in ("linear", "log"):
         raise UsageError(f"--time {look.time}: expected linear or log")
@@ -297,7 +310,13 @@ def _simulate(
             else limits.max_evaluations,
             should_stop=deadline if limits.timeout is not None else None,
         )
-        results = simulate_spec(prepared, names=scenario or None, progress=callback, budget=budget)
+        results = simulate_spec(
+            prepared,
+            names=scenario or None,
+            progress=callback,
+            budget=budget,
+            sample_time=limits.sample_time,
+        )
 
     def say(line: str, style: str = "") -> None:
         err.print(Text(line, style=style), soft_wrap=True, highlight=False)
@@ -307,6 +326,8 @@ def _simulate(
         say(f"{len(results)} scenarios: writing one file per scenario (FILE-stem_NAME.ext)")
     for result in results:
         if plot is not None:
+            from lpvtool.render.plots import render_plot
+
             target = plot_path(plot, result.scenario.name, several=several)
             data = render_plot(result, fmt, zoom=zoom, time=look.time)  # type: ignore[arg-type]
             write_bytes_atomic(target, data)
