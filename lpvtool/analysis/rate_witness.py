@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from lpvtool.analysis.witness import Piece, Witness
+from lpvtool.analysis.witness import GROWTH_FLOOR, Piece, Witness
 from lpvtool.lmi.pdlf.types import RateBox
 from lpvtool.plant.model import LPVModel, admissible_point
 
@@ -145,7 +145,7 @@ def _pair(
     for ta, Ea in exps[0]:
         for tb, Eb in exps[1]:
             rho = float(np.max(np.abs(np.linalg.eigvals(Rba @ Eb @ Rab @ Ea))))
-            rate = np.log(rho) / (ta + tb + rab + rba) if rho > 1 else 0.0
+            rate = np.log(rho) / (ta + tb + rab + rba) if rho > 1 + GROWTH_FLOOR else 0.0
             if rate > 0 and (best is None or rate > best[0]):
                 best = (float(rate), (ta, tb, rab, rba), rho)
     return best

@@ -59,6 +59,10 @@ WitnessKind = Literal["frozen_unstable", "frozen_l2", "switching", "rate_switchi
 DWELL_FACTORS: tuple[float, ...] = tuple(float(x) for x in np.geomspace(0.05, 30.0, 24))
 #: How many frozen points the switching search pairs (the box's vertices first).
 SEARCH_POINTS = 8
+#: A switching is kept only if ρ(Φ) exceeds 1 by this much: below it, float64's error in the
+#: eigenvalues of a product of matrix exponentials (an integrator's eigenvalue 1, a lightly
+#: damped loop) can make a neutral loop look unstable, and the claim would be noise.
+GROWTH_FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -302,7 +306,7 @@ def switching_search(
             for ta, Ea in exps[a]:
                 for tb, Eb in exps[b]:
                     rho = float(np.max(np.abs(np.linalg.eigvals(Eb @ Ea))))
-                    rate = np.log(rho) / (ta + tb) if rho > 1 else 0.0
+                    rate = np.log(rho) / (ta + tb) if rho > 1 + GROWTH_FLOOR else 0.0
                     if rate > best_rate:
                         best_rate, best = rate, (a, b, ta, tb, rho)
     return best
