@@ -208,10 +208,10 @@ def test_vertex_design_takes_a_discrete_plant(model: LPVModel, sampled: LPVModel
     assert design_gains(Av, Bv, lqr, vertex_labels=labels, domain=d).domain == d
 
 
-def test_the_integral_action_model_refuses_a_discrete_plant(sampled: LPVModel) -> None:
-    part = "the integral-action model of eq. (35)"
-    refused(lambda: augmented_model(sampled, 0.1), part)
-    refused(lambda: augmented_model_vertices(sampled, 0.1), part)
+def test_the_integral_action_model_keeps_a_discrete_domain(sampled: LPVModel) -> None:
+    """Eq. (35) has a discrete form now (tests/unit/test_augment_discrete.py checks it)."""
+    assert augmented_model(sampled, 0.1).domain == discrete(TS)
+    assert augmented_model_vertices(sampled, 0.1).gains.domain == discrete(TS)
 
 
 def test_synthesis_refuses_a_discrete_plant(sampled: LPVModel) -> None:
