@@ -79,7 +79,7 @@ def augmented_model(model: LPVModel, epsilon: float) -> LPVModel:
     Continuous: A_aug = [[0, −I], [εI, A]]; discrete (sample time Ts, the float's exact
     binary value): A_aug = [[I, −Ts I], [εTs I, A]] (see the module note). The exact
     reading (``model.exact``) and the remainder, when the model has them, are carried: the
-    remainder on the plant blocks, zeros elsewhere.
+    remainder on the plant blocks, zeros elsewhere (the exact reading in discrete time only).
     """
     require_domain(
         model.domain,
@@ -130,7 +130,9 @@ def _augmented_exact(
     model: LPVModel, blocks: tuple[Fraction, Fraction, Fraction]
 ) -> dict[str, tuple[Exact, ...]] | None:
     """The exact entries (row-major) of eq. (35)'s matrices, from the plant's exact reading."""
-    if model.exact is None:
+    if model.exact is None or model.domain.is_continuous:
+        # A continuous model keeps its symbolic evaluation here (the reports recorded with
+        # it); a discrete one, which may be a zoh polynomial, is evaluated as it was read.
         return None
     params = model.parameter_names
     E = model.exact

@@ -88,7 +88,9 @@ class WorkEstimate:
     are free of θ and no plant matrix is rational (vertex conditions, exact whatever the
     gains), else Π (3 + k) for the Bernstein relaxation, N² for all pairs, N(N+1)/2 for
     pairwise ones. ``grid_points`` counts the points :func:`lpvtool.analysis.grid.theta_points`
-    will use.
+    will use. For a ``discretize:`` spec, ``zoh_cells`` is the discretisation's number of
+    cells and ``companion`` the estimate of the continuous check run beside it (on the
+    plant before sampling): :func:`check_work` holds both to the limits.
     """
 
     n_coordinates: int
@@ -98,6 +100,13 @@ class WorkEstimate:
     grid_points: int
     grid_per_axis: int
     grid_parameters: int
+    zoh_cells: int = 0
+    companion: WorkEstimate | None = None
+
+    @property
+    def checks(self) -> int:
+        """How many checks run: 2 with the continuous companion of a discretised spec."""
+        return 1 + (self.companion.checks if self.companion is not None else 0)
 
 
 def vertex_count_message(q: int, what: str, limits: WorkLimits) -> str:
@@ -198,6 +207,8 @@ def check_work(estimate: WorkEstimate, limits: WorkLimits) -> None:
     UsageError
         Saying what is too big, by how much, and how to make it smaller or raise the limit.
     """
+    if estimate.companion is not None:  # the continuous check of a discretised spec
+        check_work(estimate.companion, limits)
     if estimate.n_lmis > limits.max_lmis:
         raise UsageError(
             f"check would impose up to {estimate.n_lmis:,} LMIs per test "

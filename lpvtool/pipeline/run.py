@@ -312,6 +312,9 @@ class CheckRun:
     rate_check: RateCheck | None = None
     augmented: AugmentedCheck | None = None
     synthesis_check: SynthesisCheck | None = None
+    #: For a ``discretize:`` spec, the same check of the continuous plant before it was
+    #: sampled (its report is the ``continuous`` block of this one), else None.
+    continuous: CheckRun | None = None
 
 
 @dataclass(frozen=True)
@@ -434,13 +437,27 @@ def work_estimate(prepared: Prepared, options: CheckOptions | None = None) -> Wo
 
     options = options if options is not None else check_options(prepared)
     truth_model = prepared.truth.model if prepared.truth is not None else None
-    return estimate_work(
+    estimate = estimate_work(
         prepared.model,
         grid=options.grid,
         truth=truth_model,
         conditions=options.conditions,
         elevation=elevation_for(options.elevate, prepared.model.parameter_names),
     )
+    if prepared.discretisation is None:
+        return estimate
+    # A discretised spec runs the continuous check too (what sampling costs): both count.
+    return replace(
+        estimate,
+        zoh_cells=len(prepared.discretisation.cells),
+        companion=work_estimate(_before_sampling(prepared), options),
+    )
+
+
+def _before_sampling(prepared: Prepared) -> Prepared:
+    """The continuous plant that ``discretize:`` sampled, prepared as its own check."""
+    assert prepared.discretisation is not None
+    return replace(prepared, model=prepared.discretisation.continuous, discretisation=None)
 
 
 def check_spec(
@@ -504,6 +521,17 @@ def check_spec(
     synthesis = None
     if designed.synthesis is not None:
         synthesis = _synthesis_check(prepared, designed.synthesis, options)
+    continuous = None
+    if prepared.discretisation is not None:
+        say("the same check of the continuous plant before sampling (what sampling costs)")
+        continuous = check_spec(
+            _before_sampling(prepared),
+            options,
+            rates=rates,
+            limits=limits,
+            progress=progress,
+            tolerance=tolerance,
+        )
     report = check_report(
         prepared.model,
         gains,
@@ -514,9 +542,18 @@ def check_spec(
         synthesis=synthesis,
         spec_sha256=spec.sha256,
         rate_note=rate_note,
+        continuous=continuous.report if continuous is not None else None,
     )
     return CheckRun(
-        prepared, gains, result, report, designed.synthesis, rate_check, augmented, synthesis
+        prepared,
+        gains,
+        result,
+        report,
+        designed.synthesis,
+        rate_check,
+        augmented,
+        synthesis,
+        continuous,
     )
 
 

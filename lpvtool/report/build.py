@@ -251,8 +251,13 @@ def check_report(
     synthesis: SynthesisCheck | None = None,
     spec_sha256: str | None = None,
     rate_note: str | None = None,
+    continuous: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The full ``check`` report, built once.
+
+    ``continuous``, for a discretised spec, is the report of the same check on the plant
+    before sampling: it becomes the ``continuous`` block (its verdict, tests and frozen
+    peak) and the ``sampling_cost`` comparison, test by test (:func:`sampling_cost`).
 
     Beside the main tests: ``augmented`` (key ``augmented``), the rate-bounded tests
     (keys of :func:`rate_check_report`) and ``synthesis`` (key ``synthesis``, from
@@ -288,6 +293,9 @@ def check_report(
         out["augmented"] = _augmented_part(augmented)
     if rate_check is not None:
         out.update(rate_check_report(rate_check))
+    if continuous is not None:
+        out["continuous"] = _continuous_part(continuous)
+        out["sampling_cost"] = sampling_cost(out, continuous)
     if synthesis is not None:
         lqr = synthesis.lqr_failure
         out["synthesis"] = synthesis_report(
@@ -297,6 +305,64 @@ def check_report(
             lqr if lqr is not None else _pair(synthesis.lqr_gains, synthesis.lqr_result),
         )
     return jsonable(out)
+
+
+_COMPARED = ("status", "conditions", "margin", "gamma_min")
+
+
+def _continuous_part(report: dict[str, Any]) -> dict[str, Any]:
+    """The continuous check beside a discretised one: what it proved, per test."""
+    frozen = report.get("frozen") or {}
+    hinf = frozen.get("hinf") or {}
+    aug = report.get("augmented")
+    return {
+        "note": "the same check of the continuous plant before sampling (the spec without "
+        "discretize): what sampling costs",
+        "verdict": report["verdict"],
+        "summary": report["summary"],
+        "tests": [{"name": t["name"], **{k: t.get(k) for k in _COMPARED}} for t in report["tests"]],
+        "frozen_peak": hinf.get("max_norm"),
+        **({"augmented_verdict": aug.get("verdict")} if aug else {}),
+    }
+
+
+def sampling_cost(discrete: dict[str, Any], continuous: dict[str, Any]) -> dict[str, Any]:
+    """The discretised check beside the continuous one: verdict, frozen peak, each test.
+
+    Per test (matched by name): status, γ_min and margin in both, and their ratio where
+    both are numbers. A margin is per step in discrete time and per second in continuous
+    time, so its ratio compares two different scales: the statuses and γ_min are the
+    like-for-like figures.
+    """
+
+    def peak(report: dict[str, Any]) -> float | None:
+        return ((report.get("frozen") or {}).get("hinf") or {}).get("max_norm")
+
+    by_name = {t["name"]: t for t in continuous["tests"]}
+    rows = []
+    for t in discrete["tests"]:
+        c = by_name.get(t["name"])
+        if c is None:
+            continue
+        row: dict[str, Any] = {"name": t["name"]}
+        for key in ("status", "gamma_min", "margin"):
+            row[key] = {"discrete": t.get(key), "continuous": c.get(key)}
+        g_d, g_c = t.get("gamma_min"), c.get("gamma_min")
+        if isinstance(g_d, float) and isinstance(g_c, float) and g_c > 0:
+            row["gamma_min_ratio"] = g_d / g_c
+        rows.append(row)
+    p_d, p_c = peak(discrete), peak(continuous)
+    return {
+        "verdict": {"discrete": discrete["verdict"], "continuous": continuous["verdict"]},
+        "frozen_peak": {
+            "discrete": p_d,
+            "continuous": p_c,
+            "ratio": p_d / p_c if p_d is not None and p_c else None,
+        },
+        "tests": rows,
+        "note": "margins are per step (discrete) and per second (continuous); the statuses, "
+        "γ_min and the frozen ℓ2/L2 peaks are the like-for-like figures",
+    }
 
 
 def _pair(gains: VertexGains | None, result: CheckResult | None) -> tuple[VertexGains, CheckResult]:
