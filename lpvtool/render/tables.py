@@ -138,6 +138,27 @@ def render_vertices(report: dict[str, Any], console: Console, *, first: bool = T
     """Vertices and dependence classes (``first``: they open the output, no blank line)."""
     _vertices(report, console, first=first)
     _dependence(report, console)
+    line = _time_line(report)
+    if line is not None:
+        console.print(line)
+
+
+def _time_line(report: dict[str, Any]) -> Text | None:
+    """For a discrete plant: the model shown is x[k+1] = A x[k] + B u[k], and how it was made."""
+    time = report.get("time")
+    if not time:
+        return None
+    made = _discretisation_text(report)
+    what = (
+        "the model (and its dependence) is the polynomial A_d, B_d, B_w,d" + made
+        if made
+        else "the plant as declared"
+    )
+    return Text(
+        f"discrete time, Ts = {time['sample_time']:g} s (x[k+1] = A x[k] + B u[k]), rates per "
+        f"step: {what}",
+        style="dim",
+    )
 
 
 def render_cover(report: dict[str, Any], console: Console) -> None:
@@ -520,9 +541,58 @@ def _header(report: dict[str, Any]) -> Text:
     discrete = f"; discrete time, Ts = {time['sample_time']:g} s, rates per step" if time else ""
     return Text(
         f"{report['name']} ({report['spec']}): {n} vertices over ({names}), {method} gains"
-        + discrete,
+        + discrete
+        + _discretisation_text(report),
         style="bold",
     )
+
+
+def _discretisation_text(report: dict[str, Any]) -> str:
+    """``; zoh of the continuous plant: degree …, k cells, remainder ≤ …`` (else empty)."""
+    rem = report.get("remainder") or {}
+    if rem.get("method") != "zoh":
+        return ""
+    degree = ", ".join(f"{d} in {p}" for p, d in (rem.get("degree") or {}).items())
+    cells = int(rem.get("cells", 1))
+    largest = max((rem.get("cell_max_entry") or {}).values(), default=0.0)
+    whole = max((rem.get("max_entry") or {}).values(), default=0.0)
+    on_cells = "on every cell" if cells != 1 else "on the box"
+    box = f", {bound_text(float(whole), 2, 'up')} on the whole box" if cells != 1 else ""
+    return (
+        f"; zoh of the continuous plant, degree {degree}, {cells} cell"
+        f"{'s' if cells != 1 else ''}, remainder ≤ {bound_text(float(largest), 2, 'up')} "
+        f"{on_cells}{box}"
+    )
+
+
+def sampling_cost_table(report: dict[str, Any]) -> Table | None:
+    """The discretised check beside the continuous one, per test (``sampling_cost``)."""
+    cost = report.get("sampling_cost")
+    if not cost:
+        return None
+    t = borderless_table("sampling cost", "discrete (per step)", "continuous")
+
+    def cell(row: dict[str, Any], side: str) -> Text:
+        status = str(row["status"][side])
+        one = {"status": status, **{k: row[k][side] for k in ("gamma_min", "margin")}}
+        result = _result_cell(one)
+        text = Text(status.replace("_", " "), style=STATUS_STYLE.get(status, ""))
+        return text + Text("" if result == "–" else f", {result}")
+
+    for row in cost["tests"]:
+        t.add_row(row["name"], cell(row, "discrete"), cell(row, "continuous"))
+    peak = cost["frozen_peak"]
+    if peak["discrete"] is not None or peak["continuous"] is not None:
+        t.add_row(
+            "frozen ℓ2 / L2 peak",
+            *(
+                "–" if peak[side] is None else bound_text(float(peak[side]), 4, "down")
+                for side in ("discrete", "continuous")
+            ),
+        )
+    verdict = cost["verdict"]
+    t.add_row("verdict", *(str(verdict[s]).replace("_", " ") for s in ("discrete", "continuous")))
+    return t
 
 
 def render_check(
@@ -576,6 +646,9 @@ def render_check(
         )
         if verbose and aug.get("tests"):
             console.print(summary_table(aug["tests"]))
+    cost = sampling_cost_table(report)
+    if cost is not None:
+        console.print(cost)
     if report.get("synthesis"):
         _render_comparison(report["synthesis"], console)
     if report.get("rate_bounded") or report.get("rate_sweep"):
