@@ -28,6 +28,7 @@ from lpvtool.design import VertexGains
 from lpvtool.design.augment import AugmentedOptions, augmented_model_vertices
 from lpvtool.errors import DesignError
 from lpvtool.plant.model import LPVModel
+from lpvtool.plant.time import CONTINUOUS, TimeDomain
 from lpvtool.spec.scenarios import Scenario, Scheduling
 from lpvtool.spec.types import DesignSpec
 
@@ -61,9 +62,16 @@ class ClosedLoop:
     notes: tuple[str, ...]
 
 
-def least_squares_ud(A: np.ndarray, B: np.ndarray, x_d: np.ndarray) -> tuple[np.ndarray, float]:
-    """u_d minimising ‖A x_d + B u_d‖ and the residual relative to ‖A x_d‖."""
-    ax = A @ x_d
+def least_squares_ud(
+    A: np.ndarray, B: np.ndarray, x_d: np.ndarray, *, domain: TimeDomain = CONTINUOUS
+) -> tuple[np.ndarray, float]:
+    """The tracking input u_d of an equilibrium x_d, and its relative residual.
+
+    Continuous time: u_d minimises ‖A x_d + B u_d‖ (0 = A x_d + B u_d, eq. 34); discrete
+    time: x_d = A x_d + B u_d, so u_d minimises ‖(A − I) x_d + B u_d‖. The residual is
+    relative to ‖A x_d‖, resp. ‖(A − I) x_d‖.
+    """
+    ax = A @ x_d if domain.is_continuous else A @ x_d - x_d
     u_d = np.linalg.lstsq(B, -ax, rcond=None)[0]
     r = float(np.linalg.norm(ax + B @ u_d))
     scale = float(np.linalg.norm(ax))

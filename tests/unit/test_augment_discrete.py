@@ -132,3 +132,17 @@ def _lti_vertices(plant: LPVModel, A: np.ndarray, B: np.ndarray, Ts: float) -> L
         _enclosures={},
         _coordinates={},
     )
+
+
+def test_the_discrete_tracking_input_solves_x_equals_a_x_plus_b_u() -> None:
+    """x_d = A x_d + B u_d in discrete time, not 0 = A x_d + B u_d."""
+    from lpvtool.simulate.closed_loop import least_squares_ud
+
+    A = np.array([[0.9, 0.1], [0.0, 0.8]])
+    B = np.array([[0.0], [0.1]])
+    x_d = np.array([1.0, 1.0])
+    u_d, residual = least_squares_ud(A, B, x_d, domain=discrete(0.1))
+    np.testing.assert_allclose(A @ x_d + B @ u_d, x_d)
+    assert residual < 1e-12
+    u_c, _ = least_squares_ud(A, B, x_d)
+    assert not np.allclose(u_c, u_d)  # the continuous equation gives another input
