@@ -504,6 +504,9 @@ def frozen_closed_loop_enclosure(
 ) -> dict[str, np.ndarray]:
     """Interval enclosures of A_cl, B_w, C_cl, D_w of the frozen closed loop at one θ.
 
+    A plant with a remainder (:mod:`lpvtool.plant.remainder`) has each matrix widened by it,
+    so that a refutation proven on these enclosures holds for the true plant.
+
     ``schedule`` gives ξ(θ) as expressions of the plant's parameters (None: ξ = θ);
     K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.
     """
@@ -511,6 +514,10 @@ def frozen_closed_loop_enclosure(
 
     point = np.asarray(theta, dtype=float)
     enc = {n: enclose_matrix(plant.matrices[n], plant.symbols, point) for n in plant.matrices}
+    if plant.remainder is not None:  # the true plant is within it (a zoh polynomial, …)
+        for name, bound in plant.remainder.bounds.items():
+            widen = np.vectorize(lambda b: IV.mpf([-float(b), float(b)]), otypes=[object])
+            enc[name] = enc[name] + widen(np.asarray(bound, dtype=float))
     box = {s: IV.mpf(float(v)) for s, v in zip(plant.symbols, point, strict=True)}
     by_name = {str(s): s for s in plant.symbols}
     if schedule is None:
