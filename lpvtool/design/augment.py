@@ -39,7 +39,7 @@ import numpy as np
 import sympy
 
 from lpvtool.design import DesignOptions, GainResult, VertexGains, lqr_gain
-from lpvtool.errors import DesignError
+from lpvtool.errors import DesignError, SolverError
 from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.numerics.exact import Exact, exact_number
 from lpvtool.plant.model import LPVModel
@@ -284,13 +284,14 @@ def augmented_model_vertices(
         Q = np.eye(2 * n)
         try:
             g = lqr_gain(A_aug[i], B_aug[i], Q, R_, label=labels[i], domain=domain)
-        except DesignError:
+        except (DesignError, SolverError):  # the DARE checks ρ < 1 as a SolverError
             g = lqr_gain(A_aug[i], B_aug[i], Q, R_, label=labels[i], options=relaxed, domain=domain)
             if domain.is_continuous:
                 slow = f"{max(p.real for p in g.poles_achieved):.3g}"
                 kind = "Hurwitz with a margin of"
             else:
-                slow = f"of modulus {max(abs(p) for p in g.poles_achieved):.10g}"
+                rho = max(abs(p) for p in g.poles_achieved)
+                slow = f"of modulus 1 − {1.0 - rho:.3g}"
                 kind = "Schur stable with a margin of"
             notes.append(
                 f"{labels[i]}: the augmented closed loop's slowest pole is {slow} "

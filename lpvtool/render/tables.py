@@ -579,17 +579,18 @@ def sampling_cost_table(report: dict[str, Any]) -> Table | None:
         text = Text(status.replace("_", " "), style=STATUS_STYLE.get(status, ""))
         return text + Text("" if result == "–" else f", {result}")
 
+    def peak_cell(side: str) -> str:
+        value, lower = peak.get(side), peak.get(f"{side}_lower_bound")
+        if value is None:
+            return "–"
+        text = bound_text(float(value), 4, "down")
+        return text + (f" (proven ≥ {bound_text(float(lower), 4, 'down')})" if lower else "")
+
     for row in cost["tests"]:
-        t.add_row(row["name"], cell(row, "discrete"), cell(row, "continuous"))
+        t.add_row(_name_cell(row["name"]), cell(row, "discrete"), cell(row, "continuous"))
     peak = cost["frozen_peak"]
     if peak["discrete"] is not None or peak["continuous"] is not None:
-        t.add_row(
-            "frozen ℓ2 / L2 peak",
-            *(
-                "–" if peak[side] is None else bound_text(float(peak[side]), 4, "down")
-                for side in ("discrete", "continuous")
-            ),
-        )
+        t.add_row("frozen ℓ2 / L2 peak", peak_cell("discrete"), peak_cell("continuous"))
     verdict = cost["verdict"]
     t.add_row("verdict", *(str(verdict[s]).replace("_", " ") for s in ("discrete", "continuous")))
     return t

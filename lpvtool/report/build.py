@@ -322,6 +322,7 @@ def _continuous_part(report: dict[str, Any]) -> dict[str, Any]:
         "summary": report["summary"],
         "tests": [{"name": t["name"], **{k: t.get(k) for k in _COMPARED}} for t in report["tests"]],
         "frozen_peak": hinf.get("max_norm"),
+        "frozen_peak_lower_bound": hinf.get("lower_bound"),
         **({"augmented_verdict": aug.get("verdict")} if aug else {}),
     }
 
@@ -335,8 +336,8 @@ def sampling_cost(discrete: dict[str, Any], continuous: dict[str, Any]) -> dict[
     like-for-like figures.
     """
 
-    def peak(report: dict[str, Any]) -> float | None:
-        return ((report.get("frozen") or {}).get("hinf") or {}).get("max_norm")
+    def peak(report: dict[str, Any], key: str = "max_norm") -> float | None:
+        return ((report.get("frozen") or {}).get("hinf") or {}).get(key)
 
     by_name = {t["name"]: t for t in continuous["tests"]}
     rows = []
@@ -358,6 +359,10 @@ def sampling_cost(discrete: dict[str, Any], continuous: dict[str, Any]) -> dict[
             "discrete": p_d,
             "continuous": p_c,
             "ratio": p_d / p_c if p_d is not None and p_c else None,
+            # the proven lower bounds (interval arithmetic; the discrete one widened by the
+            # zoh remainder, so it holds for the sampled plant, not only its polynomial)
+            "discrete_lower_bound": peak(discrete, "lower_bound"),
+            "continuous_lower_bound": peak(continuous, "lower_bound"),
         },
         "tests": rows,
         "note": "margins are per step (discrete) and per second (continuous); the statuses, "
