@@ -14,6 +14,9 @@ wins, and a certified verdict has none:
 4. ``synthesis``: the tests are not certified and not refuted, and the gains were
    designed without their certificate (LQR, placement or given): ``design: {method:
    synthesis}`` searches for gains together with their certificate.
+
+A model with a remainder (a ``discretize:``d plant) gets neither 3 nor 4: the covering and
+the synthesis both refuse it, so neither is a step to try.
 """
 
 from __future__ import annotations
@@ -51,6 +54,8 @@ def next_step(report: dict[str, Any]) -> dict[str, str] | None:
                 "hint": "replay",
                 "text": "simulate --witness R.json replays the refuting θ(t) (check -o R.json)",
             }
+    if report.get("remainder") is not None:  # --cover and synthesis refuse a remainder
+        return None
     dependence = report.get("dependence") or {}
     other = [n for n, d in dependence.items() if isinstance(d, dict) and d.get("kind") == "other"]
     if other and report.get("covering") is None and verdict != "refuted":

@@ -98,3 +98,9 @@ def test_the_work_estimate_counts_both_checks_and_the_cells(spec_path: Path) -> 
     check_work(replace(small, companion=replace(companion, n_lmis=1)), WorkLimits(max_lmis=5))
     with pytest.raises(UsageError, match="10 LMIs"):  # the continuous check counts too
         check_work(small, WorkLimits(max_lmis=5))
+
+
+def test_no_next_step_suggests_what_a_discretised_plant_refuses(report: dict) -> None:
+    """--cover and synthesis both refuse a model with a remainder: never the hint."""
+    hint = report.get("next_step") or {}
+    assert hint.get("hint") not in ("cover", "synthesis")
