@@ -64,6 +64,15 @@ def work_line(prepared: Prepared, options: CheckOptions | None = None) -> tuple[
         f"{est.n_lmis:,} LMIs per test ({est.conditions}), each {n}×{n} "
         f"(L2: {size}×{size}); {grid_part}"
     )
+    companion = est.companion
+    if companion is not None:  # discretize: the zoh cells, and the continuous check too
+        line += (
+            f"; zoh on {est.zoh_cells} cell{'s' if est.zoh_cells != 1 else ''}, then the "
+            f"continuous check beside it (up to {companion.n_lmis:,} LMIs per test, "
+            f"{companion.grid_points:,} grid points)"
+        )
+        large = companion.n_lmis > LARGE_LMIS or companion.grid_points > LARGE_GRID
+        return line, large or est.n_lmis > LARGE_LMIS or est.grid_points > LARGE_GRID
     return line, est.n_lmis > LARGE_LMIS or est.grid_points > LARGE_GRID
 
 

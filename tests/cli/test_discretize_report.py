@@ -104,3 +104,12 @@ def test_no_next_step_suggests_what_a_discretised_plant_refuses(report: dict) ->
     """--cover and synthesis both refuse a model with a remainder: never the hint."""
     hint = report.get("next_step") or {}
     assert hint.get("hint") not in ("cover", "synthesis")
+
+
+def test_the_cost_line_names_the_cells_and_the_continuous_check(spec_path: Path) -> None:
+    from lpvtool.cli.progress import work_line
+    from lpvtool.pipeline.run import check_options
+
+    prepared = prepare(parse_spec(SPEC, file=str(spec_path)), str(spec_path))
+    line, _ = work_line(prepared, check_options(prepared))
+    assert "zoh on 4 cells, then the continuous check beside it" in line
