@@ -450,14 +450,42 @@ def work_estimate(prepared: Prepared, options: CheckOptions | None = None) -> Wo
     return replace(
         estimate,
         zoh_cells=len(prepared.discretisation.cells),
-        companion=work_estimate(_before_sampling(prepared), options),
+        companion=work_estimate(_before_sampling(prepared, design=False), options),
     )
 
 
-def _before_sampling(prepared: Prepared) -> Prepared:
-    """The continuous plant that ``discretize:`` sampled, prepared as its own check."""
-    assert prepared.discretisation is not None
-    return replace(prepared, model=prepared.discretisation.continuous, discretisation=None)
+def _before_sampling(prepared: Prepared, *, design: bool = True) -> Prepared:
+    """The continuous plant that ``discretize:`` sampled, prepared as its own check.
+
+    The design is the spec's own in continuous time: LQR with the same Q and R (the limit of
+    dlqr as Ts → 0), the same given gains, and for ``place`` the poles s = ln(p)/Ts whose
+    zoh images are the spec's discrete poles p (``design=False``: the spec as it is, for
+    the work estimate).
+
+    Raises
+    ------
+    DesignError
+        A pole p = 0 (deadbeat), which no continuous pole samples to.
+    """
+    import cmath
+
+    zoh = prepared.discretisation
+    assert zoh is not None
+    spec = prepared.spec
+    given = spec.design
+    if design and given.method == "place" and given.poles is not None:
+        if any(p == 0 for p in given.poles):
+            raise DesignError(
+                "a pole p = 0 (deadbeat) is the image of no continuous pole: the continuous "
+                "design has no counterpart to compare with"
+            )
+        Ts = zoh.sample_time
+        poles = [cmath.log(complex(p)) / Ts for p in given.poles]
+        spec = replace(
+            spec,
+            design=replace(given, poles=tuple(s.real if s.imag == 0 else s for s in poles)),
+        )
+    return replace(prepared, spec=spec, model=zoh.continuous, discretisation=None)
 
 
 def check_spec(
@@ -521,17 +549,20 @@ def check_spec(
     synthesis = None
     if designed.synthesis is not None:
         synthesis = _synthesis_check(prepared, designed.synthesis, options)
-    continuous = None
+    continuous = continuous_failure = None
     if prepared.discretisation is not None:
         say("the same check of the continuous plant before sampling (what sampling costs)")
-        continuous = check_spec(
-            _before_sampling(prepared),
-            options,
-            rates=rates,
-            limits=limits,
-            progress=progress,
-            tolerance=tolerance,
-        )
+        try:
+            continuous = check_spec(
+                _before_sampling(prepared),
+                options,
+                rates=rates,
+                limits=limits,
+                progress=progress,
+                tolerance=tolerance,
+            )
+        except (DesignError, SolverError) as exc:  # a comparison: it must not stop the check
+            continuous_failure = f"the continuous check could not run: {exc}"
     report = check_report(
         prepared.model,
         gains,
@@ -542,7 +573,7 @@ def check_spec(
         synthesis=synthesis,
         spec_sha256=spec.sha256,
         rate_note=rate_note,
-        continuous=continuous.report if continuous is not None else None,
+        continuous=continuous.report if continuous is not None else continuous_failure,
     )
     return CheckRun(
         prepared,

@@ -650,6 +650,8 @@ def render_check(
     cost = sampling_cost_table(report)
     if cost is not None:
         console.print(cost)
+    elif (report.get("continuous") or {}).get("failure"):
+        console.print(Text(report["continuous"]["failure"], style="dim"))
     if report.get("synthesis"):
         _render_comparison(report["synthesis"], console)
     if report.get("rate_bounded") or report.get("rate_sweep"):

@@ -251,13 +251,14 @@ def check_report(
     synthesis: SynthesisCheck | None = None,
     spec_sha256: str | None = None,
     rate_note: str | None = None,
-    continuous: dict[str, Any] | None = None,
+    continuous: dict[str, Any] | str | None = None,
 ) -> dict[str, Any]:
     """The full ``check`` report, built once.
 
     ``continuous``, for a discretised spec, is the report of the same check on the plant
     before sampling: it becomes the ``continuous`` block (its verdict, tests and frozen
-    peak) and the ``sampling_cost`` comparison, test by test (:func:`sampling_cost`).
+    peak) and the ``sampling_cost`` comparison, test by test (:func:`sampling_cost`); a
+    string says why that check could not run (``continuous.failure``).
 
     Beside the main tests: ``augmented`` (key ``augmented``), the rate-bounded tests
     (keys of :func:`rate_check_report`) and ``synthesis`` (key ``synthesis``, from
@@ -293,7 +294,9 @@ def check_report(
         out["augmented"] = _augmented_part(augmented)
     if rate_check is not None:
         out.update(rate_check_report(rate_check))
-    if continuous is not None:
+    if isinstance(continuous, str):
+        out["continuous"] = {"failure": continuous}
+    elif continuous is not None:
         out["continuous"] = _continuous_part(continuous)
         out["sampling_cost"] = sampling_cost(out, continuous)
     if synthesis is not None:
@@ -330,8 +333,8 @@ def _continuous_part(report: dict[str, Any]) -> dict[str, Any]:
 def sampling_cost(discrete: dict[str, Any], continuous: dict[str, Any]) -> dict[str, Any]:
     """The discretised check beside the continuous one: verdict, frozen peak, each test.
 
-    Per test (matched by name): status, γ_min and margin in both, and their ratio where
-    both are numbers. A margin is per step in discrete time and per second in continuous
+    Per test (matched by name): status, γ_min and margin in both, and the ratio of the
+    γ_min where both are numbers. A margin is per step in discrete time and per second in continuous
     time, so its ratio compares two different scales: the statuses and γ_min are the
     like-for-like figures.
     """

@@ -113,3 +113,25 @@ def test_the_cost_line_names_the_cells_and_the_continuous_check(spec_path: Path)
     prepared = prepare(parse_spec(SPEC, file=str(spec_path)), str(spec_path))
     line, _ = work_line(prepared, check_options(prepared))
     assert "zoh on 4 cells, then the continuous check beside it" in line
+
+
+@pytest.mark.parametrize(
+    ("poles", "continuous"),
+    [("[0.9, 0.95]", "certified"), ("[0, 0.5]", None)],
+)
+def test_placement_compares_with_the_poles_the_zoh_samples_to(
+    tmp_path: Path, poles: str, continuous: str | None
+) -> None:
+    """place: the continuous check uses s = ln(p)/Ts; a deadbeat p = 0 has none (a note)."""
+    text = SPEC.replace(
+        "design: {method: lqr, Q: identity, R: 1}", f"design: {{method: place, poles: {poles}}}"
+    )
+    path = tmp_path / "place.yaml"
+    path.write_text(text, encoding="utf-8")
+    result = run("check", path, "--json")
+    assert result.exit_code in (0, 1, 3), result.output
+    block = strict_json(result.stdout)["continuous"]
+    if continuous is None:
+        assert "p = 0 (deadbeat)" in block["failure"]
+    else:
+        assert block["verdict"] == continuous
