@@ -146,3 +146,44 @@ def test_the_discrete_tracking_input_solves_x_equals_a_x_plus_b_u() -> None:
     assert residual < 1e-12
     u_c, _ = least_squares_ud(A, B, x_d)
     assert not np.allclose(u_c, u_d)  # the continuous equation gives another input
+
+
+DECLARED = """\
+name: dt_track
+time: {domain: discrete, sample_time: 0.1}
+parameters:
+  theta: [0, 1]
+states: [x1, x2]
+inputs: [u]
+model:
+  A: [[1, 0.1], ["-0.1*theta", 0.9]]
+  B: [[0], [0.1]]
+design: {method: lqr, Q: identity, R: 1}
+simulations:
+  track:
+    t_final: 5
+    parameters: {theta: "0.5"}
+    controller: tracking3
+    reference: {x_d: [1, 0]}
+    epsilon: 0.1
+"""
+
+
+def test_check_certifies_the_discrete_integral_loop_of_a_declared_discrete_plant() -> None:
+    """The discrete families prove the eq. (35) loop; every frozen θ is Schur (a peer check)."""
+    from lpvtool.pipeline.run import check_spec, prepare
+    from lpvtool.spec import parse_spec
+
+    run = check_spec(prepare(parse_spec(DECLARED, file="dt_track.yaml"), "dt_track.yaml"))
+    aug = run.augmented
+    assert aug is not None and aug.result is not None and aug.model is not None
+    assert aug.model.domain == discrete(0.1)
+    statuses = {t.name: t.status for t in aug.result.tests}
+    assert statuses["closed_loop_qs"] == "certified"
+    K = aug.gains.K
+    for theta in np.linspace(0.0, 1.0, 21):
+        a = np.array([1.0 - theta, theta])  # α of eq. (8) on [0, 1]
+        A = aug.model.evaluate("A", np.array([theta]))
+        B = aug.model.evaluate("B", np.array([theta]))
+        A_cl = A - B @ np.tensordot(a, K, axes=1)
+        assert max(abs(np.linalg.eigvals(A_cl))) < 1
