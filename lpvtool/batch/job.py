@@ -76,7 +76,7 @@ def _simulate(
 ) -> tuple[dict[str, Any] | None, str | None]:
     """Run the spec's scenarios as ``lpvtool simulate SPEC --json`` does.
 
-    Through :func:`lpvtool.pipeline.run.simulate_spec` (unless ``simulate`` replaces it)
+    Through :func:`lpvtool.pipeline.simulate.simulate_spec` (unless ``simulate`` replaces it)
     on the check's own ``Prepared``, so declared scheduling variables and ``--cover``
     reach the controller. A spec without a ``simulations:`` section gets a note, not an
     error (``lpvtool simulate`` alone would exit 2 on it; a batch folder may mix specs).
@@ -86,7 +86,7 @@ def _simulate(
     if not prepared.spec.simulations:
         return None, NO_SCENARIOS
     if simulate is None:
-        from lpvtool.pipeline.run import simulate_spec
+        from lpvtool.pipeline.simulate import simulate_spec
 
         simulate = simulate_spec
     return jsonable(simulation_report(simulate(prepared), path)), None
@@ -111,7 +111,7 @@ def run_spec(
         What to run.
     simulate
         Runs the prepared spec's scenarios; None is
-        :func:`lpvtool.pipeline.run.simulate_spec`, what ``lpvtool simulate`` runs.
+        :func:`lpvtool.pipeline.simulate.simulate_spec`, what ``lpvtool simulate`` runs.
 
     Returns
     -------

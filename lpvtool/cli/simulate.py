@@ -259,7 +259,8 @@ def _simulate(
     from rich.text import Text
 
     from lpvtool.errors import UsageError, require_positive
-    from lpvtool.pipeline.run import prepare, simulate_spec
+    from lpvtool.pipeline.run import prepare
+    from lpvtool.pipeline.simulate import simulate_spec
     from lpvtool.render.simulation import render_simulations
     from lpvtool.report.build import simulation_report, trajectory_csv
     from lpvtool.report.files import write_atomic

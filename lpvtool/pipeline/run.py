@@ -7,7 +7,7 @@ batch report is exactly what the single command gives.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, get_args
 
@@ -41,12 +41,9 @@ if TYPE_CHECKING:
     from lpvtool.analysis.companions import AugmentedCheck, SynthesisCheck
     from lpvtool.analysis.rate_tests import RateCheck, RateOptions
     from lpvtool.design import VertexGains
-    from lpvtool.design.augment import AugmentedOptions
     from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.lmi.pdlf.solve import LyapunovForm, RateBox
     from lpvtool.plant.discretize import ZohDiscretisation
-    from lpvtool.simulate import RunBudget, SimulationResult
-    from lpvtool.spec.scenarios import Scenario
     from lpvtool.synth import SynthesisOptions, SynthesisResult
 
 __all__ = [
@@ -59,7 +56,6 @@ __all__ = [
     "design_for",
     "design_run",
     "prepare",
-    "simulate_spec",
     "synthesis_options",
 ]
 
@@ -315,6 +311,9 @@ class CheckRun:
     augmented: AugmentedCheck | None = None
     synthesis_check: SynthesisCheck | None = None
     actuator: ActuatorCheck | None = None
+    #: For a ``discretize:`` spec, the same check of the continuous plant before it was
+    #: sampled (its report is the ``continuous`` block of this one), else None.
+    continuous: CheckRun | None = None
 
 
 @dataclass(frozen=True)
@@ -437,13 +436,55 @@ def work_estimate(prepared: Prepared, options: CheckOptions | None = None) -> Wo
 
     options = options if options is not None else check_options(prepared)
     truth_model = prepared.truth.model if prepared.truth is not None else None
-    return estimate_work(
+    estimate = estimate_work(
         prepared.model,
         grid=options.grid,
         truth=truth_model,
         conditions=options.conditions,
         elevation=elevation_for(options.elevate, prepared.model.parameter_names),
     )
+    if prepared.discretisation is None:
+        return estimate
+    # A discretised spec runs the continuous check too (what sampling costs): both count.
+    return replace(
+        estimate,
+        zoh_cells=len(prepared.discretisation.cells),
+        companion=work_estimate(_before_sampling(prepared, design=False), options),
+    )
+
+
+def _before_sampling(prepared: Prepared, *, design: bool = True) -> Prepared:
+    """The continuous plant that ``discretize:`` sampled, prepared as its own check.
+
+    The design is the spec's own in continuous time: LQR with the same Q and R (the limit of
+    dlqr as Ts → 0), the same given gains, and for ``place`` the poles s = ln(p)/Ts whose
+    zoh images are the spec's discrete poles p (``design=False``: the spec as it is, for
+    the work estimate).
+
+    Raises
+    ------
+    DesignError
+        A pole p = 0 (deadbeat), which no continuous pole samples to.
+    """
+    import cmath
+
+    zoh = prepared.discretisation
+    assert zoh is not None
+    spec = prepared.spec
+    given = spec.design
+    if design and given.method == "place" and given.poles is not None:
+        if any(p == 0 for p in given.poles):
+            raise DesignError(
+                "a pole p = 0 (deadbeat) is the image of no continuous pole: the continuous "
+                "design has no counterpart to compare with"
+            )
+        Ts = zoh.sample_time
+        poles = [cmath.log(complex(p)) / Ts for p in given.poles]
+        spec = replace(
+            spec,
+            design=replace(given, poles=tuple(s.real if s.imag == 0 else s for s in poles)),
+        )
+    return replace(prepared, spec=spec, model=zoh.continuous, discretisation=None)
 
 
 def check_spec(
@@ -511,6 +552,20 @@ def check_spec(
     synthesis = None
     if designed.synthesis is not None:
         synthesis = _synthesis_check(prepared, designed.synthesis, options)
+    continuous = continuous_failure = None
+    if prepared.discretisation is not None:
+        say("the same check of the continuous plant before sampling (what sampling costs)")
+        try:
+            continuous = check_spec(
+                _before_sampling(prepared),
+                options,
+                rates=rates,
+                limits=limits,
+                progress=progress,
+                tolerance=tolerance,
+            )
+        except (DesignError, SolverError) as exc:  # a comparison: it must not stop the check
+            continuous_failure = f"the continuous check could not run: {exc}"
     report = check_report(
         prepared.model,
         gains,
@@ -522,6 +577,7 @@ def check_spec(
         spec_sha256=spec.sha256,
         rate_note=rate_note,
         actuator=actuator,
+        continuous=continuous.report if continuous is not None else continuous_failure,
     )
     return CheckRun(
         prepared,
@@ -533,6 +589,7 @@ def check_spec(
         augmented,
         synthesis,
         actuator,
+        continuous,
     )
 
 
@@ -729,183 +786,3 @@ def _augmented_check(
             f"({', '.join(prepared.truth.covering.coordinates)}), as simulate runs it"
         )
     return AugmentedCheck(scenarios[0].name, eps, tuple(notes), model, design.gains, result)
-
-
-def simulate_spec(
-    prepared: Prepared,
-    *,
-    names: Sequence[str] | None = None,
-    progress: Callable[[str, float], None] | None = None,
-    augmented: AugmentedOptions | None = None,
-    budget: RunBudget | None = None,
-    sample_time: float | None = None,
-) -> tuple[SimulationResult, ...]:
-    """Run the spec's scenarios (all, or those named) on the prepared model.
-
-    The controller is designed on ``prepared.model`` exactly as for ``check``: with
-    declared scheduling variables or a covering it interpolates over ξ(θ), and the
-    plant is simulated over θ.
-
-    Parameters
-    ----------
-    prepared
-        From :func:`prepare`.
-    names
-        Scenario names to run; None runs them all, in file order.
-    progress
-        Called with (scenario name, fraction done).
-    augmented
-        Options of the eq. (35) redesign of ``tracking3`` scenarios.
-    budget
-        What each run may spend (evaluations, a stop request); None: the default.
-    sample_time
-        Sampled data: the controller at t_k = k·Ts with u held (zero-order hold) on the
-        continuous plant; None: continuous control (or the difference equation of a
-        discrete plant). The gains are the spec's design; a discretised spec's discrete
-        gains with the continuous plant go through ``SampledData(Ts, plant=...)``.
-
-    Returns
-    -------
-    tuple of SimulationResult
-        One per scenario run.
-
-    Raises
-    ------
-    SpecError
-        No scenarios, an unknown name, or a scenario the design cannot run.
-    """
-    from lpvtool.simulate import CoveringSchedule, simulate
-    from lpvtool.simulate.sampled import SampledData
-    from lpvtool.spec.expr import did_you_mean
-
-    spec = prepared.spec
-    if not spec.simulations:
-        raise SpecError(
-            "the spec has no simulations; add a simulations: mapping of scenarios "
-            "(see the table of scenario keys in docs/simulation.md)",
-            file=spec.file,
-            path="simulations",
-        )
-    by_name = {s.name: s for s in spec.simulations}
-    if names:
-        for nm in names:
-            if nm not in by_name:
-                raise SpecError(
-                    f"no scenario '{nm}'{did_you_mean(nm, by_name)} "
-                    f"(scenarios: {', '.join(by_name)})",
-                    file=spec.file,
-                    path="simulations",
-                )
-        chosen = [by_name[nm] for nm in dict.fromkeys(names)]
-    else:
-        chosen = list(spec.simulations)
-    # Seam for a discretised spec (``discretize:``): there prepared.model is the discrete
-    # cover carrying the discrete gains, and sampled data must drive the continuous plant,
-    # SampledData(sample_time, plant=<the continuous model>). A continuous spec holds its
-    # continuous gains on its own model.
-    sampled = None if sample_time is None else SampledData(sample_time)
-    model = prepared.model
-    gains = design_for(prepared)
-    for sc in chosen:
-        _check_scenario(prepared, gains, sc)
-    covering = None
-    if prepared.truth is not None:
-        covering = CoveringSchedule(
-            plant=prepared.truth.model,
-            schedule=prepared.truth.schedule,
-            coordinates=tuple(prepared.truth.covering.coordinates),
-        )
-    results = []
-    for sc in chosen:
-        cb = None
-        if progress is not None:
-
-            def cb(frac: float, name: str = sc.name) -> None:
-                assert progress is not None
-                progress(name, frac)
-
-        results.append(
-            simulate(
-                model,
-                gains,
-                sc,
-                design=spec.design,
-                entry_texts=spec.entry_texts,
-                covering=covering,
-                augmented=augmented,
-                progress=cb,
-                rates=tuple(p.rate for p in spec.parameters),
-                budget=budget,
-                sampled=sampled,
-            )
-        )
-    return _region_notes(prepared, gains, tuple(results))
-
-
-def _region_notes(
-    prepared: Prepared, gains: VertexGains, results: tuple[SimulationResult, ...]
-) -> tuple[SimulationResult, ...]:
-    """Each run whose x0 the certified region under actuator limits places gets a note.
-
-    Outside the region it is a warning: nothing then certifies that u stays within
-    ``input_bounds``. The region is ``check``'s (:mod:`lpvtool.analysis.actuator`), with the
-    spec's own analysis options; if it cannot be computed, the runs are left as they are
-    (``check`` reports why).
-    """
-    from lpvtool.errors import LpvError
-
-    if prepared.spec.input_bounds is None:
-        return results
-    if not any(r.scenario.controller in ("regulation", "tracking2") for r in results):
-        return results
-    try:
-        actuator = _actuator_check(prepared, gains, check_options(prepared))
-    except LpvError:
-        return results
-    places = {p.scenario: p for region in actuator.regions for p in region.placements}
-    out = []
-    for r in results:
-        p = places.get(r.scenario.name)
-        if p is None:
-            out.append(r)
-        elif p.inside:
-            note = (
-                f"x0 lies inside the certified region under the actuator limits (√ρ = "
-                f"{p.level:.4g} ≤ 1): u stays within input_bounds and x converges for any θ(t) "
-                "in the box (check, the test under actuator limits)"
-            )
-            out.append(replace(r, notes=(*r.notes, note)))
-        else:
-            warning = (
-                f"x0 starts outside the certified region under the actuator limits (√ρ = "
-                f"{p.level:.4g} > 1): nothing certifies that u stays within input_bounds"
-            )
-            out.append(replace(r, warnings=(*r.warnings, warning)))
-    return tuple(out)
-
-
-def _check_scenario(prepared: Prepared, gains: VertexGains, scenario: Scenario) -> None:
-    """What a scenario needs of the design and of the scheduling box, with its location."""
-    spec = prepared.spec
-    path = f"simulations.{scenario.name}"
-    if scenario.controller == "tracking1" and any(g.P is None for g in gains.gains):
-        line, column = spec.where(f"{path}.controller")
-        raise SpecError(
-            "controller tracking1 needs the Riccati solutions P_i of an LQR vertex design "
-            f"(design.method: lqr); found design.method: {spec.design.method}",
-            file=spec.file,
-            path=f"{path}.controller",
-            line=line,
-            column=column,
-        )
-    n_vertices = prepared.model.polytope.n_vertices
-    if scenario.initial_vertex >= n_vertices:
-        line, column = spec.where(f"{path}.initial_vertex")
-        raise SpecError(
-            f"expected a vertex number 1..{n_vertices} (eq. 8 order), found "
-            f"{scenario.initial_vertex + 1}",
-            file=spec.file,
-            path=f"{path}.initial_vertex",
-            line=line,
-            column=column,
-        )

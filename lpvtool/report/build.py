@@ -251,8 +251,14 @@ def check_report(
     spec_sha256: str | None = None,
     rate_note: str | None = None,
     actuator: ActuatorCheck | None = None,
+    continuous: dict[str, Any] | str | None = None,
 ) -> dict[str, Any]:
     """The full ``check`` report, built once.
+
+    ``continuous``, for a discretised spec, is the report of the same check on the plant
+    before sampling: it becomes the ``continuous`` block (its verdict, tests and frozen
+    peak) and the ``sampling_cost`` comparison, test by test (:func:`sampling_cost`); a
+    string says why that check could not run (``continuous.failure``).
 
     Beside the main tests: ``augmented`` (key ``augmented``), the rate-bounded tests
     (keys of :func:`rate_check_report`) and ``synthesis`` (key ``synthesis``, from
@@ -288,6 +294,11 @@ def check_report(
         out["actuator_limits"] = actuator.as_dict()
     if rate_check is not None:
         out.update(rate_check_report(rate_check))
+    if isinstance(continuous, str):
+        out["continuous"] = {"failure": continuous}
+    elif continuous is not None:
+        out["continuous"] = _continuous_part(continuous)
+        out["sampling_cost"] = sampling_cost(out, continuous)
     if synthesis is not None:
         lqr = synthesis.lqr_failure
         out["synthesis"] = synthesis_report(
@@ -297,6 +308,69 @@ def check_report(
             lqr if lqr is not None else _pair(synthesis.lqr_gains, synthesis.lqr_result),
         )
     return jsonable(out)
+
+
+_COMPARED = ("status", "conditions", "margin", "gamma_min")
+
+
+def _continuous_part(report: dict[str, Any]) -> dict[str, Any]:
+    """The continuous check beside a discretised one: what it proved, per test."""
+    frozen = report.get("frozen") or {}
+    hinf = frozen.get("hinf") or {}
+    aug = report.get("augmented")
+    return {
+        "note": "the same check of the continuous plant before sampling (the spec without "
+        "discretize): what sampling costs",
+        "verdict": report["verdict"],
+        "summary": report["summary"],
+        "tests": [{"name": t["name"], **{k: t.get(k) for k in _COMPARED}} for t in report["tests"]],
+        "frozen_peak": hinf.get("max_norm"),
+        "frozen_peak_lower_bound": hinf.get("lower_bound"),
+        **({"augmented_verdict": aug.get("verdict")} if aug else {}),
+    }
+
+
+def sampling_cost(discrete: dict[str, Any], continuous: dict[str, Any]) -> dict[str, Any]:
+    """The discretised check beside the continuous one: verdict, frozen peak, each test.
+
+    Per test (matched by name): status, γ_min and margin in both, and the ratio of the
+    γ_min where both are numbers. A margin is per step in discrete time and per second in continuous
+    time, so its ratio compares two different scales: the statuses and γ_min are the
+    like-for-like figures.
+    """
+
+    def peak(report: dict[str, Any], key: str = "max_norm") -> float | None:
+        return ((report.get("frozen") or {}).get("hinf") or {}).get(key)
+
+    by_name = {t["name"]: t for t in continuous["tests"]}
+    rows = []
+    for t in discrete["tests"]:
+        c = by_name.get(t["name"])
+        if c is None:
+            continue
+        row: dict[str, Any] = {"name": t["name"]}
+        for key in ("status", "gamma_min", "margin"):
+            row[key] = {"discrete": t.get(key), "continuous": c.get(key)}
+        g_d, g_c = t.get("gamma_min"), c.get("gamma_min")
+        if isinstance(g_d, float) and isinstance(g_c, float) and g_c > 0:
+            row["gamma_min_ratio"] = g_d / g_c
+        rows.append(row)
+    p_d, p_c = peak(discrete), peak(continuous)
+    return {
+        "verdict": {"discrete": discrete["verdict"], "continuous": continuous["verdict"]},
+        "frozen_peak": {
+            "discrete": p_d,
+            "continuous": p_c,
+            "ratio": p_d / p_c if p_d is not None and p_c else None,
+            # the proven lower bounds (interval arithmetic; the discrete one widened by the
+            # zoh remainder, so it holds for the sampled plant, not only its polynomial)
+            "discrete_lower_bound": peak(discrete, "lower_bound"),
+            "continuous_lower_bound": peak(continuous, "lower_bound"),
+        },
+        "tests": rows,
+        "note": "margins are per step (discrete) and per second (continuous); the statuses, "
+        "γ_min and the frozen ℓ2/L2 peaks are the like-for-like figures",
+    }
 
 
 def _pair(gains: VertexGains | None, result: CheckResult | None) -> tuple[VertexGains, CheckResult]:

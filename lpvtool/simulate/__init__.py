@@ -2,7 +2,7 @@
 
 :func:`simulate` receives the model the controller is designed on, its vertex gains and
 one :class:`~lpvtool.spec.scenarios.Scenario` (``Spec.simulations``), never a spec or
-YAML; :func:`lpvtool.pipeline.run.simulate_spec` runs a spec's scenarios after
+YAML; :func:`lpvtool.pipeline.simulate.simulate_spec` runs a spec's scenarios after
 :func:`lpvtool.pipeline.run.prepare`, so declared ``scheduling:`` variables and ``--cover``
 reach the controller exactly as in ``check``.
 

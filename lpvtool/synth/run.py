@@ -65,9 +65,6 @@ LQ_MEANING = (
 )
 
 
-# --------------------------------------------------------------------------- conditions
-
-
 def _free_gains(N: int, m: int, n: int) -> np.ndarray:
     """Stand-in for gains still to be found: pairwise distinct, so K(θ) is not constant."""
     return np.arange(N, dtype=float)[:, None, None] * np.ones((N, m, n))

@@ -757,7 +757,8 @@ simulations:
 
 def test_simulate_gives_what_lpvtool_simulate_json_gives(tmp_path: Path) -> None:
     """The batch simulates through pipeline.simulate_spec, as `lpvtool simulate SPEC --json`."""
-    from lpvtool.pipeline.run import prepare, simulate_spec
+    from lpvtool.pipeline.run import prepare
+    from lpvtool.pipeline.simulate import simulate_spec
     from lpvtool.report.build import simulation_report
     from lpvtool.spec import load_spec
 

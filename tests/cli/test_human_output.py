@@ -40,7 +40,8 @@ from typer.testing import CliRunner
 from lpvtool.batch import BatchOptions, find_specs, read_jobs, run_batch
 from lpvtool.cli import app
 from lpvtool.cli.batch import spec_exit_code
-from lpvtool.pipeline.run import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare
+from lpvtool.pipeline.simulate import simulate_spec
 from lpvtool.render.batch import batch_table
 from lpvtool.render.simulation import render_simulations
 from lpvtool.render.tables import (

@@ -24,7 +24,8 @@ from typer.testing import CliRunner
 from lpvtool.cli import app
 from lpvtool.cli.simulate import register
 from lpvtool.errors import SpecError
-from lpvtool.pipeline.run import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare
+from lpvtool.pipeline.simulate import simulate_spec
 from lpvtool.render.plots import overlay_figure, render_plot, simulation_figure, zoom_windows
 from lpvtool.report.build import csv_columns, simulation_report, trajectory_csv
 from lpvtool.simulate.compare import overlays

@@ -487,7 +487,8 @@ def test_spec_rate_errors_are_located(entry, message):
 
 
 def test_simulate_warns_when_theta_breaks_the_declared_rates():
-    from lpvtool.pipeline.run import prepare, simulate_spec
+    from lpvtool.pipeline.run import prepare
+    from lpvtool.pipeline.simulate import simulate_spec
 
     spec = load_spec(BUCK_RATES)
     prepared = prepare(spec, BUCK_RATES)

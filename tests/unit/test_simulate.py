@@ -22,7 +22,8 @@ from lpvtool.cli.simulate import register
 from lpvtool.design import design_at_vertices
 from lpvtool.design.augment import augmented_model_vertices
 from lpvtool.errors import SpecError
-from lpvtool.pipeline.run import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare
+from lpvtool.pipeline.simulate import simulate_spec
 from lpvtool.plant.model import build_model
 from lpvtool.report.build import csv_columns, simulation_report, trajectory_csv
 from lpvtool.simulate.closed_loop import assemble

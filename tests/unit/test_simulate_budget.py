@@ -15,7 +15,8 @@ from typer.testing import CliRunner
 
 from lpvtool.cli import app
 from lpvtool.errors import UsageError
-from lpvtool.pipeline.run import prepare, simulate_spec
+from lpvtool.pipeline.run import prepare
+from lpvtool.pipeline.simulate import simulate_spec
 from lpvtool.simulate import MAX_EVALUATIONS, RunBudget
 from lpvtool.simulate.dynamics import NEAREST_HYSTERESIS
 from lpvtool.spec import parse_spec
