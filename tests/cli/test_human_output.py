@@ -128,7 +128,10 @@ def test_check_output_of_every_spec_fits(batch_result: Any, width: int, terminal
 
 @pytest.mark.parametrize("width", WIDTHS)
 def test_the_verdict_line_of_every_spec_is_one_line(batch_result: Any, width: int) -> None:
-    """The last line carries the numbers and never wraps, with or without -v and -q."""
+    """The verdict line carries the numbers and never wraps, with or without -v and -q.
+
+    It is the last line, or the last but one when a ``next:`` hint follows it (issue 23 §3).
+    """
     for spec in SPECS:
         report = check_report(batch_result, spec.name)
         verdict = str(verdict_line(report))
@@ -139,7 +142,11 @@ def test_the_verdict_line_of_every_spec_is_one_line(batch_result: Any, width: in
                 width=width,
                 terminal=False,
             )
-            assert text.rstrip("\n").splitlines()[-1] == verdict, (spec.name, verbose, quiet)
+            lines = text.rstrip("\n").splitlines()
+            if lines[-1].startswith("next: "):
+                assert report.get("next_step") and not quiet, (spec.name, verbose, quiet)
+                lines = lines[:-1]
+            assert lines[-1] == verdict, (spec.name, verbose, quiet)
 
 
 @pytest.mark.parametrize("terminal", [False, True], ids=["piped", "tty"])
@@ -199,7 +206,8 @@ def test_buck_check_summary_is_short_and_ends_with_the_numbers(batch_result: Any
     text = rendered(lambda c: render_check(report, c), width=80, terminal=False)
     lines = text.rstrip().splitlines()
     assert len(lines) <= 20, text
-    last = lines[-1]
+    assert lines[-1].startswith("next: the frozen bound 10.03 is the floor"), lines[-1]
+    last = lines[-2]
     assert last.startswith("verdict: refuted"), last
     l2 = next(t for t in report["tests"] if t["name"] == "l2_gain")
     for needle in ("γ 0.01 impossible", "γ_min 22.1", "floor 21.96", "frozen ≥ 10.03"):
@@ -208,7 +216,7 @@ def test_buck_check_summary_is_short_and_ends_with_the_numbers(batch_result: Any
     bound = report["frozen"]["hinf"]["lower_bound"]
     assert 21.96 < l2["gamma_min"] <= 23.06 and 10.03 <= bound < 10.04  # refined (issue 19)
     assert "Vertex gains" not in text and "hypothes" not in text  # behind -v
-    assert len(lines[-1]) <= 80
+    assert len(lines[-1]) <= 80 and len(lines[-2]) <= 80
 
 
 def test_verbose_has_the_detail_and_quiet_only_the_verdict(batch_result: Any) -> None:
