@@ -180,8 +180,12 @@ def synthesis_options(
     spec = prepared.spec
     syn = spec.design.synthesis
     assert syn is not None
+    _refuse_region(prepared)
     region = Region(
-        decay=syn.region.decay, damping=syn.region.damping, max_speed=syn.region.max_speed
+        decay=syn.region.decay,
+        damping=syn.region.damping,
+        max_speed=syn.region.max_speed,
+        center=syn.region.center,
     )
     return SynthesisOptions(
         objective=syn.objective,
@@ -193,6 +197,32 @@ def synthesis_options(
         x0=None if syn.x0 is None else np.array(syn.x0, dtype=float),
         solver=solver if solver is not None else SolverOptions(),
     )
+
+
+def _refuse_region(prepared: Prepared) -> None:
+    """A region key without a meaning in the plant's time domain: a located SpecError."""
+    from lpvtool.synth.discrete import discrete_region_refusal
+    from lpvtool.synth.types import Region
+
+    syn = prepared.spec.design.synthesis
+    assert syn is not None
+    discrete = prepared.model.domain.kind == "discrete"
+    message = key = None
+    if discrete:
+        region = Region(damping=syn.region.damping)
+        refusal = discrete_region_refusal(region)
+        if refusal is not None:
+            key, message = "damping", "on a discrete plant, " + refusal.split(": ", 1)[1]
+    elif syn.region.center is not None:
+        key = "center"
+        message = (
+            "center is a discrete-time key (the disk |z − center| < max_speed); a continuous "
+            "plant's disk is centred at the origin: remove it"
+        )
+    if key is not None and message is not None:
+        path = f"design.region.{key}"
+        line, col = prepared.spec.where(path)
+        raise SpecError(message, file=prepared.path, path=path, line=line, column=col)
 
 
 def design_run(prepared: Prepared, *, solver: SolverOptions | None = None) -> DesignRun:

@@ -243,6 +243,12 @@ _DESIGN: dict[str, Any] = {
                     "$ref": "#/$defs/number",
                     "description": "|λ| < max_speed (> 0), a disk at the origin.",
                 },
+                "center": {
+                    "$ref": "#/$defs/number",
+                    "description": (
+                        "discrete plants only: the real centre c of the disk |z − c| < max_speed."
+                    ),
+                },
             },
         },
         "poles": {

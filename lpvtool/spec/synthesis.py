@@ -108,6 +108,14 @@ def read_synthesis_design(
             for key, (what, zero, below) in bounds.items()
             if key in r
         }
+        if "center" in r:
+            if "max_speed" not in r:
+                raise reader.error(
+                    "design.region.center needs design.region.max_speed (the disk's radius)",
+                    "design.region.center",
+                    r["center"],
+                )
+            values["center"] = float(reader.real(r["center"], "design.region.center", "a number"))
         region = RegionSpec(**values)
     R = None
     if "R" in entries:

@@ -79,6 +79,8 @@ class RegionSpec:
     decay: float | None = None
     damping: float | None = None
     max_speed: float | None = None
+    #: discrete plants only: the disk |z − center| < max_speed
+    center: float | None = None
 
 
 @dataclass(frozen=True)

@@ -18,8 +18,8 @@ from lpvtool.lmi.verify import Verification, verify_certificate
 from lpvtool.numerics.intervals import IV_OPS
 from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.plant.remainder import require_no_remainder
-from lpvtool.plant.time import require_domain
 from lpvtool.synth.assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
+from lpvtool.synth.discrete import synthesize_discrete
 from lpvtool.synth.lmis import (
     bounded_real_block,
     closed_loop_builder,
@@ -845,7 +845,8 @@ def synthesize(
     Parameters
     ----------
     model
-        The plant (or its covering) whose vertices the controller interpolates.
+        The plant (or its covering) whose vertices the controller interpolates; a discrete one
+        goes to :func:`lpvtool.synth.discrete.synthesize_discrete`.
     options
         Objective, γ, gain bound, region, weights, solver.
     covering
@@ -872,11 +873,10 @@ def synthesize(
         declared box, lies outside the requested region).
     SolverError
         The solver could not be run.
-    UnsupportedDomain
-        A discrete-time plant: the synthesis LMIs are continuous-time ones.
     """
-    require_domain(model.domain, supported=("continuous",), what="vertex-gain synthesis")
     require_no_remainder(model.remainder, what="vertex-gain synthesis")
+    if model.domain.kind == "discrete":
+        return synthesize_discrete(model, options, synthesis_conditions(model))
     st = _setup(model, options)
     refuted = _region_refuted(model, options.region, st.modes, covering, plant)
     if refuted is not None:

@@ -54,9 +54,14 @@ class Region:
     decay: float | None = None
     damping: float | None = None
     max_speed: float | None = None
+    center: float | None = None
 
     def __post_init__(self) -> None:
         _positive("Region.decay", self.decay, allow_zero=True)
+        if self.center is not None and (self.max_speed is None or not math.isfinite(self.center)):
+            raise ValueError(
+                f"Region.center: needs max_speed and a finite value, found {self.center!r}"
+            )
         _positive("Region.max_speed", self.max_speed)
         if self.damping is not None and not (0 < self.damping < 1):
             # ζ = 1 is the negative real axis: no strict LMI region has empty interior there.
@@ -71,7 +76,7 @@ class Region:
         """Whether λ lies strictly inside the region (the LMIs are strict)."""
         if self.decay is not None and not lam.real < -self.decay:
             return False
-        if self.max_speed is not None and not abs(lam) < self.max_speed:
+        if self.max_speed is not None and not abs(lam - (self.center or 0.0)) < self.max_speed:
             return False
         if self.damping is not None:
             tan_phi = math.tan(math.acos(self.damping))
@@ -81,7 +86,14 @@ class Region:
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
-        return {"decay": self.decay, "damping": self.damping, "max_speed": self.max_speed}
+        out: dict[str, object] = {
+            "decay": self.decay,
+            "damping": self.damping,
+            "max_speed": self.max_speed,
+        }
+        if self.center is not None:  # discrete disks only; absent otherwise (reports unchanged)
+            out["center"] = self.center
+        return out
 
 
 @dataclass(frozen=True)

@@ -214,8 +214,14 @@ def test_the_integral_action_model_refuses_a_discrete_plant(sampled: LPVModel) -
     refused(lambda: augmented_model_vertices(sampled, 0.1), part)
 
 
-def test_synthesis_refuses_a_discrete_plant(sampled: LPVModel) -> None:
-    refused(lambda: synthesize(sampled, SynthesisOptions()), "vertex-gain synthesis")
+def test_synthesis_takes_a_discrete_plant(sampled: LPVModel) -> None:
+    # the discrete synthesis (lpvtool.synth.discrete, tests/unit/test_dt_synth.py)
+    from lpvtool.errors import SynthesisInfeasible
+
+    try:
+        assert "discrete" in synthesize(sampled, SynthesisOptions(objective="feasible")).message
+    except SynthesisInfeasible as exc:
+        assert "discrete synthesis" in str(exc)
 
 
 def test_simulation_refuses_a_discrete_plant(
