@@ -10,8 +10,10 @@ Every result carries the rate bounds it assumes (:class:`lpvtool.lmi.pdlf.solve.
 that assumes rates is never presented as holding for arbitrary θ(t).
 
 The rates are per second (|dθ/dt| ≤ ρ) and P(θ) enters through dP/dt, so these are
-continuous-time tests: each entry point refuses a discrete plant, whose rates would be
-per step (:func:`lpvtool.plant.time.require_domain`).
+continuous-time tests: each entry point refuses a discrete plant, whose rates are per step
+(:func:`lpvtool.plant.time.require_domain`), except :func:`run_rate_check`, which runs the
+discrete stability test with P(θ⁺) at the corners of the per-step rate polygons instead
+(:func:`discrete_rate_check`, :mod:`lpvtool.lmi.pdlf.discrete`).
 """
 
 from __future__ import annotations
@@ -318,6 +320,40 @@ class RateCheck:
     note: str | None = None
 
 
+def discrete_rate_check(
+    model: LPVModel, K: np.ndarray, options: RateOptions, *, solver: SolverOptions | None = None
+) -> RateCheck:
+    """The rate-bounded stability test of a discrete plant: (D-PDLF) at the per-step rates.
+
+    Only stability has a discrete PDLF form here; the LQ and ℓ2 rows are not run (the
+    note says so).  P(θ) is piecewise multi-affine on ``options.cells``·4 cells per axis.
+    """
+    from lpvtool.lmi.families import STEIN
+    from lpvtool.lmi.pdlf.discrete import THEOREM, discrete_pdlf
+
+    require_no_remainder(model.remainder, what="the rate-bounded tests (PDLF)")
+    rates = replace(options.rates, per_step=True)
+    found = discrete_pdlf(model, K, rates, cells=4 * options.cells, solver=solver)
+    applies = found.status != "not_applicable"
+    result = PdlfResult(
+        family=replace(STEIN, pdlf_theorem=THEOREM),
+        form=options.lyapunov,
+        rates=rates,
+        status=found.status,  # type: ignore[arg-type]
+        message=found.message,
+        margin=found.claim.objective if found.claim is not None else None,
+        claim=found.claim,
+        n_lmis=found.n_lmis,
+        cells=found.cells,
+        hypotheses=(("A multi-affine, B free of θ: A_cl multi-affine", applies),),
+    )
+    note = (
+        "discrete time: the per-step rate-bounded stability test (D-PDLF); the LQ and ℓ2 "
+        "rate-bounded tests have no discrete form yet and are not run"
+    )
+    return RateCheck(rates, (RateTest(f"{STEIN.test_name}.rate_bounded", result),), note=note)
+
+
 def run_rate_check(
     model: LPVModel,
     K: np.ndarray,
@@ -335,6 +371,8 @@ def run_rate_check(
     own parameters (a covering): the declared rates are those of θ, not of ξ(θ), so the
     tests are not run.  A certified γ below the frozen peak is withdrawn as a bug.
     """
+    if model.domain.kind == "discrete" and scheduled_on is None:
+        return discrete_rate_check(model, K, options, solver=solver)
     _require_continuous(model)
     if scheduled_on is not None:
         return RateCheck(

@@ -240,8 +240,10 @@ def test_the_rate_bounded_tests_refuse_a_discrete_plant(sampled: LPVModel, K: np
     part = "the rate-bounded tests (rates per second"
     refused(lambda: rate_tests(sampled, K, options), part)
     refused(lambda: rate_sweep(sampled, K, options), part)
-    refused(lambda: run_rate_check(sampled, K, options), part)
     refused(lambda: run_rate_check(sampled, K, options, scheduled_on=("xi",)), part)
+    # run_rate_check runs the discrete (D-PDLF) test instead (tests/unit/test_dt_pdlf.py)
+    (row,) = run_rate_check(sampled, K, options).tests
+    assert "D-PDLF" in row.result.theorem and row.result.rates.per_step
 
 
 def test_a_continuous_family_refuses_a_discrete_plant(sampled: LPVModel) -> None:

@@ -1,0 +1,145 @@
+"""Rate-bounded tests in discrete time (issue 20): (D-PDLF) with P(θ⁺) at per-step rate corners.
+
+The plant x[k+1] = A(θ) x[k], A(θ) = [[0.5, 1.6(1 − θ)], [−1.6θ, 0.5]], θ ∈ [0, 1], is Schur
+stable at every frozen θ (|λ|² = 0.25 + 2.56 θ(1 − θ) ≤ 0.89) but not quadratically stable:
+switching between the vertices every step multiplies x by A(0)A(1), of spectral radius
+≈ 2.03.  The rate-bounded test certifies it for slow per-step variation and not for fast.
+"""
+
+from __future__ import annotations
+
+import json
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from lpvtool.analysis import CheckOptions, run_check
+from lpvtool.cli import app
+from lpvtool.design import design_at_vertices
+from lpvtool.lmi.pdlf.discrete import discrete_pdlf, rate_polygon
+from lpvtool.lmi.pdlf.types import RateBox
+from lpvtool.plant.model import build_model
+from lpvtool.spec import parse_spec
+
+SPEC = """
+name: slow_switching
+time: {{domain: discrete, sample_time: 1}}
+parameters:
+  theta: {{range: [0, 1], rate_per_step: {rate}}}
+states: [x1, x2]
+inputs: [u]
+model:
+  A: [[0.5, "1.6*(1 - theta)"], ["-1.6*theta", 0.5]]
+  B: {B}
+design: {{method: gains, gains: [[[0, 0]], [[0, 0]]]}}
+"""
+K0 = np.zeros((2, 1, 2))
+
+
+def plant(rate: float = 0.05, B: str = "[[0], [0]]"):
+    spec = parse_spec(SPEC.format(rate=rate, B=B), file="s.yaml")
+    return spec, build_model(spec)
+
+
+def per_step(r: float) -> RateBox:
+    return RateBox(("theta",), ((-r, r),), per_step=True)
+
+
+def A_of(theta: float) -> np.ndarray:
+    return np.array([[0.5, 1.6 * (1 - theta)], [-1.6 * theta, 0.5]])
+
+
+@pytest.mark.parametrize(
+    ("rate", "corners"),
+    [
+        ((0.0, 0.0), {(0, 0), (1, 1)}),
+        ((-2.0, 2.0), {(0, 0), (0, 1), (1, 0), (1, 1)}),
+        (
+            (-0.25, 0.25),
+            {(0, 0), (0, 0.25), (0.75, 1), (1, 1), (1, 0.75), (0.25, 0)},
+        ),
+        ((0.25, 0.5), {(0, 0.25), (0, 0.5), (0.5, 1), (0.75, 1)}),
+    ],
+)
+def test_the_rate_polygon_has_exact_corners(rate, corners) -> None:
+    one = (Fraction(0), Fraction(1))
+    got = rate_polygon(one, one, (Fraction(rate[0]), Fraction(rate[1])))
+    assert set(got) == {(Fraction(a), Fraction(b)) for a, b in corners}
+
+
+def test_the_plant_is_frozen_stable_but_not_quadratically_stable() -> None:
+    spec, model = plant()
+    for t in np.linspace(0, 1, 101):
+        assert max(abs(np.linalg.eigvals(A_of(t)))) < 0.95
+    assert max(abs(np.linalg.eigvals(A_of(0) @ A_of(1)))) > 2.0
+    result = run_check(model, design_at_vertices(model, spec.design), CheckOptions(grid=0))
+    qs = [t for t in result.tests if t.name == "closed_loop_qs"]
+    assert qs and all(t.status != "certified" for t in qs)
+
+
+def test_certified_at_a_small_rate_and_not_at_a_large_one() -> None:
+    _, model = plant()
+    slow = discrete_pdlf(model, K0, per_step(0.05))
+    assert slow.status == "certified", slow.message
+    assert "per step" in slow.message and slow.claim is not None
+    for r in (0.5, 1.0):
+        fast = discrete_pdlf(model, K0, per_step(r))
+        assert fast.status == "inconclusive", fast.message
+
+
+def _P_at(P: np.ndarray, theta: float) -> np.ndarray:
+    """The piecewise-linear P(θ) from its nodal values on [0, 1]."""
+    nodes = np.linspace(0.0, 1.0, P.shape[0])
+    k = min(int(np.searchsorted(nodes, theta, side="right")) - 1, P.shape[0] - 2)
+    w = (theta - nodes[k]) / (nodes[k + 1] - nodes[k])
+    return (1 - w) * P[k] + w * P[k + 1]
+
+
+def test_soundness_against_a_simulated_worst_switching() -> None:
+    """At the certified rate, V decreases along the worst greedy switching; at r = 1 it grows."""
+    r = 0.05
+    _, model = plant()
+    res = discrete_pdlf(model, K0, per_step(r))
+    assert res.status == "certified" and res.P is not None
+    rng = np.random.default_rng(0)
+    for start in range(6):
+        x = rng.standard_normal(2)
+        theta = start / 5
+        for _ in range(400):
+            # every admissible next θ (the corners of the rate box) decreases V; the
+            # adversary takes the one that keeps the state largest
+            options = np.clip([theta - r, theta, theta + r], 0.0, 1.0)
+            x_next = A_of(theta) @ x
+            v_now = x @ _P_at(res.P, theta) @ x
+            for t in options:
+                assert x_next @ _P_at(res.P, t) @ x_next < v_now
+            theta = max(options, key=lambda t: np.linalg.norm(A_of(t) @ x_next))
+            x = x_next
+        assert np.linalg.norm(x) < 1e-3
+    # the fastest switching, admissible at r = 1, diverges: no certificate may exist there
+    x = np.ones(2)
+    for k in range(40):
+        x = A_of(float(k % 2)) @ x
+    assert np.linalg.norm(x) > 1e6
+    assert discrete_pdlf(model, K0, per_step(1.0)).status != "certified"
+
+
+def test_a_varying_b_is_not_applicable() -> None:
+    _, model = plant(B='[[0], ["theta"]]')
+    res = discrete_pdlf(model, K0, per_step(0.05))
+    assert res.status == "not_applicable" and "B depends on θ" in res.message
+
+
+def test_check_runs_the_discrete_rate_test_beside_the_main_ones(tmp_path: Path) -> None:
+    path = tmp_path / "slow.yaml"
+    path.write_text(SPEC.format(rate=0.05, B="[[0], [0]]"))
+    result = CliRunner().invoke(app, ["check", str(path), "--json"])
+    report = json.loads(result.stdout)
+    rb = report["rate_bounded"]
+    assert rb["counted_in_verdict"] is False and "per step" in rb["rates_text"]
+    (row,) = rb["tests"]
+    assert row["status"] == "certified" and "D-PDLF" in row["theorem"]
+    assert report["verdict"] != "certified"  # the main (quadratic) tests do not certify it
