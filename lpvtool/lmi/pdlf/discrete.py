@@ -7,7 +7,7 @@ admissible sequence when, for every θ in the box and every θ⁺ = θ + δ in t
 
     M(θ, θ⁺) = [[P(θ), A_cl(θ)ᵀ Gᵀ], [G A_cl(θ), G + Gᵀ − P(θ⁺)]] ≻ 0          (D-PDLF)
 
-with one slack matrix G (de Oliveira, Bernussou and Geromel, "A new discrete-time robust
+with a slack matrix G (de Oliveira, Bernussou and Geromel, "A new discrete-time robust
 stability condition", Systems & Control Letters 37 (1999); Daafouz and Bernussou,
 Systems & Control Letters 43 (2001), for time-varying parameters).
 
@@ -18,19 +18,25 @@ diag(I, G⁻¹) and a Schur complement give A_clᵀ P(θ⁺) A_cl − P(θ) ≺ 
 V(x[k+1], θ[k+1]) < V(x[k], θ[k]).  The box is compact, so the inequalities are uniform
 and V decays geometrically (a strict LMI on a compact set has a margin).
 
+G may be any function of (θ, θ⁺): the argument is pointwise.  Here P(θ) is continuous and
+multi-affine on each cell of a grid (``cells`` per axis, nodal values P_v, all proven ≻ 0),
+and G is one matrix per pair (cell of θ, cell of θ⁺).
+
 **From infinitely many LMIs to finitely many (the vertex argument).**  M is the sum of a
 function of θ alone and one of θ⁺ alone, −P(θ⁺) in the (2,2) block.  When A_cl(θ) is
 multi-affine in θ (A multi-affine, B free of θ: then A_cl = Σ α_i (A_i − B K_i)), each of
-the two is multi-affine, so M is *jointly affine* in each pair (θ_k, θ⁺_k) with the other
-pairs fixed: no product θ_k θ⁺_k appears (that is what the constant slack G buys; the
+the two is multi-affine on a pair of cells, so M is *jointly affine* in each pair
+(θ_k, θ⁺_k) with the other pairs fixed: no product θ_k θ⁺_k appears (that is what a slack
+G constant on the pair of cells buys; the
 direct Schur form [[P(θ), A_clᵀ P(θ⁺)], [P(θ⁺) A_cl, P(θ⁺)]] has such products, and a
-bilinear function on a hexagon is not decided at its corners).  The admissible set of
-(θ_k, θ⁺_k) is the polygon S_k = {t, t⁺ ∈ [l_k, u_k], ρ_k⁻ ≤ t⁺ − t ≤ ρ_k⁺} (at most six
-corners), and the admissible set of (θ, θ⁺) is the product of the S_k.  M ≻ 0 at every
-combination of corners then gives M ≻ 0 on the product: for each pair in turn, with the
-others fixed, M is affine on S_k and the positive-definite cone is convex.  The corners
-are rounded outward (each computed t, t⁺ is moved by one ulp away from the band), so the
-polygon checked contains S_k.
+bilinear function on a hexagon is not decided at its corners).  For θ_k in cell a and θ⁺_k
+in cell b the admissible (θ_k, θ⁺_k) form the polygon
+S_k = {t ∈ a, t⁺ ∈ b, ρ_k⁻ ≤ t⁺ − t ≤ ρ_k⁺} (at most six corners), and the admissible
+(θ, θ⁺) of a pair of cells the product of the S_k.  M ≻ 0 at every combination of corners
+then gives M ≻ 0 on the product: for each axis in turn, with the others fixed, M is affine
+on S_k and the positive-definite cone is convex.  The corners are exact rationals (the
+intersections of two of the six boundary lines, :func:`rate_polygon`), so nothing is lost
+to rounding.
 
 **Verification.**  At every combination the matrix M is enclosed on the original data:
 A(θ), B(θ) by :func:`lpvtool.numerics.intervals.enclose_matrix_at`, α(θ) and the
