@@ -321,37 +321,73 @@ class RateCheck:
 
 
 def discrete_rate_check(
-    model: LPVModel, K: np.ndarray, options: RateOptions, *, solver: SolverOptions | None = None
+    model: LPVModel,
+    K: np.ndarray,
+    options: RateOptions,
+    *,
+    solver: SolverOptions | None = None,
+    grid_per_axis: int = 11,
 ) -> RateCheck:
-    """The rate-bounded stability test of a discrete plant: (D-PDLF) at the per-step rates.
+    """The rate-bounded tests of a discrete plant: (D-PDLF) at the per-step rates.
 
-    Only stability has a discrete PDLF form here; the LQ and ℓ2 rows are not run (the
-    note says so).  P(θ) is piecewise multi-affine on ``options.cells``·4 cells per axis.
+    Stability, and the ℓ2 gain when the plant has disturbances and outputs; the LQ row has
+    no discrete PDLF form here (the note says so).  P(θ) is piecewise multi-affine on
+    4·``options.cells`` cells per axis.  A certified γ below the frozen ℓ2 peak (on the
+    unit circle) is withdrawn as a bug, as in continuous time.
     """
-    from lpvtool.lmi.families import STEIN
-    from lpvtool.lmi.pdlf.discrete import THEOREM, discrete_pdlf
+    from lpvtool.errors import UnsupportedDomain
+    from lpvtool.lmi.families import DBRL, STEIN
+    from lpvtool.lmi.pdlf.discrete import L2_THEOREM, THEOREM, discrete_pdlf
 
     require_no_remainder(model.remainder, what="the rate-bounded tests (PDLF)")
     rates = replace(options.rates, per_step=True)
-    found = discrete_pdlf(model, K, rates, cells=4 * options.cells, solver=solver)
-    applies = found.status != "not_applicable"
-    result = PdlfResult(
-        family=replace(STEIN, pdlf_theorem=THEOREM),
-        form=options.lyapunov,
-        rates=rates,
-        status=found.status,  # type: ignore[arg-type]
-        message=found.message,
-        margin=found.claim.objective if found.claim is not None else None,
-        claim=found.claim,
-        n_lmis=found.n_lmis,
-        cells=found.cells,
-        hypotheses=(("A multi-affine, B free of θ: A_cl multi-affine", applies),),
-    )
+    has_l2 = model.at_vertices("Bw").shape[2] > 0 and len(model.outputs) > 0
+    rows = [("stability", STEIN, THEOREM)] + ([("l2", DBRL, L2_THEOREM)] if has_l2 else [])
+    peak = None
+    if has_l2:
+        try:
+            peak = frozen_peak(model, K, per_axis=max(grid_per_axis, 6))
+        except UnsupportedDomain:
+            peak = None
+    lower = peak.lower if peak is not None and peak.stable else None
+    tests = []
+    for kind, family, theorem in rows:
+        found = discrete_pdlf(
+            model,
+            K,
+            rates,
+            cells=4 * options.cells,
+            family="l2" if kind == "l2" else "stability",
+            solver=solver,
+        )
+        status, message = found.status, found.message
+        if lower is not None and found.gamma is not None and found.gamma < lower * (1 - 1e-9):
+            status = "inconclusive"
+            message = (
+                f"BUG: the certified γ = {found.gamma:.6g} is below the frozen ℓ2 peak "
+                f"{lower:.6g}; it is withdrawn. Please report this. {message}"
+            )
+        applies = found.status != "not_applicable"
+        result = PdlfResult(
+            family=replace(family, pdlf_theorem=theorem),
+            form=options.lyapunov,
+            rates=rates,
+            status=status,  # type: ignore[arg-type]
+            message=message,
+            gamma=found.gamma if status == "certified" else None,
+            margin=found.claim.objective if found.claim is not None and kind != "l2" else None,
+            claim=found.claim,
+            n_lmis=found.n_lmis,
+            cells=found.cells,
+            hypotheses=(("the closed-loop data multi-affine (B, D free of θ)", applies),),
+        )
+        tests.append(RateTest(f"{family.test_name}.rate_bounded", result))
     note = (
-        "discrete time: the per-step rate-bounded stability test (D-PDLF); the LQ and ℓ2 "
-        "rate-bounded tests have no discrete form yet and are not run"
+        "discrete time: the per-step rate-bounded tests (D-PDLF), P(θ) and P(θ[k+1]) at the "
+        "corners of the per-step rate polygons; the LQ rate-bounded test has no discrete form "
+        "yet and is not run"
     )
-    return RateCheck(rates, (RateTest(f"{STEIN.test_name}.rate_bounded", result),), note=note)
+    return RateCheck(rates, tuple(tests), peak, note=note)
 
 
 def run_rate_check(
@@ -372,7 +408,7 @@ def run_rate_check(
     tests are not run.  A certified γ below the frozen peak is withdrawn as a bug.
     """
     if model.domain.kind == "discrete" and scheduled_on is None:
-        return discrete_rate_check(model, K, options, solver=solver)
+        return discrete_rate_check(model, K, options, solver=solver, grid_per_axis=grid_per_axis)
     _require_continuous(model)
     if scheduled_on is not None:
         return RateCheck(

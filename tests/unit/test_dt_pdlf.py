@@ -140,6 +140,67 @@ def test_check_runs_the_discrete_rate_test_beside_the_main_ones(tmp_path: Path) 
     report = json.loads(result.stdout)
     rb = report["rate_bounded"]
     assert rb["counted_in_verdict"] is False and "per step" in rb["rates_text"]
-    (row,) = rb["tests"]
+    row = next(t for t in rb["tests"] if t["name"] == "closed_loop_qs.rate_bounded")
     assert row["status"] == "certified" and "D-PDLF" in row["theorem"]
     assert report["verdict"] != "certified"  # the main (quadratic) tests do not certify it
+
+
+L2_SPEC = """
+name: slow_switching_l2
+time: {domain: discrete, sample_time: 1}
+parameters:
+  theta: {range: [0, 1], rate_per_step: 0.05}
+states: [x1, x2]
+inputs: [u]
+outputs: [z]
+disturbances: [w]
+model:
+  A: [[0.5, "1.6*(1 - theta)"], ["-1.6*theta", 0.5]]
+  B: [[0], [0]]
+  C: [[1, 0]]
+  D: [[0]]
+  Bw: [[0], [1]]
+  Dw: [[0]]
+design: {method: gains, gains: [[[0, 0]], [[0, 0]]]}
+"""
+
+
+def _frozen_peak(theta: float) -> float:
+    Bw, C = np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]])
+    return max(
+        np.linalg.norm(C @ np.linalg.solve(np.exp(1j * w) * np.eye(2) - A_of(theta), Bw), 2)
+        for w in np.linspace(0, np.pi, 1001)
+    )
+
+
+def test_the_l2_gain_with_per_step_rates_exceeds_the_frozen_peak_and_bounds_simulations() -> None:
+    model = build_model(parse_spec(L2_SPEC, file="l2.yaml"))
+    res = discrete_pdlf(model, K0, per_step(0.05), family="l2")
+    assert res.status == "certified" and res.gamma is not None, res.message
+    frozen = max(_frozen_peak(t) for t in np.linspace(0, 1, 21))
+    assert res.gamma >= frozen
+    assert discrete_pdlf(model, K0, per_step(0.5), family="l2").status == "inconclusive"
+    # simulated: admissible θ[k] sequences (slow sweeps, with random steps) and w[k]
+    rng = np.random.default_rng(1)
+    Bw, C = np.array([0.0, 1.0]), np.array([1.0, 0.0])
+    for _ in range(5):
+        x, theta, z2, w2 = np.zeros(2), rng.uniform(), 0.0, 0.0
+        for k in range(600):
+            w = np.sin(0.9 * k + rng.uniform()) if k < 300 else 0.0
+            z2 += float(C @ x) ** 2
+            w2 += w**2
+            x = A_of(theta) @ x + Bw * w
+            theta = float(np.clip(theta + rng.uniform(-0.05, 0.05), 0.0, 1.0))
+        assert z2 <= res.gamma**2 * w2
+
+
+def test_check_reports_both_discrete_rate_rows(tmp_path: Path) -> None:
+    path = tmp_path / "l2.yaml"
+    path.write_text(L2_SPEC)
+    result = CliRunner().invoke(app, ["check", str(path), "--json"])
+    rb = json.loads(result.stdout)["rate_bounded"]
+    rows = {t["name"]: t for t in rb["tests"]}
+    assert rows["closed_loop_qs.rate_bounded"]["status"] == "certified"
+    l2 = rows["l2_gain.rate_bounded"]
+    assert l2["status"] == "certified" and l2["gamma"] >= rb["frozen_peak"]["lower_bound"]
+    assert "LQ rate-bounded test has no discrete form" in rb["note"]

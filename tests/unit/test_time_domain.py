@@ -242,7 +242,7 @@ def test_the_rate_bounded_tests_refuse_a_discrete_plant(sampled: LPVModel, K: np
     refused(lambda: rate_sweep(sampled, K, options), part)
     refused(lambda: run_rate_check(sampled, K, options, scheduled_on=("xi",)), part)
     # run_rate_check runs the discrete (D-PDLF) test instead (tests/unit/test_dt_pdlf.py)
-    (row,) = run_rate_check(sampled, K, options).tests
+    row = run_rate_check(sampled, K, options).tests[0]
     assert "D-PDLF" in row.result.theorem and row.result.rates.per_step
 
 

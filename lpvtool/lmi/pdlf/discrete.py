@@ -45,6 +45,13 @@ M ≻ 0 proven by the shifted Cholesky test
 (:func:`lpvtool.numerics.interval64.certify_positive_definite`).  A plant with θ-dependent
 B (A_cl of degree two in θ), a rational plant or a model with a remainder is refused
 (not applicable): the vertex argument above needs A_cl multi-affine.
+
+**The ℓ2 form** (``family="l2"``; de Oliveira, Geromel and Bernussou, Int. J. Control 75
+(2002), with P(θ)): [[P(θ), 0, A_clᵀGᵀ, C_clᵀ], [0, γ²I, B_wᵀGᵀ, D_wᵀ],
+[G A_cl, G B_w, G + Gᵀ − P(θ⁺), 0], [C_cl, D_w, 0, I]] ≻ 0.  The same replacement of the
+third diagonal block by Gᵀ(P⁺)⁻¹G, the congruence diag(I, I, G⁻¹, I) and a Schur
+complement give V(x⁺, θ⁺) − V(x, θ) + |z|² − γ²|w|² < 0, so ‖z‖₂ < γ‖w‖₂ from x[0] = 0.
+It needs C, B_w, D_w multi-affine and D free of θ too.
 """
 
 from __future__ import annotations
@@ -54,7 +61,7 @@ import math
 import time
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import picos
@@ -63,12 +70,21 @@ from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
 from lpvtool.lmi.pdlf.types import RateBox
 from lpvtool.plant.model import LPVModel
 
+MARGIN = 1e-7
+GAMMA_BUMPS = (1e-6, 1e-5, 1e-4, 1e-3)
+
 __all__ = ["DiscretePdlf", "discrete_pdlf", "rate_polygon", "verify_discrete_pdlf"]
 
 THEOREM = (
     "discrete PDLF (D-PDLF): [[P(θ), A_clᵀGᵀ], [G A_cl, G + Gᵀ − P(θ+δ)]] ≻ 0 with P(θ) "
     "multi-affine and one slack G (de Oliveira–Bernussou–Geromel 1999; Daafouz–Bernussou "
     "2001), at the corners of the per-step rate polygons (docs/theory.md)"
+)
+
+L2_THEOREM = (
+    "discrete PDLF bounded-real lemma: [[P(θ), 0, A_clᵀGᵀ, C_clᵀ], [0, γ²I, B_wᵀGᵀ, D_wᵀ], "
+    "[G A_cl, G B_w, G + Gᵀ − P(θ+δ), 0], [C_cl, D_w, 0, I]] ≻ 0 (de Oliveira–Geromel–"
+    "Bernussou 2002, with P(θ)), at the corners of the per-step rate polygons"
 )
 
 
@@ -90,6 +106,7 @@ class DiscretePdlf:
     worst_shift: float | None = None
     #: the cells on which P(θ) is multi-affine, as (lower, upper) corners
     cells: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
+    gamma: float | None = None  # the verified ℓ2 bound (family l2)
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -163,19 +180,42 @@ def _combine(weights: list[Fraction], mats: np.ndarray) -> tuple[np.ndarray, np.
     return mid, rad
 
 
-def _applicable(model: LPVModel) -> str | None:
+def _applicable(model: LPVModel, l2: bool) -> str | None:
     """Why the vertex argument fails for this plant, or None."""
     if model.remainder is not None:
         return "the model carries a discretisation remainder, which (D-PDLF) does not account for"
     dep = model.dependence
-    if dep["A"].kind not in ("constant", "affine", "multi_affine"):
-        return f"A is {dep['A'].kind}, not multi-affine"
-    if dep["B"].kind != "constant":
-        return (
-            "B depends on θ, so A_cl(θ) = A(θ) − B(θ)K(θ) has degree two in θ and (D-PDLF) is "
-            "not decided at the corners of the rate polygons"
-        )
+    varying = ("A", "C", "Bw", "Dw") if l2 else ("A",)
+    for name in varying:
+        if dep[name].kind not in ("constant", "affine", "multi_affine"):
+            return f"{name} is {dep[name].kind}, not multi-affine"
+    for name in ("B", "D") if l2 else ("B",):
+        if dep[name].kind != "constant":
+            return (
+                f"{name} depends on θ, so the closed loop (A − BK(θ), C − DK(θ)) has degree "
+                "two in θ and (D-PDLF) is not decided at the corners of the rate polygons"
+            )
     return None
+
+
+def _layout(block: Any, Pt: Any, GA: Any, S: Any, l2: Any) -> Any:
+    """(D-PDLF) [[P, (GA)ᵀ], [GA, S]], or its ℓ2 form.
+
+    With ``l2`` = (g I, G B_w, C_cl, D_w, I) the matrix is
+    [[P, 0, (GA)ᵀ, C_clᵀ], [0, g I, (GB_w)ᵀ, D_wᵀ], [GA, GB_w, S, 0], [C_cl, D_w, 0, I]].
+    ``block`` gets rows of blocks, with None for zero blocks and ``T(x)`` for transposes.
+    """
+    if l2 is None:
+        return block([[Pt, ("T", GA)], [GA, S]])
+    gI, GB, Ccl, Dw, eye = l2
+    return block(
+        [
+            [Pt, None, ("T", GA), ("T", Ccl)],
+            [None, gI, ("T", GB), ("T", Dw)],
+            [GA, GB, S, None],
+            [Ccl, Dw, None, eye],
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -257,16 +297,19 @@ def discrete_pdlf(
     rates: RateBox,
     *,
     cells: int = 4,
+    family: Literal["stability", "l2"] = "stability",
     solver: SolverOptions | None = None,
 ) -> DiscretePdlf:
     """Solve (D-PDLF) for the scheduled gains K (shape (N, m, n)) and verify it on intervals.
 
     P(θ) is continuous and multi-affine on each of ``cells`` cells per axis (nodal values
     P_v); the slack G is one matrix per pair of cells (of θ and of θ⁺): the proof above
-    holds pair by pair, G may be any function of (θ, θ⁺).
+    holds pair by pair, G may be any function of (θ, θ⁺).  ``family`` ``l2``: the ℓ2 form
+    (module docstring), γ minimised and verified (γ·(1 + bump) at worst).
     """
     solver = solver or SolverOptions()
-    why = _applicable(model)
+    l2 = family == "l2"
+    why = _applicable(model, l2)
     if why is not None:
         return DiscretePdlf("not_applicable", f"(D-PDLF) does not apply: {why}", rates)
     if not rates.per_step:
@@ -279,11 +322,15 @@ def discrete_pdlf(
     upper = tuple(Fraction(float(v)) for v in box.upper)
     n = len(model.states)
     K = np.asarray(K, dtype=float)
-    B = model.at_vertices("B")[0]
-    Cv = [a - B @ k for a, k in zip(model.at_vertices("A"), K, strict=True)]
+    B, D = model.at_vertices("B")[0], model.at_vertices("D")[0]
+    Av = [a - B @ k for a, k in zip(model.at_vertices("A"), K, strict=True)]
+    Cv = [c - D @ k for c, k in zip(model.at_vertices("C"), K, strict=True)]
+    Bw, Dw = model.at_vertices("Bw"), model.at_vertices("Dw")
+    nw, nz = Bw.shape[2], Cv[0].shape[0]
     problem = picos.Problem()
     P = [picos.SymmetricVariable(f"P{v}", n) for v in range(grid.n_nodes)]
     t = picos.RealVariable("t")
+    g = picos.RealVariable("g") if l2 else None
     eye = picos.Constant(np.eye(n))
 
     def interp(w: dict[int, Fraction]) -> Any:
@@ -293,40 +340,75 @@ def discrete_pdlf(
             total = total + x
         return total
 
+    def mix(a: list[float], mats: Any) -> Any:
+        return picos.Constant(sum(w * m for w, m in zip(a, mats, strict=True)))
+
+    def pblock(rows: Any) -> Any:
+        sizes = [n, nw, n, nz] if l2 else [n, n]
+
+        def one(x: Any, r: int, c: int) -> Any:
+            if x is None:
+                return picos.Constant(np.zeros((sizes[r], sizes[c])))
+            return x[1].T if isinstance(x, tuple) else x
+
+        return picos.block(
+            [[one(x, r, c) for c, x in enumerate(row)] for r, row in enumerate(rows)]
+        )
+
     lmis = 0
-    for g, (cell_t, cell_s, pts) in enumerate(grid.pieces):
-        G = picos.RealVariable(f"G{g}", (n, n))
+    margin: Any = MARGIN if l2 else t
+    for k, (cell_t, cell_s, pts) in enumerate(grid.pieces):
+        G = picos.RealVariable(f"G{k}", (n, n))
         for theta, plus in pts:
             a = [float(w) for w in _multilinear(theta, lower, upper)]
-            Acl = sum(w * C for w, C in zip(a, Cv, strict=True))
-            GA = G * picos.Constant(Acl)
+            GA = G * mix(a, Av)
             Pt, Pp = interp(grid.weights(cell_t, theta)), interp(grid.weights(cell_s, plus))
-            M = picos.block([[Pt, GA.T], [GA, G + G.T - Pp]])
-            problem.add_constraint(M >> t * picos.Constant(np.eye(2 * n)))
+            extra = None
+            if l2:
+                extra = (
+                    g * picos.Constant(np.eye(nw)),
+                    G * mix(a, Bw),
+                    mix(a, Cv),
+                    mix(a, Dw),
+                    picos.Constant(np.eye(nz)),
+                )
+            M = _layout(pblock, Pt, GA, G + G.T - Pp, extra)
+            problem.add_constraint(M >> margin * picos.Constant(np.eye(M.shape[0])))
             lmis += 1
     for Pv in P:
-        problem.add_constraint(Pv << eye)
-        problem.add_constraint(Pv >> t * eye)
-    problem.add_constraint(t <= 1)
-    problem.set_objective("max", t)
+        if not l2:
+            problem.add_constraint(Pv << eye)
+        problem.add_constraint(Pv >> margin * eye)
+    if l2:
+        problem.set_objective("min", g)
+    else:
+        problem.add_constraint(t <= 1)
+        problem.set_objective("max", t)
     from lpvtool.lmi.conic.clarabel import picos_solver_options
 
     start = time.perf_counter()
     try:
-        extra = picos_solver_options(solver.solver)
-        sol = problem.solve(primals=None, duals=False, verbosity=0, **extra)
+        options = picos_solver_options(solver.solver)
+        sol = problem.solve(primals=None, duals=False, verbosity=0, **options)
     except Exception as exc:  # noqa: BLE001 - a solver crash is no verdict
         return DiscretePdlf("inconclusive", f"the solver failed on (D-PDLF): {exc}", rates)
+    value = problem.value
     claim = SolverClaim(
         solver.solver,
         str(sol.claimedStatus),
         str(sol.problemStatus),
         None,
-        float(t.value) if t.value is not None else None,
+        float(value) if value is not None and np.isfinite(value) else None,
         time.perf_counter() - start,
     )
     where = f"{lmis} corner pairs (θ, θ⁺), {cells} cell(s) per axis"
-    if t.value is None or float(t.value) <= 0:
+    boxes = grid.boxes()
+    solved = (
+        g is not None and g.value is not None and claim.status in ("optimal", "feasible")
+        if l2
+        else t.value is not None and float(t.value) > 0
+    )
+    if not solved or any(p.value is None for p in P):
         return DiscretePdlf(
             "inconclusive",
             f"(D-PDLF) infeasible at {rates.describe()} ({where}; the solver's word on a "
@@ -334,14 +416,23 @@ def discrete_pdlf(
             rates,
             n_lmis=lmis,
             claim=claim,
-            cells=grid.boxes(),
+            cells=boxes,
         )
     Pv = np.stack([0.5 * (np.array(p.value) + np.array(p.value).T) for p in P]).reshape(-1, n, n)
     Gs = [
-        np.array(problem.get_variable(f"G{g}").value, dtype=float).reshape(n, n)
-        for g in range(len(grid.pieces))
+        np.array(problem.get_variable(f"G{k}").value, dtype=float).reshape(n, n)
+        for k in range(len(grid.pieces))
     ]
-    ok, shift = verify_discrete_pdlf(model, K, Pv, Gs, grid)
+    gamma = None
+    if g is not None:
+        gamma = math.sqrt(max(float(g.value), 0.0))
+        for bump in (0.0, *GAMMA_BUMPS):
+            ok, shift = verify_discrete_pdlf(model, K, Pv, Gs, grid, gamma=gamma * (1 + bump))
+            if ok:
+                gamma *= 1 + bump
+                break
+    else:
+        ok, shift = verify_discrete_pdlf(model, K, Pv, Gs, grid)
     if not ok:
         return DiscretePdlf(
             "inconclusive",
@@ -351,18 +442,25 @@ def discrete_pdlf(
             n_lmis=lmis,
             claim=claim,
             worst_shift=shift,
-            cells=grid.boxes(),
+            cells=boxes,
         )
+    what = (
+        f"‖z‖₂ < γ‖w‖₂ with γ = {gamma:.6g} (from x[0] = 0)"
+        if gamma is not None
+        else "V = xᵀP(θ)x decreases"
+    )
     return DiscretePdlf(
         "certified",
-        f"V = xᵀP(θ)x decreases along every θ[k] in the box with {rates.describe()}: "
-        f"(D-PDLF) proven on interval enclosures at {where}",
+        f"{what} along every θ[k] in the box with {rates.describe()}: (D-PDLF) proven on "
+        f"interval enclosures at {where}",
         rates,
         P=Pv,
         n_lmis=lmis,
         claim=claim,
         worst_shift=shift,
-        cells=grid.boxes(),
+        cells=boxes,
+        gamma=gamma,
+        theorem=L2_THEOREM if l2 else THEOREM,
     )
 
 
@@ -384,43 +482,109 @@ def _nodal(w: dict[int, Fraction], P: np.ndarray) -> Any:
     return _weighted([w[v] for v in idx], P[idx], np.zeros_like(P[idx]))
 
 
+def _iv_block(rows: Any) -> Any:
+    """Assemble an Interval block matrix; None blocks are zero (sized from their row/column)."""
+    from lpvtool.numerics.interval64 import Interval
+
+    def val(x: Any) -> Any:
+        return x[1].T if isinstance(x, tuple) else x
+
+    heights = [next(val(x).shape[0] for x in row if x is not None) for row in rows]
+    widths = [
+        next(val(row[c]).shape[1] for row in rows if row[c] is not None)
+        for c in range(len(rows[0]))
+    ]
+
+    def part(x: Any, r: int, c: int, field: str) -> np.ndarray:
+        if x is None:
+            return np.zeros((heights[r], widths[c]))
+        return np.asarray(getattr(val(x), field))
+
+    mid = np.block(
+        [[part(x, r, c, "mid") for c, x in enumerate(row)] for r, row in enumerate(rows)]
+    )
+    rad = np.block(
+        [[part(x, r, c, "rad") for c, x in enumerate(row)] for r, row in enumerate(rows)]
+    )
+    return Interval(mid, rad)
+
+
+def _vertex_data(model: LPVModel, K: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """(mid, rad) stacks over the box vertices of A − BK, C − DK, B_w, D_w (enclosed)."""
+    from lpvtool.lmi.data import as_interval
+
+    enc = {
+        name: [as_interval(x) for x in model.enclose_at_vertices(name)]
+        for name in ("A", "B", "C", "D", "Bw", "Dw")
+    }
+    out = {}
+    for name, plant, gain in (("Acl", "A", "B"), ("Ccl", "C", "D")):
+        loops = [
+            enc[plant][i] - enc[gain][0].matmul(_iv(K[i], np.zeros_like(K[i])))
+            for i in range(len(enc[plant]))
+        ]
+        out[name] = (np.stack([x.mid for x in loops]), np.stack([x.rad for x in loops]))
+    for name in ("Bw", "Dw"):
+        out[name] = (np.stack([x.mid for x in enc[name]]), np.stack([x.rad for x in enc[name]]))
+    return out
+
+
 def verify_discrete_pdlf(
-    model: LPVModel, K: np.ndarray, P: np.ndarray, G: list[np.ndarray], grid: _Grid
+    model: LPVModel,
+    K: np.ndarray,
+    P: np.ndarray,
+    G: list[np.ndarray],
+    grid: _Grid,
+    *,
+    gamma: float | None = None,
 ) -> tuple[bool, float]:
     """Prove every P_v ≻ 0 and M(θ, θ⁺) ≻ 0 at every corner pair on interval enclosures.
 
-    A multi-affine A is exactly Σ_b α_b(θ) A(v_b) (eq. 8), so A_cl(θ) = Σ_i α_i(θ) C_i with
-    C_i = A_i − B K_i enclosed at the box vertices; α and the nodal weights are exact
-    rationals.  Returns (proven, the largest shift the Cholesky proofs survived).
+    Multi-affine data are exactly Σ_b α_b(θ) X(v_b) (eq. 8), so A_cl(θ) = Σ_i α_i(θ) (A_i −
+    B K_i) (and C_cl, B_w, D_w) with the vertex data enclosed; α and the nodal weights are
+    exact rationals.  With ``gamma`` the ℓ2 form at γ.  Returns (proven, the largest shift
+    the Cholesky proofs survived).
     """
-    from lpvtool.lmi.data import as_interval
     from lpvtool.numerics.interval64 import Interval, certify_positive_definite
 
     box = model.polytope
     lower = tuple(Fraction(float(v)) for v in box.lower)
     upper = tuple(Fraction(float(v)) for v in box.upper)
-    A_enc = [as_interval(a) for a in model.enclose_at_vertices("A")]
-    Bm = as_interval(model.enclose_at_vertices("B")[0])
-    C = [A_enc[i] - Bm.matmul(_iv(K[i], np.zeros_like(K[i]))) for i in range(len(A_enc))]
-    C_mid = np.stack([c.mid for c in C])
-    C_rad = np.stack([c.rad for c in C])
+    data = _vertex_data(model, K)
     worst = -math.inf
     for Pv in P:
         test = certify_positive_definite(_iv(Pv, np.zeros_like(Pv)))
         if not test.proven:
             return False, float(test.shift)
+    g2 = None
+    if gamma is not None:
+        exact = Fraction(gamma) ** 2
+        g2 = _iv(
+            np.full(1, float(exact)), np.full(1, _up(float(abs(exact - Fraction(float(exact))))))
+        )
     for (cell_t, cell_s, pts), Gg in zip(grid.pieces, G, strict=True):
         Gi = _iv(Gg, np.zeros_like(Gg))
         for theta, plus in pts:
-            Acl = _weighted(_multilinear(theta, lower, upper), C_mid, C_rad)
+            a = _multilinear(theta, lower, upper)
+            Acl = _weighted(a, *data["Acl"])
             Pt = _nodal(grid.weights(cell_t, theta), P)
             Pp = _nodal(grid.weights(cell_s, plus), P)
-            GA = Gi.matmul(Acl)
-            S = Gi + Gi.T - Pp
-            mid = np.block([[Pt.mid, GA.mid.T], [GA.mid, S.mid]])
-            rad = np.block([[Pt.rad, GA.rad.T], [GA.rad, S.rad]])
-            sym = 0.5 * (mid + mid.T)  # the exact M is symmetric; so is the enclosure's centre
-            rad = np.vectorize(_up)(np.maximum(rad, rad.T) + np.abs(mid - sym))
+            extra = None
+            if g2 is not None:
+                Bw = _weighted(a, *data["Bw"])
+                nw, nz = Bw.shape[1], data["Ccl"][0].shape[1]
+                eye_w = np.eye(nw)
+                gI = Interval(g2.mid[0] * eye_w, _up(g2.rad[0]) * eye_w)
+                extra = (
+                    gI,
+                    Gi.matmul(Bw),
+                    _weighted(a, *data["Ccl"]),
+                    _weighted(a, *data["Dw"]),
+                    _iv(np.eye(nz), np.zeros((nz, nz))),
+                )
+            M = _layout(_iv_block, Pt, Gi.matmul(Acl), Gi + Gi.T - Pp, extra)
+            sym = 0.5 * (M.mid + M.mid.T)  # the exact M is symmetric; so is the enclosure's centre
+            rad = np.vectorize(_up)(np.maximum(M.rad, M.rad.T) + np.abs(M.mid - sym))
             test = certify_positive_definite(Interval(sym, rad))
             worst = max(worst, float(test.shift))
             if not test.proven:
