@@ -358,6 +358,7 @@ def discrete_rate_check(
             rates,
             cells=4 * options.cells,
             family="l2" if kind == "l2" else "stability",
+            max_lmis=options.max_lmis or 20_000,
             solver=solver,
         )
         status, message = found.status, found.message

@@ -204,3 +204,11 @@ def test_check_reports_both_discrete_rate_rows(tmp_path: Path) -> None:
     l2 = rows["l2_gain.rate_bounded"]
     assert l2["status"] == "certified" and l2["gamma"] >= rb["frozen_peak"]["lower_bound"]
     assert "LQ rate-bounded test has no discrete form" in rb["note"]
+
+
+def test_too_many_corner_lmis_is_not_run_and_not_refuted() -> None:
+    _, model = plant()
+    res = discrete_pdlf(model, K0, per_step(0.05), max_lmis=3)
+    assert res.status == "inconclusive" and "not run" in res.message
+    fewer = discrete_pdlf(model, K0, per_step(0.05), cells=8, max_lmis=50)
+    assert fewer.n_lmis <= 50 and len(fewer.cells) < 8

@@ -262,6 +262,11 @@ class _Grid:
         return out
 
 
+def _count(grid: _Grid) -> int:
+    """Number of corner LMIs of the grid."""
+    return sum(len(pts) for _, _, pts in grid.pieces)
+
+
 def _grid(model: LPVModel, rates: RateBox, cells: int) -> _Grid:
     box = model.polytope
     q = len(rates.names)
@@ -298,6 +303,7 @@ def discrete_pdlf(
     *,
     cells: int = 4,
     family: Literal["stability", "l2"] = "stability",
+    max_lmis: int = 20_000,
     solver: SolverOptions | None = None,
 ) -> DiscretePdlf:
     """Solve (D-PDLF) for the scheduled gains K (shape (N, m, n)) and verify it on intervals.
@@ -305,7 +311,8 @@ def discrete_pdlf(
     P(θ) is continuous and multi-affine on each of ``cells`` cells per axis (nodal values
     P_v); the slack G is one matrix per pair of cells (of θ and of θ⁺): the proof above
     holds pair by pair, G may be any function of (θ, θ⁺).  ``family`` ``l2``: the ℓ2 form
-    (module docstring), γ minimised and verified (γ·(1 + bump) at worst).
+    (module docstring), γ minimised and verified (γ·(1 + bump) at worst).  Above
+    ``max_lmis`` corner LMIs the cells are halved, and on one cell the test is not run.
     """
     solver = solver or SolverOptions()
     l2 = family == "l2"
@@ -315,8 +322,18 @@ def discrete_pdlf(
     if not rates.per_step:
         return DiscretePdlf("not_applicable", "(D-PDLF) needs per-step rates", rates)
     grid = _grid(model, rates, cells)
+    while cells > 1 and _count(grid) > max_lmis:  # fewer cells before giving up
+        cells = max(1, cells // 2)
+        grid = _grid(model, rates, cells)
     if not grid.pieces:
         return DiscretePdlf("not_applicable", "the per-step rate box admits no step", rates)
+    if _count(grid) > max_lmis:
+        return DiscretePdlf(
+            "inconclusive",
+            f"(D-PDLF) would need {_count(grid):,} corner LMIs even on one cell per axis, more "
+            f"than the limit {max_lmis:,}: not run (nothing is refuted)",
+            rates,
+        )
     box = model.polytope
     lower = tuple(Fraction(float(v)) for v in box.lower)
     upper = tuple(Fraction(float(v)) for v in box.upper)
