@@ -517,7 +517,7 @@ def test_synthesis_keys_are_in_the_schema_and_located() -> None:
     design = schema["properties"]["design"]["properties"]
     assert "synthesis" in design["method"]["enum"]
     assert {"objective", "gamma", "max_gain", "region"} <= set(design)
-    assert set(design["region"]["properties"]) == {"decay", "damping", "max_speed"}
+    assert set(design["region"]["properties"]) == {"decay", "damping", "max_speed", "center"}
     text = (SPECS / "buck_synth.yaml").read_text()
     bad = text.replace("gamma: 0.01             #", "region: {dampin: 0.5}\n  gamma: 0.01 #")
     with pytest.raises(SpecError, match=r"design\.region\.dampin.*did you mean 'damping'"):
