@@ -325,24 +325,26 @@ def discrete_rate_check(
     K: np.ndarray,
     options: RateOptions,
     *,
+    Pi: np.ndarray | None = None,
     solver: SolverOptions | None = None,
     grid_per_axis: int = 11,
 ) -> RateCheck:
     """The rate-bounded tests of a discrete plant: (D-PDLF) at the per-step rates.
 
-    Stability, and the ℓ2 gain when the plant has disturbances and outputs; the LQ row has
-    no discrete PDLF form here (the note says so).  P(θ) is piecewise multi-affine on
+    Stability, the LQ bound J = Σ xᵀΠx ≤ β‖x₀‖², and the ℓ2 gain when the plant has
+    disturbances and outputs.  P(θ) is piecewise multi-affine on
     4·``options.cells`` cells per axis.  A certified γ below the frozen ℓ2 peak (on the
     unit circle) is withdrawn as a bug, as in continuous time.
     """
     from lpvtool.errors import UnsupportedDomain
-    from lpvtool.lmi.families import DBRL, STEIN
-    from lpvtool.lmi.pdlf.discrete import L2_THEOREM, THEOREM, discrete_pdlf
+    from lpvtool.lmi.families import DBRL, DLQ, STEIN
+    from lpvtool.lmi.pdlf.discrete import L2_THEOREM, LQ_THEOREM, THEOREM, discrete_pdlf
 
     require_no_remainder(model.remainder, what="the rate-bounded tests (PDLF)")
     rates = replace(options.rates, per_step=True)
     has_l2 = model.at_vertices("Bw").shape[2] > 0 and len(model.outputs) > 0
-    rows = [("stability", STEIN, THEOREM)] + ([("l2", DBRL, L2_THEOREM)] if has_l2 else [])
+    rows = [("stability", STEIN, THEOREM), ("lq", DLQ, LQ_THEOREM)]
+    rows += [("l2", DBRL, L2_THEOREM)] if has_l2 else []
     peak = None
     if has_l2:
         try:
@@ -357,7 +359,8 @@ def discrete_rate_check(
             K,
             rates,
             cells=4 * options.cells,
-            family="l2" if kind == "l2" else "stability",
+            family="l2" if kind == "l2" else "lq" if kind == "lq" else "stability",
+            Pi=Pi,
             max_lmis=options.max_lmis or 20_000,
             solver=solver,
         )
@@ -376,7 +379,10 @@ def discrete_rate_check(
             status=status,  # type: ignore[arg-type]
             message=message,
             gamma=found.gamma if status == "certified" else None,
-            margin=found.claim.objective if found.claim is not None and kind != "l2" else None,
+            cost_bound=found.cost_bound if status == "certified" else None,
+            margin=found.claim.objective
+            if found.claim is not None and kind == "stability"
+            else None,
             claim=found.claim,
             n_lmis=found.n_lmis,
             cells=found.cells,
@@ -385,8 +391,7 @@ def discrete_rate_check(
         tests.append(RateTest(f"{family.test_name}.rate_bounded", result))
     note = (
         "discrete time: the per-step rate-bounded tests (D-PDLF), P(θ) and P(θ[k+1]) at the "
-        "corners of the per-step rate polygons; the LQ rate-bounded test has no discrete form "
-        "yet and is not run"
+        "corners of the per-step rate polygons"
     )
     return RateCheck(rates, tuple(tests), peak, note=note)
 
@@ -409,7 +414,9 @@ def run_rate_check(
     tests are not run.  A certified γ below the frozen peak is withdrawn as a bug.
     """
     if model.domain.kind == "discrete" and scheduled_on is None:
-        return discrete_rate_check(model, K, options, solver=solver, grid_per_axis=grid_per_axis)
+        return discrete_rate_check(
+            model, K, options, Pi=Pi, solver=solver, grid_per_axis=grid_per_axis
+        )
     _require_continuous(model)
     if scheduled_on is not None:
         return RateCheck(

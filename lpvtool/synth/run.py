@@ -845,8 +845,7 @@ def synthesize(
     Parameters
     ----------
     model
-        The plant (or its covering) whose vertices the controller interpolates; a discrete one
-        goes to :func:`lpvtool.synth.discrete.synthesize_discrete`.
+        The plant (or its covering) whose vertices the controller interpolates.
     options
         Objective, γ, gain bound, region, weights, solver.
     covering

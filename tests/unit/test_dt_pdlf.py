@@ -203,7 +203,8 @@ def test_check_reports_both_discrete_rate_rows(tmp_path: Path) -> None:
     assert rows["closed_loop_qs.rate_bounded"]["status"] == "certified"
     l2 = rows["l2_gain.rate_bounded"]
     assert l2["status"] == "certified" and l2["gamma"] >= rb["frozen_peak"]["lower_bound"]
-    assert "LQ rate-bounded test has no discrete form" in rb["note"]
+    lq = rows["lq_cost.rate_bounded"]
+    assert lq["status"] == "certified" and lq["cost_bound"] > 0 and "per-step" in rb["note"]
 
 
 def test_too_many_corner_lmis_is_not_run_and_not_refuted() -> None:
@@ -212,3 +213,24 @@ def test_too_many_corner_lmis_is_not_run_and_not_refuted() -> None:
     assert res.status == "inconclusive" and "not run" in res.message
     fewer = discrete_pdlf(model, K0, per_step(0.05), cells=8, max_lmis=50)
     assert fewer.n_lmis <= 50 and len(fewer.cells) < 8
+
+
+def test_the_lq_bound_with_per_step_rates_exceeds_every_frozen_cost() -> None:
+    import scipy.linalg
+
+    _, model = plant()
+    res = discrete_pdlf(model, K0, per_step(0.05), family="lq")
+    assert res.status == "certified" and res.cost_bound is not None, res.message
+    # frozen θ: J = x0ᵀ X x0 with AᵀXA − X + I = 0, a lower bound on every β
+    frozen = max(
+        np.linalg.eigvalsh(scipy.linalg.solve_discrete_lyapunov(A_of(t).T, np.eye(2)))[-1]
+        for t in np.linspace(0, 1, 21)
+    )
+    assert res.cost_bound >= frozen
+    # simulated: the cost along an admissible sequence stays below β‖x0‖²
+    x, theta, J = np.array([1.0, -1.0]), 0.3, 0.0
+    for k in range(500):
+        J += float(x @ x)
+        x = A_of(theta) @ x
+        theta = float(np.clip(theta + (0.05 if (k // 15) % 2 else -0.05), 0.0, 1.0))
+    assert J <= res.cost_bound * 2.0

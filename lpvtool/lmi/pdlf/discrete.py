@@ -52,6 +52,10 @@ B (A_cl of degree two in θ), a rational plant or a model with a remainder is re
 third diagonal block by Gᵀ(P⁺)⁻¹G, the congruence diag(I, I, G⁻¹, I) and a Schur
 complement give V(x⁺, θ⁺) − V(x, θ) + |z|² − γ²|w|² < 0, so ‖z‖₂ < γ‖w‖₂ from x[0] = 0.
 It needs C, B_w, D_w multi-affine and D free of θ too.
+
+**The LQ form** (``family="lq"``): P(θ) − Π in the (1,1) block gives
+A_clᵀP(θ⁺)A_cl − P(θ) + Π ≺ 0, so J = Σ_k x[k]ᵀΠx[k] < x[0]ᵀP(θ[0])x[0] ≤ β‖x[0]‖² with
+every nodal P_v ⪯ βI (multi-affine interpolation with weights ≥ 0 keeps P(θ) ⪯ βI).
 """
 
 from __future__ import annotations
@@ -87,6 +91,11 @@ L2_THEOREM = (
     "Bernussou 2002, with P(θ)), at the corners of the per-step rate polygons"
 )
 
+LQ_THEOREM = (
+    "discrete PDLF LQ bound: [[P(θ) − Π, A_clᵀGᵀ], [G A_cl, G + Gᵀ − P(θ+δ)]] ≻ 0 and "
+    "P(θ) ⪯ βI, so J = Σ xᵀΠx ≤ β‖x₀‖², at the corners of the per-step rate polygons"
+)
+
 
 @dataclass(frozen=True)
 class DiscretePdlf:
@@ -107,6 +116,7 @@ class DiscretePdlf:
     #: the cells on which P(θ) is multi-affine, as (lower, upper) corners
     cells: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
     gamma: float | None = None  # the verified ℓ2 bound (family l2)
+    cost_bound: float | None = None  # the verified β of J ≤ β‖x₀‖² (family lq)
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -296,59 +306,47 @@ def _grid(model: LPVModel, rates: RateBox, cells: int) -> _Grid:
     return _Grid(tuple(nodes), tuple(pieces))
 
 
-def discrete_pdlf(
-    model: LPVModel,
-    K: np.ndarray,
-    rates: RateBox,
-    *,
-    cells: int = 4,
-    family: Literal["stability", "l2"] = "stability",
-    max_lmis: int = 20_000,
-    solver: SolverOptions | None = None,
-) -> DiscretePdlf:
-    """Solve (D-PDLF) for the scheduled gains K (shape (N, m, n)) and verify it on intervals.
+Family = Literal["stability", "lq", "l2"]
 
-    P(θ) is continuous and multi-affine on each of ``cells`` cells per axis (nodal values
-    P_v); the slack G is one matrix per pair of cells (of θ and of θ⁺): the proof above
-    holds pair by pair, G may be any function of (θ, θ⁺).  ``family`` ``l2``: the ℓ2 form
-    (module docstring), γ minimised and verified (γ·(1 + bump) at worst).  Above
-    ``max_lmis`` corner LMIs the cells are halved, and on one cell the test is not run.
-    """
-    solver = solver or SolverOptions()
-    l2 = family == "l2"
-    why = _applicable(model, l2)
-    if why is not None:
-        return DiscretePdlf("not_applicable", f"(D-PDLF) does not apply: {why}", rates)
-    if not rates.per_step:
-        return DiscretePdlf("not_applicable", "(D-PDLF) needs per-step rates", rates)
-    grid = _grid(model, rates, cells)
-    while cells > 1 and _count(grid) > max_lmis:  # fewer cells before giving up
-        cells = max(1, cells // 2)
-        grid = _grid(model, rates, cells)
-    if not grid.pieces:
-        return DiscretePdlf("not_applicable", "the per-step rate box admits no step", rates)
-    if _count(grid) > max_lmis:
-        return DiscretePdlf(
-            "inconclusive",
-            f"(D-PDLF) would need {_count(grid):,} corner LMIs even on one cell per axis, more "
-            f"than the limit {max_lmis:,}: not run (nothing is refuted)",
-            rates,
+
+@dataclass(frozen=True)
+class _Data:
+    """Float vertex data of the closed loop (what the solver sees) and the box in rationals."""
+
+    Acl: tuple[np.ndarray, ...]
+    Ccl: tuple[np.ndarray, ...]
+    Bw: np.ndarray
+    Dw: np.ndarray
+    lower: Point
+    upper: Point
+
+    @classmethod
+    def of(cls, model: LPVModel, K: np.ndarray) -> _Data:
+        """The vertex data of ``model`` closed by the vertex gains ``K``."""
+        B, D = model.at_vertices("B")[0], model.at_vertices("D")[0]
+        box = model.polytope
+        return cls(
+            tuple(a - B @ k for a, k in zip(model.at_vertices("A"), K, strict=True)),
+            tuple(c - D @ k for c, k in zip(model.at_vertices("C"), K, strict=True)),
+            model.at_vertices("Bw"),
+            model.at_vertices("Dw"),
+            tuple(Fraction(float(v)) for v in box.lower),
+            tuple(Fraction(float(v)) for v in box.upper),
         )
-    box = model.polytope
-    lower = tuple(Fraction(float(v)) for v in box.lower)
-    upper = tuple(Fraction(float(v)) for v in box.upper)
-    n = len(model.states)
-    K = np.asarray(K, dtype=float)
-    B, D = model.at_vertices("B")[0], model.at_vertices("D")[0]
-    Av = [a - B @ k for a, k in zip(model.at_vertices("A"), K, strict=True)]
-    Cv = [c - D @ k for c, k in zip(model.at_vertices("C"), K, strict=True)]
-    Bw, Dw = model.at_vertices("Bw"), model.at_vertices("Dw")
-    nw, nz = Bw.shape[2], Cv[0].shape[0]
+
+
+def _problem(grid: _Grid, data: _Data, family: Family, Pi: np.ndarray | None) -> tuple[Any, ...]:
+    """The SDP of (D-PDLF): (problem, nodal P variables, t, g, β, number of corner LMIs)."""
+    n = data.Acl[0].shape[0]
+    nw, nz = data.Bw.shape[2], data.Ccl[0].shape[0]
+    l2 = family == "l2"
     problem = picos.Problem()
     P = [picos.SymmetricVariable(f"P{v}", n) for v in range(grid.n_nodes)]
-    t = picos.RealVariable("t")
+    t = picos.RealVariable("t") if family == "stability" else None
     g = picos.RealVariable("g") if l2 else None
+    beta = picos.RealVariable("beta") if family == "lq" else None
     eye = picos.Constant(np.eye(n))
+    Pi_c = picos.Constant(np.asarray(Pi if Pi is not None else np.eye(n), dtype=float))
 
     def interp(w: dict[int, Fraction]) -> Any:
         terms = [float(c) * P[v] for v, c in w.items()]
@@ -373,44 +371,49 @@ def discrete_pdlf(
         )
 
     lmis = 0
-    margin: Any = MARGIN if l2 else t
+    margin: Any = t if t is not None else MARGIN
     for k, (cell_t, cell_s, pts) in enumerate(grid.pieces):
         G = picos.RealVariable(f"G{k}", (n, n))
         for theta, plus in pts:
-            a = [float(w) for w in _multilinear(theta, lower, upper)]
-            GA = G * mix(a, Av)
+            a = [float(w) for w in _multilinear(theta, data.lower, data.upper)]
             Pt, Pp = interp(grid.weights(cell_t, theta)), interp(grid.weights(cell_s, plus))
+            if family == "lq":
+                Pt = Pt - Pi_c
             extra = None
             if l2:
                 extra = (
                     g * picos.Constant(np.eye(nw)),
-                    G * mix(a, Bw),
-                    mix(a, Cv),
-                    mix(a, Dw),
+                    G * mix(a, data.Bw),
+                    mix(a, data.Ccl),
+                    mix(a, data.Dw),
                     picos.Constant(np.eye(nz)),
                 )
-            M = _layout(pblock, Pt, GA, G + G.T - Pp, extra)
+            M = _layout(pblock, Pt, G * mix(a, data.Acl), G + G.T - Pp, extra)
             problem.add_constraint(M >> margin * picos.Constant(np.eye(M.shape[0])))
             lmis += 1
     for Pv in P:
-        if not l2:
-            problem.add_constraint(Pv << eye)
         problem.add_constraint(Pv >> margin * eye)
-    if l2:
-        problem.set_objective("min", g)
-    else:
+        if t is not None:
+            problem.add_constraint(Pv << eye)
+        if beta is not None:
+            problem.add_constraint(Pv << beta * eye)
+    if t is not None:
         problem.add_constraint(t <= 1)
         problem.set_objective("max", t)
+    else:
+        problem.set_objective("min", g if g is not None else beta)
+    return problem, P, t, g, beta, lmis
+
+
+def _claim(problem: Any, solver: SolverOptions) -> SolverClaim:
     from lpvtool.lmi.conic.clarabel import picos_solver_options
 
     start = time.perf_counter()
-    try:
-        options = picos_solver_options(solver.solver)
-        sol = problem.solve(primals=None, duals=False, verbosity=0, **options)
-    except Exception as exc:  # noqa: BLE001 - a solver crash is no verdict
-        return DiscretePdlf("inconclusive", f"the solver failed on (D-PDLF): {exc}", rates)
+    sol = problem.solve(
+        primals=None, duals=False, verbosity=0, **picos_solver_options(solver.solver)
+    )
     value = problem.value
-    claim = SolverClaim(
+    return SolverClaim(
         solver.solver,
         str(sol.claimedStatus),
         str(sol.problemStatus),
@@ -418,13 +421,61 @@ def discrete_pdlf(
         float(value) if value is not None and np.isfinite(value) else None,
         time.perf_counter() - start,
     )
+
+
+def discrete_pdlf(
+    model: LPVModel,
+    K: np.ndarray,
+    rates: RateBox,
+    *,
+    cells: int = 4,
+    family: Family = "stability",
+    Pi: np.ndarray | None = None,
+    max_lmis: int = 20_000,
+    solver: SolverOptions | None = None,
+) -> DiscretePdlf:
+    """Solve (D-PDLF) for the scheduled gains K (shape (N, m, n)) and verify it on intervals.
+
+    P(θ) is continuous and multi-affine on each of ``cells`` cells per axis (nodal values
+    P_v); the slack G is one matrix per pair of cells (of θ and of θ⁺): the proof above
+    holds pair by pair, G may be any function of (θ, θ⁺).  ``family``: ``stability``,
+    ``lq`` (P(θ) − Π in the (1,1) block and P ⪯ βI, β minimised: J ≤ β‖x₀‖²) or ``l2``
+    (module docstring), the bound verified (bound·(1 + bump) at worst).  Above
+    ``max_lmis`` corner LMIs the cells are halved, and on one cell the test is not run.
+    """
+    solver = solver or SolverOptions()
+    why = _applicable(model, family == "l2")
+    if why is not None:
+        return DiscretePdlf("not_applicable", f"(D-PDLF) does not apply: {why}", rates)
+    if not rates.per_step:
+        return DiscretePdlf("not_applicable", "(D-PDLF) needs per-step rates", rates)
+    grid = _grid(model, rates, cells)
+    while cells > 1 and _count(grid) > max_lmis:  # fewer cells before giving up
+        cells = max(1, cells // 2)
+        grid = _grid(model, rates, cells)
+    if not grid.pieces:
+        return DiscretePdlf("not_applicable", "the per-step rate box admits no step", rates)
+    if _count(grid) > max_lmis:
+        return DiscretePdlf(
+            "inconclusive",
+            f"(D-PDLF) would need {_count(grid):,} corner LMIs even on one cell per axis, more "
+            f"than the limit {max_lmis:,}: not run (nothing is refuted)",
+            rates,
+        )
+    n = len(model.states)
+    K = np.asarray(K, dtype=float)
+    problem, P, t, g, beta, lmis = _problem(grid, _Data.of(model, K), family, Pi)
+    try:
+        claim = _claim(problem, solver)
+    except Exception as exc:  # noqa: BLE001 - a solver crash is no verdict
+        return DiscretePdlf("inconclusive", f"the solver failed on (D-PDLF): {exc}", rates)
     where = f"{lmis} corner pairs (θ, θ⁺), {cells} cell(s) per axis"
     boxes = grid.boxes()
-    solved = (
-        g is not None and g.value is not None and claim.status in ("optimal", "feasible")
-        if l2
-        else t.value is not None and float(t.value) > 0
-    )
+    bound_var = g if g is not None else beta
+    if bound_var is not None:
+        solved = bound_var.value is not None and claim.status in ("optimal", "feasible")
+    else:
+        solved = t is not None and t.value is not None and float(t.value) > 0
     if not solved or any(p.value is None for p in P):
         return DiscretePdlf(
             "inconclusive",
@@ -440,13 +491,16 @@ def discrete_pdlf(
         np.array(problem.get_variable(f"G{k}").value, dtype=float).reshape(n, n)
         for k in range(len(grid.pieces))
     ]
-    gamma = None
-    if g is not None:
-        gamma = math.sqrt(max(float(g.value), 0.0))
+    bound = None
+    if bound_var is not None:
+        value = max(float(bound_var.value), 0.0)
+        bound = math.sqrt(value) if g is not None else value
         for bump in (0.0, *GAMMA_BUMPS):
-            ok, shift = verify_discrete_pdlf(model, K, Pv, Gs, grid, gamma=gamma * (1 + bump))
+            trial = bound * (1 + bump)
+            key = {"gamma": trial} if g is not None else {"beta": trial, "Pi": Pi}
+            ok, shift = verify_discrete_pdlf(model, K, Pv, Gs, grid, **key)
             if ok:
-                gamma *= 1 + bump
+                bound = trial
                 break
     else:
         ok, shift = verify_discrete_pdlf(model, K, Pv, Gs, grid)
@@ -461,11 +515,11 @@ def discrete_pdlf(
             worst_shift=shift,
             cells=boxes,
         )
-    what = (
-        f"‖z‖₂ < γ‖w‖₂ with γ = {gamma:.6g} (from x[0] = 0)"
-        if gamma is not None
-        else "V = xᵀP(θ)x decreases"
-    )
+    what = {
+        "stability": "V = xᵀP(θ)x decreases",
+        "lq": f"J = Σ x[k]ᵀΠx[k] ≤ β‖x[0]‖² with β = {bound or 0:.6g}",
+        "l2": f"‖z‖₂ < γ‖w‖₂ with γ = {bound or 0:.6g} (from x[0] = 0)",
+    }[family]
     return DiscretePdlf(
         "certified",
         f"{what} along every θ[k] in the box with {rates.describe()}: (D-PDLF) proven on "
@@ -476,8 +530,9 @@ def discrete_pdlf(
         claim=claim,
         worst_shift=shift,
         cells=boxes,
-        gamma=gamma,
-        theorem=L2_THEOREM if l2 else THEOREM,
+        gamma=bound if family == "l2" else None,
+        cost_bound=bound if family == "lq" else None,
+        theorem={"stability": THEOREM, "lq": LQ_THEOREM, "l2": L2_THEOREM}[family],
     )
 
 
@@ -554,13 +609,16 @@ def verify_discrete_pdlf(
     grid: _Grid,
     *,
     gamma: float | None = None,
+    beta: float | None = None,
+    Pi: np.ndarray | None = None,
 ) -> tuple[bool, float]:
     """Prove every P_v ≻ 0 and M(θ, θ⁺) ≻ 0 at every corner pair on interval enclosures.
 
     Multi-affine data are exactly Σ_b α_b(θ) X(v_b) (eq. 8), so A_cl(θ) = Σ_i α_i(θ) (A_i −
     B K_i) (and C_cl, B_w, D_w) with the vertex data enclosed; α and the nodal weights are
-    exact rationals.  With ``gamma`` the ℓ2 form at γ.  Returns (proven, the largest shift
-    the Cholesky proofs survived).
+    exact rationals.  With ``gamma`` the ℓ2 form at γ; with ``beta`` the LQ form
+    (P(θ) − Π in the (1,1) block) and βI − P_v ≻ 0 at every node.  Returns (proven, the
+    largest shift the Cholesky proofs survived).
     """
     from lpvtool.numerics.interval64 import Interval, certify_positive_definite
 
@@ -569,10 +627,18 @@ def verify_discrete_pdlf(
     upper = tuple(Fraction(float(v)) for v in box.upper)
     data = _vertex_data(model, K)
     worst = -math.inf
+    n = P.shape[1]
     for Pv in P:
         test = certify_positive_definite(_iv(Pv, np.zeros_like(Pv)))
         if not test.proven:
             return False, float(test.shift)
+        if beta is not None:  # βI − P_v, with the rounding of the diagonal in the radius
+            mid = beta * np.eye(n) - Pv
+            rad = np.vectorize(_up)(np.abs(mid) * 2.0**-52) * np.eye(n)
+            test = certify_positive_definite(_iv(mid, rad))
+            if not test.proven:
+                return False, float(test.shift)
+    Pi_iv = _iv(np.asarray(Pi if Pi is not None else np.eye(n), dtype=float), np.zeros((n, n)))
     g2 = None
     if gamma is not None:
         exact = Fraction(gamma) ** 2
@@ -586,6 +652,8 @@ def verify_discrete_pdlf(
             Acl = _weighted(a, *data["Acl"])
             Pt = _nodal(grid.weights(cell_t, theta), P)
             Pp = _nodal(grid.weights(cell_s, plus), P)
+            if beta is not None:
+                Pt = Pt - Pi_iv
             extra = None
             if g2 is not None:
                 Bw = _weighted(a, *data["Bw"])
