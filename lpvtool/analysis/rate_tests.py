@@ -343,7 +343,7 @@ def discrete_rate_check(
     require_no_remainder(model.remainder, what="the rate-bounded tests (PDLF)")
     rates = replace(options.rates, per_step=True)
     has_l2 = model.at_vertices("Bw").shape[2] > 0 and len(model.outputs) > 0
-    rows = [("stability", STEIN, THEOREM), ("lq", DLQ, LQ_THEOREM)]
+    rows = [("stability", STEIN, THEOREM), ("cost", DLQ, LQ_THEOREM)]
     rows += [("l2", DBRL, L2_THEOREM)] if has_l2 else []
     peak = None
     if has_l2:
@@ -359,7 +359,7 @@ def discrete_rate_check(
             K,
             rates,
             cells=4 * options.cells,
-            family="l2" if kind == "l2" else "lq" if kind == "lq" else "stability",
+            family="l2" if kind == "l2" else "cost" if kind == "cost" else "stability",
             Pi=Pi,
             max_lmis=options.max_lmis or 20_000,
             solver=solver,

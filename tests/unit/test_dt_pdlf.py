@@ -219,7 +219,7 @@ def test_the_lq_bound_with_per_step_rates_exceeds_every_frozen_cost() -> None:
     import scipy.linalg
 
     _, model = plant()
-    res = discrete_pdlf(model, K0, per_step(0.05), family="lq")
+    res = discrete_pdlf(model, K0, per_step(0.05), family="cost")
     assert res.status == "certified" and res.cost_bound is not None, res.message
     # frozen θ: J = x0ᵀ X x0 with AᵀXA − X + I = 0, a lower bound on every β
     frozen = max(

@@ -53,7 +53,7 @@ third diagonal block by Gᵀ(P⁺)⁻¹G, the congruence diag(I, I, G⁻¹, I) a
 complement give V(x⁺, θ⁺) − V(x, θ) + |z|² − γ²|w|² < 0, so ‖z‖₂ < γ‖w‖₂ from x[0] = 0.
 It needs C, B_w, D_w multi-affine and D free of θ too.
 
-**The LQ form** (``family="lq"``): P(θ) − Π in the (1,1) block gives
+**The LQ form** (``family="cost"``): P(θ) − Π in the (1,1) block gives
 A_clᵀP(θ⁺)A_cl − P(θ) + Π ≺ 0, so J = Σ_k x[k]ᵀΠx[k] < x[0]ᵀP(θ[0])x[0] ≤ β‖x[0]‖² with
 every nodal P_v ⪯ βI (multi-affine interpolation with weights ≥ 0 keeps P(θ) ⪯ βI).
 """
@@ -306,7 +306,7 @@ def _grid(model: LPVModel, rates: RateBox, cells: int) -> _Grid:
     return _Grid(tuple(nodes), tuple(pieces))
 
 
-Family = Literal["stability", "lq", "l2"]
+PdlfKind = Literal["stability", "cost", "l2"]
 
 
 @dataclass(frozen=True)
@@ -335,7 +335,7 @@ class _Data:
         )
 
 
-def _problem(grid: _Grid, data: _Data, family: Family, Pi: np.ndarray | None) -> tuple[Any, ...]:
+def _problem(grid: _Grid, data: _Data, family: PdlfKind, Pi: np.ndarray | None) -> tuple[Any, ...]:
     """The SDP of (D-PDLF): (problem, nodal P variables, t, g, β, number of corner LMIs)."""
     n = data.Acl[0].shape[0]
     nw, nz = data.Bw.shape[2], data.Ccl[0].shape[0]
@@ -344,7 +344,7 @@ def _problem(grid: _Grid, data: _Data, family: Family, Pi: np.ndarray | None) ->
     P = [picos.SymmetricVariable(f"P{v}", n) for v in range(grid.n_nodes)]
     t = picos.RealVariable("t") if family == "stability" else None
     g = picos.RealVariable("g") if l2 else None
-    beta = picos.RealVariable("beta") if family == "lq" else None
+    beta = picos.RealVariable("beta") if family == "cost" else None
     eye = picos.Constant(np.eye(n))
     Pi_c = picos.Constant(np.asarray(Pi if Pi is not None else np.eye(n), dtype=float))
 
@@ -377,7 +377,7 @@ def _problem(grid: _Grid, data: _Data, family: Family, Pi: np.ndarray | None) ->
         for theta, plus in pts:
             a = [float(w) for w in _multilinear(theta, data.lower, data.upper)]
             Pt, Pp = interp(grid.weights(cell_t, theta)), interp(grid.weights(cell_s, plus))
-            if family == "lq":
+            if family == "cost":
                 Pt = Pt - Pi_c
             extra = None
             if l2:
@@ -429,7 +429,7 @@ def discrete_pdlf(
     rates: RateBox,
     *,
     cells: int = 4,
-    family: Family = "stability",
+    family: PdlfKind = "stability",
     Pi: np.ndarray | None = None,
     max_lmis: int = 20_000,
     solver: SolverOptions | None = None,
@@ -439,7 +439,7 @@ def discrete_pdlf(
     P(θ) is continuous and multi-affine on each of ``cells`` cells per axis (nodal values
     P_v); the slack G is one matrix per pair of cells (of θ and of θ⁺): the proof above
     holds pair by pair, G may be any function of (θ, θ⁺).  ``family``: ``stability``,
-    ``lq`` (P(θ) − Π in the (1,1) block and P ⪯ βI, β minimised: J ≤ β‖x₀‖²) or ``l2``
+    ``cost`` (P(θ) − Π in the (1,1) block and P ⪯ βI, β minimised: J ≤ β‖x₀‖²) or ``l2``
     (module docstring), the bound verified (bound·(1 + bump) at worst).  Above
     ``max_lmis`` corner LMIs the cells are halved, and on one cell the test is not run.
     """
@@ -517,7 +517,7 @@ def discrete_pdlf(
         )
     what = {
         "stability": "V = xᵀP(θ)x decreases",
-        "lq": f"J = Σ x[k]ᵀΠx[k] ≤ β‖x[0]‖² with β = {bound or 0:.6g}",
+        "cost": f"J = Σ x[k]ᵀΠx[k] ≤ β‖x[0]‖² with β = {bound or 0:.6g}",
         "l2": f"‖z‖₂ < γ‖w‖₂ with γ = {bound or 0:.6g} (from x[0] = 0)",
     }[family]
     return DiscretePdlf(
@@ -531,8 +531,8 @@ def discrete_pdlf(
         worst_shift=shift,
         cells=boxes,
         gamma=bound if family == "l2" else None,
-        cost_bound=bound if family == "lq" else None,
-        theorem={"stability": THEOREM, "lq": LQ_THEOREM, "l2": L2_THEOREM}[family],
+        cost_bound=bound if family == "cost" else None,
+        theorem={"stability": THEOREM, "cost": LQ_THEOREM, "l2": L2_THEOREM}[family],
     )
 
 
