@@ -10,8 +10,10 @@ Every result carries the rate bounds it assumes (:class:`lpvtool.lmi.pdlf.solve.
 that assumes rates is never presented as holding for arbitrary θ(t).
 
 The rates are per second (|dθ/dt| ≤ ρ) and P(θ) enters through dP/dt, so these are
-continuous-time tests: each entry point refuses a discrete plant, whose rates would be
-per step (:func:`lpvtool.plant.time.require_domain`).
+continuous-time tests: each entry point refuses a discrete plant, whose rates are per step
+(:func:`lpvtool.plant.time.require_domain`), except :func:`run_rate_check`, which runs the
+discrete stability test with P(θ⁺) at the corners of the per-step rate polygons instead
+(:func:`discrete_rate_check`, :mod:`lpvtool.lmi.pdlf.discrete`).
 """
 
 from __future__ import annotations
@@ -318,6 +320,82 @@ class RateCheck:
     note: str | None = None
 
 
+def discrete_rate_check(
+    model: LPVModel,
+    K: np.ndarray,
+    options: RateOptions,
+    *,
+    Pi: np.ndarray | None = None,
+    solver: SolverOptions | None = None,
+    grid_per_axis: int = 11,
+) -> RateCheck:
+    """The rate-bounded tests of a discrete plant: (D-PDLF) at the per-step rates.
+
+    Stability, the LQ bound J = Σ xᵀΠx ≤ β‖x₀‖², and the ℓ2 gain when the plant has
+    disturbances and outputs.  P(θ) is piecewise multi-affine on
+    4·``options.cells`` cells per axis.  A certified γ below the frozen ℓ2 peak (on the
+    unit circle) is withdrawn as a bug, as in continuous time.
+    """
+    from lpvtool.errors import UnsupportedDomain
+    from lpvtool.lmi.families import DBRL, DLQ, STEIN
+    from lpvtool.lmi.pdlf.discrete import L2_THEOREM, LQ_THEOREM, THEOREM, discrete_pdlf
+
+    require_no_remainder(model.remainder, what="the rate-bounded tests (PDLF)")
+    rates = replace(options.rates, per_step=True)
+    has_l2 = model.at_vertices("Bw").shape[2] > 0 and len(model.outputs) > 0
+    rows = [("stability", STEIN, THEOREM), ("cost", DLQ, LQ_THEOREM)]
+    rows += [("l2", DBRL, L2_THEOREM)] if has_l2 else []
+    peak = None
+    if has_l2:
+        try:
+            peak = frozen_peak(model, K, per_axis=max(grid_per_axis, 6))
+        except UnsupportedDomain:
+            peak = None
+    lower = peak.lower if peak is not None and peak.stable else None
+    tests = []
+    for kind, family, theorem in rows:
+        found = discrete_pdlf(
+            model,
+            K,
+            rates,
+            cells=4 * options.cells,
+            family="l2" if kind == "l2" else "cost" if kind == "cost" else "stability",
+            Pi=Pi,
+            max_lmis=options.max_lmis or 20_000,
+            solver=solver,
+        )
+        status, message = found.status, found.message
+        if lower is not None and found.gamma is not None and found.gamma < lower * (1 - 1e-9):
+            status = "inconclusive"
+            message = (
+                f"BUG: the certified γ = {found.gamma:.6g} is below the frozen ℓ2 peak "
+                f"{lower:.6g}; it is withdrawn. Please report this. {message}"
+            )
+        applies = found.status != "not_applicable"
+        result = PdlfResult(
+            family=replace(family, pdlf_theorem=theorem),
+            form=options.lyapunov,
+            rates=rates,
+            status=status,  # type: ignore[arg-type]
+            message=message,
+            gamma=found.gamma if status == "certified" else None,
+            cost_bound=found.cost_bound if status == "certified" else None,
+            margin=found.claim.objective
+            if found.claim is not None and kind == "stability"
+            else None,
+            claim=found.claim,
+            n_lmis=found.n_lmis,
+            cells=found.cells,
+            hypotheses=(("the closed-loop data multi-affine (B, D free of θ)", applies),),
+        )
+        tests.append(RateTest(f"{family.test_name}.rate_bounded", result))
+    note = (
+        "discrete time: the per-step rate-bounded tests (D-PDLF), P(θ) and P(θ[k+1]) at the "
+        "corners of the per-step rate polygons"
+    )
+    return RateCheck(rates, tuple(tests), peak, note=note)
+
+
 def run_rate_check(
     model: LPVModel,
     K: np.ndarray,
@@ -335,6 +413,10 @@ def run_rate_check(
     own parameters (a covering): the declared rates are those of θ, not of ξ(θ), so the
     tests are not run.  A certified γ below the frozen peak is withdrawn as a bug.
     """
+    if model.domain.kind == "discrete" and scheduled_on is None:
+        return discrete_rate_check(
+            model, K, options, Pi=Pi, solver=solver, grid_per_axis=grid_per_axis
+        )
     _require_continuous(model)
     if scheduled_on is not None:
         return RateCheck(

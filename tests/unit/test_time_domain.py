@@ -214,8 +214,14 @@ def test_the_integral_action_model_keeps_a_discrete_domain(sampled: LPVModel) ->
     assert augmented_model_vertices(sampled, 0.1).gains.domain == discrete(TS)
 
 
-def test_synthesis_refuses_a_discrete_plant(sampled: LPVModel) -> None:
-    refused(lambda: synthesize(sampled, SynthesisOptions()), "vertex-gain synthesis")
+def test_synthesis_takes_a_discrete_plant(sampled: LPVModel) -> None:
+    # the discrete synthesis (lpvtool.synth.discrete, tests/unit/test_dt_synth.py)
+    from lpvtool.errors import SynthesisInfeasible
+
+    try:
+        assert "discrete" in synthesize(sampled, SynthesisOptions(objective="feasible")).message
+    except SynthesisInfeasible as exc:
+        assert "discrete synthesis" in str(exc)
 
 
 def test_simulation_runs_a_discrete_plant_as_its_difference_equation(
@@ -235,8 +241,10 @@ def test_the_rate_bounded_tests_refuse_a_discrete_plant(sampled: LPVModel, K: np
     part = "the rate-bounded tests (rates per second"
     refused(lambda: rate_tests(sampled, K, options), part)
     refused(lambda: rate_sweep(sampled, K, options), part)
-    refused(lambda: run_rate_check(sampled, K, options), part)
     refused(lambda: run_rate_check(sampled, K, options, scheduled_on=("xi",)), part)
+    # run_rate_check runs the discrete (D-PDLF) test instead (tests/unit/test_dt_pdlf.py)
+    row = run_rate_check(sampled, K, options).tests[0]
+    assert "D-PDLF" in row.result.theorem and row.result.rates.per_step
 
 
 def test_a_continuous_family_refuses_a_discrete_plant(sampled: LPVModel) -> None:
