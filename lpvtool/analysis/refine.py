@@ -317,6 +317,8 @@ def refine_test(
     covering = truth is not None and choice.kind in ("bernstein", "vertex")
     if role != "closed_loop" or conditions != "auto":
         return None
+    if model.cells:
+        return None  # the cells' union (one Q) is not refined: today's conditions stand
     if choice.kind != "bernstein" and not covering:
         return None
     cover = cover_map(model, truth) if covering and truth is not None else None

@@ -82,6 +82,7 @@ def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> dict[str, obj
     plant = {
         "alpha": "α of eq. (8), the controller's own",
         "beta": "β_i = α_i d_i / Σ α_j d_j (Remark 2.1.1), not the controller's α",
+        "polynomial": "none: a polynomial in θ, enclosed by its Bernstein coefficients",
         "none": "none: not multi-affine or rational multi-affine",
     }[choice.coordinates.kind]
     return {
@@ -643,7 +644,10 @@ def run_check(
     memo = LyapunovMemo()
     solve = partial(_solve_in_domain, model=model, options=options, Pi=Pi, memo=memo)
     solving(1, ol_plan)
-    ol_solved = solve(ol_plan, ol_mid, ol_enclosure)
+    if ol_plan.choice.kind == "bernstein":  # a polynomial plant: its coefficients, not vertices
+        ol_solved = solve(ol_plan, *bernstein_data(model, None, [ol_plan.choice])[("A",)])
+    else:
+        ol_solved = solve(ol_plan, ol_mid, ol_enclosure)
     solved: list[_Solved] = []
     for i, p in enumerate(plans, start=2):
         solving(i, p)

@@ -48,7 +48,6 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import cached_property
 from itertools import product
 from typing import Any, Literal
 
@@ -117,30 +116,12 @@ class ZohDiscretisation:
     continuous: LPVModel = field(repr=False, compare=False)
     method: Literal["zoh"] = "zoh"
 
-    @cached_property
-    def _cell_models(self) -> tuple[LPVModel, ...]:
-        if len(self.cells) == 1:
-            return (self.model,)
-        assert self.model.remainder is not None
-        source = self.model.remainder.source
-        details = {**self.model.remainder.details, "cell": True}
-        return tuple(
-            _discrete_model(
-                self.continuous,
-                self.sample_time,
-                c.lower,
-                c.upper,
-                c.entries,
-                c.bounds,
-                source,
-                details,
-            )
-            for c in self.cells
-        )
-
     def cell_models(self) -> tuple[LPVModel, ...]:
-        """One discrete model per cell, each on its cell's box with its own remainder."""
-        return self._cell_models
+        """One discrete model per cell, each on its cell's box with its own remainder.
+
+        They are also ``model.cells``, so that ``check`` proves cell by cell with one Q.
+        """
+        return self.model.cells or (self.model,)
 
     def cell_bound_max(self) -> dict[str, float]:
         """The largest entry of the cells' bounds (Z1), per matrix."""
@@ -240,8 +221,19 @@ def discretize_zoh(
             for name in _DISCRETISED
         },
     }
+    cell_models = (
+        tuple(
+            _discrete_model(
+                model, sample_time, c.lower, c.upper, c.entries, c.bounds, source,
+                {**details, "cell": True},
+            )
+            for c in pieces
+        )
+        if len(pieces) > 1
+        else ()
+    )
     discrete_model = _discrete_model(
-        model, sample_time, lo, hi, whole.entries, whole.bounds, source, details
+        model, sample_time, lo, hi, whole.entries, whole.bounds, source, details, cell_models
     )
     return ZohDiscretisation(
         model=discrete_model,
@@ -727,6 +719,7 @@ def _discrete_model(
     bounds: Mapping[str, np.ndarray],
     source: str,
     details: Mapping[str, object],
+    cells: tuple[LPVModel, ...] = (),
 ) -> LPVModel:
     """The discrete LPVModel on [lo, hi] with the polynomial entries and the remainder."""
     assert model.exact is not None
@@ -765,4 +758,5 @@ def _discrete_model(
         domain=discrete(sample_time),
         exact=exact,
         remainder=remainder,
+        cells=cells,
     )

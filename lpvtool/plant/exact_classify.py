@@ -6,7 +6,9 @@ The same decisions as :func:`lpvtool.plant.model.classify_entries`, made on
 - no parameter at all: ``constant``;
 - an atom that varies with θ (``sin θ``, ``sqrt θ``): ``other``, not rational;
 - every denominator free of θ: ``affine`` (total degree ≤ 1) or ``multi_affine``
-  (degree ≤ 1 in each parameter), else ``other``;
+  (degree ≤ 1 in each parameter), else ``polynomial`` with its degree per parameter
+  when no atom enters at all (rational coefficients: the zoh discretisation's
+  interpolants), else ``other``;
 - otherwise the least common multiple d of the denominators, scaled to leading
   coefficient 1 in the lexicographic order of the parameters, must be
   multi-affine and make every e·d a multi-affine polynomial:
@@ -40,6 +42,8 @@ class ExactDependence:
     denominator_at_vertices: tuple[Fraction, ...] = ()
     exact_sign: int = 1
     reason: str | None = None
+    #: ``polynomial`` only: the degree in each parameter of ``parameters`` (jointly).
+    degrees: tuple[int, ...] = ()
 
 
 def _degrees(value: Exact) -> list[int]:
@@ -92,6 +96,15 @@ def classify_exact(
             total = max(_total(e) for e in entries)
             return ExactDependence("affine" if total <= 1 else "multi_affine", names)
         bad = next(e for e, d in zip(entries, degrees, strict=True) if max(d) > 1)
+        if not any(e.used() - set(e.parameters) for e in entries):
+            joint = tuple(int(max(d[i] for d in degrees)) for i in range(len(parameters)))
+            return ExactDependence(
+                "polynomial",
+                names,
+                reason=f"{bad} has degree > 1 in a parameter: a polynomial of degree "
+                + ", ".join(f"{k} in {p}" for k, p in zip(joint, parameters, strict=True)),
+                degrees=joint,
+            )
         return ExactDependence("other", names, reason=f"{bad} has degree > 1 in a parameter")
     _refuse_atoms_in_denominators(entries)
     d = _lcm(entries)

@@ -49,7 +49,9 @@ __all__ = [
     "common_coordinates",
 ]
 
-DependenceKind = Literal["constant", "affine", "multi_affine", "rational_multi_affine", "other"]
+DependenceKind = Literal[
+    "constant", "affine", "multi_affine", "rational_multi_affine", "polynomial", "other"
+]
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,9 @@ class Dependence:
     denominator_at_vertices: tuple[float, ...] = ()
     reason: str | None = None
     exact_sign: int = 1  # sign of d at every vertex, decided in exact arithmetic (0: mixed)
+    #: ``polynomial`` (exact reading only: a polynomial with rational coefficients, of
+    #: degree > 1 in some parameter): the degree in each parameter of the model, jointly.
+    degrees: tuple[int, ...] = ()
 
     @property
     def is_rational(self) -> bool:
@@ -87,6 +92,8 @@ class Dependence:
             out["denominator_sign"] = {1: "positive", -1: "negative", 0: "changes sign"}[
                 self.denominator_sign
             ]
+        if self.degrees:
+            out["degrees"] = list(self.degrees)
         if self.reason:
             out["reason"] = self.reason
         return out
@@ -186,7 +193,12 @@ def _classify_exact(model: LPVModel, names: Sequence[str]) -> Dependence | None:
     except NotImplementedError:
         return None
     if dep.kind != "rational_multi_affine":
-        return Dependence(dep.kind, dep.parameters, reason=dep.reason)  # type: ignore[arg-type]
+        return Dependence(
+            dep.kind,  # type: ignore[arg-type]
+            dep.parameters,
+            reason=dep.reason,
+            degrees=dep.degrees,
+        )
     return Dependence(
         "rational_multi_affine",
         dep.parameters,
@@ -211,10 +223,13 @@ class PlantCoordinates:
     with the controller's own α of eq. (8).  ``kind == "beta"``: they share one
     multi-affine denominator d of one sign on the box (Remark 2.1.1), so
     M(θ) = Σ β_i(θ) M_i with β_i = α_i d_i / Σ_j α_j d_j, which differ from α.
-    ``kind == "none"``: neither holds; ``reason`` says why.
+    ``kind == "polynomial"``: they are polynomials of degree d_k in θ_k (some d_k > 1)
+    with rational coefficients: no convex coordinates over the vertices, but exact
+    Bernstein coefficients on the box (``dependence.degrees``).
+    ``kind == "none"``: none holds; ``reason`` says why.
     """
 
-    kind: Literal["alpha", "beta", "none"]
+    kind: Literal["alpha", "beta", "polynomial", "none"]
     matrices: tuple[str, ...]
     dependence: Dependence
     reason: str | None = None
@@ -233,6 +248,11 @@ class PlantCoordinates:
                 f"{mats} are N(θ)/d(θ) with d = {self.dependence.denominator} multi-affine and "
                 f"{sign} at every vertex (Remark 2.1.1): exact coordinates are "
                 "β_i = α_i d_i / Σ α_j d_j, not α"
+            )
+        if self.kind == "polynomial":
+            return (
+                f"{mats} are polynomials in θ with rational coefficients ({self.reason}): "
+                "their exact Bernstein coefficients on the box enclose them"
             )
         return f"{mats}: {self.reason}"
 
@@ -255,6 +275,8 @@ def _common_coordinates(model: LPVModel, names_t: tuple[str, ...]) -> PlantCoord
         dep = exact or classify_entries(entries, model.symbols, model.polytope.vertices)
     if dep.kind in ("constant", "affine", "multi_affine"):
         return PlantCoordinates("alpha", names_t, dep)
+    if dep.kind == "polynomial":
+        return PlantCoordinates("polynomial", names_t, dep, reason=dep.reason)
     if dep.kind == "rational_multi_affine":
         if dep.denominator_sign != 0:
             return PlantCoordinates("beta", names_t, dep)
@@ -339,6 +361,11 @@ class LPVModel:
     #: within it of these matrices. None: the matrices are the plant. A proof that cannot
     #: account for it must refuse the model.
     remainder: ModelRemainder | None = field(default=None, compare=False)
+    #: A cover of the box by sub-boxes, each with its own model (its own polynomial and
+    #: remainder, the same parameters): a proof made on every cell with one common Q, for
+    #: the controller of this box restricted to each cell, proves it on the box (the zoh
+    #: cells of :mod:`lpvtool.plant.discretize`). Empty: no cells.
+    cells: tuple[LPVModel, ...] = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.domain, TimeDomain):

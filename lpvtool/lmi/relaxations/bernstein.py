@@ -41,6 +41,13 @@ For the closed loop of Lemma 3.1 and Theorem 3.2 (see :func:`closed_loop_bernste
   its vertex values), so F(Q; X_c) ≺ 0 for every c proves F ≺ 0 on the box, and X_c is
   a convex combination of the G_ij with weights ∝ d_i: the all-pairs conditions imply it.
 
+- polynomial plant (``PlantCoordinates.kind == "polynomial"``: rational coefficients,
+  degree d_k in θ_k, as the zoh discretisation's interpolants): the exact Bernstein
+  coefficients of each matrix at degree d come from its power form in λ by (B4)
+  (:func:`from_exact`), and A_cl = A − B K(θ) (degree d_k + 1) by (B2), (B3); the same
+  theorem (B1) applies.  On a cell the controller is the box's K(θ) restricted exactly
+  to the cell by de Casteljau (:mod:`lpvtool.lmi.relaxations.subdivide`).
+
 Coefficients are computed in one of three arithmetics: ``float`` (float64, for the
 solver), ``exact`` (:class:`fractions.Fraction`, from the model's exact reading) and ``interval``
 (:mod:`lpvtool.numerics.intervals`, for rigorous verification: every weight of (B2)–(B4) is an
@@ -561,23 +568,94 @@ class ClosedLoopForms:
     widening: LoopData | None = None
 
 
+def _exact_to(form: BernsteinForm, arithmetic: Arithmetic) -> BernsteinForm:
+    """An exact form in ``arithmetic`` (each rational enclosed, for intervals)."""
+    if arithmetic == "exact":
+        return form
+    to = _scalar(arithmetic)
+    flat = [to(x) for x in form.coefficients.ravel()]
+    dtype = float if arithmetic == "float" else object
+    return BernsteinForm(np.array(flat, dtype=dtype).reshape(form.coefficients.shape), arithmetic)
+
+
+def _polynomial_forms(
+    model: LPVModel,
+    K: np.ndarray | None,
+    matrices: Sequence[str],
+    arithmetic: Arithmetic,
+    gain: BernsteinForm | None,
+) -> ClosedLoopForms:
+    """:func:`closed_loop_forms` of a polynomial plant: exact coefficients at its degree."""
+    from lpvtool.lmi.relaxations.conditions import polynomial_degree
+
+    degree = polynomial_degree(model, matrices)
+    if degree is None or model.exact is None:
+        raise ModelError("no Bernstein form: the matrices are not polynomial with rational entries")
+    n = len(model.states)
+    shapes = {
+        "A": (n, n),
+        "B": (n, len(model.inputs)),
+        "Bw": (n, len(model.disturbances)),
+        "C": (len(model.outputs), n),
+        "D": (len(model.outputs), len(model.inputs)),
+        "Dw": (len(model.outputs), len(model.disturbances)),
+    }
+    lo, hi = model.polytope.lower, model.polytope.upper
+
+    def form(name: str) -> BernsteinForm | None:
+        if name not in matrices:
+            return None
+        assert model.exact is not None
+        exact = from_exact(model.exact[name], shapes[name], lo, hi, degree=degree)
+        return _exact_to(exact, arithmetic)
+
+    K_form = gain
+    if K is not None and K_form is None:
+        K_form = from_vertex_values(K, arithmetic=arithmetic)
+    top = [d + (1 if K is not None else 0) for d in degree]
+
+    def closed(plant: BernsteinForm | None, g: BernsteinForm | None) -> BernsteinForm | None:
+        if plant is None:
+            return None
+        if g is None or K_form is None:
+            return plant.elevate_to(top)
+        return plant.elevate_to(top) - (g @ K_form).elevate_to(top)
+
+    parts = {
+        "A": closed(form("A"), form("B")),
+        "Bw": closed(form("Bw"), None),
+        "C": closed(form("C"), form("D")),
+        "Dw": closed(form("Dw"), None),
+    }
+    out_shapes = {k: shapes[k] for k in ("A", "Bw", "C", "Dw")}
+    widening = remainder_widening(model, K) if arithmetic == "interval" else None
+    return ClosedLoopForms(parts, None, out_shapes, tuple(top), arithmetic, widening)
+
+
 def closed_loop_forms(
     model: LPVModel,
     K: np.ndarray | None,
     *,
     matrices: Sequence[str] = ("A", "B"),
     arithmetic: Arithmetic = "interval",
+    gain: BernsteinForm | None = None,
 ) -> ClosedLoopForms:
     """The numerators (and denominator) of :func:`closed_loop_bernstein`, not elevated.
+
+    ``gain`` (polynomial plants only) is the form of K(θ) on the model's box when it is
+    not the multi-affine interpolation of ``K`` there (a cell of a larger box); ``K``
+    still bounds |K(θ)| for the remainder's widening.
 
     Raises
     ------
     ModelError
-        If the named matrices are neither multi-affine nor rational with one common
-        denominator of one sign.
+        If the named matrices are neither multi-affine, nor rational with one common
+        denominator of one sign, nor polynomial with rational coefficients.
     """
     q = len(model.symbols)
     coords = common_coordinates(model, matrices)
+    if coords.kind == "polynomial":
+        return _polynomial_forms(model, K, matrices, arithmetic, gain)
     if coords.kind == "none":
         raise ModelError(f"no Bernstein form: {coords.reason}")
     n = len(model.states)
@@ -701,9 +779,12 @@ LoopPairs = Mapping[tuple[int, int], LoopData]
 
 
 def bernstein_data(
-    model: LPVModel, K: np.ndarray, choices: Sequence[ConditionChoice]
+    model: LPVModel, K: np.ndarray | None, choices: Sequence[ConditionChoice]
 ) -> dict[tuple[str, ...], tuple[LoopPairs, LoopPairs]]:
     """(float data, interval enclosures) of the Bernstein coefficients the choices use.
+
+    A model with cells (``model.cells``) gets every cell's coefficients, one after the
+    other (:func:`~lpvtool.lmi.relaxations.subdivide.cells_loop`): one LMI each, one Q.
 
     Keyed by the choice's plant matrices (each computed once), and by (k, k) inside, for
     the terms ((k, k),) of a ``bernstein`` choice.  The enclosures come from the interval
@@ -712,7 +793,15 @@ def bernstein_data(
     """
     out: dict[tuple[str, ...], tuple[LoopPairs, LoopPairs]] = {}
     for c in choices:
-        if c.kind == "bernstein" and c.coordinates.matrices not in out:
+        if c.kind == "bernstein" and c.coordinates.matrices not in out and model.cells:
+            from lpvtool.lmi.relaxations.subdivide import cells_loop
+
+            loop = cells_loop(model, K, c.coordinates.matrices, c.elevation)
+            out[c.coordinates.matrices] = (
+                loop.to_float().as_mapping(),
+                EnclosedPairs(loop.as_mapping()),
+            )
+        elif c.kind == "bernstein" and c.coordinates.matrices not in out:
             loop = closed_loop_bernstein(
                 model,
                 K,

@@ -25,6 +25,15 @@ combination of the A_cl,i.  In general, with the G_ij = A_i − B_i K_j:
   each coefficient is a convex combination of the G_ii and (G_ij + G_ji)/2 (of the G_ij in
   the rational case), so it is implied by the pairwise (all-pairs) conditions and never
   more conservative, with Π_k (3 + k) LMIs instead of 2^{q−1}(2^q + 1) (2^{2q}).
+- **bernstein, polynomial plant** — the matrices are polynomials of degree d_k in θ_k
+  (exact rational coefficients: the zoh discretisation's interpolants), so
+  A − B K(θ) has degree ≤ d_k + 1 (K multi-affine) and the same Bernstein conditions
+  (B1) prove the LMI on the box; no vertex-pair conditions are a proof here, and
+  ``auto`` (or any request) gives Bernstein.  A model with **cells** (``model.cells``,
+  each with its own polynomial and remainder) states the coefficient LMIs of every
+  cell, each for the controller of the box restricted exactly to the cell, with one
+  common Q (and γ): every θ(t) lies in some cell at every t, so the condition holds
+  along every trajectory, however fast θ moves.
 - **not_applicable** — neither holds; the reason is reported.
 
 Which conditions a test uses is ``auto`` (vertex when it is exact, else bernstein) or a
@@ -52,7 +61,9 @@ __all__ = [
     "Term",
     "choose_conditions",
     "elevation_for",
+    "cells_cover",
     "n_coefficients",
+    "polynomial_degree",
     "terms_for",
 ]
 
@@ -94,12 +105,15 @@ class ConditionChoice:
     degree: tuple[int, ...] = ()
     #: Bernstein only: the degree elevation per parameter.
     elevation: tuple[int, ...] = ()
+    #: Bernstein only: the number of cells whose coefficient LMIs share one Q (1: the box).
+    cells: int = 1
 
     @property
     def terms(self) -> tuple[Term, ...]:
-        """The LMIs to impose (for bernstein: one per coefficient, keyed (k, k))."""
+        """The LMIs to impose (for bernstein: one per coefficient and cell, keyed (k, k))."""
         if self.kind == "bernstein":
-            return tuple(((k, k),) for k in range(n_coefficients(self.degree)))
+            n = n_coefficients(self.degree) * self.cells
+            return tuple(((k, k),) for k in range(n))
         return terms_for(self.kind, self.n_vertices)
 
     @property
@@ -275,6 +289,8 @@ def choose_conditions(
     elevate
         Degree elevation of the Bernstein relaxation (:func:`elevation_for`).
     """
+    if common_coordinates(model, matrices).kind == "polynomial":
+        return _polynomial_conditions(model, K, matrices, request, elevate)
     exact = _exact_conditions(model, K, matrices=matrices, gain_matrices=gain_matrices)
     if exact.kind == "not_applicable":
         return exact
@@ -338,3 +354,125 @@ def choose_conditions(
         f"{exact.reason}; {kind} conditions, finer than needed, were requested",
         exact.n_vertices,
     )
+
+
+def polynomial_degree(model: LPVModel, matrices: Sequence[str]) -> tuple[int, ...] | None:
+    """The joint degree per parameter of ``matrices`` on the model and on all its cells.
+
+    None when one of them is neither polynomial (exact rational coefficients) nor
+    multi-affine: no Bernstein form with exact coefficients exists for it.
+    """
+    q = len(model.parameter_names)
+    top = [0] * q
+    for m in (model, *model.cells):
+        coords = common_coordinates(m, matrices)
+        dep = coords.dependence
+        if coords.kind == "polynomial":
+            degrees = dep.degrees
+        elif coords.kind == "alpha" and m.exact is not None:
+            degrees = tuple(1 if p in dep.parameters else 0 for p in m.parameter_names)
+        else:
+            return None
+        top = [max(a, b) for a, b in zip(top, degrees, strict=True)]
+    return tuple(top)
+
+
+def cells_cover(model: LPVModel) -> bool:
+    """Whether ``model.cells`` cover the box: inside it, interiors disjoint, volumes summing
+    to the box's (exact rational arithmetic on the float bounds).  True without cells."""
+    if not model.cells:
+        return True
+    from fractions import Fraction
+
+    lo = [Fraction(float(x)) for x in model.polytope.lower]
+    hi = [Fraction(float(x)) for x in model.polytope.upper]
+    boxes = []
+    for c in model.cells:
+        if c.parameter_names != model.parameter_names:
+            return False
+        a = [Fraction(float(x)) for x in c.polytope.lower]
+        b = [Fraction(float(x)) for x in c.polytope.upper]
+        if any(x < y or u > v or x >= u for x, u, y, v in zip(a, b, lo, hi, strict=True)):
+            return False
+        boxes.append((a, b))
+    for i, (a, b) in enumerate(boxes):
+        for c, d in boxes[i + 1 :]:
+            if all(max(x, y) < min(u, v) for x, u, y, v in zip(a, b, c, d, strict=True)):
+                return False  # two interiors meet
+    volume = Fraction(0)
+    for a, b in boxes:
+        v = Fraction(1)
+        for x, u in zip(a, b, strict=True):
+            v *= u - x
+        volume += v
+    whole = Fraction(1)
+    for x, u in zip(lo, hi, strict=True):
+        whole *= u - x
+    return volume == whole
+
+
+def _polynomial_conditions(
+    model: LPVModel,
+    K: np.ndarray | None,
+    matrices: Sequence[str],
+    request: ConditionRequest,
+    elevate: int | Mapping[str, int] | Sequence[int],
+) -> ConditionChoice:
+    """The Bernstein conditions of a polynomial plant (on its cells, if it has cells)."""
+    N = model.polytope.n_vertices
+    coords = common_coordinates(model, matrices)
+    hyps = [Hypothesis(coords.hypothesis(), True)]
+    plant_degree = polynomial_degree(model, matrices)
+    cover = cells_cover(model)
+    n_cells = max(len(model.cells), 1)
+    if model.cells:
+        hyps.append(
+            Hypothesis(
+                f"the {n_cells} cells cover the box (inside it, disjoint interiors, volumes "
+                "summing to the box's), each with its own polynomial model and remainder",
+                cover,
+            )
+        )
+    if plant_degree is None or not cover:
+        why = (
+            "a cell's matrices are not polynomial with rational coefficients"
+            if plant_degree is None
+            else "the cells do not cover the box"
+        )
+        return ConditionChoice("not_applicable", coords, tuple(hyps), why, N)
+    ks = elevation_for(elevate, model.parameter_names)
+    top = 1 if K is not None else 0
+    degree = tuple(d + top + k for d, k in zip(plant_degree, ks, strict=True))
+    n = n_coefficients(degree) * n_cells
+    if n > MAX_BERNSTEIN_LMIS:
+        raise UsageError(
+            f"the Bernstein relaxation of degree {degree} on {n_cells} cell(s) needs {n:,} "
+            f"LMIs per test, more than the limit of {MAX_BERNSTEIN_LMIS:,}: lower the "
+            "elevation (--elevate, analysis.elevate) or the number of cells"
+        )
+    names = model.parameter_names
+    degrees = ", ".join(f"{d} in {p}" for d, p in zip(degree, names, strict=True))
+    hyps.append(
+        Hypothesis(
+            "F(θ) is a matrix polynomial of degree ≤ "
+            + ", ".join(f"{d + top} in {p}" for d, p in zip(plant_degree, names, strict=True))
+            + (" (the plant's, + 1 for K(θ) multi-affine)" if K is not None else "")
+            + f"; in the tensor Bernstein basis of degree {degrees}"
+            + (" of each cell" if model.cells else "")
+            + ", which is ≥ 0 and sums to 1, every coefficient ≺ 0 proves it ≺ 0 "
+            + ("on every cell with one common Q, hence on the box" if model.cells else "on the box"),
+            True,
+        )
+    )
+    note = ""
+    if request not in ("auto", "bernstein"):
+        note = (
+            f"; {request} conditions were requested, but they are not a proof for a "
+            "polynomial plant, so Bernstein conditions are used"
+        )
+    where = f" on each of {n_cells} cells with one common Q" if model.cells else ""
+    why = (
+        f"the plant is polynomial in θ: the {n} Bernstein coefficients of F(θ) (degree "
+        f"{degrees}){where} are each made ≺ 0" + note
+    )
+    return ConditionChoice("bernstein", coords, tuple(hyps), why, N, degree, ks, n_cells)
