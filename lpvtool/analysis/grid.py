@@ -505,12 +505,30 @@ def frozen_closed_loop_enclosure(
     """Interval enclosures of A_cl, B_w, C_cl, D_w of the frozen closed loop at one θ.
 
     ``schedule`` gives ξ(θ) as expressions of the plant's parameters (None: ξ = θ);
-    K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.
+    K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.  A model with a
+    remainder (a discretised plant) has each matrix widened by it, on the model of the
+    cell that holds θ when it has cells: the enclosures hold the true plant's matrices.
     """
     from lpvtool.numerics.intervals import IV, IV_OPS, enclose, enclose_matrix
 
     point = np.asarray(theta, dtype=float)
-    enc = {n: enclose_matrix(plant.matrices[n], plant.symbols, point) for n in plant.matrices}
+    local = next(
+        (
+            c
+            for c in plant.cells
+            if np.all(point >= c.polytope.lower) and np.all(point <= c.polytope.upper)
+        ),
+        plant,
+    )
+    enc = {n: enclose_matrix(local.matrices[n], plant.symbols, point) for n in plant.matrices}
+    if local.remainder is not None and not local.remainder.is_zero:
+        for n in enc:
+            bound = local.remainder.bound(n, enc[n].shape)
+            if np.any(bound):
+                pm = np.empty(bound.shape, dtype=object)
+                for idx, v in np.ndenumerate(bound):
+                    pm[idx] = IV.mpf([-float(v), float(v)])
+                enc[n] = enc[n] + pm
     box = {s: IV.mpf(float(v)) for s, v in zip(plant.symbols, point, strict=True)}
     by_name = {str(s): s for s in plant.symbols}
     if schedule is None:

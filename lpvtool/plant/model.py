@@ -364,7 +364,9 @@ class LPVModel:
     #: A cover of the box by sub-boxes, each with its own model (its own polynomial and
     #: remainder, the same parameters): a proof made on every cell with one common Q, for
     #: the controller of this box restricted to each cell, proves it on the box (the zoh
-    #: cells of :mod:`lpvtool.plant.discretize`). Empty: no cells.
+    #: cells of :mod:`lpvtool.plant.discretize`). Each cell's model is at least as
+    #: accurate as this one's on the cell (the box's remainder covers it there too), so
+    #: :meth:`evaluate` takes each point on its cell's model. Empty: no cells.
     cells: tuple[LPVModel, ...] = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -448,6 +450,14 @@ class LPVModel:
         mat = self.matrices[name]
         rows, cols = mat.shape
         out = self._evaluator(name)(th).reshape(th.shape[0], rows, cols)
+        if self.cells:  # each point on the (tighter) model of the first cell that holds it
+            todo = np.ones(th.shape[0], dtype=bool)
+            for cell in self.cells:
+                lo, hi = cell.polytope.lower, cell.polytope.upper
+                mask = todo & np.all((th >= lo) & (th <= hi), axis=1)
+                if np.any(mask):
+                    out[mask] = cell._evaluator(name)(th[mask]).reshape(-1, rows, cols)
+                    todo &= ~mask
         if not np.all(np.isfinite(out)):
             point, row, col = (int(i) for i in np.argwhere(~np.isfinite(out))[0])
             value = float(out[point, row, col])
