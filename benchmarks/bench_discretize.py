@@ -2,10 +2,11 @@
 continuous check of the same spec, measured in the same run.
 
 Per sample time: the discretisation's CPU (``lpvtool.plant.discretize.discretize_zoh``,
-degree 3, 16 cells on the buck) and the cells' largest remainder on A_d and B_d, beside
-the CPU of the continuous ``run_check`` of specs/buck.yaml (its default options, gains
-designed once). Target (issue 20): the whole discretised check ≤ 5× the continuous one;
-the discretisation alone should be a small part of that. Interleaved runs, the least CPU
+degree 4, 16 cells on the buck) and the cells' largest remainder on A_d and B_d, and the
+whole discretised check (discretisation, dlqr at the vertices, ``run_check`` with the
+cells' Bernstein LMIs and one Q), beside the CPU of the continuous ``run_check`` of
+specs/buck.yaml (its default options, gains designed once). Target (issue 20): the whole
+discretised check ≤ 5× the continuous one (the ratio is printed). Interleaved runs, the least CPU
 of each (benchmarks/timing.py). Prints ratios; asserts nothing (tests never time).
 
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_discretize.py
@@ -27,7 +28,7 @@ from lpvtool.spec import load_spec  # noqa: E402
 
 SPEC = "specs/buck.yaml"
 SAMPLE_TIMES = (1e-5, 5e-5)
-DEGREE, CELLS = 3, 16
+DEGREE, CELLS = 4, 16
 REPEATS = 2
 
 
@@ -36,6 +37,11 @@ def main() -> None:
     model = build_model(spec)
     gains = design_at_vertices(model, spec.design)
     options = CheckOptions(gamma=spec.analysis.gamma, Pi=spec.analysis.Pi)
+
+    def discrete_check(Ts: float) -> object:
+        zoh = discretize_zoh(model, Ts, degree=DEGREE, cells=CELLS)
+        return run_check(zoh.model, design_at_vertices(zoh.model, spec.design), options)
+
     fns = {
         "continuous check": lambda: run_check(model, gains, options),
         **{
@@ -43,6 +49,9 @@ def main() -> None:
                 lambda Ts=Ts: discretize_zoh(model, Ts, degree=DEGREE, cells=CELLS)
             )
             for Ts in SAMPLE_TIMES
+        },
+        **{
+            f"discrete check Ts = {Ts:g}": (lambda Ts=Ts: discrete_check(Ts)) for Ts in SAMPLE_TIMES
         },
     }
     best = interleaved_min(fns, REPEATS)
@@ -57,6 +66,11 @@ def main() -> None:
             f"({t / base:.2f}× the continuous check); cells' remainder A_d {largest['A']:.2g}, "
             f"B_d {largest['B']:.2g}; whole-box polynomial A_d "
             f"{zoh.model.remainder.as_dict()['max_entry']['A']:.2g}"  # type: ignore[union-attr,index]
+        )
+        whole = best[f"discrete check Ts = {Ts:g}"]
+        print(
+            f"  whole discretised check Ts = {Ts:g} s: {whole:.2f} s of CPU, "
+            f"ratio {whole / base:.2f}× the continuous check (target ≤ 5×)"
         )
 
 

@@ -66,7 +66,7 @@ from lpvtool.lmi.data import (
     remainder_margins,
 )
 from lpvtool.lmi.families import Family, LoopData, checked, stability
-from lpvtool.lmi.relaxations.bernstein import bernstein_data
+from lpvtool.lmi.relaxations.cells import coefficient_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel
@@ -635,7 +635,7 @@ def run_check(
     enclosure = closed_loop_enclosures(model, K)
     data = midpoints(enclosure)  # the solver sees the accurate data, not float64 cancellation
     plans = _plans(model, K, data, Pi, options)
-    bern = bernstein_data(model, K, [p.choice for p in plans])  # {matrices: (data, enclosure)}
+    bern = coefficient_data(model, K, [p.choice for p in plans])  # {matrices: (data, enclosure)}
 
     def solving(i: int, plan: _Plan) -> None:
         total = 1 + len(plans)
@@ -645,7 +645,7 @@ def run_check(
     solve = partial(_solve_in_domain, model=model, options=options, Pi=Pi, memo=memo)
     solving(1, ol_plan)
     if ol_plan.choice.kind == "bernstein":  # a polynomial plant: its coefficients, not vertices
-        ol_solved = solve(ol_plan, *bernstein_data(model, None, [ol_plan.choice])[("A",)])
+        ol_solved = solve(ol_plan, *coefficient_data(model, None, [ol_plan.choice])[("A",)])
     else:
         ol_solved = solve(ol_plan, ol_mid, ol_enclosure)
     solved: list[_Solved] = []

@@ -224,7 +224,13 @@ def discretize_zoh(
     cell_models = (
         tuple(
             _discrete_model(
-                model, sample_time, c.lower, c.upper, c.entries, c.bounds, source,
+                model,
+                sample_time,
+                c.lower,
+                c.upper,
+                c.entries,
+                c.bounds,
+                source,
                 {**details, "cell": True},
             )
             for c in pieces

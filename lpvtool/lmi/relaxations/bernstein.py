@@ -72,7 +72,7 @@ import numpy as np
 from lpvtool.errors import ModelError
 from lpvtool.lmi.data import EnclosedPairs, remainder_widening, widen
 from lpvtool.lmi.families import LoopData
-from lpvtool.lmi.relaxations.conditions import ConditionChoice, n_coefficients
+from lpvtool.lmi.relaxations.conditions import ConditionChoice, n_coefficients, polynomial_degree
 from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
 from lpvtool.plant.model import LPVModel, common_coordinates
 
@@ -586,8 +586,6 @@ def _polynomial_forms(
     gain: BernsteinForm | None,
 ) -> ClosedLoopForms:
     """:func:`closed_loop_forms` of a polynomial plant: exact coefficients at its degree."""
-    from lpvtool.lmi.relaxations.conditions import polynomial_degree
-
     degree = polynomial_degree(model, matrices)
     if degree is None or model.exact is None:
         raise ModelError("no Bernstein form: the matrices are not polynomial with rational entries")
@@ -600,7 +598,8 @@ def _polynomial_forms(
         "D": (len(model.outputs), len(model.inputs)),
         "Dw": (len(model.outputs), len(model.disturbances)),
     }
-    lo, hi = model.polytope.lower, model.polytope.upper
+    lo = [float(x) for x in model.polytope.lower]
+    hi = [float(x) for x in model.polytope.upper]
 
     def form(name: str) -> BernsteinForm | None:
         if name not in matrices:
@@ -783,8 +782,8 @@ def bernstein_data(
 ) -> dict[tuple[str, ...], tuple[LoopPairs, LoopPairs]]:
     """(float data, interval enclosures) of the Bernstein coefficients the choices use.
 
-    A model with cells (``model.cells``) gets every cell's coefficients, one after the
-    other (:func:`~lpvtool.lmi.relaxations.subdivide.cells_loop`): one LMI each, one Q.
+    On the model's whole box: a model with cells (``model.cells``) goes through
+    :func:`lpvtool.lmi.relaxations.cells.coefficient_data` instead.
 
     Keyed by the choice's plant matrices (each computed once), and by (k, k) inside, for
     the terms ((k, k),) of a ``bernstein`` choice.  The enclosures come from the interval
@@ -793,15 +792,7 @@ def bernstein_data(
     """
     out: dict[tuple[str, ...], tuple[LoopPairs, LoopPairs]] = {}
     for c in choices:
-        if c.kind == "bernstein" and c.coordinates.matrices not in out and model.cells:
-            from lpvtool.lmi.relaxations.subdivide import cells_loop
-
-            loop = cells_loop(model, K, c.coordinates.matrices, c.elevation)
-            out[c.coordinates.matrices] = (
-                loop.to_float().as_mapping(),
-                EnclosedPairs(loop.as_mapping()),
-            )
-        elif c.kind == "bernstein" and c.coordinates.matrices not in out:
+        if c.kind == "bernstein" and c.coordinates.matrices not in out:
             loop = closed_loop_bernstein(
                 model,
                 K,

@@ -378,8 +378,12 @@ def polynomial_degree(model: LPVModel, matrices: Sequence[str]) -> tuple[int, ..
 
 
 def cells_cover(model: LPVModel) -> bool:
-    """Whether ``model.cells`` cover the box: inside it, interiors disjoint, volumes summing
-    to the box's (exact rational arithmetic on the float bounds).  True without cells."""
+    """Whether ``model.cells`` cover the box (True without cells).
+
+    Each cell inside the box, no two interiors meeting, and the volumes summing to the
+    box's, in exact rational arithmetic on the float bounds: closed boxes, so their union
+    is the box.
+    """
     if not model.cells:
         return True
     from fractions import Fraction
@@ -396,8 +400,8 @@ def cells_cover(model: LPVModel) -> bool:
             return False
         boxes.append((a, b))
     for i, (a, b) in enumerate(boxes):
-        for c, d in boxes[i + 1 :]:
-            if all(max(x, y) < min(u, v) for x, u, y, v in zip(a, b, c, d, strict=True)):
+        for a2, b2 in boxes[i + 1 :]:
+            if all(max(x, y) < min(u, v) for x, u, y, v in zip(a, b, a2, b2, strict=True)):
                 return False  # two interiors meet
     volume = Fraction(0)
     for a, b in boxes:
@@ -460,7 +464,9 @@ def _polynomial_conditions(
             + f"; in the tensor Bernstein basis of degree {degrees}"
             + (" of each cell" if model.cells else "")
             + ", which is ≥ 0 and sums to 1, every coefficient ≺ 0 proves it ≺ 0 "
-            + ("on every cell with one common Q, hence on the box" if model.cells else "on the box"),
+            + (
+                "on every cell with one common Q, hence on the box" if model.cells else "on the box"
+            ),
             True,
         )
     )

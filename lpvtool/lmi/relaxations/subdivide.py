@@ -22,11 +22,8 @@ they keep its sign, and the sign is checked again on each cell.
 A :class:`Cell` is a sub-box in the normalised coordinates λ ∈ [0, 1]^q, given by exact
 rational bounds, with its own degree elevation per axis.
 
-:func:`cells_loop` is the same union for a model that carries its own cells
-(``LPVModel.cells``, the zoh discretisation's): each cell has its own polynomial model,
-its own remainder and its own box; the box's controller K(θ) (multi-affine, eq. 9) is
-restricted to each cell exactly by (S1)/(S2), and the cells' coefficient LMIs, one
-common Q, cover the box.
+:func:`lpvtool.lmi.relaxations.cells.cells_loop` is the same union for a model that
+carries its own cells (``LPVModel.cells``, the zoh discretisation's).
 """
 
 from __future__ import annotations
@@ -36,22 +33,15 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from math import comb
 
-import numpy as np
-
-from lpvtool.errors import ModelError
 from lpvtool.lmi.relaxations.bernstein import (
     BernsteinForm,
     BernsteinLoop,
     ClosedLoopForms,
     _apply_along_axis,
-    closed_loop_forms,
-    from_vertex_values,
     loop_from_forms,
 )
-from lpvtool.lmi.relaxations.conditions import cells_cover, polynomial_degree
-from lpvtool.plant.model import LPVModel
 
-__all__ = ["Cell", "bisect", "cell_loop", "cells_loop", "restrict", "split", "whole_box"]
+__all__ = ["Cell", "bisect", "cell_loop", "restrict", "split", "whole_box"]
 
 
 def _left_matrix(d: int, t: Fraction) -> list[list[Fraction]]:
@@ -167,58 +157,3 @@ def cell_loop(forms: ClosedLoopForms, cell: Cell) -> BernsteinLoop:
     }
     den = restrict(forms.denominator, cell.bounds) if forms.denominator is not None else None
     return loop_from_forms(replace(forms, parts=parts, denominator=den), cell.elevation)
-
-
-def _normalised_cell(box: LPVModel, cell: LPVModel) -> tuple[tuple[Fraction, Fraction], ...]:
-    """The cell's box in the normalised coordinates of ``box``, exactly (float bounds)."""
-    out = []
-    for lo, hi, a, b in zip(
-        box.polytope.lower, box.polytope.upper, cell.polytope.lower, cell.polytope.upper,
-        strict=True,
-    ):
-        width = Fraction(float(hi)) - Fraction(float(lo))
-        out.append(
-            (
-                (Fraction(float(a)) - Fraction(float(lo))) / width,
-                (Fraction(float(b)) - Fraction(float(lo))) / width,
-            )
-        )
-    return tuple(out)
-
-
-def cells_loop(
-    model: LPVModel,
-    K: np.ndarray | None,
-    matrices: tuple[str, ...],
-    elevation: tuple[int, ...],
-) -> BernsteinLoop:
-    """The coefficient LMIs' data of every cell of ``model.cells``, one after the other.
-
-    Each cell: its own polynomial's exact Bernstein coefficients on its own box, widened
-    by its own remainder (:func:`~lpvtool.lmi.data.remainder_widening`, with |K(θ)| bounded
-    by the box's vertex gains, which bound K on every cell too), for K(θ) of the box
-    restricted exactly to the cell; all at the joint degree of the cells, elevated by
-    ``elevation``.  Interval arithmetic throughout.
-
-    Raises
-    ------
-    ModelError
-        If the cells do not cover the box, or a cell is not polynomial.
-    """
-    degree = polynomial_degree(model, matrices)
-    if degree is None or not cells_cover(model):
-        raise ModelError("the model's cells are not polynomial models that cover its box")
-    top = [d + (1 if K is not None else 0) for d in degree]
-    K_box = from_vertex_values(K, arithmetic="interval") if K is not None else None
-    data: list = []
-    indices: list[tuple[int, ...]] = []
-    out_degree: tuple[int, ...] = ()
-    for cell in model.cells:
-        gain = restrict(K_box, _normalised_cell(model, cell)) if K_box is not None else None
-        forms = closed_loop_forms(cell, K, matrices=matrices, arithmetic="interval", gain=gain)
-        ks = [t - d + k for t, d, k in zip(top, forms.degree, elevation, strict=True)]
-        loop = loop_from_forms(forms, ks)
-        out_degree = loop.degree
-        data.extend(loop.data)
-        indices.extend(loop.indices)
-    return BernsteinLoop(out_degree, tuple(elevation), tuple(indices), tuple(data), "interval")
