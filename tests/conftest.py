@@ -58,6 +58,8 @@ SLOW: frozenset[str] = frozenset(
         "cli/test_batch.py",
         "unit/test_witness.py::test_a_rate_bounded_witness_is_replayed_along_its_ramps",
         "unit/test_discretize.py::test_the_buck_at_its_sample_times_has_a_small_cell_remainder",
+        "unit/test_dt_integrate.py::test_the_discretised_buck_is_certified_quadratically_stable",
+        "unit/test_dt_integrate.py::test_the_discretised_buck_frozen_peak_is_within_1_percent_of_the_continuous",
         "cli/test_runtime_imports.py",
         "cli/test_spec_budget.py::test_the_memory_limit_can_be_raised_and_n40_is_within_the_defaults",
         "property/test_refine.py::test_buck_default_is_refined_to_the_target",

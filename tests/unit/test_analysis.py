@@ -135,7 +135,8 @@ def test_buck_needs_all_pairs_and_the_paper_vertex_test_is_labelled():
         (*PAIRWISE, "pairwise"),
         (*ALL_PAIRS, "all_pairs"),
         (*RATIONAL_SAME_K, "vertex"),
-        ('[[0, 1], ["-a**2", -1]]', "[[0], [1]]", DIFFERENT, "not_applicable"),
+        # a polynomial of degree 2: its exact Bernstein coefficients (degree 3 with K)
+        ('[[0, 1], ["-a**2", -1]]', "[[0], [1]]", DIFFERENT, "bernstein"),
         ('[[0, 1], ["-sin(a)", -1]]', "[[0], [1]]", DIFFERENT, "not_applicable"),
     ],
 )
@@ -146,6 +147,10 @@ def test_choice_of_conditions(A, B, gains, expected):
         model, g.K, matrices=("A", "B"), gain_matrices=("B",), request=request
     )
     assert choice.kind == expected
+    if expected == "bernstein":  # degree 2 in a, + 1 for K(θ): Π_k (d_k + 1) coefficients
+        assert choice.degree[0] == 3
+        assert len(choice.terms) == int(np.prod([d + 1 for d in choice.degree]))
+        return
     assert (
         len(choice.terms)
         == {"vertex": 4, "pairwise": 10, "all_pairs": 16, "not_applicable": 0}[expected]
@@ -153,7 +158,7 @@ def test_choice_of_conditions(A, B, gains, expected):
 
 
 def test_not_applicable_is_reported_with_its_reason():
-    text = conditions_plant('[[0, 1], ["-a**2", -1]]', "[[0], [1]]", DIFFERENT)
+    text = conditions_plant('[[0, 1], ["-sin(a)", -1]]', "[[0], [1]]", DIFFERENT)
     _, model, g = _setup(text, text=True)
     t = _by_name(run_check(model, g, CheckOptions()))
     assert t["closed_loop_qs"].status == "not_applicable"

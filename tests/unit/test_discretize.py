@@ -8,6 +8,7 @@ exponential: the difference from the model must lie within ``model.remainder``.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -252,4 +253,5 @@ def test_the_symbolic_matrices_agree_with_the_exact_entries(
     values = dict(zip(model.symbols, theta, strict=True))
     for name in ("A", "B", "Bw"):
         symbolic = np.array(model.matrices[name].subs(values).evalf(30).tolist(), dtype=float)
-        assert np.allclose(symbolic, model.evaluate(name, theta), rtol=1e-12, atol=1e-14)
+        box = replace(model, cells=())  # the box's own polynomial (evaluate takes the cells')
+        assert np.allclose(symbolic, box.evaluate(name, theta), rtol=1e-12, atol=1e-14)
