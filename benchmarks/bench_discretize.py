@@ -2,12 +2,14 @@
 continuous check of the same spec, measured in the same run.
 
 Per sample time: the discretisation's CPU (``lpvtool.plant.discretize.discretize_zoh``,
-degree 4, 16 cells on the buck) and the cells' largest remainder on A_d and B_d, and the
-whole discretised check (discretisation, dlqr at the vertices, ``run_check`` with the
-cells' Bernstein LMIs and one Q), beside the CPU of the continuous ``run_check`` of
-specs/buck.yaml (its default options, gains designed once). Target (issue 20): the whole
-discretised check ≤ 5× the continuous one (the ratio is printed). Interleaved runs, the least CPU
-of each (benchmarks/timing.py). Prints ratios; asserts nothing (tests never time).
+on the buck: degree 5 and 8 cells at Ts = 1e-5 s, degree 4 and 16 cells at 5e-5 s, the
+cheapest covers found that certify quadratic stability), the cells' largest remainder on
+A_d and B_d, and the whole discretised check (discretisation, dlqr at the vertices,
+``run_check`` with the cells' Bernstein LMIs and one Q), beside the CPU of the continuous
+``run_check`` of specs/buck.yaml (its default options, gains designed once). Target
+(issue 20): the whole discretised check ≤ 5× the continuous one (the ratio is printed).
+Interleaved runs, the least CPU of each (benchmarks/timing.py). Prints ratios; asserts
+nothing (tests never time).
 
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_discretize.py
 """
@@ -28,7 +30,8 @@ from lpvtool.spec import load_spec  # noqa: E402
 
 SPEC = "specs/buck.yaml"
 SAMPLE_TIMES = (1e-5, 5e-5)
-DEGREE, CELLS = 4, 16
+#: (degree, cells) per sample time.
+COVER = {1e-5: (5, 8), 5e-5: (4, 16)}
 REPEATS = 2
 
 
@@ -39,14 +42,14 @@ def main() -> None:
     options = CheckOptions(gamma=spec.analysis.gamma, Pi=spec.analysis.Pi)
 
     def discrete_check(Ts: float) -> object:
-        zoh = discretize_zoh(model, Ts, degree=DEGREE, cells=CELLS)
+        zoh = discretize_zoh(model, Ts, degree=COVER[Ts][0], cells=COVER[Ts][1])
         return run_check(zoh.model, design_at_vertices(zoh.model, spec.design), options)
 
     fns = {
         "continuous check": lambda: run_check(model, gains, options),
         **{
             f"zoh Ts = {Ts:g}": (
-                lambda Ts=Ts: discretize_zoh(model, Ts, degree=DEGREE, cells=CELLS)
+                lambda Ts=Ts: discretize_zoh(model, Ts, degree=COVER[Ts][0], cells=COVER[Ts][1])
             )
             for Ts in SAMPLE_TIMES
         },
@@ -58,11 +61,11 @@ def main() -> None:
     base = best["continuous check"]
     print(f"{SPEC}: continuous check {base:.2f} s of CPU")
     for Ts in SAMPLE_TIMES:
-        zoh = discretize_zoh(model, Ts, degree=DEGREE, cells=CELLS)
+        zoh = discretize_zoh(model, Ts, degree=COVER[Ts][0], cells=COVER[Ts][1])
         largest = zoh.cell_bound_max()
         t = best[f"zoh Ts = {Ts:g}"]
         print(
-            f"  zoh Ts = {Ts:g} s, degree {DEGREE}, {CELLS} cells: {t:.2f} s of CPU "
+            f"  zoh Ts = {Ts:g} s, degree {COVER[Ts][0]}, {COVER[Ts][1]} cells: {t:.2f} s of CPU "
             f"({t / base:.2f}× the continuous check); cells' remainder A_d {largest['A']:.2g}, "
             f"B_d {largest['B']:.2g}; whole-box polynomial A_d "
             f"{zoh.model.remainder.as_dict()['max_entry']['A']:.2g}"  # type: ignore[union-attr,index]

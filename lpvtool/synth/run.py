@@ -106,7 +106,7 @@ def _exact(
         )
         if asked.kind == kind:
             return asked
-    return choice
+    return choice.vertex_terms_only()
 
 
 @dataclass(frozen=True)

@@ -86,6 +86,8 @@ def test_a_polynomial_model_is_classified_and_gets_bernstein_at_degree_d_plus_1(
     assert "not a proof" in asked.reason
     open_loop = choose_conditions(model, None, matrices=("A",), gain_matrices=())
     assert open_loop.kind == "bernstein" and open_loop.degree == (2,)
+    # synthesis writes its LMIs over vertex terms: none is a proof for a polynomial plant
+    assert choice.vertex_terms_only().kind == "not_applicable"
 
 
 @pytest.mark.parametrize("cells", [1, 4])

@@ -121,6 +121,25 @@ class ConditionChoice:
         """Number of LMIs of these conditions."""
         return len(self.terms)
 
+    def vertex_terms_only(self) -> ConditionChoice:
+        """These conditions if they are written over vertex-pair terms, else not applicable.
+
+        For a user of vertex terms G_ij only (synthesis): the Bernstein coefficients of a
+        polynomial plant are not vertex terms, and no vertex-pair conditions are a proof
+        for it.
+        """
+        if self.kind != "bernstein" or self.coordinates.kind != "polynomial":
+            return self
+        return replace(
+            self,
+            kind="not_applicable",
+            reason="the plant is polynomial in θ: no conditions over vertex terms G_ij are "
+            "a proof for it (only its Bernstein coefficients are)",
+            degree=(),
+            elevation=(),
+            cells=1,
+        )
+
 
 def terms_for(kind: ConditionKind, n_vertices: int) -> tuple[Term, ...]:
     """The (i, j) pairs of each LMI for a kind of conditions."""
