@@ -60,6 +60,8 @@ SLOW: frozenset[str] = frozenset(
         "unit/test_discretize.py::test_the_buck_at_its_sample_times_has_a_small_cell_remainder",
         # 100 stiff buck simulations (issue 21's target): about 30 s of CPU
         "unit/test_actuator.py::test_buck_tracking_boundary_starts_never_saturate",
+        "unit/test_dt_integrate.py::test_the_discretised_buck_is_certified_quadratically_stable",
+        "unit/test_dt_integrate.py::test_the_discretised_buck_frozen_peak_is_within_1_percent_of_the_continuous",
         "cli/test_runtime_imports.py",
         "cli/test_spec_budget.py::test_the_memory_limit_can_be_raised_and_n40_is_within_the_defaults",
         "property/test_refine.py::test_buck_default_is_refined_to_the_target",

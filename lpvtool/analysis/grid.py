@@ -511,16 +511,30 @@ def frozen_closed_loop_enclosure(
     so that a refutation proven on these enclosures holds for the true plant.
 
     ``schedule`` gives ξ(θ) as expressions of the plant's parameters (None: ξ = θ);
-    K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.
+    K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.  A model with a
+    remainder (a discretised plant) has each matrix widened by it, on the model of the
+    cell that holds θ when it has cells: the enclosures hold the true plant's matrices.
     """
     from lpvtool.numerics.intervals import IV, IV_OPS, enclose
 
     point = np.asarray(theta, dtype=float)
-    enc = {n: plant.enclose_at(n, point)[0] for n in plant.matrices}
-    if plant.remainder is not None:  # the true plant is within it (a zoh polynomial, …)
-        for name, bound in plant.remainder.bounds.items():
-            widen = np.vectorize(lambda b: IV.mpf([-float(b), float(b)]), otypes=[object])
-            enc[name] = enc[name] + widen(np.asarray(bound, dtype=float))
+    local = next(
+        (
+            c
+            for c in plant.cells
+            if np.all(point >= c.polytope.lower) and np.all(point <= c.polytope.upper)
+        ),
+        plant,
+    )  # a zoh model's cell that holds θ: its own polynomial and remainder
+    enc = {n: local.enclose_at(n, point)[0] for n in plant.matrices}
+    if local.remainder is not None and not local.remainder.is_zero:  # the true plant is within it
+        for n in enc:
+            bound = local.remainder.bound(n, enc[n].shape)
+            if np.any(bound):
+                pm = np.empty(bound.shape, dtype=object)
+                for idx, v in np.ndenumerate(bound):
+                    pm[idx] = IV.mpf([-float(v), float(v)])
+                enc[n] = enc[n] + pm
     if schedule is None:
         xi = [IV.mpf(float(v)) for v in point]
     else:

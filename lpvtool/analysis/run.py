@@ -66,7 +66,7 @@ from lpvtool.lmi.data import (
     remainder_margins,
 )
 from lpvtool.lmi.families import Family, LoopData, checked, stability
-from lpvtool.lmi.relaxations.bernstein import bernstein_data
+from lpvtool.lmi.relaxations.cells import coefficient_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, choose_conditions
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel
@@ -85,6 +85,7 @@ def _coordinates_text(model: LPVModel, choice: ConditionChoice) -> dict[str, obj
     plant = {
         "alpha": "α of eq. (8), the controller's own",
         "beta": "β_i = α_i d_i / Σ α_j d_j (Remark 2.1.1), not the controller's α",
+        "polynomial": "none: a polynomial in θ, enclosed by its Bernstein coefficients",
         "none": "none: not multi-affine or rational multi-affine",
     }[choice.coordinates.kind]
     return {
@@ -637,7 +638,7 @@ def run_check(
     enclosure = closed_loop_enclosures(model, K)
     data = midpoints(enclosure)  # the solver sees the accurate data, not float64 cancellation
     plans = _plans(model, K, data, Pi, options)
-    bern = bernstein_data(model, K, [p.choice for p in plans])  # {matrices: (data, enclosure)}
+    bern = coefficient_data(model, K, [p.choice for p in plans])  # {matrices: (data, enclosure)}
 
     def solving(i: int, plan: _Plan) -> None:
         total = 1 + len(plans)
@@ -646,7 +647,10 @@ def run_check(
     memo = LyapunovMemo()
     solve = partial(_solve_in_domain, model=model, options=options, Pi=Pi, memo=memo)
     solving(1, ol_plan)
-    ol_solved = solve(ol_plan, ol_mid, ol_enclosure)
+    if ol_plan.choice.kind == "bernstein":  # a polynomial plant: its coefficients, not vertices
+        ol_solved = solve(ol_plan, *coefficient_data(model, None, [ol_plan.choice])[("A",)])
+    else:
+        ol_solved = solve(ol_plan, ol_mid, ol_enclosure)
     solved: list[_Solved] = []
     for i, p in enumerate(plans, start=2):
         solving(i, p)

@@ -21,6 +21,9 @@ they keep its sign, and the sign is checked again on each cell.
 
 A :class:`Cell` is a sub-box in the normalised coordinates λ ∈ [0, 1]^q, given by exact
 rational bounds, with its own degree elevation per axis.
+
+:func:`lpvtool.lmi.relaxations.cells.cells_loop` is the same union for a model that
+carries its own cells (``LPVModel.cells``, the zoh discretisation's).
 """
 
 from __future__ import annotations
