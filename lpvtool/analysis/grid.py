@@ -508,12 +508,22 @@ def frozen_closed_loop_enclosure(
     """Interval enclosures of A_cl, B_w, C_cl, D_w of the frozen closed loop at one θ.
 
     ``schedule`` gives ξ(θ) as expressions of the plant's parameters (None: ξ = θ);
-    K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box.
+    K(θ) = Σ α_i(ξ) K_i with α of eq. (8) over the ``controller`` box. A model with a
+    remainder (the zoh discretisation) has its matrices widened by ± the remainder first,
+    so that a refutation proven on the enclosure holds for the true plant too.
     """
     from lpvtool.numerics.intervals import IV, IV_OPS, enclose
 
     point = np.asarray(theta, dtype=float)
     enc = {n: plant.enclose_at(n, point)[0] for n in plant.matrices}
+    if plant.remainder is not None:  # the plant is within ± the remainder of the model
+        for n, bound in plant.remainder.bounds.items():
+            if n in enc and np.any(bound):
+                pm = np.array(
+                    [[IV.mpf([-float(v), float(v)]) for v in row] for row in np.asarray(bound)],
+                    dtype=object,
+                ).reshape(np.shape(bound))
+                enc[n] = enc[n] + pm
     if schedule is None:
         xi = [IV.mpf(float(v)) for v in point]
     else:
