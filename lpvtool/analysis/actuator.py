@@ -3,7 +3,9 @@
 With ``input_bounds`` declared, ``check`` adds, beside its main tests (it does not change
 the verdict: another property), the largest ellipsoid E(Q) around each equilibrium of the
 spec's scenarios inside which the controller never leaves the bounds and the closed loop
-converges for arbitrary θ(t) (:mod:`lpvtool.lmi.invariant_ellipsoid`, eqs. E1–E2).
+converges for arbitrary θ(t) (:mod:`lpvtool.lmi.invariant_ellipsoid`, eqs. E1–E2; on a
+discrete-time plant (E1d), the Stein inequality, for arbitrary θ[k], with the enclosures
+widened by the model's remainder if it has one).
 
 The equilibrium is the scenario's own:
 
@@ -38,6 +40,7 @@ from lpvtool.design import VertexGains
 from lpvtool.errors import SpecError
 from lpvtool.lmi.conic.solve import SolverOptions
 from lpvtool.lmi.invariant_ellipsoid import (
+    DISCRETE_THEOREM,
     THEOREM,
     EllipsoidResult,
     ellipsoid_level,
@@ -281,24 +284,31 @@ def tracking_equilibrium(model: LPVModel, x_d: np.ndarray) -> tuple[Any, str] | 
 
     Proven in the exact layer: every row r of B that is identically zero has
     (A(θ) x_d)_r ≡ 0 (a reduced rational function equal to 0), and the one row s left
-    gives u_d(θ) = −(A(θ) x_d)_s / b_s(θ).
+    gives u_d(θ) = −(A(θ) x_d)_s / b_s(θ).  On a discrete plant the equilibrium is
+    x_d = A(θ) x_d + B(θ) u_d(θ), i.e. the same with A − I in place of A.  A model with a
+    remainder is refused: the true plant's equilibrium input is not the model's.
     """
     from lpvtool.numerics.exact import exact_number
 
     if model.exact is None:
         return "the plant is beyond the exact layer (python-flint), which proves the equilibrium"
+    if model.remainder is not None:
+        return (
+            "the model carries a remainder (discretize:), so the true plant's equilibrium "
+            "input u_d(θ) is not the model's: tracking equilibria are not covered"
+        )
     n, m = len(model.states), len(model.inputs)
     if m != 1:
         return f"tracking equilibria with {m} inputs are not covered yet (one input only)"
     A, B = model.exact["A"], model.exact["B"]
     params = A[0].parameters
     x = [exact_number(Fraction(float(v)), params) for v in x_d]
-    g = []
+    g = []  # (A(θ) x_d)_r, or (A(θ) x_d − x_d)_r on a discrete plant (x_d = A x_d + B u_d)
     for r in range(n):
         total = exact_number(Fraction(0), params)
         for c in range(n):
             total = total + A[r * n + c] * x[c]
-        g.append(total)
+        g.append(total if model.domain.is_continuous else total - x[r])
     zero_rows = [r for r in range(n) if B[r].rational() == 0]
     rows = [r for r in range(n) if r not in zero_rows]
     if len(rows) != 1:
@@ -316,7 +326,10 @@ def tracking_equilibrium(model: LPVModel, x_d: np.ndarray) -> tuple[Any, str] | 
         )
     s = rows[0]
     u_d = -(g[s] / B[s])
-    return u_d, (f"0 = A(θ) x_d + B(θ) u_d(θ) holds identically (exact layer), with u_d(θ) = {u_d}")
+    law = "0 = A(θ) x_d + B(θ) u_d(θ)"
+    if not model.domain.is_continuous:
+        law = "x_d = A(θ) x_d + B(θ) u_d(θ)"
+    return u_d, f"{law} holds identically (exact layer), with u_d(θ) = {u_d}"
 
 
 def _equilibria(model: LPVModel, scenarios: Sequence[Any]) -> tuple[list[Equilibrium], list[str]]:
@@ -484,26 +497,7 @@ def actuator_check(
     equilibrium input (a :class:`~lpvtool.errors.SpecError`, exit 2).
     """
     K = np.asarray(gains.K, dtype=float)
-    if not model.domain.is_continuous:  # (E1)-(E2) are continuous-time LMIs: not a refusal
-        return ActuatorCheck(
-            THEOREM,
-            "none",
-            (),
-            (
-                "the region's LMIs (E1)-(E2) are continuous-time ones; this plant is "
-                f"{model.domain.describe()}, so no region is computed for it",
-            ),
-        )
-    if model.remainder is not None:  # the LMIs here do not account for a model remainder
-        return ActuatorCheck(
-            THEOREM,
-            "none",
-            (),
-            (
-                "the model carries a remainder (it approximates the plant); the region is not "
-                "computed for it",
-            ),
-        )
+    theorem = THEOREM if model.domain.is_continuous else DISCRETE_THEOREM
     equilibria, skipped = _equilibria(model, scenarios)
     u_bars = [_u_bar(eq, input_bounds, model.inputs, file, locate) for eq in equilibria]
     choice = region_conditions(model, K, request=request, elevate=elevate)
@@ -550,7 +544,17 @@ def actuator_check(
     hypotheses = tuple(
         f"{h.statement} ({'holds' if h.holds else 'does not hold'})" for h in choice.hypotheses
     ) + (
-        "the controller measures θ exactly and the plant is the spec's model",
+        "the controller measures θ exactly and the plant is the spec's model"
+        + (
+            ""
+            if model.remainder is None
+            else " up to its rigorous remainder (the enclosures of (E1d) are widened by it)"
+        ),
         "between the limits the actuator is the identity (no saturation is used inside E(Q))",
     )
-    return ActuatorCheck(THEOREM, conditions, tuple(regions), tuple(skipped), hypotheses)
+    if not model.domain.is_continuous:
+        hypotheses += (
+            f"{model.domain.describe()}: u[k] is held over each sample and θ[k] is any "
+            "sequence in the box",
+        )
+    return ActuatorCheck(theorem, conditions, tuple(regions), tuple(skipped), hypotheses)

@@ -16,6 +16,19 @@ eqs. 9–10), the ellipsoid E(Q) = {e : eᵀ Q⁻¹ e ≤ 1} is certified by (do
   ≤ ū_j² at every θ, and max_{e ∈ E(Q)} |K_j(θ) e| = (K_j(θ) Q K_j(θ)ᵀ)^{1/2} ≤ ū_j:
   inside E(Q) the input never leaves u_eq ± ū, so the loop is the linear one.
 
+**Discrete time.** For x[k+1] = A(θ[k]) x[k] + B(θ[k]) u[k] the same region is certified
+with (E1) replaced by the Stein inequality in Schur form under the same conditions,
+
+- (E1d) [[−Q, A_cl(θ) Q], [Q A_cl(θ)ᵀ, −Q]] ≺ 0, the ``closed_loop_qs`` family of a discrete
+  plant (:data:`lpvtool.lmi.families.STEIN`): its Schur complement and the congruence
+  diag(P, P), P = Q⁻¹, give A_clᵀ P A_cl − P ≺ 0, so V(e[k+1]) < V(e[k]) for every
+  sequence θ[k] of the box, E(Q) is invariant and e[k] → 0.
+
+(E2) is unchanged: it is a property of the gains and of Q alone.  A model with a remainder
+(``discretize:``) is handled as the discrete families handle it: the enclosures of the
+closed-loop data are widened by the remainder (:func:`lpvtool.lmi.data.remainder_widening`),
+so (E1d) is proven for every plant within it, and (E2) does not involve the plant.
+
 This is the linear-region ellipsoid of Tarbouriech, Garcia, Gomes da Silva and Queinnec,
 *Stability and Stabilization of Linear Systems with Saturating Actuators* (2011)
 (E(P) ⊂ L(K, u₀) ⇔ K_(j) P⁻¹ K_(j)ᵀ ≤ u₀,(j)²), and of Hu and Lin, *Control Systems with
@@ -51,8 +64,8 @@ import numpy as np
 from lpvtool.errors import SolverError
 from lpvtool.lmi.conic.scaling import choose_scaling
 from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
-from lpvtool.lmi.data import closed_loop_enclosures, midpoints
-from lpvtool.lmi.families import LYAPUNOV, LoopData
+from lpvtool.lmi.data import closed_loop_enclosures, midpoints, remainder_margins
+from lpvtool.lmi.families import LYAPUNOV, Family, LoopData, stability
 from lpvtool.lmi.relaxations.bernstein import bernstein_data
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, choose_conditions
 from lpvtool.lmi.verify import Verification, verify_certificate
@@ -61,6 +74,7 @@ from lpvtool.plant.model import LPVModel
 from lpvtool.spec.types import ConditionRequest
 
 __all__ = [
+    "DISCRETE_THEOREM",
     "THEOREM",
     "EllipsoidProblem",
     "EllipsoidResult",
@@ -77,8 +91,16 @@ THEOREM = (
     "invariant ellipsoid in the linear region (Tarbouriech et al. 2011; Hu & Lin 2001): "
     "(E1) Lemma 3.1 eq. (11) under the run's conditions, (E2) k_{j,i} Q k_{j,i}ᵀ ≤ ū_j²"
 )
+#: The same on a discrete-time plant: (E1d), the Stein inequality, in place of eq. (11).
+DISCRETE_THEOREM = (
+    "invariant ellipsoid in the linear region, discrete time (Tarbouriech et al. 2011; "
+    "Hu & Lin 2001): (E1d) the Stein inequality [[−Q, A_cl Q], [Q A_clᵀ, −Q]] ≺ 0 under the "
+    "run's conditions, (E2) k_{j,i} Q k_{j,i}ᵀ ≤ ū_j²"
+)
 #: Decay margin of (E1) in the solver's time units: Ã Q̃ + Q̃ Ãᵀ ⪯ −2·DECAY·Q̃ (scale-free).
 DECAY = 1e-7
+#: Contraction margin of (E1d) for the solver: Aᵀ P A ⪯ (1 − DISCRETE_DECAY)² P (scale-free).
+DISCRETE_DECAY = 1e-6
 #: Relative shrink of ū: the loader's float may round a decimal bound up by half an ulp.
 BOUND_SHRINK = 2.0**-50
 
@@ -91,7 +113,8 @@ class EllipsoidProblem:
 
     ``terms`` and ``data``/``enclosure`` are those of the ``closed_loop_qs`` test (pairs
     (i, j) or Bernstein coefficients (k, k)); ``K`` has shape (N, m, n); ``u_bar`` (m,)
-    the half-widths ū_j ≥ 0 (inf: no limit on u_j).
+    the half-widths ū_j ≥ 0 (inf: no limit on u_j).  ``family`` is the invariance LMI:
+    :data:`~lpvtool.lmi.families.LYAPUNOV` (E1) or :data:`~lpvtool.lmi.families.STEIN` (E1d).
     """
 
     terms: tuple[tuple[tuple[int, int], ...], ...]
@@ -100,6 +123,9 @@ class EllipsoidProblem:
     K: np.ndarray
     u_bar: np.ndarray
     conditions: str
+    family: Family = LYAPUNOV
+    #: Larger solver margins to retry (E1d) with when a remainder defeats the first proof.
+    margins: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         K = readonly(np.asarray(self.K, dtype=float))
@@ -227,7 +253,7 @@ def _onto_limits(
 
 
 def _solve(
-    problem: EllipsoidProblem, options: SolverOptions
+    problem: EllipsoidProblem, options: SolverOptions, margin: float = DISCRETE_DECAY
 ) -> tuple[np.ndarray | None, SolverClaim]:
     """Maximise (det Q̃)^{1/n} s.t. (E1) with a decay margin and (E2), on scaled data (PICOS)."""
     import picos
@@ -236,7 +262,8 @@ def _solve(
 
     pairs = [p for term in problem.terms for p in term]
     scaling = choose_scaling((problem.data[p] for p in dict.fromkeys(pairs)), enabled=options.scale)
-    T, c = scaling.T, scaling.time_scale
+    T = scaling.T
+    c = scaling.time_scale if problem.family.time_scalable else 1.0  # τ = c t: continuous only
     Ti = np.linalg.inv(T)
     n = T.shape[0]
 
@@ -248,7 +275,11 @@ def _solve(
     for term in problem.terms:
         S = np.sum([Ti @ np.asarray(problem.data[p].A, dtype=float) @ T / c for p in term], axis=0)
         SQ = const(S) * Q
-        P.add_constraint(SQ + SQ.T + 2 * DECAY * len(term) * Q << 0)
+        if problem.family.time_scalable:
+            P.add_constraint(SQ + SQ.T + 2 * DECAY * len(term) * Q << 0)
+        else:  # (E1d) summed over the term, −Q once per pair, contracted by 1 − margin
+            edge = -(1 - margin) * len(term) * Q
+            P.add_constraint(picos.block([[edge, SQ], [SQ.T, edge]]) << 0)
     for j, ub in enumerate(problem.u_bar):
         if not np.isfinite(ub):
             continue
@@ -314,16 +345,25 @@ def largest_invariant_ellipsoid(
             f"the equilibrium input {j + 1} lies on its limit (ū = 0): the region is the "
             "equilibrium alone",
         )
-    Q, claim = _solve(problem, options)
-    if Q is None:
-        return EllipsoidResult(
-            "inconclusive",
-            f"the solver returned no region (status {claim.status}, problem {claim.problem_status}"
-            "): the closed loop may have no common Lyapunov matrix under these conditions, or "
-            "the gains vanish in some direction (an unbounded region)",
-            claim=claim,
-        )
-    return certify_region(problem, Q, claim)
+    result: EllipsoidResult | None = None
+    for margin in (DISCRETE_DECAY, *problem.margins):  # a remainder may need a wider margin
+        Q, claim = _solve(problem, options, margin)
+        if Q is None:
+            if result is None:
+                result = EllipsoidResult(
+                    "inconclusive",
+                    f"the solver returned no region (status {claim.status}, problem "
+                    f"{claim.problem_status}): the closed loop may have no common Lyapunov "
+                    "matrix under these conditions, or the gains vanish in some direction "
+                    "(an unbounded region)",
+                    claim=claim,
+                )
+            break
+        result = certify_region(problem, Q, claim)
+        if result.status == "certified":
+            break
+    assert result is not None
+    return result
 
 
 def certify_region(
@@ -342,11 +382,12 @@ def certify_region(
         inputs = InputCheck(True, 0.0, (0, 0), "(E2) holds trivially: the limited gains vanish")
     else:
         Qc, inputs = onto
-    invariance = verify_certificate(LYAPUNOV.lmi, Qc, problem.terms, problem.enclosure)
+    invariance = verify_certificate(problem.family.lmi, Qc, problem.terms, problem.enclosure)
     ok = inputs.verified and invariance.verified
     status: EllipsoidStatus = "certified" if ok else "inconclusive"
     head = "certified" if ok else "not certified"
-    msg = f"{head}: (E1) under {problem.conditions}: {invariance.message}; {inputs.message}"
+    e1 = "(E1)" if problem.family.time_scalable else "(E1d)"
+    msg = f"{head}: {e1} under {problem.conditions}: {invariance.message}; {inputs.message}"
     return EllipsoidResult(status, msg, Qc, claim, invariance, inputs)
 
 
@@ -370,12 +411,13 @@ def ellipsoid_level(Q: np.ndarray, e: Sequence[Fraction]) -> Fraction:
 def region_conditions(
     model: LPVModel, K: np.ndarray, *, request: ConditionRequest = "auto", elevate: Any = 0
 ) -> ConditionChoice:
-    """The conditions of (E1): those of the ``closed_loop_qs`` test of the run."""
+    """The conditions of (E1) or (E1d): those of the ``closed_loop_qs`` test of the run."""
+    family = stability(model.domain)
     return choose_conditions(
         model,
         K,
-        matrices=LYAPUNOV.matrices,
-        gain_matrices=LYAPUNOV.gain_matrices,
+        matrices=family.matrices,
+        gain_matrices=family.gain_matrices,
         request=request,
         elevate=elevate,
     )
@@ -384,7 +426,11 @@ def region_conditions(
 def region_problem(
     model: LPVModel, K: np.ndarray, u_bar: np.ndarray, choice: ConditionChoice
 ) -> EllipsoidProblem:
-    """(E1)–(E2) for the gains K under ``choice``, with the float data and the enclosures."""
+    """(E1)–(E2) for the gains K under ``choice``, with the float data and the enclosures.
+
+    The invariance LMI is the stability family of the model's time domain (eq. 11, or the
+    Stein inequality); the enclosures are widened by the model's remainder, if it has one.
+    """
     if choice.kind == "bernstein":
         data, enclosure = bernstein_data(model, K, [choice])[choice.coordinates.matrices]
     else:
@@ -397,4 +443,6 @@ def region_problem(
         K,
         u_bar,
         f"{choice.kind} conditions ({choice.n_lmis} LMIs): {choice.reason}",
+        stability(model.domain),
+        remainder_margins(model, K) if not model.domain.is_continuous else (),
     )

@@ -19,6 +19,17 @@ likewise.) Then, with P = Q⁻¹, S = T⁻¹ diagonal and W = G Q:
 - (G2) E(Q) ⊂ {|(−k_{j,i} − g_j) e| ≤ ū_j}: z Q⁻¹ zᵀ ≤ ū_j² with z = k_{j,i} Q + w_j at
   every vertex gain (convex in k, so for K(θ) too), i.e. [[ū_j², −z], [−zᵀ, Q]] ⪰ 0.
 
+**Discrete time** (Gomes da Silva and Tarbouriech, "Antiwindup design with guaranteed
+regions of stability: an LMI-based approach", IEEE TAC 50 (2005), in its state-feedback
+form): for e[k+1] = A_cl e − B ψ(v) the same argument with ΔV = V(e[k+1]) − V(e[k]) gives,
+by a Schur complement in P⁻¹ = Q and the congruence diag(Q, S, I),
+
+- (G1d) [[−Q, Wᵀ, Q A_clᵀ], [W, −2S, −S Bᵀ], [A_cl Q, −B S, −Q]] ≺ 0 for every θ: then
+  ΔV − 2ψᵀT(ψ − Ge) < 0 for (e, ψ) ≠ 0, so ΔV < 0 wherever the sector condition holds;
+  (G2) is unchanged. It is affine in (G_ij, B_i) for fixed (Q, S, W) as (G1) is. A model
+  remainder widens both: A_cl by R_A + R_B K̄ (:func:`lpvtool.lmi.data.remainder_widening`)
+  and B by R_B, since the true loop is e[k+1] = (A_cl + ΔA − ΔB K) e − (B + ΔB) ψ.
+
 So E(Q) is contained in the set where the sector condition holds, V decreases there, and
 E(Q) is invariant and a region of attraction of the saturated loop. It is not a region of
 linear behaviour: inside it u may saturate. (G1)–(G2) are homogeneous of degree one in
@@ -40,7 +51,7 @@ import numpy as np
 
 from lpvtool.errors import SolverError
 from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
-from lpvtool.lmi.data import closed_loop_enclosures
+from lpvtool.lmi.data import closed_loop_enclosures, widen
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.invariant_ellipsoid import (
     BOUND_SHRINK,
@@ -56,6 +67,7 @@ __all__ = ["SECTOR_THEOREM", "saturated_region"]
 #: Strictness of (G1) for the solver, scale-free: F ⪯ −MARGIN·diag(2Q, 2S) (scaled units).
 MARGIN = 1e-5
 
+#: (G1d) in place of (G1) on a discrete-time plant: see the module docstring.
 SECTOR_THEOREM = (
     "region of attraction of the saturated loop by the generalised sector condition "
     "(Tarbouriech et al. 2011): (G1) [[A_cl Q + Q A_clᵀ, −B S + Wᵀ], [·, −2S]] ≺ 0, "
@@ -73,32 +85,49 @@ class _Data:
 def _data(model: LPVModel, K: np.ndarray, terms: Sequence[Sequence[tuple[int, int]]]) -> _Data:
     from lpvtool.numerics.intervals import mid_rad
 
-    pairs = closed_loop_enclosures(model, K)
+    pairs = closed_loop_enclosures(model, K)  # widened by the remainder, if any
     B = model.enclose_at_vertices("B")
     used = dict.fromkeys(p for t in terms for p in t)
     enclosed, floats = {}, {}
-    n = len(model.states)
+    n, m = len(model.states), len(model.inputs)
     empty = np.empty((0, 0), dtype=object)
+    rem = model.remainder
+    RB = None if rem is None or rem.is_zero else rem.bound("B", (n, m))
     for i, j in used:
         G = pairs[(i, j)].A
-        enclosed[(i, j)] = LoopData(G, B[i], np.empty((0, n), dtype=object), empty)
+        d = LoopData(G, B[i], np.empty((0, n), dtype=object), empty)
+        if RB is not None:  # B + ΔB multiplies ψ in the true loop
+            zero = np.zeros((0, 0))
+            d = widen(d, LoopData(np.zeros((n, n)), RB, np.zeros((0, n)), zero), ("Bw",))
+        enclosed[(i, j)] = d
         floats[(i, j)] = (mid_rad(G)[0], mid_rad(B[i])[0])
     return _Data(tuple(tuple(t) for t in terms), floats, enclosed)
 
 
-def _sector_builder(S: np.ndarray, W: np.ndarray) -> Any:
-    """(G1) for fixed S, W, as a builder ``(ops, Q, d) -> F`` (d.A = G_ij, d.Bw = B_i)."""
+def _sector_builder(S: np.ndarray, W: np.ndarray, *, discrete: bool = False) -> Any:
+    """(G1), or (G1d), for fixed S, W: a builder ``(ops, Q, d) -> F`` (d.A = G_ij, d.Bw = B_i)."""
 
     def builder(ops: Any, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
         AQ = ops.mm(ops.const(d.A), Q)
         off = ops.const(W) - ops.mm(ops.const(d.Bw), ops.const(S)).T
         return ops.block([[AQ + AQ.T, off.T], [off, ops.const(-2.0 * S)]])
 
-    return builder
+    def builder_d(ops: Any, Q: Any, d: LoopData, *, Pi: Any = None, g: Any = None) -> Any:
+        AQ = ops.mm(ops.const(d.A), Q)
+        BS = ops.mm(ops.const(d.Bw), ops.const(S))
+        Wc = ops.const(W)
+        return ops.block([[-Q, Wc.T, AQ.T], [Wc, ops.const(-2.0 * S), -BS.T], [AQ, -BS, -Q]])
+
+    return builder_d if discrete else builder
 
 
-def _scaling(data: _Data, K: np.ndarray, u_bar: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """The state scaling T (one unit of ū / |K| per state), its inverse, the time scale."""
+def _scaling(
+    data: _Data, K: np.ndarray, u_bar: np.ndarray, *, discrete: bool = False
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """The state scaling T (one unit of ū / |K| per state), its inverse, the time scale.
+
+    A discrete-time condition is not invariant under a time scale: it stays 1 there.
+    """
     n = K.shape[2]
     scale = np.ones(n)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -108,6 +137,8 @@ def _scaling(data: _Data, K: np.ndarray, u_bar: np.ndarray) -> tuple[np.ndarray,
             scale[c] = 1.0 / top if top > 0 and np.isfinite(top) else 1.0
     T = np.diag(scale)
     Ti = np.diag(1.0 / scale)
+    if discrete:
+        return T, Ti, 1.0
     speed = (
         max((float(np.max(np.abs(Ti @ G @ T))) for G, _ in data.floats.values()), default=1.0)
         or 1.0
@@ -115,8 +146,8 @@ def _scaling(data: _Data, K: np.ndarray, u_bar: np.ndarray) -> tuple[np.ndarray,
     return T, Ti, speed
 
 
-def _speed(data: _Data, K: np.ndarray, u_bar: np.ndarray) -> float:
-    return _scaling(data, K, u_bar)[2]
+def _speed(data: _Data, K: np.ndarray, u_bar: np.ndarray, *, discrete: bool = False) -> float:
+    return _scaling(data, K, u_bar, discrete=discrete)[2]
 
 
 def _solve(
@@ -125,6 +156,8 @@ def _solve(
     u_bar: np.ndarray,
     options: SolverOptions,
     psi_scale: np.ndarray | None = None,
+    *,
+    discrete: bool = False,
 ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, SolverClaim]:
     """One solve of (G1)–(G2), maximising (det Q)^{1/n}.
 
@@ -136,7 +169,7 @@ def _solve(
     from lpvtool.lmi.conic.clarabel import picos_solver_options
 
     N, m, n = K.shape
-    T, Ti, speed = _scaling(data, K, u_bar)
+    T, Ti, speed = _scaling(data, K, u_bar, discrete=discrete)
 
     def const(x: np.ndarray) -> Any:
         return picos.Constant(np.asarray(x, dtype=float))
@@ -153,6 +186,18 @@ def _solve(
             G, B = data.floats[p]
             Gt, Bt = Ti @ G @ T / speed, Ti @ B / speed
             GQ = const(Gt) * Q
+            if discrete:  # (G1d) with diag(I, D, I), every diagonal block shrunk by MARGIN
+                BSD = const(Bt) * S * D
+                edge = -(1 - MARGIN) * Q
+                block = picos.block(
+                    [
+                        [edge, W.T * D, GQ.T],
+                        [D * W, -2 * (1 - MARGIN) * D * S * D, -BSD.T],
+                        [GQ, -BSD, edge],
+                    ]
+                )
+                total = block if total is None else total + block
+                continue
             off = W / speed - (const(Bt) * S).T
             block = picos.block(
                 [
@@ -246,11 +291,17 @@ def saturated_region(
     if not terms or not np.any(limited) or np.any(u_bar[limited] <= 0):
         return EllipsoidResult("not_applicable", "no limited input with room around u_eq")
     data = _data(model, K, terms)
-    found, claim = _solve(data, K, u_bar, options)
+    discrete = not model.domain.is_continuous
+    found, claim = _solve(data, K, u_bar, options, discrete=discrete)
     if found is not None and np.all(np.diag(found[1]) > 0):  # again, the ψ block balanced
-        speed = _speed(data, K, u_bar)
+        speed = _speed(data, K, u_bar, discrete=discrete)
         again, claim2 = _solve(
-            data, K, u_bar, options, psi_scale=np.sqrt(speed / (2 * np.diag(found[1])))
+            data,
+            K,
+            u_bar,
+            options,
+            psi_scale=np.sqrt(speed / (2 * np.diag(found[1]))),
+            discrete=discrete,
         )
         if again is not None:
             found, claim = again, claim2
@@ -284,10 +335,12 @@ def saturated_region(
         if worst <= 1
         else f"(G2) fails: {float(worst):.15g} > 1",
     )
-    invariance = verify_certificate(_sector_builder(S, W), Q, data.terms, data.enclosed)
+    builder = _sector_builder(S, W, discrete=discrete)
+    invariance = verify_certificate(builder, Q, data.terms, data.enclosed)
     ok = inputs.verified and invariance.verified
     msg = (
-        f"{'certified' if ok else 'not certified'}: (G1) under {conditions}: "
+        f"{'certified' if ok else 'not certified'}: {'(G1d)' if discrete else '(G1)'} under "
+        f"{conditions}: "
         f"{invariance.message}; {inputs.message}"
     )
     return EllipsoidResult(

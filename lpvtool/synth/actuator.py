@@ -7,6 +7,9 @@ K_i = Y_i Q⁻¹ and Q ≻ 0 with (docs/theory.md, "Certificates under actuator 
 - (S1) Σ_{(i,j) ∈ term} (A_i Q − B_i Y_j + (A_i Q − B_i Y_j)ᵀ) ≺ 0 for every term of the
   synthesis conditions (:func:`lpvtool.synth.run.synthesis_conditions`: vertex, Bernstein-
   grouped pairs or all pairs), i.e. (E1) with Y_j = K_j Q;
+  On a discrete-time plant (S1d) Σ_{(i,j) ∈ term} [[−Q, A_i Q − B_i Y_j], [·, −Q]] ≺ 0,
+  the Stein inequality (E1d) with Y_j = K_j Q (no time scale: it would change the
+  condition);
 - (S2) [[ū_j², y_{j,i}], [y_{j,i}ᵀ, Q]] ⪰ 0, y_{j,i} the j-th row of Y_i: with y = k Q this
   is k Q kᵀ ≤ ū_j² by a Schur complement, i.e. (E2);
 - (S3) [[1 − δ, (x0 − x_eq)ᵀ], [x0 − x_eq, Q]] ⪰ 0 for every x0: x0 ∈ E(Q) with room δ; a
@@ -19,7 +22,9 @@ plant; here they hold for the LPV loop with a common Q.
 
 The gains are then proven as ``check`` proves any gains: (E1) under the check's own
 conditions on interval data and (E2) in rational arithmetic, on Q rescaled onto the limits
-(:func:`lpvtool.lmi.invariant_ellipsoid.certify_region`), and each x0 ∈ E(Q) exactly.
+(:func:`lpvtool.lmi.invariant_ellipsoid.certify_region`), and each x0 ∈ E(Q) exactly.  The
+SDP sees the model's float vertex data; a model remainder enters only that proof, whose
+enclosures are widened by it.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from lpvtool.lmi.conic.solve import SolverClaim, SolverOptions
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.invariant_ellipsoid import (
     DECAY,
+    DISCRETE_DECAY,
     EllipsoidResult,
     certify_region,
     ellipsoid_level,
@@ -45,7 +51,6 @@ from lpvtool.lmi.invariant_ellipsoid import (
     region_problem,
 )
 from lpvtool.plant.model import LPVModel
-from lpvtool.plant.time import require_domain
 
 __all__ = ["RegionSynthesis", "box_corners", "synthesize_region"]
 
@@ -78,7 +83,8 @@ def _sdp(
         (LoopData(A[i], np.zeros((n, 0)), np.zeros((0, n)), np.zeros((0, 0))) for i in range(N)),
         enabled=options.scale,
     )
-    T, c = scaling.T, scaling.time_scale
+    discrete = not model.domain.is_continuous
+    T, c = scaling.T, (1.0 if discrete else scaling.time_scale)  # τ = c t: continuous only
     Ti = np.linalg.inv(T)
     At = [Ti @ A[i] @ T / c for i in range(N)]
     Bt = [Ti @ B[i] / c for i in range(N)]
@@ -93,7 +99,11 @@ def _sdp(
         total: Any = None
         for i, j in term:
             Z = const(At[i]) * Q - const(Bt[i]) * Y[j]
-            block = Z + Z.T + 2 * DECAY * Q
+            if discrete:  # (S1d): the Stein inequality, −Q once per pair
+                edge = -(1 - DISCRETE_DECAY) * Q
+                block = picos.block([[edge, Z], [Z.T, edge]])
+            else:
+                block = Z + Z.T + 2 * DECAY * Q
             total = block if total is None else total + block
         P.add_constraint(total << 0)
     for j, ub in enumerate(u_bar):
@@ -172,7 +182,6 @@ def synthesize_region(
     """
     from lpvtool.synth.run import synthesis_conditions
 
-    require_domain(model.domain, supported=("continuous",), what="synthesis under actuator limits")
     options = options if options is not None else SolverOptions()
     X = np.atleast_2d(np.asarray(initial_states, dtype=float))
     E = X - np.asarray(x_eq, dtype=float)[None, :]
