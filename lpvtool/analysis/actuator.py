@@ -59,8 +59,10 @@ __all__ = [
     "RegionGains",
     "RegionSize",
     "actuator_check",
+    "input_room",
     "placement",
     "region_size",
+    "scenario_equilibria",
 ]
 
 #: Cells of the subdivision on which u_d(θ) is enclosed, at most.
@@ -332,7 +334,10 @@ def tracking_equilibrium(model: LPVModel, x_d: np.ndarray) -> tuple[Any, str] | 
     return u_d, f"{law} holds identically (exact layer), with u_d(θ) = {u_d}"
 
 
-def _equilibria(model: LPVModel, scenarios: Sequence[Any]) -> tuple[list[Equilibrium], list[str]]:
+def scenario_equilibria(
+    model: LPVModel, scenarios: Sequence[Any]
+) -> tuple[list[Equilibrium], list[str]]:
+    """The equilibria of the scenarios (regulation first), and why the others are not covered."""
     n, m = len(model.states), len(model.inputs)
     out: list[Equilibrium] = []
     skipped: list[str] = []
@@ -390,7 +395,7 @@ def _equilibria(model: LPVModel, scenarios: Sequence[Any]) -> tuple[list[Equilib
     return out, skipped
 
 
-def _u_bar(
+def input_room(
     eq: Equilibrium,
     bounds: tuple[np.ndarray, np.ndarray],
     inputs: Sequence[str],
@@ -450,6 +455,43 @@ def _saturated(
     return saturated_region(model, K, u_bar, qs.terms, text, solver)
 
 
+def _through_starts(
+    model: LPVModel,
+    K: np.ndarray,
+    u_bar: np.ndarray,
+    choice: Any,
+    eq: Equilibrium,
+    scenarios: Sequence[Any],
+    solver: SolverOptions | None,
+) -> tuple[EllipsoidResult, tuple[Placement, ...]] | None:
+    """The largest certified region of the run's gains that contains every x0, or None.
+
+    The largest-volume E(Q) may miss an x0 that a region of another shape contains: the
+    same (E1)–(E2) with every e = x0 − x_eq imposed inside (the objective says so).
+    """
+    from dataclasses import replace
+
+    chosen = [s for s in scenarios if s.name in eq.scenarios]
+    E = np.array([np.asarray(s.x0, dtype=float) - eq.x_eq for s in chosen])
+    problem = replace(region_problem(model, K, u_bar, choice), starts=E)
+    found = largest_invariant_ellipsoid(problem, solver)
+    if found.status != "certified" or found.Q is None:
+        return None
+    places = tuple(
+        placement(s.name, np.asarray(s.x0, dtype=float), eq.x_eq, found.Q) for s in chosen
+    )
+    if not all(p.inside for p in places):
+        return None
+    result = replace(
+        found,
+        objective="max (det Q)^(1/n) with every x0 inside",
+        message=found.message
+        + "; the largest-volume region does not contain every x0, this one (of the same "
+        "gains, as large as the x0 allow) does",
+    )
+    return result, places
+
+
 def _region_gains(
     model: LPVModel,
     eq: Equilibrium,
@@ -498,8 +540,8 @@ def actuator_check(
     """
     K = np.asarray(gains.K, dtype=float)
     theorem = THEOREM if model.domain.is_continuous else DISCRETE_THEOREM
-    equilibria, skipped = _equilibria(model, scenarios)
-    u_bars = [_u_bar(eq, input_bounds, model.inputs, file, locate) for eq in equilibria]
+    equilibria, skipped = scenario_equilibria(model, scenarios)
+    u_bars = [input_room(eq, input_bounds, model.inputs, file, locate) for eq in equilibria]
     choice = region_conditions(model, K, request=request, elevate=elevate)
     conditions = f"{choice.kind} {choice.n_lmis}"
     regions = []
@@ -527,6 +569,11 @@ def actuator_check(
                 if s.name in eq.scenarios
             )
         outside = result.status != "certified" or not all(p.inside for p in places)
+        if outside and eq.scenarios and np.all(u_bar > 0):  # a smaller region may reach them
+            through = _through_starts(model, K, u_bar, choice, eq, scenarios, solver)
+            if through is not None:
+                result, places = through
+                size, outside = region_size(result.Q, state_box), False  # type: ignore[arg-type]
         synthesis = None
         if outside and eq.scenarios and np.all(u_bar > 0):
             synthesis = _region_gains(model, eq, u_bar, scenarios, solver)

@@ -101,6 +101,8 @@ DISCRETE_THEOREM = (
 DECAY = 1e-7
 #: Contraction margin of (E1d) for the solver: Aᵀ P A ⪯ (1 − DISCRETE_DECAY)² P (scale-free).
 DISCRETE_DECAY = 1e-6
+#: Room of a start that the region must contain: eᵀ Q⁻¹ e ≤ 1 − STARTS_ROOM (rounding).
+STARTS_ROOM = 1e-6
 #: Relative shrink of ū: the loader's float may round a decimal bound up by half an ulp.
 BOUND_SHRINK = 2.0**-50
 
@@ -126,6 +128,8 @@ class EllipsoidProblem:
     family: Family = LYAPUNOV
     #: Larger solver margins to retry (E1d) with when a remainder defeats the first proof.
     margins: tuple[float, ...] = ()
+    #: Deviations e = x0 − x_eq the region must contain (rows), or None: the largest region.
+    starts: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         K = readonly(np.asarray(self.K, dtype=float))
@@ -286,6 +290,9 @@ def _solve(
         for i in range(problem.K.shape[0]):
             w = const((problem.K[i, j] @ T / ub).reshape(1, n))
             P.add_constraint(picos.block([[1, w * Q], [Q * w.T, Q]]) >> 0)
+    for e in () if problem.starts is None else problem.starts:  # eᵀ Q⁻¹ e ≤ 1 − STARTS_ROOM
+        et = const((Ti @ np.asarray(e, dtype=float)).reshape(n, 1))
+        P.add_constraint(picos.block([[1 - STARTS_ROOM, et.T], [et, Q]]) >> 0)
     # (det Q)^{1/n} = geometric mean of diag(Z), Z lower triangular with [[Q, Z], [Zᵀ, diag Z]] ⪰ 0
     Z = picos.RealVariable("Z", (n, n))
     for r in range(n):

@@ -35,7 +35,7 @@ from lpvtool.spec.nodes import NotExact
 from lpvtool.spec.rates import parameter_entry
 from lpvtool.spec.schema import DESIGN_METHODS, SPEC_SCHEMA
 from lpvtool.spec.sections import SectionReader
-from lpvtool.spec.synthesis import read_synthesis_design
+from lpvtool.spec.synthesis import read_actuator_region, read_synthesis_design
 from lpvtool.spec.time import read_time
 from lpvtool.spec.types import (
     CONDITION_REQUESTS,
@@ -477,6 +477,7 @@ class _Reader(SectionReader):
             else AnalysisSpec()
         )
         simulations = self.read_simulations(top, data, parameters, states, inputs, scheduling)
+        design = read_actuator_region(self, top, design, states, bool(simulations))
         return {
             "name": self.name,
             "description": self.description,

@@ -29,7 +29,13 @@ DESIGN_METHODS: tuple[str, ...] = ("lqr", "place", "gains", "synthesis", "none")
 #: The discretisations ``discretize: {method: ...}`` offers (lpvtool.plant.discretize).
 DISCRETIZE_METHODS: tuple[str, ...] = ("zoh",)
 #: What ``method: synthesis`` optimises (lpvtool.synth).
-SYNTHESIS_OBJECTIVES: tuple[str, ...] = ("l2_gain", "lq_cost", "decay", "feasible")
+SYNTHESIS_OBJECTIVES: tuple[str, ...] = (
+    "l2_gain",
+    "lq_cost",
+    "decay",
+    "feasible",
+    "actuator_region",
+)
 
 _NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
 
@@ -164,7 +170,7 @@ _MODEL: dict[str, Any] = {
 }
 
 _SYNTHESIS_ONLY: dict[str, Any] = {
-    k: False for k in ("objective", "gamma", "max_gain", "region", "x0")
+    k: False for k in ("objective", "gamma", "max_gain", "region", "x0", "initial_states")
 }
 
 _DESIGN: dict[str, Any] = {
@@ -200,8 +206,9 @@ _DESIGN: dict[str, Any] = {
             "description": (
                 "synthesis only: l2_gain (minimise γ of (23); with gamma, reach it), lq_cost "
                 "(minimise the guaranteed bound of J = ∫ xᵀΠx + uᵀRu dt), decay (maximise "
-                "the decay rate) or feasible (reach gamma, or stabilise within region). "
-                "Default: l2_gain."
+                "the decay rate), feasible (reach gamma, or stabilise within region) or "
+                "actuator_region (gains whose certified region under input_bounds contains "
+                "initial_states). Default: l2_gain."
             ),
         },
         "gamma": {
@@ -222,6 +229,26 @@ _DESIGN: dict[str, Any] = {
             "description": (
                 "synthesis with lq_cost only: the initial state x0 (n numbers); the synthesis "
                 "then minimises the bound J ≤ x0ᵀ Q⁻¹ x0 instead of tr Q⁻¹."
+            ),
+        },
+        "initial_states": {
+            "oneOf": [
+                {"const": "scenarios"},
+                {
+                    "type": "object",
+                    "additionalProperties": {
+                        "type": "array",
+                        "items": {"$ref": "#/$defs/number"},
+                        "minItems": 2,
+                        "maxItems": 2,
+                    },
+                },
+            ],
+            "description": (
+                "synthesis with actuator_region only: the states the certified region must "
+                "contain: scenarios (the x0 of every simulation scenario, around its own "
+                "equilibrium; the default) or a box {state: [lo, hi], ...} of every state, "
+                "around the origin (regulation)."
             ),
         },
         "region": {

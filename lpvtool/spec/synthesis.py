@@ -9,15 +9,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any, Literal, cast
 
-from yaml.nodes import Node, ScalarNode
+from yaml.nodes import MappingNode, Node, ScalarNode
 
 from lpvtool.spec.expr import did_you_mean
 from lpvtool.spec.schema import SPEC_SCHEMA, SYNTHESIS_OBJECTIVES
 from lpvtool.spec.types import DesignSpec, RegionSpec, SynthesisSpec
 
-__all__ = ["SYNTHESIS_KEYS", "read_synthesis_design"]
+__all__ = ["SYNTHESIS_KEYS", "read_actuator_region", "read_synthesis_design"]
 
 #: The design keys ``method: synthesis`` accepts.
 SYNTHESIS_KEYS: tuple[str, ...] = (
@@ -28,6 +29,7 @@ SYNTHESIS_KEYS: tuple[str, ...] = (
     "region",
     "R",
     "x0",
+    "initial_states",
 )
 _REGION_KEYS: tuple[str, ...] = tuple(
     SPEC_SCHEMA["properties"]["design"]["properties"]["region"]["properties"]
@@ -124,8 +126,90 @@ def read_synthesis_design(
         if n is None:
             raise reader.error("design.x0 needs the states to be declared", "design.x0")
         x0 = _initial_state(reader, entries["x0"], n)
-    literal = cast(Literal["l2_gain", "lq_cost", "decay", "feasible"], objective)
+    if "initial_states" in entries:
+        node = entries["initial_states"]
+        if objective != "actuator_region":
+            raise reader.error(
+                f"design.initial_states is used only by objective 'actuator_region', but this "
+                f"spec has objective '{objective}'; remove it or set objective: actuator_region",
+                "design.initial_states",
+                node,
+            )
+        if not (isinstance(node, MappingNode) or str(node.value) == "scenarios"):
+            raise reader.error(
+                f"expected 'scenarios' or a box of states {{state: [lo, hi], ...}}, found "
+                f"{_shown(node)}",
+                "design.initial_states",
+                node,
+            )
+    literal = cast(Literal["l2_gain", "lq_cost", "decay", "feasible", "actuator_region"], objective)
     synthesis = SynthesisSpec(
         objective=literal, gamma=gamma, max_gain=max_gain, region=region, x0=x0
     )
     return DesignSpec(method="synthesis", R=R, synthesis=synthesis)
+
+
+def read_actuator_region(
+    reader: Any,
+    top: Mapping[str, Node],
+    design: DesignSpec,
+    states: tuple[str, ...],
+    has_scenarios: bool,
+) -> DesignSpec:
+    """``objective: actuator_region``: its ``input_bounds`` and ``initial_states``, located.
+
+    Read after ``input_bounds`` and ``simulations:`` (``reader.input_bounds``); any other
+    design is returned as it is.
+    """
+    syn = design.synthesis
+    if syn is None or syn.objective != "actuator_region":
+        return design
+    entries = {k: v for k, (_, v) in reader.any_mapping(top["design"], "design").items()}
+    where = entries.get("objective")
+    if reader.input_bounds is None:
+        raise reader.error(
+            "objective 'actuator_region' asks for gains whose region under the actuator "
+            "limits contains the initial states, but the spec declares no input_bounds; "
+            "add input_bounds: {input: [lo, hi]} (docs/spec.md)",
+            "design.objective",
+            where,
+        )
+    lo, hi = reader.input_bounds
+    if all(not (math.isfinite(a) or math.isfinite(b)) for a, b in zip(lo, hi, strict=True)):
+        raise reader.error(
+            "objective 'actuator_region': every input_bounds side is open (null), so no "
+            "input is limited and there is no region to synthesise for",
+            "input_bounds",
+            top.get("input_bounds"),
+        )
+    node = entries.get("initial_states")
+    if node is None or not isinstance(node, MappingNode):
+        if not has_scenarios:
+            raise reader.error(
+                "objective 'actuator_region' with initial_states: scenarios (the default) "
+                "needs scenarios under simulations: whose x0 the region must contain; add "
+                "them, or give a box: initial_states: {state: [lo, hi], ...}",
+                "design.initial_states" if node is not None else "design.objective",
+                node if node is not None else where,
+            )
+        return design
+    box = reader.mapping(node, "design.initial_states", states, states, what="a box of states")
+    lower, upper = [], []
+    for name in states:
+        path = f"design.initial_states.{name}"
+        pair = reader.sequence(box[name], path, what="[lo, hi]")
+        if len(pair) != 2:
+            raise reader.error(f"expected [lo, hi], found {len(pair)} numbers", path, box[name])
+        a, b = (float(reader.real(v, f"{path}[{i}]", "a number")) for i, v in enumerate(pair))
+        if not (math.isfinite(a) and math.isfinite(b) and a <= b):
+            raise reader.error(f"expected finite lo ≤ hi, found [{a:g}, {b:g}]", path, box[name])
+        lower.append(a)
+        upper.append(b)
+    if not any(lower) and not any(upper):
+        raise reader.error(
+            "the box of initial states is the origin alone: nothing to contain",
+            "design.initial_states",
+            node,
+        )
+    starts = (tuple(lower), tuple(upper))
+    return replace(design, synthesis=replace(syn, initial_states=starts))

@@ -91,12 +91,14 @@ class RegionSpec:
 class SynthesisSpec:
     """``method: synthesis``: what to optimise, and the optional γ, gain bound and region."""
 
-    objective: Literal["l2_gain", "lq_cost", "decay", "feasible"] = "l2_gain"
+    objective: Literal["l2_gain", "lq_cost", "decay", "feasible", "actuator_region"] = "l2_gain"
     gamma: float | None = None
     max_gain: float | None = None
     region: RegionSpec = field(default_factory=RegionSpec)
     #: lq_cost only: the initial state of the bound J ≤ x0ᵀ Q⁻¹ x0 (None: tr Q⁻¹).
     x0: tuple[float, ...] | None = None
+    #: actuator_region only: "scenarios" (their x0s), or a box (lower, upper) of states.
+    initial_states: str | tuple[tuple[float, ...], tuple[float, ...]] = "scenarios"
 
 
 @dataclass(frozen=True)

@@ -110,6 +110,9 @@ def _sdp(
         if not np.isfinite(ub):
             continue
         for i in range(N):
+            if ub == 0:  # u_eq on its limit: input j may not move, its gains vanish
+                P.add_constraint(Y[i][j, :] == 0)
+                continue
             P.add_constraint(
                 picos.block([[1, Y[i][j, :] / float(ub)], [Y[i][j, :].T / float(ub), Q]]) >> 0
             )
@@ -172,8 +175,11 @@ def synthesize_region(
 ) -> RegionSynthesis:
     """Vertex gains whose certified region under actuator limits contains ``initial_states``.
 
-    ``initial_states`` has shape (p, n); ``u_bar`` the half-widths of the inputs around the
-    equilibrium input (:func:`lpvtool.analysis.actuator.actuator_check` computes them).
+    ``initial_states`` has shape (p, n); ``x_eq`` shape (n,), or (p, n): one equilibrium
+    per state (the region is then one shape E(Q) centred at each; its (E2) at ``u_bar``,
+    the smallest room of them, holds around each). ``u_bar`` the half-widths of the inputs
+    around the equilibrium input (:func:`lpvtool.analysis.actuator.actuator_check`
+    computes them).
 
     Raises
     ------
@@ -184,7 +190,8 @@ def synthesize_region(
 
     options = options if options is not None else SolverOptions()
     X = np.atleast_2d(np.asarray(initial_states, dtype=float))
-    E = X - np.asarray(x_eq, dtype=float)[None, :]
+    centres = np.broadcast_to(np.asarray(x_eq, dtype=float), X.shape)
+    E = X - centres
     u_bar = np.asarray(u_bar, dtype=float)
     _, qs = synthesis_conditions(model)
     if qs.kind == "not_applicable":
@@ -199,8 +206,8 @@ def synthesize_region(
     choice = region_conditions(model, K)
     region = certify_region(region_problem(model, K, u_bar, choice), Q, claim)
     levels, inside = [], region.status == "certified"
-    for x in X:
-        ef = [Fraction(float(a)) - Fraction(float(b)) for a, b in zip(x, x_eq, strict=True)]
+    for x, c in zip(X, centres, strict=True):
+        ef = [Fraction(float(a)) - Fraction(float(b)) for a, b in zip(x, c, strict=True)]
         if region.Q is None:
             levels.append(float("nan"))
             inside = False

@@ -26,7 +26,7 @@ __all__ = [
     "UncontrollableMode",
 ]
 
-Objective = Literal["l2_gain", "lq_cost", "decay", "feasible"]
+Objective = Literal["l2_gain", "lq_cost", "decay", "feasible", "actuator_region"]
 OBJECTIVES: tuple[str, ...] = SYNTHESIS_OBJECTIVES
 # SynthesisInfeasible is re-exported: it lives in lpvtool.errors, where outcomes are classified.
 
