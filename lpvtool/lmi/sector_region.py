@@ -158,6 +158,7 @@ def _solve(
     psi_scale: np.ndarray | None = None,
     *,
     discrete: bool = False,
+    margin: float = MARGIN,
 ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, SolverClaim]:
     """One solve of (G1)–(G2), maximising (det Q)^{1/n}.
 
@@ -186,13 +187,13 @@ def _solve(
             G, B = data.floats[p]
             Gt, Bt = Ti @ G @ T / speed, Ti @ B / speed
             GQ = const(Gt) * Q
-            if discrete:  # (G1d) with diag(I, D, I), every diagonal block shrunk by MARGIN
+            if discrete:  # (G1d) with diag(I, D, I), every diagonal block shrunk by margin
                 BSD = const(Bt) * S * D
-                edge = -(1 - MARGIN) * Q
+                edge = -(1 - margin) * Q
                 block = picos.block(
                     [
                         [edge, W.T * D, GQ.T],
-                        [D * W, -2 * (1 - MARGIN) * D * S * D, -BSD.T],
+                        [D * W, -2 * (1 - margin) * D * S * D, -BSD.T],
                         [GQ, -BSD, edge],
                     ]
                 )
@@ -201,8 +202,8 @@ def _solve(
             off = W / speed - (const(Bt) * S).T
             block = picos.block(
                 [
-                    [GQ + GQ.T + 2 * MARGIN * Q, off.T * D],
-                    [D * off, -2 * (1 - MARGIN) * D * S * D / speed],
+                    [GQ + GQ.T + 2 * margin * Q, off.T * D],
+                    [D * off, -2 * (1 - margin) * D * S * D / speed],
                 ]
             )
             total = block if total is None else total + block
@@ -292,7 +293,23 @@ def saturated_region(
         return EllipsoidResult("not_applicable", "no limited input with room around u_eq")
     data = _data(model, K, terms)
     discrete = not model.domain.is_continuous
-    found, claim = _solve(data, K, u_bar, options, discrete=discrete)
+    # One margin: wider ones (remainder_margins) did not prove a zoh model's (G1d) in our
+    # trials (the widened B S couples to a large S), so they are not worth their solves.
+    return _attempt(data, K, u_bar, options, conditions, discrete=discrete, margin=MARGIN)
+
+
+def _attempt(
+    data: _Data,
+    K: np.ndarray,
+    u_bar: np.ndarray,
+    options: SolverOptions,
+    conditions: str,
+    *,
+    discrete: bool,
+    margin: float,
+) -> EllipsoidResult:
+    """One solve of (G1)/(G1d)–(G2) at ``margin`` (twice: the ψ block balanced), proven."""
+    found, claim = _solve(data, K, u_bar, options, discrete=discrete, margin=margin)
     if found is not None and np.all(np.diag(found[1]) > 0):  # again, the ψ block balanced
         speed = _speed(data, K, u_bar, discrete=discrete)
         again, claim2 = _solve(
@@ -302,6 +319,7 @@ def saturated_region(
             options,
             psi_scale=np.sqrt(speed / (2 * np.diag(found[1]))),
             discrete=discrete,
+            margin=margin,
         )
         if again is not None:
             found, claim = again, claim2
