@@ -36,7 +36,7 @@ from lpvtool.lmi.conic.solve import SolverOptions
 from lpvtool.plant.model import LPVModel
 from lpvtool.synth.types import Region, SynthesisProblem, SynthesisResult
 
-__all__ = ["ACTUATOR_REGION_THEOREM", "synthesize_for_starts"]
+__all__ = ["ACTUATOR_REGION_THEOREM", "synthesize_for_starts", "synthesize_from_spec"]
 
 ACTUATOR_REGION_THEOREM = (
     "gains whose invariant ellipsoid in the linear region contains the initial states "
@@ -150,4 +150,22 @@ def synthesize_for_starts(
         found.claim,
         (("actuator_region", found.region.invariance),),
         message=message,
+    )
+
+
+def synthesize_from_spec(
+    spec: Any, model: LPVModel, path: str, solver: SolverOptions | None
+) -> SynthesisResult:
+    """:func:`synthesize_for_starts` with a spec's ``input_bounds``, scenarios and box."""
+    syn = spec.design.synthesis
+    assert spec.input_bounds is not None  # the loader refuses the objective without them
+    box = syn.initial_states
+    return synthesize_for_starts(
+        model,
+        input_bounds=spec.input_bounds,
+        scenarios=spec.simulations,
+        box=None if isinstance(box, str) else box,
+        solver=solver,
+        file=path,
+        locate=spec.where,
     )

@@ -212,13 +212,13 @@ def design_run(prepared: Prepared, *, solver: SolverOptions | None = None) -> De
 
     covering = prepared.truth.covering if prepared.truth is not None else None
     plant = prepared.truth.model if prepared.truth is not None else None
-    result = (
-        _actuator_synthesis(prepared, solver)
-        if prepared.spec.design.synthesis.objective == "actuator_region"  # type: ignore[union-attr]
-        else synthesize(
-            m, synthesis_options(prepared, solver=solver), covering=covering, plant=plant
-        )
-    )
+    if prepared.spec.design.synthesis.objective == "actuator_region":  # type: ignore[union-attr]
+        from lpvtool.analysis.actuator_synthesis import synthesize_from_spec
+
+        result = synthesize_from_spec(prepared.spec, m, prepared.path, solver)
+    else:
+        options = synthesis_options(prepared, solver=solver)
+        result = synthesize(m, options, covering=covering, plant=plant)
     result = replace(result, warnings=implementation_warnings(m, result.K))
     # Each K_i is checked and its poles computed exactly as for ``method: gains``.
     given = design_at_vertices(m, DesignSpec("gains", gains=tuple(result.K)))
@@ -537,23 +537,6 @@ def check_spec(
         augmented,
         synthesis,
         actuator,
-    )
-
-
-def _actuator_synthesis(prepared: Prepared, solver: SolverOptions | None) -> SynthesisResult:
-    """``objective: actuator_region`` (:mod:`lpvtool.analysis.actuator_synthesis`)."""
-    from lpvtool.analysis.actuator_synthesis import synthesize_for_starts
-
-    spec, box = prepared.spec, prepared.spec.design.synthesis.initial_states  # type: ignore[union-attr]
-    assert spec.input_bounds is not None  # the loader refuses the objective without them
-    return synthesize_for_starts(
-        prepared.model,
-        input_bounds=spec.input_bounds,
-        scenarios=spec.simulations,
-        box=None if isinstance(box, str) else box,
-        solver=solver,
-        file=prepared.path,
-        locate=spec.where,
     )
 
 
