@@ -152,3 +152,21 @@ def test_discrete_tracking_equilibrium_solves_x_d_equals_a_x_d_plus_b_u_d():
     assert "x_d = A(θ) x_d" in how
     for a in (0.2, 0.35, 0.5):
         assert u_d.value_at([a]) == (1 - Fraction(a)) / 2
+
+
+def test_discrete_gains_for_a_start_outside_the_region():
+    """x0 = 4 with |u| ≤ 3 needs |K_i| ≤ 0.75, and |a − 0.5 K| < 1 at the vertex a = 1.3
+    needs K_2 > 0.6: check finds gains in that window, by (S1d)."""
+    text = ONE_STATE.format(a_lo=0.2, a_hi=1.3, b=0.5, k=1.5, lo=-3, hi=3) + (
+        "simulations:\n"
+        "  far: {t_final: 2, x0: [4], parameters: {a: '1.2'}, plant: true,\n"
+        "        scheduling: measured, controller: regulation}\n"
+    )
+    _, _, check = _run(text)
+    (region,) = check.regions
+    assert not region.placements[0].inside
+    syn = region.synthesis
+    assert syn is not None and syn.status == "certified", syn and syn.message
+    K = np.abs(np.asarray(syn.K)).ravel()
+    assert np.all(K <= 0.75) and K[1] > 0.6
+    assert max(syn.levels) <= 1
