@@ -238,9 +238,13 @@ def design_run(prepared: Prepared, *, solver: SolverOptions | None = None) -> De
 
     covering = prepared.truth.covering if prepared.truth is not None else None
     plant = prepared.truth.model if prepared.truth is not None else None
-    result = synthesize(
-        m, synthesis_options(prepared, solver=solver), covering=covering, plant=plant
-    )
+    if prepared.spec.design.synthesis.objective == "actuator_region":  # type: ignore[union-attr]
+        from lpvtool.analysis.actuator_synthesis import synthesize_from_spec
+
+        result = synthesize_from_spec(prepared.spec, m, prepared.path, solver)
+    else:
+        options = synthesis_options(prepared, solver=solver)
+        result = synthesize(m, options, covering=covering, plant=plant)
     result = replace(result, warnings=implementation_warnings(m, result.K))
     # Each K_i is checked and its poles computed exactly as for ``method: gains``.
     given = design_at_vertices(m, DesignSpec("gains", gains=tuple(result.K)))
