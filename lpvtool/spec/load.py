@@ -476,7 +476,9 @@ class _Reader(SectionReader):
             if "analysis" in top
             else AnalysisSpec()
         )
-        simulations = self.read_simulations(top, data, parameters, states, inputs, scheduling)
+        simulations = self.read_simulations(
+            top, data, parameters, states, inputs, scheduling, disturbances=disturbances
+        )
         return {
             "name": self.name,
             "description": self.description,

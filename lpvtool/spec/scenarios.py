@@ -23,6 +23,7 @@ from yaml.nodes import MappingNode, Node, SequenceNode
 
 from lpvtool.errors import SpecError, raise_spec_errors
 from lpvtool.numerics.arrays import readonly as _readonly
+from lpvtool.spec.disturbance import read_disturbance
 from lpvtool.spec.expr import ExpressionError, did_you_mean, parse_expression
 from lpvtool.spec.signal_eval import exact_number, exact_signals
 from lpvtool.spec.signal_eval import sympy_table as _sympy_table
@@ -69,6 +70,7 @@ SCENARIO_KEYS: tuple[str, ...] = (
     "t_final",
     "x0",
     "parameters",
+    "w",
     "plant",
     "scheduling",
     "compare",
@@ -304,6 +306,8 @@ class Scenario:
         Relative residual of 0 = A x_d + B u_d above which u_d is not exact.
     description
         Free text.
+    w
+        The disturbance w(t), one signal per channel (:mod:`lpvtool.spec.disturbance`), or None.
     """
 
     name: str
@@ -324,6 +328,7 @@ class Scenario:
     solver: SolverSettings = field(default_factory=SolverSettings)
     steady_state_tol: float = 1e-8
     description: str = ""
+    w: ParameterSignals | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "x0", _readonly(self.x0))
@@ -371,6 +376,7 @@ class Scenario:
             "atol": self.solver.atol,
             "max_step": _finite_or_none(self.solver.max_step),
             "samples": self.solver.samples,
+            **({"w": dict(zip(self.w.names, self.w.texts, strict=True))} if self.w else {}),
         }
 
 
@@ -389,6 +395,7 @@ class _Context:
     states: tuple[str, ...]
     inputs: tuple[str, ...]
     n_vertices: int | None
+    disturbances: tuple[str, ...] = ()
 
 
 class _Reader:
@@ -661,6 +668,7 @@ class _Reader:
             solver=self.solver(data, path, t_final),
             steady_state_tol=ss_tol,
             description=str(description) if description is not None else "",
+            w=read_disturbance(self, data.get("w"), f"{path}.w", t_final, ctx.disturbances),
         )
 
     def check_state_scale(self, value: np.ndarray, path: str) -> None:
@@ -798,6 +806,7 @@ def read_scenarios(
     inputs: tuple[str, ...],
     n_vertices: int | None,
     input_bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    disturbances: tuple[str, ...] = (),
 ) -> tuple[Scenario, ...]:
     """Validate the ``simulations`` mapping into :class:`Scenario` objects.
 
@@ -826,7 +835,7 @@ def read_scenarios(
         A malformed scenario, with its key path, line and column.
     """
     reader = _Reader(
-        _Context(file, locations, constants, parameters, states, inputs, n_vertices),
+        _Context(file, locations, constants, parameters, states, inputs, n_vertices, disturbances),
         input_bounds,
     )
     if not isinstance(data, Mapping):

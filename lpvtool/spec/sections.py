@@ -48,8 +48,13 @@ class SectionReader(NodeReader):
         states: tuple[str, ...],
         inputs: tuple[str, ...],
         scheduling: Mapping[str, sympy.Expr],
+        *,
+        disturbances: tuple[str, ...] = (),
     ) -> tuple[Scenario, ...]:
-        """``input_bounds`` and ``simulations:`` from the same tree: positions, then the data."""
+        """``input_bounds`` and ``simulations:`` from the same tree: positions, then the data.
+
+        ``disturbances`` names the channels of w, for the scenarios' ``w(t)``.
+        """
         from lpvtool.spec.scenarios import read_input_bounds, read_scenarios, record_positions
 
         # checked even without scenarios; sympy's constants only if a bound uses one
@@ -73,6 +78,7 @@ class SectionReader(NodeReader):
             inputs=inputs,
             n_vertices=None if scheduling else 2 ** len(parameters),
             input_bounds=bounds,
+            disturbances=disturbances,
         )
 
     def top_bounds(self) -> dict[str, Any]:
