@@ -70,6 +70,14 @@ def _runs_table(result: SimulationResult) -> Table:
             for r in runs
         ],
     )
+    if any(r.gain is not None for r in runs):  # a scenario with a disturbance w(t)
+        row(
+            "‖z‖₂/‖w‖₂",
+            [
+                "–" if r.gain is None or r.gain.ratio is None else number_text(r.gain.ratio, ".4g")
+                for r in runs
+            ],
+        )
     row("steps / nfev", [f"{r.stats.steps} / {r.stats.nfev}" for r in runs])
     row(
         "flags",

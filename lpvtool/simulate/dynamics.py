@@ -19,6 +19,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from lpvtool.errors import ModelError
 from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.plant.model import LPVModel
 from lpvtool.simulate.closed_loop import ClosedLoop, least_squares_ud
@@ -81,6 +82,7 @@ class _AtTime:
     c: np.ndarray | None = None
     M: np.ndarray | None = None  # affine closed loop ds = M s + b (measured, no saturation)
     b: np.ndarray | None = None
+    bw: np.ndarray | None = None  # Bw(θ(t)) w(t) of the scenario's disturbance; None: w ≡ 0
 
 
 class Dynamics:
@@ -144,6 +146,8 @@ class Dynamics:
         self.evaluations = 0
         self.max_evaluations: int | None = None
         self.should_stop: Callable[[], bool] | None = None
+        #: Bw at the controller's vertices, for a polytopic plant with a disturbance w(t)
+        self.Bwv = model.at_vertices("Bw") if scenario.w is not None else None
 
     # -- time-only quantities ------------------------------------------------
 
@@ -204,6 +208,8 @@ class Dynamics:
             A = np.tensordot(alpha, self.Av, axes=1)
             B = np.tensordot(alpha, self.Bv, axes=1)
         entry = _AtTime(theta, alpha, A, B, singular)
+        if self.scenario.w is not None and A is not None:
+            entry.bw = self.disturbance(t, theta, alpha)
         if self.mode == "measured":
             sys = self.sys
             entry.K = (alpha @ self.K_flat).reshape(self.m, self.n)
@@ -230,10 +236,24 @@ class Dynamics:
                     M[:n, n:] = B @ entry.L + self.top_z
                 entry.M = M
                 b = self.b_template.copy()
-                b[:n] = B @ c
+                b[:n] = B @ c if entry.bw is None else B @ c + entry.bw
                 entry.b = b
         self.cache[t] = entry
         return entry
+
+    def disturbance(self, t: float, theta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """Bw(θ(t)) w(t) (n,), w read at t clamped to the left limit of a jump, as θ is."""
+        w = self.scenario.w
+        assert w is not None
+        wt = w.at(min(t, self.clamp))
+        if self.scenario.plant != "true":
+            assert self.Bwv is not None
+            return np.tensordot(alpha, self.Bwv, axes=1) @ wt
+        try:
+            Bw = self.plant.evaluate("Bw", theta, check_box=False)
+        except ModelError as exc:
+            raise Singular(t, theta, str(exc)) from None
+        return Bw @ wt
 
     # -- the scheduling estimate ----------------------------------------------
 
@@ -432,6 +452,8 @@ class Dynamics:
             assert T.singular is not None
             raise T.singular
         dx = T.A @ x + T.B @ u + sys.E_pz @ z
+        if T.bw is not None:
+            dx = dx + T.bw
         ds = np.concatenate([dx, sys.F @ z + sys.G @ x + sys.h])
         if not want_jac:
             return ds, None

@@ -12,7 +12,7 @@ from lpvtool.plant.time import CONTINUOUS, TimeDomain
 from lpvtool.simulate.checks import GoalCheck, InputRange
 from lpvtool.spec.scenarios import AlphaVariant, Scenario, Scheduling
 
-__all__ = ["Metrics", "SimulationResult", "SolverStats", "Trajectory"]
+__all__ = ["DisturbanceGain", "Metrics", "SimulationResult", "SolverStats", "Trajectory"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,34 @@ class Metrics:
         return out
 
 
+@dataclass(frozen=True)
+class DisturbanceGain:
+    """The measured ‖z‖₂/‖w‖₂ of one run with a disturbance.
+
+    Attributes
+    ----------
+    ratio
+        ‖z‖₂/‖w‖₂ over [0, t_end] (None when ‖w‖₂ = 0 there).
+    z_l2, w_l2
+        ‖z‖₂ and ‖w‖₂ over [0, t_end].
+    from_rest
+        Whether x(0) = 0 (and the controller's states start at 0): only then does a
+        certified γ bound the ratio.
+    quadrature
+        How the norms were computed.
+    """
+
+    ratio: float | None
+    z_l2: float
+    w_l2: float
+    from_rest: bool
+    quadrature: str
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return dict(self.__dict__)
+
+
 @dataclass(frozen=True, eq=False)
 class Trajectory:
     """One integrated run (one scheduling mode) of a scenario.
@@ -124,6 +152,8 @@ class Trajectory:
         u against the spec's ``input_bounds``; None without bounds.
     ud_inexact
         Whether 0 = A x_d + B u_d had no exact solution somewhere (tracking2).
+    gain
+        The measured ‖z‖₂/‖w‖₂ of a scenario with a disturbance ``w``; None without.
     """
 
     scheduling: Scheduling
@@ -146,6 +176,7 @@ class Trajectory:
     goal: GoalCheck | None = None
     input_range: InputRange | None = None
     ud_inexact: bool = False
+    gain: DisturbanceGain | None = None
 
     @property
     def flags(self) -> tuple[str, ...]:
@@ -268,6 +299,7 @@ class SimulationResult:
                     "goal": r.goal.as_dict(self.states) if r.goal else None,
                     "input_range": (r.input_range.as_dict(self.inputs) if r.input_range else None),
                     "flags": list(r.flags),
+                    **({"disturbance": r.gain.as_dict()} if r.gain is not None else {}),
                     "notes": list(r.notes),
                     "warnings": list(r.warnings),
                 }

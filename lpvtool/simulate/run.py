@@ -24,6 +24,7 @@ from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
 from lpvtool.simulate.closed_loop import ClosedLoop, assemble, controller_notes
+from lpvtool.simulate.disturbance import jump_times, measure_gain, with_gain
 from lpvtool.simulate.dynamics import (
     BudgetExhausted,
     Dynamics,
@@ -500,7 +501,7 @@ def _run(
     grid = np.linspace(0.0, T, SCAN_POINTS)
     theta_grid = scenario.signals.on(grid)
     t_end, stopped = singular_stop(dyn, scenario, dens, grid, theta_grid)
-    switches = [s for s in scenario.signals.switch_times(T) if s < t_end]
+    switches = [s for s in jump_times(scenario, T) if s < t_end]  # θ's and w's
     run = _Integration(t_end=t_end, stopped=stopped, switches=switches)
     run.watch = _watched(dyn, theta_grid)
     run.near_pole = _near_pole(dens, theta_grid)
@@ -669,11 +670,13 @@ def simulate(
         dyn.max_evaluations = (budget or RunBudget()).max_evaluations
         dyn.should_stop = (budget or RunBudget()).should_stop
         span = (i / k, (i + 1) / k)
-        runs.append(
+        traj = (
             _run(dyn, scenario, mode, dens=dens, progress=progress, span=span)
             if how is None
             else held_run(dyn, scenario, mode, how, dens=dens)
         )
+        discrete = how is not None and how.plant_discrete
+        runs.append(with_gain(traj, measure_gain(dyn, traj, discrete=discrete)))
     if progress is not None:
         progress(1.0)
     p = plant.polytope

@@ -32,6 +32,7 @@ import numpy as np
 
 from lpvtool.errors import ModelError, UnsupportedDomain, UsageError
 from lpvtool.plant.model import LPVModel
+from lpvtool.simulate.disturbance import disturbance_vector, jump_times
 from lpvtool.simulate.dynamics import Dynamics, Singular
 from lpvtool.simulate.metrics import trajectory_metrics
 from lpvtool.simulate.results import SolverStats, Trajectory
@@ -128,6 +129,7 @@ class _Plan:
     refined_out: int = 0  # intervals that reached MAX_SUBSTEPS
     discrete: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # A_k, B_k
     discrete_stop: str | None = None  # why the difference equation ends before t_end
+    disturb: np.ndarray | None = None  # Bw_k w_k of a discrete plant (K, n); None: w ≡ 0
 
 
 class _Generator:
@@ -154,6 +156,9 @@ class _Generator:
         out = np.broadcast_to(self.base, (t.size, self.size, self.size)).copy()
         out[:, :n, :n] = A
         out[:, :n, n + self.nz : n + self.nz + m] = B
+        if self.dyn.scenario.w is not None:  # Bw(θ(t)) w(t) enters as the constant column
+            tc = np.minimum(t, clamp)
+            out[:, :n, -1] = disturbance_vector(self.dyn, tc, self.dyn.scenario.signals.on(tc))
         return out
 
 
@@ -249,6 +254,8 @@ def _plan(
             A, B = plant_along(dyn, times) if times.size else (None, None)
         if A is not None and B is not None:
             plan.discrete = list(zip(A, B, strict=True))
+            if dyn.scenario.w is not None:
+                plan.disturb = disturbance_vector(dyn, times, dyn.scenario.signals.on(times))
         return plan
     cuts = [s for s in switches if bounds[0] < s < bounds[-1]]
     if not cuts and substeps == 1:  # the common chunk: one piece per interval, products only
@@ -553,6 +560,9 @@ def _march_linear(
         Mss = np.concatenate([top, bottom], axis=1)
         Msu = np.concatenate([B, np.zeros((count, ns - n, B.shape[2]))], axis=1)
         Ms1 = np.broadcast_to(np.concatenate([np.zeros(n), sys.h]), (count, ns))
+        if plan.disturb is not None:  # x[k+1] = … + Bw_k w_k
+            Ms1 = Ms1.copy()
+            Ms1[:, :n] += plan.disturb[:count]
     else:
         phi = plan.phi[[p[0] for p in plan.piece_of]]
         Mss, Msu, Ms1 = phi[:, :ns, :ns], phi[:, :ns, ns:-1], phi[:, :ns, -1]
@@ -626,6 +636,8 @@ def _march_chunk(
         if how.plant_discrete:
             A, B = plan.discrete[local]
             s = np.concatenate([A @ x + B @ u + sys.E_pz @ z, sys.F @ z + sys.G @ x + sys.h])
+            if plan.disturb is not None:
+                s[:n] += plan.disturb[local]
             continue
         w = np.concatenate([s, u, [1.0]])
         pieces = plan.piece_of[local]
@@ -668,7 +680,7 @@ def held_run(
     grid = np.linspace(0.0, T, findings.SCAN_POINTS)
     theta_grid = scenario.signals.on(grid)
     t_end, stopped = findings.singular_stop(dyn, scenario, dens, grid, theta_grid)
-    switches = [s for s in scenario.signals.switch_times(T) if s < t_end]
+    switches = [s for s in jump_times(scenario, T) if s < t_end]  # θ's and w's
     dyn.held = None
     rec, halted, counts = march(dyn, how, t_end, switches)
     stopped = stopped or halted
