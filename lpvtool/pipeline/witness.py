@@ -19,7 +19,7 @@ from lpvtool.analysis.witness import Piece, Witness
 from lpvtool.errors import UsageError
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.pipeline.run import Prepared
-from lpvtool.simulate.witness import ReplayRun, replay_growth, replay_l2
+from lpvtool.simulate.witness import ReplayRun, replay_growth
 
 __all__ = ["WitnessReplay", "replay_report"]
 
@@ -39,6 +39,7 @@ class WitnessReplay:
     claimed: float
     confirms: bool
     text: str
+    scenario: Mapping[str, Any] | None = None  # an L2 witness as a ``simulations:`` scenario
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form (the trajectory itself is left to the plot)."""
@@ -52,6 +53,7 @@ class WitnessReplay:
             "claimed": self.claimed,
             "confirms": self.confirms,
             "text": self.text,
+            **({"scenario": dict(self.scenario)} if self.scenario is not None else {}),
         }
 
 
@@ -98,17 +100,17 @@ def _replay_one(prepared: Prepared, K: np.ndarray, name: str, w: Witness) -> Wit
     loops = [_closed_loop(prepared, K, p.theta) for p in w.pieces]
     if w.kind == "frozen_l2":
         assert w.direction is not None and w.gain_lower is not None and w.gamma is not None
-        cl = loops[0]
-        run = replay_l2(
-            cl["A"], cl["Bw"], cl["C"], cl["Dw"], omega=w.omega or 0.0, direction=w.direction
-        )
+        from lpvtool.pipeline.witness_l2 import replay_l2_scenario
+
+        # the scenario a user could write: θ ≡ θ*, w(t) = v cos(ω t), through simulate's w path
+        run, scenario = replay_l2_scenario(prepared, K, name, w, loops[0]["A"])
         ok = run.measured > w.gamma and run.measured >= w.gain_lower * (1 - GAIN_RTOL)
         text = (
             f"measured ‖z‖/‖w‖ = {run.measured:.6g} "
             f"(claimed ≥ {bound_text(w.gain_lower, 6, 'down')} > "
             f"γ = {w.gamma:.6g})"
         )
-        return WitnessReplay(name, w, run, w.gain_lower, ok, _verdict(text, ok))
+        return WitnessReplay(name, w, run, w.gain_lower, ok, _verdict(text, ok), scenario)
     claimed = w.growth_rate
     if claimed is None or not claimed > 0:
         raise UsageError(f"the witness of {name} claims no positive growth rate")
@@ -180,7 +182,9 @@ def replay_report(
         if key in seen:
             first = seen[key]
             replays.append(
-                WitnessReplay(name, w, first.run, first.claimed, first.confirms, first.text)
+                WitnessReplay(
+                    name, w, first.run, first.claimed, first.confirms, first.text, first.scenario
+                )
             )
             continue
         seen[key] = _replay_one(prepared, K, name, w)

@@ -22,6 +22,15 @@ if TYPE_CHECKING:
 __all__ = ["render_replays", "witness_figure", "witness_plot"]
 
 
+def _flow(value: Any) -> str:
+    """A YAML flow form of a scenario value (numbers as repr, texts quoted)."""
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_flow(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(value)
+
+
 def render_replays(report: dict[str, Any], console: Console) -> None:
     """One paragraph per replayed witness: the test, θ(t), the measurement, the conclusion."""
     for r in report["replays"]:
@@ -33,6 +42,15 @@ def render_replays(report: dict[str, Any], console: Console) -> None:
         console.print(Text(f"  {w['claim']}"), soft_wrap=True, highlight=False)
         style = "green" if r["confirms"] else "bold red"
         console.print(Text(f"  {r['text']}", style=style), soft_wrap=True, highlight=False)
+        if r.get("scenario"):  # the same run, to paste under simulations: of the spec
+            sc = r["scenario"]
+            keys = ("t_final", "parameters", "w")
+            flow = ", ".join(f"{k}: {_flow(sc[k])}" for k in keys if k in sc)
+            console.print(
+                Text(f"  as a scenario (x0 = 0, regulation, measured α, plant: true): {{{flow}}}"),
+                soft_wrap=True,
+                highlight=False,
+            )
 
 
 def witness_figure(replays: Sequence[WitnessReplay]) -> Figure:
