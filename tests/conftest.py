@@ -56,6 +56,8 @@ KINDS = {
 SLOW: frozenset[str] = frozenset(
     {
         "cli/test_batch.py",
+        # check on the buck (about 10 s of CPU), then simulate against its report
+        "cli/test_disturbance_cli.py::test_check_then_simulate_against_its_report",
         "unit/test_witness.py::test_a_rate_bounded_witness_is_replayed_along_its_ramps",
         "unit/test_discretize.py::test_the_buck_at_its_sample_times_has_a_small_cell_remainder",
         # 100 stiff buck simulations (issue 21's target): about 30 s of CPU

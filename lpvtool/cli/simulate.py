@@ -70,6 +70,23 @@ def csv_paths(path: Path, result: SimulationResult, *, several: bool) -> list[Pa
     return [base.with_name(f"{base.stem}_{run.scheduling}{base.suffix}") for run in result.runs]
 
 
+_CODES = (
+    "Exit codes: 0 simulated (also when θ(t) leaves the box or a run stops early; both are "
+    "warned about) · 2 bad input or usage · 3 --timeout stopped a run, a measured ‖z‖₂/‖w‖₂ "
+    "exceeds the --against report's certified γ (a bug), or an internal error."
+)
+_AgainstOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--against",
+        metavar="REPORT",
+        help="Compare each run's measured ‖z‖₂/‖w‖₂ (scenarios with a disturbance w) with "
+        "the certified γ of this spec's check report (-o REPORT.json): below it is "
+        "consistent; above it, on the certified loop, is a bug (exit 3).",
+    ),
+]
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``simulate`` command to ``app``.
 
@@ -84,9 +101,7 @@ def register(app: typer.Typer) -> None:
         cls=LpvCommand,
         epilog=epilog(
             "lpvtool simulate specs/buck.yaml -s regulation --plot run.png",
-            codes="Exit codes: 0 simulated (also when θ(t) leaves the box or a run stops "
-            "early; both are warned about) · 2 bad input or usage · 3 --timeout stopped a "
-            "run, or an internal error.",
+            codes=_CODES,
         ),
     )
     def simulate_command(
@@ -181,6 +196,7 @@ def register(app: typer.Typer) -> None:
                 "between samples (what runs on a processor).",
             ),
         ] = None,
+        against: _AgainstOpt = None,
         as_json: JsonOpt = False,
         output: OutOpt = None,
     ) -> None:
@@ -191,7 +207,7 @@ def register(app: typer.Typer) -> None:
             run_command(lambda: replay_witness(spec, witness, scenario, plot, as_json, output))
             return
         look = _Look(zoom=zoom, time=time_axis, overlay=overlay)
-        limits = _Limits(max_evaluations=max_evaluations, timeout=timeout, sample_time=sample_time)
+        limits = _Limits(max_evaluations, timeout, sample_time, against)
         run_command(lambda: _simulate(spec, scenario, plot, csv, as_json, output, look, limits))
 
 
@@ -211,6 +227,7 @@ class _Limits:
     max_evaluations: int | None
     timeout: float | None
     sample_time: float | None = None
+    against: Path | None = None
 
 
 class _Deadline:
@@ -243,6 +260,19 @@ def _write_overlays(
         write_bytes_atomic(target, data)
         written.append(target)
     return written
+
+
+def _against(
+    prepared: Any, results: tuple[SimulationResult, ...], against: Path | None
+) -> tuple[tuple[SimulationResult, ...], bool]:
+    """``--against``: each run's ‖z‖₂/‖w‖₂ against the report's certified γ; any bug."""
+    if against is None:
+        return results, False
+    from lpvtool.cli.witness import read_report
+    from lpvtool.pipeline.gain_check import compare_with_report
+
+    report = read_report(against, option="--against")
+    return compare_with_report(prepared, results, report, where=f"--against {against}")
 
 
 def _simulate(
@@ -318,6 +348,8 @@ def _simulate(
             sample_time=limits.sample_time,
         )
 
+    results, bug = _against(prepared, results, limits.against)
+
     def say(line: str, style: str = "") -> None:
         err.print(Text(line, style=style), soft_wrap=True, highlight=False)
 
@@ -354,4 +386,6 @@ def _simulate(
         output=output,
         render=lambda _report, console: render_simulations(results, console),
     )
-    return EXIT_INCONCLUSIVE if deadline.fired else 0
+    if bug:
+        say("BUG: a measured ‖z‖₂/‖w‖₂ exceeds the certified γ (see the warnings)", "bold red")
+    return EXIT_INCONCLUSIVE if deadline.fired or bug else 0

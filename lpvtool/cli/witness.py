@@ -12,18 +12,19 @@ from typing import Any
 
 from lpvtool.cli.base import EXIT_INCONCLUSIVE, emit, err, find_spec, refuse_overwriting
 
-__all__ = ["replay_witness"]
+__all__ = ["read_report", "replay_witness"]
 
 
-def _read_report(path: Path) -> dict[str, Any]:
+def read_report(path: Path, *, option: str = "--witness") -> dict[str, Any]:
+    """A check report's JSON (``option`` names the flag in the messages)."""
     from lpvtool.errors import UsageError
 
     try:
         document = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise UsageError(f"--witness {path}: cannot read it as JSON ({exc})") from exc
+        raise UsageError(f"{option} {path}: cannot read it as JSON ({exc})") from exc
     if not isinstance(document, dict):
-        raise UsageError(f"--witness {path}: not a check report (a JSON object was expected)")
+        raise UsageError(f"{option} {path}: not a check report (a JSON object was expected)")
     return document
 
 
@@ -54,7 +55,7 @@ def replay_witness(
             )
     path = find_spec(spec)
     refuse_overwriting(path, output, plot)
-    report = _read_report(report_path)
+    report = read_report(report_path)
     parsed = load_spec(path)  # hashed as check hashed it
     cover = bool(report.get("covering")) and not parsed.scheduling
     prepared = prepare(parsed, str(path), cover=cover)

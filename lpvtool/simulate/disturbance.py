@@ -20,8 +20,7 @@ means: a bug, if the run met the certificate's hypotheses.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -77,19 +76,30 @@ def disturbance_vector(dyn: Dynamics, t: np.ndarray, theta: np.ndarray) -> np.nd
     return np.einsum("Mij,Mj->Mi", Bw, w.on(t))
 
 
-def measure_gain(dyn: Dynamics, traj: Any, *, discrete: bool) -> DisturbanceGain | None:
-    """‖z‖₂/‖w‖₂ of a run (``traj``: t, x, u, θ, controller_states); None without w."""
+def measure_gain(
+    dyn: Dynamics,
+    t: np.ndarray,
+    S: np.ndarray,
+    u: np.ndarray,
+    theta: np.ndarray,
+    *,
+    discrete: bool,
+) -> DisturbanceGain | None:
+    """‖z‖₂/‖w‖₂ of a run: its times t, states S = [x, controller states], u and θ(t).
+
+    None without ``w``. ``discrete``: sums over the samples k instead of the trapezoid.
+    """
     w_sig: ParameterSignals | None = dyn.scenario.w
     if w_sig is None:
         return None
-    t = np.asarray(traj.t, dtype=float)
-    theta = np.asarray(traj.theta, dtype=float)
+    t = np.asarray(t, dtype=float)
+    x = S[:, : dyn.n]
     with np.errstate(all="ignore"):
         w = w_sig.on(t)
         C, D, Dw = along(dyn, ("C", "D", "Dw"), theta)
         z = (
-            np.einsum("Mij,Mj->Mi", C, traj.x)
-            + np.einsum("Mij,Mj->Mi", D, traj.u)
+            np.einsum("Mij,Mj->Mi", C, x)
+            + np.einsum("Mij,Mj->Mi", D, u)
             + np.einsum("Mij,Mj->Mi", Dw, w)
         )
     zz, ww = np.sum(z**2, axis=1), np.sum(w**2, axis=1)
@@ -99,14 +109,9 @@ def measure_gain(dyn: Dynamics, traj: Any, *, discrete: bool) -> DisturbanceGain
         z2 = float(np.trapezoid(zz, t))
         w2 = float(np.trapezoid(ww, t))
         how = f"trapezoid rule on the run's {t.size} samples"
-    rest = not np.any(traj.x[0]) and not np.any(np.asarray(traj.controller_states)[0])
+    rest = not np.any(S[0])  # x(0) = 0 and the controller's states start at 0
     ratio = float(np.sqrt(z2 / w2)) if w2 > 0 and np.isfinite(z2) else None
     return DisturbanceGain(ratio, float(np.sqrt(z2)), float(np.sqrt(w2)), bool(rest), how)
-
-
-def with_gain(traj: Trajectory, gain: DisturbanceGain | None) -> Trajectory:
-    """The run with its measured gain (unchanged without a disturbance)."""
-    return traj if gain is None else replace(traj, gain=gain)
 
 
 def unmet_hypotheses(scenario: Scenario, traj: Trajectory, *, held: bool) -> list[str]:

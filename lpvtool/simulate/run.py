@@ -24,7 +24,7 @@ from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
 from lpvtool.simulate.closed_loop import ClosedLoop, assemble, controller_notes
-from lpvtool.simulate.disturbance import jump_times, measure_gain, with_gain
+from lpvtool.simulate.disturbance import jump_times, measure_gain
 from lpvtool.simulate.dynamics import (
     BudgetExhausted,
     Dynamics,
@@ -561,6 +561,7 @@ def _run(
         goal=goal[0],
         input_range=input_range[0],
         ud_inexact=ud_inexact,
+        gain=measure_gain(dyn, t, Y, out["u"], out["theta"], discrete=False),
     )
 
 
@@ -670,13 +671,11 @@ def simulate(
         dyn.max_evaluations = (budget or RunBudget()).max_evaluations
         dyn.should_stop = (budget or RunBudget()).should_stop
         span = (i / k, (i + 1) / k)
-        traj = (
+        runs.append(
             _run(dyn, scenario, mode, dens=dens, progress=progress, span=span)
             if how is None
             else held_run(dyn, scenario, mode, how, dens=dens)
         )
-        discrete = how is not None and how.plant_discrete
-        runs.append(with_gain(traj, measure_gain(dyn, traj, discrete=discrete)))
     if progress is not None:
         progress(1.0)
     p = plant.polytope

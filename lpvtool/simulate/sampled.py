@@ -32,7 +32,7 @@ import numpy as np
 
 from lpvtool.errors import ModelError, UnsupportedDomain, UsageError
 from lpvtool.plant.model import LPVModel
-from lpvtool.simulate.disturbance import disturbance_vector, jump_times
+from lpvtool.simulate.disturbance import disturbance_vector, jump_times, measure_gain
 from lpvtool.simulate.dynamics import Dynamics, Singular
 from lpvtool.simulate.metrics import trajectory_metrics
 from lpvtool.simulate.results import SolverStats, Trajectory
@@ -752,6 +752,7 @@ def held_run(
         goal=goal[0],
         input_range=input_range[0],
         ud_inexact=ud_inexact,
+        gain=measure_gain(dyn, t, Y, u, scenario.signals.on(t), discrete=how.plant_discrete),
     )
 
 
