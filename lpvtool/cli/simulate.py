@@ -268,11 +268,14 @@ def _against(
     """``--against``: each run's ‖z‖₂/‖w‖₂ against the report's certified γ; any bug."""
     if against is None:
         return results, False
+    import hashlib
+
     from lpvtool.cli.witness import read_report
     from lpvtool.pipeline.gain_check import compare_with_report
 
     report = read_report(against, option="--against")
-    return compare_with_report(prepared, results, report, where=f"--against {against}")
+    own = hashlib.sha256(Path(prepared.path).read_bytes()).hexdigest()  # as load_spec hashes
+    return compare_with_report(prepared, results, report, where=f"--against {against}", sha256=own)
 
 
 def _simulate(

@@ -49,15 +49,18 @@ def compare_with_report(
     report: Mapping[str, Any],
     *,
     where: str,
+    sha256: str | None = None,
 ) -> tuple[tuple[SimulationResult, ...], bool]:
     """Each run with a disturbance, compared with the report's certified γ; and any BUG.
+
+    ``sha256`` is the spec file's (default: ``prepared.spec.sha256``, set by ``load_spec``).
 
     Raises
     ------
     UsageError
         The report belongs to another spec, or certifies no L2 gain.
     """
-    sha, own = report.get("spec_sha256"), prepared.spec.sha256
+    sha, own = report.get("spec_sha256"), sha256 or prepared.spec.sha256
     if sha is None or own is None or sha != own:
         raise UsageError(
             f"{where} is the report of another spec: its spec_sha256 is {sha}, "

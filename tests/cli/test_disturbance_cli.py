@@ -95,3 +95,36 @@ def test_check_then_simulate_against_its_report(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     (r,) = json.loads(res.stdout)["scenarios"][0]["runs"]
     assert any("consistent" in n for n in r["notes"])
+
+
+SCALAR = """\
+name: scalar
+parameters: {p: [0, 1]}
+states: [x]
+inputs: [u]
+disturbances: [d]
+model:
+  A: [["-1 - p"]]
+  B: [[1]]
+  Bw: [[2]]
+  C: [[1]]
+  D: [[0]]
+  Dw: [[0.5]]
+design: {method: gains, gains: [[[1]], [[1]]]}
+analysis: {gamma: 0.5}
+"""
+
+
+def test_an_l2_witness_replays_through_the_scenario_path_and_prints_it(tmp_path: Path) -> None:
+    # ‖G(0)‖ = 2/(2 + p) + 0.5 ≥ 1.17 > γ = 0.5: check refutes l2_gain with a frozen witness
+    spec = tmp_path / "scalar.yaml"
+    spec.write_text(SCALAR, encoding="utf-8")
+    report = tmp_path / "scalar.json"
+    res = run("check", spec, "-q", "-o", report)
+    assert res.exit_code == 1, res.output
+    res = run("simulate", spec, "--witness", report, "-s", "l2_gain")
+    assert res.exit_code == 0, res.output
+    out = flat(res.output)
+    assert "the simulation confirms the report's claim" in out
+    assert "as a scenario (x0 = 0, regulation, measured α, plant: true): {t_final:" in out
+    assert 'w: {d: "' in out
