@@ -2,8 +2,10 @@
 
 A scenario with a disturbance w(t) measures ‖z‖₂/‖w‖₂ (:mod:`lpvtool.simulate.disturbance`).
 A check report of the same spec (its ``spec_sha256``) may certify an L2 gain: the
-smallest γ of its ``l2_gain`` tests whose own verification certified it (``gamma_min_result``
-or the test at its γ), for arbitrary θ(t) in the box (Theorem 3.2, eq. 23). Each run is
+smallest γ of its ``l2_gain`` tests that are proofs over the box (``proof: true``; the
+paper's vertex-only LMIs are not) and whose own verification certified it
+(``gamma_min_result``, or the test at its γ), for arbitrary θ(t) in the box (Theorem 3.2,
+eq. 23). Each run is
 compared with it: a ratio above it on a run that meets the certificate's hypotheses is a
 BUG (a warning, and ``simulate`` exits 3); a ratio below it is consistent (a note).
 """
@@ -28,6 +30,8 @@ def certified_l2(report: Mapping[str, Any]) -> tuple[float, str] | None:
     best: tuple[float, str] | None = None
     for t in report.get("tests") or []:
         if not isinstance(t, Mapping) or not str(t.get("name", "")).startswith("l2_gain"):
+            continue
+        if t.get("proof") is not True:  # e.g. the paper's vertex-only LMIs: not a proof
             continue
         found = []
         result = t.get("gamma_min_result")

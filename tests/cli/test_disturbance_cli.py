@@ -29,10 +29,17 @@ def _report(tmp_path: Path, gamma: float) -> Path:
             {
                 "name": "l2_gain",
                 "theorem": "Theorem 3.2, eq. (23)",
+                "proof": True,
                 "status": "refuted",
                 "gamma": 0.01,
                 "gamma_min_result": {"status": "certified", "gamma": gamma},
-            }
+            },
+            {  # the paper's vertex-only LMIs prove nothing over the box: never compared with
+                "name": "l2_gain.paper_vertex",
+                "proof": False,
+                "status": "refuted",
+                "gamma_min_result": {"status": "certified", "gamma": 1e-3},
+            },
         ],
     }
     path = tmp_path / "report.json"
