@@ -83,6 +83,7 @@ def _key(result: SimulationResult) -> tuple[Any, ...]:
         None if sc.x_d is None else tuple(sc.x_d.tolist()),
         sc.t_final,
         sc.plant,
+        None if sc.w is None else sc.w.texts,  # another disturbance is another experiment
     )
 
 

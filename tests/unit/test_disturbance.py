@@ -157,3 +157,16 @@ def test_a_ratio_above_a_certified_gamma_is_a_bug_only_on_the_certified_loop() -
     assert not bug and text.endswith("consistent")
     text, bug = compare_gain(gain, 1.999, what="l2_gain")  # within the quadrature's slack
     assert not bug
+
+
+def test_scenarios_with_another_disturbance_are_not_overlaid() -> None:
+    from lpvtool.simulate.compare import overlays
+
+    spec = _spec(
+        "  a: {t_final: 1, parameters: {p: 0}, x0: [1]}\n"
+        "  b: {t_final: 1, parameters: {p: 0}, x0: [1], w: 1}\n"
+        "  c: {t_final: 1, parameters: {p: 0}, x0: [1], w: 1, controller: regulation}\n"
+    )
+    results = simulate_spec(prepare(spec, "scalar.yaml"))  # type: ignore[arg-type]
+    (group,) = overlays(results)
+    assert [results[i].scenario.name for i, _ in group.members] == ["b", "c"]
