@@ -24,6 +24,7 @@ from lpvtool.numerics.arrays import readonly as _readonly
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
 from lpvtool.simulate.closed_loop import ClosedLoop, assemble, controller_notes
+from lpvtool.simulate.disturbance import jump_times, measure_gain
 from lpvtool.simulate.dynamics import (
     BudgetExhausted,
     Dynamics,
@@ -500,7 +501,7 @@ def _run(
     grid = np.linspace(0.0, T, SCAN_POINTS)
     theta_grid = scenario.signals.on(grid)
     t_end, stopped = singular_stop(dyn, scenario, dens, grid, theta_grid)
-    switches = [s for s in scenario.signals.switch_times(T) if s < t_end]
+    switches = [s for s in jump_times(scenario, T) if s < t_end]  # θ's and w's
     run = _Integration(t_end=t_end, stopped=stopped, switches=switches)
     run.watch = _watched(dyn, theta_grid)
     run.near_pole = _near_pole(dens, theta_grid)
@@ -560,6 +561,7 @@ def _run(
         goal=goal[0],
         input_range=input_range[0],
         ud_inexact=ud_inexact,
+        gain=measure_gain(dyn, t, Y, out["u"], out["theta"], discrete=False),
     )
 
 
