@@ -90,6 +90,9 @@ class CheckOptions:
     #: Adaptive refinement of γ_min (``conditions`` auto, Bernstein): when it stops
     #: (:mod:`lpvtool.analysis.refine`).
     refine: RefineBudget = field(default_factory=RefineBudget)
+    #: The parameters whose declared rates are finite: a θ(t) that jumps in one of them is
+    #: not admissible for the plant, so a switching witness that does refutes nothing.
+    rate_limited: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.solver, SolverOptions) or self.solver.solver not in SDP_SOLVERS:

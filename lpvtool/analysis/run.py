@@ -684,7 +684,9 @@ def run_check(
         refutations = find_refutations(model, K, options, truth, frozen, hinf)
         if hinf is not None and refutations.hinf_lower is not None:
             hinf = replace(hinf, proven=refutations.hinf_lower, proven_at=refutations.hinf_at)
-        refutations = Witnesses.attach(refutations, plant, K, model.polytope, truth, g)
+        refutations = Witnesses.attach(
+            refutations, plant, K, model.polytope, truth, g, rate_limited=options.rate_limited
+        )
         solved, refinements = refine_solved(
             plans, solved, model, K, options, Pi, memo, g, refutations, truth
         )

@@ -367,6 +367,7 @@ class Witnesses:
     hinf_at: dict[str, float] | None = None
     hinf_lower: float | None = None
     hinf_omega: float | None = None
+    rate_limited: tuple[str, ...] = ()  # parameters whose declared rates are finite
 
     @classmethod
     def attach(
@@ -377,6 +378,8 @@ class Witnesses:
         controller: Polytope,
         truth: _Truth | None,
         grid: GridData | None,
+        *,
+        rate_limited: tuple[str, ...] = (),
     ) -> R:
         """``refutations`` with their :class:`Witnesses` (the plant is the true one)."""
         schedule = schedule_expressions(truth.model, truth.covering) if truth else None
@@ -390,6 +393,7 @@ class Witnesses:
             refutations.hinf_at,
             refutations.hinf_lower,
             refutations.hinf_omega,
+            rate_limited,
         )
         return replace(refutations, witnesses=found)  # type: ignore[type-var]
 
@@ -494,6 +498,16 @@ def witness_for(
     found = witnesses.switching
     if found is None:
         return status, message, None
+    jumps = [n for n in witnesses.rate_limited if len({p.theta.get(n) for p in found.pieces}) > 1]
+    if found.proven and jumps:
+        return (
+            status,
+            f"{message}; a switching θ(t) is proven to destabilise the loop under arbitrarily "
+            f"fast θ(t) ({found.claim}), but it jumps in {', '.join(jumps)}, whose declared "
+            "rates exclude jumps: not a refutation of this plant (the rate-bounded rows test "
+            "the declared rates)",
+            found,
+        )
     if found.proven:
         return (
             "refuted",

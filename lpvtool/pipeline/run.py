@@ -6,6 +6,7 @@ batch report is exactly what the single command gives.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -434,6 +435,11 @@ def check_options(
         conditions=conditions if conditions is not None else analysis.conditions,
         elevate=elevation_for(chosen, prepared.model.parameter_names),
         refine=RefineBudget(tolerance=_tolerance(refine_tolerance, analysis.tolerance)),
+        rate_limited=tuple(
+            p.name
+            for p in prepared.spec.parameters
+            if p.rate is not None and all(math.isfinite(r) for r in p.rate)
+        ),
     )
 
 

@@ -242,8 +242,24 @@ def _rate_report(tmp_path: Path) -> tuple[Path, Path, dict]:  # type: ignore[typ
     spec.write_text(SWITCH_RATE)
     report = tmp_path / "r.json"
     res = CliRunner().invoke(app, ["check", str(spec), "-q", "-o", str(report)])
-    assert res.exit_code == 1, res.output
+    # The proven switching jumps in θ, which the declared rate excludes: it refutes
+    # arbitrarily fast θ(t) only, not this plant, so nothing is refuted (exit 3).
+    assert res.exit_code == 3, res.output
     return spec, report, json.loads(report.read_text())
+
+
+def test_a_switching_that_jumps_a_rate_limited_parameter_refutes_nothing(tmp_path: Path) -> None:
+    """Review finding: with declared rates the arbitrary-rate tests keep their status."""
+    spec = tmp_path / "slow.yaml"
+    spec.write_text(SWITCH.replace("  theta: [0, 1]", "  theta: {range: [0, 1], rate: 0.01}"))
+    report = tmp_path / "r.json"
+    res = CliRunner().invoke(app, ["check", str(spec), "-q", "-o", str(report)])
+    assert res.exit_code != 1, res.output
+    doc = json.loads(report.read_text())
+    qs = next(t for t in doc["tests"] if t["name"] == "closed_loop_qs")
+    assert qs["status"] != "refuted"
+    assert qs["witness"]["kind"] == "switching" and qs["witness"]["proven"]
+    assert "whose declared rates exclude jumps: not a refutation of this plant" in qs["message"]
 
 
 def test_a_rate_bounded_failure_gets_a_measured_witness_within_the_rates(tmp_path: Path) -> None:
