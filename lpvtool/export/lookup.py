@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import sympy
 
 from lpvtool.errors import UsageError
 from lpvtool.export.identity import CertificateIdentity
@@ -80,6 +79,8 @@ def _scheduling_from(part: Mapping[str, Any] | None) -> Scheduling | None:
     """The scheduling of a lookup document, its expressions read by lpvtool's safe parser."""
     if part is None:
         return None
+    import sympy
+
     from lpvtool.spec.expr import parse_expression
 
     names = [p["name"] for p in part["parameters"]]

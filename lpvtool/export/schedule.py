@@ -21,13 +21,15 @@ import functools
 import operator
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, cast
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
-import sympy
 
 from lpvtool.errors import UsageError
 from lpvtool.numerics.arrays import readonly
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = ["ExpressionCode", "Scheduling", "expression_code"]
 
@@ -68,6 +70,8 @@ class _Printer:
         return x.hex() if lang == "c" else repr(x)
 
     def emit(self, e: sympy.Basic, lang: Language) -> str:
+        import sympy
+
         if isinstance(e, sympy.Symbol):
             if e not in self.index:
                 raise self.refuse(e)
@@ -93,6 +97,8 @@ class _Printer:
         return [self.emit(base, lang)] * n
 
     def product(self, factors: Sequence[sympy.Basic], lang: Language) -> str:
+        import sympy
+
         num: list[str] = []
         den: list[str] = []
         for f in factors:
@@ -120,6 +126,8 @@ def expression_code(
         If ``expr`` has a function, a non-integer power, a float or a symbol that is
         not among ``symbols``; the message names ``what``.
     """
+    import sympy  # only with a scheduling: ξ(θ) are the covering's sympy expressions
+
     if expr.atoms(sympy.Float):
         raise _Printer(symbols, what).refuse(next(iter(expr.atoms(sympy.Float))))
     c_printer = _Printer(symbols, what)
@@ -151,6 +159,8 @@ class Scheduling:
             raise UsageError("Scheduling: expected one expression per coordinate")
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
+        import sympy
+
         if not all(isinstance(e, sympy.Expr) for e in self.expressions):
             raise UsageError("Scheduling: expected parsed expressions (never text)")
         # fails early, with the variable's name, on what cannot be exported
@@ -161,6 +171,8 @@ class Scheduling:
     @property
     def symbols(self) -> tuple[sympy.Symbol, ...]:
         """θ as sympy symbols (real), in order."""
+        import sympy
+
         return tuple(sympy.Symbol(n, real=True) for n in self.parameters)
 
     def _code(self, k: int) -> ExpressionCode:
@@ -196,6 +208,8 @@ class Scheduling:
 
 def _value(e: sympy.Basic, t: Sequence[np.ndarray], index: dict[sympy.Symbol, int]) -> Any:
     """The value of ``e`` at θ = ``t``, in the operation order of :meth:`_Printer.emit`."""
+    import sympy
+
     if isinstance(e, sympy.Symbol):
         return t[index[e]]
     if isinstance(e, sympy.Integer):

@@ -48,7 +48,6 @@ from lpvtool.simulate.run import MAX_EVALUATIONS, CoveringSchedule, RunBudget, s
 from lpvtool.simulate.sampled import SampledData
 from lpvtool.spec.scenarios import (
     SCENARIO_KEYS,
-    STEP_FUNCTIONS,
     ParameterSignals,
     Scenario,
     SolverSettings,
@@ -57,7 +56,7 @@ from lpvtool.spec.scenarios import (
 __all__ = [
     "MAX_EVALUATIONS",
     "SCENARIO_KEYS",
-    "STEP_FUNCTIONS",
+    "STEP_FUNCTIONS",  # noqa: F822 (sympy's, built on first use: see __getattr__)
     "AugmentedOptions",
     "AugmentedVertices",
     "CoveringSchedule",
@@ -78,3 +77,12 @@ __all__ = [
     "paper_label",
     "simulate",
 ]
+
+
+def __getattr__(name: str) -> object:
+    # STEP_FUNCTIONS is sympy's table (PEP 562): a simulation does not import sympy.
+    if name == "STEP_FUNCTIONS":
+        from lpvtool.spec import scenarios
+
+        return scenarios.STEP_FUNCTIONS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

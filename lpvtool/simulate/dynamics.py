@@ -2,8 +2,9 @@
 
 θ(t) depends on t only, so everything that depends on θ is cached per time point; in the
 measured, unsaturated case the closed loop is affine in the state and its right-hand
-side is one matrix-vector product. The matrices come from sympy ``lambdify`` compiled
-once (never ``subs``).
+side is one matrix-vector product. The matrices are compiled once (never ``subs``):
+from the exact entries' coefficients (:mod:`lpvtool.numerics.exact_code`) when the
+model has them, else by sympy ``lambdify``.
 
 The controller may be scheduled on other coordinates than the plant's parameters
 (declared ``scheduling:`` variables or ``--cover``): then α = α(ξ(θ)) of eq. (8) over the
@@ -19,7 +20,6 @@ from typing import Any, cast
 
 import numpy as np
 
-from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.plant.model import LPVModel
 from lpvtool.simulate.closed_loop import ClosedLoop, least_squares_ud
 from lpvtool.spec.scenarios import AlphaVariant, Scenario, Scheduling
@@ -484,7 +484,20 @@ class Dynamics:
 
 
 def plant_functions(model: LPVModel) -> tuple[Callable[..., Any], Callable[..., Any]]:
-    """Scalar (math-module) lambdify of A(θ) and B(θ): cheap per call in the RHS."""
+    """A(θ) and B(θ) for q floats (math module), row-major lists: cheap per call in the RHS."""
+    if model.exact is not None:
+        from lpvtool.numerics.exact_code import UnsupportedAtom, entry_functions
+
+        names = model.parameter_names
+        try:
+            return (
+                entry_functions(model.exact["A"], names, module="math"),
+                entry_functions(model.exact["B"], names, module="math"),
+            )
+        except UnsupportedAtom:
+            pass
+    from lpvtool.numerics.evaluate import lambdify_safe
+
     syms = list(model.symbols)
     return (
         cast(Callable[..., Any], lambdify_safe(syms, list(model.matrices["A"]), modules="math")),

@@ -13,9 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import sympy
 
-from lpvtool.numerics.evaluate import lambdify_safe
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import BOX_TOLERANCE
 from lpvtool.spec.scenarios import ParameterSignals, Scenario, sign_change_roots
@@ -36,10 +34,12 @@ __all__ = [
 class Denominator:
     """A θ-dependent denominator of A or B, the entries it divides, compiled once.
 
-    ``scalar`` takes q floats (math module), ``vector`` q arrays (numpy).
+    ``scalar`` takes q floats (math module), ``vector`` q arrays (numpy). ``expr`` is
+    the factor as sympy prints it: a sympy expression, or (when the model's entries are
+    exact) its text.
     """
 
-    expr: sympy.Expr
+    expr: Any
     entries: tuple[str, ...]
     scalar: Callable[..., Any] = field(repr=False, compare=False, default=None)  # type: ignore[assignment]
     vector: Callable[..., Any] = field(repr=False, compare=False, default=None)  # type: ignore[assignment]
@@ -53,6 +53,12 @@ def denominators(
     ``entry_texts`` gives the entries as written in the spec (``entry_texts["A"][r][c]``),
     for the messages; an entry without a text is shown as sympy prints it.
     """
+    if model.exact is not None:
+        return _exact_denominators(model, entry_texts)
+    import sympy
+
+    from lpvtool.numerics.evaluate import lambdify_safe
+
     found: dict[str, tuple[sympy.Expr, list[str]]] = {}
     for name in ("A", "B"):
         mat = model.matrices[name]
@@ -84,6 +90,57 @@ def denominators(
         )
         for e, entries in found.values()
     ]
+
+
+def _entry_text(
+    entry_texts: Mapping[str, Sequence[Sequence[str]]], name: str, r: int, c: int, shown: str
+) -> str:
+    try:
+        return str(entry_texts[name][r][c])
+    except (KeyError, IndexError, TypeError):
+        return shown
+
+
+def _exact_denominators(
+    model: LPVModel, entry_texts: Mapping[str, Sequence[Sequence[str]]]
+) -> list[Denominator]:
+    """:func:`denominators` from the exact entries.
+
+    The irreducible factors (flint) of each reduced denominator that vary with θ,
+    compiled from their coefficients.
+    """
+    from lpvtool.numerics.exact import Exact, sympy_text
+    from lpvtool.numerics.exact_code import entry_functions
+
+    assert model.exact is not None
+    names = model.parameter_names
+    found: dict[str, tuple[Exact, list[str]]] = {}
+    for name in ("A", "B"):
+        rows, cols = model.shape(name)
+        for k, e in enumerate(model.exact[name]):
+            r, c = divmod(k, cols)
+            if not e.free_parameters() or e.den.is_constant():
+                continue
+            one = e.den.context().from_dict({}) + 1
+            text = _entry_text(entry_texts, name, r, c, sympy_text(e) or str(e))
+            for base, _ in e.den.factor()[1]:
+                factor = Exact(base, one, e.parameters, e.atoms)
+                if factor.free_parameters():
+                    key = str(factor)
+                    found.setdefault(key, (factor, []))[1].append(f"{name}[{r}][{c}] = {text}")
+    out = []
+    for factor, entries in found.values():
+        scalar = entry_functions([factor], names, module="math")
+        vector = entry_functions([factor], names, module="numpy")
+        out.append(
+            Denominator(
+                sympy_text(factor) or str(factor),
+                tuple(entries),
+                lambda *th, f=scalar: f(*th)[0],
+                lambda *th, f=vector: f(*th)[0],
+            )
+        )
+    return out
 
 
 def fmt_theta(names: Sequence[str], theta: np.ndarray, width: np.ndarray) -> str:

@@ -125,16 +125,26 @@ class ParameterSignals:
     texts
         The expression texts as written in the spec.
     expressions
-        The parsed sympy expressions in :data:`T_SYMBOL` (constants substituted).
+        The parsed sympy expressions in :data:`T_SYMBOL` (constants substituted); lazy
+        (parsed on first use) when the loader read the spec on python-flint.
+    exact
+        The signals as exact values over ``("t",)`` (the loader's flint pass), or None
+        (read by sympy). With them θ(t), its steps and its derivative are compiled from
+        the exact coefficients (:mod:`lpvtool.numerics.exact_code`), without sympy.
     """
 
     names: tuple[str, ...]
     texts: tuple[str, ...]
     expressions: tuple[sympy.Expr, ...]
+    exact: tuple[Any, ...] | None = field(default=None, repr=False, compare=False)
 
     @cached_property
     def scalar(self) -> Callable[..., Any]:
         """θ(t) compiled for one float t (math module): a list of q floats."""
+        if self.exact is not None:
+            from lpvtool.numerics.exact_code import entry_functions
+
+            return entry_functions(self.exact, ("t",), module="math")
         # t is the only free symbol (constants are numbers by now), so no spec name can
         # collide here; numeric.lambdify_safe would print 40*pi*t as 40*t*pi and move the
         # recorded trajectories in their last bits.
@@ -151,6 +161,10 @@ class ParameterSignals:
 
     @cached_property
     def _vector(self) -> Callable[..., Any]:
+        if self.exact is not None:
+            from lpvtool.numerics.exact_code import entry_functions
+
+            return entry_functions(self.exact, ("t",), module="numpy")
         from sympy import lambdify
 
         t = _sympy_table("T_SYMBOL")
@@ -191,8 +205,20 @@ class ParameterSignals:
         )
 
     @cached_property
-    def switch_arguments(self) -> tuple[sympy.Expr, ...]:
-        """The arguments g(t) of every ``step(g(t))``: θ jumps where they cross 0."""
+    def switch_arguments(self) -> tuple[Any, ...]:
+        """The arguments g(t) of every ``step(g(t))``: θ jumps where they cross 0.
+
+        sympy expressions, or exact values when the signals are (:attr:`exact`).
+        """
+        if self.exact is not None:
+            from lpvtool.numerics.exact_code import step_arguments
+
+            seen: dict[str, Any] = {}
+            for value in self.exact:
+                for g in step_arguments(value):
+                    if g.depends_on(("t",)):
+                        seen.setdefault(str(g), g)
+            return tuple(seen.values())
         import sympy
 
         found: dict[str, sympy.Expr] = {}
@@ -201,16 +227,26 @@ class ParameterSignals:
                 found.setdefault(str(h.args[0]), h.args[0])
         return tuple(found.values())
 
-    def switch_times(self, t_final: float, *, grid: int = 20001) -> tuple[float, ...]:
-        """Times in (0, t_final) where a ``step`` argument crosses 0 (θ may jump there)."""
+    def _switch_functions(self, g: Any) -> tuple[Callable[[float], float], Callable[..., Any]]:
+        """g(t) compiled for one float t, and for arrays."""
+        if self.exact is not None:
+            from lpvtool.numerics.exact_code import entry_functions
+
+            one = entry_functions([g], ("t",), module="math")
+            many = entry_functions([g], ("t",), module="numpy")
+            return (lambda t: float(one(t)[0])), (lambda tt: many(tt)[0])
         import sympy
 
+        t = _sympy_table("T_SYMBOL")
+        scalar = cast(Callable[[float], float], sympy.lambdify([t], g, modules="math"))
+        return scalar, sympy.lambdify([t], g, modules="numpy")
+
+    def switch_times(self, t_final: float, *, grid: int = 20001) -> tuple[float, ...]:
+        """Times in (0, t_final) where a ``step`` argument crosses 0 (θ may jump there)."""
         times: set[float] = set()
         tt = np.linspace(0.0, t_final, grid)
-        t = _sympy_table("T_SYMBOL")
         for g in self.switch_arguments:
-            scalar = cast(Callable[[float], float], sympy.lambdify([t], g, modules="math"))
-            vector = sympy.lambdify([t], g, modules="numpy")
+            scalar, vector = self._switch_functions(g)
             with np.errstate(all="ignore"):
                 values = np.broadcast_to(np.asarray(vector(tt), dtype=float), tt.shape)
             times.update(sign_change_roots(scalar, tt, values))

@@ -78,11 +78,13 @@ def exact_number(reader: Any, text: str, path: str) -> float:
 
 def exact_signals(
     reader: Any, names: tuple[str, ...], value: Mapping[str, Any], path: str, t_final: float
-) -> tuple[tuple[str, ...], Any]:
-    """The texts and (lazy) sympy expressions of a scenario's signals, read without sympy.
+) -> tuple[tuple[str, ...], Any, tuple[Any, ...]]:
+    """The texts, (lazy) sympy expressions and exact values of a scenario's signals.
 
     Each text is checked and found finite on the grid the sympy reading uses; the sympy
-    expressions are parsed from the same texts when first used.
+    expressions are parsed from the same texts when first used. The exact values
+    (:class:`~lpvtool.numerics.exact.Exact` over ``("t",)``) are what ``simulate``
+    compiles (:mod:`lpvtool.numerics.exact_code`).
 
     Raises
     ------
@@ -92,26 +94,27 @@ def exact_signals(
     """
     constants = reader.ctx.constants.exact
     times = np.linspace(0.0, t_final, 2001)
-    texts = []
+    texts, values = [], []
     for n in names:
         raw, p = value[n], f"{path}.{n}"
         if isinstance(raw, bool) or not isinstance(raw, int | float | str):
             raise reader.fail(f"expected a number or an expression of t, found {raw!r}", p)
         text = str(raw)
         try:
-            finite = signal_is_finite(text, constants, times)
+            finite, exact_value = _finite_signal(text, constants, times)
         except ExpressionError as exc:
             raise reader.fail(f"in {text!r}: {exc}", p) from None
         if not finite:
             raise reader.fail(f"{n}(t) = {text!r} is not finite", p)
         texts.append(text)
+        values.append(exact_value)
 
     def sympy_forms() -> tuple[Any, ...]:
         table = {**reader.constants, "t": sympy_table("T_SYMBOL")}
         functions = sympy_table("STEP_FUNCTIONS")
         return tuple(parse_expression(t, table, functions=functions) for t in texts)
 
-    return tuple(texts), LazySequence(len(texts), sympy_forms)
+    return tuple(texts), LazySequence(len(texts), sympy_forms), tuple(values)
 
 
 def signal_is_finite(text: str, constants: Mapping[str, Fraction], times: np.ndarray) -> bool:
@@ -122,6 +125,13 @@ def signal_is_finite(text: str, constants: Mapping[str, Fraction], times: np.nda
     ExpressionError
         When the text is not a valid expression of t (as the sympy reading).
     """
+    return _finite_signal(text, constants, times)[0]
+
+
+def _finite_signal(
+    text: str, constants: Mapping[str, Fraction], times: np.ndarray
+) -> tuple[bool, Any]:
+    """:func:`signal_is_finite`, and the signal's exact value."""
     from lpvtool.numerics.exact import exact_number, exact_symbol
     from lpvtool.spec.exact_expr import ExactNames, parse_exact
 
@@ -141,7 +151,7 @@ def signal_is_finite(text: str, constants: Mapping[str, Fraction], times: np.nda
     tt = np.asarray(times, dtype=float)
     with np.errstate(all="ignore"):
         values = np.broadcast_to(_value(tree.body, source, floats, tt), tt.shape)
-        return bool(np.all(np.isfinite(values)))
+        return bool(np.all(np.isfinite(values))), value
 
 
 def _atoms_within(value: Any) -> list[Any]:

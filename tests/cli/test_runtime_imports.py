@@ -1,10 +1,11 @@
 """Issue 22's import target: ``check specs/buck.yaml`` imports neither sympy nor mpmath.
 
-sympy: met for ``check``, ``design`` and ``vertices`` of the buck (the loader's flint
-pass, lazy sympy views). mpmath: not yet (the interval layer of the verification is
-mpmath's ``iv``), nor sympy for ``simulate``, ``export`` and ``check --cover``
-(docs/flint-model-layer.md lists what is left). Those are strict xfails, so they fail
-the suite the day the target is met and the marker is not removed.
+sympy: met for ``check``, ``design``, ``vertices``, ``simulate`` and ``export`` of the
+buck (the loader's flint pass, lazy sympy views, code generated from the exact
+coefficients). mpmath: not yet (the interval layer of the verification is mpmath's
+``iv``), nor sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left).
+Those are strict xfails, so they fail the suite the day the target is met and the
+marker is not removed.
 """
 
 from __future__ import annotations
@@ -64,15 +65,18 @@ def test_buck_imports_no_sympy(argv):
     assert "sympy" not in loaded
 
 
-@pytest.mark.xfail(strict=True, reason="simulate, export and cover still use sympy (issue 22)")
 @pytest.mark.parametrize(
     "argv",
     [
         ("simulate", "specs/buck.yaml", "--scenario", "tracking2", "--json"),
+        ("simulate", "specs/buck.yaml", "--scenario", "regulation", "--json"),
         ("export", "specs/buck.yaml", "--format", "json", "-o", "{tmp}", "--allow-uncertified"),
-        ("check", "specs/buck.yaml", "--cover", "--json"),
+        pytest.param(
+            ("check", "specs/buck.yaml", "--cover", "--json"),
+            marks=pytest.mark.xfail(strict=True, reason="the covering is sympy's (issue 22)"),
+        ),
     ],
-    ids=["simulate", "export", "check_cover"],
+    ids=["simulate_steps", "simulate_sines", "export", "check_cover"],
 )
 def test_buck_commands_import_no_sympy(argv, tmp_path):
     out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))

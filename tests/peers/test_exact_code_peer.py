@@ -1,0 +1,112 @@
+"""Code generated from exact coefficients (lpvtool.numerics.exact_code) against sympy.
+
+``simulate`` evaluates A(θ), B(θ), θ(t), its denominators' factors and dθ/dt through
+functions written from the exact entries. On the shipped specs they must give sympy
+``lambdify``'s floats bit for bit where the old path did (the recorded trajectories
+stay identical), and sympy's derivative within rounding.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+
+from lpvtool.numerics.evaluate import lambdify_safe
+from lpvtool.numerics.exact import exact_number, exact_symbol
+from lpvtool.numerics.exact_code import derivative_functions, entry_functions, step_arguments
+from lpvtool.plant.model import build_model
+from lpvtool.spec.exact_expr import ExactNames, parse_exact
+from lpvtool.spec.expr import parse_expression
+from lpvtool.spec.load import load_spec
+
+ROOT = Path(__file__).resolve().parents[2]
+SPECS = sorted(ROOT.glob("specs/*.yaml"))
+
+
+@pytest.mark.parametrize("path", SPECS, ids=[p.stem for p in SPECS])
+def test_plant_functions_are_lambdifys_floats(path):
+    model = build_model(load_spec(path))
+    if model.exact is None:
+        pytest.skip("read by sympy")
+    rng = np.random.default_rng(7)
+    lo, hi = model.polytope.lower, model.polytope.upper
+    names = model.parameter_names
+    for name in ("A", "B"):
+        ours = entry_functions(model.exact[name], names, module="math")
+        theirs = lambdify_safe(list(model.symbols), list(model.matrices[name]), modules="math")
+        for theta in rng.uniform(lo, hi, size=(200, len(names))):
+            a = [float(v) for v in ours(*theta)]
+            b = [float(v) for v in theirs(*theta)]
+            assert a == b, (name, theta)
+
+
+def _signal(text: str):
+    t = ("t",)
+    table = {"t": exact_symbol("t", t), "C": exact_number(Fraction(47, 10**6), t)}
+    return parse_exact(text, ExactNames.of(t, table), extra_functions=("step",))
+
+
+SIGNALS = [
+    "20 + 18*sin(40*pi*t)",
+    "1.55 + 1.3*sin(40*pi*t)",
+    "15 - 2*step(t - 0.005)",
+    "exp(-t/3)*cos(2*t) + sqrt(1 + t**2)",
+    "log(2 + t)/(1 + t**2) + tan(t/4)",
+    "abs(t - 0.5)*C",
+]
+
+
+@pytest.mark.parametrize("text", SIGNALS)
+def test_signals_and_derivatives_against_sympy(text):
+    value = _signal(text)
+    ts = sympy.Symbol("t", real=True)
+    names = {"t": ts, "C": sympy.Rational(47, 10**6)}
+    functions = {
+        "sin": sympy.sin,
+        "cos": sympy.cos,
+        "tan": sympy.tan,
+        "exp": sympy.exp,
+        "log": sympy.log,
+        "sqrt": sympy.sqrt,
+        "abs": sympy.Abs,
+        "step": lambda x: sympy.Heaviside(x, 1),
+    }
+    expr = parse_expression(text, names, functions=functions)
+    tt = np.linspace(0.01, 0.99, 97)
+    f = entry_functions([value], ("t",), module="numpy")
+    g = sympy.lambdify(
+        [ts], expr, modules=[{"Heaviside": lambda x, h: np.heaviside(x, h)}, "numpy"]
+    )
+    np.testing.assert_allclose(f(tt)[0], g(tt), rtol=1e-14, atol=1e-14)
+    scalar = entry_functions([value], ("t",), module="math")
+    np.testing.assert_allclose([scalar(x)[0] for x in tt], g(tt), rtol=1e-14, atol=1e-14)
+    df = derivative_functions([value], ("t",), 0)
+    derivative = sympy.diff(expr, ts).replace(sympy.DiracDelta, lambda *a: sympy.Integer(0))
+    dg = sympy.lambdify([ts], derivative, "numpy")
+    away = tt[np.abs(tt - 0.005) > 1e-6]
+    d_ours = np.broadcast_to(np.asarray(df(away)[0], dtype=float), away.shape)
+    d_theirs = np.broadcast_to(np.asarray(dg(away), dtype=float), away.shape)
+    np.testing.assert_allclose(d_ours, d_theirs, rtol=1e-12, atol=1e-12)
+    assert bool(step_arguments(value)) == ("step" in text)
+
+
+def test_a_pole_raises_in_the_scalar_code_and_is_inf_in_numpy():
+    value = _signal("1/(t - 1/2)")
+    with pytest.raises(ZeroDivisionError):
+        entry_functions([value], ("t",), module="math")(0.5)
+    with np.errstate(divide="ignore"):
+        values = entry_functions([value], ("t",), module="numpy")(np.array([0.5]))
+    assert math.isinf(values[0][0])
+
+
+def test_the_code_holds_no_spec_text():
+    """Only numbers, argument indices and the fixed function table reach compile()."""
+    value = _signal("C*sin(40*pi*t) + step(t - 0.005)")
+    f = entry_functions([value], ("t",))
+    assert "C" not in f.source and "t -" not in f.source
+    assert "_p0" in f.source and "sin(" in f.source and "step(" in f.source
