@@ -46,6 +46,7 @@ __all__ = [
     "compile_entries",
     "exact_number",
     "exact_symbol",
+    "sympy_sum_text",
     "sympy_text",
 ]
 
@@ -389,6 +390,47 @@ def sympy_text(entry: Exact) -> str | None:
     if len(below) == 1:
         return f"{sign}{top}/{below[0]}"
     return f"{sign}{top}/({'*'.join(below)})"
+
+
+def sympy_sum_text(entry: Exact) -> str | None:
+    """A polynomial entry of two or more terms as sympy's ``str`` prints its expanded form.
+
+    sympy's ``Add`` printer (``Expr.as_ordered_terms``, order None): the terms sorted
+    by their exponent vectors over the parameters in name order, largest first
+    (``lex``), the constant last, each printed as a ``Mul`` (:func:`sympy_text`) and
+    joined by `` + `` / `` - ``; except sympy's one special case, a positive number
+    and a negative multiple of one factor, which keeps the number first
+    (``1 - 2*theta``). Only for an entry with no atom and denominator 1 (else None);
+    the caller must know that sympy's form is the expanded one (a flat sum).
+    """
+    if entry.used() - set(entry.parameters) or not entry.den.is_one() or len(entry.num) < 2:
+        return None
+    order = sorted(range(len(entry.parameters)), key=lambda i: entry.parameters[i])
+    one = entry.den
+    terms = []
+    for monom, coeff in zip(entry.num.monoms(), entry.num.coeffs(), strict=True):
+        key = tuple(monom[i] for i in order)
+        ctx = entry.num.context()
+        term = Exact(ctx.from_dict({tuple(monom): coeff}), one, entry.parameters, entry.atoms)
+        text = sympy_text(term)
+        if text is None:
+            return None
+        c = Fraction(int(coeff.p), int(coeff.q))
+        terms.append((key, c, text))
+    terms.sort(key=lambda t: t[0], reverse=True)
+    if len(terms) == 2:
+        (k1, c1, _), (k0, c0, _) = terms
+        if not any(k0) and c0 > 0 and c1 < 0 and sum(1 for e in k1 if e) == 1:
+            terms.reverse()
+    out = ""
+    for i, (_, _, text) in enumerate(terms):
+        negative = text.startswith("-")
+        body = text[1:] if negative else text
+        if i == 0:
+            out = ("-" if negative else "") + body
+        else:
+            out += (" - " if negative else " + ") + body
+    return out
 
 
 # -- float evaluation through coefficient arrays ------------------------------

@@ -491,14 +491,25 @@ class LPVModel:
         """The entries of matrix ``name`` as sympy's ``str`` prints them, row by row.
 
         Without sympy when the sympy matrices are not built and every entry is one term
-        (:func:`lpvtool.numerics.exact.sympy_text`); otherwise sympy prints them.
+        (:func:`lpvtool.numerics.exact.sympy_text`) or a sum written flat
+        (:func:`lpvtool.numerics.exact.sympy_sum_text`); otherwise sympy prints them.
         """
         rows, cols = self.shape(name)
         lazy = isinstance(self.matrices, LazyMatrices) and not self.matrices.built
         if self.exact is not None and lazy:
-            from lpvtool.numerics.exact import sympy_text
+            from lpvtool.numerics.exact import sympy_sum_text, sympy_text
+            from lpvtool.spec.exact_expr import flat_sum
 
             texts = [sympy_text(e) for e in self.exact[name]]
+            default = {"Bw": "B", "Dw": "D"}.get(name)  # Bw = B, Dw = D when not given
+            for k, e in enumerate(self.exact[name]):
+                if texts[k] is not None or self.origin is None:
+                    continue
+                written = self.origin.text(name, *divmod(k, cols))
+                if written is None and default is not None:
+                    written = self.origin.text(default, *divmod(k, cols))
+                if written is not None and flat_sum(written):
+                    texts[k] = sympy_sum_text(e)  # sympy's form is the expanded sum
             if all(t is not None for t in texts):
                 return [[str(t) for t in texts[i * cols : (i + 1) * cols]] for i in range(rows)]
         return [[str(e) for e in row] for row in self.matrices[name].tolist()]

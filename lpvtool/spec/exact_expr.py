@@ -31,13 +31,14 @@ from lpvtool.spec.expr import (
     MAX_EXPONENT,
     MAX_RATIONAL_BITS,
     MAX_TOTAL_DEGREE,
+    ExpressionError,
     _monomials,
     _parse_tree,
     _shorten,
     _Walker,
 )
 
-__all__ = ["ExactNames", "parse_exact"]
+__all__ = ["ExactNames", "flat_sum", "parse_exact"]
 
 _FLOAT_MAX = sys.float_info.max
 
@@ -298,3 +299,42 @@ def _simplified(name: str, q: Fraction) -> Fraction | None:
     if name == "step":
         return Fraction(1 if q >= 0 else 0)
     return None
+
+
+def flat_sum(text: str) -> bool:
+    """Whether sympy reads ``text`` as its expanded polynomial: a sum of monomials.
+
+    A flat sum of terms, each a product or quotient of numbers and names (and names
+    or numbers to integer powers), with no sum inside a term and no function: sympy's
+    form of such a text is the sum of its collected monomials, which
+    :func:`lpvtool.numerics.exact.sympy_sum_text` prints without sympy. Anything else
+    (``2*(1 - theta)``, ``(theta + 1)**2``) is left to sympy's printer.
+    """
+    try:
+        tree, _, _ = _parse_tree(text)
+    except ExpressionError:
+        return False
+
+    def term(node: ast.AST) -> bool:
+        if isinstance(node, ast.Constant):
+            return isinstance(node.value, int | float) and not isinstance(node.value, bool)
+        if isinstance(node, ast.Name):
+            return node.id != "pi"
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+            return term(node.operand)
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
+            return term(node.left) and term(node.right)
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+            exponent = node.right
+            if isinstance(exponent, ast.UnaryOp) and isinstance(exponent.op, ast.USub):
+                exponent = exponent.operand
+            whole = isinstance(exponent, ast.Constant) and type(exponent.value) is int
+            return whole and isinstance(node.left, ast.Name | ast.Constant) and term(node.left)
+        return False
+
+    def total(node: ast.AST) -> bool:
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub):
+            return total(node.left) and term(node.right)
+        return term(node)
+
+    return total(tree.body)

@@ -46,7 +46,15 @@ def test_buck_check_imports_neither_sympy_nor_mpmath():
     assert loaded == []
 
 
-@pytest.mark.parametrize("spec", ["specs/mass_spring.yaml", "specs/remark_3_1_2.yaml"])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "specs/mass_spring.yaml",
+        "specs/remark_3_1_2.yaml",
+        "specs/vertex_trap.yaml",  # its report's B = 1 - 2*theta: a sum, printed without sympy
+        "specs/discrete_trap.yaml",
+    ],
+)
 def test_check_of_a_spec_without_signals_imports_no_sympy(spec):
     """The loader's flint pass and the lazy sympy views: sympy is not imported at all."""
     out, loaded = _loaded("check", spec, "--json")

@@ -1,14 +1,16 @@
-"""Code generated from exact coefficients (lpvtool.numerics.exact_code) against sympy.
+"""Code and text generated from exact entries, against sympy (the test's reference).
 
 ``simulate`` evaluates A(θ), B(θ), θ(t), its denominators' factors and dθ/dt through
 functions written from the exact entries. On the shipped specs they must give sympy
 ``lambdify``'s floats bit for bit where the old path did (the recorded trajectories
-stay identical), and sympy's derivative within rounding.
+stay identical), and sympy's derivative within rounding. A report prints a flat sum
+entry (``1 - 2*theta``) through ``sympy_sum_text``: sympy's ``str``, without sympy.
 """
 
 from __future__ import annotations
 
 import math
+import random
 from fractions import Fraction
 from pathlib import Path
 
@@ -17,10 +19,10 @@ import pytest
 import sympy
 
 from lpvtool.numerics.evaluate import lambdify_safe
-from lpvtool.numerics.exact import exact_number, exact_symbol
+from lpvtool.numerics.exact import exact_number, exact_symbol, sympy_sum_text
 from lpvtool.numerics.exact_code import derivative_functions, entry_functions, step_arguments
 from lpvtool.plant.model import build_model
-from lpvtool.spec.exact_expr import ExactNames, parse_exact
+from lpvtool.spec.exact_expr import ExactNames, flat_sum, parse_exact
 from lpvtool.spec.expr import parse_expression
 from lpvtool.spec.load import load_spec
 
@@ -110,3 +112,39 @@ def test_the_code_holds_no_spec_text():
     f = entry_functions([value], ("t",))
     assert "C" not in f.source and "t -" not in f.source
     assert "_p0" in f.source and "sin(" in f.source and "step(" in f.source
+
+
+def _random_sum(rng: random.Random) -> str:
+    parts = []
+    for _ in range(rng.randint(2, 4)):
+        c = rng.choice(["1", "2", "-1", "-3", "3/7", "-5/2", "7", "0.25"])
+        f = "*".join(
+            rng.choice(["E", "R", "theta", "a_1", "E**2", "R**3", "theta**2"])
+            for _ in range(rng.randint(0, 3))
+        )
+        parts.append(c + ("*" + f if f else ""))
+    return rng.choice([" + ", " - "]).join(parts)
+
+
+def test_sum_text_is_sympys_str_on_flat_sums():
+    """sympy_sum_text prints a flat polynomial text as sympy's str of its reading."""
+    names = ("E", "R", "theta", "a_1")
+    symbols = {n: sympy.Symbol(n, real=True) for n in names}
+    rng = random.Random(11)
+    texts = ["1 - 2*theta", "2 - theta**2", "1 - E*theta", "-1 + 2*theta", "E*R + E - R"]
+    texts += [_random_sum(rng) for _ in range(300)]
+    printed = 0
+    for text in texts:
+        assert flat_sum(text), text
+        got = sympy_sum_text(parse_exact(text, ExactNames(names)))
+        if got is not None:
+            printed += 1
+            assert got == str(parse_expression(text, symbols)), text
+    assert printed > 200
+
+
+@pytest.mark.parametrize(
+    "text", ["2*(1 - theta)", "(theta + 1)**2", "sin(theta) + 1", "1/(theta + 1)", "theta**0.5"]
+)
+def test_a_text_that_sympy_keeps_unexpanded_is_not_flat(text):
+    assert not flat_sum(text)
