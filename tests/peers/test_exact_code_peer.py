@@ -106,12 +106,10 @@ def test_a_pole_raises_in_the_scalar_code_and_is_inf_in_numpy():
     assert math.isinf(values[0][0])
 
 
-def test_the_code_holds_no_spec_text():
-    """Only numbers, argument indices and the fixed function table reach compile()."""
-    value = _signal("C*sin(40*pi*t) + step(t - 0.005)")
-    f = entry_functions([value], ("t",))
-    assert "C" not in f.source and "t -" not in f.source
-    assert "_p0" in f.source and "sin(" in f.source and "step(" in f.source
+def test_unused_atoms_are_not_computed_and_constants_broadcast():
+    """log(t - 1) cancels out: it is not evaluated (math.log would raise at t = 0.5)."""
+    value = _signal("log(t - 1) - log(t - 1) + 2")
+    assert entry_functions([value], ("t",), module="math")(0.5) == [2.0]
 
 
 def _random_sum(rng: random.Random) -> str:
