@@ -1,10 +1,11 @@
 """Issue 22's import target: ``check specs/buck.yaml`` imports neither sympy nor mpmath.
 
-sympy: met for ``check``, ``design`` and ``vertices`` of the buck (the loader's flint
-pass, lazy sympy views). mpmath: not yet (the interval layer of the verification is
-mpmath's ``iv``), nor sympy for ``simulate``, ``export`` and ``check --cover``
-(docs/flint-model-layer.md lists what is left). Those are strict xfails, so they fail
-the suite the day the target is met and the marker is not removed.
+sympy: met for ``check``, ``design``, ``vertices``, ``simulate`` and ``export`` of the
+buck (the loader's flint pass, lazy sympy views, code generated from the exact
+coefficients). mpmath: not yet (the interval layer of the verification is mpmath's
+``iv``), nor sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left).
+Those are strict xfails, so they fail the suite the day the target is met and the
+marker is not removed.
 """
 
 from __future__ import annotations
@@ -45,7 +46,15 @@ def test_buck_check_imports_neither_sympy_nor_mpmath():
     assert loaded == []
 
 
-@pytest.mark.parametrize("spec", ["specs/mass_spring.yaml", "specs/remark_3_1_2.yaml"])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "specs/mass_spring.yaml",
+        "specs/remark_3_1_2.yaml",
+        "specs/vertex_trap.yaml",  # its report's B = 1 - 2*theta: a sum, printed without sympy
+        "specs/discrete_trap.yaml",
+    ],
+)
 def test_check_of_a_spec_without_signals_imports_no_sympy(spec):
     """The loader's flint pass and the lazy sympy views: sympy is not imported at all."""
     out, loaded = _loaded("check", spec, "--json")
@@ -64,15 +73,18 @@ def test_buck_imports_no_sympy(argv):
     assert "sympy" not in loaded
 
 
-@pytest.mark.xfail(strict=True, reason="simulate, export and cover still use sympy (issue 22)")
 @pytest.mark.parametrize(
     "argv",
     [
         ("simulate", "specs/buck.yaml", "--scenario", "tracking2", "--json"),
+        ("simulate", "specs/buck.yaml", "--scenario", "regulation", "--json"),
         ("export", "specs/buck.yaml", "--format", "json", "-o", "{tmp}", "--allow-uncertified"),
-        ("check", "specs/buck.yaml", "--cover", "--json"),
+        pytest.param(
+            ("check", "specs/buck.yaml", "--cover", "--json"),
+            marks=pytest.mark.xfail(strict=True, reason="the covering is sympy's (issue 22)"),
+        ),
     ],
-    ids=["simulate", "export", "check_cover"],
+    ids=["simulate_steps", "simulate_sines", "export", "check_cover"],
 )
 def test_buck_commands_import_no_sympy(argv, tmp_path):
     out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))
