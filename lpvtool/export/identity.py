@@ -84,6 +84,9 @@ class CertificateIdentity:
     rates: tuple[tuple[str, str], ...]
     #: One line per equilibrium of the test under actuator limits (not counted), if any.
     regions: tuple[str, ...] = ()
+    #: The time domain the certificate is about: how often the law must run.
+    timing: str = "continuous time: the certificate assumes u = −K(θ)x at every instant"
+    sample_time: float | None = None
 
     @property
     def certified(self) -> bool:
@@ -125,6 +128,7 @@ class CertificateIdentity:
             f"  tests          {tests}",
             f"  gamma          {'none tested' if self.gamma is None else f'{self.gamma:.17g}'}",
             f"  rates assumed  {rates}",
+            f"  time           {self.timing}",
         ] + [f"  under limits   {line}" for line in self.regions]
 
     def as_dict(self) -> dict[str, Any]:
@@ -143,14 +147,16 @@ class CertificateIdentity:
             "tests": [{"name": n, "status": s, "gamma": g} for n, s, g in self.tests],
             "gamma": self.gamma,
             "rates": [{"parameter": p, "rate": r} for p, r in self.rates],
+            "time": self.timing,
+            "sample_time": self.sample_time,
             "lpvtool_version": self.version,
         }
 
 
-def _rate_text(rate: tuple[float, float] | None) -> str:
+def _rate_text(rate: tuple[float, float] | None, per: str = "per second") -> str:
     if rate is None:
         return "arbitrary (the certificates hold for arbitrarily fast θ)"
-    return f"[{rate[0]:.17g}, {rate[1]:.17g}] per second"
+    return f"[{rate[0]:.17g}, {rate[1]:.17g}] {per}"
 
 
 def identity_of(
@@ -169,6 +175,17 @@ def identity_of(
         (str(t["name"]), str(t["status"]), t.get("gamma")) for t in report.get("tests", [])
     )
     gammas = [g for _, _, g in tests if g is not None]
+    time = report.get("time") or {}
+    ts = time.get("sample_time") if time.get("domain") == "discrete" else None
+    timing = (
+        {}
+        if ts is None
+        else {
+            "timing": f"discrete time, Ts = {ts:.17g} s: call the law once per sample, with x[k] "
+            "and θ[k] sampled at t = k·Ts and u held until the next sample",
+            "sample_time": float(ts),
+        }
+    )
     return CertificateIdentity(
         name=str(report.get("name", "")),
         version=version,
@@ -182,8 +199,11 @@ def identity_of(
         verdict=str(report.get("verdict", "inconclusive")),
         tests=tests,
         gamma=gammas[0] if gammas else None,
-        rates=tuple((p, _rate_text(r)) for p, r in rates),
+        rates=tuple(
+            (p, _rate_text(r, "per second" if ts is None else "per step")) for p, r in rates
+        ),
         regions=_region_lines(report),
+        **timing,  # type: ignore[arg-type]
     )
 
 
