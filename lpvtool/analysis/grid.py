@@ -490,7 +490,7 @@ class FrozenRefutation:
             "max_real_part": self.max_real_part,
             "error_bound": self.bound,
             "proof": self.how,
-            "evaluation": "interval enclosures (mpmath iv, 170 bits) of A, B, α and K",
+            "evaluation": "interval enclosures (arb balls, 170 bits) of A, B, α and K",
         }
         if self.spectral_radius is not None:
             out["spectral_radius"] = self.spectral_radius
@@ -595,7 +595,7 @@ def frozen_hinf_lower_bound(
     frozen loop Schur stable and then sup over |z| ≥ 1 of σ_max(G(z)) is the norm on the
     unit circle (the maximum modulus principle; G is analytic on |z| ≥ 1, ∞ included).
     """
-    from lpvtool.numerics.intervals import IV, mid_rad
+    from lpvtool.numerics.intervals import IV, lower, mid_rad
 
     enc = frozen_closed_loop_enclosure(plant, theta, K, controller=controller, schedule=schedule)
     A, Bw, C, Dw = (enc[n] for n in ("A", "Bw", "C", "Dw"))
@@ -627,11 +627,11 @@ def frozen_hinf_lower_bound(
         for g in (Gr, Gi):
             for k in range(g.shape[0]):
                 sq = sq + sum((g[k, j] * v[j] for j in range(nw)), IV.mpf(0)) ** 2
-        if not sq.a >= 0:
+        if not sq >= 0:
             continue
         vnorm = IV.sqrt(sum((x * x for x in v), IV.mpf(0)))
         # the lower end, rounded down to a float
-        best = max(best, float(np.nextafter(float((IV.sqrt(sq) / vnorm).a), -np.inf)))
+        best = max(best, lower(IV.sqrt(sq) / vnorm))
     return best
 
 
@@ -660,7 +660,7 @@ def _interval_solve(M: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
         if p != k:
             M[[k, p]], rhs[[k, p]] = M[[p, k]], rhs[[p, k]]
         pivot = M[k, k]
-        if pivot.a <= 0 <= pivot.b:
+        if not (pivot > 0 or pivot < 0):
             return None
         for i in range(k + 1, size):
             factor = M[i, k] / pivot

@@ -29,11 +29,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from functools import cached_property
-from typing import Any, Literal, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Literal, Protocol, TypeVar
 
 import numpy as np
 import scipy.linalg
-import sympy
 
 from lpvtool.analysis.grid import FrozenRefutation, GridData, frozen_closed_loop_enclosure
 from lpvtool.lmi.families import Family
@@ -41,6 +40,9 @@ from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.plant.polytope import Polytope
+
+if TYPE_CHECKING:  # annotations only: the check of a flint-read spec imports no sympy
+    import sympy
 
 __all__ = [
     "Piece",

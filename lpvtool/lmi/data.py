@@ -109,7 +109,7 @@ def remainder_margins(model: LPVModel, K: np.ndarray | None) -> tuple[float, ...
 
 
 def widen(d: LoopData, E: LoopData | None, fields: Sequence[str] = LoopData.FIELDS) -> LoopData:
-    """The 170-bit interval data ``d`` with each of ``fields`` widened by ± E (None: as is)."""
+    """The 170-bit ball data ``d`` with each of ``fields`` widened by ± E (None: as is)."""
     if E is None:
         return d
     from lpvtool.numerics.intervals import IV
@@ -221,7 +221,7 @@ class ClosedLoopPairs(EnclosedPairs):
 
     def __getitem__(self, p: Pair) -> LoopData:
         if p not in self._cache:
-            from lpvtool.numerics.intervals import IV_OPS
+            from lpvtool.numerics.intervals import IV_OPS, working_precision
 
             i, j = p
             if not (0 <= i < self._N and 0 <= j < self._N):
@@ -231,12 +231,13 @@ class ClosedLoopPairs(EnclosedPairs):
                 d = LoopData(v["A"][i], v["Bw"][i], v["C"][i], v["Dw"][i])
             else:
                 Kj = IV_OPS.const(self._K[j])
-                d = LoopData(
-                    v["A"][i] - np.dot(v["B"][i], Kj),
-                    v["Bw"][i],
-                    v["C"][i] - np.dot(v["D"][i], Kj),
-                    v["Dw"][i],
-                )
+                with working_precision():
+                    d = LoopData(
+                        v["A"][i] - np.dot(v["B"][i], Kj),
+                        v["Bw"][i],
+                        v["C"][i] - np.dot(v["D"][i], Kj),
+                        v["Dw"][i],
+                    )
             self._cache[p] = widen(d, self.widening)
         return self._cache[p]
 

@@ -1,8 +1,8 @@
 """Issue 22's import target: ``check specs/buck.yaml`` imports neither sympy nor mpmath.
 
-sympy: met for ``check``, ``design`` and ``vertices`` of the buck (the loader's flint
-pass, lazy sympy views). mpmath: not yet (the interval layer of the verification is
-mpmath's ``iv``), nor sympy for ``simulate``, ``export`` and ``check --cover``
+Met for ``check`` of the buck: sympy by the loader's flint pass and lazy sympy views,
+mpmath by the verification's arb balls (:mod:`lpvtool.numerics.intervals`). Not yet:
+sympy for ``simulate``, ``export`` and ``check --cover``
 (docs/flint-model-layer.md lists what is left). Those are strict xfails, so they fail
 the suite the day the target is met and the marker is not removed.
 """
@@ -38,7 +38,6 @@ def _loaded(*argv: str) -> tuple[str, list[str]]:
     return done.stdout, json.loads(done.stderr.strip().splitlines()[-1])
 
 
-@pytest.mark.xfail(strict=True, reason="mpmath is still the verification's intervals (issue 22)")
 def test_buck_check_imports_neither_sympy_nor_mpmath():
     out, loaded = _loaded("check", "specs/buck.yaml", "--json")
     assert '"verdict"' in out  # the check ran to its report

@@ -20,7 +20,6 @@ import pytest
 import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from mpmath.libmp import to_rational
 from plants import ALL_PAIRS, PAIRWISE, RATIONAL_SAME_K, VERTEX, conditions_plant
 
 from lpvtool.analysis.refine import RefineBudget
@@ -46,9 +45,13 @@ SETTINGS = settings(max_examples=25, deadline=None, derandomize=True)
 
 
 def _contains(x, y):
-    """Whether the interval x contains the rational y, decided exactly."""
-    lo, hi = (sympy.Rational(*to_rational(e)) for e in x._mpi_)
-    return lo <= sympy.Rational(y) <= hi
+    """Whether the ball x contains the rational y, decided exactly (x's bounds are binary)."""
+
+    def exact(b):
+        m, e = b.mid().man_exp()
+        return sympy.Integer(int(m)) * sympy.Integer(2) ** int(e)
+
+    return exact(x.lower()) <= sympy.Rational(y) <= exact(x.upper())
 
 
 # --- random plants as specs ----------------------------------------------------------------

@@ -228,4 +228,4 @@ def test_compiled_enclosures_equal_the_tree_walk_on_every_shipped_spec():
             for v, got in zip(model.polytope.vertices, fast, strict=True):
                 ref = enclose_matrix(M, model.symbols, v)
                 for a, b in zip(ref.ravel(), got.ravel(), strict=True):
-                    assert a.a == b.a and a.b == b.b, (path, name)
+                    assert a.mid() == b.mid() and a.rad() == b.rad(), (path, name)

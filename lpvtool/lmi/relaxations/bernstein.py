@@ -66,7 +66,7 @@ from lpvtool.errors import ModelError
 from lpvtool.lmi.data import EnclosedPairs, remainder_widening, widen
 from lpvtool.lmi.families import LoopData
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, n_coefficients
-from lpvtool.numerics.intervals import IV, IV_OPS, enclose, mid_rad
+from lpvtool.numerics.intervals import IV, IV_OPS, enclose, is_interval, mid_rad
 from lpvtool.plant.model import LPVModel, common_coordinates
 
 if TYPE_CHECKING:
@@ -474,7 +474,7 @@ class BernsteinLoop:
 
 def _to_float_scalar(x: Any) -> float:
     """A float near x: the midpoint of an interval, the nearest float of a rational."""
-    if isinstance(x, IV.mpf):
+    if is_interval(x):
         return float(mid_rad(np.array([x], dtype=object))[0][0])
     return float(x)
 
@@ -645,7 +645,7 @@ def loop_from_forms(forms: ClosedLoopForms, elevation: Sequence[int]) -> Bernste
     for c in indices:
         dc = den.coefficients[c][0, 0] if den is not None else None
         if dc is not None:
-            if arithmetic == "interval" and not (dc.a > 0 or dc.b < 0):
+            if arithmetic == "interval" and not (dc > 0 or dc < 0):
                 raise ModelError(f"the denominator's Bernstein coefficient at {c} may be 0")
             dens.append(dc)
         values = []
