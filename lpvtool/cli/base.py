@@ -253,9 +253,17 @@ def _message(exc: BaseException) -> str:
 
 
 def run_command(body: Callable[[], int]) -> None:
-    """Run a command body; map lpvtool errors to messages and exit codes, never a traceback."""
+    """Run a command body; map lpvtool errors to messages and exit codes, never a traceback.
+
+    The body runs with arb's working precision at 170 bits (the interval enclosures'
+    precision, :func:`lpvtool.numerics.intervals.working_precision`): every ball the
+    verification forms is as tight as the 170-bit intervals it replaced.
+    """
+    from lpvtool.numerics.intervals import working_precision
+
     try:
-        code = body()
+        with working_precision():
+            code = body()
         sys.stdout.flush()
     except BrokenPipeError:
         _quiet_broken_pipe()

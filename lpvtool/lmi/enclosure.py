@@ -78,7 +78,7 @@ class TermIntervals:
 
 
 def term_intervals(terms: Sequence[Sequence[Pair]], data: Mapping[Pair, LoopData]) -> TermIntervals:
-    """Sum each term's data from a dict of (float, mpmath-interval or Interval) LoopData."""
+    """Sum each term's data from a dict of (float, arb-ball or Interval) LoopData."""
     cache: dict[Pair, tuple[Interval, ...]] = {}
 
     def of(p: Pair) -> tuple[Interval, ...]:

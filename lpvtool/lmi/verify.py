@@ -3,7 +3,7 @@
 With interval enclosures of the data (the normal path, from
 :func:`lpvtool.lmi.data.closed_loop_enclosures`) every LMI matrix F(Q) is
 enclosed rigorously, including the evaluation of the spec's expressions and
-the subtraction A_i − B_i K_j (170-bit mpmath, for the pairs the conditions use);
+the subtraction A_i − B_i K_j (170-bit arb balls, for the pairs the conditions use);
 with plain float data the data are taken as exact.  The LMI matrices are then
 enclosed in float64 with outward rounding, for all LMIs at once
 (:mod:`lpvtool.lmi.enclosure`, :mod:`lpvtool.numerics.interval64`).
@@ -181,7 +181,7 @@ def _verify_any_builder(
     Float data cannot be enclosed here, so they are refused rather than trusted.
     """
     from lpvtool.numerics.interval64 import Interval, certify_positive_definite
-    from lpvtool.numerics.intervals import IV_OPS, mid_rad, to_interval
+    from lpvtool.numerics.intervals import IV_OPS, mid_rad, to_interval, working_precision
 
     if isinstance(data, TermIntervals) or not _is_interval(data):
         raise ValueError("verify_certificate: a custom builder needs interval enclosures")
@@ -189,7 +189,8 @@ def _verify_any_builder(
     mids, rads = [], []
     g_iv = to_interval(g) if g is not None else None
     for term in terms:
-        F_iv: Any = sum(builder(IV_OPS, Q, data[p], Pi=Pi, g=g_iv) for p in term)
+        with working_precision():  # the balls at 170 bits (53 would be rigorous, looser)
+            F_iv: Any = sum(builder(IV_OPS, Q, data[p], Pi=Pi, g=g_iv) for p in term)
         mid, rad = mid_rad(F_iv)
         mids.append(-mid)
         rads.append(rad)

@@ -1,7 +1,7 @@
 """Vectorised float64 interval matrices with outward rounding, and a rigorous definiteness test.
 
 The hot path of verification (:mod:`lpvtool.lmi.enclosure`) runs here instead of in
-170-bit mpmath: an :class:`Interval` is a pair of float64 arrays (mid, rad) with
+170-bit arb balls: an :class:`Interval` is a pair of float64 arrays (mid, rad) with
 |x − mid| ≤ rad entrywise for every real x it stands for, over any leading batch
 dimensions.  Rounding is accounted for with round-to-nearest arithmetic only:
 
@@ -22,7 +22,7 @@ dimensions.  Rounding is accounted for with round-to-nearest arithmetic only:
 interval matrices by one floating-point Cholesky factorisation each (after Rump,
 "Verification of positive definiteness", BIT 46 (2006) 433–452), with the bound
 derived in docs/numerics.md ("Verification in float64").  Only the exact evaluation of the
-spec's expressions keeps mpmath (:mod:`lpvtool.numerics.intervals`).
+spec's expressions uses arb balls (:mod:`lpvtool.numerics.intervals`).
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ class Interval:
 
     @classmethod
     def from_object_array(cls, x: np.ndarray) -> Interval:
-        """From an object array of mpmath intervals (:mod:`~lpvtool.numerics.intervals`).
+        """From an object array of arb balls (:mod:`~lpvtool.numerics.intervals`).
 
         Rigorously: each bound is rounded outward.
         """

@@ -8,8 +8,8 @@ The controller is then scheduled on ξ: α(ξ) of eq. (8) over the extended box.
 Soundness rests on two facts, both checked here:
 
 1. **Rigorous bounds.** Each ρ_k ∈ [lo_k, hi_k] for every θ in the original box,
-   with lo_k, hi_k from interval arithmetic (arb balls, outward rounded, then
-   rounded outward to float64).  A sampled minimum is not a bound.
+   with lo_k, hi_k from interval arithmetic (mpmath's ``iv``, outward rounded,
+   then widened by one ulp to float64).  A sampled minimum is not a bound.
 2. **Exact rewriting.** Substituting ρ_k = s_k(θ) back gives the original
    matrices, so along every true trajectory ξ(t) = (θ(t), s(θ(t))) lies in the
    extended box and the plant is the multi-affine one evaluated at ξ(t).
@@ -32,8 +32,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from lpvtool.errors import ModelError, SpecError
+from lpvtool.numerics.boxes import IV, enclose
 from lpvtool.numerics.evaluate import entry_evaluator
-from lpvtool.numerics.intervals import IV, enclose, lower, upper
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import Polytope
 
@@ -98,7 +98,7 @@ class Covering:
                 "the extended box covers more than the true set {(θ, s(θ))}: certificates "
                 "over it hold for the plant, but may be conservative"
             ),
-            "bounds": "interval arithmetic (arb balls at 170 bits, outward rounded), not sampling",
+            "bounds": "interval arithmetic (mpmath iv at 170 bits, outward rounded), not sampling",
         }
         if self.merged:
             out["merged_factors"] = [
@@ -139,7 +139,7 @@ def interval_bounds(
     )
     try:
         enc = enclose(expr, box)
-        lo, hi = lower(enc), upper(enc)
+        lo, hi = float(enc.a), float(enc.b)
     except (ValueError, ZeroDivisionError, ArithmeticError) as exc:
         raise ModelError(f"{expr} is not defined everywhere on the box ({ranges}): {exc}") from None
     if not (np.isfinite(lo) and np.isfinite(hi)):

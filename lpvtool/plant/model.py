@@ -15,7 +15,7 @@ float evaluation (numpy coefficient arrays, :func:`lpvtool.numerics.exact.compil
 and the vertex enclosures (arb) use that reading. Otherwise (a model built from sympy
 matrices alone, or an entry the exact layer does not hold yet) they use sympy: one
 collision-free lambdify per matrix (:func:`lpvtool.numerics.evaluate.entry_evaluator`),
-and mpmath intervals.
+and arb enclosures of the sympy expressions.
 """
 
 from __future__ import annotations

@@ -48,10 +48,11 @@ def _contains(x, y):
     """Whether the ball x contains the rational y, decided exactly (x's bounds are binary)."""
 
     def exact(b):
-        m, e = b.mid().man_exp()
+        m, e = b.man_exp()
         return sympy.Integer(int(m)) * sympy.Integer(2) ** int(e)
 
-    return exact(x.lower()) <= sympy.Rational(y) <= exact(x.upper())
+    mid, rad = exact(x.mid()), exact(x.rad())
+    return mid - rad <= sympy.Rational(y) <= mid + rad
 
 
 # --- random plants as specs ----------------------------------------------------------------

@@ -25,11 +25,19 @@ import sympy
 
 from lpvtool.errors import ModelError
 from lpvtool.lmi.pdlf.types import RateBox
-from lpvtool.numerics.intervals import IV, enclose
-from lpvtool.numerics.intervals import lower as lower_bound
-from lpvtool.numerics.intervals import upper as upper_bound
+from lpvtool.numerics.boxes import IV, enclose
 
 __all__ = ["rates_through"]
+
+
+def _down(x: object) -> float:
+    value = float(x)  # type: ignore[arg-type]
+    return float(np.nextafter(value, -np.inf))
+
+
+def _up(x: object) -> float:
+    value = float(x)  # type: ignore[arg-type]
+    return float(np.nextafter(value, np.inf))
 
 
 def rates_through(
@@ -83,6 +91,6 @@ def rates_through(
         if free:
             bounds.append(None)
             continue
-        lo, hi = lower_bound(total), upper_bound(total)
+        lo, hi = _down(total.a), _up(total.b)
         bounds.append((lo, hi) if math.isfinite(lo) and math.isfinite(hi) else None)
     return RateBox(tuple(names), tuple(bounds))
