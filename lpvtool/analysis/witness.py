@@ -41,7 +41,7 @@ from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.plant.polytope import Polytope
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # annotations only: the check of a flint-read spec imports no sympy
     import sympy
 
 __all__ = [

@@ -32,8 +32,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from lpvtool.errors import ModelError, SpecError
+from lpvtool.numerics.boxes import IV, enclose
 from lpvtool.numerics.evaluate import entry_evaluator
-from lpvtool.numerics.intervals import IV, enclose
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.polytope import Polytope
 

@@ -1,11 +1,11 @@
 """Issue 22's import target: ``check specs/buck.yaml`` imports neither sympy nor mpmath.
 
-sympy: met for ``check``, ``design``, ``vertices``, ``simulate`` and ``export`` of the
-buck (the loader's flint pass, lazy sympy views, code generated from the exact
-coefficients). mpmath: not yet (the interval layer of the verification is mpmath's
-``iv``), nor sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left).
-Those are strict xfails, so they fail the suite the day the target is met and the
-marker is not removed.
+Met for ``check`` of the buck (neither sympy nor mpmath: the loader's flint pass, lazy
+sympy views, and the verification's arb balls, :mod:`lpvtool.numerics.intervals`), and
+sympy for ``design``, ``vertices``, ``simulate`` and ``export`` of the buck. Not yet:
+sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left). Those are
+strict xfails, so they fail the suite the day the target is met and the marker is not
+removed.
 """
 
 from __future__ import annotations
@@ -39,7 +39,6 @@ def _loaded(*argv: str) -> tuple[str, list[str]]:
     return done.stdout, json.loads(done.stderr.strip().splitlines()[-1])
 
 
-@pytest.mark.xfail(strict=True, reason="mpmath is still the verification's intervals (issue 22)")
 def test_buck_check_imports_neither_sympy_nor_mpmath():
     out, loaded = _loaded("check", "specs/buck.yaml", "--json")
     assert '"verdict"' in out  # the check ran to its report

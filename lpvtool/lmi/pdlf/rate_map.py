@@ -25,7 +25,7 @@ import sympy
 
 from lpvtool.errors import ModelError
 from lpvtool.lmi.pdlf.types import RateBox
-from lpvtool.numerics.intervals import IV, enclose
+from lpvtool.numerics.boxes import IV, enclose
 
 __all__ = ["rates_through"]
 
