@@ -11,9 +11,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
-from lpvtool.errors import (
-    SpecError,
-)
+from lpvtool.errors import SpecError, UsageError
 from lpvtool.pipeline.run import Prepared, _actuator_check, check_options, design_for
 
 if TYPE_CHECKING:
@@ -93,11 +91,21 @@ def simulate_spec(
         chosen = [by_name[nm] for nm in dict.fromkeys(names)]
     else:
         chosen = list(spec.simulations)
-    # Seam for a discretised spec (``discretize:``): there prepared.model is the discrete
-    # cover carrying the discrete gains, and sampled data must drive the continuous plant,
-    # SampledData(sample_time, plant=<the continuous model>). A continuous spec holds its
-    # continuous gains on its own model.
-    sampled = None if sample_time is None else SampledData(sample_time)
+    # A discretised spec (``discretize:``) runs what runs on the processor: its discrete
+    # gains (on prepared.model, the zoh model) at Ts, u held, driving the continuous plant
+    # it was sampled from. A continuous spec holds its continuous gains on its own model.
+    zoh = prepared.discretisation
+    sampled: SampledData | None
+    if zoh is not None:
+        if sample_time is not None and sample_time != zoh.sample_time:
+            raise UsageError(
+                f"this spec is discretised at Ts = {zoh.sample_time:g} s (discretize:); its "
+                f"controller runs at that sample time, not {sample_time:g} s",
+                option="sample_time",
+            )
+        sampled = SampledData(zoh.sample_time, plant=zoh.continuous)
+    else:
+        sampled = None if sample_time is None else SampledData(sample_time)
     model = prepared.model
     gains = design_for(prepared)
     for sc in chosen:
