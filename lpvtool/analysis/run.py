@@ -622,9 +622,8 @@ def run_check(
 
     notify(progress, "build", f"building the LMI data ({model.polytope.n_vertices:,} vertices)")
     ol_enclosure = closed_loop_enclosures(model, None)
-    # The plant's own conditioning: the second try of every LMI (large gains condition badly).
-    # (from the N vertex pairs (i, i): without K the pair (i, j) is vertex i, and iterating
-    # over all N² would form N² enclosures)
+    # The plant's own conditioning, the second try of every LMI (large gains condition badly),
+    # from the N pairs (i, i): without K the pair (i, j) is vertex i (not N² enclosures).
     ol_mid = midpoints(ol_enclosure)
     plant_scaling = choose_scaling(
         (ol_mid[(i, i)] for i in range(model.polytope.n_vertices)), enabled=options.solver.scale

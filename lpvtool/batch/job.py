@@ -153,10 +153,13 @@ def run_spec(
 
 def run_job(job: SpecJob, options: BatchOptions) -> SpecResult:
     """The job of one spec that was read: :func:`run_spec` on its bytes."""
+    from lpvtool.numerics.precision import working_precision
+
     if job.data is None:
         failure = SpecFailure("bad_input", job.read_error or f"{job.path}: cannot read")
         return SpecResult(job.path, None, "error", error=failure)
-    return run_spec(job.path, job.data, options)
+    with working_precision():  # arb at the precision `lpvtool check` runs at: the same report
+        return run_spec(job.path, job.data, options)
 
 
 def execute(function: JobFunction, job: SpecJob, options: BatchOptions) -> SpecResult:

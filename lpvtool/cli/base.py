@@ -259,7 +259,7 @@ def run_command(body: Callable[[], int]) -> None:
     precision, :func:`lpvtool.numerics.intervals.working_precision`): every ball the
     verification forms is as tight as the 170-bit intervals it replaced.
     """
-    from lpvtool.numerics.intervals import working_precision
+    from lpvtool.numerics.precision import working_precision
 
     try:
         with working_precision():

@@ -75,6 +75,16 @@ _CODES = (
     "warned about) · 2 bad input or usage · 3 --timeout stopped a run, a measured ‖z‖₂/‖w‖₂ "
     "exceeds the --against report's certified γ (a bug), or an internal error."
 )
+_SampleTimeOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--sample-time",
+        metavar="TS",
+        help="Sampled data: run the controller every TS seconds on the sampled "
+        "state, u held by a zero-order hold, the continuous plant integrated "
+        "between samples (what runs on a processor).",
+    ),
+]
 _AgainstOpt = Annotated[
     Path | None,
     typer.Option(
@@ -186,16 +196,7 @@ def register(app: typer.Typer) -> None:
                 "confirmed, 2 another spec's report, 3 not confirmed.",
             ),
         ] = None,
-        sample_time: Annotated[
-            float | None,
-            typer.Option(
-                "--sample-time",
-                metavar="TS",
-                help="Sampled data: run the controller every TS seconds on the sampled "
-                "state, u held by a zero-order hold, the continuous plant integrated "
-                "between samples (what runs on a processor).",
-            ),
-        ] = None,
+        sample_time: _SampleTimeOpt = None,
         against: _AgainstOpt = None,
         as_json: JsonOpt = False,
         output: OutOpt = None,

@@ -42,8 +42,7 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable, Iterable, Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Callable, Iterable, Mapping
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
@@ -51,6 +50,7 @@ import flint
 import numpy as np
 
 from lpvtool.errors import ModelError
+from lpvtool.numerics.precision import PREC, working_precision
 
 if TYPE_CHECKING:
     import sympy
@@ -73,16 +73,7 @@ __all__ = [
     "working_precision",
 ]
 
-#: Working precision of the balls, in bits (≈ 51 digits).
-PREC = 170
 _ARB = flint.arb
-
-
-@contextmanager
-def working_precision() -> Iterator[None]:
-    """Run arb arithmetic at :data:`PREC` bits at least (flint's setting restored after)."""
-    with flint.ctx.workprec(max(PREC, flint.ctx.prec)):
-        yield
 
 
 def is_interval(x: Any) -> bool:

@@ -137,6 +137,8 @@ def shipped_spec_loops():
         if spec.design.method == "synthesis":
             continue
         model = build_model(spec)
+        if not model.domain.is_continuous:
+            continue  # the peer formulations below are the continuous families' (eq. 11, 22, 23)
         K = design_at_vertices(model, spec.design).K
         qs = choose_conditions(model, K, matrices=("A", "B"), gain_matrices=("B",))
         l2 = choose_conditions(

@@ -151,7 +151,10 @@ def test_random_expressions_classify_evaluate_and_enclose_alike():
         ref = classify_entries(sym, symbols, vertices)
         if _sympy_folds_atoms(sym):
             continue
-        assert (got.kind, got.parameters) == (ref.kind, ref.parameters), texts
+        # The exact layer names a polynomial of degree > 1 `polynomial` (its Bernstein
+        # conditions apply); sympy's classification, the peer, calls it `other`.
+        kind = "other" if got.kind == "polynomial" else got.kind
+        assert (kind, got.parameters) == (ref.kind, ref.parameters), texts
         if ref.kind == "rational_multi_affine":
             assert sympy.expand(to_sympy(got.denominator) - ref.denominator) == 0
             assert got.exact_sign == ref.exact_sign

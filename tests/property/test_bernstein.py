@@ -606,7 +606,11 @@ def test_cli_conditions_and_elevate(tmp_path):
     qs = next(t for t in json.loads(res.stdout)["tests"] if t["name"] == "closed_loop_qs")
     assert qs["conditions"] == "bernstein" and qs["status"] == "certified"
     assert qs["bernstein"] == {"degree": [7], "elevation": [5], "n_coefficients": 8}
-    res = runner.invoke(app, ["check", ISSUE13, "--json", "--elevate", "0", "--grid", "0"])
+    # today's fixed conditions at elevation 0 (auto would refine them, and certifies)
+    res = runner.invoke(
+        app,
+        ["check", ISSUE13, "--json", "--elevate", "0", "--grid", "0", "--conditions", "bernstein"],
+    )
     assert res.exit_code != 0
     res = runner.invoke(app, ["check", ISSUE13, "--json", "--conditions", "pairwise"])
     assert res.exit_code != 0

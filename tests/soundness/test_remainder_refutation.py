@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from lpvtool.analysis.grid import frozen_closed_loop_enclosure, refute_frozen_stability
 from lpvtool.cli import app
+from lpvtool.numerics.intervals import lower, upper
 from lpvtool.plant.discretize import discretize_zoh
 from lpvtool.plant.model import build_model
 from lpvtool.spec.load import parse_spec
@@ -56,7 +57,7 @@ def test_the_frozen_enclosure_holds_the_true_closed_loop() -> None:
     for a in (3.1887, 5.0, 9.0, 14.9178):
         enc = frozen_closed_loop_enclosure(model, np.array([a]), _K, controller=model.polytope)
         iv = enc["A"][0, 0]
-        assert float(iv.a) <= _true_closed_loop(a) <= float(iv.b), (a, iv)
+        assert lower(iv) <= _true_closed_loop(a) <= upper(iv), (a, iv)
 
 
 def test_no_frozen_refutation_of_the_polynomial_alone() -> None:
