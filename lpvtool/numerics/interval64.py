@@ -349,22 +349,9 @@ def prove_unstable(T: Interval) -> InstabilityProof:
     H = T.T.matmul_point(X) + T.rmatmul_point(X)
     if not bool(certify_positive_definite(H).proven):
         return InstabilityProof(False, "Tᵀ X + X T ≻ 0 could not be proven")
-    if float(np.max(np.diagonal(X))) > 0:
-        return InstabilityProof(
-            True,
-            "TᵀX + XT ≻ 0 (proven on interval enclosures) with a positive diagonal entry "
-            "of X, so T has an eigenvalue with Re λ > 0 (the inertia theorem)",
-        )
-    _, vecs = np.linalg.eigh(X)
-    v = vecs[:, -1:]
-    quad = Interval.point(v.T).matmul(Interval.point(X)).matmul(Interval.point(v))
-    if float(quad.mid[0, 0] - quad.rad[0, 0]) > 0:
-        return InstabilityProof(
-            True,
-            "TᵀX + XT ≻ 0 (proven on interval enclosures) with vᵀXv > 0, so T has an "
-            "eigenvalue with Re λ > 0 (the inertia theorem)",
-        )
-    return InstabilityProof(False, "X has no proven positive direction: T may be stable")
+    return _positive_direction(
+        X, "TᵀX + XT ≻ 0", "Re λ > 0 (the inertia theorem)", "T may be stable"
+    )
 
 
 def prove_not_schur(T: Interval) -> InstabilityProof:
@@ -400,11 +387,24 @@ def prove_not_schur(T: Interval) -> InstabilityProof:
     H = T.T.matmul_point(X).matmul(T) - Interval.point(X)
     if not bool(certify_positive_definite(H).proven):
         return InstabilityProof(False, "Tᵀ X T − X ≻ 0 could not be proven")
+    return _positive_direction(
+        X, "TᵀXT − X ≻ 0", "|λ| > 1 (the Stein inertia argument)", "T may be Schur stable"
+    )
+
+
+def _positive_direction(
+    X: np.ndarray, proven: str, eigenvalue: str, otherwise: str
+) -> InstabilityProof:
+    """The last step of both inertia proofs: one direction v with vᵀXv > 0, proven.
+
+    ``proven`` is the inequality already proven on the enclosure; ``eigenvalue`` what it and
+    vᵀXv > 0 give; ``otherwise`` what the failure means.
+    """
     if float(np.max(np.diagonal(X))) > 0:
         return InstabilityProof(
             True,
-            "TᵀXT − X ≻ 0 (proven on interval enclosures) with a positive diagonal entry "
-            "of X, so T has an eigenvalue with |λ| > 1 (the Stein inertia argument)",
+            f"{proven} (proven on interval enclosures) with a positive diagonal entry "
+            f"of X, so T has an eigenvalue with {eigenvalue}",
         )
     _, vecs = np.linalg.eigh(X)
     v = vecs[:, -1:]
@@ -412,7 +412,7 @@ def prove_not_schur(T: Interval) -> InstabilityProof:
     if float(quad.mid[0, 0] - quad.rad[0, 0]) > 0:
         return InstabilityProof(
             True,
-            "TᵀXT − X ≻ 0 (proven on interval enclosures) with vᵀXv > 0, so T has an "
-            "eigenvalue with |λ| > 1 (the Stein inertia argument)",
+            f"{proven} (proven on interval enclosures) with vᵀXv > 0, so T has an "
+            f"eigenvalue with {eigenvalue}",
         )
-    return InstabilityProof(False, "X has no proven positive direction: T may be Schur stable")
+    return InstabilityProof(False, f"X has no proven positive direction: {otherwise}")
