@@ -4,7 +4,11 @@
     u = −K(α)x, K(α) = Σ α_i K_i (eqs. 9–10; Section 4.1, Figs. 5–7).
 ``tracking1``
     LPV control 1, eq. (33): ξ̇_i = (A_iᵀ − P_iB_iR⁻¹B_iᵀ)ξ_i − Q x̄_d,
-    u = −K(α)x − Σ α_i R⁻¹B_iᵀξ_i (the paper has Q = R = I).
+    u = −K(α)x − Σ α_i R⁻¹B_iᵀξ_i (the paper has Q = R = I). On a discrete controller
+    (dlqr gains, K_i = (R + B_iᵀP_iB_i)⁻¹B_iᵀP_iA_i) its discrete form
+    ξ_i[k+1] = (A_i − B_iK_i)ᵀξ_i[k] − Ts·Q x̄_d, u = −K(α)x − Σ α_i M_i ξ_i / Ts with
+    M_i = (R + B_iᵀP_iB_i)⁻¹B_iᵀ: the steady-state discrete LQ tracker with its costate
+    v = −ξ/Ts run forward (docs/simulation.md, "tracking1 and tracking3 in discrete time").
 ``tracking2``
     LPV control 2, Fig. 8: u = u_d − K(α)(x − x_d), with u_d the least-squares
     solution of 0 = A x_d + B u_d (eq. 34 for the buck converter: u_d = v_d/E).
@@ -12,6 +16,9 @@
     LPV control 3, eqs. (35)–(36): an integrator ẋ_o = x_d − x, LQR gains
     [K_o,i K_i] redesigned on the ε-augmented vertex systems
     (:func:`lpvtool.design.augment.augmented_model_vertices`), u = −K_o(α)x_o − K(α)x.
+    On a discrete controller the integrator is the accumulator of the discrete eq. (35),
+    x_o[k+1] = x_o[k] + Ts(x_d − x[k]), and the gains are dlqr's on that model; the εx_o
+    term is εTs·x_o in a discrete plant and εx_o (x_o held) in a continuous one.
 
 With ``estimated`` or ``nearest`` scheduling the vertex LTI closed loops (eq. 28) run
 alongside the plant; their states are part of the controller state z.
@@ -86,10 +93,14 @@ def assemble(
     mode: Scheduling,
     *,
     augmented: AugmentedOptions | None = None,
+    plant_domain: TimeDomain | None = None,
 ) -> ClosedLoop:
     """The closed loop of one scenario and scheduling mode, as vertex data and linear parts.
 
-    ``model`` is the model the gains were designed on (the controller's vertices).
+    ``model`` is the model the gains were designed on (the controller's vertices); its
+    domain decides the controller's form. On a discrete controller F, G, h are the
+    controller's next-state map z[k+1] = F z[k] + G x[k] + h, else ż. ``plant_domain``
+    (default: the model's) is the simulated plant's: it scales tracking3's εx_o term.
     """
     Av = model.at_vertices("A")
     Bv = model.at_vertices("B")
@@ -122,8 +133,15 @@ def assemble(
     L = np.zeros((N, m, nz))
     d = np.zeros((N, m))
     z0 = np.zeros(nz)
-    shift = 0.0 if model.domain.is_continuous else np.eye(n)
+    continuous = model.domain.is_continuous
+    shift = 0.0 if continuous else np.eye(n)
+    # Ts of a discrete controller (1 in continuous time, where the forms below are ż)
+    Ts = 1.0 if continuous else float(model.domain.sample_time or 0.0)
     eps_term = scenario.epsilon if (kind == "tracking3" and scenario.epsilon_in_plant) else 0.0
+    plant_continuous = (plant_domain or model.domain).is_continuous
+    eye = np.eye(n)
+    # the costate's input map per vertex: R⁻¹B_iᵀ (eq. 33), or M_i/Ts in discrete time
+    feed = [R_inv @ Bv[i].T for i in range(N)]
 
     if kind == "tracking1":
         for i in range(N):
@@ -131,26 +149,34 @@ def assemble(
             if P is None:  # pragma: no cover - checked by the caller
                 raise DesignError("tracking1 needs the Riccati solutions P_i")
             sl = slice(i * n, (i + 1) * n)
-            F[sl, sl] = Av[i].T - P @ Bv[i] @ R_inv @ Bv[i].T
-            h[sl] = -Q @ x_d
-            L[i][:, sl] = -R_inv @ Bv[i].T
+            if continuous:
+                F[sl, sl] = Av[i].T - P @ Bv[i] @ R_inv @ Bv[i].T
+            else:  # ξ[k+1] = A_clᵀ ξ[k] − Ts Q x̄_d, u = … − M_i ξ / Ts
+                F[sl, sl] = A_cl[i].T
+                feed[i] = np.linalg.solve(R + Bv[i].T @ P @ Bv[i], Bv[i].T) / Ts
+            h[sl] = -Ts * (Q @ x_d)
+            L[i][:, sl] = -feed[i]
     elif kind == "tracking3":
-        G[:n] = -np.eye(n)
-        h[:n] = x_d
+        # ẋ_o = x_d − x, or x_o[k+1] = x_o[k] + Ts(x_d − x[k]) (the discrete eq. 35)
+        F[:n, :n] = 0.0 if continuous else eye
+        G[:n] = -Ts * eye
+        h[:n] = Ts * x_d
         for i in range(N):
             L[i][:, :n] = -K_o[i]
-        E_pz[:, :n] = eps_term * np.eye(n)
+        # εx_o in a continuous plant (x_o held between samples), εTs·x_o in a discrete one
+        E_pz[:, :n] = eps_term * (1.0 if plant_continuous else Ts) * eye
     elif kind == "tracking2":
         d = np.einsum("imn,n->im", K, x_d)
 
     index_rows = []
     offset = nc
     for _, i, size in blocks:
-        if kind == "tracking3":
+        if kind == "tracking3":  # the vertex loop of the discrete eq. (35) has Ts, I
             xo, xs = slice(offset, offset + n), slice(offset + n, offset + 2 * n)
-            F[xo, xs] = -np.eye(n)
-            h[xo] = x_d
-            F[xs, xo] = -Bv[i] @ K_o[i] + eps_term * np.eye(n)
+            F[xo, xo] = 0.0 if continuous else eye
+            F[xo, xs] = -Ts * eye
+            h[xo] = Ts * x_d
+            F[xs, xo] = -Bv[i] @ K_o[i] + eps_term * Ts * eye
             F[xs, xs] = A_cl[i]
             z0[xs] = scenario.x0
             index_rows.append(np.arange(n, n + n) + offset + n)
@@ -159,7 +185,7 @@ def assemble(
             F[xs, xs] = A_cl[i]
             z0[xs] = scenario.x0
             if kind == "tracking1":
-                F[xs, i * n : (i + 1) * n] = -Bv[i] @ R_inv @ Bv[i].T
+                F[xs, i * n : (i + 1) * n] = -Bv[i] @ feed[i]
             elif kind == "tracking2":
                 # the vertex equilibrium: 0 = A_i x_d + B_i u_d, or x_d = A_i x_d + B_i u_d
                 # for a discrete model (its loops are difference equations)
@@ -218,7 +244,9 @@ def controller_notes(
     Q = design.Q if design.Q is not None else np.eye(n)
     R = design.R if design.R is not None else np.eye(m)
     kind = scenario.controller
-    if kind == "tracking1":
+    if kind == "tracking1" and not model.domain.is_continuous:
+        notes.append(_discrete_tracking1_note(model, gains))
+    elif kind == "tracking1":
         general = not (np.allclose(Q, np.eye(n)) and np.allclose(R, np.eye(m)))
         if general:
             notes.append(
@@ -253,8 +281,12 @@ def controller_notes(
             "(estimated/nearest, θ unknown)"
         )
     elif kind == "tracking3":
+        discrete = not model.domain.is_continuous
         notes.append(
-            f"tracking3: LQR redesigned on eq. (35) with ε = {scenario.epsilon:g}, Q = I, "
+            f"tracking3: {'dlqr' if discrete else 'LQR'} redesigned on "
+            f"{'the discrete ' if discrete else ''}eq. (35) with ε = {scenario.epsilon:g}"
+            + (", x_o[k+1] = x_o[k] + Ts(x_d − x[k]) run at the samples" if discrete else "")
+            + ", Q = I, "
             f"R = {'I' if np.allclose(R, np.eye(m)) else 'design.R'}; "
             + (
                 "the simulated dynamics keep the εx_o term of eq. (35) (what its LMI test "
@@ -287,3 +319,25 @@ def controller_notes(
             "(A_i, B_i, K_i and the controller's own states), unsaturated, from x_i(0) = x0"
         )
     return notes
+
+
+def _discrete_tracking1_note(model: LPVModel, gains: VertexGains) -> str:
+    """What eq. (33) becomes on a discrete controller, and whether its costate is stable."""
+    Av, Bv = model.at_vertices("A"), model.at_vertices("B")
+    rho = [
+        float(np.max(np.abs(np.linalg.eigvals(Av[i] - Bv[i] @ g.K))))
+        for i, g in enumerate(gains.gains)
+    ]
+    stable = max(rho) < 1.0
+    return (
+        "tracking1 in discrete time: ξ_i[k+1] = (A_i − B_iK_i)ᵀξ_i[k] − Ts·Q x̄_d, "
+        "u[k] = −K(α)x[k] − Σα_i (R + B_iᵀP_iB_i)⁻¹B_iᵀξ_i[k]/Ts, the steady-state discrete LQ "
+        "tracker (dlqr's P_i) with its costate run forward, the discrete form of eq. (33) "
+        "(it tends to eq. (33) as Ts → 0); "
+        + (
+            "A_cl,i is Schur stable at every vertex, so ξ_i is stable forward in time"
+            if stable
+            else f"A_cl,i is not Schur stable at every vertex (largest ρ = {max(rho):.3g}): "
+            "ξ_i grows; simulated as written"
+        )
+    )

@@ -54,7 +54,6 @@ from lpvtool.simulate.sampled import (
     held_mode,
     held_note,
     held_run,
-    refuse_discrete_controller,
 )
 from lpvtool.spec.scenarios import Scenario, Scheduling
 from lpvtool.spec.types import DesignSpec
@@ -635,8 +634,7 @@ def simulate(
         If the augmented design of tracking3 fails.
     UnsupportedDomain
         If the controller's model and the plant do not fit together in time (a discrete
-        controller on a continuous plant without ``sampled``, or another Ts), or a
-        continuous-time controller (tracking1, tracking3) is asked to run discrete.
+        controller on a continuous plant without ``sampled``, or another Ts).
     """
     plant = covering.plant if covering is not None else model
     if sampled is not None and sampled.plant is not None:
@@ -662,8 +660,9 @@ def simulate(
     runs = []
     k = len(scenario.scheduling)
     for i, mode in enumerate(scenario.scheduling):
-        system = assemble(model, gains, design, scenario, mode, augmented=augmented)
-        refuse_discrete_controller(scenario.controller, how)
+        system = assemble(
+            model, gains, design, scenario, mode, augmented=augmented, plant_domain=plant.domain
+        )
         if i == 0:
             notes.extend(system.notes)
         schedule = covering.schedule if covering is not None else None

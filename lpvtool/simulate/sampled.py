@@ -824,14 +824,3 @@ def held_mode(model: LPVModel, plant: LPVModel, sampled: SampledData | None) -> 
             )
         return HeldRun(Ts, plant_discrete=False, controller_discrete=True)
     return HeldRun(Ts, plant_discrete=False, controller_discrete=False)
-
-
-def refuse_discrete_controller(kind: str, how: HeldRun | None) -> None:
-    """tracking1 and tracking3 are continuous-time designs (eqs. 33, 35): no discrete form."""
-    if how is not None and how.controller_discrete and kind in ("tracking1", "tracking3"):
-        raise UnsupportedDomain(
-            f"simulation: controller {kind} (eq. {33 if kind == 'tracking1' else 35}) is a "
-            "continuous-time design (a Riccati costate or an integrator redesigned by LQR); "
-            "its discrete form is not implemented. Use regulation or tracking2 on a discrete "
-            "plant, or sampled data with the continuous design"
-        )

@@ -144,12 +144,6 @@ def test_the_refusals_name_what_does_not_fit() -> None:
         _run(spec, sampled, sampled=SampledData(TS))
     with pytest.raises(UnsupportedDomain, match="designed at Ts = 0.05 s"):
         _run(spec, sampled, sampled=SampledData(TS / 2, plant=model))
-    sims = SIM + "    controller: tracking1\n    reference: {x_d: [0.5, 0]}\n"
-    spec1 = _constant_spec(A_C, B_C, sims)
-    lqr = dataclasses.replace(spec1.design, method="lqr", gains=None, Q=np.eye(2), R=np.eye(1))
-    spec1 = dataclasses.replace(spec1, design=lqr)
-    with pytest.raises(UnsupportedDomain, match="tracking1 .* continuous-time design"):
-        _run(spec1, dataclasses.replace(build_model(spec1), domain=discrete(TS)))
 
 
 def test_batched_expm_matches_scipy() -> None:
