@@ -48,6 +48,7 @@ __all__ = [
     "RateTest",
     "SweepPoint",
     "rate_box",
+    "discrete_rate_sweep",
     "rate_sweep",
     "rate_tests",
     "run_rate_check",
@@ -106,7 +107,8 @@ class RateTest:
     name: str
     result: PdlfResult
     grid: PdlfGridCheck | None = None
-    #: a θ(t) within the rates measured to destabilise the loop (never a refutation)
+    #: a θ(t) within the rates measured to destabilise the loop (a refutation only when
+    #: proven: a discrete plant's product of steps, :mod:`lpvtool.analysis.witness_discrete`)
     witness: Witness | None = None
     #: The PDLF floor on the grid × rate vertices (a necessary condition), if computed.
     floor: float | None = None
@@ -116,7 +118,20 @@ class RateTest:
         """The result's status, withdrawn to ``inconclusive`` when the grid refutes it."""
         if self.result.status == "certified" and self.grid is not None and not self.grid.passed:
             return "inconclusive"
+        if self.refuted:
+            return "refuted"
         return self.result.status
+
+    @property
+    def refuted(self) -> bool:
+        """Whether a proven witness within the declared rates refutes this uncertified row."""
+        return (
+            self.witness is not None
+            and self.witness.proven
+            and self.witness.kind == "rate_switching"
+            and self.result.status != "certified"
+            and self.result.status != "not_applicable"
+        )
 
     @property
     def message(self) -> str:
@@ -128,6 +143,12 @@ class RateTest:
                 f"BUG: the certificate fails on the true closed loop at ({at}) with ({rate}) "
                 f"(largest scaled eigenvalue {self.grid.worst_scaled:.3e}); it is withdrawn. "
                 f"Please report this. {self.result.message}"
+            )
+        if self.refuted:
+            assert self.witness is not None
+            return (
+                f"refuted: {self.witness.claim} ({self.witness.how}), so no certificate at "
+                f"these rates can exist; the LMI test: {self.result.message}"
             )
         if self.witness is not None and self.status != "certified":
             return f"{self.result.message}; measured, not a refutation: {self.witness.claim}"
@@ -300,6 +321,60 @@ def rate_sweep(
     return RateSweep(tuple(points), options.rates, frozen_lower, tuple(notes))
 
 
+def discrete_rate_sweep(
+    model: LPVModel,
+    K: np.ndarray,
+    options: RateOptions,
+    *,
+    solver: SolverOptions | None = None,
+    frozen_lower: float | None = None,
+) -> RateSweep:
+    """:func:`rate_sweep` of a discrete plant: γ_min of (D-PDLF)'s ℓ2 row at s·(per-step rates).
+
+    s = inf is an arbitrary θ[k] (every step across the whole box).
+    """
+    from lpvtool.lmi.pdlf.discrete import discrete_pdlf
+
+    solver = solver or SolverOptions()
+    rates = replace(options.rates, per_step=True)
+    points = []
+    for s in sorted(set(options.sweep) | {float("inf")}):
+        at = (
+            rates.scaled(s)
+            if np.isfinite(s)
+            else replace(RateBox.arbitrary(rates.names), per_step=True)
+        )
+        res = discrete_pdlf(
+            model,
+            K,
+            at,
+            cells=4 * options.cells,
+            family="l2",
+            max_lmis=options.max_lmis or 20_000,
+            solver=solver,
+        )
+        status = res.status
+        points.append(
+            SweepPoint(
+                float(s),
+                at,
+                status,
+                res.gamma if status == "certified" else None,
+                res.message,
+                len(res.cells),
+            )
+        )
+    notes = []
+    if frozen_lower is not None:
+        low = [p for p in points if p.gamma is not None and p.gamma < frozen_lower * (1 - 1e-9)]
+        if low:
+            notes.append(
+                "BUG: a certified γ lies below the frozen lower bound "
+                f"{frozen_lower:.6g} at scaling {low[0].scale:g}; please report this"
+            )
+    return RateSweep(tuple(points), rates, frozen_lower, tuple(notes))
+
+
 def rate_box(names: Sequence[str], rates: Sequence[tuple[float, float] | None]) -> RateBox:
     """The rate box of a spec's parameters (None: arbitrarily fast)."""
     return RateBox(tuple(names), tuple(rates))
@@ -389,11 +464,26 @@ def discrete_rate_check(
             hypotheses=(("the closed-loop data multi-affine (B, D free of θ)", applies),),
         )
         tests.append(RateTest(f"{family.test_name}.rate_bounded", result))
+    if any(t.status != "certified" for t in tests):
+        from lpvtool.analysis.rate_witness import candidate_points, rate_switching_witness
+
+        axes = [
+            np.linspace(lo, hi, grid_per_axis)
+            for lo, hi in zip(model.polytope.lower, model.polytope.upper, strict=True)
+        ]
+        mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+        walk = rate_switching_witness(model, K, rates, candidate_points(model, (mesh, None)))
+        tests = [replace(t, witness=walk) if t.status != "certified" else t for t in tests]
     note = (
         "discrete time: the per-step rate-bounded tests (D-PDLF), P(θ) and P(θ[k+1]) at the "
         "corners of the per-step rate polygons"
     )
-    return RateCheck(rates, tuple(tests), peak, note=note)
+    sweep = (
+        discrete_rate_sweep(model, K, options, solver=solver, frozen_lower=lower)
+        if options.sweep
+        else None
+    )
+    return RateCheck(rates, tuple(tests), peak, sweep, note=note)
 
 
 def run_rate_check(

@@ -6,6 +6,10 @@ linearly to θ_b as fast as the declared rates allow (a parameter without a boun
 holds θ_b for τ_b, and moves back; the period repeats. Every such θ(t) stays in the box
 (it is a segment between two box points) and respects |θ̇_k| within [lower_k, upper_k].
 
+A discrete plant walks in equal steps within the per-step bounds instead, and its
+monodromy matrix is the exact product of the steps, proven in arb when it can be
+(:mod:`lpvtool.analysis.witness_discrete`): that witness refutes the rate-bounded rows.
+
 Its monodromy matrix Φ = R_ba e^{A_b τ_b} R_ab e^{A_a τ_a} is computed in float64, the
 ramps' transition matrices R by a product of matrix exponentials at the midpoints of
 :data:`RAMP_STEPS` sub-intervals (an approximation of the time-varying flow). ρ(Φ) > 1 is
@@ -71,9 +75,9 @@ def rate_switching_witness(
 
     ``points`` (M, q) are the frozen θ to pair (a validation grid, or the vertices).
     """
-    if not model.domain.is_continuous:
-        return None  # ramps are integrated with matrix exponentials: continuous time only
     points = np.asarray(points, dtype=float)
+    if not model.domain.is_continuous:  # per-step walks, a product of steps: provable
+        return _discrete(model, K, rates, points)
     A = _closed_loop(model, K, points)
     if not np.all(np.isfinite(A)):
         return None
@@ -111,6 +115,20 @@ def rate_switching_witness(
         pieces=pieces,
         growth_rate=float(rate),
         spectral_radius=float(rho),
+    )
+
+
+def _discrete(model: LPVModel, K: np.ndarray, rates: RateBox, points: np.ndarray) -> Witness | None:
+    """:func:`rate_switching_witness` of a discrete plant (per-step rates), proven if arb can."""
+    from lpvtool.analysis.grid import frozen_closed_loop_enclosure
+    from lpvtool.analysis.witness_discrete import rate_switching_discrete
+
+    def enclosure(at: dict[str, float]) -> np.ndarray:
+        theta = np.array([at[n] for n in model.parameter_names])
+        return frozen_closed_loop_enclosure(model, theta, K, controller=model.polytope)["A"]
+
+    return rate_switching_discrete(
+        model, K, rates, points, lambda th: _closed_loop(model, K, th), enclosure
     )
 
 

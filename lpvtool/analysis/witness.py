@@ -237,9 +237,13 @@ def _theta_text(at: dict[str, float]) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in at.items())
 
 
-def _frozen_unstable(ref: FrozenRefutation) -> Witness:
+def _frozen_unstable(ref: FrozenRefutation, sample_time: float | None = None) -> Witness:
+    """θ ≡ θ*: the growth rate is Re λ (1/s), or log ρ / Ts for a discrete plant (Ts given)."""
+    rate = float(ref.max_real_part)
     if ref.spectral_radius is not None:  # a discrete plant: x[k] grows like ρ^k
         grows = f"x[k] grows like ρ^k with ρ ≈ {ref.spectral_radius:.4g} per step"
+        if sample_time is not None and ref.spectral_radius > 0:
+            rate = float(np.log(ref.spectral_radius) / sample_time)  # x[k] ~ e^(rate·k·Ts)
     else:
         grows = f"x(t) grows like e^(λt) with Re λ ≈ {ref.max_real_part:.4g} /s"
     return Witness(
@@ -249,7 +253,7 @@ def _frozen_unstable(ref: FrozenRefutation) -> Witness:
         f"{grows}",
         how=f"proven on interval enclosures of the plant and controller: {ref.how}",
         pieces=(Piece(dict(ref.at), float("inf")),),
-        growth_rate=float(ref.max_real_part),
+        growth_rate=rate,
     )
 
 
@@ -420,28 +424,46 @@ class Witnesses:
         g = self.grid
         if g is None or (self.frozen is not None and self.frozen.proven):
             return None
-        if not self.plant.domain.is_continuous:
-            return None  # the search switches matrix exponentials: continuous time only
         if not np.all(np.isfinite(g.A)):
             return None
-        growth = np.linalg.eigvals(g.A).real.max(axis=1)
+        discrete = not self.plant.domain.is_continuous
+        eig = np.linalg.eigvals(g.A)
+        growth = np.abs(eig).max(axis=1) - 1.0 if discrete else eig.real.max(axis=1)
         if np.any(growth >= 0):
             return None  # a frozen point already decides (or the grid cannot tell)
         lo, hi = g.theta.min(axis=0), g.theta.max(axis=0)
         corner = np.all((g.theta == lo) | (g.theta == hi), axis=1)
         order = [int(i) for i in (*np.flatnonzero(corner), *np.argsort(-growth))]
-        found = switching_search(g.A, list(dict.fromkeys(order))[:SEARCH_POINTS])
+        chosen = list(dict.fromkeys(order))[:SEARCH_POINTS]
+        found: tuple[int, int, float, float, float] | None
+        if discrete:  # products of the steps A_cl(θ_k) (lpvtool.analysis.witness_discrete)
+            from lpvtool.analysis.witness_discrete import switching_search_discrete
+
+            found = switching_search_discrete(g.A, chosen)
+        else:
+            found = switching_search(g.A, chosen)
         if found is None:
             return None
         a, b, ta, tb, rho = found
+        Ts = float(self.plant.domain.sample_time or 1.0) if discrete else 1.0
         pieces = []
         for i, tau in ((a, ta), (b, tb)):
             point = admissible_point(self.plant, g.theta[i])
             if point is None:
                 return None
             at = {n: float(v) for n, v in zip(self.plant.parameter_names, point, strict=True)}
-            pieces.append(Piece(at, float(tau)))
+            pieces.append(Piece(at, float(tau) * Ts))  # a discrete hold: its steps · Ts
+        if discrete:
+            return self._prove_discrete(tuple(pieces), (int(ta), int(tb)), rho, Ts)
         return self._prove_switching(tuple(pieces), rho)
+
+    def _prove_discrete(
+        self, pieces: tuple[Piece, ...], steps: tuple[int, ...], rho: float, Ts: float
+    ) -> Witness:
+        from lpvtool.analysis.witness_discrete import prove_product, switching_witness
+
+        low = prove_product(pieces, steps, lambda at: self._enclosure(at)["A"])
+        return switching_witness(pieces, steps, rho, low, Ts)
 
     def _prove_switching(self, pieces: tuple[Piece, ...], rho: float) -> Witness:
         from flint import ctx
@@ -491,7 +513,7 @@ def witness_for(
     if status == "refuted":
         ref = witnesses.frozen
         if plan.role == "closed_loop" and ref is not None and ref.proven:
-            return status, message, _frozen_unstable(ref)
+            return status, message, _frozen_unstable(ref, witnesses.plant.domain.sample_time)
         if family.has_gamma and solved.fixed_gamma and gamma is not None:
             return status, message, witnesses.frozen_l2(gamma)
         return status, message, None

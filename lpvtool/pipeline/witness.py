@@ -19,7 +19,7 @@ from lpvtool.analysis.witness import Piece, Witness
 from lpvtool.errors import UsageError
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.pipeline.run import Prepared
-from lpvtool.simulate.witness import ReplayRun, replay_growth
+from lpvtool.simulate.witness import ReplayRun, replay_growth, replay_growth_discrete
 
 __all__ = ["WitnessReplay", "replay_report"]
 
@@ -115,11 +115,21 @@ def _replay_one(prepared: Prepared, K: np.ndarray, name: str, w: Witness) -> Wit
     if claimed is None or not claimed > 0:
         raise UsageError(f"the witness of {name} claims no positive growth rate")
     durations = [p.duration for p in w.pieces]
-    mats = [
-        cl["A"] if p.to is None else _ramp(prepared, K, p)
-        for cl, p in zip(loops, w.pieces, strict=True)
-    ]
-    run = replay_growth(mats, durations, predicted=claimed)
+    plant = prepared.truth.model if prepared.truth is not None else prepared.model
+    Ts = plant.domain.sample_time
+    if not plant.domain.is_continuous and Ts is not None:  # the difference equation
+        if any(p.to is not None for p in w.pieces):
+            raise UsageError(f"the witness of {name} has a ramp, which a discrete plant cannot run")
+        steps = None if len(w.pieces) == 1 else [round(d / Ts) for d in durations]
+        run = replay_growth_discrete(
+            [cl["A"] for cl in loops], steps, predicted=claimed, sample_time=Ts
+        )
+    else:
+        mats = [
+            cl["A"] if p.to is None else _ramp(prepared, K, p)
+            for cl, p in zip(loops, w.pieces, strict=True)
+        ]
+        run = replay_growth(mats, durations, predicted=claimed)
     ok = run.measured > 0 and run.measured >= claimed * (1 - GROWTH_RTOL)
     if w.kind == "frozen_unstable":
         ok = ok and run.measured <= claimed * (1 + GROWTH_RTOL)

@@ -61,6 +61,8 @@ def render_rates(report: dict[str, Any], console: Console, *, verbose: bool = Fa
     Each test's theorem and message are printed with ``verbose`` only (``check -v``),
     as the summary's are; the frozen peak line always.
     """
+    from rich.markup import escape
+
     from lpvtool.lmi.families import FORM_KEY
 
     rb = report.get("rate_bounded")
@@ -92,7 +94,8 @@ def render_rates(report: dict[str, Any], console: Console, *, verbose: bool = Fa
         console.print(t)
         for x in rb["tests"] if verbose else ():
             console.print(
-                f"[bold]{x['name']}[/bold] [dim]({x['theorem']})[/dim]: {x['message']}",
+                f"[bold]{x['name']}[/bold] [dim]({escape(x['theorem'])})[/dim]: "
+                + escape(x["message"]),
                 highlight=False,
             )
         peak = rb.get("frozen_peak")
@@ -113,7 +116,7 @@ def render_rates(report: dict[str, Any], console: Console, *, verbose: bool = Fa
         for p in sw["points"]:
             t.add_row(
                 str(p["scale"]),
-                p["rates_text"],
+                Text(p["rates_text"]),  # per-step rates read θ[k+1]: not markup
                 Text(p["status"].replace("_", " "), style=STATUS_STYLE.get(p["status"], "")),
                 _certified_bound(p.get("gamma"), p["status"]),
                 str(p.get("cells", 0)),

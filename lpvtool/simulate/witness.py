@@ -7,7 +7,9 @@ report claims:
 
 - the **growth rate** of ‖x(t)‖ (1/s) for an instability, frozen or switching: the slope
   log(‖x(t_end)‖/‖x(0)‖)/t_end, from the dominant eigenvector of the frozen loop or of the
-  monodromy matrix (its real part);
+  monodromy matrix (its real part); for a discrete plant the difference equation
+  x[k+1] = A_cl(θ[k]) x[k] is run step by step instead (:func:`replay_growth_discrete`),
+  and the slope is per second of k·Ts;
 - the **amplification** ‖z‖/‖w‖ for an L2 refutation: w(t) = v cos(ω t) from x(0) = 0, the
   RMS of z and w over whole periods once the transient has decayed (for ω = 0, their values
   at t_end).
@@ -25,7 +27,7 @@ import numpy as np
 import scipy.linalg
 from scipy.integrate import solve_ivp
 
-__all__ = ["ReplayRun", "replay_growth", "replay_l2"]
+__all__ = ["ReplayRun", "replay_growth", "replay_growth_discrete", "replay_l2"]
 
 #: How far a replay integrates an instability: until ‖x‖ has grown by about e^GROWTH_SPAN.
 GROWTH_SPAN = 12.0
@@ -144,6 +146,69 @@ def replay_growth(
         t_arr,
         np.exp(np.minimum(log_arr, 700.0)),
         measured,
+        switches=tuple(switches[:-1]) if len(mats) > 1 else (),
+    )
+
+
+#: The longest discrete replay, in steps.
+MAX_STEPS = 1_000_000
+
+
+def replay_growth_discrete(
+    matrices: Sequence[np.ndarray],
+    steps: Sequence[int] | None,
+    *,
+    predicted: float,
+    sample_time: float,
+) -> ReplayRun:
+    """Run x[k+1] = A_j x[k] along the pieces, each held for its ``steps`` (None: one frozen).
+
+    ``predicted`` (1/s, > 0) sets the horizon, about :data:`GROWTH_SPAN`/``predicted``
+    seconds of k·Ts, in whole periods of a periodic θ[k]. x[0] is the dominant eigenvector
+    of the frozen loop or of Φ = Π A_j^(k_j); the state is renormalised at every step (the
+    growth kept in log form). The measured rate is log(‖x[K]‖/‖x[0]‖)/(K·Ts).
+    """
+    mats = [np.asarray(m, dtype=float) for m in matrices]
+    n = mats[0].shape[0]
+    Ts = float(sample_time)
+    horizon = GROWTH_SPAN / max(predicted * Ts, 1e-300)  # in steps
+    if steps is None:
+        counts = [int(min(MAX_STEPS, max(20, np.ceil(horizon))))]
+        lam, vec = np.linalg.eig(mats[0])
+        v = vec[:, int(np.argmax(np.abs(lam)))]
+        periods = 1
+    else:
+        counts = [max(1, int(k)) for k in steps]
+        phi = np.eye(n)
+        for m, k in zip(mats, counts, strict=True):
+            phi = np.linalg.matrix_power(m, k) @ phi
+        lam, vec = np.linalg.eig(phi)
+        v = vec[:, int(np.argmax(np.abs(lam)))]
+        period = sum(counts)
+        periods = int(min(MAX_PERIODS, max(4, np.ceil(horizon / period))))
+        periods = max(1, min(periods, MAX_STEPS // period))
+    x = np.real(v) if np.linalg.norm(np.real(v)) > 1e-8 else np.imag(v)
+    x = x / np.linalg.norm(x)
+    ts, logs, switches = [0.0], [0.0], []
+    k_total, log_scale = 0, 0.0
+    for _ in range(periods):
+        for m, k in zip(mats, counts, strict=True):
+            for _step in range(k):
+                x = m @ x
+                scale = float(np.linalg.norm(x))
+                if not scale > 0:
+                    raise RuntimeError("the replayed state vanished (a deadbeat step)")
+                log_scale += np.log(scale)
+                x = x / scale
+                k_total += 1
+                ts.append(k_total * Ts)
+                logs.append(log_scale)
+            switches.append(k_total * Ts)
+    t_arr, log_arr = np.array(ts), np.array(logs)
+    return ReplayRun(
+        t_arr,
+        np.exp(np.minimum(log_arr, 700.0)),
+        float(log_arr[-1] / t_arr[-1]),
         switches=tuple(switches[:-1]) if len(mats) > 1 else (),
     )
 
