@@ -64,7 +64,7 @@ def along(dyn: Dynamics, names: tuple[str, ...], theta: np.ndarray) -> list[np.n
     if dyn.scenario.plant == "true":
         return [dyn.plant.evaluate(n, theta, check_box=False) for n in names]
     alpha = dyn.model.polytope.alpha(dyn.xi(np.clip(theta, dyn.lower, dyn.upper)))
-    return [np.einsum("Mi,ijk->Mjk", alpha, dyn.model.at_vertices(n)) for n in names]
+    return [np.einsum("Mi,ijk->Mjk", alpha, dyn.vertex_plant.at_vertices(n)) for n in names]
 
 
 def disturbance_vector(dyn: Dynamics, t: np.ndarray, theta: np.ndarray) -> np.ndarray:

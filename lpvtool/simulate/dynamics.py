@@ -148,6 +148,17 @@ class Dynamics:
         self.should_stop: Callable[[], bool] | None = None
         #: Bw at the controller's vertices, for a polytopic plant with a disturbance w(t)
         self.Bwv = model.at_vertices("Bw") if scenario.w is not None else None
+        #: ``plant: polytopic``'s vertex matrices: the controller's, unless the plant runs in
+        #: another time domain (a discrete controller on the continuous plant it was sampled
+        #: from), whose own vertices Σα_i A_i, Σα_i B_i then are
+        self.plant_Av, self.plant_Bv, self.plant_Bwv = self.Av, self.Bv, self.Bwv
+        self.vertex_plant = model  # whose at_vertices ``plant: polytopic`` interpolates
+        if plant.domain != model.domain and plant.polytope.n_vertices == self.N:
+            self.vertex_plant = plant
+            self.plant_Av = plant.at_vertices("A")
+            self.plant_Bv = plant.at_vertices("B")
+            if scenario.w is not None:
+                self.plant_Bwv = plant.at_vertices("Bw")
 
     # -- time-only quantities ------------------------------------------------
 
@@ -205,8 +216,8 @@ class Dynamics:
             except Singular as exc:
                 A, B, singular = None, None, exc
         else:
-            A = np.tensordot(alpha, self.Av, axes=1)
-            B = np.tensordot(alpha, self.Bv, axes=1)
+            A = np.tensordot(alpha, self.plant_Av, axes=1)
+            B = np.tensordot(alpha, self.plant_Bv, axes=1)
         entry = _AtTime(theta, alpha, A, B, singular)
         if self.scenario.w is not None and A is not None:
             entry.bw = self.disturbance(t, theta, alpha)
@@ -247,8 +258,8 @@ class Dynamics:
         assert w is not None
         wt = w.at(min(t, self.clamp))
         if self.scenario.plant != "true":
-            assert self.Bwv is not None
-            return np.tensordot(alpha, self.Bwv, axes=1) @ wt
+            assert self.plant_Bwv is not None
+            return np.tensordot(alpha, self.plant_Bwv, axes=1) @ wt
         try:
             Bw = self.plant.evaluate("Bw", theta, check_box=False)
         except ModelError as exc:

@@ -173,8 +173,8 @@ def plant_along(dyn: Dynamics, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if dyn.scenario.plant != "true":
         alpha = dyn.model.polytope.alpha(dyn.xi(np.clip(theta, dyn.lower, dyn.upper)))
         return (
-            np.einsum("Mi,ijk->Mjk", alpha, dyn.Av),
-            np.einsum("Mi,ijk->Mjk", alpha, dyn.Bv),
+            np.einsum("Mi,ijk->Mjk", alpha, dyn.plant_Av),
+            np.einsum("Mi,ijk->Mjk", alpha, dyn.plant_Bv),
         )
     try:  # the model's compiled evaluator, on every point at once
         return (

@@ -275,3 +275,21 @@ def test_a_diverging_held_run_stops_at_its_scale(held: str) -> None:
     assert run.stopped is not None and "grew beyond" in run.stopped
     assert np.all(np.isfinite(run.x)) and run.t[-1] < 400.0
     assert np.abs(run.x).max() <= 1e12 * 1.0
+
+
+def test_a_polytopic_plant_under_a_discrete_controller_is_the_continuous_plants_polytope() -> None:
+    # plant: polytopic interpolates the simulated plant's vertices: with a discrete controller
+    # on the continuous plant it was sampled from, those of the continuous plant (not A_d)
+    sims = SIM + "    plant: polytopic\n"
+    A_d, B_d = _zoh(A_C, B_C, TS)
+    spec_d = _constant_spec(A_d, B_d, sims)
+    controller = dataclasses.replace(build_model(spec_d), domain=discrete(TS))
+    plant = build_model(_constant_spec(A_C, B_C, sims))
+    (poly,) = _run(spec_d, controller, sampled=SampledData(TS, plant=plant)).runs
+    (sc,) = spec_d.simulations
+    true_plant = dataclasses.replace(sc, plant="true")
+    gains = design_at_vertices(dataclasses.replace(controller, domain=CONTINUOUS), spec_d.design)
+    (true,) = simulate(
+        controller, gains, true_plant, design=spec_d.design, sampled=SampledData(TS, plant=plant)
+    ).runs
+    np.testing.assert_allclose(poly.x, true.x, rtol=0, atol=1e-12)  # a constant plant
