@@ -42,3 +42,39 @@ def test_another_sample_time_on_a_discretised_spec_is_a_usage_error(tmp_path: Pa
     assert res.exit_code == 2, res.output
     assert "discretised at Ts = 1e-05 s" in res.output
     assert "Traceback" not in res.output
+
+
+def test_the_discretised_buck_agrees_with_the_continuous_run_to_1_percent_per_state(
+    tmp_path: Path,
+) -> None:
+    # issue 20's target on the path a discretised spec takes: dlqr on the zoh model, its
+    # gains held at Ts = 1e-5 s on the continuous plant; measured α. Measured: 0.047 % of
+    # max|x| over both states, 0.047 % of max|v_C|, 0.60 % of max|i_L|.
+    import dataclasses
+
+    import numpy as np
+
+    from lpvtool.design import design_at_vertices
+    from lpvtool.pipeline.run import prepare
+    from lpvtool.pipeline.simulate import simulate_spec
+    from lpvtool.plant.model import build_model
+    from lpvtool.simulate import simulate
+    from lpvtool.spec import load_spec
+
+    path = _spec(tmp_path)
+    prepared = prepare(load_spec(path), str(path))
+    (held_result,) = simulate_spec(prepared, names=["regulation"])
+    held = next(r for r in held_result.runs if r.scheduling == "measured")
+    spec = load_spec(ROOT / "specs" / "buck.yaml")
+    model = build_model(spec)
+    sc = next(s for s in spec.simulations if s.name == "regulation")
+    sc = dataclasses.replace(sc, scheduling=("measured",))
+    tight = dataclasses.replace(sc.solver, samples=5001, rtol=1e-9, atol=1e-12)
+    gains = design_at_vertices(model, spec.design)
+    (cont,) = simulate(model, gains, dataclasses.replace(sc, solver=tight), design=spec.design).runs
+    idx = np.searchsorted(held.t, cont.t - 1e-15)
+    np.testing.assert_allclose(held.t[idx], cont.t, rtol=0, atol=1e-12)
+    diff = np.abs(held.x[idx] - cont.x)
+    assert diff.max() <= 0.01 * np.abs(cont.x).max()
+    for j in range(2):
+        assert diff[:, j].max() <= 0.01 * np.abs(cont.x[:, j]).max()

@@ -80,23 +80,63 @@ def test_sampled_data_of_a_constant_plant_is_its_exact_zoh_discretisation() -> N
     assert run.t.size > 41  # intersample points show the ripple
 
 
-def test_the_buck_sampled_at_10_us_agrees_with_the_continuous_run_to_1_percent() -> None:
+def _buck_gaps(Ts: float, design: str) -> tuple[float, float, float]:
+    """The buck regulation (measured α), sampled at Ts, against the continuous run.
+
+    ``design``: ``held`` holds the continuous LQR gains (emulation); ``dlqr`` designs the
+    vertex gains by dlqr on the exact zoh of each vertex, with the spec's Q and R (what a
+    discretised spec runs, up to its polynomial cover). Returns the largest gaps at the
+    samples relative to max|x| over both states, to max|v_C| and to max|i_L|.
+    """
+    from lpvtool.design import VertexGains
+    from lpvtool.design.discrete import dlqr_gain
+
     spec = load_spec(ROOT / "specs" / "buck.yaml")
     model = build_model(spec)
     gains = design_at_vertices(model, spec.design)
     sc = next(s for s in spec.simulations if s.name == "regulation")
     sc = dataclasses.replace(sc, scheduling=("measured",))
-    Ts = 1e-5
-    (held,) = simulate(model, gains, sc, design=spec.design, sampled=SampledData(Ts)).runs
     K = int(round(sc.t_final / Ts))
-    tight = dataclasses.replace(sc.solver, samples=K + 1)
+    tight = dataclasses.replace(sc.solver, samples=K + 1, rtol=1e-9, atol=1e-12)
     (cont,) = simulate(model, gains, dataclasses.replace(sc, solver=tight), design=spec.design).runs
+    if design == "held":
+        sampled = SampledData(Ts)
+        controller, held_gains = model, gains
+    else:
+        Av, Bv = model.at_vertices("A"), model.at_vertices("B")
+        assert spec.design.Q is not None and spec.design.R is not None
+        results = tuple(
+            dlqr_gain(*_zoh(Av[i], Bv[i], Ts), spec.design.Q, spec.design.R, label=f"vertex {i}")
+            for i in range(Av.shape[0])
+        )
+        held_gains = VertexGains("lqr", results, gains.labels, domain=discrete(Ts))
+        controller = dataclasses.replace(model, domain=discrete(Ts))  # only K(α) is used
+        sampled = SampledData(Ts, plant=model)
+    (held,) = simulate(controller, held_gains, sc, design=spec.design, sampled=sampled).runs
     idx = np.searchsorted(held.t, cont.t - 1e-15)
     np.testing.assert_allclose(held.t[idx], cont.t, rtol=0, atol=1e-12)
     diff = np.abs(held.x[idx] - cont.x)
-    # measured: 0.08 % of max‖x‖; per state 0.11 % of max|v_C| and 1.5 % of max|i_L|
-    assert diff.max() <= 0.01 * np.abs(cont.x).max()
-    assert diff[:, 0].max() <= 0.01 * np.abs(cont.x[:, 0]).max()
+    whole = float(diff.max() / np.abs(cont.x).max())
+    v_c, i_l = (float(diff[:, j].max() / np.abs(cont.x[:, j]).max()) for j in (0, 1))
+    return whole, v_c, i_l
+
+
+def test_the_buck_sampled_at_10_us_with_its_discrete_design_agrees_to_1_percent() -> None:
+    # the issue's target, in the vector measure and per state; measured: 0.047 % of
+    # max|x|, 0.047 % of max|v_C|, 0.60 % of max|i_L| (the emulated continuous gains:
+    # 0.11 %, 0.11 %, 1.54 %: the hold's delay on the fast current loop, uncompensated)
+    whole, v_c, i_l = _buck_gaps(1e-5, "dlqr")
+    assert whole <= 0.01 and v_c <= 0.01 and i_l <= 0.01
+
+
+@pytest.mark.parametrize("design", ["held", "dlqr"])
+def test_the_buck_sampling_gap_is_first_order_in_ts(design: str) -> None:
+    # what is left is the zero-order hold itself: half of Ts, half of the gap, per state
+    coarse, fine = _buck_gaps(2e-5, design), _buck_gaps(1e-5, design)
+    for c, f in zip(coarse, fine, strict=True):
+        assert 0.4 < f / c < 0.6
+    if design == "dlqr":  # the discrete design compensates part of the hold's delay
+        assert fine[2] < 0.5 * _buck_gaps(1e-5, "held")[2]
 
 
 def test_discrete_tracking2_settles_at_the_discrete_equilibrium() -> None:
