@@ -11,8 +11,18 @@ with |λ| ≥ 1 reachable, PBH) and no mode on the unit circle is unobservable f
 first order, i.e. dlqr with the weights Q·Ts and R·Ts on A_d = I + A·Ts, B_d = B·Ts. Scaling
 both weights by one c > 0 scales P by c and leaves K unchanged, so dlqr with the spec's
 unscaled Q and R gives the same K, and K → the continuous LQR gain as Ts → 0 (the DARE
-divided by Ts tends to the CARE); P·Ts → the CARE's P. ``tests/unit/test_design_discrete.py``
+divided by Ts tends to the CARE); P·Ts → the CARE's P. ``tests/unit/test_discrete_front.py``
 checks both limits.
+
+**The exact sampled-data cost** (:func:`sampled_lq_weights`). With u held on [kTs, (k+1)Ts)
+the continuous cost ∫ xᵀQx + uᵀRu dt is exactly Σ_k [x_k; u_k]ᵀ [[Q_d, N], [Nᵀ, R_d]] [x_k; u_k]
+with the weights of Van Loan (1978): for F = [[A, B], [0, 0]] and W = diag(Q, R),
+exp([[−Fᵀ, W], [0, F]] Ts) = [[·, G], [0, Φ]], Φ = exp(F Ts) = [[A_d, B_d], [0, I]] and
+[[Q_d, N], [Nᵀ, R_d]] = Φᵀ G. dlqr on (A_d, B_d) with these weights and the cross term N is
+the optimal sampled-data controller for the continuous cost; Q_d/Ts → Q, R_d/Ts → R and
+N/Ts → 0, so its gain too tends to the continuous LQR gain. ``method: lqr`` keeps the spec's
+own Q and R (the issue's dlqr); on the buck at Ts = 1e-5 s the two gains differ by about
+1e-4 relative (docs/simulation.md, "Sampled data").
 
 Pole placement is the same algebra in both domains (eig(A − BK) = the poles,
 :func:`lpvtool.design.place.place_gain`); a discrete plant's poles must lie inside the unit
@@ -39,7 +49,7 @@ from lpvtool.design.checks import (
 from lpvtool.design.results import DEFAULT_OPTIONS, DesignOptions, GainResult
 from lpvtool.errors import DesignError, SolverError
 
-__all__ = ["dlqr_gain", "is_schur", "not_schur_text", "schur_margin"]
+__all__ = ["dlqr_gain", "is_schur", "not_schur_text", "sampled_lq_weights", "schur_margin"]
 
 
 def schur_margin(M: np.ndarray, options: DesignOptions) -> float:
@@ -73,6 +83,28 @@ def _on_circle(modes: list[Mode], margin: float) -> list[Mode]:
     return [m for m in modes if abs(abs(m.eigenvalue) - 1.0) <= margin]
 
 
+def sampled_lq_weights(
+    A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, sample_time: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A_d, B_d, Q_d, R_d, N): the zoh plant and the exact sampled-data weights of ∫ xᵀQx + uᵀRu.
+
+    Van Loan's block exponential (module note); Q_d and R_d are symmetrised.
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    n, m = B.shape
+    F = np.zeros((n + m, n + m))
+    F[:n, :n], F[:n, n:] = A, B
+    W = np.zeros((n + m, n + m))
+    W[:n, :n], W[n:, n:] = Q, R
+    big = np.zeros((2 * (n + m), 2 * (n + m)))
+    big[: n + m, : n + m], big[: n + m, n + m :], big[n + m :, n + m :] = -F.T, W, F
+    E = scipy.linalg.expm(big * float(sample_time))
+    Phi = E[n + m :, n + m :]
+    Wd = Phi.T @ E[: n + m, n + m :]
+    Wd = (Wd + Wd.T) / 2
+    return Phi[:n, :n], Phi[:n, n:], Wd[:n, :n], Wd[n:, n:], Wd[:n, n:]
+
+
 def dlqr_gain(
     A: np.ndarray,
     B: np.ndarray,
@@ -81,8 +113,13 @@ def dlqr_gain(
     *,
     label: str,
     options: DesignOptions = DEFAULT_OPTIONS,
+    N: np.ndarray | None = None,
 ) -> GainResult:
     """Discrete LQR gain K = (R + BᵀPB)⁻¹BᵀPA of one LTI system, P the stabilising DARE solution.
+
+    With the cross weight ``N`` (cost Σ xᵀQx + 2xᵀNu + uᵀRu, e.g. the exact sampled-data
+    weights of :func:`sampled_lq_weights`) K = (R + BᵀPB)⁻¹(BᵀPA + Nᵀ); the checks then apply
+    to the equivalent problem without cross term, A − BR⁻¹Nᵀ and Q − NR⁻¹Nᵀ.
 
     ``Q`` ⪰ 0 and ``R`` ≻ 0 are already checked (:func:`lpvtool.design.lqr.lqr_gain` calls this
     for a discrete plant). Raises :class:`DesignError` for an unstabilisable (A, B) or a mode on
@@ -91,6 +128,10 @@ def dlqr_gain(
     """
     A, B = check_plant(A, B, label)
     n, m = B.shape
+    if N is not None:
+        N = np.asarray(N, dtype=float).reshape(n, m)
+        if np.any(N):
+            return _dlqr_cross(A, B, Q, R, N, label=label, options=options)
     margin = schur_margin(A, options)
     if is_zero_b(A, B, options):
         eig_a = sorted_poles(np.linalg.eigvals(A))
@@ -158,3 +199,28 @@ def dlqr_gain(
             "rescaling the states or inputs, other Q/R weights, or give gains for this vertex."
         )
     return GainResult(K=K, P=P, poles_requested=None, poles_achieved=poles, note=None)
+
+
+def _dlqr_cross(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray,
+    N: np.ndarray,
+    *,
+    label: str,
+    options: DesignOptions,
+) -> GainResult:
+    """The DARE with a cross term: u = v − R⁻¹Nᵀx removes it (Q − NR⁻¹Nᵀ ⪰ 0 is required)."""
+    R_inv_Nt = np.linalg.solve(R, N.T)
+    Q0 = Q - N @ R_inv_Nt
+    Q0 = (Q0 + Q0.T) / 2
+    if float(np.min(np.linalg.eigvalsh(Q0))) < -1e-12 * max(1.0, float(np.linalg.norm(Q, 2))):
+        raise DesignError(
+            f"{label}: expected [[Q, N], [Nᵀ, R]] ⪰ 0, found Q − NR⁻¹Nᵀ indefinite. Try other "
+            "weights."
+        )
+    g = dlqr_gain(A - B @ R_inv_Nt, B, Q0, R, label=label, options=options)
+    K = g.K + R_inv_Nt
+    poles = sorted_poles(np.linalg.eigvals(A - B @ K))
+    return GainResult(K=K, P=g.P, poles_requested=None, poles_achieved=poles, note=g.note)
