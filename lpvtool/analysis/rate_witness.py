@@ -121,14 +121,50 @@ def rate_switching_witness(
 def _discrete(model: LPVModel, K: np.ndarray, rates: RateBox, points: np.ndarray) -> Witness | None:
     """:func:`rate_switching_witness` of a discrete plant (per-step rates), proven if arb can."""
     from lpvtool.analysis.grid import frozen_closed_loop_enclosure
-    from lpvtool.analysis.witness_discrete import rate_switching_discrete
+    from lpvtool.analysis.witness_discrete import prove_product, rate_walk_search
+    from lpvtool.numerics.rounding import bound_text
+
+    found = rate_walk_search(
+        model, rates, points, lambda th: _closed_loop(model, K, th), floor=GROWTH_FLOOR
+    )
+    if found is None:
+        return None
+    cycle, steps, r, ib = found
+    Ts = float(model.domain.sample_time or 1.0)
+    names = model.parameter_names
+    pieces = tuple(
+        Piece({nm: float(v) for nm, v in zip(names, p, strict=True)}, k * Ts)
+        for p, k in zip(cycle, steps, strict=True)
+    )
 
     def enclosure(at: dict[str, float]) -> np.ndarray:
-        theta = np.array([at[n] for n in model.parameter_names])
+        theta = np.array([at[n] for n in names])
         return frozen_closed_loop_enclosure(model, theta, K, controller=model.polytope)["A"]
 
-    return rate_switching_discrete(
-        model, K, rates, points, lambda th: _closed_loop(model, K, th), enclosure
+    low = prove_product([p.theta for p in pieces], steps, enclosure)
+    proven = low > 1
+    period = sum(steps)
+    shown = (
+        f"ρ(Φ) ≥ {bound_text(low, 6, 'down')} > 1, proven"
+        if proven
+        else f"ρ(Φ) ≈ {r:.6g} > 1 in float64 (not proven)"
+    )
+    return Witness(
+        kind="rate_switching",
+        proven=proven,
+        claim=f"θ[k] periodic within the declared per-step rates ({rates.describe()}): hold "
+        f"({_text(pieces[0].theta)}) for {steps[0]} step(s), walk to ({_text(pieces[ib].theta)}) "
+        f"in equal steps within the bounds, hold it for {steps[ib]} step(s), walk back "
+        f"({ib - 1} and {len(cycle) - ib - 1} intermediate step(s), period p = {period} steps, "
+        f"Ts = {Ts:g} s): the monodromy matrix has {shown}, so x[k] grows like ρ(Φ)^(k/p)",
+        how="every θ[k] checked in the declared box and every step within the per-step bounds "
+        "in exact rational arithmetic; Φ, the product of the discrete steps, enclosed in arb "
+        "balls from interval enclosures of A_cl at each θ[k], and ρ(Φ) ≥ (|tr Φ^j|/n)^(1/j)"
+        if proven
+        else "float64 products of the steps only; arb could not prove ρ(Φ) > 1",
+        pieces=pieces,
+        growth_rate=float(np.log(low if proven else r) / (period * Ts)),
+        spectral_radius=float(low if proven else r),
     )
 
 

@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from lpvtool.analysis.grid import FrozenRefutation, GridData, frozen_closed_loop_enclosure
+from lpvtool.analysis.witness_discrete import monodromy_lower_bound
 from lpvtool.lmi.families import Family
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.cover import Covering
@@ -318,29 +319,6 @@ def switching_search(
     return best
 
 
-def monodromy_lower_bound(factors: Sequence[Any], *, powers: int = 64) -> float:
-    """A proven lower bound on ρ(Φ) for Φ = the product of arb matrices (last one first).
-
-    ρ(Φ) ≥ (|tr Φ^k| / n)^{1/k} for every k ≥ 1; the best over k ≤ ``powers``, rounded
-    down, or 0.0 if no k gives a positive lower end.
-    """
-    from flint import arb
-
-    phi = factors[0]
-    for f in factors[1:]:
-        phi = f * phi
-    n = phi.nrows()
-    best = 0.0
-    power = phi
-    for k in range(1, powers + 1):
-        low = abs(power.trace()).lower()
-        if low > 0:
-            bound = (low / n) ** (arb(1) / k)
-            best = max(best, float(np.nextafter(float(bound.lower()), -np.inf)))
-        power = power * phi
-    return best
-
-
 def _arb_expm(enc: np.ndarray, tau: float) -> Any:
     """e^{A τ} as an arb matrix enclosing it for every A of the interval enclosure ``enc``."""
     from flint import arb, arb_mat
@@ -439,7 +417,7 @@ class Witnesses:
         if discrete:  # products of the steps A_cl(θ_k) (lpvtool.analysis.witness_discrete)
             from lpvtool.analysis.witness_discrete import switching_search_discrete
 
-            found = switching_search_discrete(g.A, chosen)
+            found = switching_search_discrete(g.A, chosen, floor=GROWTH_FLOOR)
         else:
             found = switching_search(g.A, chosen)
         if found is None:
@@ -460,10 +438,34 @@ class Witnesses:
     def _prove_discrete(
         self, pieces: tuple[Piece, ...], steps: tuple[int, ...], rho: float, Ts: float
     ) -> Witness:
-        from lpvtool.analysis.witness_discrete import prove_product, switching_witness
+        from lpvtool.analysis.witness_discrete import prove_product
 
-        low = prove_product(pieces, steps, lambda at: self._enclosure(at)["A"])
-        return switching_witness(pieces, steps, rho, low, Ts)
+        low = prove_product([p.theta for p in pieces], steps, lambda at: self._enclosure(at)["A"])
+        proven = low > 1
+        where = " then ".join(
+            f"({_theta_text(p.theta)}) for {k} step{'s' if k > 1 else ''}"
+            for p, k in zip(pieces, steps, strict=True)
+        )
+        period = sum(steps)
+        shown = (
+            f"ρ(Φ) ≥ {bound_text(low, 6, 'down')} > 1, proven"
+            if proven
+            else f"ρ(Φ) ≈ {rho:.6g} > 1 in float64 (not proven)"
+        )
+        return Witness(
+            kind="switching",
+            proven=proven,
+            claim=f"θ[k] periodic, holding {where} (Ts = {Ts:g} s): the monodromy matrix "
+            f"Φ = A_b^(k_b) A_a^(k_a) has {shown}, so x[k] grows like ρ(Φ)^(k/p), p = {period} "
+            "steps",
+            how="Φ enclosed in arb balls from interval enclosures of A_cl at both θ (the "
+            "product of the discrete steps, exact), and ρ(Φ) ≥ (|tr Φ^j|/n)^(1/j)"
+            if proven
+            else "float64 matrix powers only; arb could not prove ρ(Φ) > 1",
+            pieces=pieces,
+            growth_rate=float(np.log(low if proven else rho) / (period * Ts)),
+            spectral_radius=float(low if proven else rho),
+        )
 
     def _prove_switching(self, pieces: tuple[Piece, ...], rho: float) -> Witness:
         from flint import ctx

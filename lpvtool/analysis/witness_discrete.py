@@ -19,6 +19,9 @@ remainder, so it holds the true plant's matrix), Φ is their ball product, and
 
 A witness's pieces hold each θ for a whole number of steps (duration = steps · Ts, in
 seconds); its growth rate is log ρ(Φ) / (p·Ts) per second, so x[k] ~ e^(rate · k·Ts).
+This module searches and proves; :mod:`lpvtool.analysis.witness` and
+:mod:`lpvtool.analysis.rate_witness` turn what it finds into witnesses (and this module
+holds the arb bound they share, :func:`monodromy_lower_bound`).
 """
 
 from __future__ import annotations
@@ -29,17 +32,18 @@ from typing import Any
 
 import numpy as np
 
-from lpvtool.analysis.witness import GROWTH_FLOOR, Piece, Witness, monodromy_lower_bound
 from lpvtool.lmi.pdlf.types import RateBox
-from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.model import LPVModel, admissible_point
 
 __all__ = [
     "MAX_DWELL_STEPS",
     "MAX_RAMP_STEPS",
+    "admissible_cycle",
     "dwell_steps",
+    "monodromy_lower_bound",
     "prove_product",
     "rate_walk",
+    "rate_walk_search",
     "switching_search_discrete",
 ]
 
@@ -62,12 +66,12 @@ def dwell_steps(A: np.ndarray, factors: Sequence[float] = DWELL_FACTORS) -> list
 
 
 def switching_search_discrete(
-    A: np.ndarray, candidates: Sequence[int]
+    A: np.ndarray, candidates: Sequence[int], *, floor: float
 ) -> tuple[int, int, int, int, float] | None:
     """The most destabilising two-point periodic switching among ``candidates`` (float64).
 
     ``A`` (M, n, n) are frozen discrete closed loops. Returns (a, b, k_a, k_b, ρ(Φ)) with the
-    largest growth per step log ρ(Φ)/(k_a + k_b), or None when no pair gives ρ(Φ) > 1.
+    largest growth per step log ρ(Φ)/(k_a + k_b), or None when no pair gives ρ(Φ) > 1 + floor.
     """
     cand = [int(i) for i in dict.fromkeys(candidates)]
     powers = {i: [(k, np.linalg.matrix_power(A[i], k)) for k in dwell_steps(A[i])] for i in cand}
@@ -81,9 +85,32 @@ def switching_search_discrete(
                         rho = float(np.max(np.abs(np.linalg.eigvals(Pb @ Pa))))
                     if not np.isfinite(rho):
                         continue
-                    rate = np.log(rho) / (ka + kb) if rho > 1 + GROWTH_FLOOR else 0.0
+                    rate = np.log(rho) / (ka + kb) if rho > 1 + floor else 0.0
                     if rate > best_rate:
                         best_rate, best = rate, (a, b, ka, kb, rho)
+    return best
+
+
+def monodromy_lower_bound(factors: Sequence[Any], *, powers: int = 64) -> float:
+    """A proven lower bound on ρ(Φ) for Φ = the product of arb matrices (last one first).
+
+    ρ(Φ) ≥ (|tr Φ^k| / n)^{1/k} for every k ≥ 1; the best over k ≤ ``powers``, rounded
+    down, or 0.0 if no k gives a positive lower end.
+    """
+    from flint import arb
+
+    phi = factors[0]
+    for f in factors[1:]:
+        phi = f * phi
+    n = phi.nrows()
+    best = 0.0
+    power = phi
+    for k in range(1, powers + 1):
+        low = abs(power.trace()).lower()
+        if low > 0:
+            bound = (low / n) ** (arb(1) / k)
+            best = max(best, float(np.nextafter(float(bound.lower()), -np.inf)))
+        power = power * phi
     return best
 
 
@@ -102,9 +129,11 @@ def _arb_matrix(enc: np.ndarray) -> Any:
 
 
 def prove_product(
-    pieces: Sequence[Piece], steps: Sequence[int], enclosure: Callable[[dict[str, float]], Any]
+    thetas: Sequence[dict[str, float]],
+    steps: Sequence[int],
+    enclosure: Callable[[dict[str, float]], Any],
 ) -> float:
-    """A proven lower bound on ρ(Φ), Φ = Π A_cl(θ_j)^(k_j) (the first piece first), or 0.
+    """A proven lower bound on ρ(Φ), Φ = Π A_cl(θ_j)^(k_j) (the first θ first), or 0.
 
     ``enclosure`` maps a θ to the interval enclosure of A_cl there.
     """
@@ -114,46 +143,11 @@ def prove_product(
     ctx.prec = 128
     try:
         factors = [
-            _arb_matrix(enclosure(p.theta)) ** int(k) for p, k in zip(pieces, steps, strict=True)
+            _arb_matrix(enclosure(th)) ** int(k) for th, k in zip(thetas, steps, strict=True)
         ]
         return monodromy_lower_bound(factors)
     finally:
         ctx.prec = old
-
-
-def switching_witness(
-    pieces: tuple[Piece, ...], steps: tuple[int, ...], rho: float, low: float, Ts: float
-) -> Witness:
-    """The witness of a two-point discrete switching, proven when ``low`` > 1."""
-    proven = low > 1
-    where = " then ".join(
-        f"({_text(p.theta)}) for {k} step{'s' if k > 1 else ''}"
-        for p, k in zip(pieces, steps, strict=True)
-    )
-    period = sum(steps)
-    shown = (
-        f"ρ(Φ) ≥ {bound_text(low, 6, 'down')} > 1, proven"
-        if proven
-        else f"ρ(Φ) ≈ {rho:.6g} > 1 in float64 (not proven)"
-    )
-    return Witness(
-        kind="switching",
-        proven=proven,
-        claim=f"θ[k] periodic, holding {where} (Ts = {Ts:g} s): the monodromy matrix "
-        f"Φ = A_b^(k_b) A_a^(k_a) has {shown}, so x[k] grows like ρ(Φ)^(k/p), p = {period} "
-        "steps",
-        how="Φ enclosed in arb balls from interval enclosures of A_cl at both θ (the product "
-        "of the discrete steps, exact), and ρ(Φ) ≥ (|tr Φ^j|/n)^(1/j)"
-        if proven
-        else "float64 matrix powers only; arb could not prove ρ(Φ) > 1",
-        pieces=pieces,
-        growth_rate=float(np.log(low if proven else rho) / (period * Ts)),
-        spectral_radius=float(low if proven else rho),
-    )
-
-
-def _text(at: dict[str, float]) -> str:
-    return ", ".join(f"{k}={v:g}" for k, v in at.items())
 
 
 def rate_walk(
@@ -217,22 +211,20 @@ def _product(mats: Sequence[np.ndarray], n: int) -> np.ndarray:
     return out
 
 
-def rate_switching_discrete(
+def rate_walk_search(
     model: LPVModel,
-    K: np.ndarray,
     rates: RateBox,
     points: np.ndarray,
     closed_loop: Callable[[np.ndarray], np.ndarray],
-    enclosure: Callable[[dict[str, float]], Any],
-) -> Witness | None:
-    """The per-step-rate-admissible periodic θ[k] with the largest growth, proven if arb can.
+    *,
+    floor: float,
+) -> tuple[list[np.ndarray], list[int], float, int] | None:
+    """The per-step-rate-admissible periodic θ[k] with the largest float64 growth, or None.
 
     ``points`` (M, q) are the frozen θ to pair; ``closed_loop`` maps θ rows (M, q) to A_cl
-    (M, n, n); ``enclosure`` a θ to the interval enclosure of A_cl there. None when no pair
-    gives ρ(Φ) > 1 in float64.
+    (M, n, n). Returns (the cycle's distinct θ in order, the steps each is held, ρ(Φ) in
+    float64, the index of θ_b), its admissibility checked exactly (:func:`admissible_cycle`).
     """
-    Ts = float(model.domain.sample_time or 1.0)
-    points = np.asarray(points, dtype=float)
     A = closed_loop(points)
     if not np.all(np.isfinite(A)):
         return None
@@ -259,10 +251,9 @@ def rate_switching_discrete(
                     phi = R_ba @ np.linalg.matrix_power(A[j], kb) @ R_ab @ Pa
                     with np.errstate(all="ignore"):
                         r = float(np.max(np.abs(np.linalg.eigvals(phi))))
-                    period = ka + kb + len(there) + len(back)
-                    if not (np.isfinite(r) and r > 1 + GROWTH_FLOOR):
+                    if not (np.isfinite(r) and r > 1 + floor):
                         continue
-                    rate = np.log(r) / period
+                    rate = np.log(r) / (ka + kb + len(there) + len(back))
                     if best is None or rate > best[0]:
                         cycle = [points[i], *there, points[j], *back]
                         steps = [ka, *([1] * len(there)), kb, *([1] * len(back))]
@@ -270,42 +261,11 @@ def rate_switching_discrete(
     if best is None:
         return None
     _, cycle, steps, r, ib = best
-    names = model.parameter_names
     # the cycle as it runs, a hold of k ≥ 2 steps twice (its zero step must be admissible)
     run = [p for p, k in zip(cycle, steps, strict=True) for _ in range(min(k, 2))]
     if not admissible_cycle(model, run, rates):
         return None
-    pieces = tuple(
-        Piece({nm: float(v) for nm, v in zip(names, p, strict=True)}, k * Ts)
-        for p, k in zip(cycle, steps, strict=True)
-    )
-    low = prove_product(pieces, steps, enclosure)
-    proven = low > 1
-    period = sum(steps)
-    walks = f"{ib - 1} and {len(cycle) - ib - 1} intermediate step(s)"
-    shown = (
-        f"ρ(Φ) ≥ {bound_text(low, 6, 'down')} > 1, proven"
-        if proven
-        else f"ρ(Φ) ≈ {r:.6g} > 1 in float64 (not proven)"
-    )
-    a, b = pieces[0], pieces[ib]
-    return Witness(
-        kind="rate_switching",
-        proven=proven,
-        claim=f"θ[k] periodic within the declared per-step rates ({rates.describe()}): hold "
-        f"({_text(a.theta)}) for {steps[0]} step(s), walk to ({_text(b.theta)}) in equal steps "
-        f"within the bounds, hold it for {steps[ib]} step(s), walk back ({walks}, period "
-        f"p = {period} steps, Ts = {Ts:g} s): the monodromy matrix has "
-        f"{shown}, so x[k] grows like ρ(Φ)^(k/p)",
-        how="every θ[k] checked in the declared box and every step within the per-step bounds "
-        "in exact rational arithmetic; Φ, the product of the discrete steps, enclosed in arb "
-        "balls from interval enclosures of A_cl at each θ[k], and ρ(Φ) ≥ (|tr Φ^j|/n)^(1/j)"
-        if proven
-        else "float64 products of the steps only; arb could not prove ρ(Φ) > 1",
-        pieces=pieces,
-        growth_rate=float(np.log(low if proven else r) / (period * Ts)),
-        spectral_radius=float(low if proven else r),
-    )
+    return cycle, steps, r, ib
 
 
 def _thin(dwells: list[int]) -> list[int]:

@@ -144,16 +144,10 @@ def assemble(
     feed = [R_inv @ Bv[i].T for i in range(N)]
 
     if kind == "tracking1":
-        for i in range(N):
-            P = gains.gains[i].P
-            if P is None:  # pragma: no cover - checked by the caller
-                raise DesignError("tracking1 needs the Riccati solutions P_i")
+        costates, feed = _costates(gains, Av, Bv, A_cl, R, None if continuous else Ts)
+        for i, F_i in enumerate(costates):
             sl = slice(i * n, (i + 1) * n)
-            if continuous:
-                F[sl, sl] = Av[i].T - P @ Bv[i] @ R_inv @ Bv[i].T
-            else:  # ξ[k+1] = A_clᵀ ξ[k] − Ts Q x̄_d, u = … − M_i ξ / Ts
-                F[sl, sl] = A_cl[i].T
-                feed[i] = np.linalg.solve(R + Bv[i].T @ P @ Bv[i], Bv[i].T) / Ts
+            F[sl, sl] = F_i
             h[sl] = -Ts * (Q @ x_d)
             L[i][:, sl] = -feed[i]
     elif kind == "tracking3":
@@ -210,6 +204,34 @@ def assemble(
         u_d=u_d,
         notes=tuple(notes),
     )
+
+
+def _costates(
+    gains: VertexGains,
+    Av: np.ndarray,
+    Bv: np.ndarray,
+    A_cl: np.ndarray,
+    R: np.ndarray,
+    Ts: float | None,
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Eq. (33)'s ξ_i maps per vertex: (the ξ_i block of F, the costate's input map).
+
+    Continuous (``Ts`` None): A_iᵀ − P_iB_iR⁻¹B_iᵀ and R⁻¹B_iᵀ; discrete: (A_i − B_iK_i)ᵀ and
+    M_i/Ts = (R + B_iᵀP_iB_i)⁻¹B_iᵀ/Ts (module note).
+    """
+    R_inv = np.linalg.inv(R)
+    blocks, feed = [], []
+    for i, g in enumerate(gains.gains):
+        P = g.P
+        if P is None:  # pragma: no cover - checked by the caller
+            raise DesignError("tracking1 needs the Riccati solutions P_i")
+        if Ts is None:
+            blocks.append(Av[i].T - P @ Bv[i] @ R_inv @ Bv[i].T)
+            feed.append(R_inv @ Bv[i].T)
+        else:  # ξ[k+1] = A_clᵀ ξ[k] − Ts Q x̄_d, u = … − M_i ξ / Ts
+            blocks.append(A_cl[i].T)
+            feed.append(np.linalg.solve(R + Bv[i].T @ P @ Bv[i], Bv[i].T) / Ts)
+    return blocks, feed
 
 
 def controller_state_names(
