@@ -259,14 +259,24 @@ def _frozen_unstable(ref: FrozenRefutation, sample_time: float | None = None) ->
 
 
 def _frozen_l2(
-    enc: dict[str, np.ndarray], at: dict[str, float], omega: float, lower: float, gamma: float
+    enc: dict[str, np.ndarray],
+    at: dict[str, float],
+    omega: float,
+    lower: float,
+    gamma: float,
+    sample_time: float | None = None,
 ) -> Witness:
-    """The L2 witness: the real input direction v of the proven bound on ‖G(jω) v‖/‖v‖."""
+    """The L2 witness: the real input direction v of the proven bound on ‖G(jω) v‖/‖v‖.
+
+    A discrete plant (``sample_time`` Ts) has G(e^{jωTs}) = C(e^{jωTs}I − A)⁻¹B_w + D_w, the
+    frequency response of x[k+1] = A x[k] + B_w w[k] to w[k] = v cos(ω k Ts).
+    """
     from lpvtool.numerics.intervals import mid_rad
 
     A, Bw, C, Dw = (mid_rad(enc[n])[0] for n in ("A", "Bw", "C", "Dw"))
     n = A.shape[0]
-    G = C @ np.linalg.solve(1j * omega * np.eye(n) - A, Bw) + Dw
+    s = 1j * omega if sample_time is None else np.exp(1j * omega * sample_time)
+    G = C @ np.linalg.solve(s * np.eye(n) - A, Bw) + Dw
     _, _, vh = np.linalg.svd(G)
     parts = [p for p in (vh[0].real, vh[0].imag) if np.linalg.norm(p) > 0]
     v = max(parts, key=lambda p: float(np.linalg.norm(G @ p) / np.linalg.norm(p)))
@@ -392,8 +402,9 @@ class Witnesses:
         if self.hinf_at is None or self.hinf_lower is None or not self.hinf_lower > gamma:
             return None
         omega = self.hinf_omega or 0.0
+        Ts = None if self.plant.domain.is_continuous else self.plant.domain.sample_time
         return _frozen_l2(
-            self._enclosure(self.hinf_at), self.hinf_at, omega, self.hinf_lower, gamma
+            self._enclosure(self.hinf_at), self.hinf_at, omega, self.hinf_lower, gamma, Ts
         )
 
     @cached_property

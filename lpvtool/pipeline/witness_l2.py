@@ -35,9 +35,18 @@ PERIODS = 20
 MAX_POINTS = 1_000_000
 
 
-def _horizon(A_cl: np.ndarray, omega: float) -> tuple[float, float, int | None]:
-    """(settle, t_final, samples): the transient, then whole periods on a uniform grid."""
-    slow = float(np.min(np.abs(np.linalg.eigvals(A_cl).real)))
+def _horizon(
+    A_cl: np.ndarray, omega: float, sample_time: float | None = None
+) -> tuple[float, float, int | None]:
+    """(settle, t_final, samples): the transient, then whole periods on a uniform grid.
+
+    The slowest decay rate is min |Re λ| (1/s), or −log ρ / Ts for a discrete plant.
+    """
+    lam = np.linalg.eigvals(A_cl)
+    if sample_time is None:
+        slow = float(np.min(np.abs(lam.real)))
+    else:
+        slow = -float(np.log(max(float(np.max(np.abs(lam))), 1e-300))) / sample_time
     settle = 25.0 / max(slow, 1e-12)
     if omega <= 0:
         return settle, settle, None
@@ -110,9 +119,10 @@ def replay_l2_scenario(
     assert w.direction is not None
     spec = prepared.spec
     omega = float(w.omega or 0.0)
-    settle, t_final, samples = _horizon(A_cl, omega)
-    data = l2_scenario_data(w, spec.disturbances, t_final=t_final, samples=samples)
     plant = prepared.truth.model if prepared.truth is not None else prepared.model
+    Ts = None if plant.domain.is_continuous else plant.domain.sample_time
+    settle, t_final, samples = _horizon(A_cl, omega, Ts)
+    data = l2_scenario_data(w, spec.disturbances, t_final=t_final, samples=samples)
     (scenario,) = read_scenarios(
         {f"witness_{name}": data},
         file=f"the witness of {name}",

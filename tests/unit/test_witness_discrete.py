@@ -188,3 +188,35 @@ def test_the_rate_sweep_runs_on_a_discrete_plant(tmp_path: Path) -> None:
     assert by_scale[0.0]["gamma"] <= by_scale[1.0]["gamma"]  # faster θ, larger γ
     assert by_scale["inf"]["status"] != "certified"  # the switching θ = 0, 1 is unstable
     assert "per step" in by_scale[1.0]["rates_text"]
+
+
+def test_a_discrete_l2_witness_takes_its_direction_on_the_unit_circle(tmp_path: Path) -> None:
+    # G(z) = (zI − A)⁻¹ at z = e^(jωTs) = 1: diag(10, 1.25), so v = e1; the continuous
+    # formula (jωI − A)⁻¹ would give diag(−1.1, −5) and v = e2, an input 8× too weak
+    text = """
+name: dl2
+time: {domain: discrete, sample_time: 0.1}
+parameters:
+  theta: [0, 1]
+states: [x1, x2]
+inputs: [u]
+outputs: [z1, z2]
+disturbances: [w1, w2]
+model:
+  A: [[0.9, 0], [0, 0.2]]
+  B: [[0], [0]]
+  C: [[1, 0], [0, 1]]
+  Bw: [[1, 0], [0, 1]]
+design: {method: none}
+analysis: {gamma: 2}
+"""
+    spec, out, report = _check(tmp_path, text, "dl2")
+    w = next(t for t in report["tests"] if t["name"] == "l2_gain")["witness"]
+    assert w["kind"] == "frozen_l2" and w["omega"] == pytest.approx(0.0, abs=1e-9)
+    assert abs(w["direction"][0]) == pytest.approx(1.0) and w["gain_lower"] > 9.99
+    replay = CliRunner().invoke(
+        app, ["simulate", str(spec), "--witness", str(out), "-s", "l2_gain", "--json"]
+    )
+    assert replay.exit_code == 0, replay.output
+    (run,) = json.loads(replay.stdout)["replays"]
+    assert run["confirms"] and run["measured"] == pytest.approx(10.0, rel=1e-3)
