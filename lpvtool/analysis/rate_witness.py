@@ -6,6 +6,10 @@ linearly to θ_b as fast as the declared rates allow (a parameter without a boun
 holds θ_b for τ_b, and moves back; the period repeats. Every such θ(t) stays in the box
 (it is a segment between two box points) and respects |θ̇_k| within [lower_k, upper_k].
 
+A discrete plant walks in equal steps within the per-step bounds instead, and its
+monodromy matrix is the exact product of the steps, proven in arb when it can be
+(:mod:`lpvtool.analysis.witness_discrete`): that witness refutes the rate-bounded rows.
+
 Its monodromy matrix Φ = R_ba e^{A_b τ_b} R_ab e^{A_a τ_a} is computed in float64, the
 ramps' transition matrices R by a product of matrix exponentials at the midpoints of
 :data:`RAMP_STEPS` sub-intervals (an approximation of the time-varying flow). ρ(Φ) > 1 is
@@ -71,9 +75,9 @@ def rate_switching_witness(
 
     ``points`` (M, q) are the frozen θ to pair (a validation grid, or the vertices).
     """
-    if not model.domain.is_continuous:
-        return None  # ramps are integrated with matrix exponentials: continuous time only
     points = np.asarray(points, dtype=float)
+    if not model.domain.is_continuous:  # per-step walks, a product of steps: provable
+        return _discrete(model, K, rates, points)
     A = _closed_loop(model, K, points)
     if not np.all(np.isfinite(A)):
         return None
@@ -111,6 +115,56 @@ def rate_switching_witness(
         pieces=pieces,
         growth_rate=float(rate),
         spectral_radius=float(rho),
+    )
+
+
+def _discrete(model: LPVModel, K: np.ndarray, rates: RateBox, points: np.ndarray) -> Witness | None:
+    """:func:`rate_switching_witness` of a discrete plant (per-step rates), proven if arb can."""
+    from lpvtool.analysis.grid import frozen_closed_loop_enclosure
+    from lpvtool.analysis.witness_discrete import prove_product, rate_walk_search
+    from lpvtool.numerics.rounding import bound_text
+
+    found = rate_walk_search(
+        model, rates, points, lambda th: _closed_loop(model, K, th), floor=GROWTH_FLOOR
+    )
+    if found is None:
+        return None
+    cycle, steps, r, ib = found
+    Ts = float(model.domain.sample_time or 1.0)
+    names = model.parameter_names
+    pieces = tuple(
+        Piece({nm: float(v) for nm, v in zip(names, p, strict=True)}, k * Ts)
+        for p, k in zip(cycle, steps, strict=True)
+    )
+
+    def enclosure(at: dict[str, float]) -> np.ndarray:
+        theta = np.array([at[n] for n in names])
+        return frozen_closed_loop_enclosure(model, theta, K, controller=model.polytope)["A"]
+
+    low = prove_product([p.theta for p in pieces], steps, enclosure)
+    proven = low > 1
+    period = sum(steps)
+    shown = (
+        f"ρ(Φ) ≥ {bound_text(low, 6, 'down')} > 1, proven"
+        if proven
+        else f"ρ(Φ) ≈ {r:.6g} > 1 in float64 (not proven)"
+    )
+    return Witness(
+        kind="rate_switching",
+        proven=proven,
+        claim=f"θ[k] periodic within the declared per-step rates ({rates.describe()}): hold "
+        f"({_text(pieces[0].theta)}) for {steps[0]} step(s), walk to ({_text(pieces[ib].theta)}) "
+        f"in equal steps within the bounds, hold it for {steps[ib]} step(s), walk back "
+        f"({ib - 1} and {len(cycle) - ib - 1} intermediate step(s), period p = {period} steps, "
+        f"Ts = {Ts:g} s): the monodromy matrix has {shown}, so x[k] grows like ρ(Φ)^(k/p)",
+        how="every θ[k] checked in the declared box and every step within the per-step bounds "
+        "in exact rational arithmetic; Φ, the product of the discrete steps, enclosed in arb "
+        "balls from interval enclosures of A_cl at each θ[k], and ρ(Φ) ≥ (|tr Φ^j|/n)^(1/j)"
+        if proven
+        else "float64 products of the steps only; arb could not prove ρ(Φ) > 1",
+        pieces=pieces,
+        growth_rate=float(np.log(low if proven else r) / (period * Ts)),
+        spectral_radius=float(low if proven else r),
     )
 
 

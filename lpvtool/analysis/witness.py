@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from lpvtool.analysis.grid import FrozenRefutation, GridData, frozen_closed_loop_enclosure
+from lpvtool.analysis.witness_discrete import monodromy_lower_bound
 from lpvtool.lmi.families import Family
 from lpvtool.numerics.rounding import bound_text
 from lpvtool.plant.cover import Covering
@@ -237,9 +238,13 @@ def _theta_text(at: dict[str, float]) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in at.items())
 
 
-def _frozen_unstable(ref: FrozenRefutation) -> Witness:
+def _frozen_unstable(ref: FrozenRefutation, sample_time: float | None = None) -> Witness:
+    """θ ≡ θ*: the growth rate is Re λ (1/s), or log ρ / Ts for a discrete plant (Ts given)."""
+    rate = float(ref.max_real_part)
     if ref.spectral_radius is not None:  # a discrete plant: x[k] grows like ρ^k
         grows = f"x[k] grows like ρ^k with ρ ≈ {ref.spectral_radius:.4g} per step"
+        if sample_time is not None and ref.spectral_radius > 0:
+            rate = float(np.log(ref.spectral_radius) / sample_time)  # x[k] ~ e^(rate·k·Ts)
     else:
         grows = f"x(t) grows like e^(λt) with Re λ ≈ {ref.max_real_part:.4g} /s"
     return Witness(
@@ -249,19 +254,29 @@ def _frozen_unstable(ref: FrozenRefutation) -> Witness:
         f"{grows}",
         how=f"proven on interval enclosures of the plant and controller: {ref.how}",
         pieces=(Piece(dict(ref.at), float("inf")),),
-        growth_rate=float(ref.max_real_part),
+        growth_rate=rate,
     )
 
 
 def _frozen_l2(
-    enc: dict[str, np.ndarray], at: dict[str, float], omega: float, lower: float, gamma: float
+    enc: dict[str, np.ndarray],
+    at: dict[str, float],
+    omega: float,
+    lower: float,
+    gamma: float,
+    sample_time: float | None = None,
 ) -> Witness:
-    """The L2 witness: the real input direction v of the proven bound on ‖G(jω) v‖/‖v‖."""
+    """The L2 witness: the real input direction v of the proven bound on ‖G(jω) v‖/‖v‖.
+
+    A discrete plant (``sample_time`` Ts) has G(e^{jωTs}) = C(e^{jωTs}I − A)⁻¹B_w + D_w, the
+    frequency response of x[k+1] = A x[k] + B_w w[k] to w[k] = v cos(ω k Ts).
+    """
     from lpvtool.numerics.intervals import mid_rad
 
     A, Bw, C, Dw = (mid_rad(enc[n])[0] for n in ("A", "Bw", "C", "Dw"))
     n = A.shape[0]
-    G = C @ np.linalg.solve(1j * omega * np.eye(n) - A, Bw) + Dw
+    s = 1j * omega if sample_time is None else np.exp(1j * omega * sample_time)
+    G = C @ np.linalg.solve(s * np.eye(n) - A, Bw) + Dw
     _, _, vh = np.linalg.svd(G)
     parts = [p for p in (vh[0].real, vh[0].imag) if np.linalg.norm(p) > 0]
     v = max(parts, key=lambda p: float(np.linalg.norm(G @ p) / np.linalg.norm(p)))
@@ -311,29 +326,6 @@ def switching_search(
                     rate = np.log(rho) / (ta + tb) if rho > 1 + GROWTH_FLOOR else 0.0
                     if rate > best_rate:
                         best_rate, best = rate, (a, b, ta, tb, rho)
-    return best
-
-
-def monodromy_lower_bound(factors: Sequence[Any], *, powers: int = 64) -> float:
-    """A proven lower bound on ρ(Φ) for Φ = the product of arb matrices (last one first).
-
-    ρ(Φ) ≥ (|tr Φ^k| / n)^{1/k} for every k ≥ 1; the best over k ≤ ``powers``, rounded
-    down, or 0.0 if no k gives a positive lower end.
-    """
-    from flint import arb
-
-    phi = factors[0]
-    for f in factors[1:]:
-        phi = f * phi
-    n = phi.nrows()
-    best = 0.0
-    power = phi
-    for k in range(1, powers + 1):
-        low = abs(power.trace()).lower()
-        if low > 0:
-            bound = (low / n) ** (arb(1) / k)
-            best = max(best, float(np.nextafter(float(bound.lower()), -np.inf)))
-        power = power * phi
     return best
 
 
@@ -410,8 +402,9 @@ class Witnesses:
         if self.hinf_at is None or self.hinf_lower is None or not self.hinf_lower > gamma:
             return None
         omega = self.hinf_omega or 0.0
+        Ts = None if self.plant.domain.is_continuous else self.plant.domain.sample_time
         return _frozen_l2(
-            self._enclosure(self.hinf_at), self.hinf_at, omega, self.hinf_lower, gamma
+            self._enclosure(self.hinf_at), self.hinf_at, omega, self.hinf_lower, gamma, Ts
         )
 
     @cached_property
@@ -420,28 +413,70 @@ class Witnesses:
         g = self.grid
         if g is None or (self.frozen is not None and self.frozen.proven):
             return None
-        if not self.plant.domain.is_continuous:
-            return None  # the search switches matrix exponentials: continuous time only
         if not np.all(np.isfinite(g.A)):
             return None
-        growth = np.linalg.eigvals(g.A).real.max(axis=1)
+        discrete = not self.plant.domain.is_continuous
+        eig = np.linalg.eigvals(g.A)
+        growth = np.abs(eig).max(axis=1) - 1.0 if discrete else eig.real.max(axis=1)
         if np.any(growth >= 0):
             return None  # a frozen point already decides (or the grid cannot tell)
         lo, hi = g.theta.min(axis=0), g.theta.max(axis=0)
         corner = np.all((g.theta == lo) | (g.theta == hi), axis=1)
         order = [int(i) for i in (*np.flatnonzero(corner), *np.argsort(-growth))]
-        found = switching_search(g.A, list(dict.fromkeys(order))[:SEARCH_POINTS])
+        chosen = list(dict.fromkeys(order))[:SEARCH_POINTS]
+        found: tuple[int, int, float, float, float] | None
+        if discrete:  # products of the steps A_cl(θ_k) (lpvtool.analysis.witness_discrete)
+            from lpvtool.analysis.witness_discrete import switching_search_discrete
+
+            found = switching_search_discrete(g.A, chosen, floor=GROWTH_FLOOR)
+        else:
+            found = switching_search(g.A, chosen)
         if found is None:
             return None
         a, b, ta, tb, rho = found
+        Ts = float(self.plant.domain.sample_time or 1.0) if discrete else 1.0
         pieces = []
         for i, tau in ((a, ta), (b, tb)):
             point = admissible_point(self.plant, g.theta[i])
             if point is None:
                 return None
             at = {n: float(v) for n, v in zip(self.plant.parameter_names, point, strict=True)}
-            pieces.append(Piece(at, float(tau)))
+            pieces.append(Piece(at, float(tau) * Ts))  # a discrete hold: its steps · Ts
+        if discrete:
+            return self._prove_discrete(tuple(pieces), (int(ta), int(tb)), rho, Ts)
         return self._prove_switching(tuple(pieces), rho)
+
+    def _prove_discrete(
+        self, pieces: tuple[Piece, ...], steps: tuple[int, ...], rho: float, Ts: float
+    ) -> Witness:
+        from lpvtool.analysis.witness_discrete import prove_product
+
+        low = prove_product([p.theta for p in pieces], steps, lambda at: self._enclosure(at)["A"])
+        proven = low > 1
+        where = " then ".join(
+            f"({_theta_text(p.theta)}) for {k} step{'s' if k > 1 else ''}"
+            for p, k in zip(pieces, steps, strict=True)
+        )
+        period = sum(steps)
+        shown = (
+            f"ρ(Φ) ≥ {bound_text(low, 6, 'down')} > 1, proven"
+            if proven
+            else f"ρ(Φ) ≈ {rho:.6g} > 1 in float64 (not proven)"
+        )
+        return Witness(
+            kind="switching",
+            proven=proven,
+            claim=f"θ[k] periodic, holding {where} (Ts = {Ts:g} s): the monodromy matrix "
+            f"Φ = A_b^(k_b) A_a^(k_a) has {shown}, so x[k] grows like ρ(Φ)^(k/p), p = {period} "
+            "steps",
+            how="Φ enclosed in arb balls from interval enclosures of A_cl at both θ (the "
+            "product of the discrete steps, exact), and ρ(Φ) ≥ (|tr Φ^j|/n)^(1/j)"
+            if proven
+            else "float64 matrix powers only; arb could not prove ρ(Φ) > 1",
+            pieces=pieces,
+            growth_rate=float(np.log(low if proven else rho) / (period * Ts)),
+            spectral_radius=float(low if proven else rho),
+        )
 
     def _prove_switching(self, pieces: tuple[Piece, ...], rho: float) -> Witness:
         from flint import ctx
@@ -491,7 +526,7 @@ def witness_for(
     if status == "refuted":
         ref = witnesses.frozen
         if plan.role == "closed_loop" and ref is not None and ref.proven:
-            return status, message, _frozen_unstable(ref)
+            return status, message, _frozen_unstable(ref, witnesses.plant.domain.sample_time)
         if family.has_gamma and solved.fixed_gamma and gamma is not None:
             return status, message, witnesses.frozen_l2(gamma)
         return status, message, None
