@@ -14,9 +14,14 @@ So the optimal γ never increases along the path, and the best certificate so fa
 regardless (each candidate's certificate is the solver's claim, verified on interval
 enclosures of ALL its coefficient LMIs by the usual path of
 :func:`lpvtool.lmi.conic.solve.solve_lmi`; the caller then checks it on the true plant's
-grid).  The binding cell is the one whose coefficient LMI has the largest λ_max of F(Q*)
-at the optimum (closest to 0).  Each step solves every candidate refinement of that cell
-(bisect or elevate, along each axis) and keeps the one that lowers γ most per added LMI.
+grid).  The binding cells are those whose coefficient LMIs have the largest λ_max of
+F(Q*) at the optimum (closest to 0), counting only coefficients that a refinement can
+move: a coefficient at a corner of its cell is the exact F there, and one at c moves
+only along the axes where c is interior (:func:`_refinable`).  Each step tries those
+cells' candidates along those axes (bisect, or elevate by 1), compared by the solver's
+γ alone on float data (a trial only chooses), and keeps the one that lowers γ most per
+added LMI, once it is solved again and verified on interval enclosures; when none
+helps, the top cells along every axis, then their joint bisections.
 
 **Floor.**  The same LMI (23), with the true closed loop, imposed only at the points of
 the validation grid, with one common Q, minimised: no common Q proves a smaller γ on the
@@ -34,7 +39,7 @@ Stopping: proven / floor ≤ 1 + tolerance; a requested γ certified; the LMI bu
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import TypeVar
 
@@ -59,11 +64,12 @@ from lpvtool.analysis.refine_path import (
     _CellCache,
 )
 from lpvtool.analysis.results import TruePlant
-from lpvtool.lmi.conic.solve import LmiResult, SolverOptions, solve_lmi
+from lpvtool.lmi.conic.problem import LmiProblem
+from lpvtool.lmi.conic.solve import LmiResult, SolverOptions, solve_lmi, solver_gamma_min
 from lpvtool.lmi.families import BRL, LQ, LYAPUNOV, Family, LoopData
-from lpvtool.lmi.relaxations.bernstein import closed_loop_forms
+from lpvtool.lmi.relaxations.bernstein import ClosedLoopForms, closed_loop_forms
 from lpvtool.lmi.relaxations.conditions import ConditionChoice
-from lpvtool.lmi.relaxations.subdivide import Cell, whole_box
+from lpvtool.lmi.relaxations.subdivide import Cell, cell_loop, whole_box
 from lpvtool.plant.model import LPVModel
 
 __all__ = [
@@ -93,34 +99,108 @@ def _solve(asm: _Assembled, options: SolverOptions, family: Family = BRL) -> Lmi
 
 #: A candidate counts only if it lowers γ by more than this fraction (else: stalled).
 MIN_GAIN = 1e-3
-#: Refinement tries the candidates of this many binding cells per step.
+#: Refinement tries the candidates of at most this many binding cells per step.
 BINDING_CELLS = 3
+#: A cell binds when its top refinable coefficient LMI has λ_max within this factor of
+#: the top one's (both < 0); within a cell, the coefficients within :data:`AXIS_FACTOR`
+#: of its top one name the axes to refine.
+BINDING_FACTOR = 100.0
+AXIS_FACTOR = 10.0
+
+#: A binding cell, the axes along which to elevate it and those along which to bisect it
+#: (None: every axis).
+_Binding = tuple[int, tuple[int, ...] | None, tuple[int, ...] | None]
 
 
-def _binding_cells(res: LmiResult, owner: Sequence[int]) -> list[int]:
-    """The cells whose coefficient LMIs have the largest λ_max of F(Q*) (closest to 0).
+def _refinable(
+    c: tuple[int, ...], shape: Sequence[int], cell: Cell, cover: CoverMap | None
+) -> tuple[tuple[int, ...], tuple[int, ...]] | None:
+    """The axes along which elevation, and bisection, can move the coefficient LMI at c.
 
-    At the optimum several LMIs are active: those where the true condition binds, and
-    those where the relaxation is loose; only a trial solve tells them apart, so the
-    candidates of the first :data:`BINDING_CELLS` cells are all tried.
+    Along an axis where c is interior (0 < c_k < degree_k) both can.  A coefficient at a
+    corner of its cell is the exact F at that point (the Bernstein form interpolates its
+    corners, and (S1), (S2), (B3) keep them), so nothing moves it: None.  Under a
+    covering the cell is a box of ξ, whose corners and ends along a fictitious axis are
+    points of the plant only where the θ-cell's corners reach them
+    (:meth:`~lpvtool.analysis.refine_cover.CoverMap.corner_images`, a float test: it only
+    chooses); where they are not, bisecting θ shrinks the box and can move them.
+    """
+    interior = tuple(a for a, (ck, n) in enumerate(zip(c, shape, strict=True)) if 0 < ck < n - 1)
+    if cover is None:
+        return (interior, interior) if interior else None
+    images = cover.corner_images(cell)
+    ends = tuple(None if a in interior else int(c[a] > 0) for a in range(len(c)))
+    every = tuple(range(cover.q_theta))
+    if not interior:
+        return None if ends in images else ((), every)
+    bisect = {cover.kept_index[a] for a in interior} - {None}
+    fictitious = [a for a, k in enumerate(cover.kept_index) if k is None]
+    if any(a in interior or all(img[a] != ends[a] for img in images) for a in fictitious):
+        unkept = set(every) - set(cover.kept_index)
+        bisect |= unkept or set(every)
+    return interior, tuple(sorted(k for k in bisect if k is not None))
+
+
+def _binding_cells(
+    res: LmiResult,
+    owner: Sequence[int],
+    cells: Sequence[Cell] = (),
+    degree: Sequence[int] = (),
+    cover: CoverMap | None = None,
+) -> list[_Binding]:
+    """The cells whose refinable coefficient LMIs have the largest λ_max of F(Q*).
+
+    At the optimum several LMIs are active (λ_max near 0): those where the true condition
+    binds (a cell's corner, :func:`_refinable`: no refinement moves it), and those where
+    the relaxation is loose.  The cells ranked by their top refinable λ_max, those within
+    :data:`BINDING_FACTOR` of the first (at most :data:`BINDING_CELLS`), each with the
+    axes of its coefficients within :data:`AXIS_FACTOR` of its top one.  Without the
+    eigenvalues (or ``cells``), the first cells along every axis.
     """
     eigs = res.verification.eigenvalues if res.verification is not None else ()
     if len(eigs) != len(owner):
-        return sorted(set(owner))[:BINDING_CELLS]
-    top: dict[int, float] = {}
-    for cell, lam in zip(owner, eigs, strict=True):
-        top[cell] = max(top.get(cell, -np.inf), lam)
-    return sorted(top, key=lambda c: -top[c])[:BINDING_CELLS]
+        return [(c, None, None) for c in sorted(set(owner))[:BINDING_CELLS]]
+    if not cells:
+        top0: dict[int, float] = {}
+        for j, lam in zip(owner, eigs, strict=True):
+            top0[j] = max(top0.get(j, -np.inf), lam)
+        return [(c, None, None) for c in sorted(top0, key=lambda c: -top0[c])[:BINDING_CELLS]]
+    per_cell: dict[int, list[tuple[float, tuple[int, ...], tuple[int, ...]]]] = {}
+    k = 0
+    for i, cell in enumerate(cells):
+        shape = [d + e + 1 for d, e in zip(degree, cell.elevation, strict=True)]
+        for c in np.ndindex(*shape):
+            axes = _refinable(c, shape, cell, cover)
+            if axes is not None:
+                per_cell.setdefault(i, []).append((float(eigs[k]), *axes))
+            k += 1
+    tops = {i: max(lam for lam, _, _ in v) for i, v in per_cell.items()}
+    out: list[_Binding] = []
+    for i in sorted(tops, key=lambda c: -tops[c])[:BINDING_CELLS]:
+        if tops[i] < BINDING_FACTOR * max(tops.values()):
+            break
+        near = [(e, b) for lam, e, b in per_cell[i] if lam >= AXIS_FACTOR * tops[i]]
+        elevate = tuple(sorted({a for e, _ in near for a in e}))
+        out.append((i, elevate, tuple(sorted({a for _, b in near for a in b}))))
+    return out
 
 
-def _candidates(cells: Sequence[Cell], i: int) -> list[tuple[str, list[Cell]]]:
-    """Bisect cell i along each axis, or elevate it by 1 along each axis."""
+def _candidates(
+    cells: Sequence[Cell],
+    i: int,
+    elevate: Sequence[int] | None = None,
+    bisect: Sequence[int] | None = None,
+) -> list[tuple[str, list[Cell]]]:
+    """Bisect cell i along each axis of ``bisect``, or elevate it by 1 along each of ``elevate``.
+
+    None: every axis (θ's for bisection, the Bernstein degrees' (ξ's) for elevation).
+    """
     out = []
     cell = cells[i]
-    for axis in range(len(cell.bounds)):  # θ's axes (under a covering, not ξ's)
+    for axis in range(len(cell.bounds)) if bisect is None else bisect:
         lo, hi = cell.bisected(axis)
         out.append((f"bisect cell {i} along axis {axis}", [*cells[:i], lo, hi, *cells[i + 1 :]]))
-    for axis in range(len(cell.elevation)):  # the Bernstein degrees' axes (ξ's)
+    for axis in range(len(cell.elevation)) if elevate is None else elevate:
         out.append(
             (
                 f"elevate cell {i} along axis {axis}",
@@ -166,9 +246,17 @@ def refine_gamma_min(
     certified).  Returns the best verified certificate on the path.  Under a covering
     (``cover``) the cells are cells of the plant's own θ, each with its own box of ξ
     (:mod:`lpvtool.analysis.refine_cover`).
+
+    Each step compares its candidates by the solver's γ alone, on float data
+    (:func:`lpvtool.lmi.conic.solve.solver_gamma_min`): a trial only chooses.  The chosen
+    one is then assembled in interval arithmetic, solved and verified
+    (:func:`lpvtool.lmi.conic.solve.solve_lmi`), and becomes the next step only if its
+    verified γ is lower; else the next best candidate is, and so on.
     """
     t0 = time.process_time()
     forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
+    float_forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="float")
+    trials = _Trials(float_forms, cover, options, family)
     q = len(model.symbols)
     whole = cover.whole(elevation) if cover is not None else whole_box(q, elevation)
     cells = [whole] if cells is None else list(cells)
@@ -199,6 +287,9 @@ def refine_gamma_min(
             covering=cover is not None,
         )
 
+    def out_of_time() -> bool:
+        return time.process_time() - t0 >= cpu_seconds
+
     if best.status != "certified" or best.gamma is None:
         return done("not_certified")
     path.append(
@@ -217,38 +308,95 @@ def refine_gamma_min(
             return done("floor_above_target")
         if floor is not None and floor > 0 and best.gamma <= floor * (1 + tolerance):
             return done("tolerance")
-        if time.process_time() - t0 >= cpu_seconds:
+        if out_of_time():
             return done("cpu")
-        trials: list[tuple[float, str, list[Cell], _Assembled, LmiResult]] = []
-        binding = _binding_cells(best, asm.owner)
-        candidates = [c for i in binding for c in _candidates(cells, i)]
-        for action, new_cells in [*candidates, (None, []), *_joint(cells, binding)]:
-            if action is None:  # the joint bisections only when no single one helps
-                if trials:
-                    break
-                continue
-            added = sum(c.n_lmis(forms.degree) for c in new_cells) - len(asm.terms)
-            if len(asm.terms) + added > max_lmis:
-                continue
-            if time.process_time() - t0 >= cpu_seconds:
-                break
-            trial_asm = assemble(new_cells)
-            res = _solve(trial_asm, options, family)
-            if (
-                res.status == "certified"
-                and res.gamma is not None
-                and res.gamma < best.gamma * (1 - MIN_GAIN)
+        targeted = _binding_cells(best, asm.owner, cells, forms.degree, cover)
+        broad = _binding_cells(best, asm.owner)  # the top cells along every axis
+        stages = [
+            [c for i, e, b in targeted for c in _candidates(cells, i, e, b)],
+            [c for i, _, _ in broad for c in _candidates(cells, i)],
+            _joint(cells, [i for i, _, _ in broad]),  # only when no single one helps
+        ]
+        tried: set[tuple[Cell, ...]] = set()
+        chosen = None
+        for stage in stages:
+            fresh = [(a, nc) for a, nc in stage if tuple(nc) not in tried]
+            tried.update(tuple(nc) for _, nc in fresh)
+            n = len(asm.terms)
+            for _, action, new_cells in _ranked(
+                fresh, trials, best.gamma, floor, n, max_lmis, out_of_time
             ):
-                score = _score(best.gamma, res.gamma, floor, added, action.startswith("bisect"))
-                trials.append((score, action, new_cells, trial_asm, res))
-        if not trials:
-            over = all(sum(c.n_lmis(forms.degree) for c in nc) > max_lmis for _, nc in candidates)
-            if over:
+                if out_of_time():
+                    break
+                trial_asm = assemble(new_cells)
+                res = _solve(trial_asm, options, family)
+                if res.status == "certified" and res.gamma is not None and res.gamma < best.gamma:
+                    chosen = (action, new_cells, trial_asm, res)
+                    break
+            if chosen is not None or out_of_time():
+                break
+        if chosen is None:
+            every = [nc for stage in stages[:2] for _, nc in stage]
+            if every and all(sum(c.n_lmis(forms.degree) for c in nc) > max_lmis for nc in every):
                 return done("max_lmis")
-            return done("cpu" if time.process_time() - t0 >= cpu_seconds else "stalled")
-        _, action, cells, asm, best = max(trials, key=lambda t: t[0])
+            return done("cpu" if out_of_time() else "stalled")
+        action, cells, asm, best = chosen
         assert best.gamma is not None
         path.append(RefineStep(action, tuple(cells), len(asm.terms), best.gamma))
+
+
+def _ranked(
+    candidates: Sequence[tuple[str, list[Cell]]],
+    trials: _Trials,
+    gamma: float,
+    floor: float | None,
+    n_lmis: int,
+    max_lmis: int,
+    out_of_time: Callable[[], bool],
+) -> list[tuple[float, str, list[Cell]]]:
+    """The candidates within the LMI budget whose solver's γ lowers ``gamma``, best first.
+
+    Each is scored by :func:`_score` on its unverified trial γ
+    (:meth:`_Trials.gamma_min`); the caller verifies them in this order.
+    """
+    ranked: list[tuple[float, str, list[Cell]]] = []
+    for action, new_cells in candidates:
+        added = sum(c.n_lmis(trials.forms.degree) for c in new_cells) - n_lmis
+        if n_lmis + added > max_lmis:
+            continue
+        if out_of_time():
+            break
+        claim = trials.gamma_min(new_cells)
+        if claim is not None and claim < gamma * (1 - MIN_GAIN):
+            score = _score(gamma, claim, floor, added, action.startswith("bisect"))
+            ranked.append((score, action, new_cells))
+    return sorted(ranked, key=lambda t: -t[0])
+
+
+class _Trials:
+    """The trial solves of one refinement: float coefficient data per cell, computed once."""
+
+    def __init__(
+        self,
+        forms: ClosedLoopForms,
+        cover: CoverMap | None,
+        options: SolverOptions,
+        family: Family,
+    ) -> None:
+        self.forms, self.cover, self.options, self.family = forms, cover, options, family
+        self.cache: dict[Cell, tuple[LoopData, ...]] = {}
+
+    def gamma_min(self, cells: Sequence[Cell]) -> float | None:
+        """The solver's γ_min on these cells (float data, unverified)."""
+        data: dict[tuple[int, int], LoopData] = {}
+        for c in cells:
+            xc = self.cover.xi_cell(c) if self.cover is not None else c
+            if xc not in self.cache:
+                self.cache[xc] = cell_loop(self.forms, xc).data
+            for d in self.cache[xc]:
+                data[(len(data), len(data))] = d
+        terms = tuple(((k, k),) for k in range(len(data)))
+        return solver_gamma_min(LmiProblem(self.family, terms, data), self.options)
 
 
 def _joint(cells: Sequence[Cell], binding: Sequence[int]) -> list[tuple[str, list[Cell]]]:

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
@@ -57,6 +57,8 @@ class CoverMap:
     model: LPVModel
     #: For each ξ coordinate: the index of the θ it keeps, or None for a fictitious one.
     kept_index: tuple[int | None, ...]
+    _xi: dict[Cell, Cell] = field(default_factory=dict, repr=False)
+    _images: dict[Cell, frozenset[tuple[int | None, ...]]] = field(default_factory=dict, repr=False)
 
     @property
     def q_theta(self) -> int:
@@ -79,8 +81,40 @@ class CoverMap:
         return Cell(tuple(one for _ in range(self.q_theta)), tuple(int(k) for k in elevation))
 
     def xi_cell(self, cell: Cell) -> Cell:
-        """The ξ-cell Ξ(C) of (C1) for a θ-cell, in Ξ's normalised coordinates."""
-        return _xi_cell(self, cell.bounds, cell.elevation)
+        """The ξ-cell Ξ(C) of (C1) for a θ-cell, in Ξ's normalised coordinates (memoised)."""
+        if cell not in self._xi:
+            self._xi[cell] = _xi_cell(self, cell.bounds, cell.elevation)
+        return self._xi[cell]
+
+    def corner_images(self, cell: Cell, tol: float = 1e-6) -> frozenset[tuple[int | None, ...]]:
+        """Where the θ-cell's corners land on its ξ-cell, per ξ axis: 0, 1 or None.
+
+        0: at the ξ-cell's lower bound, 1: at its upper one, None: neither (within
+        ``tol`` of Ξ's normalised width).  In float64 (the controller's schedule ξ(θ)):
+        it only chooses refinements (:func:`lpvtool.analysis.refine._refinable`), it
+        proves nothing.
+        """
+        if cell not in self._images:
+            xi = self.xi_cell(cell)
+            lo, hi = np.array(self.lower), np.array(self.upper)
+            a = np.array([[float(x) for x in b] for b in cell.bounds])
+            corners = np.array(
+                [
+                    [lo[k] + (hi[k] - lo[k]) * a[k, bit] for k, bit in enumerate(bits)]
+                    for bits in np.ndindex(*([2] * self.q_theta))
+                ]
+            )
+            xlo, xhi = self.model.polytope.lower, self.model.polytope.upper
+            lam = (np.asarray(self.truth.schedule(corners), dtype=float) - xlo) / (xhi - xlo)
+            out = set()
+            for point in lam:
+                sig: list[int | None] = []
+                for x, (b0, b1) in zip(point, xi.bounds, strict=True):
+                    at0, at1 = abs(x - float(b0)) <= tol, abs(x - float(b1)) <= tol
+                    sig.append(0 if at0 else 1 if at1 else None)
+                out.add(tuple(sig))
+            self._images[cell] = frozenset(out)
+        return self._images[cell]
 
 
 def cover_map(model: LPVModel, truth: TruePlant) -> CoverMap:

@@ -159,12 +159,14 @@ def _solve(
     Pi: np.ndarray,
     memo: LyapunovMemo | None = None,
     terms: Sequence[Sequence[tuple[int, int]]] | None = None,
+    known_gmin: LmiResult | None = None,
 ) -> _Solved:
     """Stage 1: solve the plan's LMIs (and γ_min for eq. 23), settled through eq. (11).
 
     ``memo`` is the run's: the Lyapunov test (11) of the same terms and data, which
     (22), γ_min and (23) settle through, is solved once.  ``terms``: the LMIs, if not
-    the plan's (a refinement's cells).
+    the plan's (a refinement's cells); ``known_gmin``: their certified γ_min, already
+    solved and verified on these terms and enclosures (a refinement's), not solved again.
     """
     if plan.choice.kind == "not_applicable":
         return _Solved(None, None, None, f"no finite LMI test applies: {plan.choice.reason}")
@@ -176,7 +178,9 @@ def _solve(
     if not plan.family.has_gamma:
         res = solve_settled(problem.replace(Pi=Pi), options=solver, memo=memo)
         return _Solved(res, None, None, res.message)
-    gmin = solve_settled(problem.replace(minimise_gamma=True), options=solver, memo=memo)
+    gmin = known_gmin or solve_settled(
+        problem.replace(minimise_gamma=True), options=solver, memo=memo
+    )
     certified_gamma = gmin.gamma if gmin.status == "certified" else None
     gamma = options.gamma
     if gamma is None:
@@ -760,7 +764,10 @@ def refine_solved(
         if ref is None or len(ref.path) < 2:
             out[i], refs[i] = annotate(s, ref), ref
             continue
-        again = _solve(p, ref.data, ref.enclosure, options, Pi, memo, terms=ref.terms)
+        known = ref.result if p.family.has_gamma and ref.result.status == "certified" else None
+        again = _solve(
+            p, ref.data, ref.enclosure, options, Pi, memo, terms=ref.terms, known_gmin=known
+        )
         if kept_solve(p.family, s.gmin, again.gmin, s.res, again.res):
             out[i], refs[i] = again, ref
     return out, refs

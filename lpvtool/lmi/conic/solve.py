@@ -47,6 +47,7 @@ __all__ = [
     "picos_problem",
     "short_of_optimal",
     "solve_lmi",
+    "solver_gamma_min",
     "sqrt_up",
     "summed_term",
     "validate_solver",
@@ -597,6 +598,29 @@ def solve_lmi(
     second = _solve_once(p, again)
     said = f"in the Schur complement of (23): {first.status}"
     return replace(second, message=f"{second.message} (solved in the symmetric form; {said})")
+
+
+def solver_gamma_min(problem: LmiProblem, options: SolverOptions) -> float | None:
+    """The solver's γ_min of ``problem``, unverified: a claim to compare, never a certificate.
+
+    The same scaling and form as :func:`solve_lmi` (the Schur complement of (23) when the
+    family has one), without the verification: for choosing among trial conditions
+    (:mod:`lpvtool.analysis.refine`), whose chosen one is then solved and verified by
+    :func:`solve_lmi`.  None when the solver returns no optimal γ.
+    """
+    p = replace(problem, minimise_gamma=True, gamma=None)
+    if not p.terms or not p.family.has_gamma:
+        return None
+    used = sorted({pair for term in p.terms for pair in term})
+    scaling = options.scaling or choose_scaling((p.data[q] for q in used), enabled=options.scale)
+    if not p.family.time_scalable:
+        scaling = Scaling(scaling.T, 1.0)
+    schur = _uses_schur(p, options)
+    sp = ScaledProblem(p.family, p.terms, _scaled(scaling, p.data, used), None, None, True, schur)
+    raw = _dispatch(sp, options)
+    if raw.error is not None or raw.status != "optimal" or raw.y is None or not raw.y > 0:
+        return None
+    return float(np.sqrt(raw.y)) if schur else float(raw.y)
 
 
 def _solve_once(p: LmiProblem, options: SolverOptions) -> LmiResult:

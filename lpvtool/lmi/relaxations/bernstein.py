@@ -468,6 +468,8 @@ class BernsteinLoop:
         def f(x: np.ndarray) -> np.ndarray:
             if not x.size:
                 return np.zeros(x.shape)
+            if self.arithmetic == "interval":  # the midpoints, one precision context
+                return mid_rad(x)[0]
             return np.asarray(np.vectorize(_to_float_scalar, otypes=[float])(x), dtype=float)
 
         data = tuple(LoopData(f(d.A), f(d.Bw), f(d.C), f(d.Dw)) for d in self.data)
