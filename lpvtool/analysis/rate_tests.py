@@ -42,6 +42,7 @@ from lpvtool.plant.remainder import require_no_remainder
 from lpvtool.plant.time import require_domain
 
 __all__ = [
+    "DEFAULT_REFINE_ROUNDS",
     "RateCheck",
     "RateOptions",
     "RateSweep",
@@ -59,6 +60,11 @@ RATE_TESTS: tuple[tuple[str, Family], ...] = tuple(
 )
 
 
+#: Adaptive subdivision rounds of the rate-bounded tests by default; the stop against the
+#: floor (``tolerance``) usually ends them first.
+DEFAULT_REFINE_ROUNDS = 10
+
+
 @dataclass(frozen=True)
 class RateOptions:
     """What the rate-bounded tests run.
@@ -74,7 +80,7 @@ class RateOptions:
     rates: RateBox
     lyapunov: LyapunovForm = "affine"
     cells: int = 1
-    refine: int = 6
+    refine: int = DEFAULT_REFINE_ROUNDS
     max_cells: int = 32
     elevate: int = 0
     sweep: tuple[float, ...] = ()

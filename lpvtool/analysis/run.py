@@ -178,8 +178,10 @@ def _solve(
     if not plan.family.has_gamma:
         res = solve_settled(problem.replace(Pi=Pi), options=solver, memo=memo)
         return _Solved(res, None, None, res.message)
-    gmin = known_gmin or solve_settled(
-        problem.replace(minimise_gamma=True), options=solver, memo=memo
+    gmin = (
+        known_gmin
+        if known_gmin is not None
+        else solve_settled(problem.replace(minimise_gamma=True), options=solver, memo=memo)
     )
     certified_gamma = gmin.gamma if gmin.status == "certified" else None
     gamma = options.gamma

@@ -319,7 +319,7 @@ RefineOpt = Annotated[
         "--refine",
         min=0,
         max=50,
-        help="Adaptive subdivision rounds of the rate-bounded tests (default 6).",
+        help="Adaptive subdivision rounds of the rate-bounded tests (default 10).",
         show_default=False,
     ),
 ]

@@ -682,7 +682,7 @@ def _rate_options(
     Their first SDP is refused above ``limits`` (:func:`lpvtool.pipeline.budget.check_pdlf_work`),
     and the refinement stops below them.
     """
-    from lpvtool.analysis.rate_tests import RateOptions
+    from lpvtool.analysis.rate_tests import DEFAULT_REFINE_ROUNDS, RateOptions
     from lpvtool.lmi.pdlf.solve import RateBox
 
     spec = prepared.spec
@@ -702,7 +702,7 @@ def _rate_options(
     options = RateOptions(
         _scheduling_rates(prepared, declared),
         lyapunov=lyapunov or "affine",
-        refine=6 if request.refine is None else request.refine,
+        refine=DEFAULT_REFINE_ROUNDS if request.refine is None else request.refine,
         sweep=sweep,
         max_lmis=limits.max_lmis,
     )

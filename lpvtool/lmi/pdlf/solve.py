@@ -559,10 +559,30 @@ BINDING = -1e-3
 BINDING_RATIO = 3.0
 
 
+def _refinable(data: CoefficientData) -> np.ndarray:
+    """Which coefficients of a cell a refinement can move: those not at a cell corner.
+
+    At a corner of its cell (c_k ∈ {0, degree_k} on every axis) a Bernstein coefficient
+    is the condition's exact value at that point (the form interpolates its corners, and
+    subdivision and elevation keep them), so it binds wherever the cell is cut.
+    """
+    return np.array(
+        [any(0 < ck < dk for ck, dk in zip(c, data.degree, strict=True)) for c in data.indices],
+        dtype=bool,
+    )
+
+
 def _cell_worst(
     pr: _Problem, pc: Piece, data: CoefficientData, P: Sequence[np.ndarray], g: Any
 ) -> float:
-    """Largest diagonally scaled eigenvalue of a cell's LMIs at (P, γ) (float midpoints)."""
+    """Largest diagonally scaled eigenvalue of a cell's refinable LMIs at (P, γ) (midpoints).
+
+    Only the coefficients :func:`_refinable` names count (−inf when there are none): a
+    cell that binds only at its corners binds on the true condition, which no split moves.
+    """
+    movable = _refinable(data)
+    if not movable.any():
+        return -np.inf
     Pc = [x.mid for x in cell_P(BALL_OPS, pc.weights, [Ball(x) for x in P], floats=False)]
     st = stacked(data)
     st_mid = CoefficientData(
@@ -582,7 +602,7 @@ def _cell_worst(
         diag = np.abs(np.diagonal(F, axis1=-2, axis2=-1))
         dsc = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0))
         Fs = dsc[:, :, None] * F * dsc[:, None, :]
-        worst = max(worst, float(np.max(np.linalg.eigvalsh(Fs)[:, -1])))
+        worst = max(worst, float(np.max(np.linalg.eigvalsh(Fs)[movable, -1])))
     return worst
 
 
@@ -594,8 +614,9 @@ def _cells_to_split(
 ) -> dict[int, int]:
     """{cell: axis} for the binding cells, each along the axis whose halves bind least.
 
-    A cell binds when its tightest LMI (largest eigenvalue after a unit-diagonal scaling)
-    is above ``BINDING``, or within ``BINDING_RATIO`` of the tightest over all cells.
+    A cell binds when its tightest refinable LMI (largest eigenvalue after a unit-diagonal
+    scaling; not at a cell corner) is above ``BINDING``, or within ``BINDING_RATIO`` of the
+    tightest over all cells.
 
     ``make(box)`` gives the (Piece, data) of a box.  For every binding cell and every
     axis, the two halves are expanded and their LMIs evaluated at the current (P, γ);
@@ -609,7 +630,7 @@ def _cells_to_split(
     ]
     top = max(worst)
     for i, pc in enumerate(pr.pieces):
-        if worst[i] <= BINDING and worst[i] < BINDING_RATIO * top:
+        if not np.isfinite(worst[i]) or (worst[i] <= BINDING and worst[i] < BINDING_RATIO * top):
             continue
         scores = []
         for axis in range(len(pc.lower)):
