@@ -68,6 +68,7 @@ SLOW: frozenset[str] = frozenset(
         "cli/test_spec_budget.py::test_the_memory_limit_can_be_raised_and_n40_is_within_the_defaults",
         "property/test_refine.py::test_buck_default_is_refined_to_the_target",
         "property/test_refine.py::test_a_requested_gamma_is_a_target",
+        "unit/test_refine_choice.py::test_the_buck_path_bisects_towards_e_zero_and_is_verified",
         "property/test_refine_cover.py::test_the_sqrt_covering_is_refined_to_within_5_percent_of_the_floor",
         "cli/test_batch_review.py::test_the_junit_file_has_no_python_none",
         "cli/test_cli_conventions.py::test_batch_writes_its_summary_with_output_and_keeps_json_file_hidden",
