@@ -2,8 +2,8 @@
 today's conditions (refinement off: an LMI budget of 9), measured in the same run.
 
 Per spec: proven γ_min, the common-Q floor, the LMIs, why refinement stopped, and the
-CPU time (``time.process_time``, median of ``REPEATS``) of the whole ``run_check`` with
-and without refinement.  The peer: the same floor (one Q, (23) at the validation grid's
+CPU time (``time.process_time``, the least of ``REPEATS``, the two runs interleaved so
+that both see the same load) of the whole ``run_check`` with and without refinement.  The peer: the same floor (one Q, (23) at the validation grid's
 points, γ minimised) solved by an independent CVXPY formulation (tests/peers_cvxpy.py) in
 the same run, and proven γ / the peer's floor.  Targets (issue 19): γ_min ≤ 23.06 on buck
 and buck_inv_r, using ≤ 3× the CPU of today's check; within 5 % of the floor on the
@@ -19,7 +19,6 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -44,7 +43,7 @@ SPECS = (
     ("specs/buck_inv_r.yaml", False),
     ("tests/data/refine/sqrt_cover.yaml", True),
 )
-REPEATS = 3
+REPEATS = 5
 
 
 def _setup(path: str, cover: bool) -> tuple[object, object, object]:
@@ -87,11 +86,14 @@ def _peer_floor(path: str, cover: bool) -> float | None:
 
 def main() -> None:
     for path, cover in SPECS:
-        today = [_run(path, cover, RefineBudget(max_lmis=9)) for _ in range(REPEATS)]
-        refined = [_run(path, cover, RefineBudget()) for _ in range(REPEATS)]
+        _run(path, cover, RefineBudget(max_lmis=9))  # warm-up: imports, caches
+        today, refined = [], []
+        for _ in range(REPEATS):
+            today.append(_run(path, cover, RefineBudget(max_lmis=9)))
+            refined.append(_run(path, cover, RefineBudget()))
         peer_floor = _peer_floor(path, cover)
-        t_today = statistics.median(t for t, _ in today)
-        t_ref = statistics.median(t for t, _ in refined)
+        t_today = min(t for t, _ in today)
+        t_ref = min(t for t, _ in refined)
         l2_today, l2 = today[0][1], refined[0][1]
         ref = l2.refinement  # type: ignore[attr-defined]
         print(
