@@ -229,6 +229,8 @@ def _render_synthesis(res: dict[str, Any], console: Console) -> None:
         f"({p['n_lmis']} LMIs); gain bound: {p['gain_bound']}",
         highlight=False,
     )
+    if p.get("refinement"):
+        console.print(f"   {p['refinement']['text']}", highlight=False)
     console.print(
         f"   {values or 'no value'}; ‖K_i‖₂ = "
         + ", ".join(number_text(g) for g in res["gain_norms"])

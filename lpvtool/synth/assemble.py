@@ -25,6 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any, Literal
 
 import numpy as np
@@ -118,6 +119,9 @@ class Sdp:
 
     mode: Mode
     brl_terms: tuple[Term, ...] = ()
+    #: Exact weight of each pair of each bounded-real term (:mod:`lpvtool.synth.refine`,
+    #: the Bernstein coefficients on cells); empty: every pair weighs 1.
+    brl_weights: tuple[tuple[Fraction, ...], ...] = ()
     lq_terms: tuple[Term, ...] = ()
     region_terms: tuple[Term, ...] = ()
     gamma: float | None = None  # fixed γ of the bounded-real blocks (min_gamma: None)
@@ -238,11 +242,13 @@ def solve_sdp(sd: Scaled, sdp: Sdp, options: SolverOptions) -> SdpResult | str:
     if sdp.brl_form == "squared" and sdp.brl_terms:
         # min_gamma: g stands for γ²; otherwise the fixed γ².
         w_block = g if g is not None else sdp.gamma**2  # type: ignore[operator]
-    for term in sdp.brl_terms:
+    for k, term in enumerate(sdp.brl_terms):
         blocks = []
-        for i, j in term:
+        weights = sdp.brl_weights[k] if sdp.brl_weights else (Fraction(1),) * len(term)
+        for (i, j), weight in zip(term, weights, strict=True):
             Z, W, _, d = loop(i, j)
-            blocks.append(bounded_real_block(PICOS, Z, W, Q, d, w=w_block, z=z_block))
+            F = bounded_real_block(PICOS, Z, W, Q, d, w=w_block, z=z_block)
+            blocks.append(F if weight == 1 else F * float(weight))
         strict(_term_sum(blocks))
     for term in sdp.lq_terms:
         blocks = []

@@ -16,10 +16,12 @@ from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.synth.types import Region, UncontrollableMode
 
-__all__ = ["not_proven_reason", "reaching_theta"]
+__all__ = ["PBH_RTOL", "not_proven_reason", "reaching_theta", "uncontrollable_vertex_modes"]
 
 #: A plant vertex reaches a covering corner when ξ(θ_j) is within this part of the box width.
 CORNER_RTOL = 1e-9
+#: PBH: [A − λI, B] is rank deficient when σ_min/σ_max ≤ this.
+PBH_RTOL = 1e-9
 
 
 def reaching_theta(plant: LPVModel, covering: Covering, corner: np.ndarray) -> np.ndarray | None:
@@ -56,3 +58,36 @@ def not_proven_reason(region: Region, mode: UncontrollableMode) -> str:
         "B_i is not exactly 0 on interval enclosures, or the mode lies within its error "
         "bound of the region's edge"
     )
+
+
+def uncontrollable_vertex_modes(
+    model: LPVModel, *, rtol: float = PBH_RTOL
+) -> tuple[UncontrollableMode, ...]:
+    """Modes λ of A_i with rank [A_i − λI, B_i] < n (PBH), at every vertex.
+
+    Such a λ is an eigenvalue of A_i − B_i K for every K, so of the frozen closed loop at
+    vertex i for any scheduled controller; every synthesis condition contains the term
+    (i, i), so a region that excludes λ makes the synthesis infeasible.
+    """
+    A, B = model.at_vertices("A"), model.at_vertices("B")
+    labels = model.polytope.labels
+    n = A.shape[1]
+    out: list[UncontrollableMode] = []
+    for i in range(A.shape[0]):
+        Ai, Bi = A[i], B[i]
+        b_norm = float(np.linalg.norm(Bi, 2)) if Bi.size else 0.0
+        a_norm = max(float(np.linalg.norm(Ai, 2)), 1.0)
+        Bs = Bi * (a_norm / b_norm) if b_norm > 0 else Bi
+        for lam in np.linalg.eigvals(Ai):
+            if lam.imag < 0:
+                continue
+            if b_norm == 0:
+                out.append(UncontrollableMode(i, labels[i], complex(lam), 0.0))
+                continue
+            s = np.linalg.svd(
+                np.hstack([Ai - lam * np.eye(n), Bs.astype(complex)]), compute_uv=False
+            )
+            ratio = float(s[n - 1] / s[0]) if s[0] > 0 else 0.0
+            if ratio <= rtol:
+                out.append(UncontrollableMode(i, labels[i], complex(lam), ratio))
+    return tuple(out)

@@ -28,7 +28,8 @@ from lpvtool.synth.lmis import (
     guaranteed_cost_block,
     sector_block,
 )
-from lpvtool.synth.mode_proof import not_proven_reason, reaching_theta
+from lpvtool.synth.mode_proof import not_proven_reason, reaching_theta, uncontrollable_vertex_modes
+from lpvtool.synth.refine import SynthRefinement, coefficient_enclosures, refine_min_gamma
 from lpvtool.synth.types import (
     Region,
     SynthesisInfeasible,
@@ -53,8 +54,6 @@ ALL_MATRICES = ("A", "B", "C", "D", "Bw", "Dw")
 RUNAWAY_GAIN = 1e9
 #: Relative γ increases tried when the synthesised γ does not verify (solver accuracy).
 GAMMA_BUMPS = (1e-6, 1e-5, 1e-4, 1e-3)
-#: PBH: [A − λI, B] is rank deficient when σ_min/σ_max ≤ this.
-PBH_RTOL = 1e-9
 #: κ ladder of ``feasible`` at a given γ without a gain bound.
 KAPPA_LADDER = tuple(10.0**k for k in range(0, 16))
 
@@ -147,39 +146,6 @@ def _refuse(choice: SynthesisConditions) -> DesignError:
 
 
 # --------------------------------------------------------------------------- PBH
-
-
-def uncontrollable_vertex_modes(
-    model: LPVModel, *, rtol: float = PBH_RTOL
-) -> tuple[UncontrollableMode, ...]:
-    """Modes λ of A_i with rank [A_i − λI, B_i] < n (PBH), at every vertex.
-
-    Such a λ is an eigenvalue of A_i − B_i K for every K, so of the frozen closed loop at
-    vertex i for any scheduled controller; every synthesis condition contains the term
-    (i, i), so a region that excludes λ makes the synthesis infeasible.
-    """
-    A, B = model.at_vertices("A"), model.at_vertices("B")
-    labels = model.polytope.labels
-    n = A.shape[1]
-    out: list[UncontrollableMode] = []
-    for i in range(A.shape[0]):
-        Ai, Bi = A[i], B[i]
-        b_norm = float(np.linalg.norm(Bi, 2)) if Bi.size else 0.0
-        a_norm = max(float(np.linalg.norm(Ai, 2)), 1.0)
-        Bs = Bi * (a_norm / b_norm) if b_norm > 0 else Bi
-        for lam in np.linalg.eigvals(Ai):
-            if lam.imag < 0:
-                continue
-            if b_norm == 0:
-                out.append(UncontrollableMode(i, labels[i], complex(lam), 0.0))
-                continue
-            s = np.linalg.svd(
-                np.hstack([Ai - lam * np.eye(n), Bs.astype(complex)]), compute_uv=False
-            )
-            ratio = float(s[n - 1] / s[0]) if s[0] > 0 else 0.0
-            if ratio <= rtol:
-                out.append(UncontrollableMode(i, labels[i], complex(lam), ratio))
-    return tuple(out)
 
 
 def _unmovable_at(
@@ -421,12 +387,15 @@ def _verify(
     if sdp.brl_terms and gamma is not None:
         builder = closed_loop_builder(bounded_real_block)
         Qb = Q / gamma if sdp.brl_form == "symmetric" else Q
-        v = verify_certificate(builder, Qb, sdp.brl_terms, enc, g=gamma**2)
+        terms, enc_b = sdp.brl_terms, enc  # weighted: each coefficient's own data (refine.py)
+        if sdp.brl_weights:
+            terms, enc_b = coefficient_enclosures(sdp.brl_terms, sdp.brl_weights, enc)
+        v = verify_certificate(builder, Qb, terms, enc_b, g=gamma**2)
         for bump in GAMMA_BUMPS:
             if v.verified:
                 break
             trial = gamma * (1 + bump)
-            again = verify_certificate(builder, Qb, sdp.brl_terms, enc, g=trial**2)
+            again = verify_certificate(builder, Qb, terms, enc_b, g=trial**2)
             if again.verified:
                 v, gamma = again, trial
         out.append(("bounded_real (23)", v))
@@ -564,6 +533,7 @@ def _finish(
     gamma: float | None = None,
     decay: float | None = None,
     message: str = "",
+    refinement: SynthRefinement | None = None,
 ) -> SynthesisResult:
     sdp, res = out.sdp, out.res
     K = _gains(st.sd, res)
@@ -593,6 +563,7 @@ def _finish(
         region=opts.region,
         gain_bound=_gain_text(sdp, out.rounds),
         cost_meaning=meaning,
+        refinement=refinement.as_dict() if refinement is not None else None,
     )
     ok = all(v.verified for _, v in verifications)
     status = (
@@ -669,7 +640,34 @@ def _l2(st: _Setup) -> SynthesisResult:
                 f"{out.res.value:.3g} with gains ‖K_i‖₂ ≈ {size:.3g}{why}. Bound the gains "
                 "(design.max_gain) or ask for a γ (design.gamma)"
             )
+    ref = _refine(st, out, opts.max_gain)
+    if ref is not None:
+        done = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
+        tried = _finish(st, done, theorem=L2_THEOREM, gamma=ref.res.value, refinement=ref)
+        if tried.verified:  # else today's (never worse): its own verification stands
+            return tried
     return _finish(st, out, theorem=L2_THEOREM, gamma=out.res.value)
+
+
+def _refine(st: _Setup, out: _Outcome, kappa: float | None) -> SynthRefinement | None:
+    """The Bernstein conditions refined from ``out`` (:mod:`lpvtool.synth.refine`), if any."""
+    if st.l2.kind != "bernstein" or not st.options.refine:
+        return None
+
+    def usable(sdp: Sdp) -> SdpResult | None:
+        try:
+            res = solve_sdp(st.sd, sdp, st.options.solver)
+        except SolverError:
+            return None
+        if isinstance(res, str) or not _good(res) or not _within_bound(st, res, kappa):
+            return None
+        return res if _runaway(st, res) <= RUNAWAY_GAIN else None
+
+    o = st.options
+    ref = refine_min_gamma(
+        st.sd, out.sdp, out.res, solve=usable, rtol=o.rtol, max_lmis=o.refine_max_lmis
+    )
+    return ref if len(ref.path) > 1 else None
 
 
 def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:

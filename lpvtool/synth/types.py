@@ -123,6 +123,9 @@ class SynthesisOptions:
         which they stop.
     decay_rtol
         Relative width at which the decay bisection stops.
+    refine, refine_max_lmis
+        Whether the Bernstein conditions of γ are refined (cells and elevation, one Q:
+        :mod:`lpvtool.synth.refine`), and the most coefficient LMIs they may reach.
     """
 
     objective: Objective = "l2_gain"
@@ -136,6 +139,8 @@ class SynthesisOptions:
     max_rounds: int = 80
     rtol: float = 1e-5
     decay_rtol: float = 1e-4
+    refine: bool = True
+    refine_max_lmis: int = 120
 
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
@@ -186,10 +191,13 @@ class SynthesisProblem:
     region: Region
     gain_bound: str
     cost_meaning: str | None = None
+    #: The refined Bernstein conditions' path (:mod:`lpvtool.synth.refine`), if refined.
+    refinement: dict[str, object] | None = None
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form."""
         return {
+            "refinement": self.refinement,
             "theorem": self.theorem,
             "objective": self.objective,
             "conditions": self.conditions,
