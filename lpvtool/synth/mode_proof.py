@@ -16,7 +16,14 @@ from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.synth.types import Region, UncontrollableMode
 
-__all__ = ["PBH_RTOL", "not_proven_reason", "reaching_theta", "uncontrollable_vertex_modes"]
+__all__ = [
+    "PBH_RTOL",
+    "not_proven_reason",
+    "reaching_theta",
+    "theta_text",
+    "uncontrollable_vertex_modes",
+    "unmovable_at",
+]
 
 #: A plant vertex reaches a covering corner when ξ(θ_j) is within this part of the box width.
 CORNER_RTOL = 1e-9
@@ -91,3 +98,52 @@ def uncontrollable_vertex_modes(
             if ratio <= rtol:
                 out.append(UncontrollableMode(i, labels[i], complex(lam), ratio))
     return tuple(out)
+
+
+def unmovable_at(
+    model: LPVModel, region: Region, mode: UncontrollableMode, theta: np.ndarray
+) -> bool:
+    """Whether B(θ) = 0 exactly and A(θ) has an eigenvalue proven outside the region.
+
+    A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0): then the
+    frozen closed loop at θ is A(θ) whatever the gain. An eigenvalue of A(θ) outside the
+    region's closure is then proven by the inertia theorem on the enclosure of A(θ)
+    (:func:`lpvtool.numerics.interval64.prove_unstable`), shifted so that "outside" reads
+    Re λ > 0: A + aI for ``decay`` a (Re λ > −a), A − rI and −A − rI for ``max_speed`` r
+    (|λ| ≥ |Re λ| > r), and A itself for ``damping`` (Re λ > 0 lies outside every damping
+    cone). A lightly damped stable mode is outside a damping cone but cannot be proven so
+    this way: that case is not proven. A mode that is uncontrollable only to within
+    rounding (a small PBH ratio) is no proof either: a large enough gain may still move it.
+    """
+    from lpvtool.lmi.data import as_interval
+    from lpvtool.numerics.interval64 import EPS, Interval, prove_unstable, up
+    from lpvtool.numerics.intervals import enclose_matrix_at
+
+    if mode.ratio != 0:
+        return False
+    point = np.asarray(theta, dtype=float)[None]
+    B = as_interval(enclose_matrix_at(model.matrices["B"], model.symbols, point)[0])
+    if np.any(B.mid != 0) or np.any(B.rad != 0):
+        return False
+    A = as_interval(enclose_matrix_at(model.matrices["A"], model.symbols, point)[0])
+    eye = np.eye(A.mid.shape[0])
+
+    def shifted(sign: float, c: float) -> Interval:
+        """sign·A + c·I, with the rounding of the shifted diagonal in the radius."""
+        mid = sign * A.mid + c * eye
+        return Interval(mid, A.rad + np.diag(up(EPS * np.abs(np.diag(mid)))))
+
+    tries = []
+    if region.decay is not None:
+        tries.append(shifted(1.0, region.decay))
+    if region.max_speed is not None:
+        tries += [shifted(1.0, -region.max_speed), shifted(-1.0, -region.max_speed)]
+    if region.damping is not None:
+        tries.append(shifted(1.0, 0.0))
+    return any(prove_unstable(T).proven for T in tries)
+
+
+def theta_text(model: LPVModel, theta: np.ndarray) -> str:
+    """θ as ``name=value`` pairs, every float in full (17 digits)."""
+    names = model.parameter_names
+    return ", ".join(f"{n}={float(v):.17g}" for n, v in zip(names, theta, strict=True))

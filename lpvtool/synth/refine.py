@@ -160,12 +160,12 @@ def coefficient_enclosures(
 
 @dataclass(frozen=True)
 class SynthStep:
-    """One step of the synthesis' refinement path: cells after it, LMIs, γ."""
+    """One step of the synthesis' refinement path: cells after it, LMIs, γ (or κ)."""
 
     action: str
     cells: tuple[Cell, ...]
     n_lmis: int
-    gamma: float
+    value: float
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready (cells in normalised coordinates λ ∈ [0, 1]^q)."""
@@ -176,7 +176,7 @@ class SynthStep:
                 for c in self.cells
             ],
             "lmis": self.n_lmis,
-            "gamma": self.gamma,
+            "value": self.value,
         }
 
 
@@ -189,13 +189,16 @@ class SynthRefinement:
     rounds: int
     path: tuple[SynthStep, ...]
     stopped: str
+    #: What the path's values are: "γ" (min γ) or "κ" (min max ‖K_i‖₂ at a γ).
+    quantity: str = "γ"
 
     def text(self) -> str:
-        """One line for the report: the path's γ and LMIs, and the stop."""
-        steps = " → ".join(f"{s.gamma:.5g} ({s.n_lmis})" for s in self.path)
+        """One line for the report: the path's γ (κ) and LMIs, and the stop."""
+        steps = " → ".join(f"{s.value:.5g} ({s.n_lmis})" for s in self.path)
         last = self.path[-1]
         return (
-            f"Bernstein cells refined: γ (LMIs) {steps}; {len(last.cells)} cells, degrees "
+            f"Bernstein cells refined: {self.quantity} (LMIs) {steps}; {len(last.cells)} "
+            "cells, degrees "
             f"{', '.join('·'.join(str(2 + e) for e in c.elevation) for c in last.cells[:4])}"
             f"{' …' if len(last.cells) > 4 else ''}; stopped: {self.stopped}"
         )
@@ -204,6 +207,7 @@ class SynthRefinement:
         """JSON-ready: the path and the stop."""
         return {
             "text": self.text(),
+            "quantity": self.quantity,
             "stopped": self.stopped,
             "path": [s.as_dict() for s in self.path],
         }
@@ -261,14 +265,18 @@ def refine_min_gamma(
     rtol: float,
     max_lmis: int = SYNTH_MAX_LMIS,
     cpu_seconds: float = SYNTH_CPU_SECONDS,
-) -> SynthRefinement:
+    shown: Callable[[float], float] = float,
+    quantity: str = "γ",
+) -> SynthRefinement | None:
     """Refine the Bernstein conditions of min γ from today's solution (``sdp``, ``res``).
 
     ``sdp`` is the last SDP of today's rounds (grouped pair terms on the whole box),
     ``res`` its solution; ``solve`` returns a usable solution (gain bound checked on the
     gains) or None.  The start is the whole box at elevation 0, i.e. today's LMIs with
     weights (its γ is today's); a step is kept only when its verified-by-solver γ is
-    lower, so the result is never worse than ``res``.
+    lower, so the result is never worse than ``res``; None when no step is.  The same
+    loop minimises κ² = s at a fixed γ (``sdp.mode == "min_gain"``, s in units of the
+    tangent's ``ref``); ``shown`` turns a value into the reported ``quantity``.
     """
     t0 = time.process_time()
     N = len(sd.A)
@@ -276,11 +284,14 @@ def refine_min_gamma(
     cells = [whole_box(q)]
     cur_sdp, owner = _with_cells(sdp, cells, N)
     cur, rounds = res, 0
-    start = SynthStep("start (today's pairs)", tuple(cells), len(cur_sdp.brl_terms), res.value)
+    start = SynthStep(
+        "start (today's pairs)", tuple(cells), len(cur_sdp.brl_terms), shown(res.value)
+    )
     path = [start]
 
-    def finish(stopped: str) -> SynthRefinement:
-        return SynthRefinement(cur_sdp, cur, rounds, tuple(path), stopped)
+    def finish(stopped: str) -> SynthRefinement | None:
+        done = SynthRefinement(cur_sdp, cur, rounds, tuple(path), stopped, quantity)
+        return done if len(path) > 1 else None
 
     while True:
         if time.process_time() - t0 >= cpu_seconds:
@@ -303,7 +314,7 @@ def refine_min_gamma(
                 score = gain * (BISECTION_WEIGHT if action.startswith("bisect") else 1.0)
                 trials.append((score, action, new_cells, trial, trial_owner, got))
         if not trials:
-            return finish("the LMI budget ended" if over else "no refinement lowered γ by 0.1 %")
+            return finish("the LMI budget ended" if over else "no refinement lowered it by 0.1 %")
         _, action, cells, cur_sdp, owner, cur = max(trials, key=lambda t: t[0])
         for _ in range(ROUNDS_PER_STEP if cur_sdp.gain.form == "tangent" else 0):
             nxt_sdp = _tangent(cur_sdp, cur)
@@ -314,4 +325,4 @@ def refine_min_gamma(
             cur_sdp, cur, rounds = nxt_sdp, nxt, rounds + 1
             if improved <= rtol * cur.value:
                 break
-        path.append(SynthStep(action, tuple(cells), len(cur_sdp.brl_terms), cur.value))
+        path.append(SynthStep(action, tuple(cells), len(cur_sdp.brl_terms), shown(cur.value)))

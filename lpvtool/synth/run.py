@@ -28,7 +28,13 @@ from lpvtool.synth.lmis import (
     guaranteed_cost_block,
     sector_block,
 )
-from lpvtool.synth.mode_proof import not_proven_reason, reaching_theta, uncontrollable_vertex_modes
+from lpvtool.synth.mode_proof import (
+    not_proven_reason,
+    reaching_theta,
+    theta_text,
+    uncontrollable_vertex_modes,
+    unmovable_at,
+)
 from lpvtool.synth.refine import SynthRefinement, coefficient_enclosures, refine_min_gamma
 from lpvtool.synth.types import (
     Region,
@@ -148,54 +154,6 @@ def _refuse(choice: SynthesisConditions) -> DesignError:
 # --------------------------------------------------------------------------- PBH
 
 
-def _unmovable_at(
-    model: LPVModel, region: Region, mode: UncontrollableMode, theta: np.ndarray
-) -> bool:
-    """Whether B(θ) = 0 exactly and A(θ) has an eigenvalue proven outside the region.
-
-    A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0): then the
-    frozen closed loop at θ is A(θ) whatever the gain. An eigenvalue of A(θ) outside the
-    region's closure is then proven by the inertia theorem on the enclosure of A(θ)
-    (:func:`lpvtool.numerics.interval64.prove_unstable`), shifted so that "outside" reads
-    Re λ > 0: A + aI for ``decay`` a (Re λ > −a), A − rI and −A − rI for ``max_speed`` r
-    (|λ| ≥ |Re λ| > r), and A itself for ``damping`` (Re λ > 0 lies outside every damping
-    cone). A lightly damped stable mode is outside a damping cone but cannot be proven so
-    this way: that case is not proven. A mode that is uncontrollable only to within
-    rounding (a small PBH ratio) is no proof either: a large enough gain may still move it.
-    """
-    from lpvtool.lmi.data import as_interval
-    from lpvtool.numerics.interval64 import EPS, Interval, prove_unstable, up
-    from lpvtool.numerics.intervals import enclose_matrix_at
-
-    if mode.ratio != 0:
-        return False
-    point = np.asarray(theta, dtype=float)[None]
-    B = as_interval(enclose_matrix_at(model.matrices["B"], model.symbols, point)[0])
-    if np.any(B.mid != 0) or np.any(B.rad != 0):
-        return False
-    A = as_interval(enclose_matrix_at(model.matrices["A"], model.symbols, point)[0])
-    eye = np.eye(A.mid.shape[0])
-
-    def shifted(sign: float, c: float) -> Interval:
-        """sign·A + c·I, with the rounding of the shifted diagonal in the radius."""
-        mid = sign * A.mid + c * eye
-        return Interval(mid, A.rad + np.diag(up(EPS * np.abs(np.diag(mid)))))
-
-    tries = []
-    if region.decay is not None:
-        tries.append(shifted(1.0, region.decay))
-    if region.max_speed is not None:
-        tries += [shifted(1.0, -region.max_speed), shifted(-1.0, -region.max_speed)]
-    if region.damping is not None:
-        tries.append(shifted(1.0, 0.0))
-    return any(prove_unstable(T).proven for T in tries)
-
-
-def _theta_text(model: LPVModel, theta: np.ndarray) -> str:
-    names = model.parameter_names
-    return ", ".join(f"{n}={float(v):.17g}" for n, v in zip(names, theta, strict=True))
-
-
 def _mode_proof(
     model: LPVModel,
     region: Region,
@@ -215,10 +173,10 @@ def _mode_proof(
     if covering is not None:
         corner = model.polytope.vertices[mode.vertex]
         theta = reaching_theta(plant, covering, corner) if plant is not None else None
-        if plant is not None and theta is not None and _unmovable_at(plant, region, mode, theta):
+        if plant is not None and theta is not None and unmovable_at(plant, region, mode, theta):
             return True, (
                 f"{mode.label}, a corner of the covering box, is ξ(θ) at θ = "
-                f"({_theta_text(plant, theta)}) of the declared box, where the plant itself "
+                f"({theta_text(plant, theta)}) of the declared box, where the plant itself "
                 "has B(θ) = 0 and this mode outside the region (mode_proof.py)"
             )
         coords = ", ".join(covering.coordinates)
@@ -231,18 +189,18 @@ def _mode_proof(
     if theta is None:
         return False, f"{mode.label}: no float θ lies in the declared box"
     inside = bool(np.array_equal(theta, vertex))
-    if _unmovable_at(model, region, mode, theta):
+    if unmovable_at(model, region, mode, theta):
         if inside:
             return True, f"{mode.label} is a θ of the declared box"
         return True, (
             f"{mode.label} lies on the outward-rounded bound, outside the declared box; the "
-            f"proof holds at the nearest θ of the declared box ({_theta_text(model, theta)})"
+            f"proof holds at the nearest θ of the declared box ({theta_text(model, theta)})"
         )
-    if inside or not _unmovable_at(model, region, mode, vertex):
+    if inside or not unmovable_at(model, region, mode, vertex):
         return False, not_proven_reason(region, mode)
     return False, (
         f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
-        f"the nearest θ of the declared box ({_theta_text(model, theta)}) the mode is not "
+        f"the nearest θ of the declared box ({theta_text(model, theta)}) the mode is not "
         "proven outside the region"
     )
 
@@ -640,7 +598,7 @@ def _l2(st: _Setup) -> SynthesisResult:
                 f"{out.res.value:.3g} with gains ‖K_i‖₂ ≈ {size:.3g}{why}. Bound the gains "
                 "(design.max_gain) or ask for a γ (design.gamma)"
             )
-    ref = _refine(st, out, opts.max_gain)
+    ref = _refine(st, out.sdp, out.res, opts.max_gain)
     if ref is not None:
         done = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
         tried = _finish(st, done, theorem=L2_THEOREM, gamma=ref.res.value, refinement=ref)
@@ -649,8 +607,13 @@ def _l2(st: _Setup) -> SynthesisResult:
     return _finish(st, out, theorem=L2_THEOREM, gamma=out.res.value)
 
 
-def _refine(st: _Setup, out: _Outcome, kappa: float | None) -> SynthRefinement | None:
-    """The Bernstein conditions refined from ``out`` (:mod:`lpvtool.synth.refine`), if any."""
+def _refine(
+    st: _Setup, sdp: Sdp, start: SdpResult, kappa: float | None, ref: float | None = None
+) -> SynthRefinement | None:
+    """Refined Bernstein conditions from ``start`` (:mod:`lpvtool.synth.refine`), if any.
+
+    ``ref``: min κ at a fixed γ, ``start.value`` = 1 in units of κ = ``ref``.
+    """
     if st.l2.kind != "bernstein" or not st.options.refine:
         return None
 
@@ -663,11 +626,17 @@ def _refine(st: _Setup, out: _Outcome, kappa: float | None) -> SynthRefinement |
             return None
         return res if _runaway(st, res) <= RUNAWAY_GAIN else None
 
-    o = st.options
-    ref = refine_min_gamma(
-        st.sd, out.sdp, out.res, solve=usable, rtol=o.rtol, max_lmis=o.refine_max_lmis
+    o, show = st.options, (lambda s: ref * math.sqrt(s)) if ref else float
+    return refine_min_gamma(
+        st.sd,
+        sdp,
+        start,
+        solve=usable,
+        rtol=o.rtol,
+        max_lmis=o.refine_max_lmis,
+        shown=show,
+        quantity="κ" if ref else "γ",
     )
-    return ref if len(ref.path) > 1 else None
 
 
 def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
@@ -716,6 +685,11 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
         k_hist.append(k_hist[-1] * math.sqrt(nxt.value))
         if k_hist[-2] - k_hist[-1] <= opts.rtol * k_hist[-2]:
             break
+    at = replace(fixed, gain=GainBound("tangent", None, M=res.Q, ref=k_hist[-1]))
+    refined = _refine(st, at, replace(res, value=1.0), None, ref=k_hist[-1])
+    if refined is not None:  # the refined cells' LMIs from here on, κ = ref·√s
+        res, k_hist = refined.res, [*k_hist, refined.path[-1].value]
+        base = replace(base, brl_terms=refined.sdp.brl_terms, brl_weights=refined.sdp.brl_weights)
     kappa = 1.01 * k_hist[-1]
     polish = replace(base, gain=GainBound("tangent", kappa, M=res.Q))
     final = solve_sdp(st.sd, polish, opts.solver)
@@ -732,6 +706,7 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
         theorem=L2_THEOREM,
         gamma=final.value,
         message=f"γ = {gamma:g} reached with ‖K_i‖₂ ≤ {kappa:.4g} (history: κ per round)",
+        refinement=refined,
     )
 
 

@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import functools
 import itertools
-import sys
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 import pytest
+from test_synth import as_gains, random_spec
 
 from lpvtool.analysis import CheckOptions, run_check
 from lpvtool.lmi.relaxations.bernstein import coefficient_pairs
@@ -23,9 +22,6 @@ from lpvtool.plant.model import LPVModel, build_model
 from lpvtool.spec import parse_spec
 from lpvtool.synth import SynthesisOptions, SynthesisResult, synthesize
 from lpvtool.synth.refine import cells_terms
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_synth import as_gains, random_spec  # noqa: E402
 
 #: B changes sign across the box (and so does B_w): at θ = 1/2 the plant is uncontrolled
 #: but undisturbed.  Gains of opposite signs at the two vertices make b(θ)K(θ) = (1 − 2θ)² k
@@ -116,7 +112,7 @@ def test_refinement_lowers_gamma_where_the_pairs_bind() -> None:
     assert refined.gamma <= 0.5 * today.gamma
     ref = refined.problem.refinement
     assert ref is not None and len(ref["path"]) >= 2  # type: ignore[arg-type]
-    gammas = [s["gamma"] for s in ref["path"]]  # type: ignore[index, union-attr]
+    gammas = [s["value"] for s in ref["path"]]  # type: ignore[index, union-attr]
     assert all(b <= a for a, b in itertools.pairwise(gammas))  # monotone along the path
     assert refined.problem.n_lmis > today.problem.n_lmis
     assert "refined" in ref["text"]  # type: ignore[operator]
