@@ -192,8 +192,17 @@ class SynthRefinement:
     #: What the path's values are: "γ" (min γ) or "κ" (min max ‖K_i‖₂ at a γ).
     quantity: str = "γ"
 
+    @property
+    def improved(self) -> bool:
+        """Whether a step lowered the objective (else today's solution stands)."""
+        return len(self.path) > 1
+
     def text(self) -> str:
         """One line for the report: the path's γ (κ) and LMIs, and the stop."""
+        if not self.improved:
+            return (
+                f"Bernstein cells refined: today's {self.path[0].n_lmis} LMIs kept ({self.stopped})"
+            )
         steps = " → ".join(f"{s.value:.5g} ({s.n_lmis})" for s in self.path)
         last = self.path[-1]
         return (
@@ -207,6 +216,7 @@ class SynthRefinement:
         """JSON-ready: the path and the stop."""
         return {
             "text": self.text(),
+            "improved": self.improved,
             "quantity": self.quantity,
             "stopped": self.stopped,
             "path": [s.as_dict() for s in self.path],
@@ -267,14 +277,15 @@ def refine_min_gamma(
     cpu_seconds: float = SYNTH_CPU_SECONDS,
     shown: Callable[[float], float] = float,
     quantity: str = "γ",
-) -> SynthRefinement | None:
+) -> SynthRefinement:
     """Refine the Bernstein conditions of min γ from today's solution (``sdp``, ``res``).
 
     ``sdp`` is the last SDP of today's rounds (grouped pair terms on the whole box),
     ``res`` its solution; ``solve`` returns a usable solution (gain bound checked on the
     gains) or None.  The start is the whole box at elevation 0, i.e. today's LMIs with
     weights (its γ is today's); a step is kept only when its verified-by-solver γ is
-    lower, so the result is never worse than ``res``; None when no step is.  The same
+    lower, so the result is never worse than ``res`` (:attr:`SynthRefinement.improved`
+    says whether any step was).  The same
     loop minimises κ² = s at a fixed γ (``sdp.mode == "min_gain"``, s in units of the
     tangent's ``ref``); ``shown`` turns a value into the reported ``quantity``.
     """
@@ -289,9 +300,8 @@ def refine_min_gamma(
     )
     path = [start]
 
-    def finish(stopped: str) -> SynthRefinement | None:
-        done = SynthRefinement(cur_sdp, cur, rounds, tuple(path), stopped, quantity)
-        return done if len(path) > 1 else None
+    def finish(stopped: str) -> SynthRefinement:
+        return SynthRefinement(cur_sdp, cur, rounds, tuple(path), stopped, quantity)
 
     while True:
         if time.process_time() - t0 >= cpu_seconds:
@@ -314,7 +324,8 @@ def refine_min_gamma(
                 score = gain * (BISECTION_WEIGHT if action.startswith("bisect") else 1.0)
                 trials.append((score, action, new_cells, trial, trial_owner, got))
         if not trials:
-            return finish("the LMI budget ended" if over else "no refinement lowered it by 0.1 %")
+            stall = f"no bisection or elevation lowered {quantity} by 0.1 %"
+            return finish("the LMI budget ended" if over else stall)
         _, action, cells, cur_sdp, owner, cur = max(trials, key=lambda t: t[0])
         for _ in range(ROUNDS_PER_STEP if cur_sdp.gain.form == "tangent" else 0):
             nxt_sdp = _tangent(cur_sdp, cur)

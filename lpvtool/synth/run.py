@@ -599,12 +599,13 @@ def _l2(st: _Setup) -> SynthesisResult:
                 "(design.max_gain) or ask for a γ (design.gamma)"
             )
     ref = _refine(st, out.sdp, out.res, opts.max_gain)
-    if ref is not None:
+    if ref is not None and ref.improved:
         done = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
         tried = _finish(st, done, theorem=L2_THEOREM, gamma=ref.res.value, refinement=ref)
         if tried.verified:  # else today's (never worse): its own verification stands
             return tried
-    return _finish(st, out, theorem=L2_THEOREM, gamma=out.res.value)
+        ref = replace(ref, path=ref.path[:1], stopped="the refined gains did not verify")
+    return _finish(st, out, theorem=L2_THEOREM, gamma=out.res.value, refinement=ref)
 
 
 def _refine(
@@ -687,7 +688,7 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
             break
     at = replace(fixed, gain=GainBound("tangent", None, M=res.Q, ref=k_hist[-1]))
     refined = _refine(st, at, replace(res, value=1.0), None, ref=k_hist[-1])
-    if refined is not None:  # the refined cells' LMIs from here on, κ = ref·√s
+    if refined is not None and refined.improved:  # the refined cells' LMIs, κ = ref·√s
         res, k_hist = refined.res, [*k_hist, refined.path[-1].value]
         base = replace(base, brl_terms=refined.sdp.brl_terms, brl_weights=refined.sdp.brl_weights)
     kappa = 1.01 * k_hist[-1]
