@@ -24,6 +24,17 @@ set of vertex gains K_j for all cells: the controller is the box's K(θ), restri
 exactly to each cell.  On the whole box at elevation 0, (R2) is the mean of F_ij over
 the pairs with i + j = c: today's grouping (:func:`~lpvtool.synth.run.as_terms`).
 
+**Rational plants** with one common denominator d of one sign (Remark 2.1.1): the
+numerators N = d·M are multi-affine with vertex values d_i M_i, so d(θ)(A(θ)Q − B(θ)Y(θ))
+= Σ_ij α_i α_j d_i (A_i Q − B_i Y_j), and as F is affine with Σ α_i α_j d_i = d,
+d(θ) F(θ) = Σ_ij α_i α_j d_i F_ij.  Its coefficient at c is Σ_ij w_c,ij d_i F_ij, and
+d's is d_c = Σ_ij w_c,ij d_i, of d's sign (a convex combination of the d_i), so
+
+    F(θ) ≺ 0 on the cell  ⟸  Σ_ij (w_c,ij d_i / d_c) F_ij ≺ 0 for every c,           (R3)
+
+again convex weights, exact when the d_i are rational; today's all-pairs conditions
+(every F_ij ≺ 0) imply them.
+
 **Refinement.** Bisecting a cell or elevating it replaces its coefficients by convex
 combinations of them, so the last solution (Q, Y) satisfies the refined LMIs, and with the
 gain bound's tangent taken at that Q (exact at Q = M, :mod:`lpvtool.synth.assemble`) it is
@@ -57,6 +68,7 @@ from lpvtool.lmi.relaxations.bernstein import from_vertex_values
 from lpvtool.lmi.relaxations.conditions import Term
 from lpvtool.lmi.relaxations.subdivide import Cell, restrict, whole_box
 from lpvtool.numerics.intervals import IV
+from lpvtool.plant.model import LPVModel, common_coordinates
 from lpvtool.synth.assemble import GainBound, Scaled, Sdp, SdpResult
 from lpvtool.synth.lmis import bounded_real_block
 
@@ -67,6 +79,7 @@ __all__ = [
     "cells_terms",
     "coefficient_enclosures",
     "refine_min_gamma",
+    "vertex_denominators",
 ]
 
 #: Most coefficient LMIs the refined synthesis may use (each holds up to 2^{2q} pair blocks).
@@ -99,8 +112,13 @@ def _axis_weights(a: int, b: int, lo: Fraction, hi: Fraction, k: int) -> tuple[F
     return tuple(Fraction(x) for x in form.coefficients.ravel())
 
 
-def cell_terms(cell: Cell, n_vertices: int) -> WeightedTerms:
-    """The cell's coefficient LMIs as weighted sums of pair terms, by (R2)."""
+def cell_terms(
+    cell: Cell, n_vertices: int, denominator: Sequence[Fraction] | None = None
+) -> WeightedTerms:
+    """The cell's coefficient LMIs as weighted sums of pair terms, by (R2) or (R3).
+
+    ``denominator``: the common denominator's vertex values d_i (rational plant, (R3)).
+    """
     q = len(cell.bounds)
     bits = [tuple((i >> k) & 1 for k in range(q)) for i in range(n_vertices)]
     pairs = [(i, j) for i in range(n_vertices) for j in range(n_vertices)]
@@ -117,19 +135,24 @@ def cell_terms(cell: Cell, n_vertices: int) -> WeightedTerms:
                 w *= per_axis[k][(bits[i][k], bits[j][k])][c[k]]
             if w:
                 term.append((i, j))
-                ws.append(w)
+                ws.append(w if denominator is None else w * denominator[i])
+        if denominator is not None:  # (R3): divided by d_c = Σ w d_i, of d's one sign
+            d_c = sum(ws)
+            ws = [w / d_c for w in ws]
         terms.append(tuple(term))
         weights.append(tuple(ws))
     return tuple(terms), tuple(weights)
 
 
-def cells_terms(cells: Sequence[Cell], n_vertices: int) -> tuple[WeightedTerms, tuple[int, ...]]:
+def cells_terms(
+    cells: Sequence[Cell], n_vertices: int, denominator: Sequence[Fraction] | None = None
+) -> tuple[WeightedTerms, tuple[int, ...]]:
     """Every cell's coefficient LMIs, one after the other, and the cell of each."""
     terms: list[Term] = []
     weights: list[tuple[Fraction, ...]] = []
     owner: list[int] = []
     for k, cell in enumerate(cells):
-        t, w = cell_terms(cell, n_vertices)
+        t, w = cell_terms(cell, n_vertices, denominator)
         terms.extend(t)
         weights.extend(w)
         owner.extend([k] * len(t))
@@ -254,8 +277,10 @@ def _candidates(cells: Sequence[Cell], i: int) -> list[tuple[str, list[Cell]]]:
     return out
 
 
-def _with_cells(sdp: Sdp, cells: Sequence[Cell], n_vertices: int) -> tuple[Sdp, tuple[int, ...]]:
-    (terms, weights), owner = cells_terms(cells, n_vertices)
+def _with_cells(
+    sdp: Sdp, cells: Sequence[Cell], n_vertices: int, den: Sequence[Fraction] | None
+) -> tuple[Sdp, tuple[int, ...]]:
+    (terms, weights), owner = cells_terms(cells, n_vertices, den)
     return replace(sdp, brl_terms=terms, brl_weights=weights), owner
 
 
@@ -277,6 +302,7 @@ def refine_min_gamma(
     cpu_seconds: float = SYNTH_CPU_SECONDS,
     shown: Callable[[float], float] = float,
     quantity: str = "γ",
+    denominator: Sequence[Fraction] | None = None,
 ) -> SynthRefinement:
     """Refine the Bernstein conditions of min γ from today's solution (``sdp``, ``res``).
 
@@ -287,18 +313,26 @@ def refine_min_gamma(
     lower, so the result is never worse than ``res`` (:attr:`SynthRefinement.improved`
     says whether any step was).  The same
     loop minimises κ² = s at a fixed γ (``sdp.mode == "min_gain"``, s in units of the
-    tangent's ``ref``); ``shown`` turns a value into the reported ``quantity``.
+    tangent's ``ref``); ``shown`` turns a value into the reported ``quantity``.  A rational
+    plant (``denominator``: d at the vertices, (R3)) starts from today's all-pairs LMIs,
+    which imply the box's Bernstein coefficients: those are the first step tried.
     """
     t0 = time.process_time()
     N = len(sd.A)
     q = N.bit_length() - 1
     cells = [whole_box(q)]
-    cur_sdp, owner = _with_cells(sdp, cells, N)
+    cur_sdp, owner = _with_cells(sdp, cells, N, denominator)
     cur, rounds = res, 0
-    start = SynthStep(
-        "start (today's pairs)", tuple(cells), len(cur_sdp.brl_terms), shown(res.value)
-    )
+    start = SynthStep("start (today's pairs)", tuple(cells), len(sdp.brl_terms), shown(res.value))
     path = [start]
+    if denominator is not None:  # the box's coefficients first: fewer LMIs than all pairs
+        got = solve(_tangent(cur_sdp, cur))
+        if got is not None and got.value < cur.value * (1 - MIN_GAIN):
+            cur_sdp, cur = _tangent(cur_sdp, cur), got
+            n = len(cur_sdp.brl_terms)
+            path.append(
+                SynthStep("Bernstein coefficients of the box", (cells[0],), n, shown(cur.value))
+            )
 
     def finish(stopped: str) -> SynthRefinement:
         return SynthRefinement(cur_sdp, cur, rounds, tuple(path), stopped, quantity)
@@ -310,7 +344,7 @@ def refine_min_gamma(
         over = True
         for i in _binding(sd, cur_sdp, cur, owner):
             for action, new_cells in _candidates(cells, i):
-                trial, trial_owner = _with_cells(_tangent(cur_sdp, cur), new_cells, N)
+                trial, trial_owner = _with_cells(_tangent(cur_sdp, cur), new_cells, N, denominator)
                 added = len(trial.brl_terms) - len(cur_sdp.brl_terms)
                 if len(trial.brl_terms) > max_lmis:
                     continue
@@ -337,3 +371,19 @@ def refine_min_gamma(
             if improved <= rtol * cur.value:
                 break
         path.append(SynthStep(action, tuple(cells), len(cur_sdp.brl_terms), shown(cur.value)))
+
+
+def vertex_denominators(model: LPVModel, matrices: Sequence[str]) -> tuple[Fraction, ...]:
+    """The common denominator's exact values d_i at the vertices, for (R3); () if none.
+
+    Empty when the matrices have no common denominator of one sign, or when its vertex
+    values are not exact rationals (the weights of (R3) must be exact).
+    """
+    coords = common_coordinates(model, matrices)
+    d = coords.dependence.denominator
+    if coords.kind != "beta" or not hasattr(d, "value_at"):
+        return ()
+    try:
+        return tuple(Fraction(d.value_at(v)) for v in model.polytope.vertices)
+    except (ValueError, TypeError):
+        return ()

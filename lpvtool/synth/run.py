@@ -35,7 +35,12 @@ from lpvtool.synth.mode_proof import (
     uncontrollable_vertex_modes,
     unmovable_at,
 )
-from lpvtool.synth.refine import SynthRefinement, coefficient_enclosures, refine_min_gamma
+from lpvtool.synth.refine import (
+    SynthRefinement,
+    coefficient_enclosures,
+    refine_min_gamma,
+    vertex_denominators,
+)
 from lpvtool.synth.types import (
     Region,
     SynthesisInfeasible,
@@ -615,7 +620,8 @@ def _refine(
 
     ``ref``: min κ at a fixed γ, ``start.value`` = 1 in units of κ = ``ref``.
     """
-    if st.l2.kind != "bernstein" or not st.options.refine:
+    den = vertex_denominators(st.model, ALL_MATRICES) if st.l2.kind == "all_pairs" else None
+    if st.l2.kind not in ("bernstein", "all_pairs") or not st.options.refine or den == ():
         return None
 
     def usable(sdp: Sdp) -> SdpResult | None:
@@ -637,6 +643,7 @@ def _refine(
         max_lmis=o.refine_max_lmis,
         shown=show,
         quantity="κ" if ref else "γ",
+        denominator=den or None,
     )
 
 

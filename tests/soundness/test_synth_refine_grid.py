@@ -22,15 +22,17 @@ from lpvtool.spec import parse_spec
 from lpvtool.synth import SynthesisOptions, synthesize
 from lpvtool.synth.lmis import bounded_real_block
 
-#: B and B_w change sign across the box (the grouped pairs bind; refinement lowers γ).
+#: B and B_w change sign across the box (the grouped pairs bind; refinement lowers γ);
+#: "rational" has one common denominator 1 + r (today's all-pairs conditions, then (R3)).
 PLANTS = {
-    "q1": ("{p: [0, 1]}", '[["-0.1"]]'),
-    "q2": ("{p: [0, 1], r: [0, 1]}", '[["-0.1 - 0.2*r"]]'),
+    "q1": ("{p: [0, 1]}", '[["-0.1"]]', '[["1 - 2*p"]]'),
+    "q2": ("{p: [0, 1], r: [0, 1]}", '[["-0.1 - 0.2*r"]]', '[["1 - 2*p"]]'),
+    "rational": ("{p: [0, 1], r: [0, 1]}", '[["-0.1/(1 + r)"]]', '[["(1 - 2*p)/(1 + r)"]]'),
 }
 
 
 def plant(name: str) -> LPVModel:
-    params, A = PLANTS[name]
+    params, A, B = PLANTS[name]
     text = f"""
 name: {name}
 parameters: {params}
@@ -40,10 +42,10 @@ outputs: [z1, z2]
 disturbances: [w]
 model:
   A: {A}
-  B: [["1 - 2*p"]]
+  B: {B}
   C: [[1], [0]]
   D: [[0], [1]]
-  Bw: [["1 - 2*p"]]
+  Bw: {B}
   Dw: [[0], [0]]
 design: {{method: lqr}}
 """
@@ -70,7 +72,7 @@ def grid_lambda_max(model: LPVModel, K: np.ndarray, Q: np.ndarray, gamma: float)
 @pytest.mark.parametrize("name", sorted(PLANTS))
 def test_refined_synthesis_holds_on_intervals_on_the_grid_and_in_check(name: str) -> None:
     model = plant(name)
-    options = SynthesisOptions(max_gain=3.0, refine_max_lmis=12 if name == "q1" else 18)
+    options = SynthesisOptions(max_gain=3.0, refine_max_lmis={"q1": 12, "q2": 18}.get(name, 21))
     today = synthesize(model, SynthesisOptions(max_gain=3.0, refine=False))
     r = synthesize(model, options)
     assert r.problem.refinement is not None and r.gamma is not None and today.gamma is not None
