@@ -8,7 +8,9 @@ in (Q, Y_1 … Y_N).  They are imposed under the conditions analysis would choos
 (:mod:`lpvtool.lmi.relaxations.conditions`): vertex conditions when B and D are θ-free (exact for
 the interpolated controller K(θ) = Σ α_i K_i), the pairwise G_ii, G_ij + G_ji
 conditions for a multi-affine plant with varying B, all pairs in β-coordinates for a
-rational plant with one common denominator; any other plant is refused.  LMI regions
+rational plant with one common denominator; any other plant is refused.  The
+bounded-real LMIs of γ are then refined on Bernstein cells with one Q and the box's
+vertex gains (:mod:`lpvtool.synth.refine`), never worse than those.  LMI regions
 follow Chilali and Gahinet (1996), the gain bound and the guaranteed cost Boyd, El
 Ghaoui, Feron and Balakrishnan (1994, §7).  The state and time scaling of
 :mod:`lpvtool.lmi.conic.scaling` conditions every SDP; every result is re-verified on
