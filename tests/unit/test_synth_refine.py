@@ -137,3 +137,21 @@ def test_check_certifies_the_refined_gains_at_their_synthesis_gamma() -> None:
     assert test.gamma_min is not None and test.gamma_min.status == "certified", test.message
     assert test.gamma_min.gamma is not None
     assert test.gamma_min.gamma <= refined.gamma * (1 + 2e-2)
+
+
+def test_buck_kappa_row_and_buck_synth_improve_or_stay() -> None:
+    """The κ table (κ = 3) and buck_synth's gains at γ = 0.01: refined ≤ today's."""
+    from test_synth import prepared
+
+    model = prepared("buck_inv_r").model
+    today = synthesize(model, SynthesisOptions(max_gain=3.0, refine=False))
+    refined = synthesize(model, SynthesisOptions(max_gain=3.0))
+    assert refined.gamma is not None and today.gamma is not None
+    assert refined.gamma <= today.gamma * (1 + 1e-9)
+    assert refined.problem.refinement is not None  # tried, and reported (kept or refined)
+    synth = prepared("buck_synth").model
+    gains = [
+        max(synthesize(synth, SynthesisOptions(gamma=0.01, refine=r)).gain_norms)
+        for r in (False, True)
+    ]
+    assert gains[1] <= gains[0] * (1 + 1e-9)
