@@ -209,6 +209,33 @@ def _region_blocks(sd: Scaled, sdp: Sdp, Z: Any, Q: Any, d: LoopData) -> list[An
     return out
 
 
+def _weighted_loop(
+    sd: Scaled, Q: Any, Y: Sequence[Any], term: Term, weights: Sequence[Fraction]
+) -> tuple[Any, Any, LoopData]:
+    """Σ w_ij (Z_ij, W_ij) and the data Σ w_ij (B_w,i, D_w,i) of one coefficient LMI.
+
+    Z = Ā Q − Σ_j B̄_j Y_j with Ā = Σ_ij w_ij A_i, B̄_j = Σ_i w_ij B_i (likewise W with C, D):
+    N terms instead of N² pair blocks.
+    """
+    ws = [float(w) for w in weights]
+
+    def mean(mats: Sequence[np.ndarray]) -> np.ndarray:
+        return np.asarray(sum(w * mats[i] for (i, _), w in zip(term, ws, strict=True)))
+
+    A, C, Bw, Dw = mean(sd.A), mean(sd.C), mean(sd.Bw), mean(sd.Dw)
+    Bj: dict[int, np.ndarray] = {}
+    Dj: dict[int, np.ndarray] = {}
+    for (i, j), w in zip(term, ws, strict=True):
+        Bj[j] = Bj.get(j, 0.0) + w * sd.B[i]
+        Dj[j] = Dj.get(j, 0.0) + w * sd.D[i]
+    Z = _pc(A) * Q
+    W = _pc(C) * Q
+    for j in sorted(Bj):
+        Z = Z - _pc(Bj[j]) * Y[j]
+        W = W - _pc(Dj[j]) * Y[j]
+    return Z, W, LoopData(A, Bw, C, Dw)
+
+
 def solve_sdp(sd: Scaled, sdp: Sdp, options: SolverOptions) -> SdpResult | str:
     """Solve one SDP; a string is the solver's reason for no solution (infeasible).
 
@@ -243,12 +270,14 @@ def solve_sdp(sd: Scaled, sdp: Sdp, options: SolverOptions) -> SdpResult | str:
         # min_gamma: g stands for γ²; otherwise the fixed γ².
         w_block = g if g is not None else sdp.gamma**2  # type: ignore[operator]
     for k, term in enumerate(sdp.brl_terms):
+        if sdp.brl_weights:  # one block at the coefficient's data (F is affine, Σ w = 1)
+            Z, W, d = _weighted_loop(sd, Q, Y, term, sdp.brl_weights[k])
+            strict(bounded_real_block(PICOS, Z, W, Q, d, w=w_block, z=z_block))
+            continue
         blocks = []
-        weights = sdp.brl_weights[k] if sdp.brl_weights else (Fraction(1),) * len(term)
-        for (i, j), weight in zip(term, weights, strict=True):
+        for i, j in term:
             Z, W, _, d = loop(i, j)
-            F = bounded_real_block(PICOS, Z, W, Q, d, w=w_block, z=z_block)
-            blocks.append(F if weight == 1 else F * float(weight))
+            blocks.append(bounded_real_block(PICOS, Z, W, Q, d, w=w_block, z=z_block))
         strict(_term_sum(blocks))
     for term in sdp.lq_terms:
         blocks = []

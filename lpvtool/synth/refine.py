@@ -85,7 +85,7 @@ __all__ = [
 #: Most coefficient LMIs the refined synthesis may use (each holds up to 2^{2q} pair blocks).
 SYNTH_MAX_LMIS = 120
 #: CPU seconds (time.process_time) the refinement may spend.
-SYNTH_CPU_SECONDS = 30.0
+SYNTH_CPU_SECONDS = 10.0
 #: A candidate counts only if it lowers γ by more than this fraction (else: stalled).
 MIN_GAIN = 1e-3
 #: Candidates of this many binding cells are tried per step.
