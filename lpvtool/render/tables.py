@@ -271,6 +271,9 @@ def _render_comparison(syn: dict[str, Any], console: Console) -> None:
     for what in ("verdict", "γ certified", "γ frozen", "Re λ (vertices)", "max |λ|", "‖K_i‖₂"):
         t.add_row(what, *(cell(d, what) for _, d in designs))
     console.print(t)
+    problem = syn.get("problem") or {}
+    if problem.get("refinement"):  # the synthesis LMIs: refined cells, or today's kept
+        console.print(f"synthesis LMIs: {problem['refinement']['text']}", highlight=False)
 
 
 def render_design(report: dict[str, Any], console: Console, *, first: bool = True) -> None:
