@@ -229,6 +229,8 @@ def _render_synthesis(res: dict[str, Any], console: Console) -> None:
         f"({p['n_lmis']} LMIs); gain bound: {p['gain_bound']}",
         highlight=False,
     )
+    if p.get("refinement"):
+        console.print(f"   {p['refinement']['text']}", highlight=False)
     console.print(
         f"   {values or 'no value'}; ‖K_i‖₂ = "
         + ", ".join(number_text(g) for g in res["gain_norms"])
@@ -269,6 +271,9 @@ def _render_comparison(syn: dict[str, Any], console: Console) -> None:
     for what in ("verdict", "γ certified", "γ frozen", "Re λ (vertices)", "max |λ|", "‖K_i‖₂"):
         t.add_row(what, *(cell(d, what) for _, d in designs))
     console.print(t)
+    problem = syn.get("problem") or {}
+    if problem.get("refinement"):  # the synthesis LMIs: refined cells, or today's kept
+        console.print(f"synthesis LMIs: {problem['refinement']['text']}", highlight=False)
 
 
 def render_design(report: dict[str, Any], console: Console, *, first: bool = True) -> None:

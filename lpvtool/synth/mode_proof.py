@@ -16,10 +16,19 @@ from lpvtool.plant.cover import Covering
 from lpvtool.plant.model import LPVModel, admissible_point
 from lpvtool.synth.types import Region, UncontrollableMode
 
-__all__ = ["not_proven_reason", "reaching_theta"]
+__all__ = [
+    "PBH_RTOL",
+    "not_proven_reason",
+    "reaching_theta",
+    "theta_text",
+    "uncontrollable_vertex_modes",
+    "unmovable_at",
+]
 
 #: A plant vertex reaches a covering corner when ξ(θ_j) is within this part of the box width.
 CORNER_RTOL = 1e-9
+#: PBH: [A − λI, B] is rank deficient when σ_min/σ_max ≤ this.
+PBH_RTOL = 1e-9
 
 
 def reaching_theta(plant: LPVModel, covering: Covering, corner: np.ndarray) -> np.ndarray | None:
@@ -56,3 +65,85 @@ def not_proven_reason(region: Region, mode: UncontrollableMode) -> str:
         "B_i is not exactly 0 on interval enclosures, or the mode lies within its error "
         "bound of the region's edge"
     )
+
+
+def uncontrollable_vertex_modes(
+    model: LPVModel, *, rtol: float = PBH_RTOL
+) -> tuple[UncontrollableMode, ...]:
+    """Modes λ of A_i with rank [A_i − λI, B_i] < n (PBH), at every vertex.
+
+    Such a λ is an eigenvalue of A_i − B_i K for every K, so of the frozen closed loop at
+    vertex i for any scheduled controller; every synthesis condition contains the term
+    (i, i), so a region that excludes λ makes the synthesis infeasible.
+    """
+    A, B = model.at_vertices("A"), model.at_vertices("B")
+    labels = model.polytope.labels
+    n = A.shape[1]
+    out: list[UncontrollableMode] = []
+    for i in range(A.shape[0]):
+        Ai, Bi = A[i], B[i]
+        b_norm = float(np.linalg.norm(Bi, 2)) if Bi.size else 0.0
+        a_norm = max(float(np.linalg.norm(Ai, 2)), 1.0)
+        Bs = Bi * (a_norm / b_norm) if b_norm > 0 else Bi
+        for lam in np.linalg.eigvals(Ai):
+            if lam.imag < 0:
+                continue
+            if b_norm == 0:
+                out.append(UncontrollableMode(i, labels[i], complex(lam), 0.0))
+                continue
+            s = np.linalg.svd(
+                np.hstack([Ai - lam * np.eye(n), Bs.astype(complex)]), compute_uv=False
+            )
+            ratio = float(s[n - 1] / s[0]) if s[0] > 0 else 0.0
+            if ratio <= rtol:
+                out.append(UncontrollableMode(i, labels[i], complex(lam), ratio))
+    return tuple(out)
+
+
+def unmovable_at(
+    model: LPVModel, region: Region, mode: UncontrollableMode, theta: np.ndarray
+) -> bool:
+    """Whether B(θ) = 0 exactly and A(θ) has an eigenvalue proven outside the region.
+
+    A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0): then the
+    frozen closed loop at θ is A(θ) whatever the gain. An eigenvalue of A(θ) outside the
+    region's closure is then proven by the inertia theorem on the enclosure of A(θ)
+    (:func:`lpvtool.numerics.interval64.prove_unstable`), shifted so that "outside" reads
+    Re λ > 0: A + aI for ``decay`` a (Re λ > −a), A − rI and −A − rI for ``max_speed`` r
+    (|λ| ≥ |Re λ| > r), and A itself for ``damping`` (Re λ > 0 lies outside every damping
+    cone). A lightly damped stable mode is outside a damping cone but cannot be proven so
+    this way: that case is not proven. A mode that is uncontrollable only to within
+    rounding (a small PBH ratio) is no proof either: a large enough gain may still move it.
+    """
+    from lpvtool.lmi.data import as_interval
+    from lpvtool.numerics.interval64 import EPS, Interval, prove_unstable, up
+    from lpvtool.numerics.intervals import enclose_matrix_at
+
+    if mode.ratio != 0:
+        return False
+    point = np.asarray(theta, dtype=float)[None]
+    B = as_interval(enclose_matrix_at(model.matrices["B"], model.symbols, point)[0])
+    if np.any(B.mid != 0) or np.any(B.rad != 0):
+        return False
+    A = as_interval(enclose_matrix_at(model.matrices["A"], model.symbols, point)[0])
+    eye = np.eye(A.mid.shape[0])
+
+    def shifted(sign: float, c: float) -> Interval:
+        """sign·A + c·I, with the rounding of the shifted diagonal in the radius."""
+        mid = sign * A.mid + c * eye
+        return Interval(mid, A.rad + np.diag(up(EPS * np.abs(np.diag(mid)))))
+
+    tries = []
+    if region.decay is not None:
+        tries.append(shifted(1.0, region.decay))
+    if region.max_speed is not None:
+        tries += [shifted(1.0, -region.max_speed), shifted(-1.0, -region.max_speed)]
+    if region.damping is not None:
+        tries.append(shifted(1.0, 0.0))
+    return any(prove_unstable(T).proven for T in tries)
+
+
+def theta_text(model: LPVModel, theta: np.ndarray) -> str:
+    """θ as ``name=value`` pairs, every float in full (17 digits)."""
+    names = model.parameter_names
+    return ", ".join(f"{n}={float(v):.17g}" for n, v in zip(names, theta, strict=True))

@@ -28,7 +28,19 @@ from lpvtool.synth.lmis import (
     guaranteed_cost_block,
     sector_block,
 )
-from lpvtool.synth.mode_proof import not_proven_reason, reaching_theta
+from lpvtool.synth.mode_proof import (
+    not_proven_reason,
+    reaching_theta,
+    theta_text,
+    uncontrollable_vertex_modes,
+    unmovable_at,
+)
+from lpvtool.synth.refine import (
+    SynthRefinement,
+    coefficient_enclosures,
+    refine_min_gamma,
+    vertex_denominators,
+)
 from lpvtool.synth.types import (
     Region,
     SynthesisInfeasible,
@@ -53,8 +65,6 @@ ALL_MATRICES = ("A", "B", "C", "D", "Bw", "Dw")
 RUNAWAY_GAIN = 1e9
 #: Relative γ increases tried when the synthesised γ does not verify (solver accuracy).
 GAMMA_BUMPS = (1e-6, 1e-5, 1e-4, 1e-3)
-#: PBH: [A − λI, B] is rank deficient when σ_min/σ_max ≤ this.
-PBH_RTOL = 1e-9
 #: κ ladder of ``feasible`` at a given γ without a gain bound.
 KAPPA_LADDER = tuple(10.0**k for k in range(0, 16))
 
@@ -149,87 +159,6 @@ def _refuse(choice: SynthesisConditions) -> DesignError:
 # --------------------------------------------------------------------------- PBH
 
 
-def uncontrollable_vertex_modes(
-    model: LPVModel, *, rtol: float = PBH_RTOL
-) -> tuple[UncontrollableMode, ...]:
-    """Modes λ of A_i with rank [A_i − λI, B_i] < n (PBH), at every vertex.
-
-    Such a λ is an eigenvalue of A_i − B_i K for every K, so of the frozen closed loop at
-    vertex i for any scheduled controller; every synthesis condition contains the term
-    (i, i), so a region that excludes λ makes the synthesis infeasible.
-    """
-    A, B = model.at_vertices("A"), model.at_vertices("B")
-    labels = model.polytope.labels
-    n = A.shape[1]
-    out: list[UncontrollableMode] = []
-    for i in range(A.shape[0]):
-        Ai, Bi = A[i], B[i]
-        b_norm = float(np.linalg.norm(Bi, 2)) if Bi.size else 0.0
-        a_norm = max(float(np.linalg.norm(Ai, 2)), 1.0)
-        Bs = Bi * (a_norm / b_norm) if b_norm > 0 else Bi
-        for lam in np.linalg.eigvals(Ai):
-            if lam.imag < 0:
-                continue
-            if b_norm == 0:
-                out.append(UncontrollableMode(i, labels[i], complex(lam), 0.0))
-                continue
-            s = np.linalg.svd(
-                np.hstack([Ai - lam * np.eye(n), Bs.astype(complex)]), compute_uv=False
-            )
-            ratio = float(s[n - 1] / s[0]) if s[0] > 0 else 0.0
-            if ratio <= rtol:
-                out.append(UncontrollableMode(i, labels[i], complex(lam), ratio))
-    return tuple(out)
-
-
-def _unmovable_at(
-    model: LPVModel, region: Region, mode: UncontrollableMode, theta: np.ndarray
-) -> bool:
-    """Whether B(θ) = 0 exactly and A(θ) has an eigenvalue proven outside the region.
-
-    A proof needs B(θ) = 0 exactly (its interval enclosure is the point 0): then the
-    frozen closed loop at θ is A(θ) whatever the gain. An eigenvalue of A(θ) outside the
-    region's closure is then proven by the inertia theorem on the enclosure of A(θ)
-    (:func:`lpvtool.numerics.interval64.prove_unstable`), shifted so that "outside" reads
-    Re λ > 0: A + aI for ``decay`` a (Re λ > −a), A − rI and −A − rI for ``max_speed`` r
-    (|λ| ≥ |Re λ| > r), and A itself for ``damping`` (Re λ > 0 lies outside every damping
-    cone). A lightly damped stable mode is outside a damping cone but cannot be proven so
-    this way: that case is not proven. A mode that is uncontrollable only to within
-    rounding (a small PBH ratio) is no proof either: a large enough gain may still move it.
-    """
-    from lpvtool.lmi.data import as_interval
-    from lpvtool.numerics.interval64 import EPS, Interval, prove_unstable, up
-    from lpvtool.numerics.intervals import enclose_matrix_at
-
-    if mode.ratio != 0:
-        return False
-    point = np.asarray(theta, dtype=float)[None]
-    B = as_interval(enclose_matrix_at(model.matrices["B"], model.symbols, point)[0])
-    if np.any(B.mid != 0) or np.any(B.rad != 0):
-        return False
-    A = as_interval(enclose_matrix_at(model.matrices["A"], model.symbols, point)[0])
-    eye = np.eye(A.mid.shape[0])
-
-    def shifted(sign: float, c: float) -> Interval:
-        """sign·A + c·I, with the rounding of the shifted diagonal in the radius."""
-        mid = sign * A.mid + c * eye
-        return Interval(mid, A.rad + np.diag(up(EPS * np.abs(np.diag(mid)))))
-
-    tries = []
-    if region.decay is not None:
-        tries.append(shifted(1.0, region.decay))
-    if region.max_speed is not None:
-        tries += [shifted(1.0, -region.max_speed), shifted(-1.0, -region.max_speed)]
-    if region.damping is not None:
-        tries.append(shifted(1.0, 0.0))
-    return any(prove_unstable(T).proven for T in tries)
-
-
-def _theta_text(model: LPVModel, theta: np.ndarray) -> str:
-    names = model.parameter_names
-    return ", ".join(f"{n}={float(v):.17g}" for n, v in zip(names, theta, strict=True))
-
-
 def _mode_proof(
     model: LPVModel,
     region: Region,
@@ -249,10 +178,10 @@ def _mode_proof(
     if covering is not None:
         corner = model.polytope.vertices[mode.vertex]
         theta = reaching_theta(plant, covering, corner) if plant is not None else None
-        if plant is not None and theta is not None and _unmovable_at(plant, region, mode, theta):
+        if plant is not None and theta is not None and unmovable_at(plant, region, mode, theta):
             return True, (
                 f"{mode.label}, a corner of the covering box, is ξ(θ) at θ = "
-                f"({_theta_text(plant, theta)}) of the declared box, where the plant itself "
+                f"({theta_text(plant, theta)}) of the declared box, where the plant itself "
                 "has B(θ) = 0 and this mode outside the region (mode_proof.py)"
             )
         coords = ", ".join(covering.coordinates)
@@ -265,18 +194,18 @@ def _mode_proof(
     if theta is None:
         return False, f"{mode.label}: no float θ lies in the declared box"
     inside = bool(np.array_equal(theta, vertex))
-    if _unmovable_at(model, region, mode, theta):
+    if unmovable_at(model, region, mode, theta):
         if inside:
             return True, f"{mode.label} is a θ of the declared box"
         return True, (
             f"{mode.label} lies on the outward-rounded bound, outside the declared box; the "
-            f"proof holds at the nearest θ of the declared box ({_theta_text(model, theta)})"
+            f"proof holds at the nearest θ of the declared box ({theta_text(model, theta)})"
         )
-    if inside or not _unmovable_at(model, region, mode, vertex):
+    if inside or not unmovable_at(model, region, mode, vertex):
         return False, not_proven_reason(region, mode)
     return False, (
         f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
-        f"the nearest θ of the declared box ({_theta_text(model, theta)}) the mode is not "
+        f"the nearest θ of the declared box ({theta_text(model, theta)}) the mode is not "
         "proven outside the region"
     )
 
@@ -421,12 +350,15 @@ def _verify(
     if sdp.brl_terms and gamma is not None:
         builder = closed_loop_builder(bounded_real_block)
         Qb = Q / gamma if sdp.brl_form == "symmetric" else Q
-        v = verify_certificate(builder, Qb, sdp.brl_terms, enc, g=gamma**2)
+        terms, enc_b = sdp.brl_terms, enc  # weighted: each coefficient's own data (refine.py)
+        if sdp.brl_weights:
+            terms, enc_b = coefficient_enclosures(sdp.brl_terms, sdp.brl_weights, enc)
+        v = verify_certificate(builder, Qb, terms, enc_b, g=gamma**2)
         for bump in GAMMA_BUMPS:
             if v.verified:
                 break
             trial = gamma * (1 + bump)
-            again = verify_certificate(builder, Qb, sdp.brl_terms, enc, g=trial**2)
+            again = verify_certificate(builder, Qb, terms, enc_b, g=trial**2)
             if again.verified:
                 v, gamma = again, trial
         out.append(("bounded_real (23)", v))
@@ -564,6 +496,7 @@ def _finish(
     gamma: float | None = None,
     decay: float | None = None,
     message: str = "",
+    refinement: SynthRefinement | None = None,
 ) -> SynthesisResult:
     sdp, res = out.sdp, out.res
     K = _gains(st.sd, res)
@@ -593,6 +526,7 @@ def _finish(
         region=opts.region,
         gain_bound=_gain_text(sdp, out.rounds),
         cost_meaning=meaning,
+        refinement=refinement.as_dict() if refinement is not None else None,
     )
     ok = all(v.verified for _, v in verifications)
     status = (
@@ -669,7 +603,48 @@ def _l2(st: _Setup) -> SynthesisResult:
                 f"{out.res.value:.3g} with gains ‖K_i‖₂ ≈ {size:.3g}{why}. Bound the gains "
                 "(design.max_gain) or ask for a γ (design.gamma)"
             )
-    return _finish(st, out, theorem=L2_THEOREM, gamma=out.res.value)
+    ref = _refine(st, out.sdp, out.res, opts.max_gain)
+    if ref is not None and ref.improved:
+        done = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
+        tried = _finish(st, done, theorem=L2_THEOREM, gamma=ref.res.value, refinement=ref)
+        if tried.verified:  # else today's (never worse): its own verification stands
+            return tried
+        ref = replace(ref, path=ref.path[:1], stopped="the refined gains did not verify")
+    return _finish(st, out, theorem=L2_THEOREM, gamma=out.res.value, refinement=ref)
+
+
+def _refine(
+    st: _Setup, sdp: Sdp, start: SdpResult, kappa: float | None, ref: float | None = None
+) -> SynthRefinement | None:
+    """Refined Bernstein conditions from ``start`` (:mod:`lpvtool.synth.refine`), if any.
+
+    ``ref``: min κ at a fixed γ, ``start.value`` = 1 in units of κ = ``ref``.
+    """
+    den = vertex_denominators(st.model, ALL_MATRICES) if st.l2.kind == "all_pairs" else None
+    if st.l2.kind not in ("bernstein", "all_pairs") or not st.options.refine or den == ():
+        return None
+
+    def usable(sdp: Sdp) -> SdpResult | None:
+        try:
+            res = solve_sdp(st.sd, sdp, st.options.solver)
+        except SolverError:
+            return None
+        if isinstance(res, str) or not _good(res) or not _within_bound(st, res, kappa):
+            return None
+        return res if _runaway(st, res) <= RUNAWAY_GAIN else None
+
+    o, show = st.options, (lambda s: ref * math.sqrt(s)) if ref else float
+    return refine_min_gamma(
+        st.sd,
+        sdp,
+        start,
+        solve=usable,
+        rtol=o.rtol,
+        max_lmis=o.refine_max_lmis,
+        shown=show,
+        quantity="κ" if ref else "γ",
+        denominator=den or None,
+    )
 
 
 def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
@@ -718,6 +693,11 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
         k_hist.append(k_hist[-1] * math.sqrt(nxt.value))
         if k_hist[-2] - k_hist[-1] <= opts.rtol * k_hist[-2]:
             break
+    at = replace(fixed, gain=GainBound("tangent", None, M=res.Q, ref=k_hist[-1]))
+    refined = _refine(st, at, replace(res, value=1.0), None, ref=k_hist[-1])
+    if refined is not None and refined.improved:  # the refined cells' LMIs, κ = ref·√s
+        res, k_hist = refined.res, [*k_hist, refined.path[-1].value]
+        base = replace(base, brl_terms=refined.sdp.brl_terms, brl_weights=refined.sdp.brl_weights)
     kappa = 1.01 * k_hist[-1]
     polish = replace(base, gain=GainBound("tangent", kappa, M=res.Q))
     final = solve_sdp(st.sd, polish, opts.solver)
@@ -734,6 +714,7 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
         theorem=L2_THEOREM,
         gamma=final.value,
         message=f"γ = {gamma:g} reached with ‖K_i‖₂ ≤ {kappa:.4g} (history: κ per round)",
+        refinement=refined,
     )
 
 
