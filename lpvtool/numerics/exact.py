@@ -45,6 +45,7 @@ __all__ = [
     "atom_value",
     "compile_entries",
     "exact_number",
+    "exact_rational",
     "exact_symbol",
     "sympy_sum_text",
     "sympy_text",
@@ -246,9 +247,15 @@ class Exact:
         """
         if self.used() - set(self.parameters):
             raise ValueError(f"{self} has a non-rational factor: enclose it instead")
-        point = [flint.fmpq(*Fraction(float(v)).as_integer_ratio()) for v in vertex]
-        point += [flint.fmpq(0)] * len(self.atoms)
-        r = self.num(*point) / self.den(*point)
+        return self.value_at_exact([exact_rational(v) for v in vertex])
+
+    def value_at_exact(self, point: Sequence[Any]) -> Fraction:
+        """:meth:`value_at` at a point given as flint rationals (:func:`exact_rational`).
+
+        The caller has checked that the entry uses no atom (:meth:`used`).
+        """
+        full = list(point) + [flint.fmpq(0)] * len(self.atoms)
+        r = self.num(*full) / self.den(*full)
         return Fraction(int(r.p), int(r.q))
 
     # -- enclosures ----------------------------------------------------------
@@ -294,6 +301,11 @@ def _arb_poly(poly: Any, values: list[Any]) -> Any:
                 term = term * v**e
         total = total + term
     return total
+
+
+def exact_rational(value: float) -> Any:
+    """A float as the flint rational it is exactly (a float64 is a binary fraction)."""
+    return flint.fmpq(*Fraction(float(value)).as_integer_ratio())
 
 
 def arb_to_floats(ball: Any) -> tuple[float, float]:

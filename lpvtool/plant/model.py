@@ -574,16 +574,38 @@ class LPVModel:
         assert self.exact is not None
         entries = self.exact[name]
         rational = [not (e.used() - set(e.parameters)) for e in entries]
+        # An entry free of θ has one enclosure at every point: computed at the first and
+        # shared (a ball is immutable).
+        constant = [not e.free_parameters() for e in entries]
+        fixed: dict[int, Any] = {}
         shape = self.shape(name)
+        exact_coordinate: dict[float, Any] = {}  # a vertex repeats each bound 2^(q-1) times
         out = []
         for vertex in self.polytope.vertices if points is None else points:
-            point = dict(zip(self.parameter_names, (float(v) for v in vertex), strict=True))
-            values = [
-                from_fraction(e.value_at(vertex)) if r else from_arb(e.enclose(point))
-                for e, r in zip(entries, rational, strict=True)
-            ]
+            floats = [float(v) for v in vertex]
+            point = dict(zip(self.parameter_names, floats, strict=True))
+            exact = [_exact_coordinate(v, exact_coordinate) for v in floats]
+            values = []
+            for k, e in enumerate(entries):
+                if k in fixed:
+                    values.append(fixed[k])
+                    continue
+                value = from_fraction(e.value_at_exact(exact)) if rational[k] else None
+                value = from_arb(e.enclose(point)) if value is None else value
+                if constant[k]:
+                    fixed[k] = value
+                values.append(value)
             out.append(np.array(values, dtype=object).reshape(shape))
         return out
+
+
+def _exact_coordinate(value: float, cache: dict[float, Any]) -> Any:
+    """The float ``value`` as the flint rational it is, remembered in ``cache``."""
+    if value not in cache:
+        from lpvtool.numerics.exact import exact_rational
+
+        cache[value] = exact_rational(value)
+    return cache[value]
 
 
 def admissible_point(model: LPVModel, theta: np.ndarray) -> np.ndarray | None:
