@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Literal
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -69,6 +70,9 @@ def compose_yaml(text: str, *, file: str) -> Node | None:
     SpecError
         For malformed YAML, located where PyYAML found the problem.
     """
+    fast = _compose_libyaml(text)
+    if fast is not False:
+        return fast
     try:
         return yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as exc:
@@ -77,6 +81,58 @@ def compose_yaml(text: str, *, file: str) -> Node | None:
         raise SpecError(f"invalid YAML: {exc}", file=file) from None
     except RecursionError:
         raise SpecError(TOO_DEEP, file=file) from None
+
+
+#: Above this depth of nested lists and mappings the tree is composed again by PyYAML's
+#: Python composer, which decides (by its recursion limit) what is nested too deeply.
+_FAST_DEPTH = 64
+
+
+def _compose_libyaml(text: str) -> Node | None | Literal[False]:
+    """The same node tree as ``yaml.compose(text, Loader=yaml.SafeLoader)``, by libyaml.
+
+    PyYAML's Python scanner takes most of the time of reading a large spec (0.3 s of CPU
+    for a 47 KB, 120-state one; libyaml 0.03 s). libyaml's nodes differ from the Python
+    composer's in two ways, both undone here: a plain scalar's style is ``''`` (Python:
+    None), and a mark has no ``buffer`` (the text) or ``pointer`` (its index, which
+    counts characters as the Python reader's does), which :func:`inner_position` reads.
+    False — compose with the Python composer — without libyaml, for text with a
+    character PyYAML's reader refuses (libyaml does not check) or a byte-order mark, for
+    any error (so that every message is PyYAML's own), for an alias (a node met twice)
+    and for a tree nested deeper than :data:`_FAST_DEPTH`.
+    """
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is None or "\ufeff" in text or _NON_PRINTABLE.search(text):
+        return False
+    try:
+        root = yaml.compose(text, Loader=loader)
+    except (yaml.YAMLError, RecursionError, ValueError):
+        return False
+    if root is None:
+        return None
+    buffer = text + "\0"
+    stack: list[tuple[Node, int]] = [(root, 0)]
+    seen: set[int] = set()
+    while stack:
+        node, depth = stack.pop()
+        if depth > _FAST_DEPTH or id(node) in seen:  # too deep, or an alias
+            return False
+        seen.add(id(node))
+        for name in ("start_mark", "end_mark"):
+            m = getattr(node, name)
+            setattr(node, name, yaml.Mark(m.name, m.index, m.line, m.column, buffer, m.index))
+        if isinstance(node, ScalarNode):
+            if node.style == "":
+                node.style = None
+        elif isinstance(node, MappingNode):
+            stack.extend((part, depth + 1) for pair in node.value for part in pair)
+        elif isinstance(node, SequenceNode):
+            stack.extend((item, depth + 1) for item in node.value)
+    return root
+
+
+#: The characters PyYAML's reader refuses in a text (``yaml.reader.Reader``).
+_NON_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE
 
 
 def yaml_error(exc: yaml.MarkedYAMLError, file: str) -> SpecError:
