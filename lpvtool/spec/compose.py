@@ -98,8 +98,8 @@ def _compose_libyaml(text: str) -> Node | None | Literal[False]:
     counts characters as the Python reader's does), which :func:`inner_position` reads.
     False — compose with the Python composer — without libyaml, for text with a
     character PyYAML's reader refuses (libyaml does not check) or a byte-order mark, for
-    any error (so that every message is PyYAML's own), for an alias (a node met twice)
-    and for a tree nested deeper than :data:`_FAST_DEPTH`.
+    any error (so that every message is PyYAML's own) and for a tree nested deeper than
+    :data:`_FAST_DEPTH`. An alias is the anchored node itself in both trees, visited once.
     """
     loader = getattr(yaml, "CSafeLoader", None)
     if loader is None or "\ufeff" in text or _NON_PRINTABLE.search(text):
@@ -115,8 +115,10 @@ def _compose_libyaml(text: str) -> Node | None | Literal[False]:
     seen: set[int] = set()
     while stack:
         node, depth = stack.pop()
-        if depth > _FAST_DEPTH or id(node) in seen:  # too deep, or an alias
+        if depth > _FAST_DEPTH:  # counted through aliases too: never below the text's depth
             return False
+        if id(node) in seen:  # an alias: the anchored node itself, already done
+            continue
         seen.add(id(node))
         for name in ("start_mark", "end_mark"):
             m = getattr(node, name)
