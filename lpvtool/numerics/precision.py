@@ -78,7 +78,7 @@ class _OnImport:
                 hook.previous = module.ctx.prec
                 module.ctx.prec = max(PREC, module.ctx.prec)
 
-        spec.loader = _Loader()
+        spec.loader = _Loader()  # type: ignore[assignment]  # a Loader by protocol
         return spec
 
 
