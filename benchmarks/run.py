@@ -7,6 +7,8 @@ Prints ratios only; nothing here is asserted (tests never assert wall-clock time
    and against CVXPY + Clarabel, at 16 and 1,024 vertices (n = 4, vertex conditions);
    bench_startup: start-up against the bare interpreter, and `check specs/buck.yaml`
    against commit 7827881.
+   bench_scale (last): `lpvtool check` at q = 10, n = 8 and q = 1, n = 40 against
+   Clarabel's own time in the same run, and two over-limit refusals.
 
 1. The buck converter's all-pairs closed-loop QS problem (16 LMIs) solved with
    lpvtool's PICOS→Clarabel bridge vs PICOS's CVXOPT interface.
@@ -110,6 +112,10 @@ def main() -> None:
     from bench_simulate import main as bench_simulate
 
     bench_simulate()
+    print()
+    import bench_scale
+
+    bench_scale.main()
 
 
 if __name__ == "__main__":
