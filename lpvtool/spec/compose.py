@@ -1,7 +1,8 @@
 """Reading a spec file and composing its YAML: bytes, text, node tree, and positions.
 
 The YAML text is composed with PyYAML's *safe* machinery (``yaml.compose`` with
-``yaml.SafeLoader``), so that every value keeps its line and column. This module
+``yaml.SafeLoader``, or libyaml's ``CSafeLoader`` where that gives the same tree), so
+that every value keeps its line and column. This module
 turns PyYAML's own errors into located :class:`~lpvtool.errors.SpecError` and holds
 the small text helpers that every section reader uses in its messages.
 """
