@@ -71,7 +71,7 @@ def compose_yaml(text: str, *, file: str) -> Node | None:
     SpecError
         For malformed YAML, located where PyYAML found the problem.
     """
-    fast = _compose_libyaml(text)
+    fast = _compose_libyaml(text) if len(text) > LIBYAML_ABOVE else False
     if fast is not False:
         return fast
     try:
@@ -83,6 +83,11 @@ def compose_yaml(text: str, *, file: str) -> Node | None:
     except RecursionError:
         raise SpecError(TOO_DEEP, file=file) from None
 
+
+#: libyaml composes only texts longer than this (characters): a spec of ordinary size is
+#: read by PyYAML's Python composer, the reference, in milliseconds; libyaml is the
+#: fast path for the large (machine-written) specs whose scanning dominated their refusal.
+LIBYAML_ABOVE = 16_000
 
 #: Above this depth of nested lists and mappings the tree is composed again by PyYAML's
 #: Python composer, which decides (by its recursion limit) what is nested too deeply.
