@@ -15,8 +15,10 @@ The same decisions as :func:`lpvtool.plant.model.classify_entries`, made on
   ``rational_multi_affine``, with the sign of d at every vertex decided exactly
   (the vertices are floats, hence rationals).
 
-Denominators that carry a θ-free atom (``1/(pi*θ)``) are not ported yet: they
-raise :class:`NotImplementedError`, and the caller keeps the sympy reading.
+A θ-varying denominator that carries a θ-free atom (``1/(pi*θ)``, ``1/(θ + sqrt(2))``)
+is classified ``other``: sympy may find it ``rational_multi_affine`` (it scales ``pi*θ``
+to ``θ``), so this class is coarser than sympy's there, never finer
+(docs/flint-model-layer.md).
 """
 
 from __future__ import annotations
@@ -106,7 +108,13 @@ def classify_exact(
                 degrees=joint,
             )
         return ExactDependence("other", names, reason=f"{bad} has degree > 1 in a parameter")
-    _refuse_atoms_in_denominators(entries)
+    atom_den = _atom_in_denominator(entries)
+    if atom_den is not None:  # coarser than sympy's class may be, never finer (module note)
+        return ExactDependence(
+            "other",
+            names,
+            reason=f"the denominator of {atom_den} has a non-rational factor",
+        )
     d = _lcm(entries)
     if max(_degrees(d)) > 1:
         return ExactDependence(
@@ -126,10 +134,10 @@ def classify_exact(
     return ExactDependence("rational_multi_affine", names, d, exact, exact_sign=sign)
 
 
-def _refuse_atoms_in_denominators(entries: Sequence[Exact]) -> None:
+def _atom_in_denominator(entries: Sequence[Exact]) -> Exact | None:
+    """The first entry whose θ-varying denominator carries a θ-free atom (``1/(pi*θ)``)."""
     for e in entries:
         q = len(e.parameters)
         if any(any(m[q:]) for m in e.den.monoms()):
-            raise NotImplementedError(
-                f"a denominator with a θ-free atom ({e}) is not ported to the exact layer"
-            )
+            return e
+    return None

@@ -481,17 +481,23 @@ class LPVModel:
 
     def _not_finite(self, name: str, theta: np.ndarray, row: int, col: int, value: float) -> str:
         """Say which entry is not finite where, and why it may be."""
-        import sympy
-
         point = ", ".join(f"{n}={v:g}" for n, v in zip(self.parameter_names, theta, strict=True))
-        entry = self.matrices[name][row, col]
-        shown = sympy.sstr(sympy.N(entry, 6))
-        where = ""
-        if self.origin is not None:
-            where = self.origin.where(name, row, col) + ": "
-            text = self.origin.text(name, row, col)
-            shown = repr(text) if text is not None else shown
-        if entry.is_finite is False or entry.has(sympy.zoo, sympy.nan):
+        text = self.origin.text(name, row, col) if self.origin is not None else None
+        where = self.origin.where(name, row, col) + ": " if self.origin is not None else ""
+        entry_finite = True
+        if self.exact is not None:  # an exact entry is finite (the reader checked it)
+            shown = (
+                repr(text)
+                if text is not None
+                else str(self.exact[name][row * self.shape(name)[1] + col])
+            )
+        else:
+            import sympy
+
+            entry = self.matrices[name][row, col]
+            shown = repr(text) if text is not None else sympy.sstr(sympy.N(entry, 6))
+            entry_finite = not (entry.is_finite is False or entry.has(sympy.zoo, sympy.nan))
+        if not entry_finite:
             why = "the entry itself is not finite"
         else:
             why = (

@@ -38,7 +38,7 @@ from lpvtool.spec.expr import (
     _Walker,
 )
 
-__all__ = ["ExactNames", "flat_sum", "parse_exact"]
+__all__ = ["ExactNames", "flat_sum", "parse_exact", "sympy_digits4"]
 
 _FLOAT_MAX = sys.float_info.max
 
@@ -117,14 +117,14 @@ class _ExactWalker(_Walker):
             result = left - right
         elif isinstance(op, ast.Mult):
             self._check_product(left, right, node, column)
-            result = left * right
+            result = fold(left * right)
         elif isinstance(op, ast.Div):
-            if right.num.is_zero():
+            if right.num.is_zero() or _indistinguishable_from_zero(right):
                 raise self.fail("division by zero", column)
             self._check_product(left, right, node, column)
-            result = left / right
+            result = fold(left / right)
         elif isinstance(op, ast.Pow):
-            result = self._power(left, right, column)
+            result = fold(self._power(left, right, node, column))
         else:  # pragma: no cover - every ast.operator is listed in spec.expr
             raise self.fail(f"operator {type(op).__name__} is not allowed", column)
         return self._checked(result, node, column)
@@ -142,7 +142,7 @@ class _ExactWalker(_Walker):
             column,
         )
 
-    def _power(self, base: Exact, exponent: Exact, column: int) -> Exact:
+    def _power(self, base: Exact, exponent: Exact, node: ast.AST, column: int) -> Exact:
         if exponent.free_parameters():
             raise self.fail(
                 "the exponent of '**' must be a numeric constant, "
@@ -168,6 +168,19 @@ class _ExactWalker(_Walker):
                 )
             if b == 0 and q < 0:
                 raise self.fail("division by zero (0 to a negative power)", column)
+        if (q is None or q.denominator != 1) and base.free_parameters():
+            # sympy's bound (spec.expr._size_bound): base degree × ⌈|q|⌉, or × 65 for an
+            # irrational exponent, so θ**pi is refused as sympy refuses it; a monomial's
+            # power sympy folds first ((θ**2)**32.5 is |θ|**65)
+            d = int(_degree(base))
+            if q is None:
+                bound = d * (MAX_EXPONENT + 1)
+            elif len(base.num) == 1 and base.den.is_one():
+                bound = math.ceil(d * abs(q))
+            else:
+                bound = d * math.ceil(abs(q))
+            if bound > MAX_TOTAL_DEGREE:
+                self._too_high(bound, node, column)
         if q is not None and q.denominator == 1:
             p = int(q)
             degree = _degree(base) * abs(p)
@@ -200,11 +213,31 @@ class _ExactWalker(_Walker):
         return lambda argument: self._apply(name, argument)
 
     def _apply(self, name: str, argument: Exact) -> Exact:
+        scaled = _scaled_atom(argument)
+        if scaled is not None and scaled[1].argument is not None:
+            # sympy's own inverses: exp(log(x)) is x, exp(c*log(x)) is x**c (an integer c
+            # here); log(exp(x)) is x for x real (all are)
+            c, inner = scaled
+            x = inner.argument
+            if (name, inner.function, c) == ("log", "exp", 1):
+                return x
+            if name == "exp" and inner.function == "log" and c.denominator == 1:
+                if abs(c) <= MAX_EXPONENT and _degree(x) * abs(c) <= MAX_TOTAL_DEGREE:
+                    return x ** int(c)
+            if name == "exp" and inner.function == "log" and c == Fraction(1, 2):
+                root = x.rational()
+                exact_root = _rational_root(root, c) if root is not None else None
+                if exact_root is not None:
+                    return self.exact_names.number(exact_root)
+                return self._atom("sqrt", x)
         q = argument.rational()
         if q is not None:
             simple = _simplified(name, q)
             if simple is not None:
                 return self.exact_names.number(simple)
+            if q < 0 and name in ("sin", "tan", "cos"):  # sympy's parity: sin(-x) = -sin(x)
+                atom = self._atom(name, -argument)
+                return atom if name == "cos" else -atom
         return self._atom(name, argument)
 
     def _atom(self, name: str, argument: Exact) -> Exact:
@@ -223,27 +256,134 @@ class _ExactWalker(_Walker):
                 "parameters in it",
                 column,
             )
-        for coeff in [*value.num.coeffs(), *value.den.coeffs()]:
-            c = Fraction(int(coeff.p), int(coeff.q))
+        coefficients = [
+            Fraction(int(c.p), int(c.q)) for c in (*value.num.coeffs(), *value.den.coeffs())
+        ]
+        for c in coefficients:  # sympy's order: the coefficients' range, then their size
+            if abs(c) > _FLOAT_MAX:
+                raise self.fail(
+                    f"'{self.segment(node)}' has the coefficient {sympy_digits4(c)}, which is "
+                    "outside the float64 range (about 1.8e308)",
+                    column,
+                )
+        for c in coefficients:
             if _fraction_bits(c) > MAX_RATIONAL_BITS:
                 raise self.fail(
                     f"'{self.segment(node)}' is too large to hold exactly "
                     f"(more than {MAX_RATIONAL_BITS} bits)",
                     column,
                 )
-            if abs(c) > _FLOAT_MAX:
-                raise self.fail(
-                    f"'{self.segment(node)}' has the coefficient {float(c):.4g}, which is outside "
-                    "the float64 range (about 1.8e308)",
-                    column,
-                )
         if not value.free_parameters() and value.rational() is None:
             ball = value.enclose({})
             if not ball.is_finite():
-                raise self.fail(f"'{self.segment(node)}' is not finite, or not real", column)
+                raise self.fail(f"'{self.segment(node)}' is {_not_finite_why(value)}", column)
             if abs(float(ball.mid())) > _FLOAT_MAX:
                 raise self.fail(f"'{self.segment(node)}' is outside the float64 range", column)
         return value
+
+
+def _scaled_atom(value: Exact) -> tuple[Fraction, Atom] | None:
+    """(c, a) when ``value`` is exactly c·a for a rational c and one atom a, else None."""
+    if not value.den.is_one() or len(value.num) != 1:
+        return None
+    monom = value.num.monoms()[0]
+    q = len(value.parameters)
+    if any(monom[:q]) or sum(monom[q:]) != 1:
+        return None
+    coeff = value.num.coeffs()[0]
+    return Fraction(int(coeff.p), int(coeff.q)), value.atoms[list(monom[q:]).index(1)]
+
+
+def _square_root_of(atom: Atom) -> Exact | None:
+    """X when the atom is sqrt(x) (or x**(1/2)): its square is x, as sympy makes it."""
+    if atom.function == "sqrt":
+        return atom.argument
+    if (
+        atom.function == "pow"
+        and atom.power is not None
+        and atom.power.rational() == Fraction(1, 2)
+    ):
+        return atom.argument
+    return None
+
+
+def fold(value: Exact) -> Exact:
+    """Fold powers of atoms as sympy does: sqrt(x)**2 → x, abs(x)**2 → x**2.
+
+    A monomial with sqrt(x)^e (e ≥ 2) becomes x^(e // 2) · sqrt(x)^(e % 2), and one
+    with abs(x)^e, e ≥ 2, x^(e − e % 2) · abs(x)^(e % 2) (x is real: every value is),
+    in the numerator and the denominator. Other products of atoms (exp(a)·exp(b),
+    sqrt(2)·sqrt(3)) are kept, where sympy may fold them: docs/flint-model-layer.md.
+    """
+    q = len(value.parameters)
+    rules: dict[int, tuple[Exact, int]] = {}
+    for i, atom in enumerate(value.atoms):
+        root = _square_root_of(atom)
+        if root is not None:
+            rules[q + i] = (root, 2)
+        elif atom.function == "abs" and atom.argument is not None:
+            rules[q + i] = (atom.argument, 1)
+    if not rules:
+        return value
+    if not any(m[g] >= 2 for part in (value.num, value.den) for m in part.monoms() for g in rules):
+        return value
+    from lpvtool.numerics.exact import exact_number
+
+    one = exact_number(Fraction(1), value.parameters)
+    gens = [
+        Exact(g, g.context().from_dict({}) + 1, value.parameters, value.atoms)
+        for g in value.num.context().gens()
+    ]
+
+    def rewritten(part: Any) -> Exact:
+        total = exact_number(Fraction(0), value.parameters)
+        for monom, coeff in zip(part.monoms(), part.coeffs(), strict=True):
+            term = exact_number(Fraction(int(coeff.p), int(coeff.q)), value.parameters)
+            for g, e in enumerate(monom):
+                if not e:
+                    continue
+                if g in rules and e >= 2:
+                    inner, kind = rules[g]
+                    if kind == 2:  # sqrt(x)^e = x^(e//2) · sqrt(x)^(e%2)
+                        term = term * inner ** (e // 2) * (gens[g] if e % 2 else one)
+                    else:  # abs(x)^e = x^(e − e%2) · abs(x)^(e%2)
+                        term = term * inner ** (e - e % 2) * (gens[g] if e % 2 else one)
+                else:
+                    term = term * gens[g] ** e
+            total = total + term
+        return total
+
+    return rewritten(value.num) / rewritten(value.den)
+
+
+def _indistinguishable_from_zero(value: Exact) -> bool:
+    """A θ-free, non-rational value whose arb ball holds 0 at 2720 bits (``sin(pi)``).
+
+    sympy evaluates such numbers to an exact 0 (``1/sin(pi)`` is its division by zero).
+    """
+    if value.free_parameters() or value.rational() is not None:
+        return False
+    from lpvtool.spec.exact_real import ExactReal
+
+    return ExactReal(value)._cmp(0) == 0
+
+
+def _not_finite_why(value: Exact) -> str:
+    """``not real`` or ``not finite``, as sympy says of a θ-free value whose ball is not finite.
+
+    Not real: a square root, non-integer power or logarithm of a negative number (the
+    innermost one decides); not finite otherwise (``log(0)``, ``tan(pi/2)``).
+    """
+    used = value.used()
+    for atom in value.atoms:
+        if atom.name not in used or atom.argument is None:
+            continue
+        inner = atom.argument.enclose({})
+        if not inner.is_finite():
+            return _not_finite_why(atom.argument)
+        if atom.function in ("sqrt", "pow", "log") and inner < 0:
+            return "not real"
+    return "not finite"
 
 
 def _degree(value: Exact) -> int:
@@ -256,7 +396,31 @@ def _degree(value: Exact) -> int:
             (sum(e for e, c in zip(m, counted, strict=True) if c) for m in part.monoms()),
             default=0,
         )
-    return total
+    return int(total)
+
+
+def sympy_digits4(value: Any) -> str:
+    """``value`` to 4 significant digits as sympy's ``N(value, 4)`` prints a large number.
+
+    ``value`` is a Fraction, or an :class:`~lpvtool.spec.exact_real.ExactReal` (its
+    ball's midpoint is rounded).
+
+    ``1.000E+360`` (sympy formats its Float as a Decimal): decimal rounding of the
+    exact value, half to even (sympy rounds through 17 bits first, which may differ in
+    the last digit on a tie).
+    """
+    from decimal import Context, Decimal
+
+    if not isinstance(value, Fraction):
+        man, exp = value.value.enclose({}).mid().man_exp()
+        value = Fraction(int(man)) * Fraction(2) ** int(exp)
+    context = Context(prec=4, Emax=10**9, Emin=-(10**9))
+    d = context.divide(Decimal(value.numerator), Decimal(value.denominator))
+    sign, digits, exponent = d.as_tuple()
+    text = "".join(map(str, digits)).ljust(4, "0")
+    power = len(digits) - 1 + int(exponent)
+    mark = "+" if power >= 0 else "-"
+    return f"{'-' if sign else ''}{text[0]}.{text[1:]}E{mark}{abs(power)}"
 
 
 def _fraction_bits(value: Fraction) -> int:

@@ -31,7 +31,6 @@ from lpvtool.spec.compose import shape_text as _size
 from lpvtool.spec.discretize import read_discretize
 from lpvtool.spec.expr import did_you_mean
 from lpvtool.spec.nodes import NAME as _NAME
-from lpvtool.spec.nodes import NotExact
 from lpvtool.spec.rates import parameter_entry
 from lpvtool.spec.schema import DESIGN_METHODS, SPEC_SCHEMA
 from lpvtool.spec.sections import SectionReader
@@ -120,6 +119,10 @@ def _float_outward(x: sympy.Expr, direction: int) -> float:
     """
     import numpy as np
 
+    from lpvtool.spec.exact_real import ExactReal
+
+    if isinstance(x, ExactReal):
+        return x.outward(direction)
     f = float(x)
     if isinstance(x, Fraction):
         exact: Any = Fraction(f)
@@ -306,30 +309,9 @@ class _Reader(SectionReader):
         self.call_outline(top, tuple(parameter_nodes), states, inputs)
         args = (top, data, constant_nodes, parameter_nodes, states, inputs, outputs, disturbances)
         if self.try_exact and "scheduling" not in top:
-            saved = self._saved()
-            try:
-                return self._exact_values(*args)
-            except (SpecError, NotExact, ArithmeticError, ValueError, RecursionError):
-                # Not held exactly, or an error: read with sympy, which gives the same
-                # spec, or the error with its usual message.
-                self._restore(saved)
+            # The flint pass is the reader: its errors are the spec's (issue 22 §1).
+            return self._exact_values(*args)
         return self._values(*args)
-
-    def _saved(self) -> tuple[dict[str, Any], ...]:
-        return (
-            dict(self.locations),
-            dict(self.texts),
-            dict(self.declared),
-            dict(self.entry_texts),
-            dict(self.constants),
-            dict(self.symbols),
-        )
-
-    def _restore(self, saved: tuple[dict[str, Any], ...]) -> None:
-        self.locations, self.texts, self.declared, self.entry_texts = (dict(d) for d in saved[:4])
-        self.constants, self.symbols = dict(saved[4]), dict(saved[5])
-        self.input_bounds = None
-        self.exact_parameters = None
 
     def _exact_values(
         self,
@@ -519,11 +501,15 @@ class _Reader(SectionReader):
                 )
             if not math.isfinite(float(upper) - float(lower)):
                 if self.exact_parameters is not None:
-                    raise NotExact("the message is sympy's")
-                import sympy
+                    from lpvtool.spec.exact_expr import sympy_digits4
 
+                    width = sympy_digits4(upper - lower)
+                else:
+                    import sympy
+
+                    width = f"{sympy.N(upper - lower, 4)}"
                 raise self.error(
-                    f"the range max − min = {sympy.N(upper - lower, 4)} is outside the float64 "
+                    f"the range max − min = {width} is outside the float64 "
                     "range (about 1.8e308): lpvtool computes on the box in float64",
                     path,
                     node,

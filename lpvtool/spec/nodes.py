@@ -40,7 +40,7 @@ from lpvtool.spec.expr import (
     did_you_mean,
     parse_expression,
 )
-from lpvtool.spec.lazy import NotExact, sympy_may_fold
+from lpvtool.spec.lazy import NotExact
 from lpvtool.spec.schema import DESIGN_METHODS
 
 if TYPE_CHECKING:  # imported where values are built: structural errors come first
@@ -77,7 +77,7 @@ class NodeReader:
         self.state_bounds: tuple[np.ndarray, np.ndarray] | None = None  # top-level key
         #: Set while the values are read on python-flint (the loader's exact pass): then
         #: ``constants`` and ``symbols`` hold :class:`~lpvtool.numerics.exact.Exact` values
-        #: and :meth:`constant_number` gives Fractions (see :mod:`lpvtool.spec.load`).
+        #: and :meth:`constant_number` gives Fractions or ExactReals (:mod:`lpvtool.spec.load`).
         self.exact_parameters: tuple[str, ...] | None = None
         # Only for turning scalar nodes into Python values with YAML's own rules.
         self.constructor = yaml.SafeLoader("")
@@ -287,9 +287,6 @@ class NodeReader:
             if self.exact_parameters is not None:
                 from lpvtool.spec.exact_expr import ExactNames, parse_exact
 
-                if sympy_may_fold(text):
-                    raise NotExact(f"{path}: sympy may fold {text!r}")
-
                 return parse_exact(text, ExactNames.of(self.exact_parameters, names))
             return parse_expression(text, names)
         except ExpressionError as exc:
@@ -400,18 +397,17 @@ class NodeReader:
     def constant_number(self, node: Node, path: str, what: str) -> sympy.Expr:
         """Read a number that may use the constants (but no parameter).
 
-        In the exact pass, a Fraction (an irrational number is not held there: the
-        loader then reads the spec with sympy).
+        In the exact pass, a Fraction, or an irrational number as an
+        :class:`~lpvtool.spec.exact_real.ExactReal` (compared and rounded by arb).
         """
         value = self.expression(
             node, path, self.constants, context=f"{what} may use only constants"
         )
         if self.exact_parameters is None:
             return value
-        q = value.rational()
-        if q is None:
-            raise NotExact(f"{path} is not a rational number")
-        return cast("sympy.Expr", q)
+        from lpvtool.spec.exact_real import as_number
+
+        return cast("sympy.Expr", as_number(value))
 
     def real(self, node: Node, path: str, what: str) -> float:
         """Read a number that may use the constants, as a float."""

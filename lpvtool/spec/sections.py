@@ -15,7 +15,7 @@ from yaml.nodes import Node
 
 from lpvtool.errors import SpecError, raise_spec_errors
 from lpvtool.spec.compose import plural, shape_text, there_are
-from lpvtool.spec.nodes import NodeReader, NotExact
+from lpvtool.spec.nodes import NodeReader
 from lpvtool.spec.schema import SPEC_SCHEMA
 from lpvtool.spec.types import MATRIX_NAMES, Parameter
 
@@ -94,8 +94,6 @@ class SectionReader(NodeReader):
                 self.constants,
                 context="a constant may use only the constants defined before it",
             )
-            if self.exact_parameters is not None and value.rational() is None:
-                raise NotExact(f"constant {key} is not rational")
             self.constants[key] = value
 
     def constant_view(self) -> Mapping[str, sympy.Expr]:
@@ -105,7 +103,7 @@ class SectionReader(NodeReader):
         from lpvtool.spec.lazy import LazyMapping
 
         view = LazyMapping(tuple(self.constants), self.sympy_constants)
-        view.exact = {k: v.rational() for k, v in self.constants.items()}  # scenarios' pass
+        view.exact = dict(self.constants)  # the scenarios' flint pass (θ-free Exact values)
         return view
 
     def sympy_constants(self) -> dict[str, sympy.Expr]:
@@ -114,10 +112,15 @@ class SectionReader(NodeReader):
             return dict(self.constants)
         import sympy
 
-        out = {}
+        from lpvtool.spec.expr import parse_expression
+
+        out: dict[str, sympy.Expr] = {}
         for key, value in self.constants.items():
             q = value.rational()
-            out[key] = sympy.Rational(q.numerator, q.denominator)
+            if q is not None:
+                out[key] = sympy.Rational(q.numerator, q.denominator)
+            else:  # irrational: sympy's reading of the same text (a constant's is a string)
+                out[key] = parse_expression(self.texts[f"constants.{key}"], dict(out))
         return out
 
     def model_shapes(
@@ -215,11 +218,11 @@ class SectionReader(NodeReader):
     ) -> tuple[dict[str, tuple[Exact, ...]], dict[str, tuple[int, int]], frozenset[str]]:
         """:meth:`read_model` on python-flint: the entries (row-major), shapes and keys given.
 
-        An entry the exact layer does not hold as sympy would (an atom of θ, two atoms
-        in one term: :mod:`lpvtool.spec.exact_read`) raises :class:`NotExact`.
+        Every entry is held: a non-rational factor is an opaque atom, which sympy may
+        fold where the exact layer does not (docs/flint-model-layer.md): the model's
+        classification of such an entry is then coarser than sympy's, never finer.
         """
         from lpvtool.numerics.exact import exact_number
-        from lpvtool.spec.exact_read import check_exact_pass
 
         assert self.exact_parameters is not None
         given = self.mapping(
@@ -243,12 +246,6 @@ class SectionReader(NodeReader):
             read[key] = tuple(v for row in values for v in row)
             shapes[key] = (len(values), len(values[0]))
         raise_spec_errors(sorted(errors, key=lambda e: (e.line or 0, e.column or 0)))
-        for entries in read.values():
-            for entry in entries:
-                try:
-                    check_exact_pass(entry)
-                except NotImplementedError as exc:
-                    raise NotExact(str(exc)) from None
         params = self.exact_parameters
         zero, one = exact_number(Fraction(0), params), exact_number(Fraction(1), params)
         n, m = len(states), len(inputs)

@@ -4,16 +4,21 @@ When the loader reads a spec on python-flint (:mod:`lpvtool.spec.load`), the sce
 expression strings are read here instead of by sympy:
 
 * a number (``epsilon: 1e-3``) by :func:`lpvtool.spec.exact_expr.parse_exact`, with the
-  constants' exact values; it must be rational (else :class:`NotExact`: the loader
-  reads the spec with sympy);
+  constants' exact values (an irrational one, ``pi/1000``, is rounded to the nearest
+  float of its arb ball, as sympy's ``float``);
 * a signal's text is checked by the same parser (with ``step``, the Heaviside step
-  with step(0) = 1), then evaluated in float64 on the loader's time grid by walking
-  its syntax tree with numpy, to reject a θ(t) that is not finite. The walk follows
-  the text as written, so a factored denominator is 0 where the text's is.
+  with step(0) = 1), then evaluated in float64 on the loader's time grid (2001 times on
+  [0, t_final]) twice: by the float function of its exact value, which ``simulate``
+  runs (:mod:`lpvtool.numerics.exact_code`), and by walking its syntax tree *as
+  written* with numpy, so that a factored denominator is 0 where the text's is. A
+  signal not finite in either at a time of the grid is refused, with sympy's message
+  (the first such time, then the first such parameter).
 
-Any rejection here is raised as the loader's error and sends the loader to its sympy
-pass, which gives the usual message. sympy's own forms of the signals (which
-``simulate`` compiles) are built from the same texts when first used.
+sympy folds a few texts that the exact layer keeps (``(t - 1)/(t - 1)`` is 1 to sympy,
+the text is 0/0 at t = 1; ``1/cos(t + pi/2)`` is ``-1/sin(t)``, infinite at 0, to
+sympy, about 1.6e16 in float64): the first is refused here where sympy accepts it, the
+second accepted where sympy refuses it (docs/flint-model-layer.md). sympy's own forms
+of the signals are built from the same texts only when first asked for.
 """
 
 from __future__ import annotations
@@ -27,7 +32,6 @@ from typing import Any
 import numpy as np
 
 from lpvtool.spec.expr import ExpressionError, _parse_tree, parse_expression
-from lpvtool.spec.lazy import NotExact, sympy_may_fold
 
 __all__ = [
     "LazySequence",
@@ -49,6 +53,25 @@ _NUMPY: dict[str, Callable[[Any], Any]] = {
 }
 
 
+def _constant_table(constants: Mapping[str, Any], parameters: tuple[str, ...]) -> dict[str, Any]:
+    """The constants (Fractions or θ-free Exact values) as exact values over ``parameters``."""
+    from lpvtool.numerics.exact import Exact, exact_number
+    from lpvtool.spec.exact_real import rebase
+
+    return {
+        k: rebase(v, parameters) if isinstance(v, Exact) else exact_number(Fraction(v), parameters)
+        for k, v in constants.items()
+    }
+
+
+def _float_of(value: Any) -> float:
+    """A constant's float: a Fraction's, or the nearest float of an irrational's ball."""
+    from lpvtool.numerics.exact import Exact
+    from lpvtool.spec.exact_real import as_number
+
+    return float(as_number(value) if isinstance(value, Exact) else value)
+
+
 def exact_number(reader: Any, text: str, path: str) -> float:
     """A scenario's number written as text, from the constants' exact values.
 
@@ -57,23 +80,16 @@ def exact_number(reader: Any, text: str, path: str) -> float:
     Raises
     ------
     SpecError
-        As the sympy reading would (the loader then reads the spec with sympy).
-    NotExact
-        When the number is not rational.
+        As the sympy reading would.
     """
-    from lpvtool.numerics import exact
     from lpvtool.spec.exact_expr import ExactNames, parse_exact
 
-    if sympy_may_fold(text):
-        raise NotExact(f"{text!r}: sympy may fold it")
-    table = {k: exact.exact_number(q, ()) for k, q in reader.ctx.constants.exact.items()}
+    table = _constant_table(reader.ctx.constants.exact, ())
     try:
-        q = parse_exact(text, ExactNames.of((), table)).rational()
+        value = parse_exact(text, ExactNames.of((), table))
     except ExpressionError as exc:
         raise reader.fail(f"in {text!r}: {exc}", path) from None
-    if q is None:
-        raise NotExact(f"{text!r} is not a rational number")
-    return float(q)
+    return _float_of(value)
 
 
 def exact_signals(
@@ -81,16 +97,15 @@ def exact_signals(
 ) -> tuple[tuple[str, ...], Any, tuple[Any, ...]]:
     """The texts, (lazy) sympy expressions and exact values of a scenario's signals.
 
-    Each text is checked and found finite on the grid the sympy reading uses; the sympy
-    expressions are parsed from the same texts when first used. The exact values
-    (:class:`~lpvtool.numerics.exact.Exact` over ``("t",)``) are what ``simulate``
-    compiles (:mod:`lpvtool.numerics.exact_code`).
+    Each text is checked, then found finite on the grid the sympy reading uses (see the
+    module note); the sympy expressions are parsed from the same texts when first used.
+    The exact values (:class:`~lpvtool.numerics.exact.Exact` over ``("t",)``) are what
+    ``simulate`` compiles (:mod:`lpvtool.numerics.exact_code`).
 
     Raises
     ------
     SpecError
-        A text that is not a number or a valid, finite signal (the loader then reads
-        the spec with sympy, for sympy's message).
+        A text that is not a number or a valid, finite signal (sympy's messages).
     """
     constants = reader.ctx.constants.exact
     times = np.linspace(0.0, t_final, 2001)
@@ -101,13 +116,16 @@ def exact_signals(
             raise reader.fail(f"expected a number or an expression of t, found {raw!r}", p)
         text = str(raw)
         try:
-            finite, exact_value = _finite_signal(text, constants, times)
+            values.append(_signal_value(text, constants))
         except ExpressionError as exc:
             raise reader.fail(f"in {text!r}: {exc}", p) from None
-        if not finite:
-            raise reader.fail(f"{n}(t) = {text!r} is not finite", p)
         texts.append(text)
-        values.append(exact_value)
+    bad = _first_nonfinite(texts, values, constants, times)
+    if bad is not None:
+        t_bad, j = bad
+        raise reader.fail(
+            f"{names[j]}(t) = {texts[j]!r} is not finite at t = {t_bad:g}", f"{path}.{names[j]}"
+        )
 
     def sympy_forms() -> tuple[Any, ...]:
         table = {**reader.constants, "t": sympy_table("T_SYMBOL")}
@@ -117,52 +135,63 @@ def exact_signals(
     return tuple(texts), LazySequence(len(texts), sympy_forms), tuple(values)
 
 
-def signal_is_finite(text: str, constants: Mapping[str, Fraction], times: np.ndarray) -> bool:
+def signal_is_finite(text: str, constants: Mapping[str, Any], times: np.ndarray) -> bool:
     """Whether θ(t) = ``text`` is a valid signal, finite at every time of ``times``.
+
+    ``constants`` maps names to Fractions or θ-free exact values.
 
     Raises
     ------
     ExpressionError
         When the text is not a valid expression of t (as the sympy reading).
     """
-    return _finite_signal(text, constants, times)[0]
+    value = _signal_value(text, constants)
+    return _first_nonfinite([text], [value], constants, times) is None
 
 
-def _finite_signal(
-    text: str, constants: Mapping[str, Fraction], times: np.ndarray
-) -> tuple[bool, Any]:
-    """:func:`signal_is_finite`, and the signal's exact value."""
-    from lpvtool.numerics.exact import exact_number, exact_symbol
+def _signal_value(text: str, constants: Mapping[str, Any]) -> Any:
+    """The exact value of a signal's text over ``("t",)``."""
+    from lpvtool.numerics.exact import exact_symbol
     from lpvtool.spec.exact_expr import ExactNames, parse_exact
 
-    table = {k: exact_number(q, ("t",)) for k, q in constants.items()}
+    table = _constant_table(constants, ("t",))
     table["t"] = exact_symbol("t", ("t",))
-    value = parse_exact(text, ExactNames.of(("t",), table), extra_functions=("step",))
-    atoms = _atoms_within(value)
-    for i, a in enumerate(atoms):
-        for b in atoms[i + 1 :]:
-            if a.function == b.function and (a.argument == -b.argument):
-                raise NotExact(f"{text!r}: sympy folds {a.name} and {b.name} into one")
-    floats = {k: float(q) for k, q in constants.items()}
-    tree, _, _ = _parse_tree(text)
-    if _sympy_may_differ(tree.body) or sympy_may_fold(text):
-        raise NotExact(f"{text!r}: sympy may evaluate part of it exactly")
-    source = text.replace("\r", " ").replace("\n", " ").lstrip()
+    return parse_exact(text, ExactNames.of(("t",), table), extra_functions=("step",))
+
+
+def _first_nonfinite(
+    texts: Sequence[str], values: Sequence[Any], constants: Mapping[str, Any], times: np.ndarray
+) -> tuple[float, int] | None:
+    """The first (t, signal index) of the grid where a signal is not finite, or None.
+
+    Not finite: its exact value's float function (math module, as ``simulate`` and the
+    sympy reading's scalar code: a math domain or overflow error counts) or the walk of
+    its text as written.
+    """
+    from lpvtool.numerics.exact_code import entry_functions
+
+    floats = {k: _float_of(v) for k, v in constants.items()}
     tt = np.asarray(times, dtype=float)
-    with np.errstate(all="ignore"):
-        values = np.broadcast_to(_value(tree.body, source, floats, tt), tt.shape)
-        return bool(np.all(np.isfinite(values))), value
-
-
-def _atoms_within(value: Any) -> list[Any]:
-    """The atoms a value uses, and those of their arguments (function atoms only)."""
-    used = value.used()
-    out = []
-    for atom in value.atoms:
-        if atom.name in used and atom.argument is not None:
-            out.append(atom)
-            out.extend(_atoms_within(atom.argument))
-    return out
+    walks = []
+    for text in texts:
+        tree, _, _ = _parse_tree(text)
+        source = text.replace("\r", " ").replace("\n", " ").lstrip()
+        with np.errstate(all="ignore"):
+            walks.append(np.broadcast_to(_value(tree.body, source, floats, tt), tt.shape))
+    scalar = entry_functions(values, ("t",), module="math")
+    for i, t in enumerate(tt.tolist()):
+        try:
+            at = scalar(float(t))
+        except (ArithmeticError, ValueError):
+            at = None
+        for j in range(len(texts)):
+            try:
+                ok = at is not None and math.isfinite(float(at[j]))
+            except (TypeError, ValueError, OverflowError):
+                ok = False
+            if not (ok and math.isfinite(float(walks[j][i]))):
+                return float(t), j
+    return None
 
 
 def _value(node: ast.expr, source: str, constants: Mapping[str, float], tt: np.ndarray) -> Any:
@@ -208,52 +237,6 @@ def _node_value(node: ast.expr, source: str, constants: Mapping[str, float], tt:
     assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
     argument = np.asarray(_value(node.args[0], source, constants, tt), dtype=float)
     return _NUMPY[node.func.id](argument)
-
-
-def _names(node: ast.AST) -> set[str]:
-    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
-
-
-def _irrational(node: ast.AST) -> bool:
-    """Whether a t-free subtree may be irrational: pi, a call, or a non-integer power."""
-    return "pi" in _names(node) or any(
-        isinstance(n, ast.Call) or (isinstance(n, ast.BinOp) and isinstance(n.op, ast.Pow))
-        for n in ast.walk(node)
-    )
-
-
-def _integer_literal(node: ast.AST) -> bool:
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
-        node = node.operand
-    return isinstance(node, ast.Constant) and isinstance(node.value, int)
-
-
-def _sympy_may_differ(tree: ast.AST) -> bool:
-    """Whether sympy may evaluate part of a signal exactly where float64 does not.
-
-    sympy evaluates a function of a number (``sin(pi)`` is 0, ``sqrt(2)**2`` is 2) and
-    moves multiples of pi out of a trigonometric argument (``cos(t + pi/2)`` is
-    ``-sin(t)``, ``tan(t + pi/2)`` is ``-1/tan(t)``), which can put a division by an
-    exact 0 where float64 has a tiny number; the flint pass leaves such a signal to the
-    sympy reading.
-    """
-    for sub in ast.walk(tree):
-        if isinstance(sub, ast.Call) and sub.args:
-            arg = sub.args[0]
-            if "t" not in _names(arg) and _irrational(arg):
-                return True
-            if isinstance(sub.func, ast.Name) and sub.func.id in ("sin", "cos", "tan"):
-                for n in ast.walk(arg):
-                    if isinstance(n, ast.BinOp) and isinstance(n.op, ast.Add | ast.Sub):
-                        for side in (n.left, n.right):
-                            if "t" not in _names(side) and "pi" in _names(side):
-                                return True
-        if isinstance(sub, ast.BinOp) and isinstance(sub.op, ast.Pow):
-            if "t" not in _names(sub.left) and (
-                _irrational(sub.left) or not _integer_literal(sub.right)
-            ):
-                return True
-    return False
 
 
 def _step(argument: Any) -> Any:

@@ -233,9 +233,11 @@ def test_enclosures_of_the_exact_reading_contain_the_exact_values():
     from lpvtool.spec.load import parse_spec
 
     folded = parse_spec(NON_RATIONAL.replace("sin(1)*theta", "sin(theta)"))
-    assert folded.exact_matrices is None  # an atom of θ: sympy's reading is kept
+    assert folded.exact_matrices is not None  # an atom of θ is held too (issue 22 §1)
     assert build_model(folded).dependence["A"].kind == "other"
-    assert parse_spec(NON_RATIONAL.replace('"k"', '"k*theta*k"')).exact_matrices is None
+    twice = parse_spec(NON_RATIONAL.replace('"k"', '"k*theta*k"'))  # sqrt(2)**2 folds to 2
+    assert twice.exact_matrices is not None and str(twice.exact_matrices["B"][1]) == "2*theta"
+    assert build_model(twice).dependence["B"].kind == "affine"
     spec = parse_spec(NON_RATIONAL)
     assert spec.exact_matrices is not None
     model = build_model(spec)
@@ -436,18 +438,28 @@ def test_a_signal_the_flint_pass_finds_finite_is_finite_to_sympy():
     assert accepted > 250
 
 
+#: The classes in the order of generality: a class is coarser than those before it.
+_ORDER = ("constant", "affine", "multi_affine", "polynomial", "rational_multi_affine", "other")
+
+
 @pytest.mark.parametrize(
-    ("entry", "held"),
+    ("entry", "kind"),
     [
-        ("theta/2", True),
-        ("theta*sin(1/2)", True),
-        ("sin(-1/2) + sin(1/2)", False),
-        ("theta/sin(1/3)", False),
-        ("sin(pi)*theta", False),
-        ("exp(2*log(3))", False),
+        ("theta/2", "affine"),
+        ("theta*sin(1/2)", "affine"),
+        ("sin(-1/2) + sin(1/2)", "constant"),  # sin(-x) = -sin(x), as sympy
+        ("theta/sin(1/3)", "affine"),
+        ("sin(pi)*theta", "affine"),  # sympy: 0, constant; a coarser class, never finer
+        ("exp(2*log(3))", "constant"),  # exp(c*log(x)) = x**c, as sympy
+        ("theta**exp(2*log(3))", "polynomial"),
+        ("sqrt(theta)**2", "affine"),  # sqrt(x)**2 = x, as sympy
+        ("abs(theta - 2)**2", "polynomial"),  # abs(x)**2 = x**2, as sympy
+        ("exp(theta)*exp(-theta)", "other"),  # sympy: 1; kept as two atoms
+        ("1/(pi*theta)", "other"),  # sympy: rational_multi_affine; an atom in a denominator
     ],
 )
-def test_the_flint_pass_leaves_what_sympy_may_fold_to_the_sympy_pass(entry, held):
+def test_the_flint_pass_holds_every_entry_and_is_never_finer_than_sympy(entry, kind):
+    """Every entry is read on python-flint; its class is sympy's or coarser (issue 22 §1)."""
     from lpvtool.spec.lazy import LazyMatrices
     from lpvtool.spec.load import parse_spec
 
@@ -460,8 +472,14 @@ model: {{A: [["-1"]], B: [["{entry}"]]}}
 design: {{method: none}}
 """
     spec = parse_spec(text)
-    assert isinstance(spec.matrices, LazyMatrices) is held
-    assert str(spec.matrices["B"][0, 0]) == str(parse_spec(text, exact=False).matrices["B"][0, 0])
+    assert isinstance(spec.matrices, LazyMatrices)
+    model = build_model(spec)
+    got = model.dependence["B"].kind
+    slow = parse_spec(text, exact=False)  # sympy's own classification is the reference
+    ref = classify_entries(list(slow.matrices["B"]), model.symbols, model.polytope.vertices).kind
+    assert got == kind
+    seen = "other" if got == "polynomial" else got  # sympy's name for degree > 1 (as above)
+    assert _ORDER.index(seen) >= _ORDER.index(ref), (got, ref)
 
 
 def test_a_division_by_a_number_sympy_finds_zero_is_sympys_error():
