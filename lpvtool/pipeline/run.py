@@ -44,6 +44,7 @@ if TYPE_CHECKING:
     from lpvtool.design import VertexGains
     from lpvtool.lmi.conic.solve import SolverOptions
     from lpvtool.lmi.pdlf.solve import LyapunovForm, RateBox
+    from lpvtool.numerics.exact import Exact
     from lpvtool.plant.discretize import ZohDiscretisation
     from lpvtool.synth import SynthesisOptions, SynthesisResult
 
@@ -304,16 +305,24 @@ def _singular_cause(spec: Spec, message: str) -> str:
     match = re.search(r"(?<![\w.])(\w+)\[(\d+)\]\[(\d+)\] = .* is not finite at", message)
     if match is None or match.group(1) not in spec.matrices:
         return ""
-    matrix = spec.matrices[match.group(1)]
-    row, col = int(match.group(2)), int(match.group(3))
-    if row >= matrix.shape[0] or col >= matrix.shape[1]:
-        return ""
-    import sympy
+    from lpvtool.spec.lazy import shape_of
 
-    denominator = sympy.denom(sympy.together(matrix[row, col]))
+    rows, cols = shape_of(spec.matrices, match.group(1))
+    row, col = int(match.group(2)), int(match.group(3))
+    if row >= rows or col >= cols:
+        return ""
+    if spec.exact_matrices is not None:  # the exact reading: no sympy
+        denominator, depends = _exact_denominator(
+            spec.exact_matrices[match.group(1)][row * cols + col]
+        )
+    else:
+        import sympy
+
+        den = sympy.denom(sympy.together(spec.matrices[match.group(1)][row, col]))
+        denominator, depends = str(den), {str(s) for s in den.free_symbols}
     keys = []
     for p in spec.parameters:
-        if p.symbol in denominator.free_symbols:
+        if p.name in depends:
             line = spec.where(f"parameters.{p.name}")[0]
             at = f", line {line}" if line is not None else ""
             keys.append(f"parameters.{p.name} ([{p.lower:g}, {p.upper:g}]{at})")
@@ -323,6 +332,29 @@ def _singular_cause(spec: Spec, message: str) -> str:
         f"; its denominator {denominator} depends on {' and '.join(keys)}: a range on "
         "which it stays away from 0 removes the pole"
     )
+
+
+def _exact_denominator(entry: Exact) -> tuple[str, set[str]]:
+    """An exact entry's denominator as sympy's ``together`` writes it, and its parameters.
+
+    The reduced denominator scaled to integer coefficients with no common factor
+    (sympy's form), printed as sympy does when it can (else flint's text).
+    """
+    from fractions import Fraction
+    from math import gcd, lcm
+
+    import flint
+
+    from lpvtool.numerics.exact import Exact as _Exact
+    from lpvtool.numerics.exact import sympy_sum_text, sympy_text
+
+    den = entry.den
+    coeffs = [Fraction(int(c.p), int(c.q)) for c in den.coeffs()]
+    scale = Fraction(lcm(*(c.denominator for c in coeffs)), gcd(*(c.numerator for c in coeffs)))
+    poly = den * flint.fmpq(scale.numerator, scale.denominator)
+    value = _Exact(poly, den.context().from_dict({}) + 1, entry.parameters, entry.atoms)
+    text = sympy_text(value) or sympy_sum_text(value) or str(value)
+    return text, value.free_parameters()
 
 
 def _model_path(spec: Spec, message: str) -> str:

@@ -199,15 +199,14 @@ def _unmovable_at(
     """
     from lpvtool.lmi.data import as_interval
     from lpvtool.numerics.interval64 import EPS, Interval, prove_unstable, up
-    from lpvtool.numerics.intervals import enclose_matrix_at
 
     if mode.ratio != 0:
         return False
     point = np.asarray(theta, dtype=float)[None]
-    B = as_interval(enclose_matrix_at(model.matrices["B"], model.symbols, point)[0])
+    B = as_interval(model.enclose_at("B", point)[0])  # the exact reading when there is one
     if np.any(B.mid != 0) or np.any(B.rad != 0):
         return False
-    A = as_interval(enclose_matrix_at(model.matrices["A"], model.symbols, point)[0])
+    A = as_interval(model.enclose_at("A", point)[0])
     eye = np.eye(A.mid.shape[0])
 
     def shifted(sign: float, c: float) -> Interval:

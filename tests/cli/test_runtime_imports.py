@@ -2,10 +2,11 @@
 
 Met for ``check`` of the buck (neither sympy nor mpmath: the loader's flint pass, lazy
 sympy views, and the verification's arb balls, :mod:`lpvtool.numerics.intervals`), and
-sympy for ``design``, ``vertices``, ``simulate`` and ``export`` of the buck. Not yet:
-sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left). Those are
-strict xfails, so they fail the suite the day the target is met and the marker is not
-removed.
+for every command but ``cover`` on every shipped spec without ``scheduling:`` (the
+loader's flint pass is the reader, issue 22 §1), and for the spec errors it reports.
+Not yet: sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left).
+Those are strict xfails, so they fail the suite the day the target is met and the
+marker is not removed.
 """
 
 from __future__ import annotations
@@ -89,3 +90,85 @@ def test_buck_commands_import_no_sympy(argv, tmp_path):
     out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))
     assert out.strip()  # the command ran to a report
     assert "sympy" not in loaded
+
+
+# Several commands in one interpreter: what each has imported once it has run.
+MANY = """
+import json, sys
+from lpvtool.cli import main
+seen = []
+for argv in json.loads(sys.argv[1]):
+    sys.argv = ["lpvtool", *argv]
+    try:
+        main()
+    except SystemExit as exc:
+        code = exc.code
+    else:
+        code = 0
+    seen.append([argv[0], code, sorted(m for m in ("sympy", "mpmath") if m in sys.modules)])
+print(json.dumps(seen), file=sys.stderr)
+"""
+
+#: The shipped specs without a ``scheduling:`` section (buck_inv_r and buck_synth are
+#: covered by their ξ(θ), which is the covering's port, not the reader's).
+READER_SPECS = ["buck", "mass_spring", "remark_3_1_2", "vertex_trap", "discrete_trap"]
+
+
+def _run_many(argvs: list[list[str]]) -> list[list[object]]:
+    done = subprocess.run(
+        [sys.executable, "-c", MANY, json.dumps(argvs)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    return json.loads(done.stderr.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("name", READER_SPECS)
+def test_every_command_on_a_shipped_spec_imports_neither_sympy_nor_mpmath(name, tmp_path):
+    """vertices, design, check, export, batch (and simulate, when it has scenarios)."""
+    spec = f"specs/{name}.yaml"
+    out = tmp_path / "export"
+    out.mkdir()
+    argvs = [
+        ["vertices", spec, "--json"],
+        ["design", spec, "--json"],
+        ["check", spec, "--json"],
+        ["export", spec, "--format", "json", "-o", str(out), "--allow-uncertified"],
+        ["batch", spec, "--json"],
+    ]
+    if "simulations:" in (ROOT / spec).read_text(encoding="utf-8"):
+        argvs.append(["simulate", spec, "--json"])
+    seen = _run_many(argvs)
+    assert [command for command, _, _ in seen] == [a[0] for a in argvs]
+    for command, code, loaded in seen:
+        assert code in (0, 1, 3), (command, code)  # each ran to its verdict
+        assert loaded == [], (command, loaded)
+
+
+def _edit(old: str, new: str) -> str:
+    text = (ROOT / "specs/buck.yaml").read_text(encoding="utf-8")
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+def test_spec_errors_are_the_flint_pass_own_and_import_no_sympy(tmp_path):
+    """A bad spec is refused by the flint pass itself (exit 2), with no sympy or mpmath."""
+    bad = {
+        "overflow": _edit('"-1/L"', '"-1/L*1e200*1e160"'),
+        "not_real": _edit('"-1/L"', '"sqrt(-1)"'),
+        "unknown": _edit('"-1/L"', '"-1/Lx"'),
+        "signal": _edit('"3 - 0.5*step(t - 10)"', '"3 - 0.5*step(t - 10) + 1/((t - 1)*(t + 1))"'),
+        "folded": _edit('"-1/L"', '"-pi/L*sqrt(2)**2/(2*pi)"'),  # = -1/L, held exactly
+        "irrational": _edit("R: [0.1, 3]", 'R: [0.1, "pi"]'),  # an irrational bound
+    }
+    argvs = []
+    for key, text in bad.items():
+        path = tmp_path / f"{key}.yaml"
+        path.write_text(text, encoding="utf-8")
+        argvs.append(["vertices", str(path)])
+    seen = _run_many(argvs)
+    codes = [code for _, code, _ in seen]
+    assert codes == [2, 2, 2, 2, 0, 0]
+    assert all(loaded == [] for _, _, loaded in seen), seen

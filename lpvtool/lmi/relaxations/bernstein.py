@@ -492,10 +492,10 @@ def _vertex_values(model: LPVModel, name: str, arithmetic: Arithmetic) -> np.nda
         return model.at_vertices(name)
     if arithmetic == "interval":
         return np.stack(model.enclose_at_vertices(name)).astype(object)
-    mat = model.matrices[name]
-    out = np.empty((model.polytope.n_vertices, *mat.shape), dtype=object)
+    shape = model.shape(name)
+    out = np.empty((model.polytope.n_vertices, *shape), dtype=object)
     if model.exact is not None:  # the exact reading: d(θ_i) as Fractions
-        entries = np.array(model.exact[name], dtype=object).reshape(mat.shape)
+        entries = np.array(model.exact[name], dtype=object).reshape(shape)
         for i, v in enumerate(model.polytope.vertices):
             for (r, c), e in np.ndenumerate(entries):
                 try:
@@ -507,6 +507,7 @@ def _vertex_values(model: LPVModel, name: str, arithmetic: Arithmetic) -> np.nda
         return out
     import sympy
 
+    mat = model.matrices[name]
     for i, v in enumerate(model.polytope.vertices):
         sub = {s: sympy.Rational(float(x)) for s, x in zip(model.symbols, v, strict=True)}
         for (r, c), e in np.ndenumerate(np.array(mat.tolist(), dtype=object)):
