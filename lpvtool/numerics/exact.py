@@ -253,10 +253,13 @@ class Exact:
 
     # -- enclosures ----------------------------------------------------------
 
-    def enclose(self, point: Mapping[str, Any]) -> Any:
-        """A rigorous arb ball of the entry at ``point`` (parameter → float or arb)."""
-        with flint.ctx.workprec(ARB_PREC):
-            values = _arb_generators(self, point)
+    def enclose(self, point: Mapping[str, Any], prec: int = ARB_PREC) -> Any:
+        """A rigorous arb ball of the entry at ``point`` (parameter → float or arb).
+
+        ``prec``: the working precision in bits, of the atoms' arguments too.
+        """
+        with flint.ctx.workprec(prec):
+            values = _arb_generators(self, point, prec)
             n = _arb_poly(self.num, values)
             d = _arb_poly(self.den, values)
             return n / d
@@ -267,21 +270,21 @@ class Exact:
         return bool(ball.is_finite())
 
 
-def _arb_generators(value: Exact, point: Mapping[str, Any]) -> list[Any]:
+def _arb_generators(value: Exact, point: Mapping[str, Any], prec: int = ARB_PREC) -> list[Any]:
     out = [flint.arb(point[p]) if p in point else flint.arb("nan") for p in value.parameters]
     for atom in value.atoms:
-        out.append(_arb_atom(atom, point))
+        out.append(_arb_atom(atom, point, prec))
     return out
 
 
-def _arb_atom(atom: Atom, point: Mapping[str, Any]) -> Any:
+def _arb_atom(atom: Atom, point: Mapping[str, Any], prec: int = ARB_PREC) -> Any:
     if atom.function == "pi":
         return flint.arb.pi()
     assert atom.argument is not None
-    x = atom.argument.enclose(point)
+    x = atom.argument.enclose(point, prec)
     if atom.function == "pow":
         assert atom.power is not None
-        return (atom.power.enclose(point) * x.log()).exp()
+        return (atom.power.enclose(point, prec) * x.log()).exp()
     return _FUNCTIONS[atom.function][1](x)
 
 

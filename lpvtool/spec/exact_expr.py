@@ -157,6 +157,10 @@ class _ExactWalker(_Walker):
                 f"{MAX_EXPONENT}",
                 column,
             )
+        scaled = _scaled_atom(base)
+        if scaled is not None and scaled[0] == 1 and scaled[1].function == "exp":
+            assert scaled[1].argument is not None  # sympy: exp(x)**c is exp(c*x)
+            return self._apply("exp", scaled[1].argument * exponent)
         b = base.rational()
         if b is not None and q is not None:
             bits = max(_fraction_bits(b), 1) * float(size)
@@ -203,6 +207,10 @@ class _ExactWalker(_Walker):
             root = _rational_root(b, q)
             if root is not None:
                 return self.exact_names.number(root)
+        if b is not None and q is None and b in (0, 1):  # sympy: 0**pi is 0, 1**pi is 1
+            if b == 1 or _finite_ball(exponent) > 0:
+                return self.exact_names.number(b)
+            raise self.fail(f"'{self.segment(node)}' is not finite", column)  # 0**(-pi): zoo
         if q == Fraction(1, 2):
             return self._atom("sqrt", base)
         atom = Atom(f"({base})**({exponent})", "pow", base, exponent)
@@ -274,7 +282,7 @@ class _ExactWalker(_Walker):
                     column,
                 )
         if not value.free_parameters() and value.rational() is None:
-            ball = value.enclose({})
+            ball = _finite_ball(value)
             if not ball.is_finite():
                 raise self.fail(f"'{self.segment(node)}' is {_not_finite_why(value)}", column)
             if abs(float(ball.mid())) > _FLOAT_MAX:
@@ -368,21 +376,38 @@ def _indistinguishable_from_zero(value: Exact) -> bool:
     return ExactReal(value)._cmp(0) == 0
 
 
-def _not_finite_why(value: Exact) -> str:
-    """``not real`` or ``not finite``, as sympy says of a θ-free value whose ball is not finite.
+def _finite_ball(value: Exact) -> Any:
+    """The arb ball of a θ-free value at 170 bits, or at 680 or 2720 while it is not finite.
 
-    Not real: a square root, non-integer power or logarithm of a negative number (the
-    innermost one decides); not finite otherwise (``log(0)``, ``tan(pi/2)``).
+    A wide argument (``sin(1e300)`` at 170 bits) encloses to nan; more bits decide it.
+    """
+    ball = value.enclose({})
+    for bits in (680, 2720):
+        if ball.is_finite():
+            break
+        ball = value.enclose({}, bits)
+    return ball
+
+
+def _not_finite_why(value: Exact) -> str:
+    """What sympy says of a θ-free value whose ball is not finite, after ``is``.
+
+    ``not real``: a square root, non-integer power or logarithm of a negative number
+    (the innermost one decides); ``outside the float64 range``: an exponential of a
+    finite number (sympy evaluates ``exp(1e300)``, a finite number); ``not finite``
+    otherwise (``log(0)``, ``tan(pi/2)``).
     """
     used = value.used()
     for atom in value.atoms:
         if atom.name not in used or atom.argument is None:
             continue
-        inner = atom.argument.enclose({})
+        inner = _finite_ball(atom.argument)
         if not inner.is_finite():
             return _not_finite_why(atom.argument)
         if atom.function in ("sqrt", "pow", "log") and inner < 0:
             return "not real"
+        if atom.function == "exp" or (atom.function == "pow" and inner > 0):
+            return "outside the float64 range"
     return "not finite"
 
 
@@ -439,13 +464,18 @@ def _rational_root(base: Fraction, exponent: Fraction) -> Fraction | None:
 
 
 def _int_root(n: int, k: int) -> int | None:
-    r = round(n ** (1.0 / k)) if n.bit_length() < 1000 else None
-    if r is None:
+    """The exact integer k-th root of n ≥ 0, or None (Newton's method on integers)."""
+    if n < 2:
+        return n
+    if n.bit_length() > MAX_RATIONAL_BITS * k:
         return None
-    for c in (r - 1, r, r + 1):
-        if c >= 0 and c**k == n:
-            return c
-    return None
+    r = 1 << -(-n.bit_length() // k)  # ≥ the root
+    while True:
+        s = ((k - 1) * r + n // r ** (k - 1)) // k
+        if s >= r:
+            break
+        r = s
+    return r if r**k == n else None
 
 
 def _simplified(name: str, q: Fraction) -> Fraction | None:

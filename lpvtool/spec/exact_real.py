@@ -32,17 +32,11 @@ _PRECISIONS = (170, 680, 2720)
 
 def _sign(value: Exact) -> int:
     """The sign of a θ-free value: exact when rational, else by arb (0: not told apart)."""
-    import flint
-
-    from lpvtool.numerics.exact import _arb_generators, _arb_poly
-
     q = value.rational()
     if q is not None:
         return (q > 0) - (q < 0)
     for bits in _PRECISIONS:
-        with flint.ctx.workprec(bits):
-            values = _arb_generators(value, {})
-            ball = _arb_poly(value.num, values) / _arb_poly(value.den, values)
+        ball = value.enclose({}, bits)
         if ball > 0:
             return 1
         if ball < 0:
