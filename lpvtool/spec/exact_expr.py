@@ -172,12 +172,17 @@ class _ExactWalker(_Walker):
                 )
             if b == 0 and q < 0:
                 raise self.fail("division by zero (0 to a negative power)", column)
+        if b is None and q is not None and q < 0 and _indistinguishable_from_zero(base):
+            raise self.fail("division by zero (0 to a negative power)", column)  # sin(pi)**-1
         if (q is None or q.denominator != 1) and base.free_parameters():
             # sympy's bound (spec.expr._size_bound): base degree × ⌈|q|⌉, or × 65 for an
             # irrational exponent, so θ**pi is refused as sympy refuses it; a monomial's
             # power sympy folds first ((θ**2)**32.5 is |θ|**65)
             d = int(_degree(base))
-            if q is None:
+            powers = base.num.monoms()[0] if len(base.num) == 1 and base.den.is_one() else ()
+            if q is None and sum(1 for e in powers[: len(base.parameters)] if e) == 1:
+                bound = MAX_EXPONENT + 1  # (θ**2)**pi is |θ|**(2*pi) to sympy
+            elif q is None:
                 bound = d * (MAX_EXPONENT + 1)
             elif len(base.num) == 1 and base.den.is_one():
                 bound = math.ceil(d * abs(q))

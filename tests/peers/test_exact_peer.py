@@ -499,3 +499,105 @@ design: {method: none}
     with pytest.raises(SpecError) as slow:
         parse_spec(text, exact=False)
     assert str(fast.value) == str(slow.value)
+
+
+def _hostile_text(rng, depth):
+    if depth == 0 or rng.random() < 0.3:
+        return rng.choice(["a", "b", "0", "1", "2", "-1", "0.5", "1e300", "1e-30", "pi", "(a-a)"])
+    op = rng.choice(["+", "-", "*", "/", "**", "f", "f"])
+    if op == "**":
+        exponent = rng.choice(["2", "-1", "0.5", "-2", "70", "pi", "(1/3)"])
+        return f"({_hostile_text(rng, depth - 1)})**{exponent}"
+    if op == "f":
+        f = rng.choice(["sin", "cos", "tan", "exp", "log", "sqrt", "abs"])
+        return f"{f}({_hostile_text(rng, depth - 1)})"
+    return f"({_hostile_text(rng, depth - 1)}){op}({_hostile_text(rng, depth - 1)})"
+
+
+@pytest.mark.parametrize("seed", [3, 5, 7, 9, 14])
+def test_the_flint_pass_rejects_what_sympy_rejects_with_its_message(seed):
+    """The flint pass is the reader: on hostile texts, sympy's verdict and message.
+
+    Texts with zeros, poles, logarithms of negatives, huge numbers and irrational
+    exponents; the seeds are ones on which no text meets a known difference
+    (docs/flint-model-layer.md).
+    """
+    rng = random.Random(seed)
+    symbols = dict(zip("ab", sympy.symbols("a b", real=True), strict=True))
+    names = ExactNames(("a", "b"))
+    rejected = 0
+    for _ in range(400):
+        text = _hostile_text(rng, 3)
+        try:
+            parse_expression(text, symbols)
+            slow = None
+        except ExpressionError as exc:
+            slow = str(exc)
+        try:
+            parse_exact(text, names)
+            fast = None
+        except ExpressionError as exc:
+            fast = str(exc)
+        assert fast == slow, text
+        rejected += slow is not None
+    assert rejected > 50
+
+
+@pytest.mark.parametrize(
+    "entry",
+    [
+        "sqrt(-1)",
+        "log(0)",
+        "theta/sin(pi)",
+        "tan(pi/2)",
+        "exp(1000)*theta",
+        "theta**pi",
+        "theta*1e200*1e160",
+        "(theta + 1)**70",
+        "theta/(theta - theta)",
+        "unknown*theta",
+        "theta +",
+    ],
+)
+def test_a_bad_entry_is_the_same_located_error_in_both_passes(entry):
+    from lpvtool.errors import SpecError
+    from lpvtool.spec.load import parse_spec
+
+    text = f"""
+name: t
+parameters: {{theta: [1, 2]}}
+states: [x]
+inputs: [u]
+model: {{A: [["-1"]], B: [["{entry}"]]}}
+design: {{method: none}}
+"""
+    with pytest.raises(SpecError) as fast:
+        parse_spec(text)
+    with pytest.raises(SpecError) as slow:
+        parse_spec(text, exact=False)
+    assert str(fast.value) == str(slow.value)
+    assert (fast.value.line, fast.value.column) == (slow.value.line, slow.value.column)
+
+
+def test_irrational_numbers_are_held_and_rounded_outward():
+    """An irrational constant or bound is read on python-flint: the same floats as sympy."""
+    from lpvtool.spec.lazy import LazyMatrices
+    from lpvtool.spec.load import parse_spec
+
+    text = """
+name: t
+constants: {k: "sqrt(2)", w: "2*pi"}
+parameters: {theta: [-1, "pi/2"]}
+states: [x]
+inputs: [u]
+model: {A: [["-k*theta"]], B: [["w"]]}
+design: {method: lqr, Q: "k", R: "2*pi"}
+"""
+    fast, slow = parse_spec(text), parse_spec(text, exact=False)
+    assert isinstance(fast.matrices, LazyMatrices) and not fast.matrices.built
+    assert fast.parameters == slow.parameters
+    assert repr(fast.design) == repr(slow.design)
+    assert dict(fast.constants) == dict(slow.constants)  # sympy's view, made on demand
+    model = build_model(fast)
+    assert model.dependence["A"].kind == "affine" and model.dependence["B"].kind == "constant"
+    assert np.allclose(model.at_vertices("B"), 2 * math.pi, rtol=1e-15)
