@@ -124,7 +124,7 @@ class _ExactWalker(_Walker):
             self._check_product(left, right, node, column)
             result = fold(left / right)
         elif isinstance(op, ast.Pow):
-            result = fold(self._power(left, right, node, column))
+            result = fold(self._exact_power(left, right, node, column))
         else:  # pragma: no cover - every ast.operator is listed in spec.expr
             raise self.fail(f"operator {type(op).__name__} is not allowed", column)
         return self._checked(result, node, column)
@@ -142,7 +142,7 @@ class _ExactWalker(_Walker):
             column,
         )
 
-    def _power(self, base: Exact, exponent: Exact, node: ast.AST, column: int) -> Exact:
+    def _exact_power(self, base: Exact, exponent: Exact, node: ast.AST, column: int) -> Exact:
         if exponent.free_parameters():
             raise self.fail(
                 "the exponent of '**' must be a numeric constant, "
@@ -232,6 +232,7 @@ class _ExactWalker(_Walker):
             # here); log(exp(x)) is x for x real (all are)
             c, inner = scaled
             x = inner.argument
+            assert x is not None
             if (name, inner.function, c) == ("log", "exp", 1):
                 return x
             if name == "exp" and inner.function == "log" and c.denominator == 1:
