@@ -15,21 +15,11 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
-__all__ = ["LazyMapping", "LazyMatrices", "LazySymbols", "NotExact", "shape_of", "sympy_may_fold"]
+__all__ = ["LazyMapping", "LazyMatrices", "LazySymbols", "NotExact", "shape_of"]
 
 
 class NotExact(Exception):
-    """A value the loader's exact pass does not hold: the spec is read with sympy instead."""
-
-
-def sympy_may_fold(text: str) -> bool:
-    """Whether sympy may fold the text into another form (``exp(c*log(x))`` is ``x**c``).
-
-    sympy's form may then fail its bounds (the degree of ``x**pi``), where the exact
-    reading, which keeps the atoms, would not: the loader's flint pass leaves such a
-    text to the sympy pass.
-    """
-    return "exp" in text and "log" in text
+    """A value beyond the exact layer (no longer raised by the loader, which holds every value)."""
 
 
 class LazyMapping(Mapping[str, Any]):

@@ -159,10 +159,11 @@ def parse_spec(
     outline
         As for :func:`load_spec`.
     exact
-        Read the values on python-flint first, without sympy (the default): when the
-        exact layer holds every value, the sympy forms (``Spec.matrices``) are read
-        only when first used. False: read them with sympy now (what that first use
-        does). Either way the spec, its values and its errors are the same.
+        Read the values on python-flint, without sympy (the default: the reader, whose
+        errors are the spec's); the sympy forms (``Spec.matrices``) are read only when
+        first used. False: read them with sympy now (what that first use does, and the
+        tests' peer). The spec and its values are the same; the errors too, but for
+        the few differences of docs/flint-model-layer.md.
 
     Returns
     -------
