@@ -337,8 +337,9 @@ def _singular_cause(spec: Spec, message: str) -> str:
 def _exact_denominator(entry: Exact) -> tuple[str, set[str]]:
     """An exact entry's denominator as sympy's ``together`` writes it, and its parameters.
 
-    The reduced denominator scaled to integer coefficients with no common factor
-    (sympy's form), printed as sympy does when it can (else flint's text).
+    sympy's form is c·N/D with N and D primitive integer polynomials: ``together`` puts
+    the denominator of the rational c into D (``-1/(R*C)`` with C = 47/10⁶ is
+    ``-1000000/(47*R)``: 47*R). Printed as sympy does when it can (else flint's text).
     """
     from fractions import Fraction
     from math import gcd, lcm
@@ -348,11 +349,14 @@ def _exact_denominator(entry: Exact) -> tuple[str, set[str]]:
     from lpvtool.numerics.exact import Exact as _Exact
     from lpvtool.numerics.exact import sympy_sum_text, sympy_text
 
-    den = entry.den
-    coeffs = [Fraction(int(c.p), int(c.q)) for c in den.coeffs()]
-    scale = Fraction(lcm(*(c.denominator for c in coeffs)), gcd(*(c.numerator for c in coeffs)))
-    poly = den * flint.fmpq(scale.numerator, scale.denominator)
-    value = _Exact(poly, den.context().from_dict({}) + 1, entry.parameters, entry.atoms)
+    def content(poly: Any) -> Fraction:  # poly = content × a primitive integer polynomial
+        coeffs = [Fraction(int(c.p), int(c.q)) for c in poly.coeffs()]
+        return Fraction(gcd(*(c.numerator for c in coeffs)), lcm(*(c.denominator for c in coeffs)))
+
+    c_num, c_den = content(entry.num), content(entry.den)
+    scale = (c_num / c_den).denominator / c_den
+    poly = entry.den * flint.fmpq(scale.numerator, scale.denominator)
+    value = _Exact(poly, entry.den.context().from_dict({}) + 1, entry.parameters, entry.atoms)
     text = sympy_text(value) or sympy_sum_text(value) or str(value)
     return text, value.free_parameters()
 

@@ -601,3 +601,26 @@ design: {method: lqr, Q: "k", R: "2*pi"}
     model = build_model(fast)
     assert model.dependence["A"].kind == "affine" and model.dependence["B"].kind == "constant"
     assert np.allclose(model.at_vertices("B"), 2 * math.pi, rtol=1e-15)
+
+
+def test_a_poles_denominator_is_named_as_sympy_writes_it():
+    """A model error's pole: the denominator as sympy's ``together`` writes it, without sympy."""
+    from lpvtool.pipeline.run import _exact_denominator
+    from lpvtool.spec.load import parse_spec
+
+    text = """
+name: t
+constants: {C: 47e-6}
+parameters: {R: [1, 2], E: [1, 2]}
+states: [x, y]
+inputs: [u]
+model:
+  A: [["-1/(R*C)", "1/(2*R+1)"], ["E/(R/2 + 1)", "3/(4*R*E - 6)"]]
+  B: [[1], ["-1/(R - E/3)"]]
+design: {method: none}
+"""
+    fast, slow = parse_spec(text), parse_spec(text, exact=False)
+    for key in ("A", "B"):
+        for e, s in zip(fast.exact_matrices[key], slow.matrices[key], strict=True):
+            den = sympy.denom(sympy.together(s))
+            assert _exact_denominator(e) == (str(den), {str(x) for x in den.free_symbols})
