@@ -172,3 +172,47 @@ def test_spec_errors_are_the_flint_pass_own_and_import_no_sympy(tmp_path):
     codes = [code for _, code, _ in seen]
     assert codes == [2, 2, 2, 2, 0, 0]
     assert all(loaded == [] for _, _, loaded in seen), seen
+
+
+ATOMS = """
+name: atoms
+constants: {m: 2, k: "sqrt(2)", w: "pi/4"}
+parameters:
+  theta: [1, "pi"]
+states: [z, z_dot]
+inputs: [u]
+model:
+  A: [[0, 1], ["-theta/m - sin(theta)/10", "-1/(pi*theta) - k*k/4"]]
+  B: [[0], ["exp(w)/m"]]
+design:
+  method: place
+  poles: [-1, -2]
+simulations:
+  s1:
+    t_final: 1
+    x0: [1, 0]
+    parameters: {theta: "2 + sin(w*t)"}
+    plant: true
+"""
+
+
+def test_a_spec_with_atoms_is_read_designed_and_simulated_without_sympy(tmp_path):
+    """Atoms of θ, an atom in a denominator, irrational constants and bounds: all held.
+
+    (``check`` still prints such entries with sympy in its report: the printer of
+    sums with atoms is the covering's port, docs/flint-model-layer.md.)
+    """
+    path = tmp_path / "atoms.yaml"
+    path.write_text(ATOMS, encoding="utf-8")
+    seen = _run_many(
+        [
+            ["vertices", str(path), "--json"],
+            ["design", str(path), "--json"],
+            ["simulate", str(path), "--json"],
+        ]
+    )
+    assert [(c, code, loaded) for c, code, loaded in seen] == [
+        ("vertices", 0, []),
+        ("design", 0, []),
+        ("simulate", 0, []),
+    ]
