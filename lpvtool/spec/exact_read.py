@@ -30,7 +30,7 @@ from lpvtool.spec.types import MATRIX_NAMES
 if TYPE_CHECKING:
     from lpvtool.numerics.exact import Exact
 
-__all__ = ["check_atoms", "check_exact_pass", "exact_matrices"]
+__all__ = ["check_atoms", "exact_matrices"]
 
 
 def _rational(value: Any) -> Fraction | None:
@@ -96,29 +96,6 @@ def _read(
             check_atoms(e)
         out[key] = tuple(entries)
     return out
-
-
-def check_exact_pass(entry: Exact) -> None:
-    """The loader's flint pass: refuse, besides :func:`check_atoms`, what sympy may evaluate.
-
-    An atom in a denominator, or of a non-rational argument (``sin(pi)`` is 0 to sympy,
-    ``theta/sin(pi)`` a division by zero), raises NotImplementedError: the sympy pass
-    then reads the spec, with its own verdict on the text.
-    """
-    check_atoms(entry)
-    q = len(entry.parameters)
-    if any(sum(m[q:]) for m in entry.den.monoms()):
-        raise NotImplementedError(f"{entry} has a non-rational factor in its denominator")
-    used = entry.used()
-    for atom in entry.atoms:
-        if atom.name not in used:
-            continue
-        for part in (atom.argument, atom.power):
-            if part is not None and part.rational() is None:
-                raise NotImplementedError(f"{atom.name} is a function of a non-rational number")
-    named = [a for a in entry.atoms if a.name in used]
-    if len(named) > 1:
-        raise NotImplementedError(f"{entry} has two non-rational factors, which sympy may combine")
 
 
 def check_atoms(entry: Exact) -> None:
