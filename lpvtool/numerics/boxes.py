@@ -1,4 +1,4 @@
-"""Inf-sup interval enclosures of sympy expressions over wide boxes (mpmath's ``iv``).
+"""Inf-sup interval enclosures over wide boxes: of exact entries (no mpmath), or of sympy's.
 
 Used where an expression is bounded over the whole parameter box, not at a point:
 the fictitious parameters' bounds (:mod:`lpvtool.plant.cover`) and the rates through
@@ -12,11 +12,18 @@ Why not arb balls (:mod:`lpvtool.numerics.intervals`) here: a ball's radius carr
 fictitious parameter (1/R over R ∈ [0.1, 3] gives 10.0000003, not 10.000000000000002)
 and every number computed from them.  mpmath's intervals hold both endpoints at
 170 bits and round each operation outward, so the box is exact and the bounds tight.
+
+An exact entry (:class:`lpvtool.numerics.exact.Exact`, the flint reading) is bounded
+without mpmath by :func:`exact_bounds`: rational interval arithmetic on the endpoints
+(exact), with arb only for the atoms, at each endpoint of a monotone one (so the
+ends stay tight), rounded outward. The sympy path (:func:`enclose`) is left for a
+model read by the loader's sympy fallback.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from fractions import Fraction
 from functools import cache
 from typing import TYPE_CHECKING, Any
 
@@ -25,7 +32,9 @@ from lpvtool.errors import ModelError
 if TYPE_CHECKING:
     import sympy
 
-__all__ = ["IV", "enclose", "enclose_over_box"]
+    from lpvtool.numerics.exact import Atom, Exact
+
+__all__ = ["IV", "enclose", "enclose_over_box", "exact_bounds", "exact_float_bounds"]
 
 _PREC = 170
 
@@ -99,3 +108,168 @@ def enclose_over_box(expr: sympy.Expr, box: Mapping[sympy.Symbol, Any]) -> Any:
 
 #: The name the callers use (the same function).
 enclose = enclose_over_box
+
+
+# -- exact entries (python-flint), without sympy or mpmath ---------------------
+
+Span = tuple[Fraction, Fraction]
+
+
+def exact_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> Span:
+    """Rigorous inf-sup bounds [lo, hi] (exact rationals) of an exact entry over a box.
+
+    ``box`` maps each parameter the entry uses to its (lower, upper) floats, read as
+    the rationals they are. The polynomial parts are evaluated term by term in exact
+    rational interval arithmetic (sums and products of endpoints, an integer power by
+    its monotone pieces), so only the atoms round: a monotone atom (``sqrt``, ``exp``,
+    ``log``, ``pow``, ``abs``) is an arb ball at each endpoint at :data:`_PREC` bits,
+    taken outward (mid − rad, mid + rad, exact dyadics); ``sin``, ``cos``, ``tan`` are
+    the arb ball of the whole argument range (rigorous, wider by about 2⁻³⁰ of the
+    range: the radius's mantissa). The bounds therefore move from mpmath's by no more
+    than an ulp of 170 bits where no trigonometric atom is involved.
+
+    Raises
+    ------
+    ModelError
+        If the entry is not defined or not bounded everywhere on the box (a divisor whose
+        range holds 0, a square root or logarithm of a range reaching below 0).
+    """
+    spans: dict[str, Span] = {}
+    for p in entry.parameters:
+        if p in box:
+            lo, hi = box[p]
+            spans[p] = (Fraction(float(lo)), Fraction(float(hi)))
+    return _exact_span(entry, spans)
+
+
+def exact_float_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> tuple[float, float]:
+    """:func:`exact_bounds` rounded to the nearest float64 each (±inf where they overflow).
+
+    Not yet outward: the callers widen each end by one ulp (``np.nextafter``), which
+    covers the half ulp of rounding to nearest, as they did with mpmath's ``float(x.a)``;
+    so the printed bounds are mpmath's, digit for digit.
+    """
+    lo, hi = exact_bounds(entry, box)
+    return _nearest(lo), _nearest(hi)
+
+
+def _nearest(x: Fraction) -> float:
+    try:
+        return float(x)
+    except OverflowError:
+        return float("inf") if x > 0 else float("-inf")
+
+
+def _exact_span(entry: Exact, spans: Mapping[str, Span]) -> Span:
+    used = entry.used()
+    gens: list[Span | None] = [spans.get(p) if p in used else None for p in entry.parameters]
+    gens += [_atom_span(a, spans) if a.name in used else None for a in entry.atoms]
+    num = _poly_span(entry.num, gens, entry)
+    if entry.den.is_one():
+        return num
+    den = _poly_span(entry.den, gens, entry)
+    return _div(num, den, entry)
+
+
+def _poly_span(poly: Any, gens: list[Span | None], entry: Exact) -> Span:
+    lo = hi = Fraction(0)
+    for monom, coeff in zip(poly.monoms(), poly.coeffs(), strict=True):
+        c = Fraction(int(coeff.p), int(coeff.q))
+        term: Span = (c, c)
+        for g, e in enumerate(monom):
+            if not e:
+                continue
+            span = gens[g]
+            if span is None:
+                raise ModelError(f"cannot bound {entry}: {entry.names[g]} has no range")
+            term = _mul(term, _int_power(span, int(e)))
+        lo, hi = lo + term[0], hi + term[1]
+    return lo, hi
+
+
+def _mul(a: Span, b: Span) -> Span:
+    products = (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1])
+    return min(products), max(products)
+
+
+def _int_power(a: Span, n: int) -> Span:
+    lo, hi = a
+    if n % 2 == 1 or lo >= 0:
+        return lo**n, hi**n
+    if hi <= 0:
+        return hi**n, lo**n
+    return Fraction(0), max(lo**n, hi**n)
+
+
+def _div(a: Span, b: Span, entry: Exact) -> Span:
+    if b[0] <= 0 <= b[1]:
+        raise ModelError(
+            f"division by zero: the divisor of {entry} ranges over [{float(b[0]):g}, "
+            f"{float(b[1]):g}], which holds 0"
+        )
+    return _mul(a, (1 / b[1], 1 / b[0]))
+
+
+def _ball_span(ball: Any, what: str) -> Span:
+    """The exact dyadic ends mid ∓ rad of an arb ball."""
+    if not ball.is_finite():
+        raise ModelError(f"{what} is not finite (or not real) on the box")
+    m_man, m_exp = ball.mid().man_exp()
+    r_man, r_exp = ball.rad().man_exp()
+    mid = Fraction(int(m_man)) * Fraction(2) ** int(m_exp)
+    rad = Fraction(int(r_man)) * Fraction(2) ** int(r_exp)
+    return mid - rad, mid + rad
+
+
+def _arb(x: Fraction) -> Any:
+    import flint
+
+    return flint.arb(flint.fmpq(x.numerator, x.denominator))
+
+
+def _atom_span(atom: Atom, spans: Mapping[str, Span]) -> Span:
+    import flint
+
+    with flint.ctx.workprec(_PREC):
+        if atom.function == "pi":
+            return _ball_span(flint.arb.pi(), "pi")
+        assert atom.argument is not None
+        lo, hi = _exact_span(atom.argument, spans)
+        f = atom.function
+        if f == "pow":
+            assert atom.power is not None
+            y = atom.power.rational()
+            if y is None or atom.power.free_parameters():
+                raise ModelError(f"cannot bound {atom.name}: the exponent is not a rational number")
+            if lo <= 0:
+                raise ModelError(f"{atom.name}: its base ranges down to {float(lo):g} ≤ 0")
+            ends = [(_arb(x).log() * _arb(y)).exp() for x in (lo, hi)]
+            return _hull(ends, atom.name)
+        if f in ("sqrt", "log") and (lo < 0 or (f == "log" and lo == 0)):
+            raise ModelError(
+                f"{atom.name} is not defined everywhere on the box: its argument ranges "
+                f"over [{float(lo):g}, {float(hi):g}]"
+            )
+        if f in ("sqrt", "exp", "log"):
+            fn = {"sqrt": lambda x: x.sqrt(), "exp": lambda x: x.exp(), "log": lambda x: x.log()}
+            return _hull([fn[f](_arb(x)) for x in (lo, hi)], atom.name)
+        if f == "abs":
+            if lo >= 0:
+                return lo, hi
+            if hi <= 0:
+                return -hi, -lo
+            return Fraction(0), max(-lo, hi)
+        if f == "step":
+            return (Fraction(1), Fraction(1)) if lo >= 0 else (
+                (Fraction(0), Fraction(0)) if hi < 0 else (Fraction(0), Fraction(1))
+            )
+        if f in ("sin", "cos", "tan"):
+            ball = flint.arb(_arb((lo + hi) / 2), _arb((hi - lo) / 2))
+            value = {"sin": ball.sin, "cos": ball.cos, "tan": ball.tan}[f]()
+            return _ball_span(value, atom.name)
+    raise ModelError(f"cannot bound {atom.name} with interval arithmetic")
+
+
+def _hull(balls: list[Any], what: str) -> Span:
+    spans = [_ball_span(b, what) for b in balls]
+    return min(s[0] for s in spans), max(s[1] for s in spans)

@@ -40,6 +40,8 @@ from lpvtool.plant.polytope import Polytope
 if TYPE_CHECKING:
     import sympy
 
+    from lpvtool.numerics.exact import Exact
+
 __all__ = [
     "Covering",
     "FictitiousParameter",
@@ -65,7 +67,7 @@ class FictitiousParameter:
         """JSON-ready form."""
         return {
             "name": self.name,
-            "expression": str(self.expression),
+            "expression": _text(self.expression),
             "min": self.lower,
             "max": self.upper,
             "declared": self.declared,
@@ -98,7 +100,9 @@ class Covering:
                 "the extended box covers more than the true set {(θ, s(θ))}: certificates "
                 "over it hold for the plant, but may be conservative"
             ),
-            "bounds": "interval arithmetic (mpmath iv at 170 bits, outward rounded), not sampling",
+            "bounds": _BOUNDS_EXACT
+            if any(_is_exact(f.expression) for f in self.fictitious)
+            else _BOUNDS_SYMPY,
         }
         if self.merged:
             out["merged_factors"] = [
@@ -108,6 +112,8 @@ class Covering:
 
     def schedule(self, model_theta_names: Sequence[str]) -> Callable[[np.ndarray], np.ndarray]:
         """θ (M, q) → ξ (M, dim ξ): what the controller computes from measured θ."""
+        if any(_is_exact(f.expression) for f in self.fictitious):
+            return _exact_schedule(self, tuple(model_theta_names))
         import sympy
 
         syms = [sympy.Symbol(n, real=True) for n in model_theta_names]
@@ -116,10 +122,53 @@ class Covering:
         return entry_evaluator(syms, exprs)
 
 
+_BOUNDS_SYMPY = "interval arithmetic (mpmath iv at 170 bits, outward rounded), not sampling"
+_BOUNDS_EXACT = (
+    "interval arithmetic (exact rationals; arb at 170 bits for functions; outward rounded), "
+    "not sampling"
+)
+
+
+def _is_exact(expr: object) -> bool:
+    from lpvtool.numerics.exact import Exact
+
+    return isinstance(expr, Exact)
+
+
+def _text(expr: object) -> str:
+    """sympy's ``str`` of an expression, or of an exact value (:func:`exact_cover.factor_text`)."""
+    if _is_exact(expr):
+        from lpvtool.plant.exact_cover import factor_text
+
+        return factor_text(expr)  # type: ignore[arg-type]
+    return str(expr)
+
+
+def _exact_schedule(covering: Covering, names: tuple[str, ...]) -> Callable[[np.ndarray], np.ndarray]:
+    """ξ(θ) of exact expressions, by :func:`lpvtool.numerics.exact_code.entry_functions`."""
+    from lpvtool.numerics.exact import exact_symbol
+    from lpvtool.numerics.exact_code import entry_functions
+
+    values = [exact_symbol(k, names) for k in covering.kept]
+    values += [f.expression for f in covering.fictitious]  # type: ignore[misc]
+    f = entry_functions(values, names, module="numpy")
+
+    def schedule(theta: np.ndarray) -> np.ndarray:
+        th = np.atleast_2d(np.asarray(theta, dtype=float))
+        with np.errstate(all="ignore"):
+            columns = f(*th.T)
+        return np.stack([np.broadcast_to(np.asarray(c, dtype=float), th.shape[:1]) for c in columns], axis=-1)
+
+    return schedule
+
+
 def interval_bounds(
     expr: sympy.Expr, polytope: Polytope, symbols: Sequence[sympy.Symbol]
 ) -> tuple[float, float]:
     """Rigorous float64 bounds of expr(θ) over the box (outward by one ulp).
+
+    An exact value (python-flint) is bounded without sympy or mpmath
+    (:func:`lpvtool.plant.exact_cover.exact_interval_bounds`); ``symbols`` is then unused.
 
     Raises
     ------
@@ -127,6 +176,10 @@ def interval_bounds(
         If the expression is unbounded (or undefined) somewhere on the box; the
         message names the expression and the parameters with their ranges.
     """
+    if _is_exact(expr):
+        from lpvtool.plant.exact_cover import exact_interval_bounds
+
+        return exact_interval_bounds(expr, polytope)  # type: ignore[arg-type]
     box = {
         s: IV.mpf([float(lo), float(hi)])
         for s, lo, hi in zip(symbols, polytope.lower, polytope.upper, strict=True)
@@ -213,12 +266,24 @@ def schedule_model(
     *,
     declared: bool,
     images: Mapping[sympy.Expr, tuple[str, sympy.Expr, sympy.Expr]] | None = None,
+    exact: Mapping[str, Exact] | None = None,
 ) -> tuple[LPVModel, Covering]:
     """Rewrite the model over ξ = (kept θ, ρ_1, …): ρ_k = definitions[k](θ).
 
     ``images`` (automatic covering only) maps further factors s to (k, c, d) with
     s = c·definitions[k] + d exactly: s is written c·ρ_k + d.
+
+    ``exact``: the declared definitions read on python-flint; with the model's exact
+    entries, the rewriting is :func:`lpvtool.plant.exact_cover.exact_schedule_model`
+    (no sympy), unless it meets a form it does not rewrite.
     """
+    if declared and exact is not None and model.exact is not None:
+        from lpvtool.plant.exact_cover import NotCovered, exact_schedule_model
+
+        try:
+            return exact_schedule_model(model, exact)
+        except NotCovered:
+            pass
     import sympy
 
     images = dict(images or {})
@@ -353,7 +418,17 @@ def auto_cover(model: LPVModel) -> tuple[LPVModel, Covering]:
 
     Factors that are affine images of each other share one parameter (see the module
     docstring), so that the number of vertices stays as small as the plant allows.
+    With the model's exact entries (python-flint) the covering is built without sympy
+    (:func:`lpvtool.plant.exact_cover.exact_auto_cover`), unless it meets a form it does
+    not rewrite.
     """
+    if model.exact is not None:
+        from lpvtool.plant.exact_cover import NotCovered, exact_auto_cover
+
+        try:
+            return exact_auto_cover(model)
+        except NotCovered:
+            pass
     factors = nonmultiaffine_factors(model)
     reps, images = _merge_affine_images(model, factors)
     taken = {str(s) for s in model.symbols} | set(model.states) | set(model.inputs)

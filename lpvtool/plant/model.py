@@ -539,8 +539,11 @@ class LPVModel:
 
             texts = [sympy_text(e) for e in self.exact[name]]
             default = {"Bw": "B", "Dw": "D"}.get(name)  # Bw = B, Dw = D when not given
+            expanded = getattr(self.matrices, "expanded", False)  # a covering's: sympy expands
             for k, e in enumerate(self.exact[name]):
-                if texts[k] is not None or self.origin is None:
+                if texts[k] is None and expanded:
+                    texts[k] = sympy_sum_text(e)
+                if texts[k] is not None or self.origin is None or expanded:
                     continue
                 written = self.origin.text(name, *divmod(k, cols))
                 if written is None and default is not None:
