@@ -497,6 +497,12 @@ class FrozenRefutation:
         return out
 
 
+def _is_exact(value: object) -> bool:
+    from lpvtool.numerics.exact import Exact
+
+    return isinstance(value, Exact)
+
+
 def frozen_closed_loop_enclosure(
     plant: LPVModel,
     theta: np.ndarray,
@@ -537,6 +543,9 @@ def frozen_closed_loop_enclosure(
                 enc[n] = enc[n] + pm
     if schedule is None:
         xi = [IV.mpf(float(v)) for v in point]
+    elif all(_is_exact(e) for e in schedule):  # python-flint values: arb balls, no sympy
+        at = dict(zip(plant.parameter_names, (float(v) for v in point), strict=True))
+        xi = [e.enclose(at) for e in schedule]
     else:
         box = {s: IV.mpf(float(v)) for s, v in zip(plant.symbols, point, strict=True)}
         by_name = {str(s): s for s in plant.symbols}

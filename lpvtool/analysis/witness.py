@@ -228,9 +228,15 @@ S = TypeVar("S", bound=str)
 
 def schedule_expressions(plant: LPVModel, covering: Covering) -> tuple[sympy.Expr, ...]:
     """ξ(θ) as expressions of the plant's parameters: kept θ, then the fictitious ones."""
+    from lpvtool.numerics.exact import Exact, exact_symbol
+
+    fictitious = tuple(f.expression for f in covering.fictitious)
+    if fictitious and all(isinstance(e, Exact) for e in fictitious):  # python-flint: no sympy
+        names = plant.parameter_names
+        return tuple(exact_symbol(k, names) for k in covering.kept) + fictitious
     by_name = {str(s): s for s in plant.symbols}
     kept = tuple(by_name[k] for k in covering.kept)
-    return kept + tuple(f.expression for f in covering.fictitious)
+    return kept + fictitious
 
 
 def _theta_text(at: dict[str, float]) -> str:

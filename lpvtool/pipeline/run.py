@@ -121,7 +121,9 @@ def _prepare(spec: Spec, path: str, *, cover: bool, limits: WorkLimits) -> Prepa
     from lpvtool.plant.cover import auto_cover, schedule_model
 
     if spec.scheduling:
-        model, covering = schedule_model(plant, spec.scheduling, declared=True)
+        model, covering = schedule_model(
+            plant, spec.scheduling, declared=True, exact=spec.exact_scheduling
+        )
         box = "the scheduling box of the declared scheduling variables"
     else:
         model, covering = auto_cover(plant)
@@ -728,13 +730,19 @@ def _scheduling_rates(prepared: Prepared, declared: RateBox) -> RateBox:
     truth = prepared.truth
     plant = truth.model
     by_name = {f.name: f.expression for f in truth.covering.fictitious}
-    symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
+    from lpvtool.numerics.exact import Exact, exact_symbol
+
+    symbols: dict[str, Any]
+    if all(isinstance(e, Exact) for e in by_name.values()):  # python-flint: no sympy
+        symbols = {n: exact_symbol(n, plant.parameter_names) for n in plant.parameter_names}
+    else:
+        symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
     expressions = [by_name.get(c, symbols.get(c)) for c in truth.covering.coordinates]
     if any(e is None for e in expressions):  # cannot happen; assume nothing if it does
         from lpvtool.lmi.pdlf.solve import RateBox
 
         return RateBox.arbitrary(truth.covering.coordinates)
-    order = [symbols[name] for name in declared.names]
+    order = [symbols[name] for name in declared.names]  # exact: str() is the name
     return rates_through(
         truth.covering.coordinates,
         expressions,

@@ -305,7 +305,7 @@ class _Reader(SectionReader):
         self.design_method(top["design"])  # and the design's method and keys
         self.call_outline(top, tuple(parameter_nodes), states, inputs)
         args = (top, data, constant_nodes, parameter_nodes, states, inputs, outputs, disturbances)
-        if self.try_exact and "scheduling" not in top:
+        if self.try_exact:
             saved = self._saved()
             try:
                 return self._exact_values(*args)
@@ -354,15 +354,23 @@ class _Reader(SectionReader):
         parameters = self.read_parameters(
             {key: value for key, (_, value) in parameter_nodes.items()}, top.get("time")
         )
+        scheduling: dict[str, Any] = {}
+        if "scheduling" in top:
+            from lpvtool.spec.scheduling_exact import read_scheduling_exact
+
+            scheduling = read_scheduling_exact(self, top["scheduling"])
         exact, shapes, given = self.read_model_exact(top["model"], states, inputs)
         rest = self._rest(
-            top, data, parameters, states, inputs, outputs, disturbances, {}, shapes, given
+            top, data, parameters, states, inputs, outputs, disturbances, scheduling, shapes, given
         )
         text, file = self.text, self.file
         assert text is not None
 
         def sympy_matrices() -> Mapping[str, Any]:
             return parse_spec(text, file=file, exact=False).matrices
+
+        def sympy_scheduling() -> Mapping[str, Any]:
+            return parse_spec(text, file=file, exact=False).scheduling
 
         exact_constants = dict(self.constants)
         return Spec(
@@ -374,10 +382,11 @@ class _Reader(SectionReader):
             matrices=LazyMatrices(shapes, sympy_matrices),
             texts=dict(self.texts),
             locations=dict(self.locations),
-            scheduling={},
+            scheduling=LazyMapping(tuple(scheduling), sympy_scheduling) if scheduling else {},
             entry_texts=self.entry_texts,
             **self.top_bounds(),
             exact_matrices=exact,
+            exact_scheduling=scheduling or None,
             **rest,
         )
 

@@ -233,6 +233,9 @@ class Spec:
     #: The matrices' entries (row-major) read exactly on python-flint, or None when some
     #: entry is beyond the exact layer (:mod:`lpvtool.spec.exact_read`).
     exact_matrices: Mapping[str, tuple[Exact, ...]] | None = None
+    #: The declared scheduling variables read exactly on python-flint (name → value), or
+    #: None (no section, or read by sympy) (:mod:`lpvtool.spec.scheduling_exact`).
+    exact_scheduling: Mapping[str, Exact] | None = None
     #: ``time``'s sample time Ts in seconds for a discrete-time plant, x[k+1] = A x[k] + B u[k]
     #: (:mod:`lpvtool.spec.time`); None: continuous time. Parameters' rates are then per step.
     sample_time: float | None = None

@@ -20,12 +20,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
-import sympy
 
 from lpvtool.errors import ModelError
 from lpvtool.lmi.pdlf.types import RateBox
-from lpvtool.numerics.boxes import IV, enclose
+
+if TYPE_CHECKING:
+    import sympy
 
 __all__ = ["rates_through"]
 
@@ -55,9 +58,12 @@ def rates_through(
     names
         The scheduling coordinates ξ, in the controller's order.
     expressions
-        ξ_k as sympy expressions of the θ ``symbols``.
+        ξ_k as sympy expressions of the θ ``symbols``, or as exact values
+        (:class:`lpvtool.numerics.exact.Exact`, python-flint): their derivatives are
+        then exact (:mod:`lpvtool.numerics.exact_diff`) and their bounds exact rational
+        interval arithmetic (:func:`lpvtool.numerics.boxes.exact_bounds`), no sympy.
     symbols
-        The θ symbols, in the order of ``rates.names``.
+        The θ symbols (or names), in the order of ``rates.names``.
     lower, upper
         The θ box.
     rates
@@ -68,6 +74,15 @@ def rates_through(
     RateBox
         Outward-rounded bounds of ξ̇, None where ξ_k depends on a θ without a bound.
     """
+    from lpvtool.numerics.exact import Exact
+
+    if all(isinstance(e, Exact) for e in expressions):
+        names_theta = [str(s) for s in symbols]
+        return _exact_rates(names, expressions, names_theta, lower, upper, rates)  # type: ignore[arg-type]
+    import sympy
+
+    from lpvtool.numerics.boxes import IV, enclose
+
     box = {
         s: IV.mpf([float(lo), float(hi)]) for s, lo, hi in zip(symbols, lower, upper, strict=True)
     }
@@ -92,5 +107,57 @@ def rates_through(
             bounds.append(None)
             continue
         lo, hi = _down(total.a), _up(total.b)
+        bounds.append((lo, hi) if math.isfinite(lo) and math.isfinite(hi) else None)
+    return RateBox(tuple(names), tuple(bounds))
+
+
+def _exact_rates(
+    names: Sequence[str],
+    expressions: Sequence[Any],
+    theta: Sequence[str],
+    lower: Sequence[float] | np.ndarray,
+    upper: Sequence[float] | np.ndarray,
+    rates: RateBox,
+) -> RateBox:
+    """(R1) on exact values: Σ_j [∂f_k/∂θ_j over the box] · [θ̇_j bounds], exactly, then outward."""
+    from fractions import Fraction
+
+    from lpvtool.numerics.boxes import exact_bounds
+    from lpvtool.numerics.exact_diff import NoDerivative, derivative
+
+    box = {n: (float(lo), float(hi)) for n, lo, hi in zip(theta, lower, upper, strict=True)}
+    bounds: list[tuple[float, float] | None] = []
+    for expr in expressions:
+        lo_sum = hi_sum = Fraction(0)
+        free = False
+        for name, b in zip(theta, rates.bounds, strict=True):
+            if name not in expr.free_parameters():
+                continue
+            try:
+                d = derivative(expr, name)
+            except NoDerivative:
+                free = True
+                break
+            if d.num.is_zero():
+                continue
+            if b is None:
+                free = True
+                break
+            try:
+                s_lo, s_hi = exact_bounds(d, box)
+            except ModelError:  # no interval bound of ∂f/∂θ: assume nothing about ξ̇_k
+                free = True
+                break
+            r_lo, r_hi = Fraction(float(b[0])), Fraction(float(b[1]))
+            products = (s_lo * r_lo, s_lo * r_hi, s_hi * r_lo, s_hi * r_hi)
+            lo_sum, hi_sum = lo_sum + min(products), hi_sum + max(products)
+        if free:
+            bounds.append(None)
+            continue
+        try:
+            lo, hi = _down(float(lo_sum)), _up(float(hi_sum))
+        except OverflowError:
+            bounds.append(None)
+            continue
         bounds.append((lo, hi) if math.isfinite(lo) and math.isfinite(hi) else None)
     return RateBox(tuple(names), tuple(bounds))
