@@ -87,6 +87,24 @@ def file_names(spec_name: str, fmt: ExportFormat) -> tuple[str, ...]:
     return (*code, f"{prefix}_report.json")
 
 
+def _sympy_of(expression: Any, plant: Any) -> Any:
+    """A covering's exact ξ_k (python-flint) as the sympy expression the code printer walks.
+
+    Read from its printed text by lpvtool's own safe parser (not eval/sympify); the text
+    is sympy's ``str`` of the same value (:func:`lpvtool.plant.exact_cover.factor_text`),
+    so the tree, and the generated code, are those of the sympy reading.
+    """
+    from lpvtool.numerics.exact import Exact
+
+    if not isinstance(expression, Exact):
+        return expression
+    from lpvtool.plant.exact_cover import factor_text
+    from lpvtool.spec.expr import parse_expression
+
+    names = dict(zip(plant.parameter_names, plant.symbols, strict=True))
+    return parse_expression(factor_text(expression), names)
+
+
 def scheduling_of(prepared: Prepared) -> Scheduling | None:
     """ξ = f(θ) of declared scheduling variables or a covering, None without them.
 
@@ -99,7 +117,7 @@ def scheduling_of(prepared: Prepared) -> Scheduling | None:
         return None
     covering = prepared.truth.covering
     plant = prepared.truth.model
-    by_name = {f.name: f.expression for f in covering.fictitious}
+    by_name = {f.name: _sympy_of(f.expression, plant) for f in covering.fictitious}
     symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
     coordinates = prepared.model.parameter_names
     if tuple(covering.coordinates) != tuple(coordinates):  # pragma: no cover - one order

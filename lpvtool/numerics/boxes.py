@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 
     from lpvtool.numerics.exact import Atom, Exact
 
-__all__ = ["IV", "enclose", "enclose_over_box", "exact_bounds", "exact_float_bounds"]
+__all__ = ["IV", "Unbounded", "enclose", "enclose_over_box", "exact_bounds", "exact_float_bounds"]
 
 _PREC = 170
 
@@ -131,8 +131,9 @@ def exact_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> Span:
     Raises
     ------
     ModelError
-        If the entry is not defined or not bounded everywhere on the box (a divisor whose
-        range holds 0, a square root or logarithm of a range reaching below 0).
+        If the entry is not defined everywhere on the box (a square root or logarithm
+        of a range reaching below 0); :class:`Unbounded` for a divisor whose range
+        holds 0 (:func:`exact_float_bounds` gives −inf, inf then).
     """
     spans: dict[str, Span] = {}
     for p in entry.parameters:
@@ -149,7 +150,10 @@ def exact_float_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> 
     covers the half ulp of rounding to nearest, as they did with mpmath's ``float(x.a)``;
     so the printed bounds are mpmath's, digit for digit.
     """
-    lo, hi = exact_bounds(entry, box)
+    try:
+        lo, hi = exact_bounds(entry, box)
+    except Unbounded:
+        return float("-inf"), float("inf")
     return _nearest(lo), _nearest(hi)
 
 
@@ -201,9 +205,13 @@ def _int_power(a: Span, n: int) -> Span:
     return Fraction(0), max(lo**n, hi**n)
 
 
+class Unbounded(ModelError):
+    """A divisor whose range holds 0: the quotient is unbounded on the box."""
+
+
 def _div(a: Span, b: Span, entry: Exact) -> Span:
     if b[0] <= 0 <= b[1]:
-        raise ModelError(
+        raise Unbounded(
             f"division by zero: the divisor of {entry} ranges over [{float(b[0]):g}, "
             f"{float(b[1]):g}], which holds 0"
         )

@@ -1,11 +1,10 @@
 """Issue 22's import target: ``check specs/buck.yaml`` imports neither sympy nor mpmath.
 
 Met for ``check`` of the buck (neither sympy nor mpmath: the loader's flint pass, lazy
-sympy views, and the verification's arb balls, :mod:`lpvtool.numerics.intervals`), and
-sympy for ``design``, ``vertices``, ``simulate`` and ``export`` of the buck. Not yet:
-sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left). Those are
-strict xfails, so they fail the suite the day the target is met and the marker is not
-removed.
+sympy views, and the verification's arb balls, :mod:`lpvtool.numerics.intervals`), for
+``check --cover`` and the check of a spec with ``scheduling:`` (the exact covering,
+:mod:`lpvtool.plant.exact_cover`), and sympy for ``design``, ``vertices``, ``simulate``
+and ``export`` of the buck.
 """
 
 from __future__ import annotations
@@ -78,10 +77,7 @@ def test_buck_imports_no_sympy(argv):
         ("simulate", "specs/buck.yaml", "--scenario", "tracking2", "--json"),
         ("simulate", "specs/buck.yaml", "--scenario", "regulation", "--json"),
         ("export", "specs/buck.yaml", "--format", "json", "-o", "{tmp}", "--allow-uncertified"),
-        pytest.param(
-            ("check", "specs/buck.yaml", "--cover", "--json"),
-            marks=pytest.mark.xfail(strict=True, reason="the covering is sympy's (issue 22)"),
-        ),
+        ("check", "specs/buck.yaml", "--cover", "--json"),
     ],
     ids=["simulate_steps", "simulate_sines", "export", "check_cover"],
 )
@@ -89,3 +85,11 @@ def test_buck_commands_import_no_sympy(argv, tmp_path):
     out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))
     assert out.strip()  # the command ran to a report
     assert "sympy" not in loaded
+
+
+@pytest.mark.parametrize("argv", [("check", "specs/buck.yaml", "--cover", "--json"), ("check", "specs/buck_inv_r.yaml", "--json")], ids=["cover", "scheduling"])
+def test_a_covering_imports_neither_sympy_nor_mpmath(argv):
+    """The covering on python-flint: factors, rewriting, bounds (no mpmath) and rates."""
+    out, loaded = _loaded(*argv)
+    assert '"covering"' in out
+    assert loaded == []

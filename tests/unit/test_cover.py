@@ -197,22 +197,53 @@ design: {method: lqr}
 """
 
 
-def test_affine_images_share_one_fictitious_parameter():
+@pytest.mark.parametrize("path", ["sympy", "exact"])
+def test_affine_images_share_one_fictitious_parameter(path):
     model = build_model(parse_spec(MULTIPLES, file="m.yaml"))
+    if path == "sympy":  # the model as the loader's sympy fallback gives it
+        model = replace(model, exact=None)
     assert len(nonmultiaffine_factors(model)) == 12  # before issue 13: 2^14 vertices
     new, cov = auto_cover(model)
     assert [f.name for f in cov.fictitious] == ["rho_1"]
-    assert cov.n_vertices == 8 and len(cov.merged) == 11
+    # sympy's factors are 1/(k*E + k*R), eleven affine images of the first; the exact
+    # entries are reduced with a monic denominator, so they are one factor, 1/(E + R)
+    assert cov.n_vertices == 8 and len(cov.merged) == (11 if path == "sympy" else 0)
     assert all(d.kind in ("constant", "affine", "multi_affine") for d in new.dependence.values())
-    back = {sympy.Symbol(f.name, real=True): f.expression for f in cov.fictitious}
-    for name in ("A", "B"):
-        diff = (new.matrices[name].xreplace(back) - model.matrices[name]).applyfunc(sympy.cancel)
-        assert diff == sympy.zeros(*diff.shape)
+    if path == "sympy":
+        back = {sympy.Symbol(f.name, real=True): f.expression for f in cov.fictitious}
+        for name in ("A", "B"):
+            diff = (new.matrices[name].xreplace(back) - model.matrices[name]).applyfunc(
+                sympy.cancel
+            )
+            assert diff == sympy.zeros(*diff.shape)
+    else:  # ρ_1 = 1/(E + R) substituted back, in exact arithmetic, gives the plant
+        for name in ("A", "B"):
+            for mine, theirs in zip(new.exact[name], model.exact[name], strict=True):
+                assert _substituted(mine, cov, model.parameter_names) == theirs
     # the schedule maps true θ into the extended box
     theta = np.array([[1.0, 1.0], [2.0, 3.0], [1.5, 2.0]])
     xi = cov.schedule(model.parameter_names)(theta)
     assert np.all(xi >= new.polytope.lower) and np.all(xi <= new.polytope.upper)
-    assert "merged_factors" in cov.as_dict()
+    assert ("merged_factors" in cov.as_dict()) == (path == "sympy")
+
+
+def _substituted(entry, cov, names):
+    """An exact entry over ξ with each ρ_k replaced by its exact definition in θ."""
+    from fractions import Fraction
+
+    from lpvtool.numerics.exact import exact_number, exact_symbol
+
+    values = {k: exact_symbol(k, names) for k in cov.kept}
+    values |= {f.name: f.expression for f in cov.fictitious}
+    total = exact_number(Fraction(0), names)
+    assert entry.den.is_one()  # multi-affine in ξ: a polynomial
+    for monom, coeff in zip(entry.num.monoms(), entry.num.coeffs(), strict=True):
+        term = exact_number(Fraction(int(coeff.p), int(coeff.q)), names)
+        for gen, e in zip(entry.names, monom, strict=True):
+            if e:
+                term = term * values[gen] ** int(e)
+        total = total + term
+    return total
 
 
 def test_affine_image_is_exact_or_none():
