@@ -268,8 +268,10 @@ def _atom_span(atom: Atom, spans: Mapping[str, Span]) -> Span:
                 return -hi, -lo
             return Fraction(0), max(-lo, hi)
         if f == "step":
-            return (Fraction(1), Fraction(1)) if lo >= 0 else (
-                (Fraction(0), Fraction(0)) if hi < 0 else (Fraction(0), Fraction(1))
+            return (
+                (Fraction(1), Fraction(1))
+                if lo >= 0
+                else ((Fraction(0), Fraction(0)) if hi < 0 else (Fraction(0), Fraction(1)))
             )
         if f in ("sin", "cos", "tan"):
             ball = flint.arb(_arb((lo + hi) / 2), _arb((hi - lo) / 2))

@@ -38,7 +38,7 @@ def generator_derivative(entry: Exact, g: int) -> Exact:
 
 
 def derivative(entry: Exact, name: str) -> Exact:
-    """d entry / d θ_name, exactly (through the atoms by the chain rule).
+    """D entry / d θ_name, exactly (through the atoms by the chain rule).
 
     Raises
     ------

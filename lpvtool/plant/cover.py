@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     import sympy
 
     from lpvtool.numerics.exact import Exact
+    from lpvtool.plant.exact_cover import ExactCovering
 
 __all__ = [
     "Covering",
@@ -129,6 +130,19 @@ _BOUNDS_EXACT = (
 )
 
 
+def _covering_of(done: ExactCovering) -> tuple[LPVModel, Covering]:
+    """The model and the :class:`Covering` of the exact path's result."""
+    fict = tuple(
+        FictitiousParameter(name, value, lo, hi, done.declared)
+        for name, value, lo, hi in done.fictitious
+    )
+    n = len(done.coordinates)
+    covering = Covering(
+        fict, done.kept, done.dropped, done.coordinates, 2**n, done.original_vertices, done.merged
+    )
+    return done.model, covering
+
+
 def _is_exact(expr: object) -> bool:
     from lpvtool.numerics.exact import Exact
 
@@ -136,7 +150,7 @@ def _is_exact(expr: object) -> bool:
 
 
 def _text(expr: object) -> str:
-    """sympy's ``str`` of an expression, or of an exact value (:func:`exact_cover.factor_text`)."""
+    """Sympy's ``str`` of an expression, or of an exact value (:func:`exact_cover.factor_text`)."""
     if _is_exact(expr):
         from lpvtool.plant.exact_cover import factor_text
 
@@ -144,20 +158,24 @@ def _text(expr: object) -> str:
     return str(expr)
 
 
-def _exact_schedule(covering: Covering, names: tuple[str, ...]) -> Callable[[np.ndarray], np.ndarray]:
+def _exact_schedule(
+    covering: Covering, names: tuple[str, ...]
+) -> Callable[[np.ndarray], np.ndarray]:
     """ξ(θ) of exact expressions, by :func:`lpvtool.numerics.exact_code.entry_functions`."""
     from lpvtool.numerics.exact import exact_symbol
     from lpvtool.numerics.exact_code import entry_functions
 
     values = [exact_symbol(k, names) for k in covering.kept]
-    values += [f.expression for f in covering.fictitious]  # type: ignore[misc]
+    values += [f.expression for f in covering.fictitious]
     f = entry_functions(values, names, module="numpy")
 
     def schedule(theta: np.ndarray) -> np.ndarray:
         th = np.atleast_2d(np.asarray(theta, dtype=float))
         with np.errstate(all="ignore"):
             columns = f(*th.T)
-        return np.stack([np.broadcast_to(np.asarray(c, dtype=float), th.shape[:1]) for c in columns], axis=-1)
+        return np.stack(
+            [np.broadcast_to(np.asarray(c, dtype=float), th.shape[:1]) for c in columns], axis=-1
+        )
 
     return schedule
 
@@ -179,7 +197,7 @@ def interval_bounds(
     if _is_exact(expr):
         from lpvtool.plant.exact_cover import exact_interval_bounds
 
-        return exact_interval_bounds(expr, polytope)  # type: ignore[arg-type]
+        return exact_interval_bounds(expr, polytope)
     box = {
         s: IV.mpf([float(lo), float(hi)])
         for s, lo, hi in zip(symbols, polytope.lower, polytope.upper, strict=True)
@@ -281,7 +299,7 @@ def schedule_model(
         from lpvtool.plant.exact_cover import NotCovered, exact_schedule_model
 
         try:
-            return exact_schedule_model(model, exact)
+            return _covering_of(exact_schedule_model(model, exact))
         except NotCovered:
             pass
     import sympy
@@ -426,7 +444,7 @@ def auto_cover(model: LPVModel) -> tuple[LPVModel, Covering]:
         from lpvtool.plant.exact_cover import NotCovered, exact_auto_cover
 
         try:
-            return exact_auto_cover(model)
+            return _covering_of(exact_auto_cover(model))
         except NotCovered:
             pass
     factors = nonmultiaffine_factors(model)

@@ -53,10 +53,10 @@ from lpvtool.numerics.exact import (
 from lpvtool.plant.polytope import Polytope
 
 if TYPE_CHECKING:
-    from lpvtool.plant.cover import Covering
     from lpvtool.plant.model import LPVModel
 
 __all__ = [
+    "ExactCovering",
     "NotCovered",
     "exact_affine_image",
     "exact_auto_cover",
@@ -69,6 +69,21 @@ __all__ = [
 
 class NotCovered(Exception):
     """What this module does not rewrite exactly (the sympy path of ``cover`` does)."""
+
+
+@dataclass(frozen=True)
+class ExactCovering:
+    """The rewritten model and what :class:`lpvtool.plant.cover.Covering` records of it."""
+
+    model: LPVModel
+    #: (name, definition in θ, lower, upper), rigorous bounds.
+    fictitious: tuple[tuple[str, Exact, float, float], ...]
+    declared: bool
+    kept: tuple[str, ...]
+    dropped: tuple[str, ...]
+    coordinates: tuple[str, ...]
+    original_vertices: int
+    merged: tuple[tuple[str, str], ...]
 
 
 @dataclass(frozen=True)
@@ -290,7 +305,7 @@ def _fresh_name(base: str, taken: set[str]) -> str:
     return f"{base}_{k}"
 
 
-def exact_auto_cover(model: LPVModel) -> tuple[LPVModel, Covering]:
+def exact_auto_cover(model: LPVModel) -> ExactCovering:
     """:func:`lpvtool.plant.cover.auto_cover` on the exact entries."""
     found = exact_factors(model)
     factors = [f for f, _ in found]
@@ -335,9 +350,7 @@ def exact_auto_cover(model: LPVModel) -> tuple[LPVModel, Covering]:
     )
 
 
-def exact_schedule_model(
-    model: LPVModel, definitions: Mapping[str, Exact]
-) -> tuple[LPVModel, Covering]:
+def exact_schedule_model(model: LPVModel, definitions: Mapping[str, Exact]) -> ExactCovering:
     """:func:`lpvtool.plant.cover.schedule_model` (declared) on the exact entries."""
     return _rewrite(model, dict(definitions), declared=True, images=[], located={})
 
@@ -349,9 +362,7 @@ def _rewrite(
     declared: bool,
     images: list[tuple[Exact, str, Fraction, Fraction]],
     located: Mapping[str, tuple[str, int] | None],
-) -> tuple[LPVModel, Covering]:
-    from lpvtool.plant.cover import Covering, FictitiousParameter
-
+) -> ExactCovering:
     fict = []
     for name, value in definitions.items():
         try:
@@ -362,7 +373,7 @@ def _rewrite(
             raise ModelError(
                 f"scheduling variable {name} = {factor_text(value)} is constant on the box"
             )
-        fict.append(FictitiousParameter(name, value, lo, hi, declared))  # type: ignore[arg-type]
+        fict.append((name, value, lo, hi))
     rewritten = {
         n: [_rewrite_entry(e, definitions, images, declared) for e in model.exact[n]]  # type: ignore[index]
         for n in model.matrices
@@ -377,16 +388,11 @@ def _rewrite(
     exact = {n: tuple(_assemble(t, coords) for t in entries) for n, entries in rewritten.items()}
     p = model.polytope
     idx = {n: i for i, n in enumerate(p.names)}
-    lower = np.array([p.lower[idx[s]] for s in kept] + [f.lower for f in fict], dtype=float)
-    upper = np.array([p.upper[idx[s]] for s in kept] + [f.upper for f in fict], dtype=float)
+    lower = np.array([p.lower[idx[s]] for s in kept] + [f[2] for f in fict], dtype=float)
+    upper = np.array([p.upper[idx[s]] for s in kept] + [f[3] for f in fict], dtype=float)
     new = _model(model, Polytope(coords, lower, upper), exact)
-    merged = tuple(
-        (factor_text(f), factor_text(_image(r, c, d, coords))) for f, r, c, d in images
-    )
-    covering = Covering(
-        tuple(fict), kept, dropped, coords, 2 ** len(coords), p.n_vertices, merged
-    )
-    return new, covering
+    merged = tuple((factor_text(f), factor_text(_image(r, c, d, coords))) for f, r, c, d in images)
+    return ExactCovering(new, tuple(fict), declared, kept, dropped, coords, p.n_vertices, merged)
 
 
 #: One rewritten term: (constant, bare parameters, ((ρ name, power or (c, d)), …)).
@@ -456,9 +462,7 @@ def _image(name: str, c: Fraction, d: Fraction, coords: tuple[str, ...]) -> Exac
     return exact_number(c, coords) * exact_symbol(name, coords) + exact_number(d, coords)
 
 
-def _where(
-    model: LPVModel, name: str, declared: bool, at: tuple[str, int] | None
-) -> str:
+def _where(model: LPVModel, name: str, declared: bool, at: tuple[str, int] | None) -> str:
     """``file:line:col: key.path: `` of a declared variable, or of the first entry using it."""
     from lpvtool.errors import SpecError
 

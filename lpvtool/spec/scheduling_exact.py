@@ -20,7 +20,7 @@ __all__ = ["read_scheduling_exact"]
 
 
 def read_scheduling_exact(reader: Any, node: Any) -> dict[str, Exact]:
-    """name → exact expression in θ, from the loader ``reader`` in its exact pass."""
+    """Name → exact expression in θ, from the loader ``reader`` in its exact pass."""
     entries = reader.any_mapping(node, "scheduling", what="a mapping name → expression")
     names = {**reader.constants, **reader.symbols}
     out: dict[str, Exact] = {}

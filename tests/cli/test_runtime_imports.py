@@ -87,7 +87,14 @@ def test_buck_commands_import_no_sympy(argv, tmp_path):
     assert "sympy" not in loaded
 
 
-@pytest.mark.parametrize("argv", [("check", "specs/buck.yaml", "--cover", "--json"), ("check", "specs/buck_inv_r.yaml", "--json")], ids=["cover", "scheduling"])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("check", "specs/buck.yaml", "--cover", "--json"),
+        ("check", "specs/buck_inv_r.yaml", "--json"),
+    ],
+    ids=["cover", "scheduling"],
+)
 def test_a_covering_imports_neither_sympy_nor_mpmath(argv):
     """The covering on python-flint: factors, rewriting, bounds (no mpmath) and rates."""
     out, loaded = _loaded(*argv)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -78,7 +77,7 @@ def rates_through(
 
     if all(isinstance(e, Exact) for e in expressions):
         names_theta = [str(s) for s in symbols]
-        return _exact_rates(names, expressions, names_theta, lower, upper, rates)  # type: ignore[arg-type]
+        return _exact_rates(names, expressions, names_theta, lower, upper, rates)
     import sympy
 
     from lpvtool.numerics.boxes import IV, enclose
