@@ -22,6 +22,7 @@ model read by the loader's sympy fallback.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from fractions import Fraction
 from functools import cache
@@ -34,7 +35,15 @@ if TYPE_CHECKING:
 
     from lpvtool.numerics.exact import Atom, Exact
 
-__all__ = ["IV", "Unbounded", "enclose", "enclose_over_box", "exact_bounds", "exact_float_bounds"]
+__all__ = [
+    "IV",
+    "Unbounded",
+    "enclose",
+    "enclose_over_box",
+    "exact_bounds",
+    "exact_float_bounds",
+    "toward_zero",
+]
 
 _PREC = 170
 
@@ -144,24 +153,30 @@ def exact_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> Span:
 
 
 def exact_float_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> tuple[float, float]:
-    """:func:`exact_bounds` rounded to the nearest float64 each (±inf where they overflow).
+    """:func:`exact_bounds` rounded toward zero to float64 each (±inf where they overflow).
 
     Not yet outward: the callers widen each end by one ulp (``np.nextafter``), which
-    covers the half ulp of rounding to nearest, as they did with mpmath's ``float(x.a)``;
-    so the printed bounds are mpmath's, digit for digit.
+    covers the rounding toward zero, as they did with mpmath's ``float(x.a)`` (mpmath
+    converts toward zero); so the printed bounds are mpmath's, digit for digit (unless a
+    float lies within 2⁻¹⁷⁰ of an end, where mpmath's rounded end and the exact one part).
+    A divisor whose range holds 0 gives (−inf, inf).
     """
     try:
         lo, hi = exact_bounds(entry, box)
     except Unbounded:
         return float("-inf"), float("inf")
-    return _nearest(lo), _nearest(hi)
+    return toward_zero(lo), toward_zero(hi)
 
 
-def _nearest(x: Fraction) -> float:
+def toward_zero(x: Fraction) -> float:
+    """The float64 next to x toward zero (mpmath's ``float`` of an mpf); ±inf on overflow."""
     try:
-        return float(x)
+        f = float(x)
     except OverflowError:
         return float("inf") if x > 0 else float("-inf")
+    if abs(Fraction(f)) > abs(x):
+        f = math.nextafter(f, 0.0)
+    return f
 
 
 def _exact_span(entry: Exact, spans: Mapping[str, Span]) -> Span:

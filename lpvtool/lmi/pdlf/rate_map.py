@@ -121,7 +121,7 @@ def _exact_rates(
     """(R1) on exact values: Σ_j [∂f_k/∂θ_j over the box] · [θ̇_j bounds], exactly, then outward."""
     from fractions import Fraction
 
-    from lpvtool.numerics.boxes import exact_bounds
+    from lpvtool.numerics.boxes import exact_bounds, toward_zero
     from lpvtool.numerics.exact_diff import NoDerivative, derivative
 
     box = {n: (float(lo), float(hi)) for n, lo, hi in zip(theta, lower, upper, strict=True)}
@@ -153,10 +153,6 @@ def _exact_rates(
         if free:
             bounds.append(None)
             continue
-        try:
-            lo, hi = _down(float(lo_sum)), _up(float(hi_sum))
-        except OverflowError:
-            bounds.append(None)
-            continue
+        lo, hi = _down(toward_zero(lo_sum)), _up(toward_zero(hi_sum))  # as mpmath's, then out
         bounds.append((lo, hi) if math.isfinite(lo) and math.isfinite(hi) else None)
     return RateBox(tuple(names), tuple(bounds))

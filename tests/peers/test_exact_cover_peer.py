@@ -1,0 +1,160 @@
+"""The covering on python-flint (:mod:`lpvtool.plant.exact_cover`) against its sympy peer.
+
+On the shipped specs with ``scheduling:`` (and the buck under ``--cover``), and on
+random one- and two-parameter plants built of the constructs of issue 19's covering
+target (1/p, √(a − b·p), products, powers): the same fictitious parameters (values,
+texts as sympy prints them, bounds), the same kept and dropped parameters, the same
+rewritten plant, and rates (R1) that agree.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+
+from lpvtool.lmi.pdlf.rate_map import rates_through
+from lpvtool.lmi.pdlf.types import RateBox
+from lpvtool.numerics.exact import exact_symbol
+from lpvtool.plant.cover import auto_cover, schedule_model
+from lpvtool.plant.model import build_model
+from lpvtool.spec.expr import parse_expression
+from lpvtool.spec.load import load_spec, parse_spec
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _sympy_model(model):
+    """The same model as the loader's sympy fallback gives it (no exact entries)."""
+    return replace(model, exact=None, matrices={n: model.matrices[n] for n in model.matrices})
+
+
+def _same(exact_pair, sympy_pair, plant):
+    (new_e, cov_e), (new_s, cov_s) = exact_pair, sympy_pair
+    assert cov_e.coordinates == cov_s.coordinates
+    assert cov_e.kept == cov_s.kept and cov_e.dropped == cov_s.dropped
+    symbols = {str(s): s for s in plant.symbols}
+    for fe, fs in zip(cov_e.fictitious, cov_s.fictitious, strict=True):
+        assert fe.name == fs.name
+        text = fe.as_dict()["expression"]
+        assert sympy.simplify(parse_expression(text, symbols) - fs.expression) == 0
+        assert text == str(fs.expression)  # printed as sympy prints it
+        assert (fe.lower, fe.upper) == (fs.lower, fs.upper)
+    assert new_e.polytope.names == new_s.polytope.names
+    assert np.array_equal(new_e.polytope.lower, new_s.polytope.lower)
+    assert np.array_equal(new_e.polytope.upper, new_s.polytope.upper)
+    for name in new_s.matrices:
+        assert new_e.entry_texts(name) == new_s.entry_texts(name)
+        diff = (new_e.matrices[name] - new_s.matrices[name]).applyfunc(sympy.expand)
+        assert diff == sympy.zeros(*diff.shape)
+        assert new_e.dependence[name].kind == new_s.dependence[name].kind
+
+
+@pytest.mark.parametrize("spec", ["buck_inv_r", "buck_synth"])
+def test_declared_scheduling_is_sympys(spec):
+    loaded = load_spec(ROOT / "specs" / f"{spec}.yaml")
+    assert loaded.exact_scheduling is not None  # read on python-flint
+    plant = build_model(loaded)
+    mine = schedule_model(plant, {}, declared=True, exact=loaded.exact_scheduling)
+    theirs = schedule_model(_sympy_model(plant), dict(loaded.scheduling), declared=True)
+    _same(mine, theirs, plant)
+
+
+def test_the_buck_cover_is_sympys():
+    plant = build_model(load_spec(ROOT / "specs" / "buck.yaml"))
+    _same(auto_cover(plant), auto_cover(_sympy_model(plant)), plant)
+
+
+# the loader reads a θ-atom (√(3 − p), sin p) with sympy (exact_read.check_atoms): rational
+# constructs only here, as the flint pass gives them
+_ONE = ["1/p", "p**2", "1/(p + 1)", "p/(p + 2)", "1/p**2", "p**3/(p + 1)"]
+_TWO = ["1/q", "p/q", "1/(p + q)", "q**2", "p*q", "1/(p*q)", "p/(p*q + 1)"]
+
+
+def _random_plant(rng: random.Random, two: bool) -> str:
+    pool = _TWO + _ONE if two else _ONE
+    entries = []
+    for _ in range(4):
+        factors = rng.sample(pool, rng.randint(1, 2))
+        c = rng.choice(["1", "-2", "3/7", "5"])
+        entries.append(f'"{c}*' + "*".join(f"({f})" for f in factors) + '"')
+    params = "{p: [0.5, 2], q: [1, 3]}" if two else "{p: [0.5, 2]}"
+    return f"""
+name: random
+parameters: {params}
+states: [x1, x2]
+inputs: [u]
+model:
+  A: [[{entries[0]}, {entries[1]}], [{entries[2]}, 0]]
+  B: [[0], [{entries[3]}]]
+design: {{method: lqr}}
+"""
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_covers_agree_with_sympys(seed):
+    """Each sympy ρ is one of ours up to an affine image; the rewritten plants agree.
+
+    sympy expands denominators with their content (1/(7p² + 21p + 14)), the exact entries
+    keep them monic (1/(p² + 3p + 2)): the same parameter up to a factor, so the bounds
+    are compared on the image, and the plants at ξ(θ).
+    """
+    from lpvtool.plant.cover import affine_image
+
+    rng = random.Random(seed)
+    text = _random_plant(rng, two=seed % 2 == 1)
+    plant = build_model(parse_spec(text, file="r.yaml"))
+    assert plant.exact is not None
+    new_e, cov_e = auto_cover(plant)
+    _, cov_s = auto_cover(_sympy_model(plant))
+    assert all(isinstance(f.expression, type(plant.exact["A"][0])) for f in cov_e.fictitious)
+    symbols = {str(x): x for x in plant.symbols}
+    ours = [(parse_expression(f.as_dict()["expression"], symbols), f) for f in cov_e.fictitious]
+    assert len(ours) <= len(cov_s.fictitious)  # reduced entries never need more
+    for fs in cov_s.fictitious:
+        hits = [
+            (image, fe)
+            for e, fe in ours
+            if (image := affine_image(fs.expression, e, plant.symbols)) is not None
+        ]
+        assert hits, f"{fs.expression} is no image of {[str(e) for e, _ in ours]}"
+        (c, d), fe = hits[0]
+        lo, hi = sorted((float(c) * fe.lower + float(d), float(c) * fe.upper + float(d)))
+        width = fs.upper - fs.lower
+        assert lo <= fs.lower + 1e-9 * width and hi >= fs.upper - 1e-9 * width
+        if c == 1 and d == 0:
+            assert (fe.lower, fe.upper) == (fs.lower, fs.upper)
+    lo, hi = plant.polytope.lower, plant.polytope.upper
+    grid = np.stack(np.meshgrid(*[np.linspace(a, b, 5) for a, b in zip(lo, hi, strict=False)]), -1)
+    theta = grid.reshape(-1, len(lo))
+    xi = cov_e.schedule(plant.parameter_names)(theta)
+    assert np.all(xi >= new_e.polytope.lower) and np.all(xi <= new_e.polytope.upper)
+    for name in ("A", "B"):
+        want = plant.evaluate(name, theta)
+        got = new_e.evaluate(name, xi)
+        assert np.allclose(got, want, rtol=1e-11, atol=1e-11)
+
+
+@pytest.mark.parametrize("text", ["1/p", "sqrt(3 - p)", "p/(p + 2)", "1/(p*q)", "sqrt(p + q)"])
+def test_rates_through_exact_contain_sympys(text):
+    from lpvtool.spec.exact_expr import ExactNames, parse_exact
+
+    names = ("p", "q")
+    symbols = {n: sympy.Symbol(n, real=True) for n in names}
+    rates = RateBox(names, ((-1.0, 2.0), (-0.5, 0.5)))
+    lower, upper = np.array([0.5, 1.0]), np.array([2.0, 3.0])
+    exact = parse_exact(text, ExactNames(names))
+    mine = rates_through(
+        ("xi",), [exact], [exact_symbol(n, names) for n in names], lower, upper, rates
+    )
+    theirs = rates_through(
+        ("xi",), [parse_expression(text, symbols)], list(symbols.values()), lower, upper, rates
+    )
+    (lo_e, hi_e), (lo_s, hi_s) = mine.bounds[0], theirs.bounds[0]
+    assert lo_e <= hi_e
+    # both are rigorous; the exact one is no wider than sympy's beyond rounding
+    assert lo_e >= lo_s - 4 * np.spacing(abs(lo_s)) and hi_e <= hi_s + 4 * np.spacing(abs(hi_s))
