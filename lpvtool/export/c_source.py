@@ -122,8 +122,8 @@ def _law_lines(law: ScheduledLaw, prefix: str, precision: Precision) -> list[str
             "clipped onto its box (spec scheduling: or --cover, Remark 2.1.1):"
         )
         lines += [
-            f"  {name} = {expr}"
-            for name, expr in zip(law.parameters, law.scheduling.expressions, strict=True)
+            f"  {name} = {text}"
+            for name, text in zip(law.parameters, law.scheduling.texts, strict=True)
         ]
     if precision == "double":
         lines.append(

@@ -69,30 +69,51 @@ def _scheduling_part(law: ScheduledLaw) -> dict[str, Any] | None:
             for n, lo, hi in zip(sch.parameters, sch.lower, sch.upper, strict=True)
         ],
         "coordinates": [
-            {"name": n, "expression": str(e), "python": code.python, "c": code.c}
-            for n, e, code in zip(sch.coordinates, sch.expressions, sch.codes, strict=True)
+            {"name": n, "expression": text, "python": code.python, "c": code.c}
+            for n, text, code in zip(sch.coordinates, sch.texts, sch.codes, strict=True)
         ],
     }
 
 
 def _scheduling_from(part: Mapping[str, Any] | None) -> Scheduling | None:
-    """The scheduling of a lookup document, its expressions read by lpvtool's safe parser."""
+    """The scheduling of a lookup document, its expressions read by lpvtool's safe parsers.
+
+    On python-flint first (:func:`lpvtool.spec.exact_expr.parse_exact`, no sympy); when
+    that tree does not give the written code (a document written from sympy's form of
+    a sum of fractions), by sympy's reading (:func:`lpvtool.spec.expr.parse_expression`).
+    Neither evaluates the text.
+    """
     if part is None:
         return None
+    names = [p["name"] for p in part["parameters"]]
+    texts = [c["expression"] for c in part["coordinates"]]
+    written = [c["python"] for c in part["coordinates"]]
+
+    def build(expressions: tuple[Any, ...]) -> Scheduling:
+        return Scheduling(
+            parameters=tuple(names),
+            lower=np.array([p["min"] for p in part["parameters"]], dtype=float),
+            upper=np.array([p["max"] for p in part["parameters"]], dtype=float),
+            coordinates=tuple(c["name"] for c in part["coordinates"]),
+            expressions=expressions,
+        )
+
+    from lpvtool.spec.exact_expr import ExactNames, parse_exact
+    from lpvtool.spec.expr import ExpressionError
+
+    try:
+        exact = ExactNames(tuple(names))
+        scheduling = build(tuple(parse_exact(t, exact) for t in texts))
+        if [code.python for code in scheduling.codes] == written:
+            return scheduling
+    except (UsageError, ExpressionError):
+        pass
     import sympy
 
     from lpvtool.spec.expr import parse_expression
 
-    names = [p["name"] for p in part["parameters"]]
     symbols = {n: sympy.Symbol(n, real=True) for n in names}
-    scheduling = Scheduling(
-        parameters=tuple(names),
-        lower=np.array([p["min"] for p in part["parameters"]], dtype=float),
-        upper=np.array([p["max"] for p in part["parameters"]], dtype=float),
-        coordinates=tuple(c["name"] for c in part["coordinates"]),
-        expressions=tuple(parse_expression(c["expression"], symbols) for c in part["coordinates"]),
-    )
-    written = [c["python"] for c in part["coordinates"]]
+    scheduling = build(tuple(parse_expression(t, symbols) for t in texts))
     if [code.python for code in scheduling.codes] != written:
         raise UsageError("the scheduling expressions do not give the written code")
     return scheduling

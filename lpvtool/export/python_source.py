@@ -33,8 +33,8 @@ def python_source(law: ScheduledLaw, identity: CertificateIdentity) -> str:
     schedule_note = ""
     if law.scheduling is not None:
         schedule_note = "".join(
-            f"\n#   {name} = {expr}"
-            for name, expr in zip(law.parameters, law.scheduling.expressions, strict=True)
+            f"\n#   {name} = {text}"
+            for name, text in zip(law.parameters, law.scheduling.texts, strict=True)
         )
     lines = identity.comment_lines()
     ops = law.operations()

@@ -115,10 +115,17 @@ def scheduling_of(prepared: Prepared) -> Scheduling | None:
     """
     if prepared.truth is None:
         return None
+    from lpvtool.numerics.exact import Exact, exact_symbol
+
     covering = prepared.truth.covering
     plant = prepared.truth.model
-    by_name = {f.name: _sympy_of(f.expression, plant) for f in covering.fictitious}
-    symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
+    by_name = {f.name: f.expression for f in covering.fictitious}
+    symbols: dict[str, Any]
+    if by_name and all(isinstance(e, Exact) for e in by_name.values()):  # no sympy
+        symbols = {n: exact_symbol(n, plant.parameter_names) for n in plant.parameter_names}
+    else:
+        by_name = {n: _sympy_of(e, plant) for n, e in by_name.items()}
+        symbols = dict(zip(plant.parameter_names, plant.symbols, strict=True))
     coordinates = prepared.model.parameter_names
     if tuple(covering.coordinates) != tuple(coordinates):  # pragma: no cover - one order
         raise UsageError(

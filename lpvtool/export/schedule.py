@@ -21,6 +21,7 @@ import functools
 import operator
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
@@ -159,10 +160,11 @@ class Scheduling:
             raise UsageError("Scheduling: expected one expression per coordinate")
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
-        import sympy
+        if not all(_is_exact(e) for e in self.expressions):
+            import sympy
 
-        if not all(isinstance(e, sympy.Expr) for e in self.expressions):
-            raise UsageError("Scheduling: expected parsed expressions (never text)")
+            if not all(isinstance(e, sympy.Expr) for e in self.expressions):
+                raise UsageError("Scheduling: expected parsed expressions (never text)")
         # fails early, with the variable's name, on what cannot be exported
         object.__setattr__(
             self, "codes", tuple(self._code(k) for k in range(len(self.coordinates)))
@@ -175,8 +177,24 @@ class Scheduling:
 
         return tuple(sympy.Symbol(n, real=True) for n in self.parameters)
 
+    @property
+    def exact(self) -> bool:
+        """Whether the expressions are exact values (python-flint), not sympy's."""
+        return all(_is_exact(e) for e in self.expressions)
+
+    @property
+    def texts(self) -> tuple[str, ...]:
+        """Each ξ_k as sympy's ``str`` prints it (for comments and the lookup form)."""
+        if not self.exact:
+            return tuple(str(e) for e in self.expressions)
+        from lpvtool.plant.exact_cover import factor_text
+
+        return tuple(factor_text(e) for e in self.expressions)
+
     def _code(self, k: int) -> ExpressionCode:
-        what = f"scheduling coordinate {self.coordinates[k]} = {self.expressions[k]}"
+        what = f"scheduling coordinate {self.coordinates[k]} = {self.texts[k]}"
+        if self.exact:
+            return exact_expression_code(self.expressions[k], self.parameters, what=what)
         return expression_code(self.expressions[k], self.symbols, what=what)
 
     def float_errors(self, unit: float) -> np.ndarray:
@@ -197,11 +215,16 @@ class Scheduling:
         evaluated.
         """
         t = [np.asarray(col, dtype=float) for col in np.atleast_2d(theta).T]
-        index = {s: j for j, s in enumerate(self.symbols)}
+        exact = self.exact
+        index = {} if exact else {s: j for j, s in enumerate(self.symbols)}
         columns = []
         with np.errstate(all="ignore"):
-            for e in self.expressions:
-                value = _value(e, t, index)
+            for k, e in enumerate(self.expressions):
+                if exact:
+                    tree = exact_tree(e, self.parameters, self.coordinates[k])
+                    value = tree_value(tree, t)
+                else:
+                    value = _value(e, t, index)
                 columns.append(np.broadcast_to(np.asarray(value, dtype=float), t[0].shape))
         return np.stack(columns, axis=-1)
 
@@ -300,3 +323,130 @@ def float_error_of(python: str, box: Sequence[tuple[float, float]], unit: float)
     tree = ast.parse(python, mode="eval")
     r, e = walk(tree.body)
     return (e + unit * (mag(r) + e)) * slack
+
+
+# -- ξ_k as exact values (python-flint), without sympy --------------------------
+
+#: A node of the written tree: ("sym", j), ("int", n), ("rat", p, q), ("add", nodes),
+#: ("prod", numerator nodes, denominator nodes).
+Tree = tuple[Any, ...]
+
+
+def _is_exact(value: object) -> bool:
+    from lpvtool.numerics.exact import Exact
+
+    return isinstance(value, Exact)
+
+
+def exact_tree(value: Any, parameters: Sequence[str], what: str) -> Tree:
+    """The tree sympy's reading of the same value has, where its form is the reduced one.
+
+    A term c·Π θ^a / Π θ^b is sympy's ``Mul``: the coefficient (unless 1), then the
+    factors in name order, the negative powers below; a lone parameter is itself; a
+    sum lists its terms by total degree, then by the names' exponents, largest first
+    (``1 + R + T + E**2``, as sympy's ``Add`` holds them);
+    a quotient by a polynomial is its numerator over that sum (``(E + 1)/(R*T)`` as
+    written). Where sympy keeps a written form that is not the reduced one (a sum of
+    fractions), the tree is the reduced one's: the values agree within rounding, not
+    bit for bit. Atoms (functions, non-integer powers) are refused, as by the sympy path.
+    """
+    if value.used() - set(value.parameters):
+        raise UsageError(
+            f"{what}: export writes scheduling expressions of +, −, ×, ÷, integer powers and "
+            "exact numbers only; found a function or a non-integer power (export the spec "
+            "without this scheduling variable, or write it without them)"
+        )
+    index = {p: parameters.index(p) for p in value.parameters if p in parameters}
+    names = value.parameters
+    order = sorted(range(len(names)), key=lambda i: names[i])
+    den_terms = list(zip(value.den.monoms(), value.den.coeffs(), strict=True))
+    num_terms = list(zip(value.num.monoms(), value.num.coeffs(), strict=True))
+
+    def sym(i: int) -> Tree:
+        if names[i] not in index:
+            raise UsageError(f"{what}: {names[i]} is not a parameter of the box")
+        return ("sym", index[names[i]])
+
+    def number(c: Fraction) -> Tree:
+        return ("int", c.numerator) if c.denominator == 1 else ("rat", c.numerator, c.denominator)
+
+    def term(monom: Sequence[int], c: Fraction, below: Sequence[int] = ()) -> Tree:
+        above = [sym(i) for i in order for _ in range(int(monom[i]))]
+        under = [sym(i) for i in order for _ in range(int(below[i]) if below else 0)]
+        if c == 1 and len(above) == 1 and not under:
+            return above[0]
+        if not above and not under:
+            return number(c)
+        return ("prod", ([] if c == 1 else [number(c)]) + above, under)
+
+    def total(terms: list[tuple[Any, Any]]) -> Tree:
+        keyed = sorted(terms, key=lambda t: (sum(t[0]), [-t[0][i] for i in order]))
+        nodes = [term(m, _fraction(c)) for m, c in keyed]
+        return nodes[0] if len(nodes) == 1 else ("add", nodes)
+
+    if value.den.is_one():
+        return total(num_terms)
+    if len(den_terms) == 1 and len(num_terms) == 1:
+        (m_num, c_num), (m_den, c_den) = num_terms[0], den_terms[0]
+        return term(m_num, _fraction(c_num) / _fraction(c_den), m_den)
+    top = total(num_terms)
+    bottom = total(den_terms)
+    monomial = bottom[0] == "prod" and not bottom[2]  # θ_1 θ_2: its factors, as sympy's Pows
+    under = list(bottom[1]) if monomial else [bottom]
+    if top[0] == "prod" and not top[2]:
+        return ("prod", list(top[1]), under)
+    return ("prod", [] if top == ("int", 1) else [top], under)
+
+
+def _fraction(q: Any) -> Fraction:
+    return Fraction(int(q.p), int(q.q))
+
+
+def emit_tree(tree: Tree, printer: _Printer, lang: Language) -> str:
+    """The text of a tree, as :meth:`_Printer.emit` writes sympy's (the same rules)."""
+    kind = tree[0]
+    if kind == "sym":
+        return f"t[{tree[1]}]"
+    if kind == "int":
+        return "(" + printer.number(int(tree[1]), lang) + ")"
+    if kind == "rat":
+        printer.flops += 1
+        return f"({printer.number(int(tree[1]), lang)} / {printer.number(int(tree[2]), lang)})"
+    if kind == "add":
+        terms = [emit_tree(t, printer, lang) for t in tree[1]]
+        printer.flops += len(terms) - 1
+        return "(" + " + ".join(terms) + ")"
+    num = [emit_tree(t, printer, lang) for t in tree[1]]
+    den = [emit_tree(t, printer, lang) for t in tree[2]]
+    one = printer.number(1, lang)
+    printer.flops += max(len(num) - 1, 0) + max(len(den) - 1, 0) + (1 if den else 0)
+    top = " * ".join(num) if num else one
+    if not den:
+        return f"({top})"
+    return f"({top} / ({' * '.join(den)}))"
+
+
+def tree_value(tree: Tree, t: Sequence[np.ndarray]) -> Any:
+    """The value of a tree at θ = ``t``, in the operation order :func:`emit_tree` writes."""
+    kind = tree[0]
+    if kind == "sym":
+        return t[int(tree[1])]
+    if kind == "int":
+        return float(int(tree[1]))
+    if kind == "rat":
+        return float(int(tree[1])) / float(int(tree[2]))
+    if kind == "add":
+        return functools.reduce(operator.add, (tree_value(x, t) for x in tree[1]))
+    num = [tree_value(x, t) for x in tree[1]]
+    den = [tree_value(x, t) for x in tree[2]]
+    top = functools.reduce(operator.mul, num) if num else 1.0
+    return top / functools.reduce(operator.mul, den) if den else top
+
+
+def exact_expression_code(value: Any, parameters: Sequence[str], *, what: str) -> ExpressionCode:
+    """:func:`expression_code` of an exact value (no sympy)."""
+    tree = exact_tree(value, parameters, what)
+    c_printer = _Printer((), what)
+    c = emit_tree(tree, c_printer, "c")
+    py = emit_tree(tree, _Printer((), what), "python")
+    return ExpressionCode(c, py, c_printer.flops)

@@ -206,13 +206,20 @@ def _sympy_like(value: Exact) -> str | None:
     if text is not None:
         return text
     atoms = value.used() - set(value.parameters)
-    if not atoms and value.num.is_constant() and value.rational() is None:
-        c = value.num.leading_coefficient()  # c / polynomial: sympy prints c/(…)
-        den = Exact(value.den, _one(value), value.parameters, value.atoms)
-        below = sympy_sum_text(den)
-        if below is not None and c == 1:
-            return f"1/({below})"
-        return None
+    if not atoms and not value.den.is_one():  # a quotient: sympy prints top/bottom
+        one = _one(value)
+        num = Exact(value.num, one, value.parameters, value.atoms)
+        den = Exact(value.den, one, value.parameters, value.atoms)
+        if len(value.num) == 1:
+            top = sympy_text(num)
+        else:
+            top = None if sympy_sum_text(num) is None else f"({sympy_sum_text(num)})"
+        below = sympy_sum_text(den) if len(value.den) > 1 else sympy_text(den)
+        if top is None or below is None:
+            return None
+        if len(value.den) > 1 or "*" in below:
+            below = f"({below})"
+        return f"{top}/{below}"
     if len(atoms) == 1 and len(value.num) == 1 and value.den.is_one():
         (atom,) = [a for a in value.atoms if a.name in atoms]
         if value.num.monoms()[0][value.names.index(atom.name)] != 1:

@@ -92,11 +92,12 @@ def test_buck_commands_import_no_sympy(argv, tmp_path):
     [
         ("check", "specs/buck.yaml", "--cover", "--json"),
         ("check", "specs/buck_inv_r.yaml", "--json"),
+        ("export", "specs/buck_inv_r.yaml", "-f", "c", "-o", "{tmp}", "--allow-uncertified"),
     ],
-    ids=["cover", "scheduling"],
+    ids=["cover", "scheduling", "export_scheduling"],
 )
-def test_a_covering_imports_neither_sympy_nor_mpmath(argv):
-    """The covering on python-flint: factors, rewriting, bounds (no mpmath) and rates."""
-    out, loaded = _loaded(*argv)
-    assert '"covering"' in out
+def test_a_covering_imports_neither_sympy_nor_mpmath(argv, tmp_path):
+    """The covering on python-flint: factors, rewriting, bounds (no mpmath), rates, export."""
+    out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))
+    assert '"covering"' in out or "wrote" in out
     assert loaded == []

@@ -158,3 +158,57 @@ def test_rates_through_exact_contain_sympys(text):
     assert lo_e <= hi_e
     # both are rigorous; the exact one is no wider than sympy's beyond rounding
     assert lo_e >= lo_s - 4 * np.spacing(abs(lo_s)) and hi_e <= hi_s + 4 * np.spacing(abs(hi_s))
+
+
+#: Scheduling expressions whose sympy form is their reduced one: the same code, bit for bit.
+SAME_CODE = [
+    "E",
+    "1/R",
+    "(E + 1)/(R*T)",
+    "-3*E/(7*R)",
+    "R**2",
+    "1/(E+R)",
+    "E*R*T",
+    "3/(2*E*R)",
+    "1/R**2",
+    "E/(E+R+1)",
+    "E*R + 2",
+    "1 - 2*E",
+    "E**2 + R + T + 1",
+]
+
+
+def _schedulings(texts):
+    from lpvtool.export.schedule import Scheduling
+    from lpvtool.spec.exact_expr import ExactNames, parse_exact
+
+    names = ("E", "R", "T")
+    symbols = {n: sympy.Symbol(n, real=True) for n in names}
+    box = dict(
+        parameters=names,
+        lower=np.array([0.0, 0.1, 0.5]),
+        upper=np.array([40.0, 3.0, 2.0]),
+        coordinates=tuple(f"x{i}" for i in range(len(texts))),
+    )
+    theirs = Scheduling(expressions=tuple(parse_expression(t, symbols) for t in texts), **box)
+    mine = Scheduling(expressions=tuple(parse_exact(t, ExactNames(names)) for t in texts), **box)
+    return mine, theirs
+
+
+def test_exported_schedule_code_from_exact_values_is_sympys():
+    mine, theirs = _schedulings(SAME_CODE)
+    assert mine.exact and not theirs.exact
+    assert [c.python for c in mine.codes] == [c.python for c in theirs.codes]
+    assert [c.c for c in mine.codes] == [c.c for c in theirs.codes]
+    assert [c.flops for c in mine.codes] == [c.flops for c in theirs.codes]
+    assert mine.texts == theirs.texts
+    theta = np.random.default_rng(5).random((500, 3)) * [40.0, 2.9, 1.5] + [0.0, 0.1, 0.5]
+    assert np.array_equal(mine.evaluate(theta), theirs.evaluate(theta))
+
+
+def test_a_sum_of_fractions_is_written_reduced_and_agrees_within_rounding():
+    """sympy keeps 2E/R − 1/(3T) as written; the exact value is (2ET − R/3)/(RT)."""
+    mine, theirs = _schedulings(["2*E/R - 1/(3*T)"])
+    assert mine.codes[0].python != theirs.codes[0].python
+    theta = np.random.default_rng(6).random((500, 3)) * [40.0, 2.9, 1.5] + [0.0, 0.1, 0.5]
+    assert np.allclose(mine.evaluate(theta), theirs.evaluate(theta), rtol=1e-13, atol=1e-13)
