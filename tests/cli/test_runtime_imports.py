@@ -99,5 +99,5 @@ def test_buck_commands_import_no_sympy(argv, tmp_path):
 def test_a_covering_imports_neither_sympy_nor_mpmath(argv, tmp_path):
     """The covering on python-flint: factors, rewriting, bounds (no mpmath), rates, export."""
     out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))
-    assert '"covering"' in out or "wrote" in out
+    assert '"covering"' in out or "floating-point operations" in out
     assert loaded == []
