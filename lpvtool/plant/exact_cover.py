@@ -210,6 +210,8 @@ def _sympy_like(value: Exact) -> str | None:
         one = _one(value)
         num = Exact(value.num, one, value.parameters, value.atoms)
         den = Exact(value.den, one, value.parameters, value.atoms)
+        if len(value.num) == 1 and len(value.den) > 1:
+            return _over_sum(value, den)
         if len(value.num) == 1:
             top = sympy_text(num)
         else:
@@ -217,7 +219,7 @@ def _sympy_like(value: Exact) -> str | None:
         below = sympy_sum_text(den) if len(value.den) > 1 else sympy_text(den)
         if top is None or below is None:
             return None
-        if len(value.den) > 1 or "*" in below:
+        if len(value.den) > 1 or "*" in below.replace("**", ""):  # E*R, not E**2
             below = f"({below})"
         return f"{top}/{below}"
     if len(atoms) == 1 and len(value.num) == 1 and value.den.is_one():
@@ -230,6 +232,26 @@ def _sympy_like(value: Exact) -> str | None:
             inner = _sympy_like(atom.argument)
             return None if inner is None else f"{atom.function}({inner})"
     return None
+
+
+def _over_sum(value: Exact, den: Exact) -> str | None:
+    """c·m / (sum) as sympy's ``Mul`` prints it: p·m / (q·(sum)), the integers first."""
+    below = sympy_sum_text(den)
+    if below is None:
+        return None
+    coeff = value.num.leading_coefficient()
+    c = Fraction(int(coeff.p), int(coeff.q))
+    one = _one(value)
+    ctx = value.num.context()
+    monomial = Exact(ctx.from_dict({value.num.monoms()[0]: 1}), one, value.parameters, value.atoms)
+    factors = sympy_text(monomial)
+    if factors is None:
+        return None
+    above = [str(abs(c.numerator))] if abs(c.numerator) != 1 else []
+    above += [] if factors == "1" else [factors]
+    under = ([str(c.denominator)] if c.denominator != 1 else []) + [f"({below})"]
+    bottom = under[0] if len(under) == 1 else f"({'*'.join(under)})"
+    return f"{'-' if c < 0 else ''}{'*'.join(above) or '1'}/{bottom}"
 
 
 def _atom_exact(atom: Atom, parameters: tuple[str, ...]) -> Exact:

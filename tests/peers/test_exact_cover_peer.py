@@ -212,3 +212,40 @@ def test_a_sum_of_fractions_is_written_reduced_and_agrees_within_rounding():
     assert mine.codes[0].python != theirs.codes[0].python
     theta = np.random.default_rng(6).random((500, 3)) * [40.0, 2.9, 1.5] + [0.0, 0.1, 0.5]
     assert np.allclose(mine.evaluate(theta), theirs.evaluate(theta), rtol=1e-13, atol=1e-13)
+
+
+def _flat(rng: random.Random, names, terms: int) -> str:
+    out = []
+    for _ in range(terms):
+        parts = [rng.choice(names) for _ in range(rng.randint(0, 2))]
+        c = rng.choice(["1", "-1", "2", "-3/7", "5"])
+        out.append("*".join([c, *parts]))
+    return " + ".join(out)
+
+
+def test_factor_text_prints_quotients_as_sympy_does():
+    """factor_text of num/den (reduced, den monic) is sympy's str of the same quotient."""
+    from lpvtool.plant.exact_cover import _sympy_like
+    from lpvtool.spec.exact_expr import ExactNames, parse_exact
+    from lpvtool.spec.expr import ExpressionError
+
+    names = ("E", "R", "rho")
+    symbols = {n: sympy.Symbol(n, real=True) for n in names}
+    rng = random.Random(19)
+    printed = 0
+    for _ in range(300):
+        text = f"({_flat(rng, names, rng.randint(1, 3))})/({_flat(rng, names, rng.randint(1, 3))})"
+        try:
+            value = parse_exact(text, ExactNames(names))
+        except (ZeroDivisionError, ArithmeticError, ValueError, ExpressionError):
+            continue
+        got = _sympy_like(value)
+        if got is None:
+            continue
+        # sympy's str of the same (reduced) quotient, read from its parts
+        back = parse_expression(got, symbols)
+        assert sympy.cancel(back - parse_expression(text, symbols)) == 0, text
+        num, den = (str(p).replace("^", "**") for p in (value.num, value.den))
+        assert got == str(parse_expression(f"({num})/({den})", symbols)), text
+        printed += 1
+    assert printed > 150
