@@ -8,8 +8,10 @@ The controller is then scheduled on ξ: α(ξ) of eq. (8) over the extended box.
 Soundness rests on two facts, both checked here:
 
 1. **Rigorous bounds.** Each ρ_k ∈ [lo_k, hi_k] for every θ in the original box,
-   with lo_k, hi_k from interval arithmetic (mpmath's ``iv``, outward rounded,
-   then widened by one ulp to float64).  A sampled minimum is not a bound.
+   with lo_k, hi_k from interval arithmetic (exact rationals and arb for a model read
+   on python-flint, :mod:`lpvtool.plant.exact_cover`; mpmath's ``iv`` for one read by
+   sympy; outward rounded, then widened by one ulp to float64).  A sampled minimum is
+   not a bound.
 2. **Exact rewriting.** Substituting ρ_k = s_k(θ) back gives the original
    matrices, so along every true trajectory ξ(t) = (θ(t), s(θ(t))) lies in the
    extended box and the plant is the multi-affine one evaluated at ξ(t).
@@ -17,7 +19,7 @@ Soundness rests on two facts, both checked here:
 The extended box contains more than the true set {(θ, s(θ))}: certificates over
 it are conservative, and the number of vertices grows to 2^(dim ξ). So factors
 that are affine images of each other (s_j = c·s_k + d with constants c ≠ 0, d,
-decided exactly with ``sympy.cancel``) share one ρ_k: the plant is then written
+decided exactly with ``sympy.cancel``, or on the exact entries) share one ρ_k: the plant is then written
 with c·ρ_k + d in place of s_j, which is still multi-affine in ξ unless both occur
 in one product (they are then kept apart). The bounds of s_j follow from those of
 ρ_k, and the controller is scheduled on ρ_k alone.
