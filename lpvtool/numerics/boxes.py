@@ -159,12 +159,12 @@ def exact_float_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> 
     covers the rounding toward zero, as they did with mpmath's ``float(x.a)`` (mpmath
     converts toward zero); so the printed bounds are mpmath's, digit for digit (unless a
     float lies within 2⁻¹⁷⁰ of an end, where mpmath's rounded end and the exact one part).
-    A divisor whose range holds 0 gives (−inf, inf).
+    A divisor whose range holds 0 gives the bounds of :class:`Unbounded` (one infinite).
     """
     try:
         lo, hi = exact_bounds(entry, box)
-    except Unbounded:
-        return float("-inf"), float("inf")
+    except Unbounded as exc:
+        return exc.lower, exc.upper
     return toward_zero(lo), toward_zero(hi)
 
 
@@ -221,14 +221,37 @@ def _int_power(a: Span, n: int) -> Span:
 
 
 class Unbounded(ModelError):
-    """A divisor whose range holds 0: the quotient is unbounded on the box."""
+    """A divisor whose range holds 0: the quotient is unbounded on the box.
+
+    ``lower``/``upper``: float bounds of the quotient (one of them infinite), finite
+    where the divisor only touches 0 at one end and the numerator keeps one sign.
+    """
+
+    def __init__(self, message: str, lower: float = -math.inf, upper: float = math.inf):
+        super().__init__(message)
+        self.lower, self.upper = lower, upper
+
+
+def _one_sided(a: Span, b: Span) -> tuple[float, float]:
+    """Bounds of a/b when b = [0, h] or [l, 0] and a keeps one sign; else (−inf, inf)."""
+    inf = math.inf
+    if b[0] == 0 < b[1] and a[0] >= 0:
+        return toward_zero(a[0] / b[1]), inf
+    if b[0] == 0 < b[1] and a[1] <= 0:
+        return -inf, toward_zero(a[1] / b[1])
+    if b[0] < 0 == b[1] and a[0] >= 0:
+        return -inf, toward_zero(a[0] / b[0])
+    if b[0] < 0 == b[1] and a[1] <= 0:
+        return toward_zero(a[1] / b[0]), inf
+    return -inf, inf
 
 
 def _div(a: Span, b: Span, entry: Exact) -> Span:
     if b[0] <= 0 <= b[1]:
         raise Unbounded(
             f"division by zero: the divisor of {entry} ranges over [{float(b[0]):g}, "
-            f"{float(b[1]):g}], which holds 0"
+            f"{float(b[1]):g}], which holds 0",
+            *_one_sided(a, b),
         )
     return _mul(a, (1 / b[1], 1 / b[0]))
 
@@ -257,7 +280,10 @@ def _atom_span(atom: Atom, spans: Mapping[str, Span]) -> Span:
         if atom.function == "pi":
             return _ball_span(flint.arb.pi(), "pi")
         assert atom.argument is not None
-        lo, hi = _exact_span(atom.argument, spans)
+        try:
+            lo, hi = _exact_span(atom.argument, spans)
+        except Unbounded as exc:  # an unbounded argument: nothing is known of the atom
+            raise Unbounded(str(exc)) from None
         f = atom.function
         if f == "pow":
             assert atom.power is not None
