@@ -19,10 +19,10 @@ Soundness rests on two facts, both checked here:
 The extended box contains more than the true set {(θ, s(θ))}: certificates over
 it are conservative, and the number of vertices grows to 2^(dim ξ). So factors
 that are affine images of each other (s_j = c·s_k + d with constants c ≠ 0, d,
-decided exactly with ``sympy.cancel``, or on the exact entries) share one ρ_k: the plant is then written
-with c·ρ_k + d in place of s_j, which is still multi-affine in ξ unless both occur
-in one product (they are then kept apart). The bounds of s_j follow from those of
-ρ_k, and the controller is scheduled on ρ_k alone.
+decided exactly with ``sympy.cancel``, or on the exact entries) share one ρ_k: the
+plant is then written with c·ρ_k + d in place of s_j, which is still multi-affine in
+ξ unless both occur in one product (they are then kept apart). The bounds of s_j
+follow from those of ρ_k, and the controller is scheduled on ρ_k alone.
 """
 
 from __future__ import annotations
