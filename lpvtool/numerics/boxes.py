@@ -132,10 +132,10 @@ def exact_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> Span:
     rational interval arithmetic (sums and products of endpoints, an integer power by
     its monotone pieces), so only the atoms round: a monotone atom (``sqrt``, ``exp``,
     ``log``, ``pow``, ``abs``) is an arb ball at each endpoint at :data:`_PREC` bits,
-    taken outward (mid − rad, mid + rad, exact dyadics); ``sin``, ``cos``, ``tan`` are
-    the arb ball of the whole argument range (rigorous, wider by about 2⁻³⁰ of the
-    range: the radius's mantissa). The bounds therefore move from mpmath's by no more
-    than an ulp of 170 bits where no trigonometric atom is involved.
+    taken outward (mid − rad, mid + rad, exact dyadics); ``sin``, ``cos`` are their
+    ends' balls and ±1 where an extremum may lie inside, ``tan`` its ends' balls
+    (unbounded where a pole may lie inside). The bounds therefore move from mpmath's by
+    no more than an ulp of 170 bits.
 
     Raises
     ------
@@ -315,10 +315,40 @@ def _atom_span(atom: Atom, spans: Mapping[str, Span]) -> Span:
                 else ((Fraction(0), Fraction(0)) if hi < 0 else (Fraction(0), Fraction(1)))
             )
         if f in ("sin", "cos", "tan"):
-            ball = flint.arb(_arb((lo + hi) / 2), _arb((hi - lo) / 2))
-            value = {"sin": ball.sin, "cos": ball.cos, "tan": ball.tan}[f]()
-            return _ball_span(value, atom.name)
+            return _trig_span(f, lo, hi, atom.name)
     raise ModelError(f"cannot bound {atom.name} with interval arithmetic")
+
+
+def _trig_span(f: str, lo: Fraction, hi: Fraction, what: str) -> Span:
+    """sin, cos, tan over [lo, hi]: the ends' balls, and ±1 where an extremum may lie inside.
+
+    An extremum of sin is at π/2 + kπ, of cos at kπ; one is counted inside unless arb
+    proves it outside (so undecided means included: rigorous). tan is monotone between
+    its poles π/2 + kπ; a pole that may lie in [lo, hi] makes it unbounded.
+    """
+    import flint
+
+    ends = [_arb(lo), _arb(hi)]
+    pi = flint.arb.pi()
+    shift = pi / 2 if f in ("sin", "tan") else flint.arb(0)
+    # integers k with lo ≤ shift + kπ ≤ hi: k from ceil((lo − shift)/π) to floor((hi − shift)/π)
+    k_lo, k_hi = (ends[0] - shift) / pi, (ends[1] - shift) / pi
+    first = math.floor(float(k_lo.lower()))
+    last = math.ceil(float(k_hi.upper()))
+    inside = [
+        k for k in range(first, last + 1) if not (k < k_lo or k > k_hi)
+    ]  # k not proven outside
+    if f == "tan":
+        if inside:
+            raise Unbounded(f"{what}: a pole of tan may lie in the range")
+        return _hull([x.tan() for x in ends], what)
+    fn = (lambda x: x.sin()) if f == "sin" else (lambda x: x.cos())
+    span = _hull([fn(x) for x in ends], what)
+    low, high = span
+    for k in inside:  # sin(π/2 + kπ) = cos(kπ) = (−1)^k
+        value = Fraction(1 if k % 2 == 0 else -1)
+        low, high = min(low, value), max(high, value)
+    return max(low, Fraction(-1)), min(high, Fraction(1))
 
 
 def _hull(balls: list[Any], what: str) -> Span:

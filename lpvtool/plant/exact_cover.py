@@ -115,7 +115,29 @@ _Monomial = tuple[str, tuple[int, ...], Fraction]
 
 
 def _terms(entry: Exact, monomials: Sequence[_Monomial] = ()) -> list[_Term]:
-    """The terms of the expanded entry (see the module note), the ``monomials`` taken out."""
+    """The terms of the expanded entry (see the module note), the ``monomials`` taken out.
+
+    With a polynomial denominator and a numerator of higher degree, the entry is also
+    split as quotient + remainder/den (num = quotient·den + remainder, flint's divmod),
+    as a written sum p + 1/(p + 1) has it; that split is used when it needs fewer
+    distinct offending factors, then fewer bare parameters (ties: the plain split).
+    """
+    plain = _split(entry, monomials, False)
+    if len(entry.den) == 1 or entry.num.total_degree() <= entry.den.total_degree():
+        return plain
+    divided = _split(entry, monomials, True)
+
+    def cost(terms: list[_Term]) -> tuple[int, int]:
+        found: list[Exact] = []
+        for t in terms:
+            found += [f for f in t.factors if not any(f == g for g in found)]
+        return len(found), len({p for t in terms for p in t.bare})
+
+    return divided if cost(divided) < cost(plain) else plain
+
+
+def _split(entry: Exact, monomials: Sequence[_Monomial], divide: bool) -> list[_Term]:
+    """The terms of num over den (``divide``: of quotient, then of remainder over den)."""
     q = len(entry.parameters)
     den_monomial = len(entry.den) == 1
     den_exps = list(entry.den.monoms()[0]) if den_monomial else [0] * len(entry.names)
@@ -123,8 +145,17 @@ def _terms(entry: Exact, monomials: Sequence[_Monomial] = ()) -> list[_Term]:
     inverse = None
     if not den_monomial:
         inverse = Exact._reduced(_one(entry), entry.den, entry.parameters, entry.atoms)
+    parts = [(entry.num, inverse)]
+    if divide:
+        quotient, remainder = divmod(entry.num, entry.den)
+        parts = [(quotient, None), (remainder, inverse)]
+    listed = [
+        (monom, coeff, over)
+        for poly, over in parts
+        for monom, coeff in zip(poly.monoms(), poly.coeffs(), strict=True)
+    ]
     out = []
-    for monom, coeff in zip(entry.num.monoms(), entry.num.coeffs(), strict=True):
+    for monom, coeff, over in listed:
         exps = [int(a) - int(b) for a, b in zip(monom, den_exps, strict=True)]
         taken: list[tuple[str, int]] = []
         for rho, a, c0 in monomials:  # sympy's subs of a monomial: its largest power m
@@ -150,11 +181,11 @@ def _terms(entry: Exact, monomials: Sequence[_Monomial] = ()) -> list[_Term]:
             else:
                 const[g] = e
         constant = _monomial(entry, const, coeff)
-        if inverse is not None:
-            if inverse.free_parameters():
-                factors.append(inverse)
+        if over is not None:
+            if over.free_parameters():
+                factors.append(over)
             else:
-                constant = constant * inverse
+                constant = constant * over
         out.append(_Term(constant, tuple(bare), tuple(factors), tuple(taken)))
     return out
 
@@ -222,6 +253,13 @@ def _sympy_like(value: Exact) -> str | None:
         if len(value.den) > 1 or "*" in below.replace("**", ""):  # E*R, not E**2
             below = f"({below})"
         return f"{top}/{below}"
+    if len(atoms) == 1 and value.num.is_constant() and len(value.den) == 1:  # c/atom
+        inverse = Exact(value.den, _one(value), value.parameters, value.atoms)
+        below = _sympy_like(inverse) if inverse.used() == atoms else None
+        c = value.num.leading_coefficient()
+        if below is not None and "*" not in below.replace("**", "") and c in (1, -1):
+            return f"{'-' if c == -1 else ''}1/{below}"
+        return None
     if len(atoms) == 1 and len(value.num) == 1 and value.den.is_one():
         (atom,) = [a for a in value.atoms if a.name in atoms]
         if value.num.monoms()[0][value.names.index(atom.name)] != 1:
@@ -264,19 +302,25 @@ def _atom_exact(atom: Atom, parameters: tuple[str, ...]) -> Exact:
 
 
 def _onto(value: Exact, parameters: tuple[str, ...], rename: Mapping[str, str]) -> Exact:
-    """``value`` over the ring of ``parameters`` (its own parameters renamed by ``rename``)."""
-    atoms = tuple(_atom_onto(a, parameters, rename) for a in value.atoms)
+    """``value`` over the ring of ``parameters`` (its own parameters renamed by ``rename``).
+
+    Only the atoms the value uses are carried over (an unused one may be of a θ that is
+    not a coordinate).
+    """
+    used = value.used()
+    atoms = tuple(_atom_onto(a, parameters, rename) for a in value.atoms if a.name in used)
     names = parameters + tuple(a.name for a in atoms)
     ctx = flint.fmpq_mpoly_ctx.get(names, "lex")
-    q, used = len(value.parameters), value.used()
+    q = len(value.parameters)
     where = []
     for g, gen in enumerate(value.names):
-        target = rename.get(gen, gen) if g < q else atoms[g - q].name
+        if gen not in used:
+            where.append(0)  # its exponents are all 0
+            continue
+        target = rename.get(gen, gen) if g < q else gen
         if target not in names:
-            if gen in used:
-                raise NotCovered(f"{gen} is not a coordinate")
-            target = names[0] if names else gen  # unused: its exponents are all 0
-        where.append(names.index(target) if names else 0)
+            raise NotCovered(f"{gen} is not a coordinate")
+        where.append(names.index(target))
 
     def move(poly: Any) -> Any:
         terms: dict[tuple[int, ...], Any] = {}

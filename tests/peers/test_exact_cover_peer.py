@@ -115,7 +115,10 @@ def test_random_covers_agree_with_sympys(seed):
     symbols = {str(x): x for x in plant.symbols}
     ours = [(parse_expression(f.as_dict()["expression"], symbols), f) for f in cov_e.fictitious]
     assert len(ours) <= len(cov_s.fictitious)  # reduced entries never need more
-    for fs in cov_s.fictitious:
+    # with fewer parameters (the quotient + remainder split, exact_cover._terms) the
+    # factors differ from sympy's: only the plant at ξ(θ) is compared below
+    same_count = len(ours) == len(cov_s.fictitious)
+    for fs in cov_s.fictitious if same_count else ():
         hits = [
             (image, fe)
             for e, fe in ours
@@ -249,3 +252,41 @@ def test_factor_text_prints_quotients_as_sympy_does():
         assert got == str(parse_expression(f"({num})/({den})", symbols)), text
         printed += 1
     assert printed > 150
+
+
+@pytest.mark.parametrize(
+    "entry",
+    [
+        "0.9 - sqrt(2 - p) - 1/sqrt(2 - p)",  # issue 19's covering example (sqrt_cover)
+        "-sqrt(2 - p) - 3",
+        "2*sin(p) - 1",
+        "-exp(p)/4 - 1/(p + 1)",
+    ],
+)
+def test_theta_atoms_cover_as_sympy_does(entry):
+    """Atoms of θ (which the loader leaves to sympy today): the exact path is ready.
+
+    The exact entries are read from sympy's text of the same model, so both paths see one
+    plant; the fictitious parameters, their texts and bounds, and the rewritten plant agree.
+    """
+    from lpvtool.spec.exact_expr import ExactNames, parse_exact
+
+    text = (ROOT / "tests/data/refine/sqrt_cover.yaml").read_text()
+    text = text.replace('"0.9 - sqrt(2 - p) - 1/sqrt(2 - p)"', f'"{entry}"')
+    model = build_model(parse_spec(text, file="a.yaml"))
+    assert model.exact is None  # the loader gives θ-atoms to sympy
+    names = ExactNames(model.parameter_names)
+    exact = {
+        n: tuple(parse_exact(str(e), names) for e in model.matrices[n]) for n in model.matrices
+    }
+    new_e, cov_e = auto_cover(replace(model, exact=exact))
+    new_s, cov_s = auto_cover(model)
+    assert all(type(f.expression).__name__ == "Exact" for f in cov_e.fictitious)
+    # the same parameters, texts and bounds (the numbering ρ_k may differ: a set)
+    ours = {f.as_dict()["expression"]: (f.lower, f.upper) for f in cov_e.fictitious}
+    theirs = {str(f.expression): (f.lower, f.upper) for f in cov_s.fictitious}
+    assert ours == theirs
+    assert cov_e.kept == cov_s.kept and cov_e.dropped == cov_s.dropped
+    theta = np.linspace(model.polytope.lower, model.polytope.upper, 41)
+    xi = cov_e.schedule(model.parameter_names)(theta)
+    assert np.allclose(new_e.evaluate("A", xi), model.evaluate("A", theta), rtol=1e-12)
