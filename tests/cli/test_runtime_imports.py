@@ -1,12 +1,10 @@
 """Issue 22's import target: ``check specs/buck.yaml`` imports neither sympy nor mpmath.
 
 Met for ``check`` of the buck (neither sympy nor mpmath: the loader's flint pass, lazy
-sympy views, and the verification's arb balls, :mod:`lpvtool.numerics.intervals`), and
-for every command but ``cover`` on every shipped spec without ``scheduling:`` (the
-loader's flint pass is the reader, issue 22 §1), and for the spec errors it reports.
-Not yet: sympy for ``check --cover`` (docs/flint-model-layer.md lists what is left).
-Those are strict xfails, so they fail the suite the day the target is met and the
-marker is not removed.
+sympy views, and the verification's arb balls, :mod:`lpvtool.numerics.intervals`), for
+every command on every shipped spec (the loader's flint pass is the reader, issue 22 §1),
+for the spec errors it reports, and for ``check --cover`` and a spec with ``scheduling:``
+(the exact covering, :mod:`lpvtool.plant.exact_cover`).
 """
 
 from __future__ import annotations
@@ -79,10 +77,7 @@ def test_buck_imports_no_sympy(argv):
         ("simulate", "specs/buck.yaml", "--scenario", "tracking2", "--json"),
         ("simulate", "specs/buck.yaml", "--scenario", "regulation", "--json"),
         ("export", "specs/buck.yaml", "--format", "json", "-o", "{tmp}", "--allow-uncertified"),
-        pytest.param(
-            ("check", "specs/buck.yaml", "--cover", "--json"),
-            marks=pytest.mark.xfail(strict=True, reason="the covering is sympy's (issue 22)"),
-        ),
+        ("check", "specs/buck.yaml", "--cover", "--json"),
     ],
     ids=["simulate_steps", "simulate_sines", "export", "check_cover"],
 )
@@ -109,9 +104,8 @@ for argv in json.loads(sys.argv[1]):
 print(json.dumps(seen), file=sys.stderr)
 """
 
-#: The shipped specs without a ``scheduling:`` section (buck_inv_r and buck_synth are
-#: covered by their ξ(θ), which is the covering's port, not the reader's).
-READER_SPECS = ["buck", "mass_spring", "remark_3_1_2", "vertex_trap", "discrete_trap"]
+#: Every shipped spec (buck_inv_r and buck_synth are covered by their ξ(θ)).
+READER_SPECS = sorted(p.stem for p in (ROOT / "specs").glob("*.yaml"))
 
 
 def _run_many(argvs: list[list[str]]) -> list[list[object]]:
@@ -216,3 +210,19 @@ def test_a_spec_with_atoms_is_read_designed_and_simulated_without_sympy(tmp_path
         ("design", 0, []),
         ("simulate", 0, []),
     ]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("check", "specs/buck.yaml", "--cover", "--json"),
+        ("check", "specs/buck_inv_r.yaml", "--json"),
+        ("export", "specs/buck_inv_r.yaml", "-f", "c", "-o", "{tmp}", "--allow-uncertified"),
+    ],
+    ids=["cover", "scheduling", "export_scheduling"],
+)
+def test_a_covering_imports_neither_sympy_nor_mpmath(argv, tmp_path):
+    """The covering on python-flint: factors, rewriting, bounds (no mpmath), rates, export."""
+    out, loaded = _loaded(*(a.format(tmp=tmp_path) for a in argv))
+    assert '"covering"' in out or "floating-point operations" in out
+    assert loaded == []
