@@ -629,8 +629,13 @@ def run_check(
         (ol_mid[(i, i)] for i in range(model.polytope.n_vertices)), enabled=options.solver.scale
     )
     solver = replace(options.solver, fallback_scaling=plant_scaling)
-    options = replace(
-        options, solver=replace(solver, remainder_margins=remainder_margins(model, K))
+    options = replace(  # a sampled plant's Stein and BRL LMIs are solved in δ form
+        options,
+        solver=replace(
+            solver,
+            remainder_margins=remainder_margins(model, K),
+            sample_time=model.domain.sample_time,
+        ),
     )
     ol_plan = _open_loop_plan(model, stab)
     notify(progress, "build", "building the closed-loop LMI data")

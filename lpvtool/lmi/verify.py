@@ -16,6 +16,16 @@ with Rump's a-priori shift for the rounding of the factorisation itself
 Q ≻ 0 is verified the same way.  Eigenvalues are computed for the report only: the
 reported worst eigenvalue is λ_max(F) of the unscaled midpoint matrix.  Nothing is
 certified on the solver's word alone.
+
+A family with ``delta_form`` (the Stein inequality and the discrete bounded-real lemma)
+whose LMI is not proven as it stands is tried once more as T F Tᵀ, T = [[I, I, 0],
+[0, I, 0], [0, 0, I]] (the first block row plus the second; entries 0 and 1, so the
+enclosure of T F Tᵀ is sums of intervals rounded outward): an exact congruence, so
+T F Tᵀ ≺ 0 ⇔ F ≺ 0.  For a sampled plant A = I + Ts δ its leading block is
+(A − I)Q + Q(A − I)ᵀ = Ts(δQ + Qδᵀ), and the exact diagonal scaling of the proof then
+supplies the rest of the δ-operator form (:func:`lpvtool.lmi.families.delta_congruence`):
+the proof sees the O(Ts) margin as a leading block instead of a difference of O(1) ones.
+An LMI proven in either form is proven.
 """
 
 from __future__ import annotations
@@ -27,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from lpvtool.lmi.enclosure import (
+    LmiCheck,
     TermIntervals,
     check_dual,
     check_lmis,
@@ -35,6 +46,7 @@ from lpvtool.lmi.enclosure import (
 )
 from lpvtool.lmi.families import BY_BUILDER, LoopData
 from lpvtool.numerics.arrays import eigenvalue_error_bounds, quiet_float
+from lpvtool.numerics.interval64 import Interval
 
 __all__ = [
     "DualCertificate",
@@ -118,6 +130,8 @@ def verify_certificate(
     tdata, interval = _terms_data(terms, data)
     F = enclose_lmis(family, Q, tdata, Pi=Pi, g=g)
     check = check_lmis(F, Q)
+    if family.delta_form and not np.all(check.proven):
+        check = _either(check, check_lmis(delta_rows(F, Q.shape[0]), Q))
     q_eigs = check.q_eigenvalues
     q_cond = float(q_eigs[-1] / q_eigs[0]) if q_eigs[0] > 0 else float("inf")
     per_lmi = tuple(float(v) for v in check.max_eigenvalue)
@@ -160,6 +174,46 @@ def verify_certificate(
         )
     return Verification(
         verified, worst, worst_k, worst_bound, float(q_eigs[0]), q_cond, msg, per_lmi
+    )
+
+
+def delta_rows(F: Interval, n: int) -> Interval:
+    """An enclosure of T F Tᵀ, T = [[I, I, 0], [0, I, 0], [0, 0, I]] (n-blocks), batched.
+
+    Only sums of intervals, each rounded outward (:class:`Interval`'s ``+``): every
+    symmetric matrix of ``F`` has its congruence in the result.
+    """
+    if F.shape[-1] < 2 * n:
+        raise ValueError(f"delta_rows: an LMI of order {F.shape[-1]} has no two {n}-blocks")
+
+    def first_plus_second(X: Interval, axis: int) -> Interval:
+        take = [slice(None)] * len(X.shape)
+        parts = []
+        for lo, hi in ((0, n), (n, 2 * n), (2 * n, X.shape[axis])):
+            take[axis] = slice(lo, hi)
+            parts.append(X[tuple(take)])
+        head = parts[0] + parts[1]
+        return Interval(
+            np.concatenate([head.mid, parts[1].mid, parts[2].mid], axis=axis),
+            np.concatenate([head.rad, parts[1].rad, parts[2].rad], axis=axis),
+        )
+
+    return first_plus_second(first_plus_second(F, -2), -1)
+
+
+def _either(a: LmiCheck, b: LmiCheck) -> LmiCheck:
+    """Per LMI, the check that proves it (``a`` where neither does); Q's from ``a``.
+
+    The unscaled λ_max stays ``a``'s: the report's worst eigenvalue is that of F itself.
+    """
+    use_b = b.proven & ~a.proven
+    return LmiCheck(
+        a.proven | b.proven,
+        a.max_eigenvalue,  # λ_max(F) as reported; T F Tᵀ has other eigenvalues
+        np.where(use_b, b.scaled_max_eigenvalue, a.scaled_max_eigenvalue),
+        np.where(use_b, b.shift, a.shift),
+        a.q_proven,
+        a.q_eigenvalues,
     )
 
 

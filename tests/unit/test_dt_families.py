@@ -159,12 +159,13 @@ def test_an_lti_discrete_plant_is_certified_within_1e_6_of_its_closed_form_gain(
     assert result.verdict == "certified"
 
 
-def test_a_slow_pole_costs_the_solver_margin_a_few_parts_in_a_million() -> None:
+def test_a_slow_pole_is_certified_within_1e_6_in_delta_form() -> None:
     """1/(z − 0.9) scaled to a peak of 10: the margin η = 1e-7 that the γ_min solve puts on
-    every (scaled) LMI costs about 4e-6 relative here; the bound is still ≥ the norm."""
+    every (scaled) LMI cost 4e-6 relative on (S-BRL) itself; on its δ-operator congruence
+    (what run_check solves on a sampled plant) it costs about 2e-8."""
     model, gains = discrete_plant(scalar_plant(0.9, 0.5, 2.0, 0.0))
     gamma = by_name(run_check(model, gains, NO_GRID), "l2_gain").gamma_min.gamma
-    assert 10.0 <= gamma <= 10.0 * (1 + 1e-5)
+    assert 10.0 <= gamma <= 10.0 * (1 + 1e-6)
 
 
 def test_an_unstable_lti_discrete_plant_is_never_certified() -> None:

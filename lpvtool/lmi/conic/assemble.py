@@ -41,7 +41,7 @@ from lpvtool.lmi.conic.cones import (
     svec_batch,
     svec_rows,
 )
-from lpvtool.lmi.families import Family, LoopData
+from lpvtool.lmi.families import Family, LoopData, delta_congruence
 from lpvtool.numerics.arrays import quiet_float
 
 __all__ = [
@@ -273,6 +273,25 @@ def _lmi_coefficients(
     return FQ, Fy, F0
 
 
+def _delta_form(
+    family: Family,
+    FQ: np.ndarray,
+    Fy: np.ndarray,
+    F0: np.ndarray,
+    n: int,
+    sample_time: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The coefficients of S F Sᵀ in (Q_δ, y), Q̃ = Ts Q_δ: an exact congruence (δ-BRL)."""
+    if not family.delta_form:
+        raise ValueError(f"{family!r} has no δ-operator form")
+    S = delta_congruence(n, FQ.shape[-1], sample_time)
+
+    def cong(F: np.ndarray) -> np.ndarray:
+        return np.asarray(S @ F @ S.T)
+
+    return float(sample_time) * cong(FQ), cong(Fy), cong(F0)
+
+
 def assemble(
     family: Family,
     d: LoopData,
@@ -284,6 +303,7 @@ def assemble(
     minimise_gamma: bool = False,
     margin: float = 1e-7,
     trace_bound: float | None = None,
+    delta_sample_time: float | None = None,
 ) -> ConicProblem:
     """Conic data of Σ F(Q̃; d_l) ⪯ −ηI for all L LMIs, Q̃ ⪰ ηI, and the objective.
 
@@ -305,11 +325,17 @@ def assemble(
         η of the γ_min problem; the other problems maximise η = t.
     trace_bound
         tr Q̃ ≤ this bound (the normalisation of the Lyapunov and LQ tests), or None.
+    delta_sample_time
+        Ts: every LMI is the δ-operator congruence S F Sᵀ of the family's F, and the
+        variable is Q_δ = Q̃/Ts (:func:`lpvtool.lmi.families.delta_congruence`; a family
+        with ``delta_form`` only), so x = (svec Q_δ, y).  None: F as it is.
     """
     minimise_gamma = minimise_gamma or schur
     FQ, Fy, F0 = _lmi_coefficients(
         family, schur, d, count, Pi=Pi, gamma=gamma, minimise_gamma=minimise_gamma
     )
+    if delta_sample_time is not None:
+        FQ, Fy, F0 = _delta_form(family, FQ, Fy, F0, np.shape(d.A)[-1], delta_sample_time)
     L, m, k, _ = FQ.shape
     n = d.A.shape[-1]
     eye_k = svec_batch(np.eye(k))

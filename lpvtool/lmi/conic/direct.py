@@ -77,7 +77,8 @@ def solve_direct(sp: ScaledProblem, *, margin: float, max_iterations: int | None
 
     With ``sp.schur`` (γ_min only) the problem is the Schur complement of eq. (23), and
     ``Q``/``y`` of the answer are P̃ = Q̃⁻¹ and γ².  Duals are returned when the family
-    wants them (``Family.wants_duals``).
+    wants them (``Family.wants_duals``).  With ``sp.delta_sample_time`` the LMIs are
+    solved in their δ-operator form and ``Q`` is Q̃ = Ts Q_δ.
     """
     import clarabel
 
@@ -94,6 +95,7 @@ def solve_direct(sp: ScaledProblem, *, margin: float, max_iterations: int | None
             minimise_gamma=sp.minimise_gamma,
             margin=margin,
             trace_bound=sp.trace_bound,
+            delta_sample_time=sp.delta_sample_time,
         )
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -106,13 +108,16 @@ def solve_direct(sp: ScaledProblem, *, margin: float, max_iterations: int | None
     duals = sp.family.wants_duals
     _, _, problem_status = solution.claims
     Z = solution.lmi_duals() if duals else None
+    Q = solution.Q()
+    if Q is not None and sp.delta_sample_time is not None:
+        Q = sp.delta_sample_time * Q  # Q̃ = Ts Q_δ of the δ-operator form
     return RawSolve(
         solution.claimed_status(duals=duals),
         problem_status,
         solution.status,
         solution.y,  # PICOS's problem.value: the objective at the returned point
         seconds,
-        solution.Q(),
+        Q,
         solution.y,
         tuple(Z) if Z is not None else None,
     )

@@ -80,7 +80,9 @@ class ScaledProblem:
     """An :class:`LmiProblem` in the solver's coordinates, as the solver paths take it.
 
     ``Pi`` is Π̃ (scaled, normalised), ``gamma`` the fixed γ or None, and ``schur`` says
-    that γ_min is solved in the family's Schur-complement form.
+    that γ_min is solved in the family's Schur-complement form.  ``delta_sample_time``:
+    the direct path solves the δ-operator congruence of the family's matrix at this Ts
+    (:func:`lpvtool.lmi.families.delta_congruence`); None: the matrix as it is.
     """
 
     family: Family
@@ -90,6 +92,7 @@ class ScaledProblem:
     gamma: float | None
     minimise_gamma: bool
     schur: bool = False
+    delta_sample_time: float | None = None
 
     @property
     def n(self) -> int:

@@ -96,6 +96,11 @@ class SolverOptions:
         Larger margins η tried, in order, when γ_min does not verify on enclosures widened
         by a model's remainder (:func:`lpvtool.lmi.data.remainder_margins`;
         :func:`lpvtool.lmi.conic.settle.solve_settled`); empty for an exact model.
+    sample_time
+        The discrete plant's Ts: the direct path solves the families with ``delta_form``
+        (the Stein inequality, the discrete bounded-real lemma) in δ-operator coordinates
+        (:func:`lpvtool.lmi.families.delta_congruence`, an exact congruence); their
+        answers are verified on the families' own matrices.  None: as they are.
     direct
         The direct Clarabel path, ``direct(sp, *, margin, max_iterations) -> RawSolve``
         (:func:`lpvtool.lmi.conic.direct.solve_direct`): a seam through which tests stub
@@ -113,6 +118,7 @@ class SolverOptions:
     scaling: Scaling | None = field(default=None, compare=False)
     fallback_scaling: Scaling | None = field(default=None, compare=False)
     remainder_margins: tuple[float, ...] = field(default=(), compare=False, repr=False)
+    sample_time: float | None = field(default=None, compare=False, repr=False)
     direct: Callable[..., RawSolve] = field(default=solve_direct, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -616,7 +622,8 @@ def _solve_once(p: LmiProblem, options: SolverOptions) -> LmiResult:
     sdata = _scaled(scaling, p.data, used)
     Pi_s, pi = scaling.lq_weight(Pi) if family.uses_Pi and Pi is not None else (None, 1.0)
     schur = _uses_schur(p, options)
-    sp = ScaledProblem(family, terms, sdata, Pi_s, p.fixed_gamma, minimise_gamma, schur)
+    delta = options.sample_time if family.delta_form and not schur else None
+    sp = ScaledProblem(family, terms, sdata, Pi_s, p.fixed_gamma, minimise_gamma, schur, delta)
     raw = _dispatch(sp, options)
     if schur and raw.error is None:
         raw = _from_schur(raw)

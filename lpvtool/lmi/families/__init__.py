@@ -46,6 +46,7 @@ from lpvtool.lmi.families.bounded_real import (
 )
 from lpvtool.lmi.families.discrete import (
     DLQ_MEANING,
+    delta_congruence,
     discrete_bounded_real,
     discrete_bounded_real_core,
     discrete_bounded_real_symmetric,
@@ -87,6 +88,7 @@ __all__ = [
     "bounded_real_schur",
     "bounded_real_symmetric",
     "checked",
+    "delta_congruence",
     "get",
     "lq_criterion",
     "lyapunov_lmi",
@@ -194,6 +196,7 @@ STEIN = Family(
     "[[−Q, A Q], [Q Aᵀ, −Q]] ≺ 0 (discrete-time Theorem 2.1)",
     stable_text=_SCHUR[0],
     is_stable=_SCHUR[1],
+    delta_form=True,
 )
 
 DLQ = Family(
@@ -242,6 +245,7 @@ DBRL = Family(
     handles_remainder=True,
     stable_text=_SCHUR[0],
     is_stable=_SCHUR[1],
+    delta_form=True,
 )
 
 #: The families whose closed-loop tests ``check`` runs, in report order (continuous time).

@@ -34,12 +34,40 @@ Bernstein conditions of :mod:`lpvtool.lmi.relaxations.conditions` are proofs for
 exactly as for eqs. (11), (22) and (23).  Like eq. (23), (S-BRL) is solved in the form
 linear in γ (:func:`discrete_bounded_real_symmetric`) and verified on itself.
 
+**The δ-operator form** (Middleton and Goodwin 1990), what the direct solver sees for (S)
+and (S-BRL) on a plant with sample time Ts (:func:`delta_congruence`).  At Ts = 1e-5 s a
+sampled plant has A = I + Ts δ with δ = (A − I)/Ts of the size of the continuous A, so
+(S) is [[−Q, Q], [Q, −Q]] plus O(Ts): half of its eigenvalues are O(Ts) beside entries
+O(‖Q‖), and the solver's accuracy (relative to the entries) is spent on them.  The
+congruence by the invertible S = diag(I/Ts, I/√Ts, I, I)·[[I, I, 0, 0], [0, I, 0, 0],
+[0, 0, I, 0], [0, 0, 0, I]] (first block row plus the second), with Q = Ts Q_δ, gives
+exactly, with B_δ = B_w/Ts:
+
+    S (S-BRL) Sᵀ = [[δ Q_δ + Q_δ δᵀ, √Ts δ Q_δ, B_δ,   Q_δ Cᵀ   ],
+                    [√Ts Q_δ δᵀ,    −Q_δ,      0,     √Ts Q_δ Cᵀ],
+                    [B_δᵀ,           0,         −γ² I, D_wᵀ      ],
+                    [C Q_δ,          √Ts C Q_δ, D_w,   −I        ]]                  (δ-BRL)
+
+(the symmetric form likewise, −γ I in both corners), and for (S) its leading 2 × 2
+blocks, [[δ Q_δ + Q_δ δᵀ, √Ts δ Q_δ], [·, −Q_δ]]: its Schur complement is
+δ Q_δ + Q_δ δᵀ + Ts δ Q_δ δᵀ = (A Q Aᵀ − Q)/Ts².  Proof: the block row operation turns
+−Q + A Q + Q Aᵀ − Q into (A − I) Q + Q (A − I)ᵀ = Ts(δ Q + Q δᵀ), A Q − Q into Ts δ Q and
+leaves B_w, Q Cᵀ; the diagonal scaling and Q = Ts Q_δ (a positive multiple) do the rest.
+A congruence by an invertible S preserves negative definiteness and Q ↦ Q/Ts preserves
+Q ≻ 0, so (δ-BRL) ≺ 0 ⇔ (S-BRL) ≺ 0, with the same γ.  As Ts → 0, (δ-BRL) tends to the
+continuous eq. (23) of (δ, B_δ, C, D_w) beside −Q_δ.  The solver's answer Ts·Q_δ is
+verified on (S) or (S-BRL) themselves, so the δ form is a change of coordinates of the
+solve only: it moves the solver's accuracy to where the margin is, and proves nothing on
+its own.
+
 A model with a rigorous remainder (:class:`lpvtool.plant.remainder.ModelRemainder`) is
 handled by widening the enclosed LMI data (docs/theory.md, "Discrete-time LMIs and the
 model remainder"; :func:`lpvtool.lmi.data.remainder_widening`).
 
-References: R. E. Kalman and J. E. Bertram, J. Basic Eng. 82 (1960); C. E. de Souza and
-L. Xie, "On the discrete-time bounded real lemma with application in the characterization
+References: R. E. Kalman and J. E. Bertram, J. Basic Eng. 82 (1960); R. H. Middleton and
+G. C. Goodwin, *Digital Control and Estimation: A Unified Approach*, Prentice Hall (1990);
+C. E. de Souza and L. Xie, "On the discrete-time bounded real lemma with application in the
+characterization
 of static state feedback H∞ controllers", Systems & Control Letters 18 (1992); P. Gahinet and
 P. Apkarian, Int. J. Robust Nonlinear Control 4 (1994); S. Boyd et al., *Linear Matrix
 Inequalities in System and Control Theory*, SIAM (1994).
@@ -55,6 +83,7 @@ from lpvtool.lmi.families.ops import Arith, LoopData, Ops
 
 __all__ = [
     "DLQ_MEANING",
+    "delta_congruence",
     "discrete_bounded_real",
     "discrete_bounded_real_core",
     "discrete_bounded_real_symmetric",
@@ -230,3 +259,22 @@ def discrete_bounded_real_tail(
     return _brl_layout(
         arith.block, arith.decision(-1.0), X11, X12, W, Dw, w_block, z_block, arith.zeros, arith.T
     )
+
+
+def delta_congruence(n: int, order: int, sample_time: float) -> np.ndarray:
+    """S of the δ-operator form: S F Sᵀ with Q = Ts Q_δ is (δ-BRL), or (S)'s δ form.
+
+    S = diag(I/Ts, I/√Ts, I)·[[I, I, 0], [0, I, 0], [0, 0, I]] of order ``order`` (the
+    first two block rows are the two n-blocks of (S) and (S-BRL)); invertible, so
+    S F Sᵀ ≺ 0 ⇔ F ≺ 0 (module docstring).  For the solver only: certificates are
+    verified on F itself.
+    """
+    Ts = float(sample_time)
+    if not (np.isfinite(Ts) and Ts > 0) or order < 2 * n:
+        raise ValueError(f"delta_congruence: needs Ts > 0 and order ≥ 2n, got {Ts!r}, {order}")
+    S = np.eye(order)
+    eye = np.eye(n)
+    S[:n, :n] = eye / Ts
+    S[:n, n : 2 * n] = eye / Ts
+    S[n : 2 * n, n : 2 * n] = eye / np.sqrt(Ts)
+    return S

@@ -97,6 +97,11 @@ class Family:
     stable_text, is_stable
         The frozen-θ stability its test implies at a vertex ("Hurwitz", "Schur stable"),
         and a float64 test of it (for the hypotheses reported, never for a proof).
+    delta_form
+        Its matrix starts [[−Q, A Q], [Q Aᵀ, −Q]] (the discrete Stein and bounded-real
+        forms), so the direct solver may see it in δ-operator coordinates, the exact
+        congruence of :func:`lpvtool.lmi.families.discrete.delta_congruence`; what is
+        verified is always :attr:`lmi` itself.
     """
 
     name: str
@@ -125,6 +130,7 @@ class Family:
     open_loop_theorem: str = "Theorem 2.1, eq. (3)"
     stable_text: str = "Hurwitz"
     is_stable: Callable[[np.ndarray], bool] = _hurwitz
+    delta_form: bool = False
 
     def __post_init__(self) -> None:
         if (self.schur is None) != (self.schur_coefficients is None):
