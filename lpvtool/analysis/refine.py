@@ -41,6 +41,7 @@ from typing import TypeVar
 import numpy as np
 
 from lpvtool.analysis.grid import GridData
+from lpvtool.analysis.refine_cells import CellForms, cell_forms
 from lpvtool.analysis.refine_cover import CoverMap, cover_map
 from lpvtool.analysis.refine_feasible import NO_GRID_Q_NOTE, grid_common_q, refine_feasible
 from lpvtool.analysis.refine_path import (
@@ -61,7 +62,7 @@ from lpvtool.analysis.refine_path import (
 from lpvtool.analysis.results import TruePlant
 from lpvtool.lmi.conic.solve import LmiResult, SolverOptions, solve_lmi
 from lpvtool.lmi.families import BRL, LQ, LYAPUNOV, Family, LoopData
-from lpvtool.lmi.relaxations.bernstein import closed_loop_forms
+from lpvtool.lmi.relaxations.bernstein import ClosedLoopForms, closed_loop_forms
 from lpvtool.lmi.relaxations.conditions import ConditionChoice
 from lpvtool.lmi.relaxations.subdivide import Cell, whole_box
 from lpvtool.plant.model import LPVModel
@@ -158,6 +159,7 @@ def refine_gamma_min(
     prefix: Sequence[RefineStep] = (),
     cover: CoverMap | None = None,
     family: Family = BRL,
+    model_cells: CellForms | None = None,
 ) -> Refinement:
     """Refine the Bernstein conditions of γ_min from today's (``start``), see the module.
 
@@ -165,10 +167,15 @@ def refine_gamma_min(
     reached by the steps ``prefix``); ``target`` a requested γ (stop once it is
     certified).  Returns the best verified certificate on the path.  Under a covering
     (``cover``) the cells are cells of the plant's own θ, each with its own box of ξ
-    (:mod:`lpvtool.analysis.refine_cover`).
+    (:mod:`lpvtool.analysis.refine_cover`).  A model with its own cells refines inside
+    them (``model_cells``, :mod:`lpvtool.analysis.refine_cells`).
     """
     t0 = time.process_time()
-    forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
+    forms: ClosedLoopForms | CellForms = (
+        model_cells
+        if model_cells is not None
+        else closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
+    )
     q = len(model.symbols)
     whole = cover.whole(elevation) if cover is not None else whole_box(q, elevation)
     cells = [whole] if cells is None else list(cells)
@@ -317,8 +324,8 @@ def refine_test(
     covering = truth is not None and choice.kind in ("bernstein", "vertex")
     if role != "closed_loop" or conditions != "auto":
         return None
-    if model.cells:
-        return None  # the cells' union (one Q) is not refined: today's conditions stand
+    if model.cells:  # γ_min inside the model's own cells; feasibility is not refined
+        return _refine_in_cells(model, K, choice, family, gmin, res, solver, budget, g, target)
     if choice.kind != "bernstein" and not covering:
         return None
     cover = cover_map(model, truth) if covering and truth is not None else None
@@ -367,6 +374,45 @@ def refine_test(
         family=family,
     )
     return ref
+
+
+def _refine_in_cells(
+    model: LPVModel,
+    K: np.ndarray,
+    choice: ConditionChoice,
+    family: Family,
+    gmin: LmiResult | None,
+    res: LmiResult | None,
+    solver: SolverOptions,
+    budget: RefineBudget,
+    g: GridData | None,
+    target: float | None,
+) -> Refinement | None:
+    """γ_min refined by sub-cells of the model's own cells, from today's certificate."""
+    if not family.has_gamma or choice.kind != "bernstein" or gmin is None:
+        return None
+    if gmin.status != "certified" or (target is not None and res and res.status == "certified"):
+        return None
+    t0 = time.process_time()
+    matrices = choice.coordinates.matrices
+    elevation = choice.elevation or (0,) * len(model.symbols)
+    forms = cell_forms(model, K, matrices)
+    return refine_gamma_min(
+        model,
+        K,
+        matrices,
+        elevation,
+        gmin,
+        options=solver,
+        floor=common_q_floor(g, solver, family) if g is not None else None,
+        tolerance=budget.tolerance,
+        max_lmis=budget.max_lmis,
+        cpu_seconds=max(budget.cpu_seconds - (time.process_time() - t0), 0.0),
+        target=target,
+        cells=forms.start_cells(tuple(elevation)),
+        family=family,
+        model_cells=forms,
+    )
 
 
 def _refine_feasible_test(

@@ -14,6 +14,7 @@ from typing import Literal
 
 import numpy as np
 
+from lpvtool.analysis.refine_cells import CellForms
 from lpvtool.lmi.conic.solve import LmiResult
 from lpvtool.lmi.data import EnclosedPairs, as_interval
 from lpvtool.lmi.families import BRL, Family, LoopData
@@ -209,16 +210,19 @@ def _enclosed(d: LoopData) -> LoopData:
 
 
 def _assemble(
-    forms: ClosedLoopForms, cells: Sequence[Cell], cache: _CellCache | None = None
+    forms: ClosedLoopForms | CellForms, cells: Sequence[Cell], cache: _CellCache | None = None
 ) -> _Assembled:
-    """All cells' coefficient LMIs, keyed (k, k), one common Q (float data = midpoints)."""
+    """All cells' coefficient LMIs, keyed (k, k), one common Q (float data = midpoints).
+
+    ``forms`` is the box's, or a model's own cells' (:mod:`lpvtool.analysis.refine_cells`).
+    """
     iv: dict[tuple[int, int], LoopData] = {}
     fl: dict[tuple[int, int], LoopData] = {}
     owner: list[int] = []
     cache = {} if cache is None else cache
     for i, cell in enumerate(cells):
         if cell not in cache:
-            loop = cell_loop(forms, cell)
+            loop = forms.loop(cell) if isinstance(forms, CellForms) else cell_loop(forms, cell)
             cache[cell] = (tuple(_enclosed(d) for d in loop.data), loop.to_float().data)
         enclosed, flt = cache[cell]
         for d_iv, d_fl in zip(enclosed, flt, strict=True):
