@@ -2,8 +2,8 @@
 continuous check of the same spec, measured in the same run.
 
 Per sample time: the discretisation's CPU (``lpvtool.plant.discretize.discretize_zoh``,
-on the buck: degree 5 and 8 cells at Ts = 1e-5 s, degree 4 and 16 cells at 5e-5 s, the
-cheapest covers found that certify quadratic stability), the cells' largest remainder on
+on the buck: degree 2 and 16 cells at both, which certify quadratic stability since the
+Stein LMIs are solved and proven in δ-operator form), the cells' largest remainder on
 A_d and B_d, and the whole discretised check (discretisation, dlqr at the vertices,
 ``run_check`` with the cells' Bernstein LMIs and one Q), beside the CPU of the continuous
 ``run_check`` of specs/buck.yaml (its default options, gains designed once). Target
@@ -31,7 +31,7 @@ from lpvtool.spec import load_spec  # noqa: E402
 SPEC = "specs/buck.yaml"
 SAMPLE_TIMES = (1e-5, 5e-5)
 #: (degree, cells) per sample time.
-COVER = {1e-5: (5, 8), 5e-5: (4, 16)}
+COVER = {1e-5: (2, 16), 5e-5: (2, 16)}
 REPEATS = 2
 
 

@@ -91,7 +91,7 @@ def remainder_margins(model: LPVModel, K: np.ndarray | None) -> tuple[float, ...
     r is the largest entry of the widening relative to the largest entry of the vertex
     closed-loop data; the margins are r·(1, 3, 10, 30, 100), capped below 1 (the solver's
     units are scaled, so this is a heuristic for the retry only: the widened verification
-    decides).  Empty for an exact model.
+    decides), each once.  Empty for an exact model.
     """
     E = remainder_widening(model, K)
     if E is None:
@@ -105,7 +105,8 @@ def remainder_margins(model: LPVModel, K: np.ndarray | None) -> tuple[float, ...
     )
     size = max(float(np.max(np.abs(x), initial=0.0)) for x in vertex)
     r = max(float(np.max(getattr(E, f), initial=0.0)) for f in LoopData.FIELDS) / max(size, 1e-300)
-    return tuple(min(r * c, 0.5) for c in (1.0, 3.0, 10.0, 30.0, 100.0) if r > 0)
+    # once each: a large r caps several at 0.5, and the same η solves to the same answer
+    return tuple(dict.fromkeys(min(r * c, 0.5) for c in (1.0, 3.0, 10.0, 30.0, 100.0) if r > 0))
 
 
 def widen(d: LoopData, E: LoopData | None, fields: Sequence[str] = LoopData.FIELDS) -> LoopData:
