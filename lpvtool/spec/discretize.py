@@ -18,6 +18,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode
 from lpvtool.spec.expr import did_you_mean
 from lpvtool.spec.schema import DISCRETIZE_METHODS, SPEC_SCHEMA
 from lpvtool.spec.types import (
+    DEFAULT_CELLS,
     DEFAULT_MAX_REMAINDER,
     DISCRETIZE_MAX_CELLS,
     DISCRETIZE_MAX_DEGREE,
@@ -60,7 +61,9 @@ def read_discretize(reader: Any, node: Node, time_node: Node | None = None) -> D
     degree = _integer(
         reader, entries.get("degree"), "discretize.degree", 1, DISCRETIZE_MAX_DEGREE, 2
     )
-    cells = _integer(reader, entries.get("cells"), "discretize.cells", 1, DISCRETIZE_MAX_CELLS, 1)
+    cells = _integer(
+        reader, entries.get("cells"), "discretize.cells", 1, DISCRETIZE_MAX_CELLS, DEFAULT_CELLS
+    )
     limit = DEFAULT_MAX_REMAINDER
     if "max_remainder" in entries:
         rnode = entries["max_remainder"]

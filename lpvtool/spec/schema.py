@@ -451,7 +451,8 @@ _DISCRETIZE: dict[str, Any] = {
             "minimum": 1,
             "maximum": 256,
             "description": (
-                "Cells of the box, bisected where the remainder is largest (default 1)."
+                "Cells of the box, bisected where the remainder is largest, along "
+                "parameters of A (default 16; an A free of θ stays one cell)."
             ),
         },
         "max_remainder": {

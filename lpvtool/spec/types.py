@@ -141,6 +141,11 @@ class AnalysisSpec:
 DISCRETIZE_MAX_DEGREE = 8
 #: The largest number of zoh cells.
 DISCRETIZE_MAX_CELLS = 256
+#: The default ``discretize.cells``: at most this many cells, bisected where the remainder is
+#: largest, along parameters of A only (an A free of θ stays one cell). Degree 2 with 16 cells
+#: certifies the buck at Ts = 1e-5 s and 5e-5 s within 5× the continuous check's CPU
+#: (benchmarks/bench_discretize.py); one cell fits 1/R on [0.1, 3] to 0.08–0.28 only.
+DEFAULT_CELLS = 16
 #: The default ``discretize.max_remainder`` (largest remainder entry on A_d accepted).
 DEFAULT_MAX_REMAINDER = 1e-3
 
@@ -157,7 +162,7 @@ class DiscretizeSpec:
     sample_time: float
     method: Literal["zoh"] = "zoh"
     degree: int = 2
-    cells: int = 1
+    cells: int = DEFAULT_CELLS
     max_remainder: float = DEFAULT_MAX_REMAINDER
 
 

@@ -49,7 +49,7 @@ def test_bad_discretize_is_a_located_error(
 
 
 def test_a_remainder_too_large_to_certify_says_so_and_what_to_try(tmp_path: Path) -> None:
-    text = BASE + "discretize: {sample_time: 2, degree: 1}\n"
+    text = BASE + "discretize: {sample_time: 2, degree: 1, cells: 1}\n"
     path = _write(tmp_path, text)
     line, column = where(text, "2", after="sample_time:")
     assert_bad_input(
