@@ -570,7 +570,7 @@ def sampling_cost_table(report: dict[str, Any]) -> Table | None:
     cost = report.get("sampling_cost")
     if not cost:
         return None
-    t = borderless_table("sampling cost", "discrete (per step)", "continuous")
+    t = borderless_table("sampling cost", "discrete", "continuous")
 
     def cell(row: dict[str, Any], side: str) -> Text:
         status = str(row["status"][side])

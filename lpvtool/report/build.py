@@ -368,8 +368,9 @@ def sampling_cost(discrete: dict[str, Any], continuous: dict[str, Any]) -> dict[
             "continuous_lower_bound": peak(continuous, "lower_bound"),
         },
         "tests": rows,
-        "note": "margins are per step (discrete) and per second (continuous); the statuses, "
-        "γ_min and the frozen ℓ2/L2 peaks are the like-for-like figures",
+        "note": "margins are each solver's own (the discrete ones of the δ-operator form "
+        "of the Stein and bounded-real LMIs, the continuous ones of eqs. 11–23): not alike; "
+        "the statuses, γ_min and the frozen ℓ2/L2 peaks are the like-for-like figures",
     }
 
 

@@ -80,7 +80,7 @@ def test_the_output_names_the_discretisation_and_the_sampling_cost(spec_path: Pa
     assert "discrete time, Ts = 0.01 s, rates per step" in text
     assert "zoh of the continuous plant, degree 2 in theta, 4 cells, remainder ≤" in text
     assert "on every cell" in text and "on the whole box" in text
-    assert "sampling cost discrete (per step) continuous" in text
+    assert "sampling cost discrete continuous" in text
     assert "frozen ℓ2 / L2 peak" in text
     for command in ("vertices", "design"):
         out = flat(run(command, spec_path).stdout)
