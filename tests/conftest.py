@@ -56,6 +56,8 @@ KINDS = {
 SLOW: frozenset[str] = frozenset(
     {
         "cli/test_batch.py",
+        # the whole discretised buck check at the default cover, twice (about 10 s of CPU each)
+        "unit/test_delta_form.py::test_the_buck_with_the_default_cover_is_quadratically_stable",
         # check on the buck (about 10 s of CPU), then simulate against its report
         "cli/test_disturbance_cli.py::test_check_then_simulate_against_its_report",
         "unit/test_witness.py::test_a_rate_bounded_witness_is_replayed_along_its_ramps",

@@ -95,3 +95,27 @@ def test_a_plant_outside_the_unit_circle_is_never_certified_in_delta_form() -> N
     for family, kw in ((STEIN, {}), (DBRL, {"minimise_gamma": True})):
         res = solve_lmi(family, [[(0, 0)]], d, options=SolverOptions(sample_time=TS), **kw)
         assert res.status != "certified", (family, res.message)
+
+
+@pytest.mark.parametrize("Ts", [1e-5, 5e-5])
+def test_the_buck_with_the_default_cover_is_quadratically_stable(Ts: float) -> None:
+    """Issue 20's target: ``discretize: {sample_time: Ts}``'s defaults (degree 2, 16 cells)
+    certify QS of the dlqr loop at both sample times (slow: the whole discretised check).
+    A γ_min, where certified, is never below the frozen peak (≈ 10.1 at E = 40, R = 0.1)."""
+    from lpvtool.analysis import CheckOptions, run_check
+    from lpvtool.design import design_at_vertices
+    from lpvtool.plant.discretize import discretize_zoh
+    from lpvtool.plant.model import build_model
+    from lpvtool.spec import load_spec
+    from lpvtool.spec.types import DiscretizeSpec
+
+    spec = load_spec("specs/buck.yaml")
+    cover = DiscretizeSpec(sample_time=Ts)
+    zoh = discretize_zoh(build_model(spec), Ts, degree=cover.degree, cells=cover.cells)
+    gains = design_at_vertices(zoh.model, spec.design)
+    result = run_check(zoh.model, gains, CheckOptions(Pi=spec.analysis.Pi, grid=5))
+    tests = {t.name: t for t in result.tests}
+    assert tests["closed_loop_qs"].status == "certified", tests["closed_loop_qs"].message
+    gmin = tests["l2_gain"].gamma_min
+    if gmin is not None and gmin.status == "certified":
+        assert gmin.gamma >= 10.0
