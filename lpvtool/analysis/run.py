@@ -56,9 +56,9 @@ from lpvtool.analysis.results import (
 from lpvtool.analysis.witness import Witnesses, witness_for
 from lpvtool.design import VertexGains
 from lpvtool.lmi.conic.problem import LmiProblem
-from lpvtool.lmi.conic.scaling import choose_scaling
+from lpvtool.lmi.conic.scaling import Scaling, choose_scaling
 from lpvtool.lmi.conic.settle import LyapunovMemo, certify_at_gamma, solve_settled
-from lpvtool.lmi.conic.solve import LmiResult
+from lpvtool.lmi.conic.solve import LmiResult, SolverOptions
 from lpvtool.lmi.data import (
     closed_loop_data,
     closed_loop_enclosures,
@@ -598,6 +598,22 @@ def _admit(model: LPVModel, truth: TruePlant | None) -> None:
             f.admit(each)
 
 
+def _run_solver(
+    solver: SolverOptions, plant_scaling: Scaling, model: LPVModel, K: np.ndarray
+) -> SolverOptions:
+    """The run's solver options, from the spec's ``solver``.
+
+    The plant's scaling as the fallback, the remainder's margins for γ_min, and a sampled
+    plant's Ts (its Stein and BRL LMIs solved in δ form).
+    """
+    return replace(
+        solver,
+        fallback_scaling=plant_scaling,
+        remainder_margins=remainder_margins(model, K),
+        sample_time=model.domain.sample_time,
+    )
+
+
 def run_check(
     model: LPVModel,
     gains: VertexGains,
@@ -628,15 +644,7 @@ def run_check(
     plant_scaling = choose_scaling(
         (ol_mid[(i, i)] for i in range(model.polytope.n_vertices)), enabled=options.solver.scale
     )
-    solver = replace(options.solver, fallback_scaling=plant_scaling)
-    options = replace(  # a sampled plant's Stein and BRL LMIs are solved in δ form
-        options,
-        solver=replace(
-            solver,
-            remainder_margins=remainder_margins(model, K),
-            sample_time=model.domain.sample_time,
-        ),
-    )
+    options = replace(options, solver=_run_solver(options.solver, plant_scaling, model, K))
     ol_plan = _open_loop_plan(model, stab)
     notify(progress, "build", "building the closed-loop LMI data")
     enclosure = closed_loop_enclosures(model, K)
