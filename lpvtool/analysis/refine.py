@@ -257,17 +257,7 @@ def refine_gamma_min(
     verified γ is lower; else the next best candidate is, and so on.
     """
     t0 = time.process_time()
-    forms: ClosedLoopForms | CellForms = (
-        model_cells
-        if model_cells is not None
-        else closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
-    )
-    float_forms: ClosedLoopForms | CellForms = (
-        model_cells
-        if model_cells is not None  # its interval data, taken at the midpoints per trial
-        else closed_loop_forms(model, K, matrices=matrices, arithmetic="float")
-    )
-    trials = _Trials(float_forms, cover, options, family)
+    forms, trials = _forms_and_trials(model, K, matrices, model_cells, cover, options, family)
     q = len(model.symbols)
     whole = cover.whole(elevation) if cover is not None else whole_box(q, elevation)
     cells = [whole] if cells is None else list(cells)
@@ -354,6 +344,23 @@ def refine_gamma_min(
         action, cells, asm, best = chosen
         assert best.gamma is not None
         path.append(RefineStep(action, tuple(cells), len(asm.terms), best.gamma))
+
+
+def _forms_and_trials(
+    model: LPVModel,
+    K: np.ndarray | None,
+    matrices: Sequence[str],
+    model_cells: CellForms | None,
+    cover: CoverMap | None,
+    options: SolverOptions,
+    family: Family,
+) -> tuple[ClosedLoopForms | CellForms, _Trials]:
+    """The interval forms that are verified, and the trials on float data that choose."""
+    if model_cells is not None:  # its interval data, taken at the midpoints per trial
+        return model_cells, _Trials(model_cells, cover, options, family)
+    forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="interval")
+    float_forms = closed_loop_forms(model, K, matrices=matrices, arithmetic="float")
+    return forms, _Trials(float_forms, cover, options, family)
 
 
 def _ranked(

@@ -91,14 +91,14 @@ def _sympy_of(expression: Any, plant: Any) -> Any:
     """A covering's exact ξ_k (python-flint) as the sympy expression the code printer walks.
 
     Read from its printed text by lpvtool's own safe parser (not eval/sympify); the text
-    is sympy's ``str`` of the same value (:func:`lpvtool.plant.exact_cover.factor_text`),
+    is sympy's ``str`` of the same value (:func:`lpvtool.numerics.exact_text.factor_text`),
     so the tree, and the generated code, are those of the sympy reading.
     """
     from lpvtool.numerics.exact import Exact
 
     if not isinstance(expression, Exact):
         return expression
-    from lpvtool.plant.exact_cover import factor_text
+    from lpvtool.numerics.exact_text import factor_text
     from lpvtool.spec.expr import parse_expression
 
     names = dict(zip(plant.parameter_names, plant.symbols, strict=True))

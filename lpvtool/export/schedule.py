@@ -187,7 +187,7 @@ class Scheduling:
         """Each ξ_k as sympy's ``str`` prints it (for comments and the lookup form)."""
         if not self.exact:
             return tuple(str(e) for e in self.expressions)
-        from lpvtool.plant.exact_cover import factor_text
+        from lpvtool.numerics.exact_text import factor_text
 
         return tuple(factor_text(e) for e in self.expressions)
 

@@ -154,7 +154,7 @@ def _is_exact(expr: object) -> bool:
 def _text(expr: object) -> str:
     """Sympy's ``str`` of an expression, or of an exact value (:func:`exact_cover.factor_text`)."""
     if _is_exact(expr):
-        from lpvtool.plant.exact_cover import factor_text
+        from lpvtool.numerics.exact_text import factor_text
 
         return factor_text(expr)  # type: ignore[arg-type]
     return str(expr)

@@ -60,6 +60,7 @@ from lpvtool.plant.model import LPVModel, ModelOrigin
 from lpvtool.plant.polytope import Polytope
 from lpvtool.plant.remainder import ModelRemainder
 from lpvtool.plant.time import discrete
+from lpvtool.spec.lazy import LazyMatrices
 from lpvtool.spec.types import DISCRETIZE_MAX_CELLS, DISCRETIZE_MAX_DEGREE
 
 __all__ = [
@@ -734,13 +735,20 @@ def _discrete_model(
     n_cols = {"A": (0, n), "B": (n, len(model.inputs)), "Bw": (n + len(model.inputs), 0)}
     widths = {"A": n, "B": len(model.inputs), "Bw": len(model.disturbances)}
     exact = dict(model.exact)
-    matrices = dict(model.matrices)
     for name in _DISCRETISED:
         off, w = n_cols[name][0], widths[name]
-        entries = tuple(poly[r * N + off + c] for r in range(n) for c in range(w))
-        exact[name] = entries
-        rows = [[_symbolic(entries[r * w + c], model) for c in range(w)] for r in range(n)]
-        matrices[name] = type(model.matrices[name])(rows) if w else model.matrices[name]
+        exact[name] = tuple(poly[r * N + off + c] for r in range(n) for c in range(w))
+
+    def symbolic() -> dict[str, Any]:
+        """The symbolic matrices, built only when asked for (never on a spec's path)."""
+        out = dict(model.matrices)
+        for name in _DISCRETISED:
+            w, entries = widths[name], exact[name]
+            rows = [[_symbolic(entries[r * w + c], model) for c in range(w)] for r in range(n)]
+            out[name] = type(model.matrices[name])(rows) if w else model.matrices[name]
+        return out
+
+    matrices = LazyMatrices({k: model.shape(k) for k in model.matrices}, symbolic)
     whole = bool(
         np.array_equal(lo, model.polytope.lower) and np.array_equal(hi, model.polytope.upper)
     )

@@ -533,9 +533,12 @@ class LPVModel:
     def entry_texts(self, name: str) -> list[list[str]]:
         """The entries of matrix ``name`` as sympy's ``str`` prints them, row by row.
 
-        Without sympy when the sympy matrices are not built and every entry is one term
-        (:func:`lpvtool.numerics.exact.sympy_text`) or a sum written flat
-        (:func:`lpvtool.numerics.exact.sympy_sum_text`); otherwise sympy prints them.
+        Without sympy when the model has its exact reading and the sympy matrices are not
+        built: one term (:func:`lpvtool.numerics.exact.sympy_text`) and a sum written flat
+        (:func:`lpvtool.numerics.exact.sympy_sum_text`) as sympy prints them, any other
+        entry by :func:`lpvtool.numerics.exact_text.factor_text` (sympy's form where it
+        knows it, else the reduced (num)/(den)). A model built from sympy matrices alone
+        is printed by sympy.
         """
         rows, cols = self.shape(name)
         lazy = isinstance(self.matrices, LazyMatrices) and not self.matrices.built
@@ -556,8 +559,16 @@ class LPVModel:
                     written = self.origin.text(default, *divmod(k, cols))
                 if written is not None and flat_sum(written):
                     texts[k] = sympy_sum_text(e)  # sympy's form is the expanded sum
-            if all(t is not None for t in texts):
-                return [[str(t) for t in texts[i * cols : (i + 1) * cols]] for i in range(rows)]
+            if any(t is None for t in texts):
+                from lpvtool.numerics.exact_text import factor_text
+
+                # The rest in the exact layer's own form, reduced (sympy's where
+                # factor_text knows it, else flint's (num)/(den)): no sympy at runtime.
+                texts = [
+                    t if t is not None else factor_text(e)
+                    for t, e in zip(texts, self.exact[name], strict=True)
+                ]
+            return [[str(t) for t in texts[i * cols : (i + 1) * cols]] for i in range(rows)]
         return [[str(e) for e in row] for row in self.matrices[name].tolist()]
 
     def enclose_at(self, name: str, thetas: np.ndarray) -> list[np.ndarray]:

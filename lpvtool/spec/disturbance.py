@@ -92,8 +92,10 @@ def read_disturbance(
     if all(t.strip() in ("0", "0.0") for t in texts):
         return None
     # the flint pass's expressions are lazy: sympy's forms are built only when first used
+    exact = [s.exact for s in signals]  # the flint pass's exact values, when every channel has them
     return type(signals[0])(  # ParameterSignals (scenarios imports this module)
         names,
         texts,
         LazySequence(len(names), lambda: tuple(s.expressions[0] for s in signals)),
+        exact=tuple(e[0] for e in exact) if all(e is not None for e in exact) else None,
     )

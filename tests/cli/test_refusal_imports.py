@@ -1,8 +1,9 @@
-"""An over-limit spec is refused before the work: nor numpy, the solvers or flint are imported.
+"""An over-limit spec is refused before the work: neither numpy nor the solvers are imported.
 
 Issue 22 §2/§3: the budget runs on the spec's outline, before any classification or
 enclosure, so that the refusal costs little more than the CLI's start-up. No time is
-measured (benchmarks/bench_scale.py does); only what the refusal imports.
+measured (benchmarks/bench_scale.py does); only what the refusal imports. (flint, about
+40 ms, is imported by the CLI's arb precision guard around every command.)
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-WATCHED = ("flint", "numpy", "scipy", "sympy", "mpmath", "clarabel", "picos")
+WATCHED = ("numpy", "scipy", "sympy", "mpmath", "clarabel", "picos")
 
 _RUN = """
 import json, sys

@@ -228,7 +228,7 @@ def _flat(rng: random.Random, names, terms: int) -> str:
 
 def test_factor_text_prints_quotients_as_sympy_does():
     """factor_text of num/den (reduced, den monic) is sympy's str of the same quotient."""
-    from lpvtool.plant.exact_cover import _sympy_like
+    from lpvtool.numerics.exact_text import sympy_like
     from lpvtool.spec.exact_expr import ExactNames, parse_exact
     from lpvtool.spec.expr import ExpressionError
 
@@ -242,7 +242,7 @@ def test_factor_text_prints_quotients_as_sympy_does():
             value = parse_exact(text, ExactNames(names))
         except (ZeroDivisionError, ArithmeticError, ValueError, ExpressionError):
             continue
-        got = _sympy_like(value)
+        got = sympy_like(value)
         if got is None:
             continue
         # sympy's str of the same (reduced) quotient, read from its parts
@@ -264,22 +264,18 @@ def test_factor_text_prints_quotients_as_sympy_does():
     ],
 )
 def test_theta_atoms_cover_as_sympy_does(entry):
-    """Atoms of θ (which the loader leaves to sympy today): the exact path is ready.
+    """Atoms of θ, read by the loader's flint pass, cover as the sympy reading does.
 
-    The exact entries are read from sympy's text of the same model, so both paths see one
-    plant; the fictitious parameters, their texts and bounds, and the rewritten plant agree.
+    The loader's exact model (the flint pass holds θ-atoms) against the sympy reading of
+    the same text: the fictitious parameters, their texts and bounds, and the rewritten
+    plant agree.
     """
-    from lpvtool.spec.exact_expr import ExactNames, parse_exact
-
     text = (ROOT / "tests/data/refine/sqrt_cover.yaml").read_text()
     text = text.replace('"0.9 - sqrt(2 - p) - 1/sqrt(2 - p)"', f'"{entry}"')
-    model = build_model(parse_spec(text, file="a.yaml"))
-    assert model.exact is None  # the loader gives θ-atoms to sympy
-    names = ExactNames(model.parameter_names)
-    exact = {
-        n: tuple(parse_exact(str(e), names) for e in model.matrices[n]) for n in model.matrices
-    }
-    new_e, cov_e = auto_cover(replace(model, exact=exact))
+    exact_model = build_model(parse_spec(text, file="a.yaml"))
+    assert exact_model.exact is not None  # the flint pass holds θ-atoms
+    model = build_model(parse_spec(text, file="a.yaml", exact=False))
+    new_e, cov_e = auto_cover(exact_model)
     new_s, cov_s = auto_cover(model)
     assert all(type(f.expression).__name__ == "Exact" for f in cov_e.fictitious)
     # the same parameters, texts and bounds (the numbering ρ_k may differ: a set)
