@@ -243,18 +243,15 @@ def refine_gamma_min(
 ) -> Refinement:
     """Refine the Bernstein conditions of γ_min from today's (``start``), see the module.
 
-    ``start`` is the certificate of the whole box at ``elevation`` (or of ``cells``,
-    reached by the steps ``prefix``); ``target`` a requested γ (stop once it is
-    certified).  Returns the best verified certificate on the path.  Under a covering
-    (``cover``) the cells are cells of the plant's own θ, each with its own box of ξ
-    (:mod:`lpvtool.analysis.refine_cover`).  A model with its own cells refines inside
-    them (``model_cells``, :mod:`lpvtool.analysis.refine_cells`).
-
-    Each step compares its candidates by the solver's γ alone, on float data
-    (:func:`lpvtool.lmi.conic.solve.solver_gamma_min`): a trial only chooses.  The chosen
-    one is then assembled in interval arithmetic, solved and verified
-    (:func:`lpvtool.lmi.conic.solve.solve_lmi`), and becomes the next step only if its
-    verified γ is lower; else the next best candidate is, and so on.
+    ``start`` certifies the whole box at ``elevation`` (or ``cells``, reached by the steps
+    ``prefix``); ``target`` is a requested γ (stop once certified).  Returns the best
+    verified certificate on the path.  Under a covering (``cover``) the cells are cells
+    of the plant's θ, each with its box of ξ (:mod:`lpvtool.analysis.refine_cover`); a
+    model with cells refines inside them (:mod:`lpvtool.analysis.refine_cells`).  A trial
+    only chooses: candidates are compared by the solver's γ on float data
+    (:func:`lpvtool.lmi.conic.solve.solver_gamma_min`); the chosen one is assembled in
+    interval arithmetic, solved and verified (:func:`lpvtool.lmi.conic.solve.solve_lmi`),
+    and becomes the next step only if its verified γ is lower (else the next best).
     """
     t0 = time.process_time()
     forms, trials = _forms_and_trials(model, K, matrices, model_cells, cover, options, family)

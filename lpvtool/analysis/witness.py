@@ -232,7 +232,8 @@ def schedule_expressions(plant: LPVModel, covering: Covering) -> tuple[sympy.Exp
     from lpvtool.numerics.exact import Exact, exact_symbol
 
     fictitious = tuple(f.expression for f in covering.fictitious)
-    if fictitious and all(isinstance(e, Exact) for e in fictitious):  # python-flint: no sympy
+    exact = fictitious or plant.exact is not None  # no ξ: the plant's own reading decides
+    if exact and all(isinstance(e, Exact) for e in fictitious):  # python-flint: no sympy
         names = plant.parameter_names
         return tuple(exact_symbol(k, names) for k in covering.kept) + fictitious
     by_name = {str(s): s for s in plant.symbols}

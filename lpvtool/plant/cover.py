@@ -103,9 +103,7 @@ class Covering:
                 "the extended box covers more than the true set {(θ, s(θ))}: certificates "
                 "over it hold for the plant, but may be conservative"
             ),
-            "bounds": _BOUNDS_EXACT
-            if any(_is_exact(f.expression) for f in self.fictitious)
-            else _BOUNDS_SYMPY,
+            "bounds": _BOUNDS_EXACT if self._exact else _BOUNDS_SYMPY,
         }
         if self.merged:
             out["merged_factors"] = [
@@ -113,9 +111,14 @@ class Covering:
             ]
         return out
 
+    @property
+    def _exact(self) -> bool:
+        """Whether ξ(θ) are exact values (none is sympy's): always, from a spec file."""
+        return all(_is_exact(f.expression) for f in self.fictitious)
+
     def schedule(self, model_theta_names: Sequence[str]) -> Callable[[np.ndarray], np.ndarray]:
         """θ (M, q) → ξ (M, dim ξ): what the controller computes from measured θ."""
-        if any(_is_exact(f.expression) for f in self.fictitious):
+        if self._exact:
             return _exact_schedule(self, tuple(model_theta_names))
         import sympy
 
@@ -280,6 +283,21 @@ def _where_used(model: LPVModel, expr: sympy.Expr, declared: str | None) -> str:
     return ""
 
 
+def _symbolic_fallback(exc: Exception) -> None:
+    """Go on with the sympy covering if sympy is installed (the ``symbolic`` extra), else refuse.
+
+    The exact covering rewrites every shipped spec and the forms of the module note; sympy
+    is no longer a runtime dependency (issue 22), so a form beyond it is refused plainly.
+    """
+    try:
+        import sympy  # noqa: F401
+    except ImportError:
+        raise ModelError(
+            f"the covering does not rewrite this plant on its exact entries ({exc}); the "
+            "symbolic covering needs sympy: pip install 'lpvtool[symbolic]'"
+        ) from None
+
+
 def schedule_model(
     model: LPVModel,
     definitions: Mapping[str, sympy.Expr],
@@ -302,8 +320,8 @@ def schedule_model(
 
         try:
             return _covering_of(exact_schedule_model(model, exact))
-        except NotCovered:
-            pass
+        except NotCovered as exc:
+            _symbolic_fallback(exc)
     import sympy
 
     images = dict(images or {})
@@ -447,8 +465,8 @@ def auto_cover(model: LPVModel) -> tuple[LPVModel, Covering]:
 
         try:
             return _covering_of(exact_auto_cover(model))
-        except NotCovered:
-            pass
+        except NotCovered as exc:
+            _symbolic_fallback(exc)
     factors = nonmultiaffine_factors(model)
     reps, images = _merge_affine_images(model, factors)
     taken = {str(s) for s in model.symbols} | set(model.states) | set(model.inputs)

@@ -384,7 +384,10 @@ def _rewrite(
     used: set[str] = set()
     for entries in rewritten.values():
         for _, bare, rhos in (t for e in entries for t in e):
-            used |= set(bare) | {r for r, _ in rhos}
+            used |= set(bare) | {r for r, _ in rhos if r}
+            for r, how in rhos:
+                if not r:  # a factor kept in θ: its parameters stay coordinates
+                    used |= set(how.used()) & set(model.parameter_names)
     kept = tuple(p for p in model.parameter_names if p in used)
     dropped = tuple(p for p in model.parameter_names if p not in used)
     coords = kept + tuple(definitions)
@@ -443,6 +446,8 @@ def _match(
     for g, name, c, d in images:
         if f == g:
             return name, (c, d)
+    if declared:  # as the sympy path: a factor no declared variable matches stays in θ
+        return "", f
     raise NotCovered(f"the factor {factor_text(f)} matches no scheduling variable")
 
 
@@ -453,7 +458,9 @@ def _assemble(terms: list[_Rewritten], coords: tuple[str, ...]) -> Exact:
         for p in bare:
             value = value * exact_symbol(p, coords)
         for name, how in rhos:
-            if isinstance(how, tuple):
+            if not name:  # a factor kept in θ (declared variables only)
+                value = value * _onto(how, coords, {})
+            elif isinstance(how, tuple):
                 value = value * _image(name, how[0], how[1], coords)
             else:
                 value = value * exact_symbol(name, coords) ** int(how)

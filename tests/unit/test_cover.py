@@ -78,7 +78,9 @@ model:
   B: [[0], ["1/m"]]
 design: {method: lqr}
 """
-    model = build_model(parse_spec(text, file="p.yaml"))
+    # the sympy reading and its covering (the exact one is compared with it in
+    # tests/peers/test_exact_cover_peer.py)
+    model = build_model(parse_spec(text, file="p.yaml", exact=False))
     factors = nonmultiaffine_factors(model)
     phi, m = model.symbols
     assert set(factors) == {sympy.sin(phi), 1 / m, phi**2}
