@@ -1,6 +1,9 @@
 """Regression tests from the independent soundness review: no false 'certified'."""
 
+import functools
 import json
+import tempfile
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -53,23 +56,34 @@ design:
 """
 
 
+@functools.cache
+def _check_text(text: str, grid: str) -> tuple[int, str, str]:
+    """``check --json --grid GRID`` of the spec ``text``: exit code, stdout and output.
+
+    Cached: the NEARLY_EQUAL_GAINS check (about 20 s of CPU) is asked for by two tests,
+    and the CLI's result is a function of its arguments and the spec alone.
+    """
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "s.yaml"
+        path.write_text(text)
+        res = CliRunner().invoke(app, ["check", str(path), "--json", "--grid", grid])
+    return res.exit_code, res.stdout, res.output
+
+
 @pytest.mark.parametrize("text", [CANCELLATION, EXPRESSION, NEARLY_EQUAL_GAINS])
 @pytest.mark.parametrize("grid", ["11", "0"])
-def test_unstable_closed_loops_are_never_certified(tmp_path, text, grid):
-    path = tmp_path / "s.yaml"
-    path.write_text(text)
-    res = CliRunner().invoke(app, ["check", str(path), "--json", "--grid", grid])
-    assert res.exit_code in (1, 3), res.output
-    report = json.loads(res.stdout)
+def test_unstable_closed_loops_are_never_certified(text, grid):
+    code, stdout, output = _check_text(text, grid)
+    assert code in (1, 3), output
+    report = json.loads(stdout)
     for t in report["tests"]:
         if t["name"] in ("open_loop_qs", "closed_loop_qs", "lq_cost", "l2_gain", "central_point"):
             assert t["status"] != "certified", (t["name"], t["message"])
 
 
-def test_nearly_equal_gains_get_pairwise_conditions(tmp_path):
-    path = tmp_path / "s.yaml"
-    path.write_text(NEARLY_EQUAL_GAINS)
-    report = json.loads(CliRunner().invoke(app, ["check", str(path), "--json"]).stdout)
+def test_nearly_equal_gains_get_pairwise_conditions():
+    # the default grid (11): the choice of conditions comes before the grid in any case
+    report = json.loads(_check_text(NEARLY_EQUAL_GAINS, "11")[1])
     qs = next(t for t in report["tests"] if t["name"] == "closed_loop_qs")
     assert qs["conditions"] == "bernstein"  # the default where pairwise is needed; not vertex
 
