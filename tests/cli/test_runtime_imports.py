@@ -10,6 +10,7 @@ removed.
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -31,8 +32,13 @@ print(json.dumps(sorted(m for m in ("sympy", "mpmath") if m in sys.modules)), fi
 """
 
 
+@functools.cache
 def _loaded(*argv: str) -> tuple[str, list[str]]:
-    """Run ``lpvtool argv`` in a fresh interpreter: its stdout, and which of the two it imported."""
+    """Run ``lpvtool argv`` in a fresh interpreter: its stdout, and which of the two it imported.
+
+    Cached: ``check specs/buck.yaml --json`` is asked for by two tests, and each call is a
+    fresh interpreter whatever ran before it (an argv with a temporary path is never repeated).
+    """
     done = subprocess.run(
         [sys.executable, "-c", PROBE, *argv], cwd=ROOT, capture_output=True, text=True, check=False
     )
