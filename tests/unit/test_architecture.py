@@ -21,6 +21,7 @@ rewriting at the same time; each entry says why. The lead empties it after the m
 from __future__ import annotations
 
 import ast
+import functools
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -91,7 +92,29 @@ def modules() -> Iterator[tuple[str, Path]]:
 
 
 def parse(path: Path) -> ast.Module:
+    """The file's tree, parsed once per version of the file (by mtime and size).
+
+    Seven checks read every module; parsing and walking them once, not seven times, is
+    most of this file's CPU. A cached tree is only read (``ast.walk``), never changed.
+    """
+    stat = path.stat()
+    return _parsed(path, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.cache
+def _parsed(path: Path, mtime_ns: int, size: int) -> ast.Module:
     return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+
+
+def file_imports(module: str, path: Path) -> tuple[tuple[str, int], ...]:
+    """:func:`imported` of a product module's own file, walked once per version of it."""
+    stat = path.stat()
+    return _file_imports(module, path, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.cache
+def _file_imports(module: str, path: Path, mtime_ns: int, size: int) -> tuple[tuple[str, int], ...]:
+    return tuple(imported(module, path, _parsed(path, mtime_ns, size)))
 
 
 def component(name: str) -> str:
@@ -143,7 +166,7 @@ def layer_violations() -> set[tuple[str, str, str]]:
     found = set()
     for module, path in modules():
         mine = rank(component(module))
-        for target, _ in imported(module, path, parse(path)):
+        for target, _ in file_imports(module, path):
             if target.split(".")[0] != "lpvtool" or not exists(target):
                 continue
             theirs = rank(component(target))
@@ -157,7 +180,7 @@ def sibling_violations() -> set[tuple[str, str, str]]:
     found = set()
     for module, path in modules():
         mine = component(module)
-        for target, _ in imported(module, path, parse(path)):
+        for target, _ in file_imports(module, path):
             if target.split(".")[0] != "lpvtool" or not exists(target):
                 continue
             theirs = component(target)
@@ -171,7 +194,7 @@ def import_graph() -> dict[str, set[str]]:
     names = {m for m, _ in modules()}
     graph: dict[str, set[str]] = {m: set() for m in names}
     for module, path in modules():
-        for target, _ in imported(module, path, parse(path)):
+        for target, _ in file_imports(module, path):
             if target in names and target != module:
                 graph[module].add(target)
     return graph
@@ -225,7 +248,7 @@ def room_violations() -> set[tuple[str, str, str]]:
     found = set()
     for module, path in modules():
         comp = component(module)
-        for target, _ in imported(module, path, parse(path)):
+        for target, _ in file_imports(module, path):
             top = target.split(".")[0]
             if top in ROOMS and comp not in ROOMS[top]:
                 found.add(("rooms", module, top))
@@ -271,7 +294,7 @@ def sizes() -> dict[str, int]:
         n = len(text.splitlines())
         if n > MODULE_LINES:
             over[module] = n
-        for name, length in function_lengths(ast.parse(text)):
+        for name, length in function_lengths(parse(path)):
             if length > FUNCTION_LINES:
                 over[f"{module}:{name}"] = length
     return over
