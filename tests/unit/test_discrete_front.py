@@ -213,8 +213,16 @@ def test_a_resonant_second_order_norm_matches_a_dense_sweep() -> None:
     B, C, D = np.array([[1.0], [0.0]]), np.array([[0.3, 0.2]]), np.array([[0.1]])
     Ts = 1e-3
     r = hinf_norm(A, B, C, D, sample_time=Ts, rtol=1e-10)
-    w = np.linspace(0, math.pi / Ts, 400_001)
-    sweep = sigma_max(A, B, C, D, w, sample_time=Ts)
+    # Where a 400,001-point sweep of [0, π/Ts] can hold its maximum: every 10th point, and
+    # every point within ±20,000 of the best of those (±0.16 rad per sample, about 8
+    # half-power bandwidths of the peak), whose own best is inside that window.
+    fine = np.linspace(0, math.pi / Ts, 400_001)
+    coarse = sigma_max(A, B, C, D, fine[::10], sample_time=Ts)
+    best = 10 * int(np.argmax(coarse))
+    window = fine[max(best - 20_000, 0) : best + 20_001]
+    local = sigma_max(A, B, C, D, window, sample_time=Ts)
+    assert 0 < int(np.argmax(local)) < window.size - 1
+    w, sweep = np.concatenate([fine[::10], window]), np.concatenate([coarse, local])
     assert r.lower >= sweep.max() * (1 - 1e-9)  # no point of the sweep beats the bound
     assert r.norm == pytest.approx(sweep.max(), rel=1e-6)
     assert r.peak_frequency * Ts == pytest.approx(w[np.argmax(sweep)] * Ts, abs=1e-4)
