@@ -39,8 +39,11 @@ demo: install
 	@$(BIN)/lpvtool check $(SPEC) -o build/demo-report.json; code=$$?; \
 	  test $$code -le 1 || { echo "lpvtool check exited $$code" >&2; exit $$code; }
 
+# The whole suite on both cores (pytest-xdist): each test file stays on one worker
+# (--dist loadfile), so a module's fixtures run once; TEST_WORKERS=0 runs it serially.
+TEST_WORKERS ?= 2
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # The edit loop: the unit, property, golden and cli folders of tests/, without the
 # tests tests/conftest.py lists as slow (peers, scale and soundness run in `make test`);
