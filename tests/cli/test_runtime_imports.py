@@ -9,6 +9,7 @@ for the spec errors it reports, and for ``check --cover`` and a spec with ``sche
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -30,8 +31,13 @@ print(json.dumps(sorted(m for m in ("sympy", "mpmath") if m in sys.modules)), fi
 """
 
 
+@functools.cache
 def _loaded(*argv: str) -> tuple[str, list[str]]:
-    """Run ``lpvtool argv`` in a fresh interpreter: its stdout, and which of the two it imported."""
+    """Run ``lpvtool argv`` in a fresh interpreter: its stdout, and which of the two it imported.
+
+    Cached: ``check specs/buck.yaml --json`` is asked for by two tests, and each call is a
+    fresh interpreter whatever ran before it (an argv with a temporary path is never repeated).
+    """
     done = subprocess.run(
         [sys.executable, "-c", PROBE, *argv], cwd=ROOT, capture_output=True, text=True, check=False
     )
