@@ -446,9 +446,22 @@ def _match(
     for g, name, c, d in images:
         if f == g:
             return name, (c, d)
-    if declared:  # as the sympy path: a factor no declared variable matches stays in θ
-        return "", f
+    if declared:  # as the sympy path: an affine image c·ξ + d of a declared variable,
+        for name, value in definitions.items():  # else the factor stays in θ
+            hit = exact_affine_image(f, value)
+            if hit is not None:
+                return name, hit
+        if _multi_affine(f):
+            return "", f
     raise NotCovered(f"the factor {factor_text(f)} matches no scheduling variable")
+
+
+def _multi_affine(f: Exact) -> bool:
+    """Whether num and den have degree ≤ 1 in each parameter and no atom (1/R, E·R, 1/(E+R))."""
+    q = len(f.parameters)
+    if f.used() - set(f.parameters):
+        return False
+    return all(max(p.degrees()[:q], default=0) <= 1 for p in (f.num, f.den))
 
 
 def _assemble(terms: list[_Rewritten], coords: tuple[str, ...]) -> Exact:
