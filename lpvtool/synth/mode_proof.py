@@ -1,11 +1,12 @@
 """Where an uncontrollable vertex mode proves that no gain exists, and why it does not.
 
 The argument "B(θ) = 0, so λ(A(θ)) is a pole of the frozen closed loop at θ for every
-controller" (:mod:`lpvtool.synth.run`) needs a θ that the plant takes. On the plant's own
-box that is the vertex itself. On a covering ξ = f(θ) a corner of the ξ box need not be
-reached by any θ; but when the plant box has a vertex θ_j whose ξ(θ_j) *is* that corner
-(every corner is, for monotone one-parameter maps such as ρ = 1/R), the argument is made
-at θ_j on the plant itself (its B and A there), which needs no covering at all.
+controller" (:mod:`lpvtool.synth.run`, :func:`mode_proof`) needs a θ that the plant
+takes. On the plant's own box that is the vertex itself. On a covering ξ = f(θ) a corner
+of the ξ box need not be reached by any θ; but when the plant box has a vertex θ_j whose
+ξ(θ_j) *is* that corner (every corner is, for monotone one-parameter maps such as
+ρ = 1/R), the argument is made at θ_j on the plant itself (its B and A there), which
+needs no covering at all.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from lpvtool.synth.types import Region, UncontrollableMode
 
 __all__ = [
     "PBH_RTOL",
+    "mode_proof",
     "not_proven_reason",
     "reaching_theta",
     "theta_text",
@@ -146,3 +148,54 @@ def theta_text(model: LPVModel, theta: np.ndarray) -> str:
     """θ as ``name=value`` pairs, every float in full (17 digits)."""
     names = model.parameter_names
     return ", ".join(f"{n}={float(v):.17g}" for n, v in zip(names, theta, strict=True))
+
+
+def mode_proof(
+    model: LPVModel,
+    region: Region,
+    mode: UncontrollableMode,
+    covering: Covering | None,
+    plant: LPVModel | None = None,
+) -> tuple[bool, str]:
+    """Whether the mode proves that no gain exists, with the θ of the proof or why not.
+
+    The argument "B(θ) = 0, so λ(A(θ)) is a pole of the frozen closed loop at θ for every
+    controller" needs θ to be a parameter value the plant takes: a vertex of the plant's
+    own box (not of a covering, whose corners no θ need reach), inside the declared
+    bounds (the box is rounded outward, so a vertex may lie an ulp outside them; it is
+    then moved into the declared box, :func:`lpvtool.plant.model.admissible_point`, and the
+    proof is redone there).
+    """
+    if covering is not None:
+        corner = model.polytope.vertices[mode.vertex]
+        theta = reaching_theta(plant, covering, corner) if plant is not None else None
+        if plant is not None and theta is not None and unmovable_at(plant, region, mode, theta):
+            return True, (
+                f"{mode.label}, a corner of the covering box, is ξ(θ) at θ = "
+                f"({theta_text(plant, theta)}) of the declared box, where the plant itself "
+                "has B(θ) = 0 and this mode outside the region (mode_proof.py)"
+            )
+        coords = ", ".join(covering.coordinates)
+        return False, (
+            f"{mode.label} is a corner of the covering box ({coords}), which no θ need "
+            "reach: the plant need not have this mode at any θ"
+        )
+    vertex = model.polytope.vertices[mode.vertex]
+    theta = admissible_point(model, vertex)
+    if theta is None:
+        return False, f"{mode.label}: no float θ lies in the declared box"
+    inside = bool(np.array_equal(theta, vertex))
+    if unmovable_at(model, region, mode, theta):
+        if inside:
+            return True, f"{mode.label} is a θ of the declared box"
+        return True, (
+            f"{mode.label} lies on the outward-rounded bound, outside the declared box; the "
+            f"proof holds at the nearest θ of the declared box ({theta_text(model, theta)})"
+        )
+    if inside or not unmovable_at(model, region, mode, vertex):
+        return False, not_proven_reason(region, mode)
+    return False, (
+        f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
+        f"the nearest θ of the declared box ({theta_text(model, theta)}) the mode is not "
+        "proven outside the region"
+    )

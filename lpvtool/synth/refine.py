@@ -303,6 +303,7 @@ def refine_min_gamma(
     shown: Callable[[float], float] = float,
     quantity: str = "γ",
     denominator: Sequence[Fraction] | None = None,
+    target: float | None = None,
 ) -> SynthRefinement:
     """Refine the Bernstein conditions of min γ from today's solution (``sdp``, ``res``).
 
@@ -316,6 +317,8 @@ def refine_min_gamma(
     tangent's ``ref``); ``shown`` turns a value into the reported ``quantity``.  A rational
     plant (``denominator``: d at the vertices, (R3)) starts from today's all-pairs LMIs,
     which imply the box's Bernstein coefficients: those are the first step tried.
+    ``target``: a requested γ (issue 19 item 6); the refinement stops as soon as the
+    solver's γ is at most it (a step's convex–concave rounds included), stopped "reached".
     """
     t0 = time.process_time()
     N = len(sd.A)
@@ -337,7 +340,12 @@ def refine_min_gamma(
     def finish(stopped: str) -> SynthRefinement:
         return SynthRefinement(cur_sdp, cur, rounds, tuple(path), stopped, quantity)
 
+    def reached() -> bool:
+        return target is not None and cur.value <= target
+
     while True:
+        if reached():
+            return finish(f"{quantity} = {target:g} reached")
         if time.process_time() - t0 >= cpu_seconds:
             return finish("the CPU-time budget ended")
         trials = []
@@ -362,6 +370,8 @@ def refine_min_gamma(
             return finish("the LMI budget ended" if over else stall)
         _, action, cells, cur_sdp, owner, cur = max(trials, key=lambda t: t[0])
         for _ in range(ROUNDS_PER_STEP if cur_sdp.gain.form == "tangent" else 0):
+            if reached():
+                break
             nxt_sdp = _tangent(cur_sdp, cur)
             nxt = solve(nxt_sdp)
             if nxt is None or not nxt.value < cur.value:

@@ -16,7 +16,7 @@ from lpvtool.lmi.relaxations.bernstein import coefficient_pairs
 from lpvtool.lmi.relaxations.conditions import ConditionChoice, Hypothesis, Term, choose_conditions
 from lpvtool.lmi.verify import Verification, verify_certificate
 from lpvtool.numerics.intervals import IV_OPS
-from lpvtool.plant.model import LPVModel, admissible_point
+from lpvtool.plant.model import LPVModel
 from lpvtool.plant.remainder import require_no_remainder
 from lpvtool.synth.assemble import GainBound, Scaled, Sdp, SdpResult, scale_plant, solve_sdp
 from lpvtool.synth.discrete import synthesize_discrete
@@ -28,13 +28,7 @@ from lpvtool.synth.lmis import (
     guaranteed_cost_block,
     sector_block,
 )
-from lpvtool.synth.mode_proof import (
-    not_proven_reason,
-    reaching_theta,
-    theta_text,
-    uncontrollable_vertex_modes,
-    unmovable_at,
-)
+from lpvtool.synth.mode_proof import mode_proof, uncontrollable_vertex_modes
 from lpvtool.synth.refine import (
     SynthRefinement,
     coefficient_enclosures,
@@ -159,57 +153,6 @@ def _refuse(choice: SynthesisConditions) -> DesignError:
 # --------------------------------------------------------------------------- PBH
 
 
-def _mode_proof(
-    model: LPVModel,
-    region: Region,
-    mode: UncontrollableMode,
-    covering: Covering | None,
-    plant: LPVModel | None = None,
-) -> tuple[bool, str]:
-    """Whether the mode proves that no gain exists, with the θ of the proof or why not.
-
-    The argument "B(θ) = 0, so λ(A(θ)) is a pole of the frozen closed loop at θ for every
-    controller" needs θ to be a parameter value the plant takes: a vertex of the plant's
-    own box (not of a covering, whose corners no θ need reach), inside the declared
-    bounds (the box is rounded outward, so a vertex may lie an ulp outside them; it is
-    then moved into the declared box, :func:`lpvtool.plant.model.admissible_point`, and the
-    proof is redone there).
-    """
-    if covering is not None:
-        corner = model.polytope.vertices[mode.vertex]
-        theta = reaching_theta(plant, covering, corner) if plant is not None else None
-        if plant is not None and theta is not None and unmovable_at(plant, region, mode, theta):
-            return True, (
-                f"{mode.label}, a corner of the covering box, is ξ(θ) at θ = "
-                f"({theta_text(plant, theta)}) of the declared box, where the plant itself "
-                "has B(θ) = 0 and this mode outside the region (mode_proof.py)"
-            )
-        coords = ", ".join(covering.coordinates)
-        return False, (
-            f"{mode.label} is a corner of the covering box ({coords}), which no θ need "
-            "reach: the plant need not have this mode at any θ"
-        )
-    vertex = model.polytope.vertices[mode.vertex]
-    theta = admissible_point(model, vertex)
-    if theta is None:
-        return False, f"{mode.label}: no float θ lies in the declared box"
-    inside = bool(np.array_equal(theta, vertex))
-    if unmovable_at(model, region, mode, theta):
-        if inside:
-            return True, f"{mode.label} is a θ of the declared box"
-        return True, (
-            f"{mode.label} lies on the outward-rounded bound, outside the declared box; the "
-            f"proof holds at the nearest θ of the declared box ({theta_text(model, theta)})"
-        )
-    if inside or not unmovable_at(model, region, mode, vertex):
-        return False, not_proven_reason(region, mode)
-    return False, (
-        f"{mode.label} lies on the outward-rounded bound, outside the declared box, and at "
-        f"the nearest θ of the declared box ({theta_text(model, theta)}) the mode is not "
-        "proven outside the region"
-    )
-
-
 def _region_refuted(
     model: LPVModel,
     region: Region,
@@ -221,7 +164,7 @@ def _region_refuted(
     bad = [mode for mode in modes if not region.contains(mode.eigenvalue)]
     if not bad:
         return None
-    verdicts = [(mode, *_mode_proof(model, region, mode, covering, plant)) for mode in bad]
+    verdicts = [(mode, *mode_proof(model, region, mode, covering, plant)) for mode in bad]
     proven = [(mode, why) for mode, ok, why in verdicts if ok]
     shown = proven or [(mode, why) for mode, _, why in verdicts]
     text = (
@@ -614,7 +557,12 @@ def _l2(st: _Setup) -> SynthesisResult:
 
 
 def _refine(
-    st: _Setup, sdp: Sdp, start: SdpResult, kappa: float | None, ref: float | None = None
+    st: _Setup,
+    sdp: Sdp,
+    start: SdpResult,
+    kappa: float | None,
+    ref: float | None = None,
+    target: float | None = None,
 ) -> SynthRefinement | None:
     """Refined Bernstein conditions from ``start`` (:mod:`lpvtool.synth.refine`), if any.
 
@@ -644,6 +592,7 @@ def _refine(
         shown=show,
         quantity="κ" if ref else "γ",
         denominator=den or None,
+        target=target,
     )
 
 
@@ -654,11 +603,7 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
     if opts.max_gain is not None:
         out = _rounds(st, base, opts.max_gain)
         if out.res.value > gamma:
-            raise SynthesisInfeasible(
-                f"no gains with ‖K_i‖₂ ≤ {opts.max_gain:g} reach γ = {gamma:g}: the smallest "
-                f"γ found is {out.res.value:.6g} ({_describe_sdp(st, out.sdp)}; a local "
-                "optimum of the convex–concave rounds, not a proof)"
-            )
+            return _towards(st, out, gamma, opts.max_gain)
         return _finish(
             st, out, theorem=L2_THEOREM, gamma=out.res.value, message=f"γ = {gamma:g} reached"
         )
@@ -678,9 +623,27 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
             f"synthesis infeasible at γ = {gamma:g}: the smallest γ of the synthesis LMIs "
             f"({st.l2.kind} conditions) is {free.value:.6g} (the solver's word; no gain bound)"
         )
-    # Smallest κ² = s at 0.99 γ (a margin for the last step): rounds of min s, tangent bound.
+    return _least_gains(st, base, gamma, start, kappa0, refine=True)
+
+
+def _least_gains(
+    st: _Setup,
+    base: Sdp,
+    gamma: float,
+    res: SdpResult,
+    kappa0: float,
+    *,
+    refine: bool,
+    refined: SynthRefinement | None = None,
+) -> SynthesisResult:
+    """Smallest κ² = s at 0.99 γ (a margin for the last step) from ``res`` (‖K_i‖₂ ≤ κ0).
+
+    Rounds of min s with the tangent bound, then (``refine``) the refined cells' κ, then a
+    last min γ at 1.01 κ (never above ``max_gain``).  ``base``: the terms (maybe refined).
+    """
+    opts = st.options
     fixed = replace(base, mode="min_gain", gamma=0.99 * gamma)
-    res, k_hist = start, [kappa0]
+    k_hist = [kappa0]
     for _ in range(opts.max_rounds):
         bound = GainBound("tangent", None, M=res.Q, ref=k_hist[-1])
         try:
@@ -694,11 +657,14 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
         if k_hist[-2] - k_hist[-1] <= opts.rtol * k_hist[-2]:
             break
     at = replace(fixed, gain=GainBound("tangent", None, M=res.Q, ref=k_hist[-1]))
-    refined = _refine(st, at, replace(res, value=1.0), None, ref=k_hist[-1])
-    if refined is not None and refined.improved:  # the refined cells' LMIs, κ = ref·√s
-        res, k_hist = refined.res, [*k_hist, refined.path[-1].value]
-        base = replace(base, brl_terms=refined.sdp.brl_terms, brl_weights=refined.sdp.brl_weights)
-    kappa = 1.01 * k_hist[-1]
+    if refine:
+        refined = _refine(st, at, replace(res, value=1.0), None, ref=k_hist[-1])
+        if refined is not None and refined.improved:  # the refined cells' LMIs, κ = ref·√s
+            res, k_hist = refined.res, [*k_hist, refined.path[-1].value]
+            base = replace(
+                base, brl_terms=refined.sdp.brl_terms, brl_weights=refined.sdp.brl_weights
+            )
+    kappa = min(1.01 * k_hist[-1], opts.max_gain or math.inf)
     polish = replace(base, gain=GainBound("tangent", kappa, M=res.Q))
     final = solve_sdp(st.sd, polish, opts.solver)
     if isinstance(final, str) or not _good(final) or final.value > gamma:
@@ -716,6 +682,41 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
         message=f"γ = {gamma:g} reached with ‖K_i‖₂ ≤ {kappa:.4g} (history: κ per round)",
         refinement=refined,
     )
+
+
+def _towards(st: _Setup, out: _Outcome, gamma: float, kappa: float) -> SynthesisResult:
+    """A requested γ beyond today's conditions (issue 19 item 6): refine towards it.
+
+    The refined min γ stops once it reaches 0.99 γ; then κ is minimised there on the
+    refined cells.  Not reached within the budget, or not verified: inconclusive.
+    """
+    ref = _refine(st, out.sdp, out.res, kappa, target=0.99 * gamma)
+    if ref is None or ref.res.value > gamma:
+        got = f"{out.res.value:.6g}" if ref is None else f"{ref.res.value:.6g}"
+        how = "the refined synthesis LMIs" if ref is not None else f"the {st.l2.kind} LMIs"
+        lmis = len((ref or out).sdp.brl_terms)
+        why = ref.stopped if ref is not None else "no refinement applies"
+        raise SynthesisInfeasible(
+            f"no gains with ‖K_i‖₂ ≤ {kappa:g} reach γ = {gamma:g}: {how} reached "
+            f"γ = {got} > {gamma:g} within the budget ({lmis} LMIs, {why}; a local optimum of "
+            "the convex–concave rounds, not a proof)"
+        )
+    terms = replace(out.sdp, brl_terms=ref.sdp.brl_terms, brl_weights=ref.sdp.brl_weights)
+    if ref.res.value <= 0.99 * gamma:
+        base = replace(terms, gain=GainBound("none"))
+        done = _least_gains(st, base, gamma, ref.res, kappa, refine=False, refined=ref)
+    else:
+        done = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
+        msg = f"γ = {gamma:g} reached"
+        done = _finish(
+            st, done, theorem=L2_THEOREM, gamma=ref.res.value, message=msg, refinement=ref
+        )
+    if not done.verified:
+        raise SynthesisInfeasible(
+            f"the refined synthesis LMIs reached γ = {ref.res.value:.6g} ≤ {gamma:g}, but the "
+            f"gains did not verify on interval enclosures ({done.message})"
+        )
+    return done
 
 
 LQ_THEOREM = (
