@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import itertools
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -155,3 +156,55 @@ def test_buck_kappa_row_and_buck_synth_improve_or_stay() -> None:
         for r in (False, True)
     ]
     assert gains[1] <= gains[0] * (1 + 1e-9)
+
+
+@functools.cache
+def at_gamma(gamma: float) -> SynthesisResult | str:
+    """The synthesis at a requested γ under κ = 3 (issue 19 item 6), or its message."""
+    from lpvtool.errors import SynthesisInfeasible
+
+    try:
+        return synthesize(sign_change(), SynthesisOptions(max_gain=3.0, gamma=gamma))
+    except SynthesisInfeasible as exc:
+        assert not exc.proven  # the budget's end is never a proof
+        return str(exc)
+
+
+def test_a_requested_gamma_beyond_todays_conditions_is_reached_by_refinement() -> None:
+    """Today's conditions reach γ = 7.08 at κ = 3; the refinement towards γ = 2 stops there."""
+    got = at_gamma(2.0)
+    assert isinstance(got, SynthesisResult), got
+    assert got.verified, got.message
+    assert got.gamma is not None and got.gamma <= 2.0
+    assert max(np.linalg.norm(k, 2) for k in got.K) <= 3.0
+    ref = got.problem.refinement
+    assert ref is not None and "reached" in ref["stopped"]  # type: ignore[operator]
+    assert ref["path"][-1]["value"] > 1.3  # type: ignore[index]  # stopped early, not at 1.25
+    model = sign_change()
+    result = run_check(model, as_gains(model, got.K), CheckOptions(grid=21))
+    test = next(t for t in result.tests if t.name == "l2_gain")
+    assert test.gamma_min is not None and test.gamma_min.status == "certified", test.message
+    assert test.gamma_min.gamma is not None and test.gamma_min.gamma <= 2.0 * (1 + 2e-2)
+
+
+def test_a_requested_gamma_below_the_refined_reach_is_inconclusive() -> None:
+    got = at_gamma(0.5)
+    assert isinstance(got, str), got
+    assert "the refined synthesis LMIs reached γ = 1.25" in got, got
+    assert "> 0.5 within the budget" in got and "LMIs" in got
+    assert "impossible" not in got and "proven" not in got
+
+
+def test_a_requested_gamma_below_the_refined_reach_exits_3(tmp_path: Path) -> None:
+    from cli_helpers import flat, run
+
+    spec = tmp_path / "s.yaml"
+    spec.write_text(
+        SIGN_CHANGE.replace(
+            "design: {method: lqr}", "design: {method: synthesis, gamma: 0.5, max_gain: 3}"
+        )
+    )
+    result = run("design", spec)
+    assert result.exit_code == 3, result.output
+    text = flat(result.output)
+    assert "reached γ = 1.25" in text and "Traceback" not in text
