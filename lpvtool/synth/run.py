@@ -619,10 +619,7 @@ def _feasible_gamma(st: _Setup, gamma: float) -> SynthesisResult:
             break
     if start is None or kappa0 is None:
         free = _first(st, base)
-        raise SynthesisInfeasible(
-            f"synthesis infeasible at γ = {gamma:g}: the smallest γ of the synthesis LMIs "
-            f"({st.l2.kind} conditions) is {free.value:.6g} (the solver's word; no gain bound)"
-        )
+        return _towards(st, _Outcome(base, free, 1, ()), gamma, None)
     return _least_gains(st, base, gamma, start, kappa0, refine=True)
 
 
@@ -684,7 +681,7 @@ def _least_gains(
     )
 
 
-def _towards(st: _Setup, out: _Outcome, gamma: float, kappa: float) -> SynthesisResult:
+def _towards(st: _Setup, out: _Outcome, gamma: float, kappa: float | None) -> SynthesisResult:
     """A requested γ beyond today's conditions (issue 19 item 6): refine towards it.
 
     The refined min γ stops once it reaches 0.99 γ; then κ is minimised there on the
@@ -696,15 +693,18 @@ def _towards(st: _Setup, out: _Outcome, gamma: float, kappa: float) -> Synthesis
         how = "the refined synthesis LMIs" if ref is not None else f"the {st.l2.kind} LMIs"
         lmis = len((ref or out).sdp.brl_terms)
         why = ref.stopped if ref is not None else "no refinement applies"
+        bound = f" with ‖K_i‖₂ ≤ {kappa:g}" if kappa is not None else " (no gain bound)"
+        note = "a local optimum of the convex–concave rounds" if kappa else "the solver's word"
         raise SynthesisInfeasible(
-            f"no gains with ‖K_i‖₂ ≤ {kappa:g} reach γ = {gamma:g}: {how} reached "
-            f"γ = {got} > {gamma:g} within the budget ({lmis} LMIs, {why}; a local optimum of "
-            "the convex–concave rounds, not a proof)"
+            f"no gains{bound} reach γ = {gamma:g}: {how} reached γ = {got} > {gamma:g}"
+            f"{' within the budget' if ref else ''} ({lmis} LMIs, {why}; {note} on "
+            "sufficient conditions, not a proof)"
         )
     terms = replace(out.sdp, brl_terms=ref.sdp.brl_terms, brl_weights=ref.sdp.brl_weights)
     if ref.res.value <= 0.99 * gamma:
         base = replace(terms, gain=GainBound("none"))
-        done = _least_gains(st, base, gamma, ref.res, kappa, refine=False, refined=ref)
+        k0 = kappa if kappa is not None else _runaway(st, ref.res) * (1 + 1e-9)
+        done = _least_gains(st, base, gamma, ref.res, k0, refine=False, refined=ref)
     else:
         done = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
         msg = f"γ = {gamma:g} reached"

@@ -208,3 +208,12 @@ def test_a_requested_gamma_below_the_refined_reach_exits_3(tmp_path: Path) -> No
     assert result.exit_code == 3, result.output
     text = flat(result.output)
     assert "reached γ = 1.25" in text and "Traceback" not in text
+
+
+def test_without_a_gain_bound_a_requested_gamma_is_reached_by_refinement_too() -> None:
+    """No max_gain: today's LMIs stop at γ = 7.08 (no κ of the ladder reaches 1.5)."""
+    got = synthesize(sign_change(), SynthesisOptions(gamma=1.5))
+    assert got.verified, got.message
+    assert got.gamma is not None and got.gamma <= 1.5
+    ref = got.problem.refinement
+    assert ref is not None and "reached" in ref["stopped"]  # type: ignore[operator]
