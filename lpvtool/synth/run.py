@@ -706,10 +706,10 @@ def _towards(st: _Setup, out: _Outcome, gamma: float, kappa: float | None) -> Sy
         k0 = kappa if kappa is not None else _runaway(st, ref.res) * (1 + 1e-9)
         done = _least_gains(st, base, gamma, ref.res, k0, refine=False, refined=ref)
     else:
-        done = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
+        kept = replace(out, sdp=ref.sdp, res=ref.res, rounds=out.rounds + ref.rounds)
         msg = f"γ = {gamma:g} reached"
         done = _finish(
-            st, done, theorem=L2_THEOREM, gamma=ref.res.value, message=msg, refinement=ref
+            st, kept, theorem=L2_THEOREM, gamma=ref.res.value, message=msg, refinement=ref
         )
     if not done.verified:
         raise SynthesisInfeasible(
