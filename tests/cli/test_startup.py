@@ -115,7 +115,7 @@ def test_a_value_error_is_still_found_after_the_structure(tmp_path: Path) -> Non
     spec.write_text(SPEC_ERRORS["unknown name"].replace("'-aa'", "'1/(a-a)'"))
     code, loaded, messages = loaded_after("check", str(spec), watched=("sympy",))
     assert code == 2
-    assert loaded == ["sympy"]  # division by zero needs the values
+    assert loaded == []  # division by zero needs the values: the flint pass finds it, no sympy
     assert "model.A[1][1]: in '1/(a-a)'" in messages and "division by zero" in messages
 
 
