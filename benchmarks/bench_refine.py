@@ -4,11 +4,12 @@ today's conditions (refinement off: an LMI budget of 9), measured in the same ru
 Per spec: proven γ_min, the common-Q floor, the LMIs, why refinement stopped, and the
 CPU time (``time.process_time``, the least of ``REPEATS``, the two runs interleaved so
 that both see the same load) of the whole ``run_check`` with and without refinement.
-The peer: the same floor (one Q, (23) at the validation grid's points, γ minimised) solved by an independent CVXPY formulation (tests/peers_cvxpy.py) in
-the same run, and proven γ / the peer's floor.  Targets (issue 19): γ_min ≤ 23.06 on buck
-and buck_inv_r, using ≤ 3× the CPU of today's check; within 5 % of the floor on the
-covering example (tests/data/refine/sqrt_cover.yaml, ``--cover``).  Prints ratios;
-asserts nothing (tests never time).
+The peer: the same floor (one Q, (23) at the validation grid's points, γ minimised)
+solved by an independent CVXPY formulation (tests/peers_cvxpy.py) in the same run, and
+proven γ / the peer's floor.  Targets (issue 19): γ_min ≤ 23.06 on buck and buck_inv_r,
+using ≤ 3× the CPU of today's check; within 5 % of the floor on the covering example
+(tests/data/refine/sqrt_cover.yaml, ``--cover``).  Prints ratios; asserts nothing
+(tests never time).
 
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_refine.py
 """
