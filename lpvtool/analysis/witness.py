@@ -315,24 +315,28 @@ def switching_search(
     when no pair gives ρ(Φ) > 1.
     """
     cand = [int(i) for i in dict.fromkeys(candidates)]
-    exps: dict[int, list[tuple[float, np.ndarray]]] = {}
+    exps: dict[int, tuple[list[float], np.ndarray]] = {}
     for i in cand:
         scale = float(np.max(np.abs(np.linalg.eigvals(A[i]))))
         if not (np.isfinite(scale) and scale > 0):
             continue
-        exps[i] = [(f / scale, scipy.linalg.expm(A[i] * (f / scale))) for f in factors]
+        taus = [f / scale for f in factors]
+        exps[i] = (taus, np.stack([scipy.linalg.expm(A[i] * t) for t in taus]))
     best: tuple[int, int, float, float, float] | None = None
     best_rate = 0.0
     for ia, a in enumerate(cand):
         for b in cand[ia + 1 :]:
             if a not in exps or b not in exps:
                 continue
-            for ta, Ea in exps[a]:
-                for tb, Eb in exps[b]:
-                    rho = float(np.max(np.abs(np.linalg.eigvals(Eb @ Ea))))
-                    rate = np.log(rho) / (ta + tb) if rho > 1 + GROWTH_FLOOR else 0.0
-                    if rate > best_rate:
-                        best_rate, best = rate, (a, b, ta, tb, rho)
+            (tas, Ea), (tbs, Eb) = exps[a], exps[b]
+            # every Φ = E_b[kb] E_a[ka] at once, [ka, kb]: the same products and the same
+            # LAPACK eigenvalues as one by one; only ρ(Φ) > 1 + floor can give a rate > 0
+            rhos = np.abs(np.linalg.eigvals(Eb[None, :] @ Ea[:, None])).max(axis=-1)
+            for ka, kb in np.argwhere(rhos > 1 + GROWTH_FLOOR).tolist():
+                rho, ta, tb = float(rhos[ka, kb]), tas[ka], tbs[kb]
+                rate = np.log(rho) / (ta + tb)
+                if rate > best_rate:
+                    best_rate, best = rate, (a, b, ta, tb, rho)
     return best
 
 

@@ -62,6 +62,35 @@ def test_the_search_finds_the_destabilising_switching_of_two_stable_loops() -> N
     assert rho > 1
 
 
+def _search_one_by_one(A: np.ndarray, cand: list[int]):  # type: ignore[no-untyped-def]
+    """switching_search as it was before its batched products: one Φ at a time."""
+    from lpvtool.analysis.witness import DWELL_FACTORS, GROWTH_FLOOR
+
+    exps = {}
+    for i in cand:
+        scale = float(np.max(np.abs(np.linalg.eigvals(A[i]))))
+        exps[i] = [(f / scale, scipy.linalg.expm(A[i] * (f / scale))) for f in DWELL_FACTORS]
+    best, best_rate = None, 0.0
+    for ia, a in enumerate(cand):
+        for b in cand[ia + 1 :]:
+            for ta, Ea in exps[a]:
+                for tb, Eb in exps[b]:
+                    rho = float(np.max(np.abs(np.linalg.eigvals(Eb @ Ea))))
+                    rate = np.log(rho) / (ta + tb) if rho > 1 + GROWTH_FLOOR else 0.0
+                    if rate > best_rate:
+                        best_rate, best = rate, (a, b, ta, tb, rho)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_batched_search_finds_what_the_one_by_one_search_found(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = 2 + seed % 3
+    A = rng.normal(size=(6, n, n)) - 1.5 * np.eye(n)
+    A[:2] = np.stack([A0, A1]) if n == 2 else A[:2]
+    assert switching_search(A, list(range(6))) == _search_one_by_one(A, list(range(6)))
+
+
 def test_the_monodromy_bound_is_a_lower_bound_and_proves_only_what_holds() -> None:
     tau = 0.3368
     phi = scipy.linalg.expm(A1 * tau) @ scipy.linalg.expm(A0 * tau)
