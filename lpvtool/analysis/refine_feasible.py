@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import fields
 
 import numpy as np
 
@@ -68,8 +69,36 @@ __all__ = [
 ]
 
 
+#: The last grids' answers: a check asks once per test of (11), (22) and (23) for the same
+#: grid and options (three identical SDPs on the buck); each entry keeps its grid alive, so
+#: an ``id`` names one grid while it is here.
+_GRID_Q: list[tuple[GridData, SolverOptions, GridCommonQ]] = []
+_GRID_Q_KEPT = 2
+
+
 def grid_common_q(g: GridData, options: SolverOptions) -> GridCommonQ:
-    """(11) with one Q at the grid's points only, the margin maximised (see the module)."""
+    """(11) with one Q at the grid's points only, the margin maximised (see the module).
+
+    The same grid object with the same options (equal, and the same objects where
+    SolverOptions' equality looks away: scalings, the direct path) is answered once: the
+    solve is deterministic.
+    """
+    for grid, opts, found in _GRID_Q:
+        if grid is g and _same(opts, options):
+            return found
+    found = _grid_common_q(g, options)
+    _GRID_Q.append((g, options, found))
+    del _GRID_Q[:-_GRID_Q_KEPT]
+    return found
+
+
+def _same(a: SolverOptions, b: SolverOptions) -> bool:
+    return a is b or (
+        a == b and all(getattr(a, f.name) is getattr(b, f.name) for f in fields(a) if not f.compare)
+    )
+
+
+def _grid_common_q(g: GridData, options: SolverOptions) -> GridCommonQ:
     pairs = {(k, k): LoopData(g.A[k], g.Bw[k], g.C[k], g.Dw[k]) for k in range(len(g.theta))}
     terms = tuple(((k, k),) for k in range(len(g.theta)))
     res = solve_lmi(LYAPUNOV, terms, pairs, options=options, enclosure=None)
