@@ -107,7 +107,7 @@ class Interval:
         rad = np.asarray(self.rad, dtype=np.float64)
         if mid.shape != rad.shape:
             raise ValueError(f"Interval: mid has shape {mid.shape} but rad has {rad.shape}")
-        if np.any(rad < 0) or np.any(np.isnan(rad)):
+        if not np.all(rad >= 0):  # a negative or a nan radius (one pass)
             raise ValueError("Interval: radii must be nonnegative (inf allowed)")
         object.__setattr__(self, "mid", mid)
         object.__setattr__(self, "rad", rad)
@@ -118,7 +118,10 @@ class Interval:
     def point(cls, x: np.ndarray | float) -> Interval:
         """A float array as an exact (zero-radius) interval."""
         m = np.asarray(x, dtype=np.float64)
-        return cls(m, np.zeros_like(m))
+        point = object.__new__(cls)  # zero radii of mid's shape: nothing to check
+        object.__setattr__(point, "mid", m)
+        object.__setattr__(point, "rad", np.zeros_like(m))
+        return point
 
     @classmethod
     def from_object_array(cls, x: np.ndarray) -> Interval:
