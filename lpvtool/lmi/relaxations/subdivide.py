@@ -95,10 +95,16 @@ def restrict(form: BernsteinForm, bounds: Sequence[tuple[Fraction, Fraction]]) -
         a, b = Fraction(a), Fraction(b)
         if not 0 <= a < b <= 1:
             raise ValueError(f"cell bounds [{a}, {b}] are not inside [0, 1]")
-        if b < 1:
-            out = split(out, axis, b)[0]
-        if a > 0:
-            out = split(out, axis, a / b)[1]
+        if b < 1:  # split's left part alone (the right one would be thrown away)
+            left = _left_matrix(out.degree[axis], b)
+            out = BernsteinForm(
+                _apply_along_axis(out.coefficients, axis, left, out.arithmetic), out.arithmetic
+            )
+        if a > 0:  # and its right part
+            right = _right_matrix(out.degree[axis], a / b)
+            out = BernsteinForm(
+                _apply_along_axis(out.coefficients, axis, right, out.arithmetic), out.arithmetic
+            )
     return out
 
 
