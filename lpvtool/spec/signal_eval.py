@@ -120,7 +120,7 @@ def exact_signals(
         except ExpressionError as exc:
             raise reader.fail(f"in {text!r}: {exc}", p) from None
         texts.append(text)
-    bad = _first_nonfinite(texts, values, constants, times)
+    bad = _first_nonfinite_once(texts, values, constants, times)
     if bad is not None:
         t_bad, j = bad
         raise reader.fail(
@@ -157,6 +157,27 @@ def _signal_value(text: str, constants: Mapping[str, Any]) -> Any:
     table = _constant_table(constants, ("t",))
     table["t"] = exact_symbol("t", ("t",))
     return parse_exact(text, ExactNames.of(("t",), table), extra_functions=("step",))
+
+
+#: The last scenarios' answers: a spec's scenarios often share their signals (a YAML
+#: anchor), and the same texts over the same constants and times have the same values.
+#: Each entry keeps its constants alive, so an ``id`` names one mapping while it is here.
+_CHECKED: list[tuple[tuple[str, ...], Mapping[str, Any], bytes, tuple[float, int] | None]] = []
+_CHECKED_KEPT = 4
+
+
+def _first_nonfinite_once(
+    texts: Sequence[str], values: Sequence[Any], constants: Mapping[str, Any], times: np.ndarray
+) -> tuple[float, int] | None:
+    """:func:`_first_nonfinite`, once per texts, constants (the same mapping) and times."""
+    key, grid = tuple(texts), np.asarray(times, dtype=float).tobytes()
+    for k, c, g, bad in _CHECKED:
+        if k == key and c is constants and g == grid:
+            return bad
+    bad = _first_nonfinite(texts, values, constants, times)
+    _CHECKED.append((key, constants, grid, bad))
+    del _CHECKED[:-_CHECKED_KEPT]
+    return bad
 
 
 def _first_nonfinite(
