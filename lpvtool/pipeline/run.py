@@ -720,8 +720,7 @@ def _rate_options(
     Their first SDP is refused above ``limits`` (:func:`lpvtool.pipeline.budget.check_pdlf_work`),
     and the refinement stops below them.
     """
-    from lpvtool.analysis.rate_tests import DEFAULT_REFINE_ROUNDS, RateOptions
-    from lpvtool.lmi.pdlf.solve import RateBox
+    from lpvtool.lmi.pdlf.types import RateBox  # the rate tests' modules only when they run
 
     spec = prepared.spec
     declared = RateBox(
@@ -737,6 +736,8 @@ def _rate_options(
         )
     if declared.arbitrary_rates and lyapunov is None and not sweep:
         return None
+    from lpvtool.analysis.rate_tests import DEFAULT_REFINE_ROUNDS, RateOptions
+
     options = RateOptions(
         _scheduling_rates(prepared, declared),
         lyapunov=lyapunov or "affine",
