@@ -120,11 +120,37 @@ def startup(repeat: int = 5) -> dict[str, float]:
     return out
 
 
+def interleaved_min_cpu(
+    commands: dict[str, tuple[list[str], Path]], repeat: int
+) -> dict[str, float]:
+    """The least CPU seconds of each child over ``repeat`` rounds, one run of each per round.
+
+    One warm-up each, untimed. Interleaved, so that a load spike on this shared machine
+    falls on all of them alike; the minimum, the run the load disturbed least.
+    """
+    for args, cwd in commands.values():
+        subprocess.run(
+            args, cwd=cwd, env=_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
+    best = {label: float("inf") for label in commands}
+    for _ in range(repeat):
+        for label, (args, cwd) in commands.items():
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run(
+                args, cwd=cwd, env=_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+            )
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+            best[label] = min(best[label], cpu)
+    return best
+
+
 def buck_against_baseline(repeat: int = 3) -> dict[str, float] | None:
     """CPU seconds of `check specs/buck.yaml --json` here and at commit 7827881, and floors.
 
     Keys: ``"here"``, ``"baseline"``, ``"imports"`` (a child importing
-    :data:`CHECK_IMPORTS` only) and ``"imports without sympy"``.
+    :data:`CHECK_IMPORTS` only) and ``"imports without sympy"``; each the least of
+    ``repeat`` interleaved runs (:func:`interleaved_min_cpu`).
     """
     with tempfile.TemporaryDirectory() as tmp:
         old = Path(tmp) / "baseline"
@@ -138,12 +164,15 @@ def buck_against_baseline(repeat: int = 3) -> dict[str, float] | None:
         try:
             args = ("check", "specs/buck.yaml", "--json")
             no_sympy = tuple(m for m in CHECK_IMPORTS if m != "sympy")
-            out = {
-                "here": child_cpu(lpvtool_cmd(*args), repeat=repeat),
-                "baseline": child_cpu(lpvtool_cmd(*args, tree=str(old)), cwd=old, repeat=repeat),
-                "imports": child_cpu(import_cmd(CHECK_IMPORTS), repeat=repeat),
-                "imports without sympy": child_cpu(import_cmd(no_sympy), repeat=repeat),
-            }
+            out = interleaved_min_cpu(
+                {
+                    "here": (lpvtool_cmd(*args), ROOT),
+                    "baseline": (lpvtool_cmd(*args, tree=str(old)), old),
+                    "imports": (import_cmd(CHECK_IMPORTS), ROOT),
+                    "imports without sympy": (import_cmd(no_sympy), ROOT),
+                },
+                repeat,
+            )
         finally:
             subprocess.run(
                 ["git", "worktree", "remove", "--force", str(old)], cwd=ROOT, capture_output=True
