@@ -200,14 +200,26 @@ def _first_nonfinite(
         with np.errstate(all="ignore"):
             walks.append(np.broadcast_to(_value(tree.body, source, floats, tt), tt.shape))
     scalar = entry_functions(values, ("t",), module="math")
+    singles: list[Any] = []  # one function per signal, built when the joint one raises
+
+    def alone(j: int, t: float) -> Any:
+        """Signal j at t by itself: which signal raised, not the first one named."""
+        if not singles:
+            singles.extend(entry_functions([v], ("t",), module="math") for v in values)
+        try:
+            return singles[j](t)[0]
+        except (ArithmeticError, ValueError):
+            return None
+
     for i, t in enumerate(tt.tolist()):
         try:
             at = scalar(float(t))
         except (ArithmeticError, ValueError):
             at = None
         for j in range(len(texts)):
+            value = at[j] if at is not None else alone(j, float(t))
             try:
-                ok = at is not None and math.isfinite(float(at[j]))
+                ok = value is not None and math.isfinite(float(value))
             except (TypeError, ValueError, OverflowError):
                 ok = False
             if not (ok and math.isfinite(float(walks[j][i]))):

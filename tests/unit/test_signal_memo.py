@@ -43,9 +43,8 @@ def test_a_shared_bad_signal_is_still_located(monkeypatch, tmp_path: Path) -> No
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace(good, '{E: "15 - 2*step(t - 0.005)", R: "sqrt(t - 0.002)"}'))
     _counting(monkeypatch)
-    # located in the first scenario of the two (a raising math function at t = 0 makes
-    # every signal of that instant count, and the first is named: as before the memo)
+    # located in the first scenario of the two, at the signal that raised (R), not E
     with pytest.raises(
-        SpecError, match=r"simulations\.tracking1\.parameters\.E: .* not finite at t = 0"
+        SpecError, match=r"simulations\.tracking1\.parameters\.R: .* not finite at t = 0"
     ):
         load_spec(str(bad))
