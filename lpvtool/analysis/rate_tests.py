@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -40,6 +41,9 @@ from lpvtool.lmi.pdlf.solve import (
 from lpvtool.plant.model import LPVModel
 from lpvtool.plant.remainder import require_no_remainder
 from lpvtool.plant.time import require_domain
+
+if TYPE_CHECKING:
+    from lpvtool.lmi.pdlf.discrete import DiscretePdlf
 
 __all__ = [
     "DEFAULT_REFINE_ROUNDS",
@@ -306,16 +310,18 @@ def rate_sweep(
         else:
             rates = RateBox.arbitrary(options.rates.names)
         res = _solve(model, K, rates, BRL, options, Pi=None, solver=solver)
-        points.append(
-            SweepPoint(
-                float(s),
-                res.rates,
-                res.status,
-                res.gamma if res.status == "certified" else None,
-                res.message,
-                len(res.cells),
-            )
-        )
+        points.append(_sweep_point(s, res.rates, res))
+    return _sweep(points, options.rates, frozen_lower)
+
+
+def _sweep_point(scale: float, rates: RateBox, res: PdlfResult | DiscretePdlf) -> SweepPoint:
+    """One point of a sweep: the solve's status, its γ when certified, and its cells."""
+    gamma = res.gamma if res.status == "certified" else None
+    return SweepPoint(float(scale), rates, res.status, gamma, res.message, len(res.cells))
+
+
+def _sweep(points: list[SweepPoint], rates: RateBox, frozen_lower: float | None) -> RateSweep:
+    """The sweep, with a loud note if a certified γ lies below the proven frozen bound."""
     notes = []
     if frozen_lower is not None:
         low = [p for p in points if p.gamma is not None and p.gamma < frozen_lower * (1 - 1e-9)]
@@ -324,7 +330,7 @@ def rate_sweep(
                 "BUG: a certified γ lies below the frozen lower bound "
                 f"{frozen_lower:.6g} at scaling {low[0].scale:g}; please report this"
             )
-    return RateSweep(tuple(points), options.rates, frozen_lower, tuple(notes))
+    return RateSweep(tuple(points), rates, frozen_lower, tuple(notes))
 
 
 def discrete_rate_sweep(
@@ -359,26 +365,8 @@ def discrete_rate_sweep(
             max_lmis=options.max_lmis or 20_000,
             solver=solver,
         )
-        status = res.status
-        points.append(
-            SweepPoint(
-                float(s),
-                at,
-                status,
-                res.gamma if status == "certified" else None,
-                res.message,
-                len(res.cells),
-            )
-        )
-    notes = []
-    if frozen_lower is not None:
-        low = [p for p in points if p.gamma is not None and p.gamma < frozen_lower * (1 - 1e-9)]
-        if low:
-            notes.append(
-                "BUG: a certified γ lies below the frozen lower bound "
-                f"{frozen_lower:.6g} at scaling {low[0].scale:g}; please report this"
-            )
-    return RateSweep(tuple(points), rates, frozen_lower, tuple(notes))
+        points.append(_sweep_point(s, at, res))
+    return _sweep(points, rates, frozen_lower)
 
 
 def rate_box(names: Sequence[str], rates: Sequence[tuple[float, float] | None]) -> RateBox:

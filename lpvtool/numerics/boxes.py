@@ -134,8 +134,9 @@ def exact_bounds(entry: Exact, box: Mapping[str, tuple[float, float]]) -> Span:
     ``log``, ``pow``, ``abs``) is an arb ball at each endpoint at :data:`_PREC` bits,
     taken outward (mid − rad, mid + rad, exact dyadics); ``sin``, ``cos`` are their
     ends' balls and ±1 where an extremum may lie inside, ``tan`` its ends' balls
-    (unbounded where a pole may lie inside). The bounds therefore move from mpmath's by
-    no more than an ulp of 170 bits.
+    (unbounded where a pole may lie inside). A quotient is also bounded term by term
+    and as quotient plus remainder, and the tightest of these holds (:func:`_exact_span`);
+    mpmath bounded sympy's form of the value as written, so the two can differ.
 
     Raises
     ------
@@ -180,6 +181,14 @@ def toward_zero(x: Fraction) -> float:
 
 
 def _exact_span(entry: Exact, spans: Mapping[str, Span]) -> Span:
+    """The span of num/den, intersected with the span of the same value split otherwise.
+
+    num and den bounded apart lose their correlation ((3R + 2)/R on R ∈ [0.1, 3] gives
+    [0.767, 110]). Two exact rewritings of the same value are bounded too, and each bound
+    holds, so their intersection does: term by term over a monomial den (3 + 2·R⁻¹:
+    [3.667, 23]), and the quotient and remainder of num by den (R + 1/(R + 1) for
+    (R² + R + 1)/(R + 1)).
+    """
     used = entry.used()
     gens: list[Span | None] = [spans.get(p) if p in used else None for p in entry.parameters]
     gens += [_atom_span(a, spans) if a.name in used else None for a in entry.atoms]
@@ -187,7 +196,51 @@ def _exact_span(entry: Exact, spans: Mapping[str, Span]) -> Span:
     if entry.den.is_one():
         return num
     den = _poly_span(entry.den, gens, entry)
-    return _div(num, den, entry)
+    lo, hi = _div(num, den, entry)
+    for other in (_termwise_span, _division_span):
+        span = other(entry, gens)
+        if span is not None:
+            lo, hi = max(lo, span[0]), min(hi, span[1])
+    return lo, hi
+
+
+def _termwise_span(entry: Exact, gens: list[Span | None]) -> Span | None:
+    """Σ_t c_t·Π g^(a_t − b) for a monomial den c·Π g^b, each power on its own range."""
+    if len(entry.den) != 1:
+        return None
+    (below,) = entry.den.monoms()
+    d = entry.den.leading_coefficient()
+    scale = Fraction(int(d.q), int(d.p))  # 1/d
+    lo = hi = Fraction(0)
+    for monom, coeff in zip(entry.num.monoms(), entry.num.coeffs(), strict=True):
+        c = Fraction(int(coeff.p), int(coeff.q)) * scale
+        term: Span = (c, c)
+        for g, (a, b) in enumerate(zip(monom, below, strict=True)):
+            e = int(a) - int(b)
+            if not e:
+                continue
+            span = gens[g]
+            if span is None or (e < 0 and span[0] <= 0 <= span[1]):
+                return None
+            power = _int_power(span, abs(e))
+            term = _mul(term, power if e > 0 else (1 / power[1], 1 / power[0]))
+        lo, hi = lo + term[0], hi + term[1]
+    return lo, hi
+
+
+def _division_span(entry: Exact, gens: list[Span | None]) -> Span | None:
+    """The span of q + r/den, where num = q·den + r exactly (flint's division)."""
+    q, r = divmod(entry.num, entry.den)
+    if q.is_zero() or len(entry.den) == 1:
+        return None
+    whole = _poly_span(q, gens, entry)
+    if r.is_zero():
+        return whole
+    try:
+        rest = _div(_poly_span(r, gens, entry), _poly_span(entry.den, gens, entry), entry)
+    except Unbounded:
+        return None
+    return whole[0] + rest[0], whole[1] + rest[1]
 
 
 def _poly_span(poly: Any, gens: list[Span | None], entry: Exact) -> Span:
