@@ -163,7 +163,7 @@ def rate_walk(
         d = float(b[k] - a[k])
         if bound is None or d == 0:
             continue
-        lo, hi = bound
+        lo, hi = _inward(bound)
         if (d > 0 and hi <= 0) or (d < 0 and lo >= 0):
             return None
         need = d / hi if d > 0 else d / lo
@@ -193,9 +193,23 @@ def admissible_cycle(model: LPVModel, cycle: Sequence[np.ndarray], rates: RateBo
             if bound is None:
                 continue
             step = q[k] - p[k]
-            if not Fraction(float(bound[0])) <= step <= Fraction(float(bound[1])):
+            lo, hi = _inward(bound)
+            if not Fraction(lo) <= step <= Fraction(hi):
                 return False
     return True
+
+
+def _inward(bound: tuple[float, float]) -> tuple[float, float]:
+    """The per-step bounds moved two ulps toward 0: inside the declared ones.
+
+    The spec's rate bounds are rounded outward (what a certificate assumes); a refutation
+    needs steps within the declared rates, so it is checked against floats that lie
+    inside them whichever way the declared number was rounded (0 stays 0, exactly).
+    """
+    lo, hi = (float(v) for v in bound)
+    for _ in range(2):
+        lo, hi = float(np.nextafter(lo, 0.0)), float(np.nextafter(hi, 0.0))
+    return lo, hi
 
 
 #: Frozen points paired by the rate search: the box's corners first, then the least stable.

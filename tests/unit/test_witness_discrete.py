@@ -220,3 +220,19 @@ analysis: {gamma: 2}
     assert replay.exit_code == 0, replay.output
     (run,) = json.loads(replay.stdout)["replays"]
     assert run["confirms"] and run["measured"] == pytest.approx(10.0, rel=1e-3)
+
+
+def test_a_step_on_the_outward_rounded_rate_refutes_nothing() -> None:
+    """The review's case: a declared rate 1/4 − 1e-20 is the float 0.25 rounded outward.
+
+    A refutation must stay within the declared rates, so a cycle whose steps are exactly
+    0.25 is not admissible; the walk the search builds stays inside.
+    """
+    model = build_model(parse_spec(WALK.format(rate=0.3), file="w.yaml"))
+    outward = RateBox(("theta",), ((-0.25, 0.25),), per_step=True)
+    on_the_bound = [np.array([0.0]), np.array([0.25]), np.array([0.5]), np.array([0.25])]
+    assert not admissible_cycle(model, on_the_bound, outward)
+    walk = rate_walk(model, np.array([0.0]), np.array([0.5]), outward)
+    assert walk is not None
+    cycle = [np.array([0.0]), *walk, np.array([0.5]), *walk[::-1]]
+    assert admissible_cycle(model, cycle, outward)
