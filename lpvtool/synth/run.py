@@ -716,6 +716,11 @@ def _towards(st: _Setup, out: _Outcome, gamma: float, kappa: float | None) -> Sy
             f"the refined synthesis LMIs reached γ = {ref.res.value:.6g} ≤ {gamma:g}, but the "
             f"gains did not verify on interval enclosures ({done.message})"
         )
+    if done.gamma is not None and done.gamma > gamma:  # the verified γ, after its retries
+        raise SynthesisInfeasible(
+            f"the refined synthesis LMIs reached γ = {ref.res.value:.6g} ≤ {gamma:g}, but "
+            f"the gains verify only γ = {done.gamma:.6g} > {gamma:g} on interval enclosures"
+        )
     return done
 
 
