@@ -87,6 +87,8 @@ def compose_yaml(text: str, *, file: str) -> Node | None:
 #: libyaml composes only texts longer than this (characters): a spec of ordinary size is
 #: read by PyYAML's Python composer, the reference, in milliseconds; libyaml is the
 #: fast path for the large (machine-written) specs whose scanning dominated their refusal.
+#: libyaml accepts a tab as a separator (``a:\t1``) where the Python composer refuses
+#: it: above this size such a text is read (with the values written), below it refused.
 LIBYAML_ABOVE = 16_000
 
 #: Above this depth of nested lists and mappings the tree is composed again by PyYAML's
