@@ -58,6 +58,7 @@ from lpvtool.synth.types import (
     SynthesisOptions,
     SynthesisProblem,
     SynthesisResult,
+    verification_status,
 )
 
 __all__ = [
@@ -466,13 +467,7 @@ def _finish(
         ),
         cost_meaning=meaning,
     )
-    ok = all(v.verified for _, v in verifications)
-    status = (
-        "verified on interval enclosures of the original data"
-        if ok
-        else "NOT verified: "
-        + "; ".join(f"{name}: {v.message}" for name, v in verifications if not v.verified)
-    )
+    status = verification_status(verifications)
     domain = st.model.domain.describe()
     text = f"{domain} synthesis; " + (f"{message}; {status}" if message else status)
     return SynthesisResult(

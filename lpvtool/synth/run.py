@@ -42,6 +42,7 @@ from lpvtool.synth.types import (
     SynthesisProblem,
     SynthesisResult,
     UncontrollableMode,
+    verification_status,
 )
 
 if TYPE_CHECKING:
@@ -471,13 +472,7 @@ def _finish(
         cost_meaning=meaning,
         refinement=refinement.as_dict() if refinement is not None else None,
     )
-    ok = all(v.verified for _, v in verifications)
-    status = (
-        "verified on interval enclosures of the original data"
-        if ok
-        else "NOT verified: "
-        + ("; ".join(f"{name}: {v.message}" for name, v in verifications if not v.verified))
-    )
+    status = verification_status(verifications)
     text = f"{message}; {status}" if message else status
     return SynthesisResult(
         K=K,

@@ -24,6 +24,7 @@ __all__ = [
     "SynthesisProblem",
     "SynthesisResult",
     "UncontrollableMode",
+    "verification_status",
 ]
 
 Objective = Literal["l2_gain", "lq_cost", "decay", "feasible", "actuator_region"]
@@ -279,3 +280,11 @@ class SynthesisResult:
             "message": self.message,
             "warnings": list(self.warnings),
         }
+
+
+def verification_status(verifications: tuple[tuple[str, Verification], ...]) -> str:
+    """The synthesis message's verdict on its own LMIs: verified, or which failed and why."""
+    if all(v.verified for _, v in verifications):
+        return "verified on interval enclosures of the original data"
+    failed = "; ".join(f"{name}: {v.message}" for name, v in verifications if not v.verified)
+    return f"NOT verified: {failed}"
